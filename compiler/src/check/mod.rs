@@ -1,0 +1,1 @@
+//! Typing and VAL-style symbolic execution of grounded plans.

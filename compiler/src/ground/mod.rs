@@ -1,0 +1,1 @@
+//! Grounding: noun phrases of draft steps to scene entities and regions.

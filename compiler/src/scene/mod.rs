@@ -1,0 +1,13 @@
+//! Scenes: what exists on the table, where it starts, and (for task files) the goal.
+//!
+//! - [`model`]: the scene model shared by the compiler and the runtime;
+//! - `bddl`: the importer for LIBERO's BDDL task files;
+//! - `nsv`: scenes written in the project's own `.nsv` language (stdlib's default scenes).
+//!
+//! Invariant: a [`Scene`] returned by an importer has unique entity and region names, and
+//! every atom in `init`/`goal` names only declared entities or regions (offending atoms are
+//! dropped with a diagnostic, as LIBERO's own loader warns and carries on).
+
+pub mod model;
+
+pub use model::*;

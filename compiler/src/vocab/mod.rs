@@ -1,0 +1,227 @@
+//! The vocabulary the compiler works with, loaded from stdlib's `.nsv` files (and from any
+//! user `.nsv` file that extends it): affordance types, predicates, typed primitives with
+//! preconditions and effects, object categories, and the lexicon of the instruction language.
+//!
+//! Invariant: no phase hard-codes knowledge of a particular primitive, category or word;
+//! everything op-specific is read from a [`Vocabulary`].
+
+use crate::diag::{SourceId, Span};
+use serde::Serialize;
+
+/// Where a declaration was written (for diagnostics and go-to-definition).
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct DeclSite {
+    #[serde(skip)]
+    pub source: Option<SourceId>,
+    #[serde(skip)]
+    pub span: Span,
+}
+
+/// `type Container: Thing` — an affordance type with its supertypes.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TypeDecl {
+    pub name: String,
+    pub supertypes: Vec<String>,
+    pub doc: Option<String>,
+    pub site: DeclSite,
+}
+
+/// `predicate On(Thing, Thing)`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PredicateDecl {
+    pub name: String,
+    pub params: Vec<String>,
+    pub doc: Option<String>,
+    pub site: DeclSite,
+}
+
+/// A term in a literal of a primitive: a parameter, a constant, or `_`.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+#[serde(tag = "kind", content = "name", rename_all = "lowercase")]
+pub enum Term {
+    Param(String),
+    Const(String),
+    Wildcard,
+}
+
+/// `!On(object, _)`, `Holding(object)`.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct Literal {
+    pub negated: bool,
+    pub pred: String,
+    pub args: Vec<Term>,
+}
+
+/// A precondition, optionally guarded by a type test on a parameter:
+/// `pre Open(container) when container: Openable`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Condition {
+    pub literal: Literal,
+    /// `(param, type)`: the condition applies only if the argument has this type.
+    pub when: Option<(String, String)>,
+    /// What to tell the user when the condition does not hold ("open it first").
+    pub hint: Option<String>,
+}
+
+/// A parameter of a primitive: `support: Surface`, `container: Container | Region`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Param {
+    pub name: String,
+    /// Accepted types (any of).
+    pub types: Vec<String>,
+    /// Other keys accepted for this slot in external plans (`support` for `container`).
+    pub aliases: Vec<String>,
+    /// `kind: keyword` parameters take a closed-class word instead of a scene object
+    /// (the relation of `place_rel`, the direction of `rotate`).
+    pub keyword: Option<Vec<String>>,
+}
+
+/// `primitive place_in(object: Graspable, container: Container) { ... }`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Primitive {
+    pub name: String,
+    pub params: Vec<Param>,
+    pub pre: Vec<Condition>,
+    /// Effects, applied in order (deletes with `!`, wildcards allowed in deletes).
+    pub effects: Vec<Literal>,
+    /// Atoms this step contributes to the plan's goal when the instruction asks for it.
+    pub goal: Vec<Literal>,
+    pub doc: Option<String>,
+    pub site: DeclSite,
+}
+
+impl Primitive {
+    pub fn param(&self, name: &str) -> Option<&Param> {
+        self.params.iter().find(|p| p.name == name || p.aliases.iter().any(|a| a == name))
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CategoryKind {
+    Object,
+    Fixture,
+}
+
+/// A sub-region of a category: `region top_region: Container, Openable { ... }`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RegionDecl {
+    /// Local name as LIBERO's BDDL uses it (`top_region`, `contain_region`, `cook_region`).
+    pub name: String,
+    pub types: Vec<String>,
+    /// Phrases that name it ("top drawer", "top layer of the drawer", "top compartment").
+    pub nouns: Vec<String>,
+    pub attrs: Vec<String>,
+    /// The articulation joint it rides on, if any (`top_level`).
+    pub joint: Option<String>,
+    /// Use this region when the whole entity is named where a slot needs one of its types
+    /// (putting something "in the basket" means its `contain_region`).
+    pub default_for: Vec<String>,
+    pub site: DeclSite,
+}
+
+/// `category porcelain_mug: Graspable { ... }`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Category {
+    pub name: String,
+    pub kind: CategoryKind,
+    pub types: Vec<String>,
+    /// Noun phrases that name it ("mug", "cup", "coffee mug").
+    pub nouns: Vec<String>,
+    /// Visual and material attributes ("white", "porcelain").
+    pub attrs: Vec<String>,
+    pub regions: Vec<RegionDecl>,
+    pub doc: Option<String>,
+    pub site: DeclSite,
+}
+
+impl Category {
+    pub fn region(&self, local: &str) -> Option<&RegionDecl> {
+        self.regions.iter().find(|r| r.name == local)
+    }
+}
+
+/// A class of words with the phrases that belong to it: `verb pick = "pick up", "grab"`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct WordClass {
+    pub class: String,
+    pub phrases: Vec<String>,
+    pub site: DeclSite,
+}
+
+/// One element of a frame pattern.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+#[serde(tag = "kind", content = "name", rename_all = "lowercase")]
+pub enum FrameItem {
+    /// A word class that must appear (`on`, `in`, `to`, `up`).
+    Word(String),
+    /// A parameter of the primitive, filled by a noun phrase or a keyword.
+    Slot(String),
+}
+
+/// `frame place_on = place object on support`: a verb class and a complement pattern
+/// that select a primitive and bind its parameters.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Frame {
+    pub op: String,
+    pub verb: String,
+    pub pattern: Vec<FrameItem>,
+    pub site: DeclSite,
+}
+
+/// The lexicon of the instruction language.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Lexicon {
+    /// `verb <class> = "phrase", ...`
+    pub verbs: Vec<WordClass>,
+    /// `relation <class> = "phrase", ...` (prepositions and spatial relations)
+    pub relations: Vec<WordClass>,
+    /// `particle <class> = "phrase", ...` ("up", "down", "left", "right")
+    pub particles: Vec<WordClass>,
+    /// `filler "please", "could you", ...`: words that carry no action.
+    pub fillers: Vec<String>,
+    /// `frame op = verb slot word slot`
+    pub frames: Vec<Frame>,
+    /// `word <class> = ...` for any other closed class the grammar needs
+    /// (`determiner`, `pronoun`, `ordinal`, `quantifier`, `sequence`, `position`).
+    pub words: Vec<WordClass>,
+}
+
+/// Everything the compiler knows about the world's vocabulary.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Vocabulary {
+    pub types: Vec<TypeDecl>,
+    pub predicates: Vec<PredicateDecl>,
+    pub primitives: Vec<Primitive>,
+    pub categories: Vec<Category>,
+    pub lexicon: Lexicon,
+}
+
+impl Vocabulary {
+    pub fn primitive(&self, name: &str) -> Option<&Primitive> {
+        self.primitives.iter().find(|p| p.name == name)
+    }
+    pub fn category(&self, name: &str) -> Option<&Category> {
+        self.categories.iter().find(|c| c.name == name)
+    }
+    pub fn type_decl(&self, name: &str) -> Option<&TypeDecl> {
+        self.types.iter().find(|t| t.name == name)
+    }
+    /// True if type `sub` is `sup` or one of its (transitive) subtypes.
+    pub fn is_subtype(&self, sub: &str, sup: &str) -> bool {
+        let mut stack = vec![sub];
+        let mut seen = std::collections::BTreeSet::new();
+        while let Some(t) = stack.pop() {
+            if t == sup {
+                return true;
+            }
+            if !seen.insert(t) {
+                continue;
+            }
+            if let Some(d) = self.type_decl(t) {
+                stack.extend(d.supertypes.iter().map(String::as_str));
+            }
+        }
+        false
+    }
+}

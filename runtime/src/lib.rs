@@ -1,0 +1,13 @@
+//! nsvla's runtime: interprets the plan IR on a simulated tabletop with an articulated arm.
+//!
+//! - [`obs`]: observations and actions (the interface between the world and controllers);
+//! - [`control`]: the [`control::Controller`] trait every policy implements (the scripted
+//!   expert, the learned neuro-symbolic policy, ablations);
+//! - [`demo`]: recorded demonstrations and their on-disk format.
+//!
+//! Dependency direction: the runtime depends on `nsvla-compiler` (scene model, plan IR),
+//! never the reverse.
+
+pub mod control;
+pub mod demo;
+pub mod obs;

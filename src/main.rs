@@ -1,0 +1,44 @@
+//! `nsvlac`: the nsvla command-line tool.
+//!
+//! Exit codes (stable): 0 success; 1 the input has errors (diagnostics were printed);
+//! 2 usage or I/O error; 101 internal error (a bug: please report it).
+
+mod cmd;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "nsvlac", version, about = "Compile robot-manipulation instructions into verified plans and run them on a simulated arm")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Compile an instruction into a plan IR document
+    Compile(cmd::compile::Args),
+    /// Check .nsv files, or an external plan (`--plan FILE.json`), against their scenes
+    Check(cmd::check::Args),
+    /// Explain a diagnostic code, or list all codes
+    Explain(cmd::explain::Args),
+}
+
+fn main() -> ExitCode {
+    // A panic is a bug in nsvla: report it as an internal error with exit code 101.
+    std::panic::set_hook(Box::new(|info| {
+        eprintln!("error[E0099]: internal error: {info}");
+        eprintln!("  note: this is a bug in nsvlac; please report it with the command line that caused it");
+    }));
+    let cli = Cli::parse();
+    let result = std::panic::catch_unwind(|| match cli.command {
+        Command::Compile(a) => cmd::compile::run(a),
+        Command::Check(a) => cmd::check::run(a),
+        Command::Explain(a) => cmd::explain::run(a),
+    });
+    match result {
+        Ok(code) => code.into(),
+        Err(_) => ExitCode::from(101),
+    }
+}
