@@ -46,6 +46,26 @@ codes! {
     IoWrite = ("E0002", Error, "a file could not be written");
     Usage = ("E0003", Error, "the command line is inconsistent");
     Internal = ("E0099", Error, "internal compiler error (a bug in nsvla)");
+
+    // ---- E04xx: symbolic execution -------------------------------------------------------
+    /// A step's precondition does not hold in the state the previous steps leave.
+    UnmetPrecondition = ("E0401", Error, "a step's precondition does not hold when it is reached");
+    /// A step names a primitive the vocabulary does not declare.
+    UnknownPrimitive = ("E0402", Error, "unknown primitive");
+    /// A step leaves a parameter of its primitive unbound, or binds one it does not have.
+    BadStepArguments = ("E0403", Error, "a step's arguments do not match its primitive's parameters");
+    /// The plan runs, but the task's goal does not hold at its end (VAL: goal not satisfied).
+    GoalNotSatisfied = ("E0404", Error, "the plan does not achieve the task's goal");
+    /// The task file demands goal atoms the instruction does not mention.
+    SceneGoalNotInInstruction = ("W0401", Warning, "the task file's goal has atoms the instruction does not mention");
+    /// The plan's goal contradicts the task file's goal.
+    GoalDiffersFromScene = ("W0402", Warning, "the instruction's goal differs from the task file's goal");
+    /// A step's effects change nothing (e.g. putting an object where it already is).
+    StepWithoutEffect = ("W0403", Warning, "a step changes nothing");
+    /// Initial facts the scene leaves unstated were assumed (drawers closed, stove off).
+    AssumedInitialState = ("N0401", Note, "initial facts the scene does not state were assumed");
+    /// The compiler inserted a step (flagged `inserted` in the IR).
+    InsertedStep = ("N0402", Note, "the compiler inserted a step");
 }
 
 impl std::fmt::Display for Code {

@@ -61,6 +61,17 @@ pub struct Condition {
     pub when: Option<(String, String)>,
     /// What to tell the user when the condition does not hold ("open it first").
     pub hint: Option<String>,
+    /// `repair pick(object)`: the step the compiler may insert (flagged in the IR) to make
+    /// the condition hold, when that step's own preconditions hold at that point.
+    pub repair: Option<RepairCall>,
+}
+
+/// A primitive call template used to repair an unmet precondition.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct RepairCall {
+    pub op: String,
+    /// Arguments in the repair primitive's parameter order (terms of the enclosing primitive).
+    pub args: Vec<Term>,
 }
 
 /// A parameter of a primitive: `support: Surface`, `container: Container | Region`.
@@ -92,7 +103,9 @@ pub struct Primitive {
 
 impl Primitive {
     pub fn param(&self, name: &str) -> Option<&Param> {
-        self.params.iter().find(|p| p.name == name || p.aliases.iter().any(|a| a == name))
+        self.params
+            .iter()
+            .find(|p| p.name == name || p.aliases.iter().any(|a| a == name))
     }
 }
 
