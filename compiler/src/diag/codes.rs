@@ -47,6 +47,16 @@ codes! {
     Usage = ("E0003", Error, "the command line is inconsistent");
     Internal = ("E0099", Error, "internal compiler error (a bug in nsvla)");
 
+    // ---- E05xx: plan IR documents and external plans --------------------------------
+    /// A plan file is not valid JSON.
+    MalformedJson = ("E0501", Error, "the plan file is not valid JSON");
+    /// A plan file violates the plan IR's JSON Schema.
+    SchemaViolation = ("E0502", Error, "the plan violates the plan IR schema");
+    /// A plan document declares a version this compiler does not read.
+    UnsupportedVersion = ("E0503", Error, "unsupported plan IR version");
+    /// A plan document names a scene other than the one it is checked against.
+    SceneMismatch = ("W0501", Warning, "the plan was made for another scene");
+
     // ---- E04xx: symbolic execution -------------------------------------------------------
     /// A step's precondition does not hold in the state the previous steps leave.
     UnmetPrecondition = ("E0401", Error, "a step's precondition does not hold when it is reached");

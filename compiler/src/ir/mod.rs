@@ -9,6 +9,11 @@
 //! in `args`, `pre`, `effects` and `goal` is an entity or region of the scene `scene`
 //! (or a keyword declared by the primitive's parameter).
 
+pub mod emit;
+pub mod external;
+pub mod jsonloc;
+pub mod schema;
+
 use serde::{Deserialize, Serialize};
 
 /// The IR version this compiler reads and writes.
