@@ -46,6 +46,40 @@ codes! {
     IoWrite = ("E0002", Error, "a file could not be written");
     Usage = ("E0003", Error, "the command line is inconsistent");
     Internal = ("E0099", Error, "internal compiler error (a bug in nsvla)");
+
+    // ---- E07xx / W07xx: .nsv syntax ---------------------------------------------------
+    NsvUnclosedDelimiter = ("E0701", Error, "a `(` or `{` is never closed");
+    NsvUnmatchedDelimiter = ("E0702", Error, "a `)` or `}` has no matching opening bracket");
+    NsvUnexpectedChar = ("E0703", Error, "characters that are not part of the .nsv language");
+    NsvUnterminatedString = ("E0704", Error, "a string has no closing quote on its line");
+    NsvUnknownEscape = ("E0705", Error, "a string contains an unknown escape sequence");
+    NsvExpectedStatement = ("E0706", Error, "a statement must start with a name, on its own line");
+    NsvExpectedStatementEnd = ("E0707", Error, "a statement with a block must end after its `}`");
+    NsvNestingTooDeep = ("E0708", Error, "brackets are nested too deeply");
+    NsvDanglingDoc = ("W0701", Warning, "a doc comment is not followed by a declaration");
+
+    // ---- E08xx: .nsv declarations -----------------------------------------------------
+    NsvUnknownKeyword = ("E0801", Error, "a statement starts with a keyword that is not valid here");
+    NsvDuplicate = ("E0802", Error, "a name is declared twice");
+    NsvUnknownType = ("E0803", Error, "an affordance type that is not declared");
+    NsvUnknownPredicate = ("E0804", Error, "a predicate that is not declared");
+    NsvArity = ("E0805", Error, "a predicate or primitive is given the wrong number of arguments");
+    NsvUnknownTerm = ("E0806", Error, "a term of a literal is neither a parameter, `_` nor a constant");
+    NsvWhenUnknownParam = ("E0807", Error, "`when` names a parameter the primitive does not have");
+    NsvFrameItem = ("E0808", Error, "a frame item is neither a parameter of the primitive nor a word class");
+    NsvMalformed = ("E0809", Error, "a statement does not have the structure its keyword requires");
+    NsvUnknownPrimitive = ("E0810", Error, "a primitive that is not declared");
+    NsvUnknownCategory = ("E0811", Error, "an object category that is not declared");
+    NsvUnknownSceneName = ("E0812", Error, "a name that is not an entity or region of the scene");
+    NsvUnknownPlan = ("E0813", Error, "a plan that is not declared in the file");
+    NsvUnknownParam = ("E0814", Error, "an argument names a parameter the primitive does not have");
+    NsvUnknownCode = ("E0815", Error, "a test expects a diagnostic code that does not exist");
+    NsvTestAction = ("E0816", Error, "a test needs exactly one `compile` or `check` action");
+    NsvUnknownWordClass = ("E0817", Error, "a word class that is not declared in the lexicon");
+    NsvUnknownScene = ("E0818", Error, "a scene that is not declared above");
+    NsvBadKeyword = ("E0819", Error, "a keyword argument outside the parameter's closed class");
+    NsvCategoryKind = ("E0820", Error, "a fixture declared with an object category, or an object with a fixture category");
+    NsvNoScene = ("E0821", Error, "a plan or test with no scene declared above it");
 }
 
 impl std::fmt::Display for Code {
