@@ -13,4 +13,5 @@ pub mod instr;
 pub mod ir;
 pub mod nsv;
 pub mod scene;
+pub mod stdlib;
 pub mod vocab;

@@ -10,9 +10,13 @@
 //!
 //! [`fmt::format`] is the canonical formatter.
 
+pub mod decl;
 pub mod lexer;
 pub mod parser;
 pub mod suggest;
 pub mod syntax;
 
 pub use parser::parse;
+
+/// Lower a parsed file to declarations (see [`decl`]).
+pub use decl::lower;

@@ -26,11 +26,15 @@ pub struct TypeDecl {
     pub site: DeclSite,
 }
 
-/// `predicate On(Thing, Thing)`.
+/// `predicate On(Thing, Thing)`, `predicate Rotated(Rotatable, keyword(left, right))`.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct PredicateDecl {
     pub name: String,
+    /// Parameter types; a closed-class parameter is written `keyword` here and its words
+    /// are in `keywords`.
     pub params: Vec<String>,
+    /// Parallel to `params`: `Some(words)` for a `keyword(...)` parameter.
+    pub keywords: Vec<Option<Vec<String>>>,
     pub doc: Option<String>,
     pub site: DeclSite,
 }
