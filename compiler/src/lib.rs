@@ -13,5 +13,6 @@ pub mod instr;
 pub mod ir;
 pub mod nsv;
 pub mod scene;
+pub mod stdlib;
 pub mod suggest;
 pub mod vocab;
