@@ -46,6 +46,78 @@ codes! {
     IoWrite = ("E0002", Error, "a file could not be written");
     Usage = ("E0003", Error, "the command line is inconsistent");
     Internal = ("E0099", Error, "internal compiler error (a bug in nsvla)");
+
+    // ---- E02xx: grounding noun phrases in a scene -------------------------------------
+    /// A noun phrase fits more than one thing in the scene.
+    GroundAmbiguous = ("E0201", Error, "a noun phrase could mean more than one thing in the scene");
+    /// Nothing in the scene fits a noun phrase.
+    GroundNoMatch = ("E0202", Error, "nothing in the scene fits the noun phrase");
+    /// A pronoun or ellipsis has nothing earlier in the instruction to refer to.
+    GroundNoAntecedent = ("E0203", Error, "a pronoun has nothing to refer to");
+    /// "both", "two", "all": the scene holds a different number of fitting things.
+    GroundCount = ("E0204", Error, "the number of things a noun phrase asks for does not match the scene");
+    /// A relative description uses a relation grounding cannot evaluate.
+    GroundRelation = ("E0205", Error, "a relation in a description cannot be evaluated in this scene");
+    /// Two arguments of one step are plural: it is not clear how to distribute the step.
+    GroundTwoPlurals = ("E0206", Error, "more than one argument of a step refers to several things");
+    /// A word of a noun phrase describes none of the candidates and was ignored.
+    GroundIgnoredWord = ("W0201", Warning, "a word of a noun phrase does not describe the thing it grounds to");
+    /// A category unknown to stdlib was grounded by the words of its own name.
+    GroundUnknownCategory = ("N0201", Note, "a category stdlib does not know was grounded by the words of its name");
+    /// A preference decided between candidates that all fit the words.
+    GroundPreferred = ("N0202", Note, "grounding preferred one of several fitting candidates");
+
+    // ---- E03xx: typing and affordances ------------------------------------------------
+    /// An argument lacks the affordance its parameter needs.
+    TypeMismatch = ("E0301", Error, "an argument lacks the affordance type its parameter needs");
+    /// A slot the sentence left empty cannot be filled from the scene: nothing fits.
+    TemplateNone = ("E0302", Error, "a slot the instruction left empty cannot be filled: nothing in the scene fits");
+    /// A slot the sentence left empty cannot be filled from the scene: several things fit.
+    TemplateAmbiguous = ("E0303", Error, "a slot the instruction left empty could be filled by several things");
+    /// A draft step names a primitive or a parameter the vocabulary does not have.
+    TypeUnknownSlot = ("E0304", Error, "a step uses a primitive or parameter the vocabulary does not declare");
+    /// A keyword parameter got a noun phrase, or an object parameter a keyword.
+    TypeKeyword = ("E0305", Error, "a keyword parameter got a noun phrase, or the other way round");
+    /// No scene region realises "<relation> <reference>".
+    TemplateNoRegion = ("E0306", Error, "no region of the scene realises the spatial relation");
+    /// A slot the sentence left empty was filled from the scene.
+    TemplateFilled = ("N0301", Note, "a slot the instruction left empty was filled from the scene");
+
+    // ---- E06xx: scene import (BDDL) ---------------------------------------------------
+    /// A `(` is never closed.
+    BddlUnclosedParen = ("E0601", Error, "unbalanced parentheses: a `(` is never closed");
+    /// A `)` closes nothing.
+    BddlUnexpectedParen = ("E0602", Error, "unbalanced parentheses: a `)` closes nothing");
+    /// The file is not a `(define (problem ...) ...)`.
+    BddlNotProblem = ("E0603", Error, "the file is not a BDDL problem `(define (problem NAME) ...)`");
+    /// A section every task file needs is missing.
+    BddlMissingSection = ("E0604", Error, "a required BDDL section is missing");
+    /// A goal atom names an object or region that is not declared.
+    BddlUndeclaredInGoal = ("E0605", Error, "a goal atom names an object or region that is not declared");
+    /// An atom uses a predicate BDDL (LIBERO) does not define.
+    BddlUnknownPredicate = ("E0606", Error, "unknown predicate");
+    /// A number in `:ranges` or `:yaw_rotation` is not a finite decimal number.
+    BddlBadNumber = ("E0607", Error, "a number is malformed or not finite");
+    /// Two declarations share a name.
+    BddlDuplicate = ("E0608", Error, "a name is declared twice");
+    /// An entry of a section does not have the shape BDDL requires.
+    BddlMalformed = ("E0609", Error, "an entry of a BDDL section is malformed");
+    /// An atom has the wrong number of arguments for its predicate.
+    BddlArity = ("E0610", Error, "an atom has the wrong number of arguments");
+    /// A section BDDL (LIBERO) does not define; it is skipped.
+    BddlUnknownSection = ("W0601", Warning, "unknown BDDL section (skipped)");
+    /// An init atom names an undeclared object or region; it is dropped, as LIBERO does.
+    BddlUndeclaredInInit = ("W0602", Warning, "an init atom names an undeclared object or region (dropped)");
+    /// A region's `:target` is not declared; the region is dropped.
+    BddlUndeclaredTarget = ("W0603", Warning, "a region targets an undeclared object or fixture (dropped)");
+    /// An `:obj_of_interest` entry is not declared.
+    BddlUndeclaredInterest = ("W0604", Warning, "an object of interest is not declared");
+    /// The task has no `(:language ...)`.
+    BddlNoLanguage = ("W0605", Warning, "the task file has no `(:language ...)` instruction");
+    /// Content the importer does not use was ignored (extra yaw ranges, unknown region keys).
+    BddlIgnored = ("W0606", Warning, "part of a BDDL entry is not used and was ignored");
+    /// A section appears twice; its entries are merged.
+    BddlDuplicateSection = ("W0607", Warning, "a BDDL section appears twice (entries merged)");
 }
 
 impl std::fmt::Display for Code {

@@ -11,6 +11,7 @@
 //! - codes are stable: a code, once published in [`codes`], keeps its meaning.
 
 pub mod codes;
+pub mod suggest;
 pub mod render;
 
 pub use codes::Code;

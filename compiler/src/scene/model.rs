@@ -72,6 +72,10 @@ impl Region {
     }
 }
 
+/// The predicates that say where a thing is (`On(a, b)`, `In(a, b)`): the scene's spatial
+/// relations, used to locate things and to evaluate "the bowl on the stove".
+pub const LOCATION_PREDICATES: [&str; 2] = ["On", "In"];
+
 /// A ground atom such as `On(plate_1, main_table_plate_region)` or `Open(microwave_1)`.
 #[derive(Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub struct Atom {
@@ -141,6 +145,13 @@ pub struct Scene {
     /// The task's goal (`(:goal (And ...))`); empty for scenes without one.
     pub goal: Vec<Atom>,
     pub obj_of_interest: Vec<String>,
+    /// Spans of the `init` atoms in the scene's source, parallel to `init` (empty, or
+    /// shorter than `init`, when the scene was not read from a source).
+    #[serde(skip)]
+    pub init_spans: Vec<Span>,
+    /// Spans of the `goal` atoms, parallel to `goal` (same rules as `init_spans`).
+    #[serde(skip)]
+    pub goal_spans: Vec<Span>,
     /// The source text the spans above point into, if it is registered in a `Sources`.
     #[serde(skip)]
     pub source: Option<SourceId>,
@@ -168,6 +179,24 @@ impl Scene {
     /// The entity a name denotes: itself, or a region's target.
     pub fn owner_of<'a>(&'a self, name: &str) -> Option<&'a Entity> {
         self.entity(name).or_else(|| self.region(name).and_then(|r| self.entity(&r.target)))
+    }
+    /// Span of the `i`-th init atom in the scene's source, if known.
+    pub fn init_span(&self, i: usize) -> Option<Span> {
+        self.init_spans.get(i).cloned()
+    }
+    /// Span of the declaration of an entity or region, if known.
+    pub fn decl_span(&self, name: &str) -> Option<Span> {
+        match self.entity(name) {
+            Some(e) => e.span.clone(),
+            None => self.region(name).and_then(|r| r.span.clone()),
+        }
+    }
+    /// Where `name` starts: the first init atom `On(name, X)` or `In(name, X)` (the
+    /// [`LOCATION_PREDICATES`]), with its index in `init`.
+    pub fn initial_location(&self, name: &str) -> Option<(usize, &Atom)> {
+        self.init.iter().enumerate().find(|(_, a)| {
+            a.args.len() == 2 && a.args[0] == name && LOCATION_PREDICATES.contains(&a.pred.as_str())
+        })
     }
 }
 

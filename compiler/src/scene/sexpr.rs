@@ -1,0 +1,221 @@
+//! A recovering s-expression reader with byte spans (the syntax layer of BDDL).
+//!
+//! `read` never fails: it returns every expression it understood plus diagnostics for an
+//! unexpected `)` (`E0602`) and for a `(` that is never closed (`E0601`). `;` starts a
+//! comment that runs to the end of the line.
+//!
+//! Recovery: when a list whose head is one of `sync_heads` (BDDL's section keywords such as
+//! `:init`) opens deeper than `sync_depth`, the lists still open above that depth are taken
+//! to be missing their `)`: they are closed there and reported, so that one forgotten
+//! parenthesis does not swallow every later section.
+
+use crate::diag::{Code, Diagnostic, SourceId, Span};
+
+/// An s-expression: an atom (any run of characters other than whitespace, `(`, `)`, `;`)
+/// or a parenthesised list.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SExpr {
+    Atom { text: String, span: Span },
+    /// `span` runs from the `(` to the `)` (or to the end of what was read, if unclosed).
+    List { items: Vec<SExpr>, span: Span },
+}
+
+impl SExpr {
+    pub fn span(&self) -> Span {
+        match self {
+            SExpr::Atom { span, .. } | SExpr::List { span, .. } => span.clone(),
+        }
+    }
+    pub fn atom(&self) -> Option<&str> {
+        match self {
+            SExpr::Atom { text, .. } => Some(text),
+            SExpr::List { .. } => None,
+        }
+    }
+    pub fn list(&self) -> Option<&[SExpr]> {
+        match self {
+            SExpr::List { items, .. } => Some(items),
+            SExpr::Atom { .. } => None,
+        }
+    }
+    /// The head atom of a list (`:init` for `(:init ...)`).
+    pub fn head(&self) -> Option<&str> {
+        self.list().and_then(|l| l.first()).and_then(SExpr::atom)
+    }
+}
+
+struct Open {
+    start: usize,
+    items: Vec<SExpr>,
+}
+
+/// Read all top-level expressions of `text`.
+pub fn read(text: &str, source: SourceId, sync_heads: &[&str], sync_depth: usize) -> (Vec<SExpr>, Vec<Diagnostic>) {
+    let bytes = text.as_bytes();
+    let mut diags = Vec::new();
+    let mut stack: Vec<Open> = vec![Open { start: 0, items: Vec::new() }];
+    let mut i = 0;
+    // Close the innermost open list at `end` (exclusive) and append it to its parent.
+    fn close(stack: &mut Vec<Open>, end: usize) {
+        let open = stack.pop().expect("a list is open");
+        let list = SExpr::List { items: open.items, span: open.start..end };
+        stack.last_mut().expect("the top level is never popped").items.push(list);
+    }
+    while i < bytes.len() {
+        let c = bytes[i];
+        match c {
+            b'(' => {
+                // Look ahead at the head atom for section-level resynchronisation.
+                let head_start = skip_ws(bytes, i + 1);
+                let head_end = atom_end(bytes, head_start);
+                let head = &text[head_start..head_end];
+                if stack.len() > sync_depth && sync_heads.iter().any(|h| h.eq_ignore_ascii_case(head)) {
+                    // Lists open above the sync depth are missing their `)`.
+                    let outer = &stack[sync_depth];
+                    let innermost = stack.last().expect("non-empty");
+                    let mut d = Diagnostic::new(Code::BddlUnclosedParen, format!("`{head}` starts before the list above it is closed"))
+                        .at(source, outer.start..outer.start + 1, "this `(` is never closed")
+                        .with_help("add the missing `)`");
+                    if stack.len() - 1 > sync_depth {
+                        d = d.with_label(source, innermost.start..innermost.start + 1, "the innermost list still open here");
+                    }
+                    d = d.with_label(source, i..head_end, "this section begins inside it");
+                    diags.push(d);
+                    // Close at the last non-space byte before this `(`.
+                    let end = trim_back(bytes, i);
+                    while stack.len() > sync_depth {
+                        close(&mut stack, end);
+                    }
+                }
+                stack.push(Open { start: i, items: Vec::new() });
+                i += 1;
+            }
+            b')' => {
+                if stack.len() == 1 {
+                    diags.push(
+                        Diagnostic::new(Code::BddlUnexpectedParen, "unexpected `)`")
+                            .at(source, i..i + 1, "no `(` is open here")
+                            .with_help("remove it, or add the `(` it was meant to close"),
+                    );
+                } else {
+                    close(&mut stack, i + 1);
+                }
+                i += 1;
+            }
+            b';' => {
+                while i < bytes.len() && bytes[i] != b'\n' {
+                    i += 1;
+                }
+            }
+            c if c.is_ascii_whitespace() => i += 1,
+            _ => {
+                let end = atom_end(bytes, i);
+                stack.last_mut().expect("non-empty").items.push(SExpr::Atom { text: text[i..end].to_string(), span: i..end });
+                i = end;
+            }
+        }
+    }
+    // Unclosed lists at the end of the text.
+    let end = trim_back(bytes, bytes.len());
+    if stack.len() > 1 {
+        let outer = stack[1].start;
+        let inner = stack.last().expect("non-empty").start;
+        let n = stack.len() - 1;
+        let mut d = Diagnostic::new(
+            Code::BddlUnclosedParen,
+            if n == 1 { "a `(` is never closed".to_string() } else { format!("{n} `(` are never closed") },
+        )
+        .at(source, outer..outer + 1, "this `(` has no matching `)`")
+        .with_help(format!("add {} `)` at the end", n));
+        if inner != outer {
+            d = d.with_label(source, inner..inner + 1, "the innermost list still open");
+        }
+        diags.push(d);
+        while stack.len() > 1 {
+            close(&mut stack, end);
+        }
+    }
+    let top = stack.pop().expect("top level");
+    (top.items, diags)
+}
+
+fn skip_ws(bytes: &[u8], mut i: usize) -> usize {
+    while i < bytes.len() && bytes[i].is_ascii_whitespace() {
+        i += 1;
+    }
+    i
+}
+
+/// End of an atom starting at `i`. Atoms end at ASCII whitespace, parentheses or `;`, so
+/// the end is always a char boundary (multi-byte characters are kept inside atoms).
+fn atom_end(bytes: &[u8], mut i: usize) -> usize {
+    while i < bytes.len() && !matches!(bytes[i], b'(' | b')' | b';') && !bytes[i].is_ascii_whitespace() {
+        i += 1;
+    }
+    i
+}
+
+fn trim_back(bytes: &[u8], mut end: usize) -> usize {
+    while end > 0 && bytes[end - 1].is_ascii_whitespace() {
+        end -= 1;
+    }
+    end
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rd(s: &str) -> (Vec<SExpr>, Vec<Diagnostic>) {
+        read(s, SourceId(0), &[":init", ":goal"], 2)
+    }
+
+    #[test]
+    fn spans_cover_lists_and_atoms() {
+        let (e, d) = rd("(a (b c) ; comment\n d)");
+        assert!(d.is_empty());
+        assert_eq!(e.len(), 1);
+        assert_eq!(e[0].span(), 0..22);
+        let l = e[0].list().unwrap();
+        assert_eq!(l[1].span(), 3..8);
+        assert_eq!(l[2].atom(), Some("d"));
+    }
+
+    #[test]
+    fn stray_close_is_reported_and_skipped() {
+        let (e, d) = rd("(a)) (b)");
+        assert_eq!(e.len(), 2);
+        assert_eq!(d.len(), 1);
+        assert_eq!(d[0].code, Code::BddlUnexpectedParen);
+        assert_eq!(d[0].primary.as_ref().unwrap().span, 3..4);
+    }
+
+    #[test]
+    fn unclosed_section_resynchronises() {
+        let (e, d) = rd("(define (:init (On a b) (:goal (On a b)))");
+        assert_eq!(d.len(), 1, "{d:?}");
+        assert_eq!(d[0].code, Code::BddlUnclosedParen);
+        assert_eq!(d[0].primary.as_ref().unwrap().span, 8..9);
+        let define = e[0].list().unwrap();
+        assert_eq!(define.len(), 3, "{define:?}");
+        assert_eq!(define[2].head(), Some(":goal"));
+    }
+
+    #[test]
+    fn unclosed_at_eof() {
+        let (e, d) = rd("(a (b");
+        assert_eq!(e.len(), 1);
+        assert_eq!(d.len(), 1);
+        assert_eq!(d[0].secondary.len(), 1);
+    }
+
+    #[test]
+    fn multibyte_atoms_keep_char_boundaries() {
+        let text = "(café ü)";
+        let (e, _) = rd(text);
+        for it in e[0].list().unwrap() {
+            let s = it.span();
+            assert!(text.is_char_boundary(s.start) && text.is_char_boundary(s.end));
+        }
+    }
+}
