@@ -1,5 +1,5 @@
 //! Did-you-mean, as Gleam does it: if there is only one candidate, offer it; prefer a
-//! case-insensitive match; otherwise accept the closest candidate within an edit distance
+//! case-insensitive match; otherwise accept the closest candidate within a (Damerau-Levenshtein: a swap counts once) edit distance
 //! of a third of the name's length (ties go to the earliest candidate, so the result is
 //! deterministic).
 
@@ -19,7 +19,7 @@ where
     let lower = name.to_lowercase();
     let mut best: Option<(usize, &str)> = None;
     for c in &cands {
-        let d = strsim::levenshtein(&lower, &c.to_lowercase());
+        let d = strsim::damerau_levenshtein(&lower, &c.to_lowercase());
         if d <= limit && best.is_none_or(|(bd, _)| d < bd) {
             best = Some((d, c));
         }
