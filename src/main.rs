@@ -9,7 +9,11 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "nsvlac", version, about = "Compile robot-manipulation instructions into verified plans and run them on a simulated arm")]
+#[command(
+    name = "nsvlac",
+    version,
+    about = "Compile robot-manipulation instructions into verified plans and run them on a simulated arm"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

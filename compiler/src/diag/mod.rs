@@ -11,8 +11,8 @@
 //! - codes are stable: a code, once published in [`codes`], keeps its meaning.
 
 pub mod codes;
-pub mod suggest;
 pub mod render;
+pub mod suggest;
 
 pub use codes::Code;
 use serde::Serialize;
@@ -80,11 +80,19 @@ impl Diagnostic {
         }
     }
     pub fn at(mut self, source: SourceId, span: Span, label: impl Into<String>) -> Self {
-        self.primary = Some(Label { source, span, message: label.into() });
+        self.primary = Some(Label {
+            source,
+            span,
+            message: label.into(),
+        });
         self
     }
     pub fn with_label(mut self, source: SourceId, span: Span, label: impl Into<String>) -> Self {
-        self.secondary.push(Label { source, span, message: label.into() });
+        self.secondary.push(Label {
+            source,
+            span,
+            message: label.into(),
+        });
         self
     }
     pub fn with_note(mut self, note: impl Into<String>) -> Self {
@@ -102,7 +110,12 @@ impl Diagnostic {
         replacement: impl Into<String>,
         message: impl Into<String>,
     ) -> Self {
-        self.fixes.push(Fix { source, span, replacement: replacement.into(), message: message.into() });
+        self.fixes.push(Fix {
+            source,
+            span,
+            replacement: replacement.into(),
+            message: message.into(),
+        });
         self
     }
     pub fn with_severity(mut self, severity: Severity) -> Self {
@@ -139,7 +152,10 @@ impl Sources {
     }
     pub fn add(&mut self, name: impl Into<String>, text: impl Into<String>) -> SourceId {
         let id = SourceId(self.files.len() as u32);
-        self.files.push(SourceFile { name: name.into(), text: text.into() });
+        self.files.push(SourceFile {
+            name: name.into(),
+            text: text.into(),
+        });
         id
     }
     pub fn get(&self, id: SourceId) -> Option<&SourceFile> {
@@ -152,7 +168,10 @@ impl Sources {
         self.get(id).map(|f| f.text.as_str()).unwrap_or("")
     }
     pub fn iter(&self) -> impl Iterator<Item = (SourceId, &SourceFile)> {
-        self.files.iter().enumerate().map(|(i, f)| (SourceId(i as u32), f))
+        self.files
+            .iter()
+            .enumerate()
+            .map(|(i, f)| (SourceId(i as u32), f))
     }
     /// Clamp a span into `id`'s text and onto char boundaries (for spans that came from
     /// outside, e.g. an external plan's `span` field).

@@ -53,14 +53,24 @@ fn write_one(d: &Diagnostic, sources: &Sources, opts: TextOptions, out: &mut Vec
     };
     let name = |id: SourceId| sources.name(id).to_string();
     let span = |id: SourceId, s: &std::ops::Range<usize>| (name(id), sources.clamp(id, s));
-    let config = Config::default().with_index_type(IndexType::Byte).with_color(opts.color);
+    let config = Config::default()
+        .with_index_type(IndexType::Byte)
+        .with_color(opts.color);
     let mut report = Report::build(kind(d.severity), span(primary.source, &primary.span))
         .with_config(config)
         .with_code(d.code)
         .with_message(&d.message)
-        .with_label(ALabel::new(span(primary.source, &primary.span)).with_message(&primary.message).with_order(0));
+        .with_label(
+            ALabel::new(span(primary.source, &primary.span))
+                .with_message(&primary.message)
+                .with_order(0),
+        );
     for (i, l) in d.secondary.iter().enumerate() {
-        report = report.with_label(ALabel::new(span(l.source, &l.span)).with_message(&l.message).with_order(i as i32 + 1));
+        report = report.with_label(
+            ALabel::new(span(l.source, &l.span))
+                .with_message(&l.message)
+                .with_order(i as i32 + 1),
+        );
     }
     for n in &d.notes {
         report = report.with_note(n);
@@ -95,7 +105,12 @@ fn write_one(d: &Diagnostic, sources: &Sources, opts: TextOptions, out: &mut Vec
 pub fn to_json_value(d: &Diagnostic, sources: &Sources) -> Value {
     let loc = |id: SourceId, s: &std::ops::Range<usize>| {
         let (line, col) = sources.line_col(id, s.start);
-        (sources.name(id).to_string(), json!([s.start, s.end]), line + 1, col + 1)
+        (
+            sources.name(id).to_string(),
+            json!([s.start, s.end]),
+            line + 1,
+            col + 1,
+        )
     };
     let (file, span, line, column) = match &d.primary {
         Some(p) => {
@@ -144,7 +159,11 @@ pub fn to_json(diags: &[Diagnostic], sources: &Sources) -> Value {
 /// (non-overlapping fixes only, first wins). Used by `--fix` style tooling and tests.
 pub fn apply_fixes(diags: &[Diagnostic], sources: &Sources, id: SourceId) -> String {
     let text = sources.text(id);
-    let mut fixes: Vec<_> = diags.iter().flat_map(|d| d.fixes.iter()).filter(|f| f.source == id).collect();
+    let mut fixes: Vec<_> = diags
+        .iter()
+        .flat_map(|d| d.fixes.iter())
+        .filter(|f| f.source == id)
+        .collect();
     fixes.sort_by_key(|f| (f.span.start, f.span.end));
     let mut out = String::new();
     let mut at = 0;
@@ -175,7 +194,10 @@ mod tests {
         let d = Diagnostic::new(Code::Usage, "test").at(id, start..start + 3, "this word");
         let text = to_text(&[d], &sources, TextOptions::default());
         assert!(text.contains("[E0003]"), "{text}");
-        let underline_line = text.lines().find(|l| l.contains('─') && l.contains('┬')).unwrap_or("");
+        let underline_line = text
+            .lines()
+            .find(|l| l.contains('─') && l.contains('┬'))
+            .unwrap_or("");
         let source_line = text.lines().find(|l| l.contains("put the café")).unwrap();
         let col_src = source_line.find("mug").unwrap();
         let col_mark = underline_line.find('┬').unwrap();

@@ -33,8 +33,14 @@ mod tests {
     #[test]
     fn gleam_rules() {
         assert_eq!(did_you_mean("x", ["only"]), Some("only".into()));
-        assert_eq!(did_you_mean("Plate", ["mug", "plate"]), Some("plate".into()));
-        assert_eq!(did_you_mean("plaet", ["mug", "plate", "bowl"]), Some("plate".into()));
+        assert_eq!(
+            did_you_mean("Plate", ["mug", "plate"]),
+            Some("plate".into())
+        );
+        assert_eq!(
+            did_you_mean("plaet", ["mug", "plate", "bowl"]),
+            Some("plate".into())
+        );
         assert_eq!(did_you_mean("kettle", ["mug", "plate", "bowl"]), None);
     }
 }

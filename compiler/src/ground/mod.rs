@@ -47,6 +47,9 @@ pub struct GroundStep {
 
 impl GroundStep {
     pub fn arg(&self, slot: &str) -> Option<&str> {
-        self.args.iter().find(|a| a.slot == slot).map(|a| a.value.as_str())
+        self.args
+            .iter()
+            .find(|a| a.slot == slot)
+            .map(|a| a.value.as_str())
     }
 }

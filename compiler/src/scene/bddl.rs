@@ -28,12 +28,27 @@ use crate::diag::{Code, Diagnostic, SourceId, Sources, Span};
 use std::collections::BTreeMap;
 
 /// BDDL's section keywords (LIBERO's `robosuite` domain).
-pub const SECTIONS: [&str; 8] =
-    [":domain", ":language", ":regions", ":fixtures", ":objects", ":obj_of_interest", ":init", ":goal"];
+pub const SECTIONS: [&str; 8] = [
+    ":domain",
+    ":language",
+    ":regions",
+    ":fixtures",
+    ":objects",
+    ":obj_of_interest",
+    ":init",
+    ":goal",
+];
 
 /// The predicates LIBERO evaluates, in BDDL spelling, with their arity.
-pub const PREDICATES: [(&str, usize); 7] =
-    [("On", 2), ("In", 2), ("Open", 1), ("Close", 1), ("Turnon", 1), ("Turnoff", 1), ("Up", 1)];
+pub const PREDICATES: [(&str, usize); 7] = [
+    ("On", 2),
+    ("In", 2),
+    ("Open", 1),
+    ("Close", 1),
+    ("Turnon", 1),
+    ("Turnoff", 1),
+    ("Up", 1),
+];
 
 /// Region properties LIBERO reads that the scene model does not keep (no diagnostic).
 const IGNORED_REGION_KEYS: [&str; 1] = [":rgba"];
@@ -41,7 +56,15 @@ const IGNORED_REGION_KEYS: [&str; 1] = [":rgba"];
 /// Import a BDDL task file. `id` becomes [`Scene::id`] (conventionally the file stem).
 /// Never panics; the scene holds everything that could be understood.
 pub fn import(text: &str, source: SourceId, id: &str) -> (Scene, Vec<Diagnostic>) {
-    let mut imp = Importer { source, text, diags: Vec::new(), scene: Scene::default(), seen: BTreeMap::new(), interest: Vec::new(), dropped_regions: Vec::new() };
+    let mut imp = Importer {
+        source,
+        text,
+        diags: Vec::new(),
+        scene: Scene::default(),
+        seen: BTreeMap::new(),
+        interest: Vec::new(),
+        dropped_regions: Vec::new(),
+    };
     imp.scene.id = id.to_string();
     imp.scene.source = Some(source);
     let (exprs, diags) = sexpr::read(text, source, &SECTIONS, 2);
@@ -56,14 +79,22 @@ pub fn load(path: &std::path::Path, sources: &mut Sources) -> (Option<Scene>, Ve
     let text = match std::fs::read_to_string(path) {
         Ok(t) => t,
         Err(e) => {
-            let d = Diagnostic::new(Code::IoRead, format!("cannot read `{}`: {e}", path.display()));
+            let d = Diagnostic::new(
+                Code::IoRead,
+                format!("cannot read `{}`: {e}", path.display()),
+            );
             return (None, vec![d]);
         }
     };
-    let id = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let id = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let src = sources.add(path.display().to_string(), text.clone());
     let (mut scene, diags) = import(&text, src, &id);
-    scene.origin = Some(SceneOrigin::Bddl { path: path.display().to_string() });
+    scene.origin = Some(SceneOrigin::Bddl {
+        path: path.display().to_string(),
+    });
     (Some(scene), diags)
 }
 
@@ -91,8 +122,15 @@ struct Importer<'a> {
 }
 
 impl<'a> Importer<'a> {
-    fn err(&mut self, code: Code, span: Span, msg: impl Into<String>, label: impl Into<String>) -> &mut Diagnostic {
-        self.diags.push(Diagnostic::new(code, msg).at(self.source, span, label));
+    fn err(
+        &mut self,
+        code: Code,
+        span: Span,
+        msg: impl Into<String>,
+        label: impl Into<String>,
+    ) -> &mut Diagnostic {
+        self.diags
+            .push(Diagnostic::new(code, msg).at(self.source, span, label));
         self.diags.last_mut().expect("just pushed")
     }
 
@@ -107,25 +145,52 @@ impl<'a> Importer<'a> {
                 if SECTIONS.contains(&h.to_ascii_lowercase().as_str()) {
                     if late.is_empty() {
                         let close = d.span().end.saturating_sub(1)..d.span().end;
-                        self.err(Code::BddlUnexpectedParen, close, "the problem is closed before its last sections", "this `)` ends the problem")
-                            .add_label(e.span().start..e.span().start + 1 + h.len(), "this section comes after it")
-                            .set_help("remove the `)` that closes the problem early")
-                            .add_note("the later sections are read as part of the problem");
+                        self.err(
+                            Code::BddlUnexpectedParen,
+                            close,
+                            "the problem is closed before its last sections",
+                            "this `)` ends the problem",
+                        )
+                        .add_label(
+                            e.span().start..e.span().start + 1 + h.len(),
+                            "this section comes after it",
+                        )
+                        .set_help("remove the `)` that closes the problem early")
+                        .add_note("the later sections are read as part of the problem");
                     }
                     late.push(e);
                 } else {
-                    self.err(Code::BddlNotProblem, e.span(), "content outside `(define ...)`", "this is after the problem")
-                        .set_help("a BDDL file holds exactly one `(define (problem NAME) ...)`");
+                    self.err(
+                        Code::BddlNotProblem,
+                        e.span(),
+                        "content outside `(define ...)`",
+                        "this is after the problem",
+                    )
+                    .set_help("a BDDL file holds exactly one `(define (problem NAME) ...)`");
                 }
             } else {
-                let what = if define.is_some() { "after the problem" } else { "before the problem" };
-                self.err(Code::BddlNotProblem, e.span(), "content outside `(define ...)`", format!("this is {what}"))
-                    .set_help("a BDDL file holds exactly one `(define (problem NAME) ...)`");
+                let what = if define.is_some() {
+                    "after the problem"
+                } else {
+                    "before the problem"
+                };
+                self.err(
+                    Code::BddlNotProblem,
+                    e.span(),
+                    "content outside `(define ...)`",
+                    format!("this is {what}"),
+                )
+                .set_help("a BDDL file holds exactly one `(define (problem NAME) ...)`");
             }
         }
         let Some(define) = define else {
             let span = 0..self.text.len().min(first_char_len(self.text));
-            self.err(Code::BddlNotProblem, span, "this is not a BDDL problem", "expected `(define (problem NAME) ...)`");
+            self.err(
+                Code::BddlNotProblem,
+                span,
+                "this is not a BDDL problem",
+                "expected `(define (problem NAME) ...)`",
+            );
             return;
         };
         let items = define.list().unwrap_or(&[]);
@@ -139,19 +204,34 @@ impl<'a> Importer<'a> {
                 match p.list().and_then(|l| l.get(1)).and_then(SExpr::atom) {
                     Some(name) => self.scene.problem = Some(name.to_string()),
                     None => {
-                        self.err(Code::BddlMalformed, p.span(), "`(problem ...)` has no name", "expected `(problem NAME)`");
+                        self.err(
+                            Code::BddlMalformed,
+                            p.span(),
+                            "`(problem ...)` has no name",
+                            "expected `(problem NAME)`",
+                        );
                     }
                 }
                 rest = &rest[1..];
             }
             _ => {
                 let at = items[0].span();
-                self.err(Code::BddlNotProblem, at, "the problem has no `(problem NAME)`", "expected `(problem NAME)` after this");
+                self.err(
+                    Code::BddlNotProblem,
+                    at,
+                    "the problem has no `(problem NAME)`",
+                    "expected `(problem NAME)` after this",
+                );
             }
         }
         for sec in rest.iter().chain(late.iter().copied()) {
             let Some(head) = sec.head() else {
-                self.err(Code::BddlMalformed, sec.span(), "expected a section such as `(:objects ...)`", "not a section");
+                self.err(
+                    Code::BddlMalformed,
+                    sec.span(),
+                    "expected a section such as `(:objects ...)`",
+                    "not a section",
+                );
                 continue;
             };
             let key = head.to_ascii_lowercase();
@@ -159,7 +239,12 @@ impl<'a> Importer<'a> {
             let body = &sec.list().expect("has a head")[1..];
             if !SECTIONS.contains(&key.as_str()) {
                 let hint = did_you_mean(&key, SECTIONS);
-                let d = self.err(Code::BddlUnknownSection, head_span, format!("unknown section `{head}`"), "skipped");
+                let d = self.err(
+                    Code::BddlUnknownSection,
+                    head_span,
+                    format!("unknown section `{head}`"),
+                    "skipped",
+                );
                 if let Some(h) = hint {
                     d.help = Some(format!("did you mean `{h}`?"));
                 }
@@ -167,10 +252,15 @@ impl<'a> Importer<'a> {
             }
             if let Some(prev) = self.seen.get(&key).cloned() {
                 if key != ":language" && key != ":domain" {
-                    self.err(Code::BddlDuplicateSection, head_span.clone(), format!("section `{head}` appears twice"), "second occurrence")
-                        .add_label(prev, "first occurrence")
-                        .notes
-                        .push("the entries of both are used".into());
+                    self.err(
+                        Code::BddlDuplicateSection,
+                        head_span.clone(),
+                        format!("section `{head}` appears twice"),
+                        "second occurrence",
+                    )
+                    .add_label(prev, "first occurrence")
+                    .notes
+                    .push("the entries of both are used".into());
                 }
             }
             self.seen.insert(key.clone(), head_span.clone());
@@ -191,7 +281,12 @@ impl<'a> Importer<'a> {
                         match o.atom() {
                             Some(a) => self.interest.push((a.to_string(), o.span())),
                             None => {
-                                self.err(Code::BddlMalformed, o.span(), "expected a name", "not a name");
+                                self.err(
+                                    Code::BddlMalformed,
+                                    o.span(),
+                                    "expected a name",
+                                    "not a name",
+                                );
                             }
                         }
                     }
@@ -212,16 +307,31 @@ impl<'a> Importer<'a> {
             }
         }
         let define_head = items[0].span();
-        for (key, required) in [(":objects", true), (":init", true), (":goal", true), (":language", false)] {
+        for (key, required) in [
+            (":objects", true),
+            (":init", true),
+            (":goal", true),
+            (":language", false),
+        ] {
             if self.seen.contains_key(key) || (key == ":goal" && goal_seen) {
                 continue;
             }
             if required {
-                self.err(Code::BddlMissingSection, define_head.clone(), format!("the problem has no `({key} ...)` section"), "in this problem")
-                    .set_help(format!("add `({key} ...)`"));
+                self.err(
+                    Code::BddlMissingSection,
+                    define_head.clone(),
+                    format!("the problem has no `({key} ...)` section"),
+                    "in this problem",
+                )
+                .set_help(format!("add `({key} ...)`"));
             } else {
-                self.err(Code::BddlNoLanguage, define_head.clone(), "the task has no `(:language ...)` instruction", "in this problem")
-                    .set_help("add `(:language put the mug on the plate)` to say what the task is");
+                self.err(
+                    Code::BddlNoLanguage,
+                    define_head.clone(),
+                    "the task has no `(:language ...)` instruction",
+                    "in this problem",
+                )
+                .set_help("add `(:language put the mug on the plate)` to say what the task is");
             }
         }
         self.check_entities();
@@ -232,7 +342,12 @@ impl<'a> Importer<'a> {
 
     fn language(&mut self, sec: &SExpr, body: &[SExpr]) {
         if body.is_empty() {
-            self.err(Code::BddlNoLanguage, sec.span(), "`(:language)` is empty", "no instruction here");
+            self.err(
+                Code::BddlNoLanguage,
+                sec.span(),
+                "`(:language)` is empty",
+                "no instruction here",
+            );
             return;
         }
         let start = body[0].span().start;
@@ -244,42 +359,82 @@ impl<'a> Importer<'a> {
 
     fn number(&mut self, e: &SExpr) -> Option<f64> {
         let Some(t) = e.atom() else {
-            self.err(Code::BddlBadNumber, e.span(), "expected a number, found a list", "not a number");
+            self.err(
+                Code::BddlBadNumber,
+                e.span(),
+                "expected a number, found a list",
+                "not a number",
+            );
             return None;
         };
         // Only plain decimal literals: Rust also parses `inf` and `NaN`, BDDL has neither.
         let plain = !t.is_empty()
-            && t.chars().all(|c| c.is_ascii_digit() || matches!(c, '-' | '+' | '.' | 'e' | 'E'))
+            && t.chars()
+                .all(|c| c.is_ascii_digit() || matches!(c, '-' | '+' | '.' | 'e' | 'E'))
             && t.chars().any(|c| c.is_ascii_digit());
         match t.parse::<f64>() {
             Ok(v) if plain && v.is_finite() => Some(v),
             _ => {
-                self.err(Code::BddlBadNumber, e.span(), format!("`{t}` is not a number"), "expected a decimal number such as `0.25`");
+                self.err(
+                    Code::BddlBadNumber,
+                    e.span(),
+                    format!("`{t}` is not a number"),
+                    "expected a decimal number such as `0.25`",
+                );
                 None
             }
         }
     }
 
     /// `((a b c d) ...)` with `n` numbers per tuple.
-    fn tuples(&mut self, e: Option<&SExpr>, n: usize, key_span: Span, what: &str) -> Option<Vec<Vec<f64>>> {
+    fn tuples(
+        &mut self,
+        e: Option<&SExpr>,
+        n: usize,
+        key_span: Span,
+        what: &str,
+    ) -> Option<Vec<Vec<f64>>> {
         let Some(e) = e else {
-            self.err(Code::BddlMalformed, key_span, format!("`{what}` has no value"), format!("expected a list of {n}-number tuples"));
+            self.err(
+                Code::BddlMalformed,
+                key_span,
+                format!("`{what}` has no value"),
+                format!("expected a list of {n}-number tuples"),
+            );
             return None;
         };
         let Some(list) = e.list() else {
-            self.err(Code::BddlMalformed, e.span(), format!("`{what}` takes a list of tuples"), format!("expected `(({}))`", vec!["x"; n].join(" ")));
+            self.err(
+                Code::BddlMalformed,
+                e.span(),
+                format!("`{what}` takes a list of tuples"),
+                format!("expected `(({}))`", vec!["x"; n].join(" ")),
+            );
             return None;
         };
         let mut out = Vec::new();
         let mut ok = true;
         for t in list {
             let Some(nums) = t.list() else {
-                self.err(Code::BddlMalformed, t.span(), format!("`{what}` entries are tuples of {n} numbers"), "not a tuple");
+                self.err(
+                    Code::BddlMalformed,
+                    t.span(),
+                    format!("`{what}` entries are tuples of {n} numbers"),
+                    "not a tuple",
+                );
                 ok = false;
                 continue;
             };
             if nums.len() != n {
-                self.err(Code::BddlMalformed, t.span(), format!("`{what}` entries have {n} numbers, this one has {}", nums.len()), format!("expected {n} numbers"));
+                self.err(
+                    Code::BddlMalformed,
+                    t.span(),
+                    format!(
+                        "`{what}` entries have {n} numbers, this one has {}",
+                        nums.len()
+                    ),
+                    format!("expected {n} numbers"),
+                );
                 ok = false;
                 continue;
             }
@@ -295,19 +450,44 @@ impl<'a> Importer<'a> {
 
     fn region(&mut self, e: &SExpr) -> Option<RawRegion> {
         let Some(items) = e.list() else {
-            self.err(Code::BddlMalformed, e.span(), "expected a region `(NAME (:target ENTITY) ...)`", "not a region");
+            self.err(
+                Code::BddlMalformed,
+                e.span(),
+                "expected a region `(NAME (:target ENTITY) ...)`",
+                "not a region",
+            );
             return None;
         };
         let Some(local) = items.first().and_then(SExpr::atom) else {
-            self.err(Code::BddlMalformed, e.span(), "a region needs a name", "expected `(NAME (:target ENTITY) ...)`");
+            self.err(
+                Code::BddlMalformed,
+                e.span(),
+                "a region needs a name",
+                "expected `(NAME (:target ENTITY) ...)`",
+            );
             return None;
         };
         let name_span = items[0].span();
-        let mut r = RawRegion { local: local.to_string(), target: None, ranges: Vec::new(), yaw: None, span: e.span(), name_span };
+        let mut r = RawRegion {
+            local: local.to_string(),
+            target: None,
+            ranges: Vec::new(),
+            yaw: None,
+            span: e.span(),
+            name_span,
+        };
         let mut bad = false;
         for p in &items[1..] {
             let (Some(key), Some(pl)) = (p.head(), p.list()) else {
-                self.err(Code::BddlMalformed, p.span(), format!("unexpected `{}` in region `{local}`", snippet(self.text, p.span())), "expected `(:key value)`");
+                self.err(
+                    Code::BddlMalformed,
+                    p.span(),
+                    format!(
+                        "unexpected `{}` in region `{local}`",
+                        snippet(self.text, p.span())
+                    ),
+                    "expected `(:key value)`",
+                );
                 bad = true;
                 continue;
             };
@@ -316,7 +496,12 @@ impl<'a> Importer<'a> {
                 ":target" => match pl.get(1).and_then(SExpr::atom) {
                     Some(t) if pl.len() == 2 => r.target = Some((t.to_string(), pl[1].span())),
                     _ => {
-                        self.err(Code::BddlMalformed, p.span(), "`:target` takes one name", "expected `(:target ENTITY)`");
+                        self.err(
+                            Code::BddlMalformed,
+                            p.span(),
+                            "`:target` takes one name",
+                            "expected `(:target ENTITY)`",
+                        );
                         bad = true;
                     }
                 },
@@ -324,8 +509,15 @@ impl<'a> Importer<'a> {
                     Some(ts) => {
                         for (t, src) in ts.iter().zip(pl[1].list().unwrap_or(&[])) {
                             if t[0] > t[2] || t[1] > t[3] {
-                                self.err(Code::BddlMalformed, src.span(), "a range must be `(x_min y_min x_max y_max)`", "a minimum exceeds its maximum")
-                                    .add_note("LIBERO samples uniformly between each minimum and maximum");
+                                self.err(
+                                    Code::BddlMalformed,
+                                    src.span(),
+                                    "a range must be `(x_min y_min x_max y_max)`",
+                                    "a minimum exceeds its maximum",
+                                )
+                                .add_note(
+                                    "LIBERO samples uniformly between each minimum and maximum",
+                                );
                                 bad = true;
                             }
                             r.ranges.push([t[0], t[1], t[2], t[3]]);
@@ -339,23 +531,38 @@ impl<'a> Importer<'a> {
                             r.yaw = Some([t[0], t[1]]);
                         }
                         if ts.len() > 1 {
-                            self.err(Code::BddlIgnored, pl[1].span(), "only the first yaw range is used", "several yaw ranges")
-                                .add_note("LIBERO's samplers also use the first one");
+                            self.err(
+                                Code::BddlIgnored,
+                                pl[1].span(),
+                                "only the first yaw range is used",
+                                "several yaw ranges",
+                            )
+                            .add_note("LIBERO's samplers also use the first one");
                         }
                     }
                     None => bad = true,
                 },
                 k if IGNORED_REGION_KEYS.contains(&k) => {}
                 _ => {
-                    self.err(Code::BddlIgnored, key_span, format!("unknown region property `{key}`"), "ignored")
-                        .add_note("regions take `:target`, `:ranges` and `:yaw_rotation`");
+                    self.err(
+                        Code::BddlIgnored,
+                        key_span,
+                        format!("unknown region property `{key}`"),
+                        "ignored",
+                    )
+                    .add_note("regions take `:target`, `:ranges` and `:yaw_rotation`");
                 }
             }
         }
         if r.target.is_none() {
             if !bad {
-                self.err(Code::BddlMalformed, r.name_span.clone(), format!("region `{local}` has no `:target`"), "no target")
-                    .set_help("say which fixture or object it belongs to: `(:target main_table)`");
+                self.err(
+                    Code::BddlMalformed,
+                    r.name_span.clone(),
+                    format!("region `{local}` has no `:target`"),
+                    "no target",
+                )
+                .set_help("say which fixture or object it belongs to: `(:target main_table)`");
             }
             return None;
         }
@@ -371,7 +578,12 @@ impl<'a> Importer<'a> {
         while i < body.len() {
             let e = &body[i];
             let Some(a) = e.atom() else {
-                self.err(Code::BddlMalformed, e.span(), "expected names followed by `- category`", "unexpected list");
+                self.err(
+                    Code::BddlMalformed,
+                    e.span(),
+                    "expected names followed by `- category`",
+                    "unexpected list",
+                );
                 i += 1;
                 continue;
             };
@@ -379,10 +591,20 @@ impl<'a> Importer<'a> {
                 match body.get(i + 1).and_then(SExpr::atom) {
                     Some(cat) if cat != "-" => {
                         if pending.is_empty() {
-                            self.err(Code::BddlMalformed, e.span(), format!("`- {cat}` has no names before it"), "nothing declared here");
+                            self.err(
+                                Code::BddlMalformed,
+                                e.span(),
+                                format!("`- {cat}` has no names before it"),
+                                "nothing declared here",
+                            );
                         }
                         for (name, span) in pending.drain(..) {
-                            let ent = Entity { name, category: cat.to_string(), kind, span: Some(span) };
+                            let ent = Entity {
+                                name,
+                                category: cat.to_string(),
+                                kind,
+                                span: Some(span),
+                            };
                             match kind {
                                 EntityKind::Fixture => self.scene.fixtures.push(ent),
                                 EntityKind::Object => self.scene.objects.push(ent),
@@ -391,7 +613,12 @@ impl<'a> Importer<'a> {
                         i += 2;
                     }
                     _ => {
-                        self.err(Code::BddlMalformed, e.span(), "`-` must be followed by a category", "no category after this");
+                        self.err(
+                            Code::BddlMalformed,
+                            e.span(),
+                            "`-` must be followed by a category",
+                            "no category after this",
+                        );
                         pending.clear();
                         i += 1;
                     }
@@ -404,8 +631,20 @@ impl<'a> Importer<'a> {
         if let Some((first, span)) = pending.first() {
             let span = span.start..pending.last().expect("non-empty").1.end;
             let _ = sec_span;
-            self.err(Code::BddlMalformed, span, format!("`{first}` has no category"), "expected `- category` after these names")
-                .set_help(format!("write `{} - CATEGORY`", pending.iter().map(|p| p.0.as_str()).collect::<Vec<_>>().join(" ")));
+            self.err(
+                Code::BddlMalformed,
+                span,
+                format!("`{first}` has no category"),
+                "expected `- category` after these names",
+            )
+            .set_help(format!(
+                "write `{} - CATEGORY`",
+                pending
+                    .iter()
+                    .map(|p| p.0.as_str())
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            ));
         }
     }
 
@@ -413,12 +652,24 @@ impl<'a> Importer<'a> {
         let mut seen: BTreeMap<String, Option<Span>> = BTreeMap::new();
         let mut keep_f = Vec::new();
         let mut keep_o = Vec::new();
-        let all: Vec<Entity> = self.scene.fixtures.drain(..).chain(self.scene.objects.drain(..)).collect();
+        let all: Vec<Entity> = self
+            .scene
+            .fixtures
+            .drain(..)
+            .chain(self.scene.objects.drain(..))
+            .collect();
         for e in all {
             if let Some(prev) = seen.get(&e.name) {
-                let mut d = Diagnostic::new(Code::BddlDuplicate, format!("`{}` is declared twice", e.name))
-                    .at(self.source, e.span.clone().unwrap_or(0..0), "declared again here")
-                    .with_note("the first declaration is kept");
+                let mut d = Diagnostic::new(
+                    Code::BddlDuplicate,
+                    format!("`{}` is declared twice", e.name),
+                )
+                .at(
+                    self.source,
+                    e.span.clone().unwrap_or(0..0),
+                    "declared again here",
+                )
+                .with_note("the first declaration is kept");
                 if let Some(p) = prev {
                     d = d.with_label(self.source, p.clone(), "first declared here");
                 }
@@ -443,10 +694,14 @@ impl<'a> Importer<'a> {
                 let d = self.err(
                     Code::BddlUndeclaredTarget,
                     tspan,
-                    format!("region `{}` targets `{target}`, which is not declared", r.local),
+                    format!(
+                        "region `{}` targets `{target}`, which is not declared",
+                        r.local
+                    ),
                     "not a fixture or object of this problem",
                 );
-                d.notes.push(format!("the region `{target}_{}` is dropped", r.local));
+                d.notes
+                    .push(format!("the region `{target}_{}` is dropped", r.local));
                 if let Some(s) = did_you_mean(&target, names.iter().map(String::as_str)) {
                     d.help = Some(format!("did you mean `{s}`?"));
                 }
@@ -454,11 +709,21 @@ impl<'a> Importer<'a> {
                 continue;
             }
             let name = format!("{target}_{}", r.local);
-            if let Some(prev) = self.scene.decl_span(&name).or_else(|| self.scene.has_name(&name).then_some(0..0)) {
+            if let Some(prev) = self
+                .scene
+                .decl_span(&name)
+                .or_else(|| self.scene.has_name(&name).then_some(0..0))
+            {
                 let (msg, first) = if self.scene.entity(&name).is_some() {
-                    (format!("region `{name}` has the same name as an object"), "the object")
+                    (
+                        format!("region `{name}` has the same name as an object"),
+                        "the object",
+                    )
                 } else {
-                    (format!("region `{name}` is declared twice"), "first declared here")
+                    (
+                        format!("region `{name}` is declared twice"),
+                        "first declared here",
+                    )
                 };
                 self.err(Code::BddlDuplicate, r.name_span.clone(), msg, "this region")
                     .add_label(prev, first)
@@ -480,11 +745,21 @@ impl<'a> Importer<'a> {
     /// `(Pred arg ...)`: checks shape, predicate and arity (names are checked later).
     fn atom(&mut self, e: &SExpr) -> Option<(Atom, Span, Vec<Span>)> {
         let Some(items) = e.list() else {
-            self.err(Code::BddlMalformed, e.span(), "expected an atom `(Predicate arg ...)`", "not an atom");
+            self.err(
+                Code::BddlMalformed,
+                e.span(),
+                "expected an atom `(Predicate arg ...)`",
+                "not an atom",
+            );
             return None;
         };
         let Some(pred) = items.first().and_then(SExpr::atom) else {
-            self.err(Code::BddlMalformed, e.span(), "an atom starts with a predicate name", "expected `(Predicate arg ...)`");
+            self.err(
+                Code::BddlMalformed,
+                e.span(),
+                "an atom starts with a predicate name",
+                "expected `(Predicate arg ...)`",
+            );
             return None;
         };
         let mut args = Vec::new();
@@ -496,18 +771,35 @@ impl<'a> Importer<'a> {
                     spans.push(a.span());
                 }
                 None => {
-                    self.err(Code::BddlMalformed, a.span(), "atom arguments are names", "nested lists are not allowed here");
+                    self.err(
+                        Code::BddlMalformed,
+                        a.span(),
+                        "atom arguments are names",
+                        "nested lists are not allowed here",
+                    );
                     return None;
                 }
             }
         }
         let pspan = items[0].span();
-        let Some(&(canon, arity)) = PREDICATES.iter().find(|(p, _)| p.eq_ignore_ascii_case(pred)) else {
+        let Some(&(canon, arity)) = PREDICATES
+            .iter()
+            .find(|(p, _)| p.eq_ignore_ascii_case(pred))
+        else {
             let hint = did_you_mean(pred, PREDICATES.iter().map(|p| p.0));
-            let d = self.err(Code::BddlUnknownPredicate, pspan, format!("unknown predicate `{pred}`"), "not a LIBERO predicate");
+            let d = self.err(
+                Code::BddlUnknownPredicate,
+                pspan,
+                format!("unknown predicate `{pred}`"),
+                "not a LIBERO predicate",
+            );
             d.notes.push(format!(
                 "LIBERO evaluates {}",
-                PREDICATES.iter().map(|p| format!("`{}`", p.0)).collect::<Vec<_>>().join(", ")
+                PREDICATES
+                    .iter()
+                    .map(|p| format!("`{}`", p.0))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ));
             if let Some(h) = hint {
                 d.help = Some(format!("did you mean `{h}`?"));
@@ -518,7 +810,11 @@ impl<'a> Importer<'a> {
             self.err(
                 Code::BddlArity,
                 e.span(),
-                format!("`{canon}` takes {arity} argument{}, found {}", if arity == 1 { "" } else { "s" }, args.len()),
+                format!(
+                    "`{canon}` takes {arity} argument{}, found {}",
+                    if arity == 1 { "" } else { "s" },
+                    args.len()
+                ),
                 format!("expected {arity}"),
             );
             return None;
@@ -529,7 +825,12 @@ impl<'a> Importer<'a> {
     fn goal(&mut self, sec: &SExpr, body: &[SExpr], out: &mut Vec<(Atom, Span, Vec<Span>)>) {
         match body {
             [] => {
-                self.err(Code::BddlMalformed, sec.span(), "`(:goal)` is empty", "expected `(:goal (And ...))`");
+                self.err(
+                    Code::BddlMalformed,
+                    sec.span(),
+                    "`(:goal)` is empty",
+                    "expected `(:goal (And ...))`",
+                );
             }
             [one] => match one.head() {
                 Some(h) if h.eq_ignore_ascii_case("and") => {
@@ -543,7 +844,10 @@ impl<'a> Importer<'a> {
                         }
                     }
                 }
-                Some(h) if ["or", "not", "imply", "forall", "exists"].contains(&h.to_ascii_lowercase().as_str()) => {
+                Some(h)
+                    if ["or", "not", "imply", "forall", "exists"]
+                        .contains(&h.to_ascii_lowercase().as_str()) =>
+                {
                     let hs = one.list().expect("has head")[0].span();
                     self.err(Code::BddlMalformed, hs, format!("`{h}` goals are not supported"), "only a conjunction of atoms")
                         .add_note("nsvla plans reach a conjunction of atoms: write `(And atom ...)` or a single atom");
@@ -555,13 +859,22 @@ impl<'a> Importer<'a> {
                 }
             },
             [_, second, ..] => {
-                self.err(Code::BddlMalformed, second.span(), "`(:goal ...)` holds one expression", "unexpected")
-                    .set_help("wrap the atoms in `(And ...)`");
+                self.err(
+                    Code::BddlMalformed,
+                    second.span(),
+                    "`(:goal ...)` holds one expression",
+                    "unexpected",
+                )
+                .set_help("wrap the atoms in `(And ...)`");
             }
         }
     }
 
-    fn scene_atoms(&mut self, init: Vec<(Atom, Span, Vec<Span>)>, goal: Vec<(Atom, Span, Vec<Span>)>) {
+    fn scene_atoms(
+        &mut self,
+        init: Vec<(Atom, Span, Vec<Span>)>,
+        goal: Vec<(Atom, Span, Vec<Span>)>,
+    ) {
         for (in_goal, atoms) in [(false, init), (true, goal)] {
             for (atom, span, arg_spans) in atoms {
                 let mut ok = true;
@@ -572,15 +885,28 @@ impl<'a> Importer<'a> {
                     ok = false;
                     let hint = did_you_mean(arg, self.all_names().iter().map(String::as_str));
                     let (code, label) = if in_goal {
-                        (Code::BddlUndeclaredInGoal, "not declared: the goal cannot be checked")
+                        (
+                            Code::BddlUndeclaredInGoal,
+                            "not declared: the goal cannot be checked",
+                        )
                     } else {
-                        (Code::BddlUndeclaredInInit, "not declared: this atom is dropped")
+                        (
+                            Code::BddlUndeclaredInInit,
+                            "not declared: this atom is dropped",
+                        )
                     };
                     let dropped = self.dropped_regions.contains(arg);
-                    let d = self.err(code, aspan, format!("`{arg}` is not a declared object, fixture or region"), label);
+                    let d = self.err(
+                        code,
+                        aspan,
+                        format!("`{arg}` is not a declared object, fixture or region"),
+                        label,
+                    );
                     d.notes.push(format!("in `{atom}`"));
                     if dropped {
-                        d.notes.push(format!("`{arg}` was dropped because its `:target` is not declared"));
+                        d.notes.push(format!(
+                            "`{arg}` was dropped because its `:target` is not declared"
+                        ));
                     }
                     if let Some(h) = hint {
                         d.help = Some(format!("did you mean `{h}`?"));
@@ -605,7 +931,12 @@ impl<'a> Importer<'a> {
                 self.scene.obj_of_interest.push(o);
             } else {
                 let hint = did_you_mean(&o, self.all_names().iter().map(String::as_str));
-                let d = self.err(Code::BddlUndeclaredInterest, span, format!("object of interest `{o}` is not declared"), "unknown name (dropped)");
+                let d = self.err(
+                    Code::BddlUndeclaredInterest,
+                    span,
+                    format!("object of interest `{o}` is not declared"),
+                    "unknown name (dropped)",
+                );
                 if let Some(h) = hint {
                     d.help = Some(format!("did you mean `{h}`?"));
                 }
@@ -614,7 +945,11 @@ impl<'a> Importer<'a> {
     }
 
     fn all_names(&self) -> Vec<String> {
-        self.scene.entities().map(|e| e.name.clone()).chain(self.scene.regions.iter().map(|r| r.name.clone())).collect()
+        self.scene
+            .entities()
+            .map(|e| e.name.clone())
+            .chain(self.scene.regions.iter().map(|r| r.name.clone()))
+            .collect()
     }
 }
 
@@ -638,7 +973,11 @@ impl DiagMut for Diagnostic {
     }
     fn add_label(&mut self, span: Span, msg: impl Into<String>) -> &mut Self {
         let source = self.primary.as_ref().map(|p| p.source).unwrap_or_default();
-        self.secondary.push(crate::diag::Label { source, span, message: msg.into() });
+        self.secondary.push(crate::diag::Label {
+            source,
+            span,
+            message: msg.into(),
+        });
         self
     }
 }

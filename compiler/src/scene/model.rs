@@ -87,7 +87,10 @@ pub struct Atom {
 
 impl Atom {
     pub fn new(pred: impl Into<String>, args: impl IntoIterator<Item = impl Into<String>>) -> Self {
-        Atom { pred: pred.into(), args: args.into_iter().map(Into::into).collect() }
+        Atom {
+            pred: pred.into(),
+            args: args.into_iter().map(Into::into).collect(),
+        }
     }
 }
 
@@ -103,7 +106,8 @@ impl std::str::FromStr for Atom {
     /// Parse `Pred(a, b)` (spaces optional) or BDDL's `(Pred a b)`.
     fn from_str(s: &str) -> Result<Self, String> {
         let s = s.trim();
-        let is_name = |w: &str| !w.is_empty() && w.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+        let is_name =
+            |w: &str| !w.is_empty() && w.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
         if let Some(inner) = s.strip_prefix('(').and_then(|r| r.strip_suffix(')')) {
             let mut words = inner.split_whitespace();
             let pred = words.next().ok_or("empty atom")?;
@@ -113,11 +117,18 @@ impl std::str::FromStr for Atom {
             }
             return Ok(Atom::new(pred, args));
         }
-        let open = s.find('(').ok_or_else(|| format!("`{s}` is not an atom: expected `Pred(arg, ...)`"))?;
+        let open = s
+            .find('(')
+            .ok_or_else(|| format!("`{s}` is not an atom: expected `Pred(arg, ...)`"))?;
         let pred = s[..open].trim();
-        let rest = s[open + 1..].strip_suffix(')').ok_or_else(|| format!("`{s}`: missing `)`"))?;
-        let args: Vec<&str> =
-            if rest.trim().is_empty() { vec![] } else { rest.split(',').map(str::trim).collect() };
+        let rest = s[open + 1..]
+            .strip_suffix(')')
+            .ok_or_else(|| format!("`{s}`: missing `)`"))?;
+        let args: Vec<&str> = if rest.trim().is_empty() {
+            vec![]
+        } else {
+            rest.split(',').map(str::trim).collect()
+        };
         if !is_name(pred) || !args.iter().all(|a| is_name(a)) {
             return Err(format!("`{s}` is not an atom"));
         }
@@ -178,7 +189,8 @@ impl Scene {
     }
     /// The entity a name denotes: itself, or a region's target.
     pub fn owner_of<'a>(&'a self, name: &str) -> Option<&'a Entity> {
-        self.entity(name).or_else(|| self.region(name).and_then(|r| self.entity(&r.target)))
+        self.entity(name)
+            .or_else(|| self.region(name).and_then(|r| self.entity(&r.target)))
     }
     /// Span of the `i`-th init atom in the scene's source, if known.
     pub fn init_span(&self, i: usize) -> Option<Span> {

@@ -15,9 +15,15 @@ use crate::diag::{Code, Diagnostic, SourceId, Span};
 /// or a parenthesised list.
 #[derive(Clone, Debug, PartialEq)]
 pub enum SExpr {
-    Atom { text: String, span: Span },
+    Atom {
+        text: String,
+        span: Span,
+    },
     /// `span` runs from the `(` to the `)` (or to the end of what was read, if unclosed).
-    List { items: Vec<SExpr>, span: Span },
+    List {
+        items: Vec<SExpr>,
+        span: Span,
+    },
 }
 
 impl SExpr {
@@ -50,16 +56,31 @@ struct Open {
 }
 
 /// Read all top-level expressions of `text`.
-pub fn read(text: &str, source: SourceId, sync_heads: &[&str], sync_depth: usize) -> (Vec<SExpr>, Vec<Diagnostic>) {
+pub fn read(
+    text: &str,
+    source: SourceId,
+    sync_heads: &[&str],
+    sync_depth: usize,
+) -> (Vec<SExpr>, Vec<Diagnostic>) {
     let bytes = text.as_bytes();
     let mut diags = Vec::new();
-    let mut stack: Vec<Open> = vec![Open { start: 0, items: Vec::new() }];
+    let mut stack: Vec<Open> = vec![Open {
+        start: 0,
+        items: Vec::new(),
+    }];
     let mut i = 0;
     // Close the innermost open list at `end` (exclusive) and append it to its parent.
     fn close(stack: &mut Vec<Open>, end: usize) {
         let open = stack.pop().expect("a list is open");
-        let list = SExpr::List { items: open.items, span: open.start..end };
-        stack.last_mut().expect("the top level is never popped").items.push(list);
+        let list = SExpr::List {
+            items: open.items,
+            span: open.start..end,
+        };
+        stack
+            .last_mut()
+            .expect("the top level is never popped")
+            .items
+            .push(list);
     }
     while i < bytes.len() {
         let c = bytes[i];
@@ -69,15 +90,28 @@ pub fn read(text: &str, source: SourceId, sync_heads: &[&str], sync_depth: usize
                 let head_start = skip_ws(bytes, i + 1);
                 let head_end = atom_end(bytes, head_start);
                 let head = &text[head_start..head_end];
-                if stack.len() > sync_depth && sync_heads.iter().any(|h| h.eq_ignore_ascii_case(head)) {
+                if stack.len() > sync_depth
+                    && sync_heads.iter().any(|h| h.eq_ignore_ascii_case(head))
+                {
                     // Lists open above the sync depth are missing their `)`.
                     let outer = &stack[sync_depth];
                     let innermost = stack.last().expect("non-empty");
-                    let mut d = Diagnostic::new(Code::BddlUnclosedParen, format!("`{head}` starts before the list above it is closed"))
-                        .at(source, outer.start..outer.start + 1, "this `(` is never closed")
-                        .with_help("add the missing `)`");
+                    let mut d = Diagnostic::new(
+                        Code::BddlUnclosedParen,
+                        format!("`{head}` starts before the list above it is closed"),
+                    )
+                    .at(
+                        source,
+                        outer.start..outer.start + 1,
+                        "this `(` is never closed",
+                    )
+                    .with_help("add the missing `)`");
                     if stack.len() - 1 > sync_depth {
-                        d = d.with_label(source, innermost.start..innermost.start + 1, "the innermost list still open here");
+                        d = d.with_label(
+                            source,
+                            innermost.start..innermost.start + 1,
+                            "the innermost list still open here",
+                        );
                     }
                     d = d.with_label(source, i..head_end, "this section begins inside it");
                     diags.push(d);
@@ -87,7 +121,10 @@ pub fn read(text: &str, source: SourceId, sync_heads: &[&str], sync_depth: usize
                         close(&mut stack, end);
                     }
                 }
-                stack.push(Open { start: i, items: Vec::new() });
+                stack.push(Open {
+                    start: i,
+                    items: Vec::new(),
+                });
                 i += 1;
             }
             b')' => {
@@ -110,7 +147,14 @@ pub fn read(text: &str, source: SourceId, sync_heads: &[&str], sync_depth: usize
             c if c.is_ascii_whitespace() => i += 1,
             _ => {
                 let end = atom_end(bytes, i);
-                stack.last_mut().expect("non-empty").items.push(SExpr::Atom { text: text[i..end].to_string(), span: i..end });
+                stack
+                    .last_mut()
+                    .expect("non-empty")
+                    .items
+                    .push(SExpr::Atom {
+                        text: text[i..end].to_string(),
+                        span: i..end,
+                    });
                 i = end;
             }
         }
@@ -123,7 +167,11 @@ pub fn read(text: &str, source: SourceId, sync_heads: &[&str], sync_depth: usize
         let n = stack.len() - 1;
         let mut d = Diagnostic::new(
             Code::BddlUnclosedParen,
-            if n == 1 { "a `(` is never closed".to_string() } else { format!("{n} `(` are never closed") },
+            if n == 1 {
+                "a `(` is never closed".to_string()
+            } else {
+                format!("{n} `(` are never closed")
+            },
         )
         .at(source, outer..outer + 1, "this `(` has no matching `)`")
         .with_help(format!("add {} `)` at the end", n));
@@ -149,7 +197,10 @@ fn skip_ws(bytes: &[u8], mut i: usize) -> usize {
 /// End of an atom starting at `i`. Atoms end at ASCII whitespace, parentheses or `;`, so
 /// the end is always a char boundary (multi-byte characters are kept inside atoms).
 fn atom_end(bytes: &[u8], mut i: usize) -> usize {
-    while i < bytes.len() && !matches!(bytes[i], b'(' | b')' | b';') && !bytes[i].is_ascii_whitespace() {
+    while i < bytes.len()
+        && !matches!(bytes[i], b'(' | b')' | b';')
+        && !bytes[i].is_ascii_whitespace()
+    {
         i += 1;
     }
     i

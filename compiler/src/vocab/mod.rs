@@ -92,7 +92,9 @@ pub struct Primitive {
 
 impl Primitive {
     pub fn param(&self, name: &str) -> Option<&Param> {
-        self.params.iter().find(|p| p.name == name || p.aliases.iter().any(|a| a == name))
+        self.params
+            .iter()
+            .find(|p| p.name == name || p.aliases.iter().any(|a| a == name))
     }
 }
 
