@@ -118,6 +118,7 @@ codes! {
     BddlIgnored = ("W0606", Warning, "part of a BDDL entry is not used and was ignored");
     /// A section appears twice; its entries are merged.
     BddlDuplicateSection = ("W0607", Warning, "a BDDL section appears twice (entries merged)");
+
     // ---- E07xx / W07xx: .nsv syntax ---------------------------------------------------
     NsvUnclosedDelimiter = ("E0701", Error, "a `(` or `{` is never closed");
     NsvUnmatchedDelimiter = ("E0702", Error, "a `)` or `}` has no matching opening bracket");

@@ -1186,10 +1186,16 @@ impl Lower {
                 "init" | "goal" => {
                     self.no_block(c);
                     let atoms = self.scene_atoms(c, &names, scene_index, name);
-                    if c.head.name == "init" {
-                        sc.init.extend(atoms.into_iter().map(|(a, _)| a));
-                    } else {
-                        sc.goal.extend(atoms.into_iter().map(|(a, _)| a));
+                    // Atom spans go to `init_spans`/`goal_spans` (parallel to the atoms)
+                    // so that grounding can point at "initialised here".
+                    for (a, sp) in atoms {
+                        if c.head.name == "init" {
+                            sc.init.push(a);
+                            sc.init_spans.push(sp);
+                        } else {
+                            sc.goal.push(a);
+                            sc.goal_spans.push(sp);
+                        }
                     }
                 }
                 "language" | "problem" => {
