@@ -14,5 +14,4 @@ pub mod ir;
 pub mod nsv;
 pub mod scene;
 pub mod stdlib;
-pub mod suggest;
 pub mod vocab;

@@ -204,7 +204,7 @@ impl<'a> Checker<'a> {
                 "not a primitive of the vocabulary",
             );
         }
-        if let Some(s) = crate::suggest::did_you_mean(&step.op, names.iter().copied()) {
+        if let Some(s) = crate::diag::suggest::did_you_mean(&step.op, names.iter().copied()) {
             d = d.with_help(format!("did you mean `{s}`?"));
         }
         d = d.with_note(format!("the primitives are: {}", names.join(", ")));
@@ -230,7 +230,7 @@ impl<'a> Checker<'a> {
                 None => {
                     ok = false;
                     let names: Vec<&str> = prim.params.iter().map(|p| p.name.as_str()).collect();
-                    let hint = crate::suggest::did_you_mean(key, names.iter().copied())
+                    let hint = crate::diag::suggest::did_you_mean(key, names.iter().copied())
                         .map(|s| format!(" (did you mean `{s}`?)"))
                         .unwrap_or_default();
                     self.bad_args(

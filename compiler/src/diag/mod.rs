@@ -12,6 +12,7 @@
 
 pub mod codes;
 pub mod render;
+pub mod suggest;
 
 pub use codes::Code;
 use serde::Serialize;

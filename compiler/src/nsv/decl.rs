@@ -22,7 +22,7 @@
 //! Nothing here reads files: `scene "path.bddl"` becomes a [`SceneImport`] for the driver.
 
 use super::lexer::escape;
-use super::suggest::did_you_mean;
+use crate::diag::suggest::did_you_mean;
 use super::syntax::{span_of, split_commas, File, Punct, Statement, Term, TermKind};
 use crate::diag::{Code, Diagnostic, SourceId, Span};
 use crate::scene::{Atom, Entity, EntityKind, Region, Scene};
@@ -1231,10 +1231,16 @@ impl Lower {
                 "init" | "goal" => {
                     self.no_block(c);
                     let atoms = self.scene_atoms(c, &names, scene_index, name);
-                    if c.head.name == "init" {
-                        sc.init.extend(atoms.into_iter().map(|(a, _)| a));
-                    } else {
-                        sc.goal.extend(atoms.into_iter().map(|(a, _)| a));
+                    // Atom spans go to `init_spans`/`goal_spans` (parallel to the atoms)
+                    // so that grounding can point at "initialised here".
+                    for (a, sp) in atoms {
+                        if c.head.name == "init" {
+                            sc.init.push(a);
+                            sc.init_spans.push(sp);
+                        } else {
+                            sc.goal.push(a);
+                            sc.goal_spans.push(sp);
+                        }
                     }
                 }
                 "language" | "problem" => {

@@ -13,7 +13,6 @@
 pub mod decl;
 pub mod lexer;
 pub mod parser;
-pub mod suggest;
 pub mod syntax;
 
 pub use parser::parse;
