@@ -1,0 +1,264 @@
+//! The compile driver: runs the phases in order and owns the table of sources.
+//!
+//! ```text
+//! instruction ─ instr::parse ─ instr::lower ─ ground::ground ─ check::check ─ ir::emit
+//! plan file   ─ ir::external::parse ─ ground::resolve_name ──┘
+//! ```
+//!
+//! Both routes end in the same checker: an external plan (a person's or a VLM's) is checked
+//! exactly like a compiled one. Invariants: the driver never panics on any input; a plan is
+//! produced only when no phase reported an error; every emitted document validates against
+//! the published schema (tested); the session's `Sources` starts as a copy of stdlib's, so
+//! labels pointing into stdlib render.
+
+use crate::check::{self, CheckOptions, CheckedPlan, PlanStep, SceneGoal};
+use crate::diag::{has_errors, render, Code, Diagnostic, SourceId, Sources};
+use crate::ground::{self, GroundStep};
+use crate::instr::{self, ast::DraftStep};
+use crate::ir::{self, emit, external};
+use crate::nsv;
+use crate::scene::{bddl, Scene, SceneOrigin};
+use crate::stdlib;
+use crate::vocab::Vocabulary;
+use std::path::Path;
+
+/// The scene `compile` uses when none is given.
+pub const DEFAULT_SCENE: &str = "kitchen";
+
+/// Everything one run of the compiler needs: sources and the vocabulary.
+#[derive(Clone, Debug)]
+pub struct Session {
+    pub sources: Sources,
+    pub vocab: Vocabulary,
+}
+
+/// The outcome of compiling an instruction or checking a plan.
+#[derive(Clone, Debug, Default)]
+pub struct Compilation {
+    /// The plan IR, when no phase reported an error.
+    pub plan: Option<ir::Plan>,
+    pub diagnostics: Vec<Diagnostic>,
+    /// The source of the instruction or plan file.
+    pub source: SourceId,
+    /// Intermediate results, for tools (`--explain`, the LSP, tests).
+    pub draft: Vec<DraftStep>,
+    pub grounded: Vec<GroundStep>,
+    pub checked: Option<CheckedPlan>,
+}
+
+impl Compilation {
+    pub fn has_errors(&self) -> bool {
+        has_errors(&self.diagnostics)
+    }
+}
+
+impl Default for Session {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Session {
+    /// A session over the embedded stdlib.
+    pub fn new() -> Session {
+        let std = stdlib::get();
+        Session { sources: std.sources.clone(), vocab: std.vocab.clone() }
+    }
+
+    /// stdlib's scene of that name.
+    pub fn builtin_scene(&self, id: &str) -> Option<Scene> {
+        stdlib::get().scene(id).cloned()
+    }
+
+    /// The default scene (stdlib's `kitchen`).
+    pub fn default_scene(&self) -> Scene {
+        self.builtin_scene(DEFAULT_SCENE).unwrap_or_default()
+    }
+
+    /// Load a scene file: a LIBERO `.bddl` task, or a `.nsv` file whose first scene
+    /// (declared inline or imported from a `.bddl`) is used; a `.nsv` file's vocabulary
+    /// declarations extend the session's vocabulary.
+    pub fn load_scene(&mut self, path: &Path) -> (Option<Scene>, Vec<Diagnostic>) {
+        let is_nsv = path.extension().is_some_and(|e| e == "nsv");
+        if !is_nsv {
+            return bddl::load(path, &mut self.sources);
+        }
+        let text = match std::fs::read_to_string(path) {
+            Ok(t) => t,
+            Err(e) => return (None, vec![Diagnostic::new(Code::IoRead, format!("cannot read `{}`: {e}", path.display()))]),
+        };
+        let id = self.sources.add(path.display().to_string(), text.clone());
+        let (tree, mut diags) = nsv::parse(&text, id);
+        let (module, d) = nsv::lower(&tree, id);
+        diags.extend(d);
+        diags.extend(nsv::decl::check_against(&module, &self.vocab));
+        diags.extend(self.vocab.extend(&module));
+        if has_errors(&diags) {
+            return (None, diags);
+        }
+        let dir = path.parent().unwrap_or(Path::new("."));
+        // The first scene of the file, in source order, declared or imported.
+        let declared = module.scenes.first().map(|s| (s.source_start(), SceneChoice::Declared(s.clone())));
+        let imported = module.imports.first().map(|i| (i.span.start, SceneChoice::Imported(i.clone())));
+        let first = match (declared, imported) {
+            (Some(a), Some(b)) => Some(if a.0 <= b.0 { a.1 } else { b.1 }),
+            (a, b) => a.or(b).map(|x| x.1),
+        };
+        match first {
+            Some(SceneChoice::Declared(mut s)) => {
+                s.origin = Some(SceneOrigin::Nsv { path: path.display().to_string() });
+                (Some(s), diags)
+            }
+            Some(SceneChoice::Imported(imp)) => {
+                let (scene, d) = bddl::load(&dir.join(&imp.path), &mut self.sources);
+                diags.extend(d.into_iter().map(|d| {
+                    if d.code == Code::IoRead && d.primary.is_none() {
+                        d.at(id, imp.span.clone(), "imported here")
+                    } else {
+                        d
+                    }
+                }));
+                (scene, diags)
+            }
+            None => {
+                diags.push(
+                    Diagnostic::new(Code::Usage, format!("`{}` declares no scene", path.display()))
+                        .with_help("declare one with `scene NAME { ... }` or import a task file with `scene \"task.bddl\"`"),
+                );
+                (None, diags)
+            }
+        }
+    }
+
+    /// Compile an instruction against a scene.
+    pub fn compile(&mut self, instruction: &str, scene: &Scene) -> Compilation {
+        let source = self.sources.add("<instruction>", instruction);
+        let mut out = Compilation { source, ..Default::default() };
+        let (syntax, d) = instr::parse(instruction, source, &self.vocab.lexicon);
+        out.diagnostics.extend(d);
+        let (draft, d) = instr::lower(&syntax, &self.vocab, source);
+        out.diagnostics.extend(d);
+        // Ground what was understood even if some clause failed: every error is reported.
+        let (grounded, d) = ground::ground(&draft, scene, &self.vocab, source);
+        out.diagnostics.extend(d);
+        out.draft = draft;
+        out.grounded = grounded;
+        if out.has_errors() {
+            return out;
+        }
+        let steps: Vec<PlanStep> = out
+            .grounded
+            .iter()
+            .map(|g| PlanStep {
+                op: g.op.clone(),
+                args: g.args.iter().map(|a| (a.slot.clone(), a.value.clone())).collect(),
+                span: Some(g.span.clone()),
+                inserted: None,
+            })
+            .collect();
+        let goal_mode = if scene.goal.is_empty() { SceneGoal::Ignore } else { SceneGoal::Complete };
+        self.finish(&mut out, instruction, scene, &steps, goal_mode, true);
+        out
+    }
+
+    /// Check a plan file (IR document or the paper's strict array) against a scene: the
+    /// given one, else the stdlib scene the document names, else the default scene.
+    pub fn check_plan(&mut self, name: &str, text: &str, scene: Option<&Scene>) -> Compilation {
+        let source = self.sources.add(name, text);
+        let mut out = Compilation { source, ..Default::default() };
+        let (ext, d) = external::parse(text, source);
+        out.diagnostics.extend(d);
+        let Some(ext) = ext else { return out };
+        let scene = match scene {
+            Some(s) => {
+                if let (Some(id), Some(span)) = (&ext.scene, &ext.scene_span) {
+                    if id != &s.id {
+                        out.diagnostics.push(
+                            Diagnostic::new(Code::SceneMismatch, format!("the plan was made for scene `{id}`, but is checked against `{}`", s.id))
+                                .at(source, span.clone(), "made for this scene"),
+                        );
+                    }
+                }
+                s.clone()
+            }
+            None => match ext.scene.as_deref().and_then(|id| self.builtin_scene(id)) {
+                Some(s) => s,
+                None => {
+                    if let (Some(id), Some(span)) = (&ext.scene, &ext.scene_span) {
+                        out.diagnostics.push(
+                            Diagnostic::new(Code::SceneMismatch, format!("scene `{id}` is not a stdlib scene; checking against `{DEFAULT_SCENE}`"))
+                                .at(source, span.clone(), "unknown scene")
+                                .with_help("pass the scene file with `--scene FILE`"),
+                        );
+                    }
+                    self.default_scene()
+                }
+            },
+        };
+        // Resolve loose names (a VLM writes "white_mug", "left_plate") like noun phrases.
+        let mut steps = Vec::new();
+        for st in &ext.steps {
+            let prim = self.vocab.primitive(&st.op);
+            let mut args = Vec::new();
+            for a in &st.args {
+                let param = prim.and_then(|p| p.param(&a.key));
+                let value = match param {
+                    Some(p) if p.keyword.is_some() => a.value.clone(),
+                    Some(p) => match ground::resolve_name(&a.value, &p.types, &scene, &self.vocab) {
+                        Ok(v) => v,
+                        Err(mut d) => {
+                            d.primary = Some(crate::diag::Label {
+                                source,
+                                span: a.value_span.clone(),
+                                message: d.primary.as_ref().map(|l| l.message.clone()).unwrap_or_else(|| "here".into()),
+                            });
+                            out.diagnostics.push(d);
+                            a.value.clone()
+                        }
+                    },
+                    // Unknown primitive or parameter: the checker reports it.
+                    None => a.value.clone(),
+                };
+                args.push((a.key.clone(), value));
+            }
+            steps.push(PlanStep { op: st.op.clone(), args, span: Some(st.span.clone()), inserted: None });
+        }
+        if out.has_errors() {
+            return out;
+        }
+        let goal_mode = if scene.goal.is_empty() { SceneGoal::Ignore } else { SceneGoal::Require };
+        let instruction = ext.instruction.clone().unwrap_or_default();
+        self.finish(&mut out, &instruction, &scene, &steps, goal_mode, false);
+        out
+    }
+
+    /// Symbolic execution and IR emission.
+    fn finish(&mut self, out: &mut Compilation, instruction: &str, scene: &Scene, steps: &[PlanStep], goal: SceneGoal, spans: bool) {
+        let vocab = &self.vocab;
+        let types_of = |name: &str| ground::types_of(name, scene, vocab);
+        let opts = CheckOptions { source: out.source, scene_goal: goal };
+        let (checked, d) = check::check(steps, scene, vocab, &types_of, &opts);
+        out.diagnostics.extend(d);
+        if !out.has_errors() {
+            let notes = out.diagnostics.iter().map(|d| render::to_json_value(d, &self.sources)).collect();
+            out.plan = Some(emit::to_ir(instruction, &scene.id, &checked, spans, notes));
+        }
+        out.checked = Some(checked);
+    }
+}
+
+enum SceneChoice {
+    Declared(Scene),
+    Imported(nsv::decl::SceneImport),
+}
+
+trait SourceStart {
+    fn source_start(&self) -> usize;
+}
+
+impl SourceStart for Scene {
+    /// Where a declared scene starts in its file (the first declaration it holds).
+    fn source_start(&self) -> usize {
+        self.entities().filter_map(|e| e.span.as_ref().map(|s| s.start)).min().unwrap_or(usize::MAX)
+    }
+}
