@@ -1,0 +1,727 @@
+//! Resolving descriptions ("the akita black bowl on the ramekin") to scene names.
+//!
+//! A description is matched against every referent of the [`World`]:
+//! 1. **words**: a noun of the referent must occur in the words (longest match wins, so
+//!    "cream cheese box" beats "box"); every other word must be an attribute, a position
+//!    word, or it is "unexplained". A colour the referent lacks rules it out;
+//! 2. **relatives** ("on the stove", "next to the plate", "of the cabinet", "between the
+//!    plate and the ramekin", "from table center") filter the candidates by where they start
+//!    (see [`super::spatial`]);
+//! 3. **preferences** keep the candidates that explain the words best: fewest unexplained
+//!    words, then fewest words left to position, then exact colours ("the white mug" is the
+//!    all-white one, not the yellow-and-white one); a sub-region shadows its owner when both
+//!    fit equally ("the drawer" is one of the drawers, not the cabinet);
+//! 4. **position words** ("left", "front", "middle") select among what is left;
+//! 5. **ordinals** ("the second plate") count from the left (from the back for equal y).
+//!
+//! Table regions (places with ranges: `table_center`, `stove_front_region`) are a second
+//! tier: they are matched by the words of their names only when no object fits ("the front
+//! of the stove", "table center"), or when the only object that fits needs a position word
+//! to fit ("table center": the table itself is not "center").
+
+use super::referents::{RefKind, Referent, World};
+use super::spatial;
+use super::words::{contains_word, dir_of_word, find_run, same_word, Dir};
+use crate::diag::{Code, Diagnostic, SourceId, Span};
+use crate::instr::ast::{Complement, Description, NounPhrase, Quantifier, Word};
+use std::collections::BTreeSet;
+
+/// How a referent's words fit a description.
+#[derive(Clone, Debug)]
+pub struct WordFit {
+    /// Indices (into the description's words) of the noun that matched, if any.
+    pub noun: Vec<usize>,
+    pub noun_text: String,
+    pub attrs: Vec<usize>,
+    pub spatial: Vec<usize>,
+    pub unexplained: Vec<usize>,
+    /// Colours of the referent the description did not mention (when it mentions any).
+    pub colour_extra: usize,
+}
+
+impl WordFit {
+    fn key(&self) -> (usize, usize, usize) {
+        (
+            self.unexplained.len(),
+            self.spatial.len(),
+            self.colour_extra,
+        )
+    }
+}
+
+/// A candidate referent with the facts that keep it in the running.
+#[derive(Clone, Debug)]
+pub struct Cand {
+    pub idx: usize,
+    pub fit: WordFit,
+    pub evidence: Vec<String>,
+}
+
+/// The words of a description, with "X of Y" split off when the parser left "of" inside.
+pub struct Words<'d> {
+    pub words: Vec<&'d Word>,
+    /// Words after an inner "of", as an implicit `of` relative.
+    pub of_tail: Vec<&'d Word>,
+}
+
+pub fn split_of(d: &Description) -> Words<'_> {
+    let ws: Vec<&Word> = d
+        .words
+        .iter()
+        .filter(|w| !["the", "a", "an"].contains(&w.text.as_str()))
+        .collect();
+    match ws.iter().position(|w| w.text == "of") {
+        Some(i) if i > 0 && i + 1 < ws.len() => Words {
+            words: ws[..i].to_vec(),
+            of_tail: ws[i + 1..].to_vec(),
+        },
+        _ => Words {
+            words: ws,
+            of_tail: Vec::new(),
+        },
+    }
+}
+
+impl<'a> World<'a> {
+    /// How `r` fits the words, or `None` if it does not (no noun, or a colour it lacks).
+    pub fn fit_words(&self, r: &Referent, words: &[&Word]) -> Option<WordFit> {
+        let hay: Vec<&str> = words.iter().map(|w| w.text.as_str()).collect();
+        let mut best: Option<(usize, usize, String)> = None; // (start, len, text)
+        for n in &r.nouns {
+            if let Some(start) = find_run(&hay, &n.head) {
+                let len = n.head.len();
+                let better = match &best {
+                    None => true,
+                    Some((bs, bl, _)) => len > *bl || (len == *bl && start > *bs),
+                };
+                if better {
+                    best = Some((start, len, n.head.join(" ")));
+                }
+            }
+        }
+        let (noun, noun_text) = match best {
+            Some((s, l, t)) => ((s..s + l).collect::<Vec<_>>(), t),
+            None => match hay.iter().rposition(|w| self.words.generic.contains(*w)) {
+                Some(i) => (vec![i], hay[i].to_string()),
+                None => return None,
+            },
+        };
+        let mut fit = WordFit {
+            noun,
+            noun_text,
+            attrs: vec![],
+            spatial: vec![],
+            unexplained: vec![],
+            colour_extra: 0,
+        };
+        let mut mentioned = BTreeSet::new();
+        for (i, w) in hay.iter().enumerate() {
+            if fit.noun.contains(&i) {
+                continue;
+            }
+            if self.words.is_colour(w) {
+                mentioned.insert(w.to_string());
+            }
+            if contains_word(&r.attrs, w) {
+                fit.attrs.push(i);
+            } else if self.words.is_colour(w) {
+                return None;
+            } else if self.words.is_position(w) {
+                fit.spatial.push(i);
+            } else {
+                fit.unexplained.push(i);
+            }
+        }
+        if !mentioned.is_empty() {
+            fit.colour_extra = r.colours.iter().filter(|c| !mentioned.contains(*c)).count();
+        }
+        Some(fit)
+    }
+}
+
+/// The result of matching a description before counting: the candidates and whether a
+/// preference (not the words themselves) decided between fitting candidates.
+pub struct Matched {
+    pub cands: Vec<Cand>,
+    /// Candidates a preference set aside, with the reason (for notes).
+    pub set_aside: Vec<(usize, String)>,
+}
+
+/// Everything the description grounder needs to report: the instruction's source, and
+/// the scene's source for secondary labels.
+pub struct Reporter {
+    pub source: SourceId,
+    /// When false (external plans' loose names) diagnostics carry no spans.
+    pub spans: bool,
+    pub diags: Vec<Diagnostic>,
+}
+
+impl Reporter {
+    pub fn diag(
+        &self,
+        code: Code,
+        msg: impl Into<String>,
+        span: &Span,
+        label: impl Into<String>,
+    ) -> Diagnostic {
+        let d = Diagnostic::new(code, msg);
+        if self.spans {
+            d.at(self.source, span.clone(), label)
+        } else {
+            d
+        }
+    }
+    pub fn push(&mut self, d: Diagnostic) {
+        self.diags.push(d);
+    }
+}
+
+/// A description's span, falling back to its words'.
+fn dspan(d: &Description) -> Span {
+    d.span.clone()
+}
+
+impl<'a> World<'a> {
+    /// Match a description against the scene: words, relatives, preferences, positions,
+    /// ordinal. Errors (nothing fits, a relative that rules everything out) are reported
+    /// and give `Err(())`.
+    pub fn match_description(
+        &self,
+        d: &Description,
+        rep: &mut Reporter,
+        resolve_rel: &mut dyn FnMut(
+            &World<'a>,
+            &NounPhrase,
+            &mut Reporter,
+        ) -> Result<Vec<Vec<String>>, ()>,
+    ) -> Result<Matched, ()> {
+        let ws = split_of(d);
+        let mut relatives: Vec<(&str, Option<&NounPhrase>, Span)> = d
+            .relatives
+            .iter()
+            .map(|c| (c.relation.as_str(), c.np.as_ref(), c.span.clone()))
+            .collect();
+        // "top layer of drawer" with "of" left inside the words: an implicit relative.
+        let implicit_of = (!ws.of_tail.is_empty()).then(|| {
+            let start = ws.of_tail[0].span.start;
+            let end = ws.of_tail[ws.of_tail.len() - 1].span.end;
+            NounPhrase::Description(Description {
+                span: start..end,
+                determiner: None,
+                quantifier: None,
+                ordinal: None,
+                words: ws.of_tail.iter().map(|w| (*w).clone()).collect(),
+                plural: false,
+                relatives: vec![],
+            })
+        });
+        if let Some(np) = &implicit_of {
+            relatives.push(("of", Some(np), np.span()));
+        }
+        // Resolve every relative's noun phrase once.
+        let mut rel_sets: Vec<(&str, Vec<Vec<String>>, Span, Option<&NounPhrase>)> = Vec::new();
+        for (rel, np, span) in &relatives {
+            match np {
+                Some(np) => {
+                    let sets = resolve_rel(self, np, rep)?;
+                    rel_sets.push((rel, sets, span.clone(), Some(np)));
+                }
+                None => rel_sets.push((rel, vec![], span.clone(), None)),
+            }
+        }
+
+        // 1. Words, tier 1 (objects, fixtures, sub-regions).
+        let mut cands: Vec<Cand> = Vec::new();
+        for (i, r) in self.refs.iter().enumerate() {
+            if r.kind == RefKind::TableRegion {
+                continue;
+            }
+            if let Some(fit) = self.fit_words(r, &ws.words) {
+                let mut ev = vec![format!("`{}` names {}", fit.noun_text, describe_cat(r))];
+                for a in &fit.attrs {
+                    ev.push(format!("it is {}", ws.words[*a].text));
+                }
+                cands.push(Cand {
+                    idx: i,
+                    fit,
+                    evidence: ev,
+                });
+            }
+        }
+        let word_fitting = cands.len();
+
+        // 2. Relatives.
+        for (rel, sets, span, np) in &rel_sets {
+            if cands.is_empty() {
+                break;
+            }
+            let before = cands.clone();
+            let kept = spatial::filter_relation(self, rel, &cands, sets);
+            match kept {
+                None => {
+                    let d = rep
+                        .diag(
+                            Code::GroundRelation,
+                            format!("cannot tell what `{rel}` means in a description"),
+                            span,
+                            "this relation",
+                        )
+                        .with_help("describe the object by its name, colour or position instead");
+                    rep.push(d);
+                    return Err(());
+                }
+                Some(k) if k.is_empty() => {
+                    self.report_relation_fails(
+                        rep,
+                        d,
+                        rel,
+                        sets,
+                        span,
+                        np.map(|n| n.span()),
+                        &before,
+                    );
+                    return Err(());
+                }
+                Some(k) => cands = k,
+            }
+        }
+
+        // Tier 2 (table regions) when no object fits, or the only fitting one needs a
+        // position word it cannot be selected by.
+        let spatial_singleton = {
+            let best = cands.iter().map(|c| c.fit.key()).min();
+            let top: Vec<&Cand> = cands.iter().filter(|c| Some(c.fit.key()) == best).collect();
+            top.len() == 1 && !top[0].fit.spatial.is_empty()
+        };
+        if cands.is_empty() || spatial_singleton {
+            if let Some(places) = self.match_places(&ws, &rel_sets) {
+                return Ok(Matched {
+                    cands: places,
+                    set_aside: vec![],
+                });
+            }
+        }
+        if cands.is_empty() {
+            if word_fitting == 0 {
+                self.report_no_match(rep, d, &ws);
+            }
+            return Err(());
+        }
+
+        // 3. Preferences.
+        let mut set_aside = Vec::new();
+        let best = cands.iter().map(|c| c.fit.key()).min().expect("non-empty");
+        let (keep, drop): (Vec<Cand>, Vec<Cand>) =
+            cands.into_iter().partition(|c| c.fit.key() == best);
+        for c in &drop {
+            let k = c.fit.key();
+            let why = if k.0 > best.0 {
+                "fewer of the words describe it".to_string()
+            } else if k.1 > best.1 {
+                "the words name the others more precisely".to_string()
+            } else {
+                let r = &self.refs[c.idx];
+                format!(
+                    "it is also {}",
+                    r.colours.iter().cloned().collect::<Vec<_>>().join(" and ")
+                )
+            };
+            set_aside.push((c.idx, why));
+        }
+        let mut cands = keep;
+        // A sub-region shadows its owner when both fit equally ("the drawer").
+        let owners: BTreeSet<String> = cands
+            .iter()
+            .filter_map(|c| self.refs[c.idx].owner.clone())
+            .collect();
+        if cands
+            .iter()
+            .any(|c| self.refs[c.idx].kind == RefKind::SubRegion)
+        {
+            cands.retain(|c| !owners.contains(&self.refs[c.idx].name));
+        }
+        // Unexplained words: warn that they were ignored.
+        if let Some(c) = cands.first() {
+            for &i in &c.fit.unexplained {
+                let w = ws.words[i];
+                let names: Vec<String> = cands
+                    .iter()
+                    .map(|c| format!("`{}`", self.refs[c.idx].name))
+                    .collect();
+                let dg = rep
+                    .diag(
+                        Code::GroundIgnoredWord,
+                        format!("`{}` does not describe {}", w.text, names.join(" or ")),
+                        &w.span,
+                        "ignored",
+                    )
+                    .with_note(format!("grounded by `{}` alone", c.fit.noun_text));
+                rep.push(dg);
+            }
+        }
+
+        // 4. Position words.
+        let spatial_words: Vec<&Word> = cands
+            .first()
+            .map(|c| c.fit.spatial.iter().map(|&i| ws.words[i]).collect())
+            .unwrap_or_default();
+        for w in spatial_words {
+            if cands.len() < 2 {
+                break;
+            }
+            let Some(dir) = dir_of_word(&w.text) else {
+                continue;
+            };
+            cands = spatial::select(self, &cands, dir, &w.text);
+        }
+
+        // 5. Ordinal.
+        if let Some((n, span)) = &d.ordinal {
+            let mut ordered = cands.clone();
+            spatial::order_left_to_right(self, &mut ordered);
+            let n = *n as usize;
+            if n == 0 || n > ordered.len() {
+                let dg = rep
+                    .diag(
+                        Code::GroundCount,
+                        format!(
+                            "there is no {} one: {} thing{} fit{}",
+                            ordinal_word(n),
+                            ordered.len(),
+                            plural_s(ordered.len()),
+                            if ordered.len() == 1 { "s" } else { "" }
+                        ),
+                        span,
+                        "this ordinal",
+                    )
+                    .with_note("ordinals count from the left, as seen from the camera");
+                rep.push(dg);
+                return Err(());
+            }
+            let mut c = ordered[n - 1].clone();
+            c.evidence
+                .push(format!("{} from the left", ordinal_word(n)));
+            cands = vec![c];
+        }
+        let _ = dspan(d);
+        Ok(Matched { cands, set_aside })
+    }
+
+    /// Table regions matched by the words of their names ("table center", "the front of the
+    /// stove"). `None` if no region fits.
+    fn match_places(
+        &self,
+        ws: &Words,
+        rels: &[(&str, Vec<Vec<String>>, Span, Option<&NounPhrase>)],
+    ) -> Option<Vec<Cand>> {
+        let mut scored: Vec<(usize, usize)> = Vec::new(); // (leftover, idx)
+        'regions: for (i, r) in self.refs.iter().enumerate() {
+            if r.kind != RefKind::TableRegion {
+                continue;
+            }
+            let w = &r.place_words;
+            let target_nouns: BTreeSet<String> = r
+                .owner
+                .as_deref()
+                .and_then(|o| self.get(o))
+                .map(|o| o.nouns.iter().flat_map(|n| n.head.clone()).collect())
+                .unwrap_or_default();
+            let mut matched: BTreeSet<String> = BTreeSet::new();
+            for word in &ws.words {
+                let t = word.text.as_str();
+                let hit = w.iter().find(|p| {
+                    same_word(p, t)
+                        || (dir_of_word(p).is_some() && dir_of_word(p) == dir_of_word(t))
+                });
+                match hit {
+                    Some(p) => {
+                        matched.insert(p.clone());
+                    }
+                    None if contains_word(&target_nouns, t) => {}
+                    None => continue 'regions,
+                }
+            }
+            for (rel, sets, _, _) in rels {
+                let dir_words: Vec<&str> = match *rel {
+                    "of" | "at" | "from" | "on" | "in" => vec![],
+                    "next_to" => vec!["next"],
+                    "between" => vec!["between"],
+                    r => match Dir::of_relation(r) {
+                        Some(d) => d.name_words().to_vec(),
+                        None => continue 'regions,
+                    },
+                };
+                if !dir_words.is_empty() {
+                    match w.iter().find(|p| dir_words.contains(&p.as_str())) {
+                        Some(p) => {
+                            matched.insert(p.clone());
+                        }
+                        None => continue 'regions,
+                    }
+                }
+                for set in sets {
+                    let hit = set
+                        .iter()
+                        .flat_map(|n| self.identity_words(n))
+                        .find(|iw| w.iter().any(|p| same_word(p, iw)));
+                    match hit {
+                        Some(iw) => {
+                            matched.extend(w.iter().filter(|p| same_word(p, &iw)).cloned());
+                        }
+                        None => continue 'regions,
+                    }
+                }
+            }
+            if matched.is_empty() {
+                continue;
+            }
+            let leftover = w
+                .iter()
+                .filter(|p| !matched.contains(*p) && !contains_word(&target_nouns, p))
+                .count();
+            scored.push((leftover, i));
+        }
+        let best = scored.iter().map(|s| s.0).min()?;
+        let out: Vec<Cand> = scored
+            .into_iter()
+            .filter(|s| s.0 == best)
+            .map(|(_, i)| Cand {
+                idx: i,
+                fit: WordFit {
+                    noun: vec![],
+                    noun_text: String::new(),
+                    attrs: vec![],
+                    spatial: vec![],
+                    unexplained: vec![],
+                    colour_extra: 0,
+                },
+                evidence: vec![format!("the place `{}` is named so", self.refs[i].name)],
+            })
+            .collect();
+        Some(out)
+    }
+
+    fn report_no_match(&self, rep: &mut Reporter, d: &Description, ws: &Words) {
+        let phrase = phrase_of(d);
+        let mut dg = rep.diag(
+            Code::GroundNoMatch,
+            format!("nothing in the scene is `{phrase}`"),
+            &d.span,
+            "not found in the scene",
+        );
+        // Which word is the problem? The last one that no referent has as a noun word.
+        let scene_nouns: Vec<String> = self
+            .refs
+            .iter()
+            .filter(|r| r.kind != RefKind::TableRegion)
+            .flat_map(|r| r.nouns.iter().map(|n| n.head.join(" ")))
+            .collect();
+        let scene_noun_words: BTreeSet<String> = scene_nouns
+            .iter()
+            .flat_map(|n| n.split(' ').map(str::to_string))
+            .collect();
+        let head = ws.words.iter().rev().find(|w| {
+            !contains_word(&scene_noun_words, &w.text)
+                && !self.words.is_position(&w.text)
+                && !self.words.is_colour(&w.text)
+        });
+        let stdlib_cat = |w: &str| {
+            self.vocab.categories.iter().find(|c| {
+                c.nouns
+                    .iter()
+                    .any(|n| super::words::noun_words(n).iter().any(|x| same_word(x, w)))
+            })
+        };
+        if let Some(h) = head {
+            let mut uniq: Vec<&str> = scene_noun_words.iter().map(String::as_str).collect();
+            uniq.dedup();
+            if let Some(s) = crate::diag::suggest::did_you_mean(&h.text, uniq.iter().copied())
+                .filter(|s| strsim::damerau_levenshtein(s, &h.text) <= (h.text.len() / 3).max(1))
+            {
+                if rep.spans {
+                    dg = dg.with_fix(
+                        rep.source,
+                        h.span.clone(),
+                        s.clone(),
+                        format!("did you mean `{s}`?"),
+                    );
+                } else {
+                    dg = dg.with_help(format!("did you mean `{s}`?"));
+                }
+            } else if let Some(c) = stdlib_cat(&h.text) {
+                dg = dg.with_note(format!(
+                    "`{}` names the stdlib category `{}`, but this scene has none",
+                    h.text, c.name
+                ));
+            } else {
+                dg = dg.with_note(format!(
+                    "no category of this scene or of stdlib is called `{}`",
+                    h.text
+                ));
+            }
+        } else {
+            // Every word is known, but not together: e.g. a colour no such object has.
+            let colours: Vec<&str> = ws
+                .words
+                .iter()
+                .map(|w| w.text.as_str())
+                .filter(|w| self.words.is_colour(w))
+                .collect();
+            if !colours.is_empty() {
+                let nouns: Vec<&Word> = ws
+                    .words
+                    .iter()
+                    .copied()
+                    .filter(|w| !self.words.is_colour(&w.text))
+                    .collect();
+                let same: Vec<String> = self
+                    .refs
+                    .iter()
+                    .filter(|r| r.kind != RefKind::TableRegion)
+                    .filter(|r| {
+                        let plain: Vec<&Word> = nouns.clone();
+                        self.fit_words(r, &plain).is_some()
+                    })
+                    .map(|r| describe_with_colour(r))
+                    .collect();
+                if !same.is_empty() {
+                    dg = dg.with_note(format!("this scene has {}", same.join(", ")));
+                }
+            }
+        }
+        let things: Vec<String> = self
+            .refs
+            .iter()
+            .filter(|r| r.kind == RefKind::Entity)
+            .map(|r| r.noun())
+            .collect::<BTreeSet<_>>()
+            .into_iter()
+            .collect();
+        dg = dg.with_help(format!("the scene has: {}", things.join(", ")));
+        rep.push(dg);
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn report_relation_fails(
+        &self,
+        rep: &mut Reporter,
+        d: &Description,
+        rel: &str,
+        sets: &[Vec<String>],
+        span: &Span,
+        np_span: Option<Span>,
+        before: &[Cand],
+    ) {
+        let phrase = phrase_of(d);
+        let refs: Vec<String> = sets.iter().flatten().map(|n| format!("`{n}`")).collect();
+        let mut dg = rep.diag(
+            Code::GroundNoMatch,
+            format!("nothing in the scene is `{phrase}`"),
+            span,
+            format!(
+                "no candidate is {} {}",
+                rel.replace('_', " "),
+                refs.join(" or ")
+            ),
+        );
+        if let (true, Some(s)) = (rep.spans, np_span) {
+            let _ = s;
+        }
+        for c in before {
+            let r = &self.refs[c.idx];
+            let wh = match self.location(&r.name) {
+                Some((_, a)) => format!("{} starts at `{a}`", r.label()),
+                None => format!("{} has no initial place in the scene", r.label()),
+            };
+            dg = dg.with_note(wh);
+        }
+        dg = dg.with_help("check the description against where things start in the scene");
+        rep.push(dg);
+    }
+}
+
+pub fn describe_cat(r: &Referent) -> String {
+    match (&r.kind, r.category) {
+        (RefKind::Entity, Some(c)) => format!("category `{}`", c.name),
+        (RefKind::Entity, None) => "its own name".to_string(),
+        (_, _) => format!("region `{}`", r.name),
+    }
+}
+
+fn describe_with_colour(r: &Referent) -> String {
+    if r.colours.is_empty() {
+        format!("{} (no colour known)", r.label())
+    } else {
+        format!(
+            "{} ({})",
+            r.label(),
+            r.colours.iter().cloned().collect::<Vec<_>>().join(" and ")
+        )
+    }
+}
+
+/// The description as the user wrote it, rebuilt from its words.
+pub fn phrase_of(d: &Description) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    if let Some(det) = &d.determiner {
+        parts.push(det.text.clone());
+    }
+    match d.quantifier {
+        Some(Quantifier::Both) => parts.push("both".into()),
+        Some(Quantifier::All) => parts.push("all".into()),
+        Some(Quantifier::Count(n)) => parts.push(n.to_string()),
+        None => {}
+    }
+    if let Some((n, _)) = d.ordinal {
+        parts.push(ordinal_word(n as usize));
+    }
+    parts.extend(d.words.iter().map(|w| w.text.clone()));
+    for r in &d.relatives {
+        parts.push(rel_phrase(r));
+    }
+    parts.join(" ")
+}
+
+fn rel_phrase(c: &Complement) -> String {
+    let rel = match c.relation.as_str() {
+        "left_of" => "to the left of".to_string(),
+        "right_of" => "to the right of".to_string(),
+        "front_of" => "in front of".to_string(),
+        "next_to" => "next to".to_string(),
+        r => r.replace('_', " "),
+    };
+    match &c.np {
+        Some(NounPhrase::Description(d)) => format!("{rel} {}", phrase_of(d)),
+        Some(NounPhrase::Pronoun { word, .. }) => format!("{rel} {}", word.text),
+        Some(NounPhrase::Conjunction { items, .. }) => {
+            let parts: Vec<String> = items
+                .iter()
+                .map(|i| match i {
+                    NounPhrase::Description(d) => phrase_of(d),
+                    NounPhrase::Pronoun { word, .. } => word.text.clone(),
+                    NounPhrase::Conjunction { .. } => "...".into(),
+                })
+                .collect();
+            format!("{rel} {}", parts.join(" and "))
+        }
+        None => rel,
+    }
+}
+
+pub fn ordinal_word(n: usize) -> String {
+    const W: [&str; 11] = [
+        "zeroth", "first", "second", "third", "fourth", "fifth", "sixth", "seventh", "eighth",
+        "ninth", "tenth",
+    ];
+    W.get(n)
+        .map(|s| s.to_string())
+        .unwrap_or_else(|| format!("{n}th"))
+}
+
+pub fn plural_s(n: usize) -> &'static str {
+    if n == 1 {
+        ""
+    } else {
+        "s"
+    }
+}

@@ -1,0 +1,288 @@
+//! The things of a scene as grounding sees them: every entity and region with the nouns
+//! that name it, its attributes and colours, where it starts, and its position on the
+//! table.
+
+use super::words::{name_words, noun_words, split_words, WordClasses, REGION_NAME_FILLER};
+use crate::scene::{Atom, EntityKind, Scene};
+use crate::vocab::{Category, RegionDecl, Vocabulary};
+use std::collections::BTreeSet;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum RefKind {
+    /// An object or fixture.
+    Entity,
+    /// A region of an entity without ranges (a site: a drawer, a basket's inside).
+    SubRegion,
+    /// A region with ranges on a table (or another fixture): a place.
+    TableRegion,
+}
+
+/// A noun phrase that names a referent, split at "of": "top of the cabinet" has head
+/// `top` and owner words `cabinet`.
+#[derive(Clone, Debug)]
+pub struct Noun {
+    pub text: String,
+    pub head: Vec<String>,
+    pub owner: Vec<String>,
+}
+
+impl Noun {
+    pub fn new(text: &str) -> Self {
+        let words = noun_words(text);
+        match words.iter().position(|w| w == "of") {
+            Some(i) if i > 0 => Noun {
+                text: text.to_string(),
+                head: words[..i].to_vec(),
+                owner: words[i + 1..].to_vec(),
+            },
+            _ => Noun {
+                text: text.to_string(),
+                head: words,
+                owner: Vec::new(),
+            },
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Referent<'a> {
+    pub name: String,
+    pub kind: RefKind,
+    /// The entity's category, or (for sub-regions) the owner's.
+    pub category: Option<&'a Category>,
+    /// The category's declaration of this sub-region.
+    pub decl: Option<&'a RegionDecl>,
+    /// The region's target entity.
+    pub owner: Option<String>,
+    pub nouns: Vec<Noun>,
+    pub attrs: BTreeSet<String>,
+    pub colours: BTreeSet<String>,
+    /// For table regions: the significant words of the local name (`table_center` ->
+    /// table, center).
+    pub place_words: BTreeSet<String>,
+    /// The entity's category is not in the vocabulary: it is named by its own words.
+    pub unknown_category: bool,
+    /// Declaration order (entities first).
+    pub order: usize,
+}
+
+impl Referent<'_> {
+    /// A short human description: "the white mug `porcelain_mug_1`".
+    pub fn label(&self) -> String {
+        match self.nouns.first() {
+            Some(n) => format!("`{}` ({})", self.name, n.text),
+            None => format!("`{}`", self.name),
+        }
+    }
+    /// The noun a user would say for it.
+    pub fn noun(&self) -> String {
+        self.nouns
+            .first()
+            .map(|n| n.head.join(" "))
+            .unwrap_or_else(|| name_words(&self.name).join(" "))
+    }
+}
+
+/// Everything grounding knows about a scene, built once per call.
+pub struct World<'a> {
+    pub scene: &'a Scene,
+    pub vocab: &'a Vocabulary,
+    pub words: WordClasses,
+    pub refs: Vec<Referent<'a>>,
+}
+
+impl<'a> World<'a> {
+    pub fn new(scene: &'a Scene, vocab: &'a Vocabulary) -> Self {
+        let words = WordClasses::from_vocab(vocab);
+        let mut refs = Vec::new();
+        for e in scene.entities() {
+            let cat = vocab.category(&e.category);
+            let mut nouns: Vec<Noun> = cat
+                .map(|c| c.nouns.iter().map(|n| Noun::new(n)).collect())
+                .unwrap_or_default();
+            let cat_words = name_words(&e.category);
+            if cat.is_none() {
+                // Unknown category: its last word is the head noun, the whole name a noun too.
+                if cat_words.len() > 1 {
+                    nouns.push(Noun::new(&cat_words.join(" ")));
+                }
+                if let Some(last) = cat_words.last() {
+                    nouns.push(Noun::new(last));
+                }
+            }
+            let mut attrs: BTreeSet<String> = cat
+                .map(|c| c.attrs.iter().flat_map(|a| split_words(a)).collect())
+                .unwrap_or_default();
+            attrs.extend(cat_words.iter().cloned());
+            attrs.extend(name_words(&e.name));
+            let colours = attrs
+                .iter()
+                .filter(|a| words.is_colour(a))
+                .cloned()
+                .collect();
+            refs.push(Referent {
+                name: e.name.clone(),
+                kind: RefKind::Entity,
+                category: cat,
+                decl: None,
+                owner: None,
+                nouns,
+                attrs,
+                colours,
+                place_words: BTreeSet::new(),
+                unknown_category: cat.is_none(),
+                order: refs.len(),
+            });
+            let _ = EntityKind::Object;
+        }
+        for r in &scene.regions {
+            let owner_cat = scene
+                .entity(&r.target)
+                .and_then(|e| vocab.category(&e.category));
+            let decl = owner_cat.and_then(|c| c.region(&r.local));
+            let local_words: Vec<String> = split_words(&r.local);
+            let significant: BTreeSet<String> = local_words
+                .iter()
+                .filter(|w| !REGION_NAME_FILLER.contains(&w.as_str()))
+                .cloned()
+                .collect();
+            let kind = if r.ranges.is_empty() {
+                RefKind::SubRegion
+            } else {
+                RefKind::TableRegion
+            };
+            let mut nouns: Vec<Noun> = decl
+                .map(|d| d.nouns.iter().map(|n| Noun::new(n)).collect())
+                .unwrap_or_default();
+            if kind == RefKind::SubRegion && decl.is_none() {
+                let w: Vec<&str> = local_words
+                    .iter()
+                    .map(String::as_str)
+                    .filter(|w| !REGION_NAME_FILLER.contains(w))
+                    .collect();
+                if !w.is_empty() {
+                    nouns.push(Noun::new(&w.join(" ")));
+                }
+            }
+            let mut attrs: BTreeSet<String> = decl
+                .map(|d| d.attrs.iter().flat_map(|a| split_words(a)).collect())
+                .unwrap_or_default();
+            if kind == RefKind::SubRegion {
+                attrs.extend(significant.iter().cloned());
+            }
+            let colours = attrs
+                .iter()
+                .filter(|a| words.is_colour(a))
+                .cloned()
+                .collect();
+            refs.push(Referent {
+                name: r.name.clone(),
+                kind,
+                category: owner_cat,
+                decl,
+                owner: Some(r.target.clone()),
+                nouns,
+                attrs,
+                colours,
+                place_words: if kind == RefKind::TableRegion {
+                    significant
+                } else {
+                    BTreeSet::new()
+                },
+                unknown_category: false,
+                order: refs.len(),
+            });
+        }
+        World {
+            scene,
+            vocab,
+            words,
+            refs,
+        }
+    }
+
+    pub fn get(&self, name: &str) -> Option<&Referent<'a>> {
+        self.refs.iter().find(|r| r.name == name)
+    }
+
+    /// The entity a name belongs to: itself, or a region's owner.
+    pub fn owner_or_self(&self, name: &str) -> String {
+        match self.scene.region(name) {
+            Some(r) => r.target.clone(),
+            None => name.to_string(),
+        }
+    }
+
+    /// Where `name` starts: its first `On`/`In` init atom.
+    pub fn location(&self, name: &str) -> Option<(usize, &'a Atom)> {
+        self.scene.initial_location(name)
+    }
+
+    /// The region (or thing) `name` starts on or in.
+    pub fn support(&self, name: &str) -> Option<&'a str> {
+        self.location(name).map(|(_, a)| a.args[1].as_str())
+    }
+
+    /// The significant words of the name of the place `name` starts in (the local name of
+    /// its init region: `plate_left_region` -> plate, left), or of `name` itself if it is a
+    /// table region.
+    pub fn place_words_of(&self, name: &str) -> BTreeSet<String> {
+        if let Some(r) = self.scene.region(name) {
+            if !r.ranges.is_empty() {
+                return significant(&r.local);
+            }
+        }
+        match self.support(name).and_then(|s| self.scene.region(s)) {
+            Some(r) if !r.ranges.is_empty() => significant(&r.local),
+            _ => BTreeSet::new(),
+        }
+    }
+
+    /// Words that name `name` in region names: its nouns' words, its category's words, and
+    /// the words of the table region it starts in (`cookies_1` in `box_region`: box).
+    pub fn identity_words(&self, name: &str) -> BTreeSet<String> {
+        let mut out = BTreeSet::new();
+        if let Some(r) = self.get(name) {
+            for n in &r.nouns {
+                out.extend(n.head.iter().cloned());
+            }
+            if let Some(e) = self.scene.entity(name) {
+                out.extend(name_words(&e.category));
+            }
+        }
+        out.extend(
+            self.place_words_of(name)
+                .into_iter()
+                .filter(|w| super::words::dir_of_word(w).is_none() && w != "next" && w != "to"),
+        );
+        out
+    }
+
+    /// The position (table frame, x, y) of `name`, with the frame's name: a table region's
+    /// centre; an entity's init place; a sub-region's owner.
+    pub fn position(&self, name: &str) -> Option<(String, [f64; 2])> {
+        let mut cur = name.to_string();
+        for _ in 0..8 {
+            if let Some(r) = self.scene.region(&cur) {
+                if let Some(c) = r.centre() {
+                    return Some((r.target.clone(), c));
+                }
+                cur = r.target.clone();
+                continue;
+            }
+            match self.support(&cur) {
+                Some(s) => cur = s.to_string(),
+                None => return None,
+            }
+        }
+        None
+    }
+}
+
+/// The significant words of a region's local name.
+pub fn significant(local: &str) -> BTreeSet<String> {
+    split_words(local)
+        .into_iter()
+        .filter(|w| !REGION_NAME_FILLER.contains(&w.as_str()))
+        .collect()
+}

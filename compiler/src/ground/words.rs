@@ -1,0 +1,243 @@
+//! Word-level helpers of grounding: tokenising names and nouns, plural-insensitive word
+//! comparison, and the closed classes grounding reads from the vocabulary (colours,
+//! position words, generic head nouns).
+
+use crate::vocab::Vocabulary;
+use std::collections::BTreeSet;
+
+/// Words that carry no meaning inside a noun or a name ("top of the cabinet").
+pub const STOP_WORDS: [&str; 3] = ["the", "a", "an"];
+
+/// Words of a region's local name that only say "this is a region".
+pub const REGION_NAME_FILLER: [&str; 3] = ["region", "init", "area"];
+
+/// A direction on the table, in the convention documented in ARCHITECTURE.md ("Spatial
+/// convention"): seen from LIBERO's agentview camera at the table's +x end, looking back at
+/// the robot: right = +y, left = -y, front = +x, back = -x.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Dir {
+    Left,
+    Right,
+    Front,
+    Back,
+    Middle,
+    Top,
+    Bottom,
+}
+
+impl Dir {
+    /// The word LIBERO's region names use for it (`plate_left_region`, `table_center`).
+    pub fn name_words(self) -> &'static [&'static str] {
+        match self {
+            Dir::Left => &["left"],
+            Dir::Right => &["right"],
+            Dir::Front => &["front"],
+            Dir::Back => &["back", "behind", "rear"],
+            Dir::Middle => &["middle", "center", "centre", "between"],
+            Dir::Top => &["top", "upper"],
+            Dir::Bottom => &["bottom", "lower"],
+        }
+    }
+    pub fn word(self) -> &'static str {
+        self.name_words()[0]
+    }
+    /// The unit vector on the table (x, y), if the direction is horizontal.
+    pub fn axis(self) -> Option<[f64; 2]> {
+        match self {
+            Dir::Left => Some([0.0, -1.0]),
+            Dir::Right => Some([0.0, 1.0]),
+            Dir::Front => Some([1.0, 0.0]),
+            Dir::Back => Some([-1.0, 0.0]),
+            _ => None,
+        }
+    }
+    /// The direction a spatial relation class points to (`right_of` -> Right).
+    pub fn of_relation(rel: &str) -> Option<Dir> {
+        match rel {
+            "left_of" => Some(Dir::Left),
+            "right_of" => Some(Dir::Right),
+            "front_of" => Some(Dir::Front),
+            "behind" | "back_of" => Some(Dir::Back),
+            _ => None,
+        }
+    }
+}
+
+/// The meaning of a position word (`left`, `leftmost`, `centre`, `upper`, `rear`, `far`...).
+pub fn dir_of_word(w: &str) -> Option<Dir> {
+    Some(match w {
+        "left" | "leftmost" | "lefthand" => Dir::Left,
+        "right" | "rightmost" | "righthand" => Dir::Right,
+        "front" | "frontmost" | "near" | "nearest" | "closest" => Dir::Front,
+        "back" | "rear" | "far" | "farthest" | "furthest" | "backmost" | "behind" => Dir::Back,
+        "middle" | "center" | "centre" | "central" => Dir::Middle,
+        "top" | "upper" | "uppermost" | "topmost" => Dir::Top,
+        "bottom" | "lower" | "lowest" | "bottommost" => Dir::Bottom,
+        _ => return None,
+    })
+}
+
+/// Lower-case words of a name or phrase: `akita_black_bowl_1` -> akita, black, bowl, 1.
+pub fn split_words(s: &str) -> Vec<String> {
+    s.split(|c: char| c == '_' || c == '-' || c.is_whitespace())
+        .filter(|w| !w.is_empty())
+        .map(str::to_lowercase)
+        .collect()
+}
+
+/// The words of an instance or category name, without a trailing instance number.
+pub fn name_words(s: &str) -> Vec<String> {
+    let mut w = split_words(s);
+    while w
+        .last()
+        .is_some_and(|x| x.chars().all(|c| c.is_ascii_digit()))
+    {
+        w.pop();
+    }
+    w
+}
+
+/// The words of a noun phrase, determiners dropped.
+pub fn noun_words(s: &str) -> Vec<String> {
+    split_words(s)
+        .into_iter()
+        .filter(|w| !STOP_WORDS.contains(&w.as_str()))
+        .collect()
+}
+
+/// Singular forms a word may stand for (a crude English singulariser: enough to match
+/// "pots" to "pot", "boxes" to "box", "cookies" to "cookie", "knives" to "knife").
+fn variants(w: &str) -> Vec<String> {
+    let mut v = vec![w.to_string()];
+    if w.len() > 3 {
+        if let Some(s) = w.strip_suffix("ies") {
+            v.push(format!("{s}y"));
+            v.push(format!("{s}ie"));
+        }
+        if let Some(s) = w.strip_suffix("ves") {
+            v.push(format!("{s}f"));
+            v.push(format!("{s}fe"));
+        }
+        if let Some(s) = w.strip_suffix("es") {
+            v.push(s.to_string());
+        }
+        if let Some(s) = w.strip_suffix('s') {
+            if !s.ends_with('s') {
+                v.push(s.to_string());
+            }
+        }
+    }
+    v
+}
+
+/// True if two words are the same up to plural inflection.
+pub fn same_word(a: &str, b: &str) -> bool {
+    if a == b {
+        return true;
+    }
+    let va = variants(a);
+    let vb = variants(b);
+    va.iter().any(|x| vb.contains(x))
+}
+
+/// True if `set` holds `w` up to plural inflection.
+pub fn contains_word<'a>(set: impl IntoIterator<Item = &'a String>, w: &str) -> bool {
+    set.into_iter().any(|x| same_word(x, w))
+}
+
+/// Where `needle` occurs as a contiguous run of `hay` (plural-insensitive), rightmost first.
+pub fn find_run(hay: &[&str], needle: &[String]) -> Option<usize> {
+    if needle.is_empty() || needle.len() > hay.len() {
+        return None;
+    }
+    (0..=hay.len() - needle.len()).rev().find(|&i| {
+        needle
+            .iter()
+            .enumerate()
+            .all(|(k, n)| same_word(hay[i + k], n))
+    })
+}
+
+/// The closed word classes grounding reads from the vocabulary.
+#[derive(Clone, Debug, Default)]
+pub struct WordClasses {
+    /// `word colour = ...`: attributes that are colours (matched exhaustively).
+    pub colours: BTreeSet<String>,
+    /// `word position = ...`: words that select by position.
+    pub positions: BTreeSet<String>,
+    /// `word generic_noun = ...`: head nouns that fit anything ("one", "thing").
+    pub generic: BTreeSet<String>,
+}
+
+impl WordClasses {
+    pub fn from_vocab(v: &Vocabulary) -> Self {
+        let class = |name: &str| -> BTreeSet<String> {
+            v.lexicon
+                .words
+                .iter()
+                .filter(|w| w.class == name)
+                .flat_map(|w| w.phrases.iter().map(|p| p.to_lowercase()))
+                .collect()
+        };
+        let mut positions = class("position");
+        if positions.is_empty() {
+            // A vocabulary without the lexicon still knows the directions' own names.
+            for d in [
+                Dir::Left,
+                Dir::Right,
+                Dir::Front,
+                Dir::Back,
+                Dir::Middle,
+                Dir::Top,
+                Dir::Bottom,
+            ] {
+                positions.extend(d.name_words().iter().map(|s| s.to_string()));
+            }
+        }
+        // Superlatives of position words are position words too.
+        for p in positions.clone() {
+            positions.insert(format!("{p}most"));
+        }
+        WordClasses {
+            colours: class("colour"),
+            positions,
+            generic: class("generic_noun"),
+        }
+    }
+    pub fn is_position(&self, w: &str) -> bool {
+        self.positions.contains(w) && dir_of_word(w).is_some()
+    }
+    pub fn is_colour(&self, w: &str) -> bool {
+        self.colours.contains(w)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    #[test]
+    fn plurals() {
+        for (a, b) in [
+            ("pots", "pot"),
+            ("boxes", "box"),
+            ("cookies", "cookie"),
+            ("knives", "knife"),
+            ("glasses", "glass"),
+            ("berries", "berry"),
+        ] {
+            assert!(same_word(a, b), "{a} {b}");
+        }
+        assert!(!same_word("glass", "gla"));
+        assert!(!same_word("bowl", "bowls_x"));
+    }
+    #[test]
+    fn runs() {
+        let hay = ["cream", "cheese", "box"];
+        assert_eq!(find_run(&hay, &["cheese".into(), "box".into()]), Some(1));
+        assert_eq!(find_run(&hay, &["box".into()]), Some(2));
+        assert_eq!(find_run(&hay, &["boxes".into()]), Some(2));
+        assert_eq!(find_run(&hay, &["mug".into()]), None);
+        assert_eq!(name_words("akita_black_bowl_1"), ["akita", "black", "bowl"]);
+        assert_eq!(noun_words("top of the cabinet"), ["top", "of", "cabinet"]);
+    }
+}
