@@ -27,9 +27,14 @@ fn scene(reference: &str, sources: &mut Sources) -> Scene {
             .unwrap_or_else(|| panic!("no stdlib scene {name}"))
             .clone();
     }
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../tests")
-        .join(reference);
+    let path = match reference.strip_prefix("./") {
+        Some(rel) => Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/fixtures/ground")
+            .join(rel),
+        None => Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../tests")
+            .join(reference),
+    };
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let id = sources.add(
         path.file_name().unwrap().to_string_lossy().into_owned(),

@@ -196,9 +196,31 @@ impl<'a> World<'a> {
         ) -> Result<Vec<Vec<String>>, ()>,
     ) -> Result<Matched, ()> {
         let ws = split_of(d);
+        // "in the middle", "on the left", "at the back": a relative that is only position
+        // words selects by position, like "the middle bowl".
+        let bare_position = |c: &&Complement| {
+            matches!(c.relation.as_str(), "in" | "on" | "at" | "to" | "from")
+                && matches!(&c.np, Some(NounPhrase::Description(x)) if x.relatives.is_empty()
+                    && !split_of(x).words.is_empty()
+                    && split_of(x).words.iter().all(|w| self.words.is_position(&w.text)))
+        };
+        let position_relatives: Vec<&Word> = d
+            .relatives
+            .iter()
+            .filter(bare_position)
+            .flat_map(|c| match &c.np {
+                Some(NounPhrase::Description(x)) => x
+                    .words
+                    .iter()
+                    .filter(|w| self.words.is_position(&w.text))
+                    .collect::<Vec<_>>(),
+                _ => vec![],
+            })
+            .collect();
         let mut relatives: Vec<(&str, Option<&NounPhrase>, Span)> = d
             .relatives
             .iter()
+            .filter(|c| !bare_position(c))
             .map(|c| (c.relation.as_str(), c.np.as_ref(), c.span.clone()))
             .collect();
         // "top layer of drawer" with "of" left inside the words: an implicit relative.
@@ -321,10 +343,14 @@ impl<'a> World<'a> {
                 "the words name the others more precisely".to_string()
             } else {
                 let r = &self.refs[c.idx];
-                format!(
-                    "it is also {}",
-                    r.colours.iter().cloned().collect::<Vec<_>>().join(" and ")
-                )
+                let said: Vec<&str> = ws.words.iter().map(|w| w.text.as_str()).collect();
+                let extra: Vec<String> = r
+                    .colours
+                    .iter()
+                    .filter(|c| !said.contains(&c.as_str()))
+                    .cloned()
+                    .collect();
+                format!("it is also {}", extra.join(" and "))
             };
             set_aside.push((c.idx, why));
         }
@@ -361,18 +387,25 @@ impl<'a> World<'a> {
         }
 
         // 4. Position words.
-        let spatial_words: Vec<&Word> = cands
+        let mut spatial_words: Vec<(&Word, bool)> = cands
             .first()
-            .map(|c| c.fit.spatial.iter().map(|&i| ws.words[i]).collect())
+            .map(|c| {
+                c.fit
+                    .spatial
+                    .iter()
+                    .map(|&i| (ws.words[i], false))
+                    .collect()
+            })
             .unwrap_or_default();
-        for w in spatial_words {
+        spatial_words.extend(position_relatives.into_iter().map(|w| (w, true)));
+        for (w, absolute) in spatial_words {
             if cands.len() < 2 {
                 break;
             }
             let Some(dir) = dir_of_word(&w.text) else {
                 continue;
             };
-            cands = spatial::select(self, &cands, dir, &w.text);
+            cands = spatial::select(self, &cands, dir, &w.text, absolute);
         }
 
         // 5. Ordinal.
@@ -460,13 +493,13 @@ impl<'a> World<'a> {
                     }
                 }
                 for set in sets {
-                    let hit = set
-                        .iter()
-                        .flat_map(|n| self.identity_words(n))
-                        .find(|iw| w.iter().any(|p| same_word(p, iw)));
-                    match hit {
-                        Some(iw) => {
-                            matched.extend(w.iter().filter(|p| same_word(p, &iw)).cloned());
+                    match set.iter().find_map(|n| self.names_in(n, w)) {
+                        Some(phrase) => {
+                            matched.extend(
+                                w.iter()
+                                    .filter(|p| phrase.iter().any(|x| same_word(p, x)))
+                                    .cloned(),
+                            );
                         }
                         None => continue 'regions,
                     }
@@ -539,12 +572,7 @@ impl<'a> World<'a> {
                 .filter(|s| strsim::damerau_levenshtein(s, &h.text) <= (h.text.len() / 3).max(1))
             {
                 if rep.spans {
-                    dg = dg.with_fix(
-                        rep.source,
-                        h.span.clone(),
-                        s.clone(),
-                        format!("did you mean `{s}`?"),
-                    );
+                    dg = dg.with_fix(rep.source, h.span.clone(), s.clone(), "did you mean");
                 } else {
                     dg = dg.with_help(format!("did you mean `{s}`?"));
                 }
@@ -643,7 +671,7 @@ impl<'a> World<'a> {
 pub fn describe_cat(r: &Referent) -> String {
     match (&r.kind, r.category) {
         (RefKind::Entity, Some(c)) => format!("category `{}`", c.name),
-        (RefKind::Entity, None) => "its own name".to_string(),
+        (RefKind::Entity, None) => "its category's own name".to_string(),
         (_, _) => format!("region `{}`", r.name),
     }
 }

@@ -183,6 +183,9 @@ struct Discourse {
     last_object: Vec<String>,
     /// The last group of several things ("both moka pots").
     last_plural: Option<Vec<String>>,
+    /// The last step's object could not be grounded: a pronoun after it is not guessed
+    /// (its error was already reported).
+    last_failed: bool,
 }
 
 struct Grounder<'a> {
@@ -433,6 +436,10 @@ impl<'a> Grounder<'a> {
                 continue;
             }
             let Some(bs) = &values[pi] else {
+                if first_object {
+                    self.disc.last_object.clear();
+                    self.disc.last_failed = true;
+                }
                 first_object = false;
                 continue;
             };
@@ -449,6 +456,7 @@ impl<'a> Grounder<'a> {
             }
             if first_object {
                 self.disc.last_object = bs.iter().map(|b| b.name.clone()).collect();
+                self.disc.last_failed = false;
                 first_object = false;
             }
             if bs.len() > 1 {
@@ -520,6 +528,10 @@ impl<'a> Grounder<'a> {
                 )
                 .with_help("name the things, e.g. \"both moka pots\"");
             self.rep.push(d);
+            return Err(());
+        }
+        if self.disc.last_failed {
+            // What "it" means was not grounded: its error is already reported.
             return Err(());
         }
         let fits = |n: &str| {

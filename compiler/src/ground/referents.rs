@@ -4,7 +4,7 @@
 
 use super::words::{name_words, noun_words, split_words, WordClasses, REGION_NAME_FILLER};
 use crate::scene::{Atom, EntityKind, Scene};
-use crate::vocab::{Category, RegionDecl, Vocabulary};
+use crate::vocab::{Category, Vocabulary};
 use std::collections::BTreeSet;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -17,13 +17,13 @@ pub enum RefKind {
     TableRegion,
 }
 
-/// A noun phrase that names a referent, split at "of": "top of the cabinet" has head
-/// `top` and owner words `cabinet`.
+/// A noun phrase that names a referent. A noun with "of" ("top of the cabinet") keeps
+/// only its head (`top`): what follows "of" names the owner, which a description's `of`
+/// relative checks against the region's target.
 #[derive(Clone, Debug)]
 pub struct Noun {
     pub text: String,
     pub head: Vec<String>,
-    pub owner: Vec<String>,
 }
 
 impl Noun {
@@ -33,12 +33,10 @@ impl Noun {
             Some(i) if i > 0 => Noun {
                 text: text.to_string(),
                 head: words[..i].to_vec(),
-                owner: words[i + 1..].to_vec(),
             },
             _ => Noun {
                 text: text.to_string(),
                 head: words,
-                owner: Vec::new(),
             },
         }
     }
@@ -50,8 +48,6 @@ pub struct Referent<'a> {
     pub kind: RefKind,
     /// The entity's category, or (for sub-regions) the owner's.
     pub category: Option<&'a Category>,
-    /// The category's declaration of this sub-region.
-    pub decl: Option<&'a RegionDecl>,
     /// The region's target entity.
     pub owner: Option<String>,
     pub nouns: Vec<Noun>,
@@ -62,8 +58,6 @@ pub struct Referent<'a> {
     pub place_words: BTreeSet<String>,
     /// The entity's category is not in the vocabulary: it is named by its own words.
     pub unknown_category: bool,
-    /// Declaration order (entities first).
-    pub order: usize,
 }
 
 impl Referent<'_> {
@@ -124,14 +118,12 @@ impl<'a> World<'a> {
                 name: e.name.clone(),
                 kind: RefKind::Entity,
                 category: cat,
-                decl: None,
                 owner: None,
                 nouns,
                 attrs,
                 colours,
                 place_words: BTreeSet::new(),
                 unknown_category: cat.is_none(),
-                order: refs.len(),
             });
             let _ = EntityKind::Object;
         }
@@ -179,7 +171,6 @@ impl<'a> World<'a> {
                 name: r.name.clone(),
                 kind,
                 category: owner_cat,
-                decl,
                 owner: Some(r.target.clone()),
                 nouns,
                 attrs,
@@ -190,7 +181,6 @@ impl<'a> World<'a> {
                     BTreeSet::new()
                 },
                 unknown_category: false,
-                order: refs.len(),
             });
         }
         World {
@@ -238,24 +228,41 @@ impl<'a> World<'a> {
         }
     }
 
-    /// Words that name `name` in region names: its nouns' words, its category's words, and
-    /// the words of the table region it starts in (`cookies_1` in `box_region`: box).
-    pub fn identity_words(&self, name: &str) -> BTreeSet<String> {
-        let mut out = BTreeSet::new();
+    /// Phrases that name `name` in region names: its nouns, its category's head word,
+    /// and the words of the table region it starts in (`cookies_1` in `box_region`: box).
+    /// A phrase names a region if all its words are in the region's name.
+    pub fn identity_phrases(&self, name: &str) -> Vec<Vec<String>> {
+        let mut out: Vec<Vec<String>> = Vec::new();
         if let Some(r) = self.get(name) {
-            for n in &r.nouns {
-                out.extend(n.head.iter().cloned());
-            }
+            out.extend(r.nouns.iter().map(|n| n.head.clone()));
             if let Some(e) = self.scene.entity(name) {
-                out.extend(name_words(&e.category));
+                let cw = name_words(&e.category);
+                if let Some(last) = cw.last() {
+                    out.push(vec![last.clone()]);
+                }
+                out.push(cw);
             }
         }
-        out.extend(
-            self.place_words_of(name)
-                .into_iter()
-                .filter(|w| super::words::dir_of_word(w).is_none() && w != "next" && w != "to"),
-        );
+        let place: Vec<String> = self
+            .place_words_of(name)
+            .into_iter()
+            .filter(|w| {
+                super::words::dir_of_word(w).is_none() && w != "next" && w != "to" && w != "between"
+            })
+            .collect();
+        if !place.is_empty() {
+            out.push(place);
+        }
+        out.retain(|p| !p.is_empty());
         out
+    }
+
+    /// True if one of `name`'s identity phrases is all in `words`; returns the phrase.
+    pub fn names_in(&self, name: &str, words: &BTreeSet<String>) -> Option<Vec<String>> {
+        self.identity_phrases(name).into_iter().find(|p| {
+            p.iter()
+                .all(|w| words.iter().any(|x| super::words::same_word(x, w)))
+        })
     }
 
     /// The position (table frame, x, y) of `name`, with the frame's name: a table region's

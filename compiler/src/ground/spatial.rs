@@ -13,7 +13,7 @@
 
 use super::describe::Cand;
 use super::referents::{RefKind, World};
-use super::words::{same_word, Dir};
+use super::words::Dir;
 use std::collections::BTreeSet;
 
 /// Two positions closer than this along an axis are "level" (metres).
@@ -52,12 +52,7 @@ impl<'a> World<'a> {
             return false;
         }
         let dir_ok = dir_words.is_empty() || pw.iter().any(|p| dir_words.contains(&p.as_str()));
-        dir_ok
-            && refs.iter().any(|r| {
-                self.identity_words(r)
-                    .iter()
-                    .any(|iw| pw.iter().any(|p| same_word(p, iw)))
-            })
+        dir_ok && refs.iter().any(|r| self.names_in(r, &pw).is_some())
     }
 }
 
@@ -261,7 +256,10 @@ fn between(w: &World, cands: &[Cand], a: &[String], b: &[String]) -> Vec<Cand> {
 
 /// Keep the candidates a position word selects: those whose place is named with it (if
 /// some but not all are), else the extreme one in that direction.
-pub fn select(w: &World, cands: &[Cand], dir: Dir, word: &str) -> Vec<Cand> {
+///
+/// `absolute`: the word said where on the table ("the bowl in the middle"), not which of
+/// the candidates ("the middle bowl"): "middle" is then the one nearest the table's centre.
+pub fn select(w: &World, cands: &[Cand], dir: Dir, word: &str, absolute: bool) -> Vec<Cand> {
     let named: Vec<Cand> = cands
         .iter()
         .filter(|c| {
@@ -322,13 +320,17 @@ pub fn select(w: &World, cands: &[Cand], dir: Dir, word: &str) -> Vec<Cand> {
                 cands.to_vec()
             }
         }
-        None if dir == Dir::Middle && cands.len() >= 3 => {
-            // The one nearest the centroid of all candidates.
+        None if dir == Dir::Middle && (cands.len() >= 3 || absolute) => {
+            // The one nearest the centroid of all candidates (or the table's centre).
             let n = xy.len() as f64;
-            let c = [
-                xy.iter().map(|p| p[0]).sum::<f64>() / n,
-                xy.iter().map(|p| p[1]).sum::<f64>() / n,
-            ];
+            let c = if absolute {
+                [0.0, 0.0]
+            } else {
+                [
+                    xy.iter().map(|p| p[0]).sum::<f64>() / n,
+                    xy.iter().map(|p| p[1]).sum::<f64>() / n,
+                ]
+            };
             let mut idx: Vec<usize> = (0..cands.len()).collect();
             idx.sort_by(|&a, &b| dist(xy[a], c).total_cmp(&dist(xy[b], c)));
             if dist(xy[idx[1]], c) - dist(xy[idx[0]], c) > LEVEL {
@@ -477,7 +479,20 @@ pub fn distinguishing(
         }
     }
     // A position word its place is named with, or an extreme position.
-    let my_place = w.place_words_of(&me.name);
+    let own_words = |o: usize| {
+        let r = &w.refs[o];
+        let mut p = w.place_words_of(&r.name);
+        if r.kind == RefKind::SubRegion {
+            let local = w
+                .scene
+                .region(&r.name)
+                .map(|x| x.local.clone())
+                .unwrap_or_default();
+            p.extend(super::referents::significant(&local));
+        }
+        p
+    };
+    let my_place = own_words(c);
     for d in [
         Dir::Left,
         Dir::Right,
@@ -488,12 +503,25 @@ pub fn distinguishing(
         Dir::Bottom,
     ] {
         let word = d.word();
-        if my_place.contains(word)
-            && others
-                .iter()
-                .all(|&o| !w.place_words_of(&w.refs[o].name).contains(word))
-        {
+        if my_place.contains(word) && others.iter().all(|&o| !own_words(o).contains(word)) {
             return Some((Some(word.to_string()), None));
+        }
+    }
+    // Where it starts, if that is a thing (not a table place) and unique.
+    if let Some(s) = w.support(&me.name) {
+        let owner = w.owner_or_self(s);
+        let is_place = w.scene.region(s).is_some_and(|r| !r.ranges.is_empty());
+        let others_there = others.iter().any(|&o| {
+            w.support(&w.refs[o].name).map(|x| w.owner_or_self(x)) == Some(owner.clone())
+        });
+        if !is_place && !others_there {
+            if let Some(o) = w.get(&owner) {
+                let prep = w
+                    .location(&me.name)
+                    .map(|(_, a)| if a.pred == "In" { "in" } else { "on" })
+                    .unwrap_or("on");
+                return Some((None, Some(format!("{prep} the {}", o.noun()))));
+            }
         }
     }
     if let Some((f, p)) = w.position(&me.name) {
@@ -516,23 +544,6 @@ pub fn distinguishing(
                 {
                     return Some((Some(d.word().to_string()), None));
                 }
-            }
-        }
-    }
-    // Where it starts, if that is a thing (not a table place) and unique.
-    if let Some(s) = w.support(&me.name) {
-        let owner = w.owner_or_self(s);
-        let is_place = w.scene.region(s).is_some_and(|r| !r.ranges.is_empty());
-        let others_there = others.iter().any(|&o| {
-            w.support(&w.refs[o].name).map(|x| w.owner_or_self(x)) == Some(owner.clone())
-        });
-        if !is_place && !others_there {
-            if let Some(o) = w.get(&owner) {
-                let prep = w
-                    .location(&me.name)
-                    .map(|(_, a)| if a.pred == "In" { "in" } else { "on" })
-                    .unwrap_or("on");
-                return Some((None, Some(format!("{prep} the {}", o.noun()))));
             }
         }
     }
