@@ -79,7 +79,6 @@ codes! {
     NsvUnknownScene = ("E0818", Error, "a scene that is not declared above");
     NsvBadKeyword = ("E0819", Error, "a keyword argument outside the parameter's closed class");
     NsvCategoryKind = ("E0820", Error, "a fixture declared with an object category, or an object with a fixture category");
-    NsvNoScene = ("E0821", Error, "a plan or test with no scene declared above it");
 }
 
 impl std::fmt::Display for Code {

@@ -264,10 +264,11 @@ pub fn lower(file: &File, source: SourceId) -> (Module, Vec<Diagnostic>) {
     (l.m, l.diags)
 }
 
-/// Attach a did-you-mean help and a machine-applicable fix.
+/// Attach a did-you-mean as a machine-applicable fix (renderers show it as help:
+/// "did you mean: `name`").
 fn with_suggestion(mut d: Diagnostic, source: SourceId, span: Span, sugg: Option<String>) -> Diagnostic {
     if let Some(s) = sugg {
-        d = d.with_help(format!("did you mean `{s}`?")).with_fix(source, span, s.clone(), format!("replace with `{s}`"));
+        d = d.with_fix(source, span, s, "did you mean");
     }
     d
 }
@@ -287,14 +288,16 @@ struct Cur<'t> {
     i: usize,
     /// The span to point at when the terms run out: the head, then the last term read.
     last: Span,
+    /// Set once a problem was reported, so that leftovers are not reported again.
+    failed: std::cell::Cell<bool>,
 }
 
 impl<'t> Cur<'t> {
     fn new(s: &'t Statement) -> Self {
-        Cur { ts: &s.terms, i: 0, last: s.head.span.clone() }
+        Cur { ts: &s.terms, i: 0, last: s.head.span.clone(), failed: Default::default() }
     }
     fn over(ts: &'t [Term], anchor: Span) -> Self {
-        Cur { ts, i: 0, last: anchor }
+        Cur { ts, i: 0, last: anchor, failed: Default::default() }
     }
     fn peek(&self) -> Option<&'t Term> {
         self.ts.get(self.i)
@@ -352,6 +355,7 @@ impl Lower {
 
     /// "expected X": at the next term if there is one, else after the last one read.
     fn expected(&mut self, cur: &Cur, what: &str) {
+        cur.failed.set(true);
         match cur.peek() {
             Some(t) => {
                 let msg = format!("expected {what}, found {}", t.describe());
@@ -385,13 +389,16 @@ impl Lower {
     }
     /// Report terms left over at the end of a statement.
     fn expect_end(&mut self, cur: &Cur, after: &str) {
+        if cur.failed.get() {
+            return;
+        }
         if let Some(rest) = span_of(cur.rest()) {
             let first = cur.peek().expect("non-empty").describe();
             self.err(
                 Code::NsvMalformed,
-                format!("unexpected {first} after {after}"),
+                format!("expected the end of the statement after {after}, found {first}"),
                 rest,
-                "these terms are not part of the statement",
+                "not part of the statement",
             );
         }
     }
@@ -1135,6 +1142,7 @@ impl Lower {
         let mut sc = Scene { id: name.to_string(), source: Some(self.source), ..Scene::default() };
         // Names first (entities, then regions), so atoms may name what is declared below.
         let mut names: BTreeMap<String, Span> = BTreeMap::new();
+        let mut malformed: BTreeSet<String> = BTreeSet::new();
         let mut region_stmts = Vec::new();
         for c in s.children() {
             match c.head.name.as_str() {
@@ -1142,6 +1150,8 @@ impl Lower {
                     self.no_block(c);
                     let mut cur = Cur::new(c);
                     let Some((n, nsp)) = self.expect_ident(&mut cur, "the entity's name") else { continue };
+                    // A malformed entity still declares its name (no cascades of E0812).
+                    malformed.insert(n.to_string());
                     if !self.expect_punct(&mut cur, Punct::Colon, "`:` and the entity's category") {
                         continue;
                     }
@@ -1168,7 +1178,7 @@ impl Lower {
             }
         }
         for c in region_stmts {
-            if let Some(r) = self.scene_region(c, &sc) {
+            if let Some(r) = self.scene_region(c, &sc, &malformed) {
                 if let Some(first) = names.get(&r.name) {
                     let first = first.clone();
                     let sp = r.span.clone().unwrap_or_default();
@@ -1243,7 +1253,7 @@ impl Lower {
     }
 
     /// `region NAME on TARGET [ranges (x0, y0, x1, y1)...] [yaw (min, max)]`.
-    fn scene_region(&mut self, c: &Statement, sc: &Scene) -> Option<Region> {
+    fn scene_region(&mut self, c: &Statement, sc: &Scene, malformed: &BTreeSet<String>) -> Option<Region> {
         self.no_block(c);
         let mut cur = Cur::new(c);
         let (local, lspan) = self.expect_ident(&mut cur, "the region's name")?;
@@ -1252,6 +1262,9 @@ impl Lower {
             return None;
         }
         let (target, tspan) = self.expect_ident(&mut cur, "the entity the region belongs to")?;
+        if malformed.contains(target) && sc.entity(target).is_none() {
+            return None;
+        }
         if sc.entity(target).is_none() {
             let ents: BTreeMap<String, Span> = sc.entities().map(|e| (e.name.clone(), e.span.clone().unwrap_or_default())).collect();
             self.unknown_scene_name(target, tspan, &ents, &sc.id);
@@ -1864,15 +1877,17 @@ pub fn check_against(m: &Module, vocab: &Vocabulary) -> Vec<Diagnostic> {
 fn check_step(src: SourceId, step: &PlanStep, p: &Primitive, out: &mut Vec<Diagnostic>) {
     let mut bound: Vec<Option<&PlanArg>> = vec![None; p.params.len()];
     let mut positional = 0;
+    let mut unknown_param = false;
     for a in &step.args {
         let idx = match &a.param {
             None => {
                 let i = positional;
                 positional += 1;
                 if i >= p.params.len() {
+                    let n = p.params.len();
                     let d = Diagnostic::new(
                         Code::NsvArity,
-                        format!("`{}` takes {} arguments, but more are given", p.name, p.params.len()),
+                        format!("`{}` takes {n} {}, but more are given", p.name, if n == 1 { "argument" } else { "arguments" }),
                     )
                     .at(src, a.value_span.clone(), "one argument too many")
                     .with_note(signature(p));
@@ -1889,6 +1904,7 @@ fn check_step(src: SourceId, step: &PlanStep, p: &Primitive, out: &mut Vec<Diagn
                         .at(src, nsp.clone(), "not a parameter")
                         .with_note(signature(p));
                     out.push(with_suggestion(d, src, nsp.clone(), sugg));
+                    unknown_param = true;
                     continue;
                 }
             },
@@ -1915,7 +1931,7 @@ fn check_step(src: SourceId, step: &PlanStep, p: &Primitive, out: &mut Vec<Diagn
         }
     }
     let missing: Vec<&str> = p.params.iter().zip(&bound).filter(|(_, b)| b.is_none()).map(|(q, _)| q.name.as_str()).collect();
-    if !missing.is_empty() {
+    if !missing.is_empty() && !unknown_param {
         let list = missing.iter().map(|m| format!("`{m}`")).collect::<Vec<_>>().join(", ");
         let d = Diagnostic::new(
             Code::NsvArity,

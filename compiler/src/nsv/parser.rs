@@ -228,6 +228,27 @@ impl<'a> Parser<'a> {
         }
     }
 
+    /// Skip to the bracket that closes the one just consumed (or to the end of the file),
+    /// without recursing; comments are kept.
+    fn skip_nested(&mut self, open: TokenKind, close: TokenKind) {
+        let mut depth = 1usize;
+        while let Some(k) = self.kind() {
+            if k.is_trivia() {
+                self.take_comment();
+                continue;
+            }
+            self.pos += 1;
+            if k == open {
+                depth += 1;
+            } else if k == close {
+                depth -= 1;
+                if depth == 0 {
+                    break;
+                }
+            }
+        }
+    }
+
     fn statement(&mut self, docs: Vec<Doc>) -> Statement {
         let head_tok = self.bump();
         let head = Ident { name: self.slice(&head_tok.span).to_string(), span: head_tok.span.clone() };
@@ -263,6 +284,8 @@ impl<'a> Parser<'a> {
                     match self.skip_trivia() {
                         None | Some(TokenKind::RBrace) => {}
                         Some(TokenKind::Newline | TokenKind::Semi) => self.pos += 1,
+                        // Reported by the next statement's parse.
+                        Some(TokenKind::Junk | TokenKind::UnterminatedString) => {}
                         Some(_) => {
                             let sp = self.span();
                             let d = self.error(
@@ -298,7 +321,8 @@ impl<'a> Parser<'a> {
     fn block(&mut self) -> Option<Block> {
         let open = self.bump();
         if self.depth >= MAX_DEPTH {
-            self.error(Code::NsvNestingTooDeep, "blocks are nested too deeply", open.span, "this `{` is ignored");
+            self.error(Code::NsvNestingTooDeep, "blocks are nested too deeply", open.span, "the block from here is skipped");
+            self.skip_nested(TokenKind::LBrace, TokenKind::RBrace);
             return None;
         }
         self.depth += 1;
@@ -400,7 +424,9 @@ impl<'a> Parser<'a> {
     /// group and whether it was closed; `None` if nesting is too deep.
     fn group_body(&mut self, open: Span) -> Option<(Vec<Term>, usize, bool)> {
         if self.depth >= MAX_DEPTH {
-            self.error(Code::NsvNestingTooDeep, "parentheses are nested too deeply", open, "this `(` is ignored");
+            self.error(Code::NsvNestingTooDeep, "parentheses are nested too deeply", open, "the group from here is skipped");
+            self.skip_nested(TokenKind::LParen, TokenKind::RParen);
+            self.last = Some(TokenKind::RParen);
             return None;
         }
         self.depth += 1;
