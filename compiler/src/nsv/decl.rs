@@ -1279,29 +1279,31 @@ impl Lower {
             span: Some(lspan),
         };
         while !cur.at_end() {
-            if cur.eat_word("ranges").is_some() {
-                let mut any = false;
-                while let Some(t) = cur.peek() {
-                    if t.is_punct(Punct::Comma) && any {
-                        cur.next();
-                        continue;
-                    }
-                    let TermKind::Group { .. } = t.kind else { break };
+            // `ranges(...)` / `yaw(...)` written as calls are accepted too.
+            if let Some(Term { kind: TermKind::Call { name: n, args, .. }, span }) = cur.peek() {
+                if n.name == "ranges" || n.name == "yaw" {
                     cur.next();
-                    if let Some(v) = self.numbers::<4>(t, "a rectangle `(x0, y0, x1, y1)`") {
-                        region.ranges.push(v);
+                    if n.name == "ranges" {
+                        if let Some(v) = self.numbers::<4>(args, span, "a rectangle `(x0, y0, x1, y1)`") {
+                            region.ranges.push(v);
+                        }
+                        self.more_ranges(&mut cur, &mut region);
+                    } else if let Some(v) = self.numbers::<2>(args, span, "a yaw range `(min, max)`") {
+                        region.yaw = Some(v);
                     }
-                    any = true;
+                    continue;
                 }
-                if !any {
+            }
+            if cur.eat_word("ranges").is_some() {
+                if !self.more_ranges(&mut cur, &mut region) {
                     self.expected(&cur, "a rectangle `(x0, y0, x1, y1)`");
                     break;
                 }
             } else if cur.eat_word("yaw").is_some() {
                 match cur.peek() {
-                    Some(t) if matches!(t.kind, TermKind::Group { .. }) => {
+                    Some(t @ Term { kind: TermKind::Group { terms, .. }, .. }) => {
                         cur.next();
-                        if let Some(v) = self.numbers::<2>(t, "a yaw range `(min, max)`") {
+                        if let Some(v) = self.numbers::<2>(terms, &t.span, "a yaw range `(min, max)`") {
                             region.yaw = Some(v);
                         }
                     }
@@ -1318,9 +1320,26 @@ impl Lower {
         Some(region)
     }
 
-    /// A group of exactly `N` comma-separated numbers.
-    fn numbers<const N: usize>(&mut self, group: &Term, what: &str) -> Option<[f64; N]> {
-        let TermKind::Group { terms, .. } = &group.kind else { return None };
+    /// Rectangles `(x0, y0, x1, y1)` (optionally comma-separated) at the cursor. False if
+    /// there was none.
+    fn more_ranges(&mut self, cur: &mut Cur, region: &mut Region) -> bool {
+        let mut any = false;
+        while let Some(t) = cur.peek() {
+            if t.is_punct(Punct::Comma) && any {
+                cur.next();
+                continue;
+            }
+            let TermKind::Group { terms, .. } = &t.kind else { break };
+            cur.next();
+            if let Some(v) = self.numbers::<4>(terms, &t.span, "a rectangle `(x0, y0, x1, y1)`") {
+                region.ranges.push(v);
+            }
+            any = true;
+        }
+        any
+    }
+    /// Exactly `N` comma-separated numbers (the inside of a group spanning `span`).
+    fn numbers<const N: usize>(&mut self, terms: &[Term], span: &Span, what: &str) -> Option<[f64; N]> {
         let items = split_commas(terms);
         let mut out = [0.0; N];
         let mut ok = items.len() == N;
@@ -1339,7 +1358,7 @@ impl Lower {
         }
         if !ok {
             let msg = format!("expected {what}: {N} numbers separated by commas");
-            self.err(Code::NsvMalformed, msg, group.span.clone(), format!("expected {N} numbers"));
+            self.err(Code::NsvMalformed, msg, span.clone(), format!("expected {N} numbers"));
             return None;
         }
         Some(out)

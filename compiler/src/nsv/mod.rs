@@ -11,6 +11,7 @@
 //! [`fmt::format`] is the canonical formatter.
 
 pub mod decl;
+pub mod fmt;
 pub mod lexer;
 pub mod parser;
 pub mod suggest;
