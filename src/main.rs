@@ -23,6 +23,8 @@ enum Command {
     Check(cmd::check::Args),
     /// Explain a diagnostic code, or list all codes
     Explain(cmd::explain::Args),
+    /// Format .nsv files in place (`--check`: only report the files that would change)
+    Fmt(cmd::fmt::Args),
 }
 
 fn main() -> ExitCode {
@@ -36,6 +38,7 @@ fn main() -> ExitCode {
         Command::Compile(a) => cmd::compile::run(a),
         Command::Check(a) => cmd::check::run(a),
         Command::Explain(a) => cmd::explain::run(a),
+        Command::Fmt(a) => cmd::fmt::run(a),
     });
     match result {
         Ok(code) => code.into(),
