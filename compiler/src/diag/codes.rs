@@ -2,7 +2,7 @@
 //!
 //! Ranges (a phase adds its codes inside its own range, never reuses a retired one):
 //! - `E00xx` command line, files and I/O
-//! - `E01xx` instruction lexing and parsing          `W01xx` warnings of the same phase
+//! - `E01xx` instruction lexing and parsing          `W01xx` warnings, `N01xx` notes of the same phase
 //! - `E02xx` grounding noun phrases in a scene        `W02xx`, `N02xx` inference notes
 //! - `E03xx` typing and affordances of arguments      `N03xx` scene-template inferences
 //! - `E04xx` symbolic execution (VAL-style checking)  `N04xx` inserted steps
@@ -46,6 +46,24 @@ codes! {
     IoWrite = ("E0002", Error, "a file could not be written");
     Usage = ("E0003", Error, "the command line is inconsistent");
     Internal = ("E0099", Error, "internal compiler error (a bug in nsvla)");
+
+    // ---- E01xx: instruction lexing, parsing and lowering (instr) ---------------------
+    UnknownVerb = ("E0101", Error, "a clause starts with a word that is not a verb of the lexicon");
+    NoVerb = ("E0102", Error, "a clause has no action verb");
+    EmptyInstruction = ("E0103", Error, "the instruction has no words that ask for an action");
+    UnexpectedWords = ("E0104", Error, "words the clause grammar cannot place");
+    DanglingPreposition = ("E0105", Error, "a preposition has no noun phrase after it");
+    IncompleteNounPhrase = ("E0106", Error, "a determiner, quantifier or number has no noun after it");
+    NegatedAction = ("E0107", Error, "negated actions ('do not ...') are not supported");
+    ConditionalAction = ("E0108", Error, "conditions ('if ...', 'when ...') are not supported");
+    DanglingConnective = ("E0109", Error, "a connective ('and', 'then', 'after') has no action after it");
+    NoFrame = ("E0110", Error, "no lexicon frame matches the verb and its complements");
+    Alternatives = ("E0111", Error, "alternatives ('or') are not supported");
+    InstructionTooLong = ("E0112", Error, "the instruction has too many words");
+    FrameUnknownPrimitive = ("E0113", Error, "a lexicon frame names a primitive or parameter the vocabulary does not declare");
+    IgnoredCharacter = ("W0101", Warning, "characters that carry no meaning were ignored");
+    IgnoredParticle = ("W0102", Warning, "a particle the verb does not use was ignored");
+    ContextSentence = ("N0101", Note, "a leading sentence without an action was read as context");
 }
 
 impl std::fmt::Display for Code {

@@ -1,0 +1,500 @@
+//! The lexicon compiled for parsing: a phrase trie over word ids, the tag of every phrase,
+//! frames in the shape the parser and the lowering match, and the candidates for
+//! did-you-mean. Built once per [`Lexicon`] ([`super::Parser::new`]); parsing allocates
+//! none of it.
+
+use super::lexer::{self, Kind, Lexed};
+use crate::vocab::{FrameItem, Lexicon};
+use foldhash::fast::FixedState;
+use std::collections::HashMap;
+
+type Map<K, V> = HashMap<K, V, FixedState>;
+
+pub const NONE: u32 = u32::MAX;
+
+/// Class names the grammar reads (see stdlib/lexicon.nsv).
+pub mod class {
+    pub const DETERMINER: &str = "determiner";
+    pub const PRONOUN: &str = "pronoun";
+    pub const PLURAL_PRONOUN: &str = "plural_pronoun";
+    pub const BOTH: &str = "both";
+    pub const ALL: &str = "all";
+    pub const NUMERAL: &str = "numeral";
+    pub const ORDINAL: &str = "ordinal";
+    pub const AND: &str = "and";
+    pub const OR: &str = "or";
+    pub const SEQUENCE: &str = "sequence";
+    pub const BEFORE: &str = "before";
+    pub const AFTER: &str = "after";
+    pub const NEGATION: &str = "negation";
+    pub const CONDITION: &str = "condition";
+    pub const SUBJECT: &str = "subject";
+    /// The relation class that nests descriptions: "the top drawer of the cabinet".
+    pub const OF: &str = "of";
+}
+
+/// The form of a verb phrase.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Form {
+    Base,
+    /// "putting", "picking up"
+    Gerund,
+}
+
+/// A relation phrase of the shape "P (the) N... of" ("to the front of", "on top of"): it
+/// can be re-read as the relation P and the description "(the) N of ...".
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Decomp {
+    /// Relation class of the leading word.
+    pub lead_class: u16,
+    /// Index of a determiner word after the lead, if any.
+    pub det: Option<u8>,
+    /// Word range of the noun words (within the phrase).
+    pub noun: (u8, u8),
+}
+
+/// Everything the lexicon says about one phrase.
+#[derive(Clone, Debug, Default)]
+pub struct Entry {
+    /// Number of words.
+    pub len: u8,
+    pub verb: Option<(u16, Form)>,
+    pub relation: Option<u16>,
+    pub particle: Option<u16>,
+    pub filler: bool,
+    pub determiner: bool,
+    /// `Some(plural)` for pronouns.
+    pub pronoun: Option<bool>,
+    pub both: bool,
+    pub all: bool,
+    pub numeral: Option<u32>,
+    pub ordinal: Option<u32>,
+    pub and: bool,
+    pub or: bool,
+    pub sequence: bool,
+    pub before: bool,
+    pub after: bool,
+    pub negation: bool,
+    pub condition: bool,
+    pub subject: bool,
+    pub decomp: Option<Decomp>,
+    /// The tag symbol of the grammar (see grammar/instruction.pest); 0 for fillers.
+    pub tag: u8,
+}
+
+/// A frame in the shape matching works with.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Item {
+    /// The direct object fills this parameter.
+    Obj(String),
+    /// A complement of this relation class; its noun phrase fills the parameter.
+    Rel { class: String, param: String },
+    /// A particle (or a bare relation) of this class must appear.
+    Bare(String),
+    /// A complement whose relation is the keyword parameter `kw`; its noun phrase fills
+    /// `np` ("place object relation reference").
+    KwRel { kw: String, np: String },
+    /// A particle that is the keyword parameter ("turn object direction").
+    Kw(String),
+}
+
+#[derive(Clone, Debug)]
+pub struct FrameShape {
+    pub op: String,
+    pub verb: String,
+    pub items: Vec<Item>,
+    /// Index in `Lexicon::frames`.
+    pub index: usize,
+}
+
+#[derive(Debug)]
+pub struct Index {
+    word_ids: Map<Box<str>, u32>,
+    /// (node, word id) -> child node; node 0 is the root.
+    edges: Map<(u32, u32), u32>,
+    /// Entry of each node, or NONE.
+    node_entry: Vec<u32>,
+    pub entries: Vec<Entry>,
+    /// Class names, indexed by the u16 in entries.
+    pub classes: Vec<String>,
+    /// Base-form verb phrases with their class (did-you-mean and help texts).
+    pub verb_phrases: Vec<(String, u16)>,
+    pub frames: Vec<FrameShape>,
+    frames_by_verb: Map<String, Vec<usize>>,
+    /// The first phrase of each relation class, for messages ("on", "to the left of").
+    pub relation_phrase: Map<String, String>,
+}
+
+impl Index {
+    pub fn new(lex: &Lexicon) -> Index {
+        let mut ix = Index {
+            word_ids: Map::default(),
+            edges: Map::default(),
+            node_entry: vec![NONE],
+            entries: Vec::new(),
+            classes: Vec::new(),
+            verb_phrases: Vec::new(),
+            frames: Vec::new(),
+            frames_by_verb: Map::default(),
+            relation_phrase: Map::default(),
+        };
+        let mut scratch = Lexed::default();
+        for c in &lex.verbs {
+            let cid = ix.class_id(&c.class);
+            for p in &c.phrases {
+                let words = norm_words(p, &mut scratch);
+                if words.is_empty() {
+                    continue;
+                }
+                let e = ix.entry_for(&words);
+                if ix.entries[e].verb.is_none() {
+                    ix.entries[e].verb = Some((cid, Form::Base));
+                    ix.verb_phrases.push((words.join(" "), cid));
+                }
+                for g in gerunds(&words[0]) {
+                    let mut gw = words.clone();
+                    gw[0] = g;
+                    let e = ix.entry_for(&gw);
+                    if ix.entries[e].verb.is_none() {
+                        ix.entries[e].verb = Some((cid, Form::Gerund));
+                    }
+                }
+            }
+        }
+        for c in &lex.relations {
+            let cid = ix.class_id(&c.class);
+            for p in &c.phrases {
+                let words = norm_words(p, &mut scratch);
+                if words.is_empty() {
+                    continue;
+                }
+                ix.relation_phrase.entry(c.class.clone()).or_insert_with(|| words.join(" "));
+                let e = ix.entry_for(&words);
+                if ix.entries[e].relation.is_none() {
+                    ix.entries[e].relation = Some(cid);
+                }
+            }
+        }
+        for c in &lex.particles {
+            let cid = ix.class_id(&c.class);
+            for p in &c.phrases {
+                let words = norm_words(p, &mut scratch);
+                if words.is_empty() {
+                    continue;
+                }
+                let e = ix.entry_for(&words);
+                if ix.entries[e].particle.is_none() {
+                    ix.entries[e].particle = Some(cid);
+                }
+            }
+        }
+        for p in &lex.fillers {
+            let words = norm_words(p, &mut scratch);
+            if !words.is_empty() {
+                let e = ix.entry_for(&words);
+                ix.entries[e].filler = true;
+            }
+        }
+        for c in &lex.words {
+            for (n, p) in c.phrases.iter().enumerate() {
+                let words = norm_words(p, &mut scratch);
+                if words.is_empty() {
+                    continue;
+                }
+                let e = ix.entry_for(&words);
+                let en = &mut ix.entries[e];
+                let n = n as u32;
+                match c.class.as_str() {
+                    class::DETERMINER => en.determiner = true,
+                    class::PRONOUN => en.pronoun = Some(en.pronoun.unwrap_or(false)),
+                    class::PLURAL_PRONOUN => en.pronoun = Some(true),
+                    class::BOTH => en.both = true,
+                    class::ALL => en.all = true,
+                    class::NUMERAL => en.numeral = en.numeral.or(Some(n)),
+                    class::ORDINAL => en.ordinal = en.ordinal.or(Some(n)),
+                    class::AND => en.and = true,
+                    class::OR => en.or = true,
+                    class::SEQUENCE => en.sequence = true,
+                    class::BEFORE => en.before = true,
+                    class::AFTER => en.after = true,
+                    class::NEGATION => en.negation = true,
+                    class::CONDITION => en.condition = true,
+                    class::SUBJECT => en.subject = true,
+                    _ => {} // other classes (position, ...) are for grounding
+                }
+            }
+        }
+        // Decompositions of complex relations, now that every phrase is known.
+        for c in &lex.relations {
+            for p in &c.phrases {
+                let words = norm_words(p, &mut scratch);
+                if let Some(d) = ix.decompose(&words) {
+                    if let Some(e) = ix.lookup(&words) {
+                        ix.entries[e as usize].decomp = Some(d);
+                    }
+                }
+            }
+        }
+        let of = ix.classes.iter().position(|c| c == class::OF).map(|i| i as u16);
+        for e in &mut ix.entries {
+            e.tag = tag_of(e, of);
+        }
+        for (index, f) in lex.frames.iter().enumerate() {
+            let shape = FrameShape { op: f.op.clone(), verb: f.verb.clone(), items: shape_of(&f.pattern), index };
+            ix.frames_by_verb.entry(f.verb.clone()).or_default().push(ix.frames.len());
+            ix.frames.push(shape);
+        }
+        ix
+    }
+
+    fn class_id(&mut self, name: &str) -> u16 {
+        match self.classes.iter().position(|c| c == name) {
+            Some(i) => i as u16,
+            None => {
+                self.classes.push(name.to_string());
+                (self.classes.len() - 1) as u16
+            }
+        }
+    }
+
+    pub fn class_name(&self, id: u16) -> &str {
+        self.classes.get(id as usize).map(String::as_str).unwrap_or("")
+    }
+
+    fn word_id_or_insert(&mut self, w: &str) -> u32 {
+        if let Some(&id) = self.word_ids.get(w) {
+            return id;
+        }
+        let id = self.word_ids.len() as u32;
+        self.word_ids.insert(w.into(), id);
+        id
+    }
+
+    /// The entry for a phrase, created if needed.
+    fn entry_for(&mut self, words: &[String]) -> usize {
+        let mut node = 0u32;
+        for w in words {
+            let id = self.word_id_or_insert(w);
+            node = match self.edges.get(&(node, id)) {
+                Some(&n) => n,
+                None => {
+                    let n = self.node_entry.len() as u32;
+                    self.node_entry.push(NONE);
+                    self.edges.insert((node, id), n);
+                    n
+                }
+            };
+        }
+        if self.node_entry[node as usize] == NONE {
+            self.node_entry[node as usize] = self.entries.len() as u32;
+            self.entries.push(Entry { len: words.len().min(255) as u8, ..Entry::default() });
+        }
+        self.node_entry[node as usize] as usize
+    }
+
+    /// The entry of a phrase given as normalised words.
+    pub fn lookup<S: AsRef<str>>(&self, words: &[S]) -> Option<u32> {
+        let mut node = 0u32;
+        for w in words {
+            let id = *self.word_ids.get(w.as_ref())?;
+            node = *self.edges.get(&(node, id))?;
+        }
+        let e = self.node_entry[node as usize];
+        (e != NONE).then_some(e)
+    }
+
+    /// The entry of a phrase written as one string ("to the left").
+    pub fn lookup_text(&self, text: &str) -> Option<&Entry> {
+        let words: Vec<&str> = text.split(' ').filter(|w| !w.is_empty()).collect();
+        self.lookup(&words).map(|e| &self.entries[e as usize])
+    }
+
+    /// Id of a normalised word, if the lexicon uses it.
+    pub fn word_id(&self, w: &str) -> u32 {
+        self.word_ids.get(w).copied().unwrap_or(NONE)
+    }
+
+    /// Longest phrase starting with the word ids `ids`: (entry, number of words).
+    pub fn longest(&self, ids: &[u32]) -> Option<(u32, usize)> {
+        let mut node = 0u32;
+        let mut best = None;
+        for (i, &id) in ids.iter().enumerate() {
+            if id == NONE {
+                break;
+            }
+            match self.edges.get(&(node, id)) {
+                Some(&n) => node = n,
+                None => break,
+            }
+            let e = self.node_entry[node as usize];
+            if e != NONE {
+                best = Some((e, i + 1));
+            }
+        }
+        best
+    }
+
+    pub fn frames_for(&self, verb_class: &str) -> impl Iterator<Item = &FrameShape> {
+        self.frames_by_verb.get(verb_class).into_iter().flatten().map(move |&i| &self.frames[i])
+    }
+
+    fn decompose(&self, words: &[String]) -> Option<Decomp> {
+        if words.len() < 3 {
+            return None;
+        }
+        let last = self.lookup(&words[words.len() - 1..])?;
+        let last_rel = self.entries[last as usize].relation?;
+        if self.class_name(last_rel) != class::OF {
+            return None;
+        }
+        let lead = self.lookup(&words[..1])?;
+        let lead_class = self.entries[lead as usize].relation?;
+        let mut i = 1;
+        let det = match self.lookup(&words[1..2]) {
+            Some(e) if self.entries[e as usize].determiner => {
+                i = 2;
+                Some(1u8)
+            }
+            _ => None,
+        };
+        let end = words.len() - 1;
+        (i < end).then_some(Decomp { lead_class, det, noun: (i as u8, end as u8) })
+    }
+}
+
+/// The tag symbol of an entry, by the precedence the grammar needs.
+fn tag_of(e: &Entry, of: Option<u16>) -> u8 {
+    if e.filler {
+        0
+    } else if e.sequence {
+        b's'
+    } else if e.before {
+        b'b'
+    } else if e.after {
+        b'e'
+    } else if e.negation {
+        b'x'
+    } else if e.condition {
+        b'c'
+    } else if e.or {
+        b'h'
+    } else if e.and {
+        b'a'
+    } else if let Some(r) = e.relation {
+        if Some(r) == of {
+            b'f'
+        } else {
+            b'r'
+        }
+    } else if let Some((_, form)) = e.verb {
+        if form == Form::Gerund {
+            b'g'
+        } else {
+            b'v'
+        }
+    } else if e.particle.is_some() {
+        b'p'
+    } else if e.determiner && e.pronoun.is_some() {
+        b't'
+    } else if e.determiner {
+        b'd'
+    } else if e.pronoun.is_some() {
+        b'k'
+    } else if e.both || e.all {
+        b'q'
+    } else if e.ordinal.is_some() {
+        b'o'
+    } else if e.numeral.is_some() {
+        b'm'
+    } else if e.subject {
+        b'y'
+    } else {
+        b'w'
+    }
+}
+
+/// The shape of a frame pattern (see [`Item`]).
+pub fn shape_of(pattern: &[FrameItem]) -> Vec<Item> {
+    let mut items = Vec::new();
+    let mut i = 0;
+    let mut have_obj = false;
+    while i < pattern.len() {
+        match (&pattern[i], pattern.get(i + 1)) {
+            (FrameItem::Word(c), Some(FrameItem::Slot(p))) => {
+                items.push(Item::Rel { class: c.clone(), param: p.clone() });
+                i += 2;
+            }
+            (FrameItem::Word(c), _) => {
+                items.push(Item::Bare(c.clone()));
+                i += 1;
+            }
+            (FrameItem::Slot(p), _) if !have_obj => {
+                have_obj = true;
+                items.push(Item::Obj(p.clone()));
+                i += 1;
+            }
+            (FrameItem::Slot(a), Some(FrameItem::Slot(b))) => {
+                items.push(Item::KwRel { kw: a.clone(), np: b.clone() });
+                i += 2;
+            }
+            (FrameItem::Slot(p), _) => {
+                items.push(Item::Kw(p.clone()));
+                i += 1;
+            }
+        }
+    }
+    items
+}
+
+/// A phrase normalised as instructions are.
+fn norm_words(phrase: &str, scratch: &mut Lexed) -> Vec<String> {
+    lexer::lex_into(phrase, scratch);
+    scratch
+        .tokens
+        .iter()
+        .filter(|t| matches!(t.kind, Kind::Word | Kind::Possessive))
+        .map(|t| scratch.text(t).to_string())
+        .collect()
+}
+
+/// -ing forms of a verb (English spelling rules; where doubling the final consonant
+/// depends on stress, both spellings are produced).
+pub fn gerunds(verb: &str) -> Vec<String> {
+    let b = verb.as_bytes();
+    if b.len() < 2 || !verb.is_ascii() {
+        return vec![format!("{verb}ing")];
+    }
+    let vowel = |c: u8| matches!(c, b'a' | b'e' | b'i' | b'o' | b'u');
+    if verb.ends_with("ie") {
+        return vec![format!("{}ying", &verb[..verb.len() - 2])];
+    }
+    if verb.ends_with('e') && !verb.ends_with("ee") && !verb.ends_with("ye") && !verb.ends_with("oe") {
+        return vec![format!("{}ing", &verb[..verb.len() - 1])];
+    }
+    let n = b.len();
+    let cvc = n >= 3 && !vowel(b[n - 1]) && !matches!(b[n - 1], b'w' | b'x' | b'y') && vowel(b[n - 2]) && !vowel(b[n - 3]);
+    if cvc {
+        let groups = b.windows(2).filter(|w| !vowel(w[0]) && vowel(w[1])).count() + usize::from(vowel(b[0]));
+        let doubled = format!("{verb}{}ing", b[n - 1] as char);
+        return if groups <= 1 { vec![doubled] } else { vec![format!("{verb}ing"), doubled] };
+    }
+    vec![format!("{verb}ing")]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gerund_spelling() {
+        assert_eq!(gerunds("put"), ["putting"]);
+        assert_eq!(gerunds("place"), ["placing"]);
+        assert_eq!(gerunds("open"), ["opening", "openning"]);
+        assert_eq!(gerunds("pick"), ["picking"]);
+        assert_eq!(gerunds("shut"), ["shutting"]);
+        assert_eq!(gerunds("lay"), ["laying"]);
+        assert_eq!(gerunds("push"), ["pushing"]);
+        assert_eq!(gerunds("grab"), ["grabbing"]);
+        assert_eq!(gerunds("tie"), ["tying"]);
+    }
+}

@@ -1,0 +1,1001 @@
+//! Classification, the clause grammar and the builder of the syntax tree.
+//!
+//! 1. The lexer's words are classified against the lexicon, longest phrase first, into
+//!    tokens with one tag symbol each (fillers are dropped here).
+//! 2. pest parses the tag string with `grammar/instruction.pest`; the grammar is total, so
+//!    every string parses, and what is not a clause comes back as `junk` runs.
+//! 3. The builder maps pairs back to token spans, builds clauses and noun phrases, decides
+//!    where each prepositional phrase attaches (to the clause or to a noun phrase) from the
+//!    lexicon's frames, orders clauses by their ordering words, and explains every junk run.
+
+use super::ast::*;
+use super::index::{Entry, FrameShape, Index, Item, NONE};
+use super::lexer::{self, Kind, Lexed};
+use super::MAX_TOKENS;
+use crate::diag::{Code, Diagnostic, SourceId, Span};
+use pest::iterators::Pair;
+use pest::Parser as _;
+
+#[derive(pest_derive::Parser)]
+#[grammar = "../grammar/instruction.pest"]
+struct Tags;
+
+/// A classified token: one symbol of the tag string.
+#[derive(Clone, Copy, Debug)]
+struct CTok {
+    tag: u8,
+    /// Lexer tokens covered: `first..last`.
+    first: u32,
+    last: u32,
+    /// Lexicon entry, or NONE.
+    entry: u32,
+    /// Value of a number or ordinal written in digits.
+    value: u32,
+    start: u32,
+    end: u32,
+}
+
+struct RawComp {
+    rel: usize,
+    np: Option<NounPhrase>,
+}
+
+struct RawClause {
+    /// Token range of the clause (`start..end`).
+    start: usize,
+    end: usize,
+    verb: usize,
+    neg: Option<usize>,
+    object: Option<NounPhrase>,
+    comps: Vec<RawComp>,
+    particles: Vec<usize>,
+}
+
+enum Piece {
+    Unit(Vec<RawClause>),
+    Sep(usize),
+    Junk(usize, usize),
+}
+
+struct Ctx<'a> {
+    ix: &'a Index,
+    text: &'a str,
+    source: SourceId,
+    lexed: Lexed,
+    toks: Vec<CTok>,
+    tags: String,
+    diags: Vec<Diagnostic>,
+}
+
+pub fn parse(ix: &Index, text: &str, source: SourceId) -> (Instruction, Vec<Diagnostic>) {
+    let mut cx = Ctx { ix, text, source, lexed: lexer::lex(text), toks: Vec::new(), tags: String::new(), diags: Vec::new() };
+    for r in std::mem::take(&mut cx.lexed.ignored) {
+        let shown = &text[r.clone()];
+        cx.diags.push(
+            Diagnostic::new(Code::IgnoredCharacter, format!("ignored `{shown}`"))
+                .at(source, r.clone(), "this carries no meaning in an instruction")
+                .with_fix(source, r, "", "remove it"),
+        );
+    }
+    cx.classify();
+    let clauses = cx.run();
+    (Instruction { clauses }, cx.diags)
+}
+
+fn is_np_start(tag: u8) -> bool {
+    matches!(tag, b'd' | b't' | b'k' | b'q' | b'm' | b'o')
+}
+
+fn is_wordish(tag: u8) -> bool {
+    matches!(tag, b'w' | b'v' | b'g' | b'p' | b'm' | b'z' | b'o')
+}
+
+/// A plural-looking head noun ("pots", "boxes"; not "glass", "bus").
+fn plural_head(w: &str) -> bool {
+    w.len() > 3 && w.ends_with('s') && !w.ends_with("ss") && !w.ends_with("us") && !w.ends_with("is")
+}
+
+impl<'a> Ctx<'a> {
+    fn classify(&mut self) {
+        let toks = &self.lexed.tokens;
+        let ids: Vec<u32> = toks
+            .iter()
+            .map(|t| match t.kind {
+                Kind::Word | Kind::Possessive => self.ix.word_id(self.lexed.text(t)),
+                _ => NONE,
+            })
+            .collect();
+        let mut i = 0;
+        while i < toks.len() {
+            let t = toks[i];
+            let (tag, len, entry, value) = match t.kind {
+                Kind::Comma => (b',', 1, NONE, 0),
+                Kind::Stop => (b'.', 1, NONE, 0),
+                Kind::Number(v) => (b'm', 1, NONE, v),
+                Kind::Ordinal(v) => (b'o', 1, NONE, v),
+                Kind::Word | Kind::Possessive => match self.ix.longest(&ids[i..]) {
+                    Some((e, len)) => (self.ix.entries[e as usize].tag, len, e, 0),
+                    None => (if t.kind == Kind::Possessive { b'z' } else { b'w' }, 1, NONE, 0),
+                },
+            };
+            let last = toks[i + len - 1];
+            if tag != 0 {
+                self.toks.push(CTok {
+                    tag,
+                    first: i as u32,
+                    last: (i + len) as u32,
+                    entry,
+                    value,
+                    start: t.start,
+                    end: last.end,
+                });
+            }
+            i += len;
+        }
+        if self.toks.len() > MAX_TOKENS {
+            let span = self.toks[MAX_TOKENS].start as usize..self.text.len();
+            self.diags.push(
+                Diagnostic::new(
+                    Code::InstructionTooLong,
+                    format!("the instruction has {} words; only the first {MAX_TOKENS} are read", self.toks.len()),
+                )
+                .at(self.source, span, "not read"),
+            );
+            self.toks.truncate(MAX_TOKENS);
+        }
+        self.tags = self.toks.iter().map(|t| t.tag as char).collect();
+    }
+
+    // ---- tokens -------------------------------------------------------------------
+
+    fn span(&self, i: usize) -> Span {
+        let t = &self.toks[i];
+        t.start as usize..t.end as usize
+    }
+
+    fn span_of(&self, start: usize, end: usize) -> Span {
+        if start >= end || end > self.toks.len() {
+            let at = self.toks.get(start).map(|t| t.start as usize).unwrap_or(self.text.len());
+            return at..at;
+        }
+        self.toks[start].start as usize..self.toks[end - 1].end as usize
+    }
+
+    fn entry(&self, i: usize) -> Option<&'a Entry> {
+        let e = self.toks.get(i)?.entry;
+        let ix: &'a Index = self.ix;
+        (e != NONE).then(|| &ix.entries[e as usize])
+    }
+
+    /// The normalised text of a token ("pick up", "to the left").
+    fn text_of(&self, i: usize) -> String {
+        let t = &self.toks[i];
+        let mut s = String::new();
+        for k in t.first..t.last {
+            if k > t.first {
+                s.push(' ');
+            }
+            s.push_str(self.lexed.text(&self.lexed.tokens[k as usize]));
+        }
+        s
+    }
+
+    fn word(&self, i: usize) -> Word {
+        Word { text: self.text_of(i), span: self.span(i) }
+    }
+
+    fn lex_word(&self, k: usize) -> Word {
+        let t = &self.lexed.tokens[k];
+        Word { text: self.lexed.text(t).to_string(), span: t.span() }
+    }
+
+    fn class_of_verb(&self, i: usize) -> String {
+        match self.entry(i).and_then(|e| e.verb) {
+            Some((c, _)) => self.ix.class_name(c).to_string(),
+            None => String::new(),
+        }
+    }
+
+    fn relation_class(&self, i: usize) -> &'a str {
+        let ix: &'a Index = self.ix;
+        match self.entry(i).and_then(|e| e.relation) {
+            Some(c) => ix.class_name(c),
+            None => "",
+        }
+    }
+
+    fn number(&self, i: usize) -> u32 {
+        match self.entry(i) {
+            Some(e) => e.numeral.or(e.ordinal).unwrap_or(0),
+            None => self.toks[i].value,
+        }
+    }
+
+    // ---- the parse ------------------------------------------------------------------
+
+    fn run(&mut self) -> Vec<Clause> {
+        if self.toks.is_empty() {
+            let span = 0..self.text.len();
+            let msg = if self.lexed.tokens.is_empty() {
+                "the instruction is empty".to_string()
+            } else {
+                "the instruction has only words that carry no action".to_string()
+            };
+            self.diags.push(
+                Diagnostic::new(Code::EmptyInstruction, msg)
+                    .at(self.source, span, "nothing to do")
+                    .with_help(format!("say what to do, e.g. `{}`", self.example())),
+            );
+            return Vec::new();
+        }
+        let tags = std::mem::take(&mut self.tags);
+        let pieces = match Tags::parse(Rule::instruction, &tags) {
+            Ok(mut pairs) => match pairs.next() {
+                Some(top) => top.into_inner().filter_map(|p| self.piece(p)).collect::<Vec<_>>(),
+                None => Vec::new(),
+            },
+            Err(e) => {
+                // The grammar is total; reaching this is a bug in it.
+                let span = 0..self.text.len();
+                self.diags.push(
+                    Diagnostic::new(Code::Internal, "the clause grammar rejected a tag string")
+                        .at(self.source, span, "here")
+                        .with_note(format!("tags `{tags}`: {e}")),
+                );
+                Vec::new()
+            }
+        };
+        self.tags = tags;
+        self.assemble(pieces)
+    }
+
+    fn piece(&mut self, p: Pair<'_, Rule>) -> Option<Piece> {
+        let s = p.as_span();
+        match p.as_rule() {
+            Rule::unit => Some(Piece::Unit(self.unit(p))),
+            Rule::sep => Some(Piece::Sep(s.start())),
+            Rule::junk => Some(Piece::Junk(s.start(), s.end())),
+            _ => None,
+        }
+    }
+
+    fn assemble(&mut self, mut pieces: Vec<Piece>) -> Vec<Clause> {
+        let unit_at: Vec<usize> =
+            pieces.iter().enumerate().filter(|(_, p)| matches!(p, Piece::Unit(_))).map(|(i, _)| i).collect();
+        let any_unit = !unit_at.is_empty();
+        for k in 0..pieces.len() {
+            let Piece::Junk(a, b) = pieces[k] else { continue };
+            let adjacent = k > 0 && matches!(pieces[k - 1], Piece::Unit(_));
+            let leading = unit_at.first().is_none_or(|&u| u > k);
+            let unit_after = unit_at.last().is_some_and(|&u| u > k);
+            self.junk(a, b, adjacent, leading, unit_after, any_unit);
+            if adjacent {
+                // The clause before the junk could not be read to its end: drop it.
+                if let Piece::Unit(cls) = &mut pieces[k - 1] {
+                    if let Some(last) = (0..cls.len()).max_by_key(|&i| cls[i].start) {
+                        let c = cls.remove(last);
+                        let _ = c;
+                    }
+                }
+            }
+        }
+        // A connective with nothing after it.
+        let last_meaningful = pieces.iter().rev().find(|p| !matches!(p, Piece::Sep(i) if matches!(self.toks[*i].tag, b'.' | b',')));
+        if let Some(Piece::Sep(i)) = last_meaningful {
+            let i = *i;
+            let w = self.text_of(i);
+            self.diags.push(
+                Diagnostic::new(Code::DanglingConnective, format!("`{w}` is not followed by an action"))
+                    .at(self.source, self.span(i), "expected a clause after this")
+                    .with_help("finish the instruction, or remove the connective"),
+            );
+        }
+        let mut out = Vec::new();
+        for p in pieces {
+            if let Piece::Unit(cls) = p {
+                for c in cls {
+                    if let Some(c) = self.finish(c) {
+                        out.push(c);
+                    }
+                }
+            }
+        }
+        if out.is_empty() && !self.diags.iter().any(|d| d.is_error()) {
+            let span = 0..self.text.len();
+            self.diags.push(
+                Diagnostic::new(Code::EmptyInstruction, "the instruction asks for no action")
+                    .at(self.source, span, "nothing to do")
+                    .with_help(format!("say what to do, e.g. `{}`", self.example())),
+            );
+        }
+        out
+    }
+
+    fn example(&self) -> String {
+        let verb = self.ix.verb_phrases.iter().find(|(p, _)| p == "put").or(self.ix.verb_phrases.first());
+        match verb {
+            Some((p, _)) => format!("{p} the mug on the plate"),
+            None => "put the mug on the plate".to_string(),
+        }
+    }
+
+    // ---- units and clauses ----------------------------------------------------------
+
+    fn unit(&mut self, p: Pair<'_, Rule>) -> Vec<RawClause> {
+        let Some(inner) = p.into_inner().next() else { return Vec::new() };
+        let mut order = b'e';
+        let mut sub = Vec::new();
+        let mut mains: Vec<RawClause> = Vec::new();
+        let is_pre = inner.as_rule() == Rule::pre_sub;
+        for c in inner.into_inner() {
+            match c.as_rule() {
+                Rule::order => order = self.toks[c.as_span().start()].tag,
+                Rule::sub => sub.push(self.clause(c)),
+                Rule::clause => mains.push(self.clause(c)),
+                Rule::gapped => {
+                    if let Some(v) = mains.last().map(|m| m.verb) {
+                        let g = self.gapped(c, v);
+                        mains.push(g);
+                    }
+                }
+                Rule::post_sub => {
+                    for d in c.into_inner() {
+                        match d.as_rule() {
+                            Rule::order => order = self.toks[d.as_span().start()].tag,
+                            Rule::sub => sub.push(self.clause(d)),
+                            _ => {}
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+        let _ = is_pre;
+        // "X before Y", "before Y, X": X first. "X after Y", "after Y, X": Y first.
+        if order == b'b' {
+            mains.extend(sub);
+            mains
+        } else {
+            sub.extend(mains);
+            sub
+        }
+    }
+
+    fn clause(&mut self, p: Pair<'_, Rule>) -> RawClause {
+        let s = p.as_span();
+        let mut rc = RawClause {
+            start: s.start(),
+            end: s.end(),
+            verb: s.start(),
+            neg: None,
+            object: None,
+            comps: Vec::new(),
+            particles: Vec::new(),
+        };
+        for c in p.into_inner() {
+            match c.as_rule() {
+                Rule::neg => rc.neg = Some(c.as_span().start()),
+                Rule::verb | Rule::gerund => {
+                    rc.verb = c.as_span().start();
+                    rc.start = rc.verb;
+                }
+                Rule::rest => self.rest(c, &mut rc),
+                _ => {}
+            }
+        }
+        rc
+    }
+
+    fn gapped(&mut self, p: Pair<'_, Rule>, verb: usize) -> RawClause {
+        let s = p.as_span();
+        let mut rc = RawClause {
+            start: s.start(),
+            end: s.end(),
+            verb,
+            neg: None,
+            object: None,
+            comps: Vec::new(),
+            particles: Vec::new(),
+        };
+        for c in p.into_inner() {
+            match c.as_rule() {
+                Rule::np => {
+                    rc.start = c.as_span().start();
+                    rc.object = Some(self.np(c));
+                }
+                Rule::comp => self.comp(c, &mut rc),
+                _ => {}
+            }
+        }
+        rc
+    }
+
+    fn rest(&mut self, p: Pair<'_, Rule>, rc: &mut RawClause) {
+        for c in p.into_inner() {
+            match c.as_rule() {
+                Rule::ptcl => rc.particles.push(c.as_span().start()),
+                Rule::object => {
+                    if let Some(np) = c.into_inner().next() {
+                        rc.object = Some(self.np(np));
+                    }
+                }
+                Rule::comp => self.comp(c, rc),
+                _ => {}
+            }
+        }
+    }
+
+    fn comp(&mut self, p: Pair<'_, Rule>, rc: &mut RawClause) {
+        let mut rel = p.as_span().start();
+        let mut np = None;
+        for c in p.into_inner() {
+            match c.as_rule() {
+                Rule::rel => rel = c.as_span().start(),
+                Rule::cnp => np = Some(self.np(c)),
+                _ => {}
+            }
+        }
+        rc.comps.push(RawComp { rel, np });
+    }
+
+    // ---- noun phrases ---------------------------------------------------------------
+
+    fn np(&mut self, p: Pair<'_, Rule>) -> NounPhrase {
+        let s = p.as_span();
+        let span = self.span_of(s.start(), s.end());
+        let mut quant = None;
+        let mut items = Vec::new();
+        for c in p.into_inner() {
+            match c.as_rule() {
+                Rule::quant => {
+                    quant = self.entry(c.as_span().start()).map(|e| if e.both { Quantifier::Both } else { Quantifier::All })
+                }
+                Rule::item => items.push(self.item(c)),
+                Rule::list | Rule::clist => {
+                    for it in c.into_inner() {
+                        if it.as_rule() == Rule::item {
+                            items.push(self.item(it));
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+        if items.len() == 1 {
+            let mut np = items.pop().unwrap_or(NounPhrase::Conjunction { span: span.clone(), items: Vec::new() });
+            if let NounPhrase::Description(d) = &mut np {
+                if quant.is_some() {
+                    if d.quantifier.is_none() {
+                        d.quantifier = quant;
+                    }
+                    d.span.start = span.start;
+                    d.plural |= matches!(quant, Some(Quantifier::Both));
+                }
+            }
+            np
+        } else {
+            NounPhrase::Conjunction { span, items }
+        }
+    }
+
+    fn item(&mut self, p: Pair<'_, Rule>) -> NounPhrase {
+        let Some(c) = p.into_inner().next() else {
+            return NounPhrase::Conjunction { span: 0..0, items: Vec::new() };
+        };
+        match c.as_rule() {
+            Rule::pronoun => self.pronoun(c.as_span().start()),
+            _ => self.desc(c),
+        }
+    }
+
+    fn pronoun(&self, i: usize) -> NounPhrase {
+        let plural = self.entry(i).and_then(|e| e.pronoun).unwrap_or(false);
+        NounPhrase::Pronoun { word: self.word(i), plural }
+    }
+
+    fn desc(&mut self, p: Pair<'_, Rule>) -> NounPhrase {
+        let mut base: Option<Description> = None;
+        let mut tails: Vec<(usize, NounPhrase)> = Vec::new();
+        for c in p.into_inner() {
+            match c.as_rule() {
+                Rule::flat => base = Some(self.flat(c)),
+                Rule::of_tail => {
+                    let mut of = c.as_span().start();
+                    let mut np = None;
+                    for d in c.into_inner() {
+                        match d.as_rule() {
+                            Rule::of => of = d.as_span().start(),
+                            Rule::pronoun => np = Some(self.pronoun(d.as_span().start())),
+                            Rule::flat => np = Some(NounPhrase::Description(self.flat(d))),
+                            _ => {}
+                        }
+                    }
+                    if let Some(np) = np {
+                        tails.push((of, np));
+                    }
+                }
+                _ => {}
+            }
+        }
+        let Some(mut base) = base else {
+            return NounPhrase::Conjunction { span: 0..0, items: Vec::new() };
+        };
+        // "the drawer of the cabinet of the kitchen": each `of` nests in the one before.
+        let mut acc: Option<(usize, NounPhrase)> = None;
+        while let Some((of, mut np)) = tails.pop() {
+            if let Some((of2, inner)) = acc.take() {
+                let c = Complement { relation: self.relation_class(of2).to_string(), span: self.span(of2), np: Some(inner) };
+                match &mut np {
+                    NounPhrase::Description(d) => push_relative(d, c),
+                    _ => push_relative(&mut base, c),
+                }
+            }
+            acc = Some((of, np));
+        }
+        if let Some((of, inner)) = acc {
+            let c = Complement { relation: self.relation_class(of).to_string(), span: self.span(of), np: Some(inner) };
+            push_relative(&mut base, c);
+        }
+        NounPhrase::Description(base)
+    }
+
+    fn flat(&mut self, p: Pair<'_, Rule>) -> Description {
+        let s = p.as_span();
+        let mut d = Description {
+            span: self.span_of(s.start(), s.end()),
+            determiner: None,
+            quantifier: None,
+            ordinal: None,
+            words: Vec::new(),
+            plural: false,
+            relatives: Vec::new(),
+        };
+        let mut plural_det = false;
+        for c in p.into_inner() {
+            match c.as_rule() {
+                Rule::det => {
+                    let i = c.as_span().start();
+                    plural_det = self.entry(i).and_then(|e| e.pronoun) == Some(true);
+                    d.determiner = Some(self.word(i));
+                }
+                Rule::core => {
+                    for e in c.into_inner() {
+                        let es = e.as_span();
+                        match e.as_rule() {
+                            Rule::count => d.quantifier = Some(Quantifier::Count(self.number(es.start()))),
+                            Rule::ord => d.ordinal = Some((self.number(es.start()), self.span(es.start()))),
+                            Rule::words => {
+                                for i in es.start()..es.end() {
+                                    if !matches!(self.toks[i].tag, b'a' | b'z') {
+                                        d.words.push(self.word(i));
+                                    }
+                                }
+                            }
+                            _ => {}
+                        }
+                    }
+                }
+                Rule::sole => d.words.push(self.word(c.as_span().start())),
+                _ => {}
+            }
+        }
+        let head_plural = d.words.last().is_some_and(|w| plural_head(&w.text));
+        d.plural = head_plural || plural_det || matches!(d.quantifier, Some(Quantifier::Count(n)) if n > 1);
+        d
+    }
+
+    // ---- clauses and attachment -----------------------------------------------------
+
+    fn finish(&mut self, raw: RawClause) -> Option<Clause> {
+        if let Some(n) = raw.neg {
+            let w = self.text_of(n);
+            self.diags.push(
+                Diagnostic::new(Code::NegatedAction, format!("`{w}` asks the robot not to do something"))
+                    .at(self.source, self.span(n), "negation")
+                    .with_label(self.source, self.span_of(raw.start, raw.end), "this clause is left out")
+                    .with_help("say what the robot should do instead; a plan cannot contain an action not to take"),
+            );
+            return None;
+        }
+        let verb = Verb { class: self.class_of_verb(raw.verb), text: self.text_of(raw.verb), span: self.span(raw.verb) };
+        let mut particles: Vec<(usize, Word)> = raw.particles.iter().map(|&i| (i, self.word(i))).collect();
+        let mut comps = Vec::new();
+        for c in raw.comps {
+            let can_stand_alone = self.entry(c.rel).is_some_and(|e| e.particle.is_some());
+            if c.np.is_none() && !can_stand_alone {
+                particles.push((c.rel, self.word(c.rel)));
+            } else {
+                comps.push(c);
+            }
+        }
+        particles.sort_by_key(|(i, _)| *i);
+        let (object, complements) = self.attach(&verb.class, raw.object, comps, &particles);
+        let start = self.span(raw.start).start;
+        let end = if raw.end > raw.start { self.span(raw.end - 1).end } else { verb.span.end };
+        Some(Clause {
+            span: start..end.max(start),
+            verb,
+            object,
+            complements,
+            particles: particles.into_iter().map(|(_, w)| w).collect(),
+        })
+    }
+
+    /// Decide which complements belong to the clause and which describe a noun phrase.
+    ///
+    /// Candidates are tried with the most complements at the clause level first and, among
+    /// those, with the later complements at the clause level ("[the bowl on the stove] on
+    /// the plate"); a candidate is valid when a frame of the verb accepts the clause-level
+    /// complements and every other complement has a description before it to attach to
+    /// (the nearest noun phrase before it: "the bowl in the top drawer of the cabinet").
+    /// If none is valid, complex relations are re-read as a relation plus a description
+    /// ("to the front of the stove" = "to" + "the front of the stove"); if still none, all
+    /// complements stay with the clause and lowering reports the mismatch.
+    fn attach(
+        &self,
+        verb: &str,
+        mut object: Option<NounPhrase>,
+        comps: Vec<RawComp>,
+        particles: &[(usize, Word)],
+    ) -> (Option<NounPhrase>, Vec<Complement>) {
+        let n = comps.len();
+        let frames: Vec<&FrameShape> = self.ix.frames_for(verb).collect();
+        let pinfo: Vec<(Option<&str>, Option<&str>)> = particles
+            .iter()
+            .map(|(i, _)| {
+                let e = self.entry(*i);
+                (e.and_then(|e| e.particle).map(|c| self.ix.class_name(c)), e.and_then(|e| e.relation).map(|c| self.ix.class_name(c)))
+            })
+            .collect();
+        let mut choice: Option<(u32, u32)> = None;
+        if n <= 8 && !frames.is_empty() {
+            'search: for reanalyse in [false, true] {
+                for count in (0..=n).rev() {
+                    for mask in (0..(1u32 << n)).rev() {
+                        if mask.count_ones() as usize != count || !self.targets_ok(mask, &object, &comps) {
+                            continue;
+                        }
+                        for f in &frames {
+                            if let Some(re) = self.loose_match(f, mask, &comps, &pinfo, reanalyse) {
+                                choice = Some((mask, re));
+                                break 'search;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let all = if n >= 32 { u32::MAX } else { (1u32 << n) - 1 };
+        let (mask, re) = choice.unwrap_or((all, 0));
+        let at_clause = |i: usize| i >= 32 || mask & (1 << i) != 0;
+        let mut slots: Vec<Option<RawComp>> = comps.into_iter().map(Some).collect();
+        let mut relatives: Vec<Option<Complement>> = (0..n).map(|_| None).collect();
+        // Attach from the right, so that a phrase carries its own relatives when it moves.
+        for i in (0..n).rev() {
+            if at_clause(i) {
+                continue;
+            }
+            let Some(c) = slots[i].take() else { continue };
+            let comp = self.complement(c);
+            let target = (0..i).rev().find(|&j| slots[j].as_ref().is_some_and(|s| s.np.is_some()));
+            let np = match target {
+                Some(j) => slots[j].as_mut().and_then(|s| s.np.as_mut()),
+                None => object.as_mut(),
+            };
+            match np {
+                Some(np) => attach_to(np, comp),
+                None => relatives[i] = Some(comp),
+            }
+        }
+        let mut out = Vec::new();
+        for (i, slot) in slots.into_iter().enumerate() {
+            if let Some(c) = slot {
+                let reanalysed = i < 32 && re & (1 << i) != 0;
+                out.push(if reanalysed { self.reanalysed(c) } else { self.complement(c) });
+            } else if let Some(c) = relatives[i].take() {
+                out.push(c);
+            }
+        }
+        (object, out)
+    }
+
+    fn targets_ok(&self, mask: u32, object: &Option<NounPhrase>, comps: &[RawComp]) -> bool {
+        (0..comps.len()).all(|i| {
+            if mask & (1 << i) != 0 {
+                return true;
+            }
+            if comps[i].np.is_none() {
+                return false;
+            }
+            let target = (0..i).rev().find(|&j| comps[j].np.is_some());
+            let np = match target {
+                Some(j) => comps[j].np.as_ref(),
+                None => object.as_ref(),
+            };
+            np.is_some_and(attachable)
+        })
+    }
+
+    /// Does frame `f` accept the clause-level complements `mask` and the particles? Returns
+    /// the complements it accepted only by re-reading a complex relation.
+    fn loose_match(
+        &self,
+        f: &FrameShape,
+        mask: u32,
+        comps: &[RawComp],
+        pinfo: &[(Option<&str>, Option<&str>)],
+        reanalyse: bool,
+    ) -> Option<u32> {
+        let sel: Vec<usize> = (0..comps.len()).filter(|&i| mask & (1 << i) != 0).collect();
+        let mut ci = 0;
+        let mut used = vec![false; pinfo.len()];
+        let mut re = 0u32;
+        for item in &f.items {
+            match item {
+                Item::Obj(_) => {}
+                Item::Rel { class, .. } => {
+                    let &k = sel.get(ci)?;
+                    let c = &comps[k];
+                    if self.relation_class(c.rel) == class {
+                        ci += 1;
+                    } else if reanalyse && c.np.is_some() && self.lead_class(c.rel) == Some(class.as_str()) {
+                        re |= 1 << k;
+                        ci += 1;
+                    } else {
+                        return None;
+                    }
+                }
+                Item::Bare(class) => {
+                    let p = (0..pinfo.len()).find(|&p| {
+                        !used[p] && (pinfo[p].0 == Some(class.as_str()) || pinfo[p].1 == Some(class.as_str()))
+                    });
+                    if let Some(p) = p {
+                        used[p] = true;
+                    } else {
+                        let &k = sel.get(ci)?;
+                        if comps[k].np.is_some() || self.relation_class(comps[k].rel) != class {
+                            return None;
+                        }
+                        ci += 1;
+                    }
+                }
+                Item::KwRel { .. } => {
+                    let &k = sel.get(ci)?;
+                    if comps[k].np.is_none() || self.relation_class(comps[k].rel) == super::index::class::OF {
+                        return None;
+                    }
+                    ci += 1;
+                }
+                Item::Kw(_) => {
+                    let p = (0..pinfo.len()).find(|&p| !used[p] && pinfo[p].0.is_some())?;
+                    used[p] = true;
+                }
+            }
+        }
+        (ci == sel.len()).then_some(re)
+    }
+
+    fn lead_class(&self, rel: usize) -> Option<&'a str> {
+        let ix: &'a Index = self.ix;
+        self.entry(rel).and_then(|e| e.decomp).map(|d| ix.class_name(d.lead_class))
+    }
+
+    fn complement(&self, c: RawComp) -> Complement {
+        Complement { relation: self.relation_class(c.rel).to_string(), span: self.span(c.rel), np: c.np }
+    }
+
+    /// "to the front of the stove" read as "to" + "the front of the stove".
+    fn reanalysed(&self, c: RawComp) -> Complement {
+        let Some(d) = self.entry(c.rel).and_then(|e| e.decomp) else { return self.complement(c) };
+        let t = self.toks[c.rel];
+        let first = t.first as usize;
+        let of = t.last as usize - 1;
+        let determiner = d.det.map(|k| self.lex_word(first + k as usize));
+        let words: Vec<Word> = (first + d.noun.0 as usize..first + d.noun.1 as usize).map(|k| self.lex_word(k)).collect();
+        let start = determiner.as_ref().or(words.first()).map(|w| w.span.start).unwrap_or(t.start as usize);
+        let end = c.np.as_ref().map(|np| np.span().end).unwrap_or(t.end as usize);
+        let of_word = self.lex_word(of);
+        let desc = Description {
+            span: start..end,
+            determiner,
+            quantifier: None,
+            ordinal: None,
+            plural: words.last().is_some_and(|w| plural_head(&w.text)),
+            words,
+            relatives: vec![Complement { relation: super::index::class::OF.to_string(), span: of_word.span, np: c.np }],
+        };
+        let lead = self.lex_word(first);
+        Complement {
+            relation: self.ix.class_name(d.lead_class).to_string(),
+            span: lead.span,
+            np: Some(NounPhrase::Description(desc)),
+        }
+    }
+
+    // ---- what is not a clause -------------------------------------------------------
+
+    fn junk(&mut self, a: usize, b: usize, adjacent: bool, leading: bool, unit_after: bool, any_unit: bool) {
+        let span = self.span_of(a, b);
+        let tags = self.tags.as_bytes()[a..b].to_vec();
+        let quoted = format!("`{}`", &self.text[span.clone()]);
+        let find = |t: u8| tags.iter().position(|&x| x == t).map(|i| a + i);
+        if let Some(i) = find(b'x') {
+            let w = self.text_of(i);
+            self.diags.push(
+                Diagnostic::new(Code::NegatedAction, format!("`{w}` asks the robot not to do something"))
+                    .at(self.source, self.span(i), "negation")
+                    .with_help("say what the robot should do instead; a plan cannot contain an action not to take"),
+            );
+            return;
+        }
+        if let Some(i) = find(b'c') {
+            let w = self.text_of(i);
+            self.diags.push(
+                Diagnostic::new(Code::ConditionalAction, format!("conditions (`{w} ...`) are not supported"))
+                    .at(self.source, self.span(i), "condition")
+                    .with_label(self.source, span, "this part is left out")
+                    .with_help("a plan is fixed before it runs: say what to do, without a condition"),
+            );
+            return;
+        }
+        if let Some(i) = find(b'h') {
+            let w = self.text_of(i);
+            self.diags.push(
+                Diagnostic::new(Code::Alternatives, format!("alternatives (`{w}`) are not supported"))
+                    .at(self.source, self.span(i), "choose one")
+                    .with_label(self.source, span, "this part is left out")
+                    .with_help("name one object or one action"),
+            );
+            return;
+        }
+        let first = tags[0];
+        if matches!(first, b'b' | b'e') {
+            let w = self.text_of(a);
+            self.diags.push(
+                Diagnostic::new(Code::DanglingConnective, format!("`{w}` must be followed by an action"))
+                    .at(self.source, self.span(a), "expected a verb after this")
+                    .with_label(self.source, span, "not an action")
+                    .with_help(format!("e.g. `{w} opening the drawer, put the bowl inside`")),
+            );
+            return;
+        }
+        if adjacent {
+            let det_alone = is_np_start(first) && !tags.get(1).is_some_and(|&t| is_wordish(t));
+            if det_alone {
+                let w = self.text_of(a);
+                self.diags.push(
+                    Diagnostic::new(Code::IncompleteNounPhrase, format!("`{w}` is not followed by a noun"))
+                        .at(self.source, self.span(a), "expected a noun after this"),
+                );
+            } else if first == b'f' && b - a == 1 {
+                let w = self.text_of(a);
+                self.diags.push(
+                    Diagnostic::new(Code::DanglingPreposition, format!("`{w}` has no noun phrase after it"))
+                        .at(self.source, self.span(a), "of what?"),
+                );
+            } else {
+                self.diags.push(
+                    Diagnostic::new(Code::UnexpectedWords, format!("cannot place {quoted} in the clause before it"))
+                        .at(self.source, span, "not understood here")
+                        .with_help("start a new clause with `and` and a verb, or rephrase"),
+                );
+            }
+            return;
+        }
+        if first == b'g' {
+            let w = self.text_of(a);
+            self.diags.push(
+                Diagnostic::new(Code::NoVerb, format!("{quoted} has no verb in the imperative"))
+                    .at(self.source, span, "no action")
+                    .with_help(format!("say it as a command (not `{w}`), or join it with `after` / `before`")),
+            );
+            return;
+        }
+        if first == b'w' {
+            let w = self.text_of(a);
+            let suggestion = self.suggest(&w);
+            let imperative = tags.get(1).is_some_and(|&t| is_np_start(t));
+            if imperative || suggestion.is_some() || !any_unit {
+                self.unknown_verb(a, &w, suggestion);
+                return;
+            }
+        }
+        if leading && unit_after {
+            self.diags.push(
+                Diagnostic::new(Code::ContextSentence, format!("{quoted} asks for no action: read as context"))
+                    .at(self.source, span, "context, not an action"),
+            );
+            return;
+        }
+        self.diags.push(
+            Diagnostic::new(Code::NoVerb, format!("{quoted} has no action verb"))
+                .at(self.source, span, "no verb")
+                .with_help(format!("start the clause with a verb: {}", self.verb_examples())),
+        );
+    }
+
+    fn verb_examples(&self) -> String {
+        let mut seen = Vec::new();
+        for (p, c) in &self.ix.verb_phrases {
+            if !seen.iter().any(|(_, k)| k == c) {
+                seen.push((p.as_str(), *c));
+            }
+        }
+        seen.iter().map(|(p, _)| format!("`{p}`")).collect::<Vec<_>>().join(", ")
+    }
+
+    fn unknown_verb(&mut self, i: usize, w: &str, suggestion: Option<String>) {
+        let span = self.span(i);
+        let mut d = Diagnostic::new(Code::UnknownVerb, format!("unknown verb `{}`", &self.text[span.clone()]))
+            .at(self.source, span.clone(), "not a verb the lexicon knows");
+        match suggestion {
+            Some(s) => {
+                let written = &self.text[span.clone()];
+                let replacement = if written.chars().next().is_some_and(char::is_uppercase) {
+                    let mut c = s.chars();
+                    c.next().map(|f| f.to_uppercase().chain(c).collect()).unwrap_or_default()
+                } else {
+                    s.clone()
+                };
+                d = d.with_fix(self.source, span, replacement, format!("did you mean `{s}`?"));
+            }
+            None => {
+                d = d.with_help(format!("known verbs include {}", self.verb_examples()));
+            }
+        }
+        let _ = w;
+        self.diags.push(d);
+    }
+
+    /// Did-you-mean over the lexicon's verb words: a case-insensitive match, else the
+    /// closest within an edit distance of a third of the word's length.
+    fn suggest(&self, w: &str) -> Option<String> {
+        let limit = w.chars().count() / 3;
+        if limit == 0 {
+            return None;
+        }
+        let mut best: Option<(usize, &str)> = None;
+        for (p, _) in &self.ix.verb_phrases {
+            let head = p.split(' ').next().unwrap_or(p);
+            for cand in [p.as_str(), head] {
+                if cand.eq_ignore_ascii_case(w) {
+                    continue;
+                }
+                let d = strsim::osa_distance(w, cand);
+                if d <= limit && best.is_none_or(|(bd, _)| d < bd) {
+                    best = Some((d, cand));
+                }
+            }
+        }
+        best.map(|(_, c)| c.to_string())
+    }
+}
+
+fn attachable(np: &NounPhrase) -> bool {
+    match np {
+        NounPhrase::Description(_) => true,
+        NounPhrase::Conjunction { items, .. } => items.last().is_some_and(|i| matches!(i, NounPhrase::Description(_))),
+        NounPhrase::Pronoun { .. } => false,
+    }
+}
+
+fn push_relative(d: &mut Description, c: Complement) {
+    if let Some(np) = &c.np {
+        d.span.end = d.span.end.max(np.span().end);
+    }
+    d.span.end = d.span.end.max(c.span.end);
+    d.relatives.push(c);
+}
+
+fn attach_to(np: &mut NounPhrase, c: Complement) {
+    match np {
+        NounPhrase::Description(d) => push_relative(d, c),
+        NounPhrase::Conjunction { span, items } => {
+            if let Some(NounPhrase::Description(d)) = items.last_mut() {
+                push_relative(d, c);
+                span.end = span.end.max(d.span.end);
+            }
+        }
+        NounPhrase::Pronoun { .. } => {}
+    }
+}
