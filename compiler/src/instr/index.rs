@@ -56,8 +56,6 @@ pub struct Decomp {
 /// Everything the lexicon says about one phrase.
 #[derive(Clone, Debug, Default)]
 pub struct Entry {
-    /// Number of words.
-    pub len: u8,
     pub verb: Option<(u16, Form)>,
     pub relation: Option<u16>,
     pub particle: Option<u16>,
@@ -103,8 +101,6 @@ pub struct FrameShape {
     pub op: String,
     pub verb: String,
     pub items: Vec<Item>,
-    /// Index in `Lexicon::frames`.
-    pub index: usize,
 }
 
 #[derive(Debug)]
@@ -239,8 +235,8 @@ impl Index {
         for e in &mut ix.entries {
             e.tag = tag_of(e, of);
         }
-        for (index, f) in lex.frames.iter().enumerate() {
-            let shape = FrameShape { op: f.op.clone(), verb: f.verb.clone(), items: shape_of(&f.pattern), index };
+        for f in &lex.frames {
+            let shape = FrameShape { op: f.op.clone(), verb: f.verb.clone(), items: shape_of(&f.pattern) };
             ix.frames_by_verb.entry(f.verb.clone()).or_default().push(ix.frames.len());
             ix.frames.push(shape);
         }
@@ -287,7 +283,7 @@ impl Index {
         }
         if self.node_entry[node as usize] == NONE {
             self.node_entry[node as usize] = self.entries.len() as u32;
-            self.entries.push(Entry { len: words.len().min(255) as u8, ..Entry::default() });
+            self.entries.push(Entry::default());
         }
         self.node_entry[node as usize] as usize
     }

@@ -63,6 +63,8 @@ pub struct Token {
     pub end: u32,
     pub text_start: u32,
     pub text_end: u32,
+    /// Joined to the previous token by a hyphen ("left" in "top-left").
+    pub joined: bool,
 }
 
 impl Token {
@@ -142,6 +144,7 @@ fn push(out: &mut Lexed, kind: Kind, start: usize, end: usize, norm: &str) {
         end: end as u32,
         text_start,
         text_end: out.buf.len() as u32,
+        joined: false,
     });
 }
 
@@ -166,6 +169,7 @@ fn push_lower(out: &mut Lexed, text: &str, start: usize, end: usize) {
         end: end as u32,
         text_start,
         text_end: out.buf.len() as u32,
+        joined: false,
     });
 }
 
@@ -185,13 +189,24 @@ fn word(text: &str, start: usize, end: usize, out: &mut Lexed) {
         return;
     }
     let mut part_start = start;
-    for (i, c) in s.char_indices() {
-        if is_hyphen(c) {
-            part(text, part_start, start + i, out);
-            part_start = start + i + c.len_utf8();
+    let mut parts = s.char_indices().filter(|&(_, c)| is_hyphen(c)).map(|(i, c)| (start + i, c.len_utf8()));
+    loop {
+        let (part_end, next) = match parts.next() {
+            Some((i, len)) => (i, Some(i + len)),
+            None => (end, None),
+        };
+        let before = out.tokens.len();
+        part(text, part_start, part_end, out);
+        if part_start > start {
+            if let Some(t) = out.tokens.get_mut(before) {
+                t.joined = true;
+            }
+        }
+        match next {
+            Some(n) => part_start = n,
+            None => break,
         }
     }
-    part(text, part_start, end, out);
 }
 
 /// Subjects whose `'s` is "is" ("it's"), not a possessive.
@@ -210,17 +225,16 @@ fn part(text: &str, start: usize, end: usize, out: &mut Lexed) {
     }
     let (ai, ac) = apos[0];
     let stem_end = start + ai;
-    let clitic_start = stem_end + ac.len_utf8();
     let stem = s[..ai].to_lowercase();
     let clitic = s[ai + ac.len_utf8()..].to_lowercase();
     match clitic.as_str() {
-        "t" if stem.len() > 1 && stem.ends_with('n') => {
+        "t" if stem.len() > 1 && s[..ai].ends_with(['n', 'N']) => {
             // "don't" = "do" + "not"; "can't" = "can" + "not"; "won't" = "will" + "not".
             let (base, base_end) = match stem.as_str() {
                 "can" => ("can".to_string(), stem_end),
                 "won" => ("will".to_string(), stem_end),
                 "shan" => ("shall".to_string(), stem_end),
-                other => (other[..other.len() - 1].to_string(), stem_end - 1),
+                other => (other.strip_suffix('n').unwrap_or(other).to_string(), stem_end - 1),
             };
             push(out, Kind::Word, start, base_end, &base);
             push(out, Kind::Word, base_end, end, "not");
@@ -246,10 +260,7 @@ fn part(text: &str, start: usize, end: usize, out: &mut Lexed) {
             push_lower(out, text, start, stem_end);
             push(out, Kind::Word, stem_end, end, full);
         }
-        _ => {
-            let _ = clitic_start;
-            push_lower(out, text, start, end);
-        }
+        _ => push_lower(out, text, start, end),
     }
 }
 
@@ -288,6 +299,8 @@ mod tests {
         let w = words("the yellow-white mug at the top‐left");
         let pairs: Vec<_> = w.iter().map(|(a, b)| format!("{a}={b}")).collect();
         assert_eq!(pairs, ["the=the", "yellow=yellow", "white=white", "mug=mug", "at=at", "the=the", "top=top", "left=left"]);
+        let joined: Vec<bool> = lex("the yellow-white mug at the top‐left").tokens.iter().map(|t| t.joined).collect();
+        assert_eq!(joined, [false, false, true, false, false, false, false, true]);
     }
 
     #[test]

@@ -74,7 +74,7 @@ pub fn parse(ix: &Index, text: &str, source: SourceId) -> (Instruction, Vec<Diag
         cx.diags.push(
             Diagnostic::new(Code::IgnoredCharacter, format!("ignored `{shown}`"))
                 .at(source, r.clone(), "this carries no meaning in an instruction")
-                .with_fix(source, r, "", "remove it"),
+                .with_fix(source, r, "", "not needed"),
         );
     }
     cx.classify();
@@ -114,6 +114,10 @@ impl<'a> Ctx<'a> {
                 Kind::Number(v) => (b'm', 1, NONE, v),
                 Kind::Ordinal(v) => (b'o', 1, NONE, v),
                 Kind::Word | Kind::Possessive => match self.ix.longest(&ids[i..]) {
+                    // The second part of a hyphen compound is part of a word ("top-left").
+                    Some((e, len)) if t.joined && matches!(self.ix.entries[e as usize].tag, b'p' | b'v' | b'g') => {
+                        (b'w', len, e, 0)
+                    }
                     Some((e, len)) => (self.ix.entries[e as usize].tag, len, e, 0),
                     None => (if t.kind == Kind::Possessive { b'z' } else { b'w' }, 1, NONE, 0),
                 },
@@ -273,8 +277,7 @@ impl<'a> Ctx<'a> {
                 // The clause before the junk could not be read to its end: drop it.
                 if let Piece::Unit(cls) = &mut pieces[k - 1] {
                     if let Some(last) = (0..cls.len()).max_by_key(|&i| cls[i].start) {
-                        let c = cls.remove(last);
-                        let _ = c;
+                        cls.remove(last);
                     }
                 }
             }
@@ -326,7 +329,6 @@ impl<'a> Ctx<'a> {
         let mut order = b'e';
         let mut sub = Vec::new();
         let mut mains: Vec<RawClause> = Vec::new();
-        let is_pre = inner.as_rule() == Rule::pre_sub;
         for c in inner.into_inner() {
             match c.as_rule() {
                 Rule::order => order = self.toks[c.as_span().start()].tag,
@@ -350,7 +352,6 @@ impl<'a> Ctx<'a> {
                 _ => {}
             }
         }
-        let _ = is_pre;
         // "X before Y", "before Y, X": X first. "X after Y", "after Y, X": Y first.
         if order == b'b' {
             mains.extend(sub);
@@ -623,14 +624,16 @@ impl<'a> Ctx<'a> {
 
     /// Decide which complements belong to the clause and which describe a noun phrase.
     ///
-    /// Candidates are tried with the most complements at the clause level first and, among
-    /// those, with the later complements at the clause level ("[the bowl on the stove] on
-    /// the plate"); a candidate is valid when a frame of the verb accepts the clause-level
-    /// complements and every other complement has a description before it to attach to
-    /// (the nearest noun phrase before it: "the bowl in the top drawer of the cabinet").
-    /// If none is valid, complex relations are re-read as a relation plus a description
-    /// ("to the front of the stove" = "to" + "the front of the stove"); if still none, all
-    /// complements stay with the clause and lowering reports the mismatch.
+    /// A reading says which complements are the clause's; each other complement attaches
+    /// to the nearest noun phrase before it ("the bowl in the top drawer of the cabinet"),
+    /// which must be a description. A reading is valid when a frame of the verb accepts the
+    /// clause-level complements. Preferred: the most complements at the clause level; then
+    /// the most accepted by their own preposition (`on <support>`) rather than as a relation
+    /// keyword (`<relation> <reference>`); then right association ("in [the drawer on the
+    /// left]"), unless a preposition repeats, when the first describes the object ("[the bowl
+    /// on the stove] on the plate"). If no reading is valid, complex relations are re-read as
+    /// a relation plus a description ("to the front of the stove" = "to" + "the front of the
+    /// stove"); if still none, all complements stay with the clause and lowering reports it.
     fn attach(
         &self,
         verb: &str,
@@ -647,20 +650,34 @@ impl<'a> Ctx<'a> {
                 (e.and_then(|e| e.particle).map(|c| self.ix.class_name(c)), e.and_then(|e| e.relation).map(|c| self.ix.class_name(c)))
             })
             .collect();
+        // Readings: (mask of clause-level complements, re-read complements).
         let mut choice: Option<(u32, u32)> = None;
         if n <= 8 && !frames.is_empty() {
+            // A repeated preposition ("the bowl on the stove on the plate") makes the first
+            // describe the object; otherwise a phrase describes the noun just before it
+            // ("in the drawer on the left").
+            let dup = (0..n).any(|i| (0..i).any(|j| self.relation_class(comps[i].rel) == self.relation_class(comps[j].rel)));
             'search: for reanalyse in [false, true] {
                 for count in (0..=n).rev() {
-                    for mask in (0..(1u32 << n)).rev() {
+                    // (specific items used, index sum) -> best reading
+                    let mut best: Option<((usize, i64), u32, u32)> = None;
+                    for mask in 0..(1u32 << n) {
                         if mask.count_ones() as usize != count || !self.targets_ok(mask, &object, &comps) {
                             continue;
                         }
                         for f in &frames {
-                            if let Some(re) = self.loose_match(f, mask, &comps, &pinfo, reanalyse) {
-                                choice = Some((mask, re));
-                                break 'search;
+                            if let Some((re, specific)) = self.loose_match(f, mask, &comps, &pinfo, reanalyse) {
+                                let sum: i64 = (0..n).filter(|&i| mask & (1 << i) != 0).map(|i| i as i64).sum();
+                                let key = (specific, if dup { sum } else { -sum });
+                                if best.as_ref().is_none_or(|(k, _, _)| key > *k) {
+                                    best = Some((key, mask, re));
+                                }
                             }
                         }
+                    }
+                    if let Some((_, mask, re)) = best {
+                        choice = Some((mask, re));
+                        break 'search;
                     }
                 }
             }
@@ -717,7 +734,8 @@ impl<'a> Ctx<'a> {
     }
 
     /// Does frame `f` accept the clause-level complements `mask` and the particles? Returns
-    /// the complements it accepted only by re-reading a complex relation.
+    /// the complements it accepted only by re-reading a complex relation, and how many it
+    /// accepted by their own preposition (a `WORD slot` item) rather than as a keyword.
     fn loose_match(
         &self,
         f: &FrameShape,
@@ -725,11 +743,12 @@ impl<'a> Ctx<'a> {
         comps: &[RawComp],
         pinfo: &[(Option<&str>, Option<&str>)],
         reanalyse: bool,
-    ) -> Option<u32> {
+    ) -> Option<(u32, usize)> {
         let sel: Vec<usize> = (0..comps.len()).filter(|&i| mask & (1 << i) != 0).collect();
         let mut ci = 0;
         let mut used = vec![false; pinfo.len()];
         let mut re = 0u32;
+        let mut specific = 0;
         for item in &f.items {
             match item {
                 Item::Obj(_) => {}
@@ -738,6 +757,7 @@ impl<'a> Ctx<'a> {
                     let c = &comps[k];
                     if self.relation_class(c.rel) == class {
                         ci += 1;
+                        specific += 1;
                     } else if reanalyse && c.np.is_some() && self.lead_class(c.rel) == Some(class.as_str()) {
                         re |= 1 << k;
                         ci += 1;
@@ -772,7 +792,7 @@ impl<'a> Ctx<'a> {
                 }
             }
         }
-        (ci == sel.len()).then_some(re)
+        (ci == sel.len()).then_some((re, specific))
     }
 
     fn lead_class(&self, rel: usize) -> Option<&'a str> {
@@ -896,7 +916,7 @@ impl<'a> Ctx<'a> {
             let suggestion = self.suggest(&w);
             let imperative = tags.get(1).is_some_and(|&t| is_np_start(t));
             if imperative || suggestion.is_some() || !any_unit {
-                self.unknown_verb(a, &w, suggestion);
+                self.unknown_verb(a, suggestion);
                 return;
             }
         }
@@ -924,7 +944,7 @@ impl<'a> Ctx<'a> {
         seen.iter().map(|(p, _)| format!("`{p}`")).collect::<Vec<_>>().join(", ")
     }
 
-    fn unknown_verb(&mut self, i: usize, w: &str, suggestion: Option<String>) {
+    fn unknown_verb(&mut self, i: usize, suggestion: Option<String>) {
         let span = self.span(i);
         let mut d = Diagnostic::new(Code::UnknownVerb, format!("unknown verb `{}`", &self.text[span.clone()]))
             .at(self.source, span.clone(), "not a verb the lexicon knows");
@@ -937,13 +957,12 @@ impl<'a> Ctx<'a> {
                 } else {
                     s.clone()
                 };
-                d = d.with_fix(self.source, span, replacement, format!("did you mean `{s}`?"));
+                d = d.with_fix(self.source, span, replacement, "did you mean");
             }
             None => {
                 d = d.with_help(format!("known verbs include {}", self.verb_examples()));
             }
         }
-        let _ = w;
         self.diags.push(d);
     }
 
@@ -997,5 +1016,20 @@ fn attach_to(np: &mut NounPhrase, c: Complement) {
             }
         }
         NounPhrase::Pronoun { .. } => {}
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Every tag string parses: what is not a clause is junk, never a parse error.
+        #[test]
+        fn the_clause_grammar_is_total(tags in "[vgrfpdtkqmowzasbexchy,.]{0,48}") {
+            let parsed = Tags::parse(Rule::instruction, &tags);
+            prop_assert!(parsed.is_ok(), "{tags}: {parsed:?}");
+        }
     }
 }

@@ -1,0 +1,109 @@
+//! Readable renderings of parse and lowering results, for snapshots and comparisons.
+
+use nsvla_compiler::diag::{render, Diagnostic, SourceId, Sources};
+use nsvla_compiler::instr::{self, ast::*};
+use nsvla_compiler::vocab::Vocabulary;
+use std::sync::OnceLock;
+
+pub fn vocab() -> &'static Vocabulary {
+    static V: OnceLock<Vocabulary> = OnceLock::new();
+    V.get_or_init(super::standin::vocabulary)
+}
+
+/// `(the akita black bowl [between (and (the plate) (the ramekin))])`; `*` marks plural,
+/// `#n` an ordinal, `both:` / `all:` / `n:` a quantifier.
+pub fn np(n: &NounPhrase) -> String {
+    match n {
+        NounPhrase::Pronoun { word, plural } => format!("{}{}", word.text, if *plural { "*" } else { "" }),
+        NounPhrase::Conjunction { items, .. } => {
+            format!("(and {})", items.iter().map(np).collect::<Vec<_>>().join(" "))
+        }
+        NounPhrase::Description(d) => {
+            let mut parts: Vec<String> = Vec::new();
+            match d.quantifier {
+                Some(Quantifier::Both) => parts.push("both:".into()),
+                Some(Quantifier::All) => parts.push("all:".into()),
+                Some(Quantifier::Count(n)) => parts.push(format!("{n}:")),
+                None => {}
+            }
+            if let Some(det) = &d.determiner {
+                parts.push(det.text.clone());
+            }
+            if let Some((n, _)) = d.ordinal {
+                parts.push(format!("#{n}"));
+            }
+            parts.extend(d.words.iter().map(|w| w.text.clone()));
+            for r in &d.relatives {
+                parts.push(format!("[{} {}]", r.relation, r.np.as_ref().map(np).unwrap_or_else(|| "-".into())));
+            }
+            format!("({}{})", parts.join(" "), if d.plural { "*" } else { "" })
+        }
+    }
+}
+
+pub fn step(s: &DraftStep) -> String {
+    let mut out = s.op.clone();
+    for a in &s.args {
+        let v = match &a.value {
+            ArgValue::Np { np: n } => np(n),
+            ArgValue::Keyword { word, .. } => format!(":{word}"),
+            ArgValue::Missing => "?".into(),
+        };
+        out.push_str(&format!(" {}={v}", a.slot));
+    }
+    out
+}
+
+pub struct Run {
+    pub ins: Instruction,
+    pub steps: Vec<DraftStep>,
+    pub diags: Vec<Diagnostic>,
+    pub sources: Sources,
+    pub id: SourceId,
+}
+
+pub fn run(text: &str) -> Run {
+    let mut sources = Sources::new();
+    let id = sources.add("<instruction>", text);
+    let (ins, mut diags) = instr::parse(text, id, &vocab().lexicon);
+    let (steps, more) = instr::lower(&ins, vocab(), id);
+    diags.extend(more);
+    Run { ins, steps, diags, sources, id }
+}
+
+impl Run {
+    /// The steps, one per line.
+    pub fn summary(&self) -> String {
+        self.steps.iter().map(step).collect::<Vec<_>>().join("\n")
+    }
+    pub fn ops(&self) -> Vec<&str> {
+        self.steps.iter().map(|s| s.op.as_str()).collect()
+    }
+    pub fn codes(&self) -> Vec<&str> {
+        self.diags.iter().map(|d| d.code.as_str()).collect()
+    }
+    pub fn errors(&self) -> Vec<&Diagnostic> {
+        self.diags.iter().filter(|d| d.is_error()).collect()
+    }
+    pub fn rendered(&self) -> String {
+        render::to_text(&self.diags, &self.sources, Default::default())
+    }
+}
+
+/// The snapshot text of one instruction: source, steps (readable, then as JSON),
+/// diagnostics as the terminal shows them.
+pub fn report(text: &str) -> String {
+    let r = run(text);
+    let mut out = format!("> {text}\n");
+    for s in &r.steps {
+        out.push_str(&format!("  {}\n", step(s)));
+    }
+    for s in &r.steps {
+        out.push_str(&format!("  json {}\n", serde_json::to_string(s).expect("steps serialise")));
+    }
+    let diags = r.rendered();
+    for line in diags.lines() {
+        out.push_str(&format!("  | {}\n", line.trim_end()));
+    }
+    out
+}
