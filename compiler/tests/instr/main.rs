@@ -1,9 +1,6 @@
 //! Tests of the instruction language (`nsvla_compiler::instr`): fixture snapshots of every
 //! construct, the 40 LIBERO instructions, paraphrase equivalence and properties.
 
-#[path = "../support/standin.rs"]
-mod standin;
-
 mod fixtures;
 mod libero;
 mod paraphrase;

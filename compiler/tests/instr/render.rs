@@ -3,11 +3,11 @@
 use nsvla_compiler::diag::{render, Diagnostic, SourceId, Sources};
 use nsvla_compiler::instr::{self, ast::*};
 use nsvla_compiler::vocab::Vocabulary;
-use std::sync::OnceLock;
 
+/// stdlib's vocabulary: primitives from stdlib/primitives.nsv, the lexicon from
+/// stdlib/lexicon.nsv.
 pub fn vocab() -> &'static Vocabulary {
-    static V: OnceLock<Vocabulary> = OnceLock::new();
-    V.get_or_init(super::standin::vocabulary)
+    &nsvla_compiler::stdlib::get().vocab
 }
 
 /// `(the akita black bowl [between (and (the plate) (the ramekin))])`; `*` marks plural,
