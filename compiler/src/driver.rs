@@ -62,7 +62,10 @@ impl Session {
     /// A session over the embedded stdlib.
     pub fn new() -> Session {
         let std = stdlib::get();
-        Session { sources: std.sources.clone(), vocab: std.vocab.clone() }
+        Session {
+            sources: std.sources.clone(),
+            vocab: std.vocab.clone(),
+        }
     }
 
     /// stdlib's scene of that name.
@@ -85,7 +88,15 @@ impl Session {
         }
         let text = match std::fs::read_to_string(path) {
             Ok(t) => t,
-            Err(e) => return (None, vec![Diagnostic::new(Code::IoRead, format!("cannot read `{}`: {e}", path.display()))]),
+            Err(e) => {
+                return (
+                    None,
+                    vec![Diagnostic::new(
+                        Code::IoRead,
+                        format!("cannot read `{}`: {e}", path.display()),
+                    )],
+                )
+            }
         };
         let id = self.sources.add(path.display().to_string(), text.clone());
         let (tree, mut diags) = nsv::parse(&text, id);
@@ -98,15 +109,23 @@ impl Session {
         }
         let dir = path.parent().unwrap_or(Path::new("."));
         // The first scene of the file, in source order, declared or imported.
-        let declared = module.scenes.first().map(|s| (s.source_start(), SceneChoice::Declared(s.clone())));
-        let imported = module.imports.first().map(|i| (i.span.start, SceneChoice::Imported(i.clone())));
+        let declared = module
+            .scenes
+            .first()
+            .map(|s| (s.source_start(), SceneChoice::Declared(s.clone())));
+        let imported = module
+            .imports
+            .first()
+            .map(|i| (i.span.start, SceneChoice::Imported(i.clone())));
         let first = match (declared, imported) {
             (Some(a), Some(b)) => Some(if a.0 <= b.0 { a.1 } else { b.1 }),
             (a, b) => a.or(b).map(|x| x.1),
         };
         match first {
             Some(SceneChoice::Declared(mut s)) => {
-                s.origin = Some(SceneOrigin::Nsv { path: path.display().to_string() });
+                s.origin = Some(SceneOrigin::Nsv {
+                    path: path.display().to_string(),
+                });
                 (Some(s), diags)
             }
             Some(SceneChoice::Imported(imp)) => {
@@ -133,7 +152,10 @@ impl Session {
     /// Compile an instruction against a scene.
     pub fn compile(&mut self, instruction: &str, scene: &Scene) -> Compilation {
         let source = self.sources.add("<instruction>", instruction);
-        let mut out = Compilation { source, ..Default::default() };
+        let mut out = Compilation {
+            source,
+            ..Default::default()
+        };
         let (syntax, d) = instr::parse(instruction, source, &self.vocab.lexicon);
         out.diagnostics.extend(d);
         let (draft, d) = instr::lower(&syntax, &self.vocab, source);
@@ -151,12 +173,20 @@ impl Session {
             .iter()
             .map(|g| PlanStep {
                 op: g.op.clone(),
-                args: g.args.iter().map(|a| (a.slot.clone(), a.value.clone())).collect(),
+                args: g
+                    .args
+                    .iter()
+                    .map(|a| (a.slot.clone(), a.value.clone()))
+                    .collect(),
                 span: Some(g.span.clone()),
                 inserted: None,
             })
             .collect();
-        let goal_mode = if scene.goal.is_empty() { SceneGoal::Ignore } else { SceneGoal::Complete };
+        let goal_mode = if scene.goal.is_empty() {
+            SceneGoal::Ignore
+        } else {
+            SceneGoal::Complete
+        };
         self.finish(&mut out, instruction, scene, &steps, goal_mode, true);
         out
     }
@@ -165,7 +195,10 @@ impl Session {
     /// given one, else the stdlib scene the document names, else the default scene.
     pub fn check_plan(&mut self, name: &str, text: &str, scene: Option<&Scene>) -> Compilation {
         let source = self.sources.add(name, text);
-        let mut out = Compilation { source, ..Default::default() };
+        let mut out = Compilation {
+            source,
+            ..Default::default()
+        };
         let (ext, d) = external::parse(text, source);
         out.diagnostics.extend(d);
         let Some(ext) = ext else { return out };
@@ -204,43 +237,73 @@ impl Session {
                 let param = prim.and_then(|p| p.param(&a.key));
                 let value = match param {
                     Some(p) if p.keyword.is_some() => a.value.clone(),
-                    Some(p) => match ground::resolve_name(&a.value, &p.types, &scene, &self.vocab) {
-                        Ok(v) => v,
-                        Err(mut d) => {
-                            d.primary = Some(crate::diag::Label {
-                                source,
-                                span: a.value_span.clone(),
-                                message: d.primary.as_ref().map(|l| l.message.clone()).unwrap_or_else(|| "here".into()),
-                            });
-                            out.diagnostics.push(d);
-                            a.value.clone()
+                    Some(p) => {
+                        match ground::resolve_name(&a.value, &p.types, &scene, &self.vocab) {
+                            Ok(v) => v,
+                            Err(mut d) => {
+                                d.primary = Some(crate::diag::Label {
+                                    source,
+                                    span: a.value_span.clone(),
+                                    message: d
+                                        .primary
+                                        .as_ref()
+                                        .map(|l| l.message.clone())
+                                        .unwrap_or_else(|| "here".into()),
+                                });
+                                out.diagnostics.push(d);
+                                a.value.clone()
+                            }
                         }
-                    },
+                    }
                     // Unknown primitive or parameter: the checker reports it.
                     None => a.value.clone(),
                 };
                 args.push((a.key.clone(), value));
             }
-            steps.push(PlanStep { op: st.op.clone(), args, span: Some(st.span.clone()), inserted: None });
+            steps.push(PlanStep {
+                op: st.op.clone(),
+                args,
+                span: Some(st.span.clone()),
+                inserted: None,
+            });
         }
         if out.has_errors() {
             return out;
         }
-        let goal_mode = if scene.goal.is_empty() { SceneGoal::Ignore } else { SceneGoal::Require };
+        let goal_mode = if scene.goal.is_empty() {
+            SceneGoal::Ignore
+        } else {
+            SceneGoal::Require
+        };
         let instruction = ext.instruction.clone().unwrap_or_default();
         self.finish(&mut out, &instruction, &scene, &steps, goal_mode, false);
         out
     }
 
     /// Symbolic execution and IR emission.
-    fn finish(&mut self, out: &mut Compilation, instruction: &str, scene: &Scene, steps: &[PlanStep], goal: SceneGoal, spans: bool) {
+    fn finish(
+        &mut self,
+        out: &mut Compilation,
+        instruction: &str,
+        scene: &Scene,
+        steps: &[PlanStep],
+        goal: SceneGoal,
+        spans: bool,
+    ) {
         let vocab = &self.vocab;
         let types_of = |name: &str| ground::types_of(name, scene, vocab);
-        let opts = CheckOptions { source: out.source, scene_goal: goal };
+        let opts = CheckOptions {
+            source: out.source,
+            scene_goal: goal,
+        };
         let (checked, d) = check::check(steps, scene, vocab, &types_of, &opts);
         out.diagnostics.extend(d);
         if !out.has_errors() {
-            let notes = out.diagnostics.iter().map(|d| render::to_json_value(d, &self.sources)).collect();
+            let notes = out
+                .diagnostics
+                .iter()
+                .map(|d| render::to_json_value(d, &self.sources))
+                .collect();
             out.plan = Some(emit::to_ir(instruction, &scene.id, &checked, spans, notes));
         }
         out.checked = Some(checked);
@@ -259,6 +322,9 @@ trait SourceStart {
 impl SourceStart for Scene {
     /// Where a declared scene starts in its file (the first declaration it holds).
     fn source_start(&self) -> usize {
-        self.entities().filter_map(|e| e.span.as_ref().map(|s| s.start)).min().unwrap_or(usize::MAX)
+        self.entities()
+            .filter_map(|e| e.span.as_ref().map(|s| s.start))
+            .min()
+            .unwrap_or(usize::MAX)
     }
 }
