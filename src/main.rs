@@ -27,6 +27,8 @@ enum Command {
     Check(cmd::check::Args),
     /// Explain a diagnostic code, or list all codes
     Explain(cmd::explain::Args),
+    /// Compile every task file of a directory from its own instruction and print the score
+    Devset(cmd::devset::Args),
     /// Format .nsv files in place (`--check`: only report the files that would change)
     Fmt(cmd::fmt::Args),
 }
@@ -42,6 +44,7 @@ fn main() -> ExitCode {
         Command::Compile(a) => cmd::compile::run(a),
         Command::Check(a) => cmd::check::run(a),
         Command::Explain(a) => cmd::explain::run(a),
+        Command::Devset(a) => cmd::devset::run(a),
         Command::Fmt(a) => cmd::fmt::run(a),
     });
     match result {

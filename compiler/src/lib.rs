@@ -7,6 +7,7 @@
 //! reports. [`nsv`] is the project's own language, in which stdlib is written.
 
 pub mod check;
+pub mod devset;
 pub mod diag;
 pub mod driver;
 pub mod ground;

@@ -1,7 +1,7 @@
 use super::{eprint_diagnostics, exit_for, load_scene, Exit, Format};
 use nsvla_compiler::diag::render;
 use nsvla_compiler::driver::Session;
-use nsvla_compiler::ir::{InsertReason, Plan};
+use nsvla_compiler::ir::text::plan_text;
 use std::io::Read;
 
 #[derive(clap::Args)]
@@ -66,36 +66,3 @@ pub fn run(args: Args) -> Exit {
     exit_for(&out.diagnostics)
 }
 
-/// One readable line per step, then the goal.
-pub fn plan_text(plan: &Plan) -> String {
-    let mut s = format!("plan for {:?} in scene {}\n", plan.instruction, plan.scene);
-    let width = plan.steps.iter().map(|st| st.op.len()).max().unwrap_or(0);
-    for (i, st) in plan.steps.iter().enumerate() {
-        let args: Vec<String> = st
-            .args
-            .iter()
-            .map(|(k, v)| format!("{k}={}", v.as_str().unwrap_or_default()))
-            .collect();
-        let why = match (&st.inserted, st.span) {
-            (Some(InsertReason::ImplicitPick), _) => {
-                "  (inserted: the object must be held first)".to_string()
-            }
-            (Some(InsertReason::SceneGoal), _) => {
-                "  (inserted: the task file's goal demands it)".to_string()
-            }
-            (None, Some([a, b])) => {
-                format!("  {:?}", plan.instruction.get(a..b).unwrap_or_default())
-            }
-            (None, None) => String::new(),
-        };
-        s.push_str(&format!(
-            "  {:>2}. {:<width$}  {}{}\n",
-            i + 1,
-            st.op,
-            args.join(" "),
-            why
-        ));
-    }
-    s.push_str(&format!("goal: {}\n", plan.goal.join(", ")));
-    s
-}

@@ -3,6 +3,7 @@
 
 pub mod check;
 pub mod compile;
+pub mod devset;
 pub mod explain;
 pub mod fmt;
 

@@ -31,7 +31,8 @@ use std::collections::{BTreeMap, BTreeSet};
 /// The symbolic state: the set of true ground atoms.
 pub type State = BTreeSet<Atom>;
 
-/// Facts assumed when the scene states neither them nor their opposites:
+/// Facts assumed when the scene states neither them nor their opposites (not for an
+/// entity whose own regions have the type: their state is the regions'):
 /// `(type, predicate, predicates that, if stated, cancel the default)`.
 pub const DEFAULT_FACTS: &[(&str, &str, &[&str])] = &[
     ("Openable", "Close", &["Open", "Close"]),
@@ -111,6 +112,13 @@ pub fn initial_state(scene: &Scene, types_of: TypesOf) -> (State, Vec<Atom>) {
             if !types.iter().any(|t| t == ty) {
                 continue;
             }
+            // An entity whose regions carry the state (a cabinet's drawers) has none itself.
+            if scene
+                .regions_of(&name)
+                .any(|r| types_of(&r.name).iter().any(|t| t == ty))
+            {
+                continue;
+            }
             let stated = scene.init.iter().any(|a| {
                 a.args.len() == 1 && a.args[0] == name && cancel.contains(&a.pred.as_str())
             });
@@ -177,12 +185,46 @@ struct History {
 
 struct Checker<'a> {
     vocab: &'a Vocabulary,
+    scene: &'a Scene,
     types_of: TypesOf<'a>,
     opts: &'a CheckOptions,
     diags: Vec<Diagnostic>,
 }
 
 impl<'a> Checker<'a> {
+    /// Does `name` have type `ty`, or is it a region enclosed by an owner of that type?
+    /// (Owner coercion: the heating region of a microwave is reached through the
+    /// microwave's door, so `Open(container)` of that region means `Open(microwave_1)`.)
+    fn coerce(&self, name: &str, ty: &str) -> Option<String> {
+        if (self.types_of)(name).iter().any(|t| t == ty) {
+            return Some(name.to_string());
+        }
+        let region = self.scene.region(name)?;
+        (self.types_of)(&region.target)
+            .iter()
+            .any(|t| t == ty)
+            .then(|| region.target.clone())
+    }
+
+    /// Instantiate a literal under `env`. A name whose type does not fit the predicate's
+    /// declared parameter type is replaced by its enclosing owner when that fits.
+    fn inst(&self, lit: &Literal, env: &Env) -> Vec<Option<String>> {
+        let decl = self.vocab.predicates.iter().find(|p| p.name == lit.pred);
+        instantiate(lit, env)
+            .into_iter()
+            .enumerate()
+            .map(|(i, v)| {
+                let ty = decl.and_then(|d| d.params.get(i));
+                match (v, ty) {
+                    (Some(v), Some(ty)) if self.vocab.type_decl(ty).is_some() && ty != "Thing" => {
+                        Some(self.coerce(&v, ty).unwrap_or(v))
+                    }
+                    (v, _) => v,
+                }
+            })
+            .collect()
+    }
+
     fn primitive(&mut self, step: &PlanStep) -> Option<&'a Primitive> {
         if let Some(p) = self.vocab.primitive(&step.op) {
             return Some(p);
@@ -272,9 +314,7 @@ impl<'a> Checker<'a> {
     fn guard_applies(&self, when: &Option<(String, String)>, env: &Env) -> bool {
         match when {
             None => true,
-            Some((param, ty)) => env
-                .get(param)
-                .is_some_and(|v| (self.types_of)(v).iter().any(|t| t == ty)),
+            Some((param, ty)) => env.get(param).is_some_and(|v| self.coerce(v, ty).is_some()),
         }
     }
 
@@ -282,7 +322,7 @@ impl<'a> Checker<'a> {
     fn unmet(&self, prim: &Primitive, env: &Env, state: &State) -> Option<usize> {
         prim.pre.iter().position(|c| {
             self.guard_applies(&c.when, env) && {
-                let pat = instantiate(&c.literal, env);
+                let pat = self.inst(&c.literal, env);
                 !holds(state, &c.literal.pred, &pat, c.literal.negated)
             }
         })
@@ -295,7 +335,7 @@ impl<'a> Checker<'a> {
             .map(|c| {
                 pattern_text(
                     &c.literal.pred,
-                    &instantiate(&c.literal, env),
+                    &self.inst(&c.literal, env),
                     c.literal.negated,
                 )
             })
@@ -314,6 +354,7 @@ fn signature(prim: &Primitive) -> String {
 
 /// Apply effects in order; returns the effect strings as they changed the state.
 fn apply(
+    ck: &Checker,
     prim: &Primitive,
     env: &Env,
     state: &mut State,
@@ -322,7 +363,7 @@ fn apply(
 ) -> Vec<String> {
     let mut out = Vec::new();
     for eff in &prim.effects {
-        let pat = instantiate(eff, env);
+        let pat = ck.inst(eff, env);
         if eff.negated {
             let gone: Vec<Atom> = state
                 .iter()
@@ -349,14 +390,14 @@ fn apply(
     out
 }
 
-fn goal_atoms(prim: &Primitive, env: &Env) -> Vec<Atom> {
+fn goal_atoms(ck: &Checker, prim: &Primitive, env: &Env) -> Vec<Atom> {
     prim.goal
         .iter()
         .filter(|g| !g.negated)
         .map(|g| {
             Atom::new(
                 g.pred.clone(),
-                instantiate(g, env)
+                ck.inst(g, env)
                     .into_iter()
                     .map(|p| p.unwrap_or_else(|| "_".into())),
             )
@@ -379,6 +420,7 @@ pub fn check(
 ) -> (CheckedPlan, Vec<Diagnostic>) {
     let mut ck = Checker {
         vocab,
+        scene,
         types_of,
         opts,
         diags: Vec::new(),
@@ -442,7 +484,7 @@ pub fn check(
             }
             let index = plan.steps.len();
             let pre = ck.applied_pre(rprim, &renv);
-            let effects = apply(rprim, &renv, &mut state, &mut hist, index);
+            let effects = apply(&ck, rprim, &renv, &mut state, &mut hist, index);
             let args: Vec<(String, String)> = rprim
                 .params
                 .iter()
@@ -469,7 +511,7 @@ pub fn check(
                 prim.name,
                 pattern_text(
                     &cond.literal.pred,
-                    &instantiate(&cond.literal, &env),
+                    &ck.inst(&cond.literal, &env),
                     cond.literal.negated
                 )
             ));
@@ -495,7 +537,7 @@ pub fn check(
         };
         if let Some(i) = ck.unmet(prim, &env, &state) {
             let cond = &prim.pre[i];
-            let pat = instantiate(&cond.literal, &env);
+            let pat = ck.inst(&cond.literal, &env);
             let text = pattern_text(&cond.literal.pred, &pat, cond.literal.negated);
             ck.diags.push(unmet_diagnostic(
                 &checked,
@@ -513,7 +555,7 @@ pub fn check(
             break;
         }
         let before = state.clone();
-        checked.effects = apply(prim, &env, &mut state, &mut hist, index);
+        checked.effects = apply(&ck, prim, &env, &mut state, &mut hist, index);
         if before == state {
             let mut d = Diagnostic::new(
                 Code::StepWithoutEffect,
@@ -524,7 +566,7 @@ pub fn check(
             }
             ck.diags.push(d.with_note("its effects already hold"));
         }
-        for g in goal_atoms(prim, &env) {
+        for g in goal_atoms(&ck, prim, &env) {
             goal.retain(|x| x != &g);
             goal.push(g);
         }
@@ -658,7 +700,7 @@ fn complete_scene_goal(
             Some((prim, env)) => {
                 let index = plan.steps.len();
                 let pre = ck.applied_pre(prim, &env);
-                let effects = apply(prim, &env, state, hist, index);
+                let effects = apply(ck, prim, &env, state, hist, index);
                 let args: Vec<(String, String)> = prim.params.iter().map(|p| (p.name.clone(), env[&p.name].clone())).collect();
                 let step = CheckedStep { op: prim.name.clone(), args, span: None, inserted: Some(InsertReason::SceneGoal), pre, effects };
                 ck.diags.push(

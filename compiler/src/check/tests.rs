@@ -140,6 +140,37 @@ fn vocab() -> Vocabulary {
                 &["Turnon(object)"],
             ),
         ],
+        types: [
+            "Thing",
+            "Graspable",
+            "Surface",
+            "Container",
+            "Openable",
+            "Switchable",
+        ]
+        .iter()
+        .map(|t| crate::vocab::TypeDecl {
+            name: t.to_string(),
+            supertypes: vec![],
+            doc: None,
+            site: Default::default(),
+        })
+        .collect(),
+        predicates: [
+            ("On", &["Thing", "Thing"][..]),
+            ("In", &["Thing", "Container"]),
+            ("Open", &["Openable"]),
+            ("Close", &["Openable"]),
+        ]
+        .iter()
+        .map(|(n, ps)| crate::vocab::PredicateDecl {
+            name: n.to_string(),
+            params: ps.iter().map(|p| p.to_string()).collect(),
+            keywords: vec![None; ps.len()],
+            doc: None,
+            site: Default::default(),
+        })
+        .collect(),
         ..Default::default()
     }
 }
@@ -248,11 +279,15 @@ fn closed_microwave_is_reported_at_the_failing_step_with_a_hint() {
             ],
         ),
     ];
-    // The container is the region; the Openable is the microwave: the guard does not apply
-    // to the region, so this plan passes ...
+    // The container is the heating region; the Openable is the microwave that encloses it:
+    // the guard and `Open(container)` are coerced to the owner.
     let (_, diags) = run(&steps, &scene(), SceneGoal::Ignore);
-    assert!(!crate::diag::has_errors(&diags), "{diags:?}");
-    // ... while putting it "in" the microwave entity typed Openable+Container must be open.
+    let err = diags
+        .iter()
+        .find(|d| d.is_error())
+        .expect("the closed microwave is reported");
+    assert!(err.message.contains("Open(microwave_1)"), "{}", err.message);
+    // An entity typed Openable and Container must be open too.
     let types = |n: &str| -> Vec<String> {
         if n == "microwave_1" {
             vec!["Openable".into(), "Container".into()]

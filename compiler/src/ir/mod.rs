@@ -13,6 +13,7 @@ pub mod emit;
 pub mod external;
 pub mod jsonloc;
 pub mod schema;
+pub mod text;
 
 use serde::{Deserialize, Serialize};
 

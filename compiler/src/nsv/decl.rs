@@ -2871,7 +2871,7 @@ mod tests {
     fn frame_items_resolve_through_aliases() {
         let std = crate::stdlib::get();
         let m = lower_ok(
-            "relation in = \"into\"\nverb put = \"put\"\nframe place_in = put object in support\n",
+            "relation into_test = \"into\"\nverb put_test = \"put\"\nframe place_in = put_test object into_test support\n",
         );
         assert!(check_against(&m, &std.vocab).is_empty());
         let mut v = std.vocab.clone();
