@@ -12,6 +12,36 @@ type Map<K, V> = HashMap<K, V, FixedState>;
 
 pub const NONE: u32 = u32::MAX;
 
+/// The tag symbols of grammar/instruction.pest.
+pub mod tag {
+    // Word-like tokens: a contiguous range, so the grammar matches them with one range.
+    pub const WORD: u8 = b'0';
+    pub const NUMERAL: u8 = b'1';
+    pub const ORDINAL: u8 = b'2';
+    pub const PARTICLE: u8 = b'3';
+    pub const VERB: u8 = b'4';
+    pub const GERUND: u8 = b'5';
+    pub const POSSESSIVE: u8 = b'6';
+    pub const RELATION: u8 = b'r';
+    pub const OF: u8 = b'f';
+    pub const DETERMINER: u8 = b'd';
+    pub const DET_PRONOUN: u8 = b't';
+    pub const PRONOUN: u8 = b'k';
+    pub const QUANTIFIER: u8 = b'q';
+    pub const AND: u8 = b'a';
+    pub const SEQUENCE: u8 = b's';
+    pub const BEFORE: u8 = b'b';
+    pub const AFTER: u8 = b'e';
+    pub const NEGATION: u8 = b'x';
+    pub const CONDITION: u8 = b'c';
+    pub const OR: u8 = b'h';
+    pub const SUBJECT: u8 = b'y';
+    pub const COMMA: u8 = b',';
+    pub const STOP: u8 = b'.';
+    /// Fillers: dropped before parsing.
+    pub const FILLER: u8 = 0;
+}
+
 /// Class names the grammar reads (see stdlib/lexicon.nsv).
 pub mod class {
     pub const DETERMINER: &str = "determiner";
@@ -76,7 +106,7 @@ pub struct Entry {
     pub condition: bool,
     pub subject: bool,
     pub decomp: Option<Decomp>,
-    /// The tag symbol of the grammar (see grammar/instruction.pest); 0 for fillers.
+    /// The tag symbol of the grammar ([`tag`]).
     pub tag: u8,
 }
 
@@ -301,8 +331,13 @@ impl Index {
 
     /// The entry of a phrase written as one string ("to the left").
     pub fn lookup_text(&self, text: &str) -> Option<&Entry> {
-        let words: Vec<&str> = text.split(' ').filter(|w| !w.is_empty()).collect();
-        self.lookup(&words).map(|e| &self.entries[e as usize])
+        let mut node = 0u32;
+        for w in text.split(' ').filter(|w| !w.is_empty()) {
+            let id = *self.word_ids.get(w)?;
+            node = *self.edges.get(&(node, id))?;
+        }
+        let e = self.node_entry[node as usize];
+        (e != NONE).then(|| &self.entries[e as usize])
     }
 
     /// Id of a normalised word, if the lexicon uses it.
@@ -361,51 +396,51 @@ impl Index {
 /// The tag symbol of an entry, by the precedence the grammar needs.
 fn tag_of(e: &Entry, of: Option<u16>) -> u8 {
     if e.filler {
-        0
+        tag::FILLER
     } else if e.sequence {
-        b's'
+        tag::SEQUENCE
     } else if e.before {
-        b'b'
+        tag::BEFORE
     } else if e.after {
-        b'e'
+        tag::AFTER
     } else if e.negation {
-        b'x'
+        tag::NEGATION
     } else if e.condition {
-        b'c'
+        tag::CONDITION
     } else if e.or {
-        b'h'
+        tag::OR
     } else if e.and {
-        b'a'
+        tag::AND
     } else if let Some(r) = e.relation {
         if Some(r) == of {
-            b'f'
+            tag::OF
         } else {
-            b'r'
+            tag::RELATION
         }
     } else if let Some((_, form)) = e.verb {
         if form == Form::Gerund {
-            b'g'
+            tag::GERUND
         } else {
-            b'v'
+            tag::VERB
         }
     } else if e.particle.is_some() {
-        b'p'
+        tag::PARTICLE
     } else if e.determiner && e.pronoun.is_some() {
-        b't'
+        tag::DET_PRONOUN
     } else if e.determiner {
-        b'd'
+        tag::DETERMINER
     } else if e.pronoun.is_some() {
-        b'k'
+        tag::PRONOUN
     } else if e.both || e.all {
-        b'q'
+        tag::QUANTIFIER
     } else if e.ordinal.is_some() {
-        b'o'
+        tag::ORDINAL
     } else if e.numeral.is_some() {
-        b'm'
+        tag::NUMERAL
     } else if e.subject {
-        b'y'
+        tag::SUBJECT
     } else {
-        b'w'
+        tag::WORD
     }
 }
 

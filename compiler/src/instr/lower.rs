@@ -23,9 +23,9 @@ pub fn lower(ix: &Index, ins: &Instruction, vocab: &Vocabulary, source: SourceId
     let mut diags = Vec::new();
     let mut reported_ops: Vec<String> = Vec::new();
     for (ci, clause) in ins.clauses.iter().enumerate() {
-        let frames: Vec<&FrameShape> = ix.frames_for(&clause.verb.class).collect();
-        let mut best: Option<(usize, usize, &FrameShape, Bound)> = None;
-        for f in &frames {
+        let pclasses: Vec<_> = clause.particles.iter().map(|p| particle_classes(ix, p)).collect();
+        let mut best: Option<(usize, usize, &FrameShape, &Primitive, Bound)> = None;
+        for f in ix.frames_for(&clause.verb.class) {
             let Some(prim) = vocab.primitive(&f.op) else {
                 if !reported_ops.contains(&f.op) {
                     reported_ops.push(f.op.clone());
@@ -39,21 +39,22 @@ pub fn lower(ix: &Index, ins: &Instruction, vocab: &Vocabulary, source: SourceId
                 }
                 continue;
             };
-            if let Some(b) = match_frame(ix, f, prim, clause) {
-                let unused = b.used.iter().filter(|u| !**u).count();
+            if let Some(b) = match_frame(f, prim, clause, &pclasses) {
+                let unused = (0..clause.particles.len()).filter(|&p| p >= 64 || b.used & (1 << p) == 0).count();
                 let missing = b.missing;
-                if best.as_ref().is_none_or(|(u, m, _, _)| (unused, missing) < (*u, *m)) {
-                    best = Some((unused, missing, f, b));
+                if best.as_ref().is_none_or(|(u, m, ..)| (unused, missing) < (*u, *m)) {
+                    best = Some((unused, missing, f, prim, b));
                 }
             }
         }
-        let Some((_, _, frame, bound)) = best else {
+        let Some((_, _, frame, prim, bound)) = best else {
+            let frames: Vec<&FrameShape> = ix.frames_for(&clause.verb.class).collect();
             diags.push(no_frame(ix, clause, &frames, vocab, source));
             continue;
         };
         let mut dangling = false;
-        for (p, used) in clause.particles.iter().zip(&bound.used) {
-            if *used {
+        for (i, p) in clause.particles.iter().enumerate() {
+            if i < 64 && bound.used & (1 << i) != 0 {
                 continue;
             }
             let entry = ix.lookup_text(&p.text);
@@ -75,38 +76,53 @@ pub fn lower(ix: &Index, ins: &Instruction, vocab: &Vocabulary, source: SourceId
         if dangling {
             continue;
         }
-        let prim = vocab.primitive(&frame.op);
-        let args = match prim {
-            Some(prim) => prim
-                .params
-                .iter()
-                .map(|param| {
-                    let value = bound
-                        .binds
-                        .iter()
-                        .find(|(name, _)| name == &param.name || param.aliases.iter().any(|a| a == name))
-                        .map(|(_, v)| v.clone())
-                        .unwrap_or(ArgValue::Missing);
-                    DraftArg { slot: param.name.clone(), value }
-                })
-                .collect(),
-            None => bound.binds.into_iter().map(|(slot, value)| DraftArg { slot, value }).collect(),
-        };
+        let args = prim
+            .params
+            .iter()
+            .map(|param| {
+                let value = bound
+                    .binds
+                    .iter()
+                    .find(|(name, _)| *name == param.name || param.aliases.iter().any(|a| a == name))
+                    .map(|(_, v)| v.to_arg())
+                    .unwrap_or(ArgValue::Missing);
+                DraftArg { slot: param.name.clone(), value }
+            })
+            .collect();
         steps.push(DraftStep { op: frame.op.clone(), span: clause.span.clone(), clause: ci, args });
     }
     (steps, diags)
 }
 
-struct Bound {
-    binds: Vec<(String, ArgValue)>,
-    used: Vec<bool>,
+/// A slot's value, borrowed from the clause until the best frame is known.
+#[derive(Clone, Copy)]
+enum Val<'c> {
+    Np(&'c NounPhrase),
+    Keyword(&'c str, &'c crate::diag::Span),
+    Missing,
+}
+
+impl Val<'_> {
+    fn to_arg(self) -> ArgValue {
+        match self {
+            Val::Np(np) => ArgValue::Np { np: np.clone() },
+            Val::Keyword(word, span) => ArgValue::Keyword { word: word.to_string(), span: span.clone() },
+            Val::Missing => ArgValue::Missing,
+        }
+    }
+}
+
+struct Bound<'f, 'c> {
+    binds: Vec<(&'f str, Val<'c>)>,
+    /// Particles used, as a bit set.
+    used: u64,
     missing: usize,
 }
 
-fn np_value(np: &Option<NounPhrase>) -> ArgValue {
+fn np_value(np: &Option<NounPhrase>) -> Val<'_> {
     match np {
-        Some(np) => ArgValue::Np { np: np.clone() },
-        None => ArgValue::Missing,
+        Some(np) => Val::Np(np),
+        None => Val::Missing,
     }
 }
 
@@ -115,23 +131,31 @@ fn keywords<'p>(prim: &'p Primitive, param: &str) -> Option<&'p [String]> {
 }
 
 /// The classes a particle's phrase belongs to: (particle class, relation class).
-fn particle_classes<'i>(ix: &'i Index, w: &Word) -> (Option<&'i str>, Option<&'i str>) {
+pub(super) fn particle_classes<'i>(ix: &'i Index, w: &Word) -> (Option<&'i str>, Option<&'i str>) {
     match ix.lookup_text(&w.text) {
         Some(e) => (e.particle.map(|c| ix.class_name(c)), e.relation.map(|c| ix.class_name(c))),
         None => (None, None),
     }
 }
 
-fn match_frame(ix: &Index, f: &FrameShape, prim: &Primitive, clause: &Clause) -> Option<Bound> {
+fn match_frame<'f, 'c>(
+    f: &'f FrameShape,
+    prim: &Primitive,
+    clause: &'c Clause,
+    pclasses: &[(Option<&'c str>, Option<&'c str>)],
+) -> Option<Bound<'f, 'c>>
+where
+    'f: 'c,
+{
     let comps = &clause.complements;
-    let pclasses: Vec<_> = clause.particles.iter().map(|p| particle_classes(ix, p)).collect();
-    let mut b = Bound { binds: Vec::new(), used: vec![false; clause.particles.len()], missing: 0 };
+    let mut b = Bound { binds: Vec::with_capacity(4), used: 0, missing: 0 };
+    let free = |used: u64, p: usize| p < 64 && used & (1 << p) == 0;
     let mut ci = 0;
     for item in &f.items {
         match item {
             Item::Obj(p) => {
                 prim.param(p)?;
-                b.binds.push((p.clone(), np_value(&clause.object)));
+                b.binds.push((p, np_value(&clause.object)));
             }
             Item::Rel { class, param } => {
                 prim.param(param)?;
@@ -139,14 +163,14 @@ fn match_frame(ix: &Index, f: &FrameShape, prim: &Primitive, clause: &Clause) ->
                 if &c.relation != class {
                     return None;
                 }
-                b.binds.push((param.clone(), np_value(&c.np)));
+                b.binds.push((param, np_value(&c.np)));
                 ci += 1;
             }
             Item::Bare(class) => {
                 let p = (0..pclasses.len())
-                    .find(|&p| !b.used[p] && (pclasses[p].0 == Some(class.as_str()) || pclasses[p].1 == Some(class.as_str())));
+                    .find(|&p| free(b.used, p) && (pclasses[p].0 == Some(class.as_str()) || pclasses[p].1 == Some(class.as_str())));
                 if let Some(p) = p {
-                    b.used[p] = true;
+                    b.used |= 1 << p;
                 } else {
                     let c = comps.get(ci)?;
                     if c.np.is_some() || &c.relation != class {
@@ -162,26 +186,26 @@ fn match_frame(ix: &Index, f: &FrameShape, prim: &Primitive, clause: &Clause) ->
                 if c.np.is_none() || !allowed.iter().any(|k| k == &c.relation) {
                     return None;
                 }
-                b.binds.push((kw.clone(), ArgValue::Keyword { word: c.relation.clone(), span: c.span.clone() }));
-                b.binds.push((np.clone(), np_value(&c.np)));
+                b.binds.push((kw, Val::Keyword(&c.relation, &c.span)));
+                b.binds.push((np, np_value(&c.np)));
                 ci += 1;
             }
             Item::Kw(param) => {
                 let allowed = keywords(prim, param)?;
                 let p = (0..pclasses.len())
-                    .find(|&p| !b.used[p] && pclasses[p].0.is_some_and(|c| allowed.iter().any(|k| k == c)))?;
-                b.used[p] = true;
-                let word = pclasses[p].0.unwrap_or_default().to_string();
-                b.binds.push((param.clone(), ArgValue::Keyword { word, span: clause.particles[p].span.clone() }));
+                    .find(|&p| free(b.used, p) && pclasses[p].0.is_some_and(|c| allowed.iter().any(|k| k == c)))?;
+                b.used |= 1 << p;
+                let word = pclasses[p].0.unwrap_or_default();
+                b.binds.push((param, Val::Keyword(word, &clause.particles[p].span)));
             }
         }
     }
     if ci != comps.len() {
         return None;
     }
-    let named = |n: &str| b.binds.iter().any(|(k, _)| k == n);
+    let named = |n: &str| b.binds.iter().any(|(k, _)| *k == n);
     b.missing = prim.params.iter().filter(|p| !named(&p.name) && !p.aliases.iter().any(|a| named(a))).count()
-        + b.binds.iter().filter(|(_, v)| matches!(v, ArgValue::Missing)).count();
+        + b.binds.iter().filter(|(_, v)| matches!(v, Val::Missing)).count();
     Some(b)
 }
 

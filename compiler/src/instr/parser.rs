@@ -9,7 +9,7 @@
 //!    lexicon's frames, orders clauses by their ordering words, and explains every junk run.
 
 use super::ast::*;
-use super::index::{Entry, FrameShape, Index, Item, NONE};
+use super::index::{tag, Entry, FrameShape, Index, Item, NONE};
 use super::lexer::{self, Kind, Lexed};
 use super::MAX_TOKENS;
 use crate::diag::{Code, Diagnostic, SourceId, Span};
@@ -64,11 +64,38 @@ struct Ctx<'a> {
     lexed: Lexed,
     toks: Vec<CTok>,
     tags: String,
+    ids: Vec<u32>,
     diags: Vec<Diagnostic>,
 }
 
+/// Buffers reused from one parse to the next on a thread.
+#[derive(Default)]
+struct Scratch {
+    lexed: Lexed,
+    toks: Vec<CTok>,
+    tags: String,
+    ids: Vec<u32>,
+}
+
+thread_local! {
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
+}
+
 pub fn parse(ix: &Index, text: &str, source: SourceId) -> (Instruction, Vec<Diagnostic>) {
-    let mut cx = Ctx { ix, text, source, lexed: lexer::lex(text), toks: Vec::new(), tags: String::new(), diags: Vec::new() };
+    let mut scratch = SCRATCH.with(|s| std::mem::take(&mut *s.borrow_mut()));
+    lexer::lex_into(text, &mut scratch.lexed);
+    scratch.toks.clear();
+    scratch.tags.clear();
+    let mut cx = Ctx {
+        ix,
+        text,
+        source,
+        lexed: scratch.lexed,
+        toks: scratch.toks,
+        tags: scratch.tags,
+        ids: scratch.ids,
+        diags: Vec::new(),
+    };
     for r in std::mem::take(&mut cx.lexed.ignored) {
         let shown = &text[r.clone()];
         cx.diags.push(
@@ -79,15 +106,17 @@ pub fn parse(ix: &Index, text: &str, source: SourceId) -> (Instruction, Vec<Diag
     }
     cx.classify();
     let clauses = cx.run();
-    (Instruction { clauses }, cx.diags)
+    let Ctx { lexed, toks, tags, ids, diags, .. } = cx;
+    SCRATCH.with(|s| *s.borrow_mut() = Scratch { lexed, toks, tags, ids });
+    (Instruction { clauses }, diags)
 }
 
-fn is_np_start(tag: u8) -> bool {
-    matches!(tag, b'd' | b't' | b'k' | b'q' | b'm' | b'o')
+fn is_np_start(t: u8) -> bool {
+    matches!(t, tag::DETERMINER | tag::DET_PRONOUN | tag::PRONOUN | tag::QUANTIFIER | tag::NUMERAL | tag::ORDINAL)
 }
 
-fn is_wordish(tag: u8) -> bool {
-    matches!(tag, b'w' | b'v' | b'g' | b'p' | b'm' | b'z' | b'o')
+fn is_wordish(t: u8) -> bool {
+    (tag::WORD..=tag::POSSESSIVE).contains(&t)
 }
 
 /// A plural-looking head noun ("pots", "boxes"; not "glass", "bus").
@@ -98,32 +127,31 @@ fn plural_head(w: &str) -> bool {
 impl<'a> Ctx<'a> {
     fn classify(&mut self) {
         let toks = &self.lexed.tokens;
-        let ids: Vec<u32> = toks
-            .iter()
-            .map(|t| match t.kind {
-                Kind::Word | Kind::Possessive => self.ix.word_id(self.lexed.text(t)),
-                _ => NONE,
-            })
-            .collect();
+        let mut ids = std::mem::take(&mut self.ids);
+        ids.clear();
+        ids.extend(toks.iter().map(|t| match t.kind {
+            Kind::Word | Kind::Possessive => self.ix.word_id(self.lexed.text(t)),
+            _ => NONE,
+        }));
         let mut i = 0;
         while i < toks.len() {
             let t = toks[i];
             let (tag, len, entry, value) = match t.kind {
-                Kind::Comma => (b',', 1, NONE, 0),
-                Kind::Stop => (b'.', 1, NONE, 0),
-                Kind::Number(v) => (b'm', 1, NONE, v),
-                Kind::Ordinal(v) => (b'o', 1, NONE, v),
+                Kind::Comma => (tag::COMMA, 1, NONE, 0),
+                Kind::Stop => (tag::STOP, 1, NONE, 0),
+                Kind::Number(v) => (tag::NUMERAL, 1, NONE, v),
+                Kind::Ordinal(v) => (tag::ORDINAL, 1, NONE, v),
                 Kind::Word | Kind::Possessive => match self.ix.longest(&ids[i..]) {
                     // The second part of a hyphen compound is part of a word ("top-left").
-                    Some((e, len)) if t.joined && matches!(self.ix.entries[e as usize].tag, b'p' | b'v' | b'g') => {
-                        (b'w', len, e, 0)
+                    Some((e, len)) if t.joined && matches!(self.ix.entries[e as usize].tag, tag::PARTICLE | tag::VERB | tag::GERUND) => {
+                        (tag::WORD, len, e, 0)
                     }
                     Some((e, len)) => (self.ix.entries[e as usize].tag, len, e, 0),
-                    None => (if t.kind == Kind::Possessive { b'z' } else { b'w' }, 1, NONE, 0),
+                    None => (if t.kind == Kind::Possessive { tag::POSSESSIVE } else { tag::WORD }, 1, NONE, 0),
                 },
             };
             let last = toks[i + len - 1];
-            if tag != 0 {
+            if tag != tag::FILLER {
                 self.toks.push(CTok {
                     tag,
                     first: i as u32,
@@ -147,7 +175,9 @@ impl<'a> Ctx<'a> {
             );
             self.toks.truncate(MAX_TOKENS);
         }
-        self.tags = self.toks.iter().map(|t| t.tag as char).collect();
+        self.ids = ids;
+        self.tags.clear();
+        self.tags.extend(self.toks.iter().map(|t| t.tag as char));
     }
 
     // ---- tokens -------------------------------------------------------------------
@@ -256,7 +286,7 @@ impl<'a> Ctx<'a> {
     fn piece(&mut self, p: Pair<'_, Rule>) -> Option<Piece> {
         let s = p.as_span();
         match p.as_rule() {
-            Rule::unit => Some(Piece::Unit(self.unit(p))),
+            Rule::pre_sub | Rule::main => Some(Piece::Unit(self.unit(p))),
             Rule::sep => Some(Piece::Sep(s.start())),
             Rule::junk => Some(Piece::Junk(s.start(), s.end())),
             _ => None,
@@ -283,7 +313,7 @@ impl<'a> Ctx<'a> {
             }
         }
         // A connective with nothing after it.
-        let last_meaningful = pieces.iter().rev().find(|p| !matches!(p, Piece::Sep(i) if matches!(self.toks[*i].tag, b'.' | b',')));
+        let last_meaningful = pieces.iter().rev().find(|p| !matches!(p, Piece::Sep(i) if matches!(self.toks[*i].tag, tag::STOP | tag::COMMA)));
         if let Some(Piece::Sep(i)) = last_meaningful {
             let i = *i;
             let w = self.text_of(i);
@@ -324,9 +354,9 @@ impl<'a> Ctx<'a> {
 
     // ---- units and clauses ----------------------------------------------------------
 
-    fn unit(&mut self, p: Pair<'_, Rule>) -> Vec<RawClause> {
-        let Some(inner) = p.into_inner().next() else { return Vec::new() };
-        let mut order = b'e';
+    /// A `pre_sub` or `main` pair: its clauses in execution order.
+    fn unit(&mut self, inner: Pair<'_, Rule>) -> Vec<RawClause> {
+        let mut order = tag::AFTER;
         let mut sub = Vec::new();
         let mut mains: Vec<RawClause> = Vec::new();
         for c in inner.into_inner() {
@@ -353,7 +383,7 @@ impl<'a> Ctx<'a> {
             }
         }
         // "X before Y", "before Y, X": X first. "X after Y", "after Y, X": Y first.
-        if order == b'b' {
+        if order == tag::BEFORE {
             mains.extend(sub);
             mains
         } else {
@@ -380,7 +410,9 @@ impl<'a> Ctx<'a> {
                     rc.verb = c.as_span().start();
                     rc.start = rc.verb;
                 }
-                Rule::rest => self.rest(c, &mut rc),
+                Rule::ptcl => rc.particles.push(c.as_span().start()),
+                Rule::np => rc.object = Some(self.np(c)),
+                Rule::comp => self.comp(c, &mut rc),
                 _ => {}
             }
         }
@@ -411,31 +443,10 @@ impl<'a> Ctx<'a> {
         rc
     }
 
-    fn rest(&mut self, p: Pair<'_, Rule>, rc: &mut RawClause) {
-        for c in p.into_inner() {
-            match c.as_rule() {
-                Rule::ptcl => rc.particles.push(c.as_span().start()),
-                Rule::object => {
-                    if let Some(np) = c.into_inner().next() {
-                        rc.object = Some(self.np(np));
-                    }
-                }
-                Rule::comp => self.comp(c, rc),
-                _ => {}
-            }
-        }
-    }
-
     fn comp(&mut self, p: Pair<'_, Rule>, rc: &mut RawClause) {
-        let mut rel = p.as_span().start();
-        let mut np = None;
-        for c in p.into_inner() {
-            match c.as_rule() {
-                Rule::rel => rel = c.as_span().start(),
-                Rule::cnp => np = Some(self.np(c)),
-                _ => {}
-            }
-        }
+        // A complement starts with its relation token.
+        let rel = p.as_span().start();
+        let np = p.into_inner().find(|c| c.as_rule() == Rule::cnp).map(|c| self.np(c));
         rc.comps.push(RawComp { rel, np });
     }
 
@@ -451,11 +462,14 @@ impl<'a> Ctx<'a> {
                 Rule::quant => {
                     quant = self.entry(c.as_span().start()).map(|e| if e.both { Quantifier::Both } else { Quantifier::All })
                 }
-                Rule::item => items.push(self.item(c)),
+                Rule::pronoun => items.push(self.pronoun(c.as_span().start())),
+                Rule::desc => items.push(self.desc(c)),
                 Rule::list | Rule::clist => {
                     for it in c.into_inner() {
-                        if it.as_rule() == Rule::item {
-                            items.push(self.item(it));
+                        match it.as_rule() {
+                            Rule::pronoun => items.push(self.pronoun(it.as_span().start())),
+                            Rule::desc => items.push(self.desc(it)),
+                            _ => {}
                         }
                     }
                 }
@@ -479,16 +493,6 @@ impl<'a> Ctx<'a> {
         }
     }
 
-    fn item(&mut self, p: Pair<'_, Rule>) -> NounPhrase {
-        let Some(c) = p.into_inner().next() else {
-            return NounPhrase::Conjunction { span: 0..0, items: Vec::new() };
-        };
-        match c.as_rule() {
-            Rule::pronoun => self.pronoun(c.as_span().start()),
-            _ => self.desc(c),
-        }
-    }
-
     fn pronoun(&self, i: usize) -> NounPhrase {
         let plural = self.entry(i).and_then(|e| e.pronoun).unwrap_or(false);
         NounPhrase::Pronoun { word: self.word(i), plural }
@@ -501,16 +505,12 @@ impl<'a> Ctx<'a> {
             match c.as_rule() {
                 Rule::flat => base = Some(self.flat(c)),
                 Rule::of_tail => {
-                    let mut of = c.as_span().start();
-                    let mut np = None;
-                    for d in c.into_inner() {
-                        match d.as_rule() {
-                            Rule::of => of = d.as_span().start(),
-                            Rule::pronoun => np = Some(self.pronoun(d.as_span().start())),
-                            Rule::flat => np = Some(NounPhrase::Description(self.flat(d))),
-                            _ => {}
-                        }
-                    }
+                    // An `of` tail starts with its `of` token.
+                    let of = c.as_span().start();
+                    let np = c.into_inner().next().map(|d| match d.as_rule() {
+                        Rule::pronoun => self.pronoun(d.as_span().start()),
+                        _ => NounPhrase::Description(self.flat(d)),
+                    });
                     if let Some(np) = np {
                         tails.push((of, np));
                     }
@@ -559,20 +559,16 @@ impl<'a> Ctx<'a> {
                     plural_det = self.entry(i).and_then(|e| e.pronoun) == Some(true);
                     d.determiner = Some(self.word(i));
                 }
-                Rule::core => {
-                    for e in c.into_inner() {
-                        let es = e.as_span();
-                        match e.as_rule() {
-                            Rule::count => d.quantifier = Some(Quantifier::Count(self.number(es.start()))),
-                            Rule::ord => d.ordinal = Some((self.number(es.start()), self.span(es.start()))),
-                            Rule::words => {
-                                for i in es.start()..es.end() {
-                                    if !matches!(self.toks[i].tag, b'a' | b'z') {
-                                        d.words.push(self.word(i));
-                                    }
-                                }
-                            }
-                            _ => {}
+                Rule::count => d.quantifier = Some(Quantifier::Count(self.number(c.as_span().start()))),
+                Rule::ord => {
+                    let i = c.as_span().start();
+                    d.ordinal = Some((self.number(i), self.span(i)));
+                }
+                Rule::words => {
+                    let ws = c.as_span();
+                    for i in ws.start()..ws.end() {
+                        if !matches!(self.toks[i].tag, tag::AND | tag::POSSESSIVE) {
+                            d.words.push(self.word(i));
                         }
                     }
                 }
@@ -744,9 +740,19 @@ impl<'a> Ctx<'a> {
         pinfo: &[(Option<&str>, Option<&str>)],
         reanalyse: bool,
     ) -> Option<(u32, usize)> {
-        let sel: Vec<usize> = (0..comps.len()).filter(|&i| mask & (1 << i) != 0).collect();
+        // Clause-level complements, in order (at most 8: see `attach`).
+        let mut sel = [0usize; 8];
+        let mut nsel = 0;
+        for i in 0..comps.len().min(8) {
+            if mask & (1 << i) != 0 {
+                sel[nsel] = i;
+                nsel += 1;
+            }
+        }
+        let sel = &sel[..nsel];
         let mut ci = 0;
-        let mut used = vec![false; pinfo.len()];
+        let mut used = 0u64;
+        let free = |used: u64, p: usize| p < 64 && used & (1 << p) == 0;
         let mut re = 0u32;
         let mut specific = 0;
         for item in &f.items {
@@ -767,10 +773,10 @@ impl<'a> Ctx<'a> {
                 }
                 Item::Bare(class) => {
                     let p = (0..pinfo.len()).find(|&p| {
-                        !used[p] && (pinfo[p].0 == Some(class.as_str()) || pinfo[p].1 == Some(class.as_str()))
+                        free(used, p) && (pinfo[p].0 == Some(class.as_str()) || pinfo[p].1 == Some(class.as_str()))
                     });
                     if let Some(p) = p {
-                        used[p] = true;
+                        used |= 1 << p;
                     } else {
                         let &k = sel.get(ci)?;
                         if comps[k].np.is_some() || self.relation_class(comps[k].rel) != class {
@@ -787,8 +793,8 @@ impl<'a> Ctx<'a> {
                     ci += 1;
                 }
                 Item::Kw(_) => {
-                    let p = (0..pinfo.len()).find(|&p| !used[p] && pinfo[p].0.is_some())?;
-                    used[p] = true;
+                    let p = (0..pinfo.len()).find(|&p| free(used, p) && pinfo[p].0.is_some())?;
+                    used |= 1 << p;
                 }
             }
         }
@@ -839,7 +845,7 @@ impl<'a> Ctx<'a> {
         let tags = self.tags.as_bytes()[a..b].to_vec();
         let quoted = format!("`{}`", &self.text[span.clone()]);
         let find = |t: u8| tags.iter().position(|&x| x == t).map(|i| a + i);
-        if let Some(i) = find(b'x') {
+        if let Some(i) = find(tag::NEGATION) {
             let w = self.text_of(i);
             self.diags.push(
                 Diagnostic::new(Code::NegatedAction, format!("`{w}` asks the robot not to do something"))
@@ -848,7 +854,7 @@ impl<'a> Ctx<'a> {
             );
             return;
         }
-        if let Some(i) = find(b'c') {
+        if let Some(i) = find(tag::CONDITION) {
             let w = self.text_of(i);
             self.diags.push(
                 Diagnostic::new(Code::ConditionalAction, format!("conditions (`{w} ...`) are not supported"))
@@ -858,7 +864,7 @@ impl<'a> Ctx<'a> {
             );
             return;
         }
-        if let Some(i) = find(b'h') {
+        if let Some(i) = find(tag::OR) {
             let w = self.text_of(i);
             self.diags.push(
                 Diagnostic::new(Code::Alternatives, format!("alternatives (`{w}`) are not supported"))
@@ -869,7 +875,7 @@ impl<'a> Ctx<'a> {
             return;
         }
         let first = tags[0];
-        if matches!(first, b'b' | b'e') {
+        if matches!(first, tag::BEFORE | tag::AFTER) {
             let w = self.text_of(a);
             self.diags.push(
                 Diagnostic::new(Code::DanglingConnective, format!("`{w}` must be followed by an action"))
@@ -887,7 +893,7 @@ impl<'a> Ctx<'a> {
                     Diagnostic::new(Code::IncompleteNounPhrase, format!("`{w}` is not followed by a noun"))
                         .at(self.source, self.span(a), "expected a noun after this"),
                 );
-            } else if first == b'f' && b - a == 1 {
+            } else if first == tag::OF && b - a == 1 {
                 let w = self.text_of(a);
                 self.diags.push(
                     Diagnostic::new(Code::DanglingPreposition, format!("`{w}` has no noun phrase after it"))
@@ -902,7 +908,7 @@ impl<'a> Ctx<'a> {
             }
             return;
         }
-        if first == b'g' {
+        if first == tag::GERUND {
             let w = self.text_of(a);
             self.diags.push(
                 Diagnostic::new(Code::NoVerb, format!("{quoted} has no verb in the imperative"))
@@ -911,7 +917,7 @@ impl<'a> Ctx<'a> {
             );
             return;
         }
-        if first == b'w' {
+        if first == tag::WORD {
             let w = self.text_of(a);
             let suggestion = self.suggest(&w);
             let imperative = tags.get(1).is_some_and(|&t| is_np_start(t));
@@ -1027,7 +1033,7 @@ mod tests {
     proptest! {
         /// Every tag string parses: what is not a clause is junk, never a parse error.
         #[test]
-        fn the_clause_grammar_is_total(tags in "[vgrfpdtkqmowzasbexchy,.]{0,48}") {
+        fn the_clause_grammar_is_total(tags in "[0-6rfdtkqasbexchy,.]{0,48}") {
             let parsed = Tags::parse(Rule::instruction, &tags);
             prop_assert!(parsed.is_ok(), "{tags}: {parsed:?}");
         }
