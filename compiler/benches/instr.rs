@@ -27,8 +27,16 @@ fn libero_instructions() -> Vec<String> {
         .iter()
         .map(|f| {
             let text = std::fs::read_to_string(f).expect("bddl");
-            let line = text.lines().find(|l| l.contains("(:language")).expect("(:language ...)");
-            line.trim().trim_start_matches("(:language").trim().trim_end_matches(')').trim().to_string()
+            let line = text
+                .lines()
+                .find(|l| l.contains("(:language"))
+                .expect("(:language ...)");
+            line.trim()
+                .trim_start_matches("(:language")
+                .trim()
+                .trim_end_matches(')')
+                .trim()
+                .to_string()
         })
         .collect()
 }
@@ -72,7 +80,9 @@ fn bench(c: &mut Criterion) {
         })
     });
     g.finish();
-    c.bench_function("instr/compile lexicon (Parser::new)", |b| b.iter(|| black_box(instr::Parser::new(&vocab.lexicon))));
+    c.bench_function("instr/compile lexicon (Parser::new)", |b| {
+        b.iter(|| black_box(instr::Parser::new(&vocab.lexicon)))
+    });
 }
 
 criterion_group!(benches, bench);

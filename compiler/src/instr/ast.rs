@@ -30,7 +30,9 @@ pub struct Clause {
     /// Prepositional complements in order: "on the plate", "to the right of the plate",
     /// or a bare particle such as "inside" (then `np` is `None`).
     pub complements: Vec<Complement>,
-    /// Other particles that carry meaning: "up" in "lift it up", "left" in "turn it left".
+    /// Other particles that carry meaning: "up" in "lift it up", "left" in "turn it left",
+    /// and a preposition left without its noun phrase ("on" in "turn the stove on"). The
+    /// text is the normalised phrase ("to the left").
     pub particles: Vec<Word>,
 }
 
@@ -50,7 +52,9 @@ pub struct Complement {
     /// Relation class from the lexicon: `on`, `in`, `to`, `under`, `left_of`, `right_of`,
     /// `front_of`, `behind`, `between`, `next_to`, `from`, ...
     pub relation: String,
+    /// The relation's own words ("to the right of"); the noun phrase has its own span.
     pub span: Span,
+    /// `None` only for a relation that may stand alone (a lexicon particle too: "inside").
     pub np: Option<NounPhrase>,
 }
 
