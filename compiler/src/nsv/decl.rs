@@ -2176,7 +2176,8 @@ mod tests {
     #[test]
     fn frame_items_resolve_through_aliases() {
         let std = crate::stdlib::get();
-        let m = lower_ok("relation in = \"into\"\nverb put = \"put\"\nframe place_in = put object in support\n");
+        // Class names stdlib/lexicon.nsv does not use (a second `relation in` would be a duplicate).
+        let m = lower_ok("relation inward = \"inward\"\nverb stow = \"stow\"\nframe place_in = stow object inward support\n");
         assert!(check_against(&m, &std.vocab).is_empty());
         let mut v = std.vocab.clone();
         assert!(v.extend(&m).is_empty());
