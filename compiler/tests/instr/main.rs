@@ -1,6 +1,7 @@
 //! Tests of the instruction language (`nsvla_compiler::instr`): fixture snapshots of every
 //! construct, the 40 LIBERO instructions, paraphrase equivalence and properties.
 
+mod diagnostics;
 mod fixtures;
 mod libero;
 mod paraphrase;
