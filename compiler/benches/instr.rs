@@ -1,11 +1,16 @@
 //! Instruction parsing throughput over the 40 LIBERO instructions, single thread.
 //!
 //! `cargo bench -p nsvla-compiler --bench instr`; criterion reports instructions per second
-//! (one element = one instruction). The lead extends this file to the full pipeline.
+//! (one element = one instruction), twice: group `instr` in wall-clock time, group
+//! `instr-cpu` in the benchmark thread's CPU time (`CLOCK_THREAD_CPUTIME_ID`), which other
+//! processes on a shared machine disturb less. The lead extends this file to the full
+//! pipeline.
 
+use criterion::measurement::{Measurement, ValueFormatter, WallTime};
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use nsvla_compiler::diag::SourceId;
 use nsvla_compiler::instr;
+use std::time::Duration;
 
 /// The `(:language ...)` of every tests/libero/*/*.bddl, sorted by path.
 fn libero_instructions() -> Vec<String> {
@@ -41,13 +46,52 @@ fn libero_instructions() -> Vec<String> {
         .collect()
 }
 
-fn bench(c: &mut Criterion) {
+/// CPU time of the calling thread.
+pub struct ThreadCpu {
+    wall: WallTime,
+}
+
+fn thread_cpu_now() -> Duration {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec; the clock id is a constant the kernel knows.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID)");
+    Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32)
+}
+
+impl Measurement for ThreadCpu {
+    type Intermediate = Duration;
+    type Value = Duration;
+    fn start(&self) -> Duration {
+        thread_cpu_now()
+    }
+    fn end(&self, start: Duration) -> Duration {
+        thread_cpu_now().saturating_sub(start)
+    }
+    fn add(&self, a: &Duration, b: &Duration) -> Duration {
+        *a + *b
+    }
+    fn zero(&self) -> Duration {
+        Duration::ZERO
+    }
+    fn to_f64(&self, v: &Duration) -> f64 {
+        v.as_nanos() as f64
+    }
+    fn formatter(&self) -> &dyn ValueFormatter {
+        self.wall.formatter()
+    }
+}
+
+fn bench<M: Measurement + 'static>(c: &mut Criterion<M>, group: &str) {
     let instructions = libero_instructions();
     assert_eq!(instructions.len(), 40);
     let vocab = &nsvla_compiler::stdlib::get().vocab;
     let parser = instr::Parser::new(&vocab.lexicon);
     let source = SourceId(0);
-    let mut g = c.benchmark_group("instr");
+    let mut g = c.benchmark_group(group);
     g.throughput(Throughput::Elements(instructions.len() as u64));
     g.bench_function("lex", |b| {
         b.iter(|| {
@@ -71,7 +115,7 @@ fn bench(c: &mut Criterion) {
             }
         })
     });
-    g.bench_function("parse+lower via instr::parse/instr::lower (cached)", |b| {
+    g.bench_function("parse+lower cached", |b| {
         b.iter(|| {
             for t in &instructions {
                 let (ins, d) = instr::parse(black_box(t), source, &vocab.lexicon);
@@ -80,10 +124,23 @@ fn bench(c: &mut Criterion) {
         })
     });
     g.finish();
-    c.bench_function("instr/compile lexicon (Parser::new)", |b| {
+    c.bench_function(&format!("{group}/Parser::new"), |b| {
         b.iter(|| black_box(instr::Parser::new(&vocab.lexicon)))
     });
 }
 
-criterion_group!(benches, bench);
-criterion_main!(benches);
+fn wall(c: &mut Criterion) {
+    bench(c, "instr");
+}
+
+fn cpu(c: &mut Criterion<ThreadCpu>) {
+    bench(c, "instr-cpu");
+}
+
+criterion_group!(wall_time, wall);
+criterion_group! {
+    name = cpu_time;
+    config = Criterion::default().with_measurement(ThreadCpu { wall: WallTime });
+    targets = cpu
+}
+criterion_main!(wall_time, cpu_time);

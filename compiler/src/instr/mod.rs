@@ -26,7 +26,6 @@ mod parser;
 use crate::diag::{Diagnostic, SourceId};
 use crate::vocab::{Lexicon, Vocabulary};
 use std::cell::RefCell;
-use std::hash::{BuildHasher, Hash, Hasher};
 use std::rc::Rc;
 
 /// The most classified tokens one instruction may have; the rest is reported (E0112).
@@ -111,6 +110,7 @@ fn with_parser<R>(lexicon: &Lexicon, f: impl FnOnce(&Parser) -> R) -> R {
 /// A hash of the lexicon's content (not its address: a lexicon rebuilt with the same
 /// content shares the compiled tables, an edited one gets new ones).
 fn fingerprint(lex: &Lexicon) -> u64 {
+    use std::hash::{BuildHasher, Hash, Hasher};
     let mut h = foldhash::fast::FixedState::with_seed(0x6e73_766c_615f_6c78).build_hasher();
     for group in [&lex.verbs, &lex.relations, &lex.particles, &lex.words] {
         group.len().hash(&mut h);
@@ -133,4 +133,44 @@ fn fingerprint(lex: &Lexicon) -> u64 {
         }
     }
     h.finish()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vocab::WordClass;
+
+    fn lexicon(phrase: &str) -> Lexicon {
+        Lexicon {
+            verbs: vec![WordClass {
+                class: "pick".into(),
+                phrases: vec![phrase.into()],
+                site: Default::default(),
+            }],
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn the_cache_follows_content_not_addresses() {
+        let a = lexicon("grab");
+        let b = lexicon("grip");
+        assert_ne!(fingerprint(&a), fingerprint(&b));
+        assert_eq!(fingerprint(&a), fingerprint(&lexicon("grab")));
+        let src = SourceId(0);
+        assert_eq!(parse("grab it", src, &a).0.clauses.len(), 1);
+        assert_eq!(
+            parse("grab it", src, &b).0.clauses.len(),
+            0,
+            "a stale cache would still know `grab`"
+        );
+        let mut c = lexicon("grab");
+        assert_eq!(parse("grab it", src, &c).0.clauses.len(), 1);
+        c.verbs[0].phrases[0].replace_range(.., "grip");
+        assert_eq!(
+            parse("grab it", src, &c).0.clauses.len(),
+            0,
+            "edited in place"
+        );
+    }
 }
