@@ -4,7 +4,11 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
 fn nsvlac(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_nsvlac")).args(args).current_dir(dir).output().expect("runs")
+    Command::new(env!("CARGO_BIN_EXE_nsvlac"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("runs")
 }
 
 /// A fresh scratch directory for one test.
@@ -15,8 +19,10 @@ fn scratch(name: &str) -> PathBuf {
     d
 }
 
-const UGLY: &str = "// kept\ntype  Cup :Thing\n\n\n\ncategory cup:Graspable{noun \"cup\" ,\"mug\"}\n";
-const PRETTY: &str = "// kept\ntype Cup: Thing\n\ncategory cup: Graspable {\n  noun \"cup\", \"mug\"\n}\n";
+const UGLY: &str =
+    "// kept\ntype  Cup :Thing\n\n\n\ncategory cup:Graspable{noun \"cup\" ,\"mug\"}\n";
+const PRETTY: &str =
+    "// kept\ntype Cup: Thing\n\ncategory cup: Graspable {\n  noun \"cup\", \"mug\"\n}\n";
 
 fn text(o: &[u8]) -> String {
     String::from_utf8_lossy(o).into_owned()
@@ -31,14 +37,20 @@ fn check_then_rewrite_then_check() {
     let o = nsvlac(&["fmt", "--check", "a.nsv", "b.nsv"], &d);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
     assert_eq!(text(&o.stdout), "a.nsv\n");
-    assert_eq!(std::fs::read_to_string(d.join("a.nsv")).unwrap(), UGLY, "--check must not write");
+    assert_eq!(
+        std::fs::read_to_string(d.join("a.nsv")).unwrap(),
+        UGLY,
+        "--check must not write"
+    );
 
     let o = nsvlac(&["fmt", "a.nsv", "b.nsv"], &d);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     assert_eq!(std::fs::read_to_string(d.join("a.nsv")).unwrap(), PRETTY);
     // No temporary files are left behind.
-    let names: Vec<String> =
-        std::fs::read_dir(&d).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    let names: Vec<String> = std::fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
     assert_eq!(names.len(), 2, "{names:?}");
 
     let o = nsvlac(&["fmt", "--check", "a.nsv", "b.nsv"], &d);
@@ -54,11 +66,23 @@ fn directories_are_searched_for_nsv_files() {
     std::fs::write(d.join("sub/notes.txt"), UGLY).unwrap();
     let o = nsvlac(&["fmt", "--check", "."], &d);
     assert_eq!(o.status.code(), Some(1));
-    assert_eq!(text(&o.stdout).trim_end(), Path::new(".").join("sub/deeper/x.nsv").display().to_string());
+    assert_eq!(
+        text(&o.stdout).trim_end(),
+        Path::new(".")
+            .join("sub/deeper/x.nsv")
+            .display()
+            .to_string()
+    );
     let o = nsvlac(&["fmt", "sub"], &d);
     assert_eq!(o.status.code(), Some(0));
-    assert_eq!(std::fs::read_to_string(d.join("sub/deeper/x.nsv")).unwrap(), PRETTY);
-    assert_eq!(std::fs::read_to_string(d.join("sub/notes.txt")).unwrap(), UGLY);
+    assert_eq!(
+        std::fs::read_to_string(d.join("sub/deeper/x.nsv")).unwrap(),
+        PRETTY
+    );
+    assert_eq!(
+        std::fs::read_to_string(d.join("sub/notes.txt")).unwrap(),
+        UGLY
+    );
 }
 
 #[test]
@@ -70,7 +94,10 @@ fn syntax_errors_are_rendered_and_the_file_is_kept() {
     let o = nsvlac(&["fmt", "bad.nsv", "good.nsv"], &d);
     assert_eq!(o.status.code(), Some(1));
     let err = text(&o.stderr);
-    assert!(err.contains("[E0701]") && err.contains("bad.nsv:1:11"), "{err}");
+    assert!(
+        err.contains("[E0701]") && err.contains("bad.nsv:1:11"),
+        "{err}"
+    );
     assert_eq!(err.matches("[E0701]").count(), 2, "{err}");
     assert_eq!(std::fs::read_to_string(d.join("bad.nsv")).unwrap(), bad);
     // The other file is still formatted.
@@ -82,7 +109,11 @@ fn io_errors_exit_2() {
     let d = scratch("io");
     let o = nsvlac(&["fmt", "missing.nsv"], &d);
     assert_eq!(o.status.code(), Some(2));
-    assert!(text(&o.stderr).contains("error[E0001]: cannot read `missing.nsv`"), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("error[E0001]: cannot read `missing.nsv`"),
+        "{}",
+        text(&o.stderr)
+    );
 }
 
 #[test]
@@ -94,7 +125,12 @@ fn standard_input_to_standard_output() {
         .stdout(Stdio::piped())
         .spawn()
         .unwrap();
-    child.stdin.take().unwrap().write_all(UGLY.as_bytes()).unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(UGLY.as_bytes())
+        .unwrap();
     let o = child.wait_with_output().unwrap();
     assert_eq!(o.status.code(), Some(0));
     assert_eq!(text(&o.stdout), PRETTY);

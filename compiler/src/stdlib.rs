@@ -22,9 +22,15 @@ use std::sync::OnceLock;
 /// The embedded files, in load order: (file name, text).
 pub const FILES: &[(&str, &str)] = &[
     ("types.nsv", include_str!("../../stdlib/types.nsv")),
-    ("primitives.nsv", include_str!("../../stdlib/primitives.nsv")),
+    (
+        "primitives.nsv",
+        include_str!("../../stdlib/primitives.nsv"),
+    ),
     ("lexicon.nsv", include_str!("../../stdlib/lexicon.nsv")),
-    ("categories.nsv", include_str!("../../stdlib/categories.nsv")),
+    (
+        "categories.nsv",
+        include_str!("../../stdlib/categories.nsv"),
+    ),
     ("scenes.nsv", include_str!("../../stdlib/scenes.nsv")),
 ];
 
@@ -97,27 +103,50 @@ pub fn load_files(files: &[(&'static str, &str)]) -> Result<Stdlib, (Sources, Ve
         }
         for sc in &module.scenes {
             if let Some(prev) = scenes.iter().find(|s| s.id == sc.id) {
-                let mut d = Diagnostic::new(Code::NsvDuplicate, format!("stdlib declares scene `{}` twice", sc.id));
-                d = match sc.objects.first().or(sc.fixtures.first()).and_then(|e| e.span.clone()) {
+                let mut d = Diagnostic::new(
+                    Code::NsvDuplicate,
+                    format!("stdlib declares scene `{}` twice", sc.id),
+                );
+                d = match sc
+                    .objects
+                    .first()
+                    .or(sc.fixtures.first())
+                    .and_then(|e| e.span.clone())
+                {
                     Some(sp) => d.at(id, sp, "in this scene"),
                     None => d,
                 };
-                if let (Some(src), Some(sp)) = (prev.source, prev.entities().next().and_then(|e| e.span.clone())) {
+                if let (Some(src), Some(sp)) = (
+                    prev.source,
+                    prev.entities().next().and_then(|e| e.span.clone()),
+                ) {
                     d = d.with_label(src, sp, "first declared in this scene");
                 }
                 diags.push(d);
                 continue;
             }
             let mut sc = sc.clone();
-            sc.origin = Some(SceneOrigin::Builtin { name: sc.id.clone() });
+            sc.origin = Some(SceneOrigin::Builtin {
+                name: sc.id.clone(),
+            });
             scenes.push(sc);
         }
-        modules.push(StdlibModule { file, source: id, module });
+        modules.push(StdlibModule {
+            file,
+            source: id,
+            module,
+        });
     }
     if has_errors(&diags) {
         return Err((sources, diags));
     }
-    Ok(Stdlib { vocab, scenes, modules, sources, diagnostics: diags })
+    Ok(Stdlib {
+        vocab,
+        scenes,
+        modules,
+        sources,
+        diagnostics: diags,
+    })
 }
 
 /// The embedded stdlib, loaded once.
@@ -146,7 +175,10 @@ mod tests {
         let s = match load() {
             Ok(s) => s,
             Err((sources, diags)) => {
-                panic!("{}", crate::diag::render::to_text(&diags, &sources, Default::default()))
+                panic!(
+                    "{}",
+                    crate::diag::render::to_text(&diags, &sources, Default::default())
+                )
             }
         };
         assert!(s.diagnostics.is_empty(), "{:?}", s.diagnostics);
@@ -159,7 +191,18 @@ mod tests {
         let types: Vec<&str> = v.types.iter().map(|t| t.name.as_str()).collect();
         assert_eq!(
             types,
-            ["Thing", "Graspable", "Pushable", "Surface", "Container", "Openable", "Switchable", "Rotatable", "Region", "Fixture"]
+            [
+                "Thing",
+                "Graspable",
+                "Pushable",
+                "Surface",
+                "Container",
+                "Openable",
+                "Switchable",
+                "Rotatable",
+                "Region",
+                "Fixture"
+            ]
         );
         assert!(v.is_subtype("Graspable", "Pushable"));
         assert!(v.is_subtype("Graspable", "Thing"));
@@ -167,20 +210,43 @@ mod tests {
         let prims: Vec<&str> = v.primitives.iter().map(|p| p.name.as_str()).collect();
         assert_eq!(
             prims,
-            ["pick", "place_on", "place_in", "place_rel", "push_to", "open", "close", "turn_on", "turn_off", "rotate"]
+            [
+                "pick",
+                "place_on",
+                "place_in",
+                "place_rel",
+                "push_to",
+                "open",
+                "close",
+                "turn_on",
+                "turn_off",
+                "rotate"
+            ]
         );
         let place_in = v.primitive("place_in").unwrap();
         assert_eq!(place_in.param("support").unwrap().name, "container");
-        assert_eq!(place_in.pre[1].when, Some(("container".into(), "Openable".into())));
+        assert_eq!(
+            place_in.pre[1].when,
+            Some(("container".into(), "Openable".into()))
+        );
         assert_eq!(place_in.pre[1].hint.as_deref(), Some("open it first"));
         let pick = v.primitive("pick").unwrap();
         assert_eq!(pick.effects.len(), 4);
-        assert!(pick.effects[2].negated && pick.effects[2].args == [Term::Param("object".into()), Term::Wildcard]);
+        assert!(
+            pick.effects[2].negated
+                && pick.effects[2].args == [Term::Param("object".into()), Term::Wildcard]
+        );
         let rel = v.primitive("place_rel").unwrap();
         assert_eq!(rel.params[1].keyword.as_ref().unwrap().len(), 5);
-        assert_eq!(v.primitive("push_to").unwrap().params[1].types, ["Surface", "Region"]);
+        assert_eq!(
+            v.primitive("push_to").unwrap().params[1].types,
+            ["Surface", "Region"]
+        );
         let rotated = v.predicates.iter().find(|p| p.name == "Rotated").unwrap();
-        assert_eq!(rotated.keywords[1].as_deref(), Some(&["left".to_string(), "right".to_string()][..]));
+        assert_eq!(
+            rotated.keywords[1].as_deref(),
+            Some(&["left".to_string(), "right".to_string()][..])
+        );
         assert!(pick.doc.as_deref().unwrap().starts_with("Grasp an object"));
         // Sites point into stdlib's sources.
         let src = pick.site.source.unwrap();
@@ -189,8 +255,13 @@ mod tests {
 
     #[test]
     fn broken_stdlib_is_an_error_not_a_panic() {
-        let files: &[(&'static str, &str)] = &[("types.nsv", "type A: B\n"), ("x.nsv", "type A\nprimitive p(o: A) {\n  pre Zz(o)\n}\n")];
-        let Err((sources, diags)) = load_files(files) else { panic!("loaded") };
+        let files: &[(&'static str, &str)] = &[
+            ("types.nsv", "type A: B\n"),
+            ("x.nsv", "type A\nprimitive p(o: A) {\n  pre Zz(o)\n}\n"),
+        ];
+        let Err((sources, diags)) = load_files(files) else {
+            panic!("loaded")
+        };
         let codes: Vec<&str> = diags.iter().map(|d| d.code.as_str()).collect();
         assert_eq!(codes, ["E0803", "E0804", "E0802"]);
         assert_eq!(sources.iter().count(), 2);

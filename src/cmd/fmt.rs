@@ -65,10 +65,14 @@ pub fn run(args: Args) -> Exit {
 
 /// `*.nsv` files under `dir`, sorted, recursively (hidden directories skipped).
 fn collect(dir: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
-    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)?.map(|e| e.map(|e| e.path())).collect::<Result<_, _>>()?;
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)?
+        .map(|e| e.map(|e| e.path()))
+        .collect::<Result<_, _>>()?;
     entries.sort();
     for p in entries {
-        let hidden = p.file_name().is_some_and(|n| n.to_string_lossy().starts_with('.'));
+        let hidden = p
+            .file_name()
+            .is_some_and(|n| n.to_string_lossy().starts_with('.'));
         if p.is_dir() {
             if !hidden {
                 collect(&p, out)?;
@@ -81,7 +85,11 @@ fn collect(dir: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
 }
 
 fn io_error(code: Code, path: &Path, e: &std::io::Error) {
-    let what = if code == Code::IoRead { "read" } else { "write" };
+    let what = if code == Code::IoRead {
+        "read"
+    } else {
+        "write"
+    };
     eprintln!("error[{code}]: cannot {what} `{}`: {e}", path.display());
 }
 
@@ -162,8 +170,14 @@ fn stdin(out: &mut Outcome) {
 /// Write `text` to a temporary file beside `path` (same permissions), then rename it over
 /// `path`: readers see the old file or the new one, never a half-written one.
 fn write_atomically(path: &Path, text: &str) -> std::io::Result<()> {
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let file = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let file = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = dir.join(format!(".{file}.nsvlac-fmt-{}.tmp", std::process::id()));
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;

@@ -124,7 +124,10 @@ pub fn lex(text: &str) -> Vec<Token> {
                     continue;
                 }
             }
-            if kind == TokenKind::Junk && last.kind == TokenKind::Junk && last.span.end == span.start {
+            if kind == TokenKind::Junk
+                && last.kind == TokenKind::Junk
+                && last.span.end == span.start
+            {
                 last.span.end = span.end;
                 continue;
             }
@@ -139,7 +142,10 @@ pub fn lex(text: &str) -> Vec<Token> {
 /// written.
 pub fn unescape(literal: &str, start: usize) -> (String, Vec<Span>) {
     let inner = literal.strip_prefix('"').unwrap_or(literal);
-    let inner = inner.strip_suffix('"').filter(|_| literal.len() >= 2).unwrap_or(inner);
+    let inner = inner
+        .strip_suffix('"')
+        .filter(|_| literal.len() >= 2)
+        .unwrap_or(inner);
     let mut out = String::with_capacity(inner.len());
     let mut bad = Vec::new();
     let mut chars = inner.char_indices().peekable();
@@ -255,7 +261,14 @@ mod tests {
     fn junk_and_unterminated_strings() {
         assert_eq!(
             kinds("a ¤€ b \"open\nc"),
-            vec![(Ident, "a"), (Junk, "¤€"), (Ident, "b"), (UnterminatedString, "\"open"), (Newline, "\n"), (Ident, "c")]
+            vec![
+                (Ident, "a"),
+                (Junk, "¤€"),
+                (Ident, "b"),
+                (UnterminatedString, "\"open"),
+                (Newline, "\n"),
+                (Ident, "c")
+            ]
         );
         assert_eq!(kinds("\"a\\\"b\""), vec![(String, "\"a\\\"b\"")]);
         assert_eq!(kinds("\"ab\\"), vec![(UnterminatedString, "\"ab\\")]);

@@ -32,8 +32,14 @@ mod tests {
     #[test]
     fn gleam_rules() {
         assert_eq!(did_you_mean("x", ["only"]), Some("only".into()));
-        assert_eq!(did_you_mean("graspable", ["Thing", "Graspable", "Graspables"]), Some("Graspable".into()));
-        assert_eq!(did_you_mean("Grasable", ["Thing", "Graspable", "Surface"]), Some("Graspable".into()));
+        assert_eq!(
+            did_you_mean("graspable", ["Thing", "Graspable", "Graspables"]),
+            Some("Graspable".into())
+        );
+        assert_eq!(
+            did_you_mean("Grasable", ["Thing", "Graspable", "Surface"]),
+            Some("Graspable".into())
+        );
         assert_eq!(did_you_mean("Zzz", ["Thing", "Graspable"]), None);
         assert_eq!(did_you_mean("a", Vec::<&str>::new()), None);
     }

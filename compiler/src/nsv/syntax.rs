@@ -65,12 +65,21 @@ impl Statement {
         if self.docs.is_empty() {
             None
         } else {
-            Some(self.docs.iter().map(|d| d.text.as_str()).collect::<Vec<_>>().join("\n"))
+            Some(
+                self.docs
+                    .iter()
+                    .map(|d| d.text.as_str())
+                    .collect::<Vec<_>>()
+                    .join("\n"),
+            )
         }
     }
     /// The statements of the block (empty if there is none).
     pub fn children(&self) -> &[Statement] {
-        self.block.as_ref().map(|b| b.statements.as_slice()).unwrap_or(&[])
+        self.block
+            .as_ref()
+            .map(|b| b.statements.as_slice())
+            .unwrap_or(&[])
     }
     /// Span of the terms only (head excluded), or an empty span right after the head.
     pub fn terms_span(&self) -> Span {
@@ -123,9 +132,16 @@ pub enum TermKind {
     /// A number as written.
     Number(String),
     /// `name(args)`, no space before `(`.
-    Call { name: Ident, args: Vec<Term>, closed: bool },
+    Call {
+        name: Ident,
+        args: Vec<Term>,
+        closed: bool,
+    },
     /// `(terms)`.
-    Group { terms: Vec<Term>, closed: bool },
+    Group {
+        terms: Vec<Term>,
+        closed: bool,
+    },
     Punct(Punct),
 }
 
