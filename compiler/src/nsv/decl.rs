@@ -78,6 +78,8 @@ pub struct Module {
     /// Inline `scene NAME { ... }` declarations (`origin` is left `None`: the driver knows
     /// the path; `source` is the module's source).
     pub scenes: Vec<Scene>,
+    /// Parallel to `scenes`: where each scene's name is.
+    pub scene_sites: Vec<DeclSite>,
     /// `scene "path"` and `scene NAME = "path"`.
     pub imports: Vec<SceneImport>,
     pub plans: Vec<PlanDecl>,
@@ -259,6 +261,14 @@ pub enum UseKind {
         index: usize,
         scene: usize,
     },
+    /// An entity or region of inline scene `scene` (index into [`Module::scenes`]), named
+    /// in the scene's own statements (region targets, atoms, `interest`). Checked by
+    /// `lower`; recorded for the editor.
+    SceneName { scene: usize },
+    /// A scene named by a test (`scene NAME`).
+    Scene,
+    /// A plan named by a test (`check NAME`, `expect plan NAME`).
+    Plan,
 }
 
 /// Lower a parsed file.
@@ -1470,6 +1480,7 @@ impl Lower {
                     let mut cur = Cur::new(c);
                     for (n, nsp) in self.name_list(&mut cur, "an entity") {
                         if names.contains_key(&n) {
+                            self.use_(UseKind::SceneName { scene: scene_index }, &n, &nsp);
                             sc.obj_of_interest.push(n);
                         } else {
                             self.unknown_scene_name(&n, nsp, &names, name);
@@ -1479,6 +1490,7 @@ impl Lower {
                 _ => self.unknown_keyword(c, SCENE_KEYWORDS, "in a scene"),
             }
         }
+        self.m.scene_sites.push(site(self.source, &nspan));
         self.scene_name_spans.push(nspan);
         self.m.scenes.push(sc);
         self.current_scene = Some(SceneRef::Inline(scene_index));
@@ -1527,6 +1539,8 @@ impl Lower {
             self.unknown_scene_name(target, tspan, &ents, &sc.id);
             return None;
         }
+        let scene_index = self.m.scenes.len();
+        self.use_(UseKind::SceneName { scene: scene_index }, target, &tspan);
         let mut region = Region {
             name: format!("{target}_{local}"),
             local: local.to_string(),
@@ -1681,6 +1695,7 @@ impl Lower {
             let mut ok = true;
             for (i, (arg, sp)) in atom.args.iter().zip(arg_spans.iter()).enumerate() {
                 if names.contains_key(arg) {
+                    self.use_(UseKind::SceneName { scene: scene_index }, arg, sp);
                     continue;
                 }
                 match &decl {
@@ -1903,6 +1918,7 @@ impl Lower {
                         self.expect_ident(&mut cur, "the name of a plan")
                             .map(|(p, sp)| {
                                 pending_plans.push((p.to_string(), sp.clone()));
+                                self.use_(UseKind::Plan, p, &sp);
                                 TestAction::Check {
                                     plan: p.to_string(),
                                     span: sp,
@@ -1933,7 +1949,10 @@ impl Lower {
                         self.expect_ident(&mut cur, "the name of a scene declared above")
                     {
                         match self.find_scene(sn) {
-                            Some(r) => test.scene = Some(r),
+                            Some(r) => {
+                                self.use_(UseKind::Scene, sn, &ssp);
+                                test.scene = Some(r);
+                            }
                             None => {
                                 let ids = self.scene_ids();
                                 let sugg = did_you_mean(sn, ids.iter().map(String::as_str));
@@ -2011,6 +2030,7 @@ impl Lower {
                         self.expect_ident(&mut cur, "the name of a plan, or `{ steps }`")?;
                     self.expect_end(&cur, "the plan's name");
                     pending_plans.push((n.to_string(), nsp.clone()));
+                    self.use_(UseKind::Plan, n, &nsp);
                     ExpectKind::Plan {
                         name: n.to_string(),
                         name_span: nsp,
@@ -2363,6 +2383,7 @@ pub fn check_against(m: &Module, vocab: &Vocabulary) -> Vec<Diagnostic> {
                 ));
                 out.push(with_suggestion(d, src, u.span.clone(), sugg));
             }
+            UseKind::SceneName { .. } | UseKind::Scene | UseKind::Plan => {}
             UseKind::AtomArg { pred, index, scene } => {
                 let is_kw = env
                     .predicate(pred)
