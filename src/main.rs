@@ -25,6 +25,8 @@ enum Command {
     Explain(cmd::explain::Args),
     /// Format .nsv files in place (`--check`: only report the files that would change)
     Fmt(cmd::fmt::Args),
+    /// Run the language server for .nsv files (LSP over standard input and output)
+    Lsp(cmd::lsp::Args),
 }
 
 fn main() -> ExitCode {
@@ -39,6 +41,7 @@ fn main() -> ExitCode {
         Command::Check(a) => cmd::check::run(a),
         Command::Explain(a) => cmd::explain::run(a),
         Command::Fmt(a) => cmd::fmt::run(a),
+        Command::Lsp(a) => cmd::lsp::run(a),
     });
     match result {
         Ok(code) => code.into(),

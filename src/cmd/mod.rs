@@ -5,6 +5,7 @@ pub mod check;
 pub mod compile;
 pub mod explain;
 pub mod fmt;
+pub mod lsp;
 
 use std::process::ExitCode;
 

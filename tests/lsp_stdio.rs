@@ -1,0 +1,230 @@
+//! `nsvlac lsp` driven over stdio with JSON-RPC, as an editor would: initialize, open a
+//! file with an error, diagnostics with the right range, hover, definition (in the file and
+//! into stdlib), completion, formatting, a fix, shutdown and exit.
+
+use serde_json::{json, Value};
+use std::io::{BufRead, BufReader, Read, Write};
+use std::process::{Child, ChildStdin, Command, Stdio};
+use std::sync::mpsc::{channel, Receiver};
+use std::time::Duration;
+
+struct Client {
+    child: Child,
+    stdin: ChildStdin,
+    rx: Receiver<Value>,
+    next_id: i64,
+}
+
+impl Client {
+    fn start(cache: &std::path::Path) -> Client {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_nsvlac"))
+            .arg("lsp")
+            .env("XDG_CACHE_HOME", cache)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .expect("starts");
+        let stdin = child.stdin.take().unwrap();
+        let stdout = child.stdout.take().unwrap();
+        let (tx, rx) = channel();
+        std::thread::spawn(move || {
+            let mut r = BufReader::new(stdout);
+            loop {
+                let mut len = None;
+                loop {
+                    let mut line = String::new();
+                    if r.read_line(&mut line).unwrap_or(0) == 0 {
+                        return;
+                    }
+                    let line = line.trim_end();
+                    if line.is_empty() {
+                        break;
+                    }
+                    if let Some(v) = line.strip_prefix("Content-Length: ") {
+                        len = v.parse::<usize>().ok();
+                    }
+                }
+                let mut buf = vec![0; len.expect("Content-Length")];
+                r.read_exact(&mut buf).unwrap();
+                if tx.send(serde_json::from_slice(&buf).unwrap()).is_err() {
+                    return;
+                }
+            }
+        });
+        Client { child, stdin, rx, next_id: 1 }
+    }
+
+    fn send(&mut self, v: Value) {
+        let body = v.to_string();
+        write!(self.stdin, "Content-Length: {}\r\n\r\n{body}", body.len()).unwrap();
+        self.stdin.flush().unwrap();
+    }
+
+    fn notify(&mut self, method: &str, params: Value) {
+        self.send(json!({"jsonrpc": "2.0", "method": method, "params": params}));
+    }
+
+    /// Send a request and wait for its response (notifications on the way are returned too).
+    fn request(&mut self, method: &str, params: Value) -> (Value, Vec<Value>) {
+        let id = self.next_id;
+        self.next_id += 1;
+        self.send(json!({"jsonrpc": "2.0", "id": id, "method": method, "params": params}));
+        let mut others = Vec::new();
+        loop {
+            let m = self.rx.recv_timeout(Duration::from_secs(20)).expect("a response in time");
+            if m["id"] == json!(id) {
+                return (m, others);
+            }
+            others.push(m);
+        }
+    }
+
+    fn next_notification(&mut self, method: &str) -> Value {
+        loop {
+            let m = self.rx.recv_timeout(Duration::from_secs(20)).expect("a notification in time");
+            if m["method"] == method {
+                return m;
+            }
+        }
+    }
+}
+
+const URI: &str = "file:///project/kitchen.nsv";
+
+/// Line 1 has an unknown type after a string holding `😀` (2 UTF-16 units, 4 bytes) and
+/// `é` (1 unit, 2 bytes): the range must count UTF-16 units.
+const TEXT: &str = concat!(
+    "category mug: Graspable {\n",
+    "  noun \"😀é mug\", \"cup\"\n",
+    "}\n",
+    "category table: Fixture, Surface\n",
+    "primitive wipe(object: Graspable) {\n",
+    "  pre Holding(object) hint \"😀é\" when object: Openabel\n",
+    "}\n",
+    "scene kitchen {\n",
+    "  fixture main_table: table\n",
+    "  object mug_1: mug\n",
+    "}\n",
+    "plan p {\n",
+    "  pick mug_1\n",
+    "  place_on mug_1 main_table\n",
+    "}\n",
+    "test \"t\" {\n",
+    "  check p\n",
+    "}\n",
+);
+
+fn pos(line: u32, character: u32) -> Value {
+    json!({"line": line, "character": character})
+}
+
+#[test]
+fn a_full_editing_session() {
+    let cache = std::env::temp_dir().join(format!("nsvlac-lsp-test-{}", std::process::id()));
+    let mut c = Client::start(&cache);
+
+    let (init, _) = c.request("initialize", json!({"processId": null, "rootUri": null, "capabilities": {}}));
+    let caps = &init["result"]["capabilities"];
+    assert_eq!(caps["textDocumentSync"], 1, "{init}");
+    assert_eq!(caps["positionEncoding"], "utf-16");
+    assert_eq!(caps["hoverProvider"], true);
+    assert_eq!(caps["definitionProvider"], true);
+    assert_eq!(caps["documentFormattingProvider"], true);
+    c.notify("initialized", json!({}));
+
+    c.notify(
+        "textDocument/didOpen",
+        json!({"textDocument": {"uri": URI, "languageId": "nsv", "version": 1, "text": TEXT}}),
+    );
+    let diags = c.next_notification("textDocument/publishDiagnostics");
+    assert_eq!(diags["params"]["uri"], URI);
+    assert_eq!(diags["params"]["version"], 1);
+    let list = diags["params"]["diagnostics"].as_array().unwrap();
+    assert_eq!(list.len(), 1, "{list:#?}");
+    let d = &list[0];
+    assert_eq!(d["code"], "E0803");
+    assert_eq!(d["severity"], 1);
+    assert_eq!(d["source"], "nsvlac");
+    // `  pre Holding(object) hint "😀é" when object: ` is 46 UTF-16 units (49 bytes).
+    assert_eq!(d["range"], json!({"start": pos(5, 46), "end": pos(5, 54)}), "{d:#}");
+    assert!(d["message"].as_str().unwrap().contains("did you mean: `Openable`"), "{d:#}");
+
+    // Hover on `place_on` (line 13): the primitive's signature and doc.
+    let (h, _) = c.request("textDocument/hover", json!({"textDocument": {"uri": URI}, "position": pos(13, 4)}));
+    let value = h["result"]["contents"]["value"].as_str().unwrap();
+    assert!(value.contains("primitive place_on(object: Graspable, support: Surface)"), "{value}");
+    assert!(value.contains("Put the held object on a surface."), "{value}");
+    assert_eq!(h["result"]["range"], json!({"start": pos(13, 2), "end": pos(13, 10)}));
+
+    // Hover on the scene object `mug_1` in a step: category and affordances.
+    let (h, _) = c.request("textDocument/hover", json!({"textDocument": {"uri": URI}, "position": pos(12, 8)}));
+    let value = h["result"]["contents"]["value"].as_str().unwrap();
+    assert!(value.contains("object mug_1: mug") && value.contains("Graspable"), "{value}");
+
+    // Definition of `mug_1` in a step: its declaration in the scene.
+    let (d, _) = c.request("textDocument/definition", json!({"textDocument": {"uri": URI}, "position": pos(12, 8)}));
+    assert_eq!(d["result"]["uri"], URI);
+    assert_eq!(d["result"]["range"], json!({"start": pos(9, 9), "end": pos(9, 14)}));
+
+    // Definition of the plan named by the test.
+    let (d, _) = c.request("textDocument/definition", json!({"textDocument": {"uri": URI}, "position": pos(16, 8)}));
+    assert_eq!(d["result"]["range"], json!({"start": pos(11, 5), "end": pos(11, 6)}));
+
+    // Definition of `pick`: into the materialised stdlib file.
+    let (d, _) = c.request("textDocument/definition", json!({"textDocument": {"uri": URI}, "position": pos(12, 3)}));
+    let target = d["result"]["uri"].as_str().unwrap();
+    assert!(target.starts_with("file://") && target.ends_with("/primitives.nsv"), "{d}");
+    let path = target.strip_prefix("file://").unwrap();
+    let text = std::fs::read_to_string(path).unwrap();
+    let r = &d["result"]["range"];
+    let line = text.lines().nth(r["start"]["line"].as_u64().unwrap() as usize).unwrap();
+    let (s, e) = (r["start"]["character"].as_u64().unwrap() as usize, r["end"]["character"].as_u64().unwrap() as usize);
+    assert_eq!(&line[s..e], "pick", "{line}");
+
+    // Completion at the head of a new step: primitive names.
+    let (comp, _) = c.request("textDocument/completion", json!({"textDocument": {"uri": URI}, "position": pos(13, 2)}));
+    let labels: Vec<&str> = comp["result"].as_array().unwrap().iter().map(|i| i["label"].as_str().unwrap()).collect();
+    assert!(labels.contains(&"place_in") && labels.contains(&"rotate"), "{labels:?}");
+    // After the op: scene objects.
+    let (comp, _) = c.request("textDocument/completion", json!({"textDocument": {"uri": URI}, "position": pos(12, 7)}));
+    let labels: Vec<&str> = comp["result"].as_array().unwrap().iter().map(|i| i["label"].as_str().unwrap()).collect();
+    assert!(labels.contains(&"mug_1") && labels.contains(&"main_table"), "{labels:?}");
+
+    // Fix the error with an incremental edit, as editors with range sync send it.
+    c.notify(
+        "textDocument/didChange",
+        json!({"textDocument": {"uri": URI, "version": 2},
+               "contentChanges": [{"range": {"start": pos(5, 46), "end": pos(5, 54)}, "text": "Openable"}]}),
+    );
+    let diags = c.next_notification("textDocument/publishDiagnostics");
+    assert_eq!(diags["params"]["version"], 2);
+    assert_eq!(diags["params"]["diagnostics"], json!([]), "{diags:#}");
+
+    // Make it unformatted with a full-text change, then format.
+    let ugly = "type  A :Thing\n\n\n\ntype B";
+    c.notify(
+        "textDocument/didChange",
+        json!({"textDocument": {"uri": URI, "version": 3}, "contentChanges": [{"text": ugly}]}),
+    );
+    let _ = c.next_notification("textDocument/publishDiagnostics");
+    let (f, _) = c.request(
+        "textDocument/formatting",
+        json!({"textDocument": {"uri": URI}, "options": {"tabSize": 2, "insertSpaces": true}}),
+    );
+    assert_eq!(
+        f["result"],
+        json!([{"range": {"start": pos(0, 0), "end": pos(4, 6)}, "newText": "type A: Thing\n\ntype B\n"}])
+    );
+
+    // A request the server does not know gets an error, not a crash.
+    let (u, _) = c.request("textDocument/references", json!({"textDocument": {"uri": URI}, "position": pos(0, 0)}));
+    assert!(u["error"].is_object());
+
+    let (s, _) = c.request("shutdown", Value::Null);
+    assert_eq!(s["result"], Value::Null);
+    c.notify("exit", Value::Null);
+    let status = c.child.wait().unwrap();
+    assert!(status.success(), "{status:?}");
+    let _ = std::fs::remove_dir_all(&cache);
+}
