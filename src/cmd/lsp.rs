@@ -48,7 +48,10 @@ pub fn run(_args: Args) -> Exit {
         "capabilities": caps,
         "serverInfo": { "name": "nsvlac", "version": env!("CARGO_PKG_VERSION") },
     });
-    if let Err(e) = connection.initialize(init) {
+    // `initialize_start` + `initialize_finish` (not `initialize`, which would nest the
+    // result under a second `capabilities` key).
+    let started = connection.initialize_start().and_then(|(id, _params)| connection.initialize_finish(id, init));
+    if let Err(e) = started {
         eprintln!("error[E0003]: nsvlac lsp: the client did not initialise: {e}");
         return Exit::Usage;
     }
