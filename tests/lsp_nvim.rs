@@ -22,7 +22,12 @@ vim.cmd("qa!")
 
 #[test]
 fn neovim_receives_the_diagnostic_with_its_range() {
-    if Command::new("nvim").arg("--version").stdout(Stdio::null()).status().is_err() {
+    if Command::new("nvim")
+        .arg("--version")
+        .stdout(Stdio::null())
+        .status()
+        .is_err()
+    {
         eprintln!("NOTICE: nvim is not installed; skipping the Neovim LSP test (`apt-get install neovim`)");
         return;
     }
@@ -30,10 +35,20 @@ fn neovim_receives_the_diagnostic_with_its_range() {
     std::fs::create_dir_all(&dir).unwrap();
     // Only ASCII before the error: Neovim 0.7 reports columns in bytes, the server in
     // UTF-16 units, and they agree on ASCII.
-    std::fs::write(dir.join("kitchen.nsv"), "type Mug: Thing\ncategory mug: Grasable\n").unwrap();
+    std::fs::write(
+        dir.join("kitchen.nsv"),
+        "type Mug: Thing\ncategory mug: Grasable\n",
+    )
+    .unwrap();
     std::fs::write(dir.join("probe.lua"), PROBE).unwrap();
     let mut child = Command::new("nvim")
-        .args(["--headless", "--clean", "-c", "luafile probe.lua", "kitchen.nsv"])
+        .args([
+            "--headless",
+            "--clean",
+            "-c",
+            "luafile probe.lua",
+            "kitchen.nsv",
+        ])
         .current_dir(&dir)
         .env("LSP_CMD", format!("{} lsp", env!("CARGO_BIN_EXE_nsvlac")))
         .env("XDG_CACHE_HOME", dir.join("cache"))
@@ -52,8 +67,19 @@ fn neovim_receives_the_diagnostic_with_its_range() {
     }
     let out = child.wait_with_output().unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
-    let line = stdout.lines().find(|l| l.starts_with("DIAGNOSTICS") || l.starts_with("NONE")).unwrap_or("");
-    assert!(line.starts_with("DIAGNOSTICS 1:14-1:22 unknown type `Grasable`"), "got: {stdout:?}\nstderr: {}", String::from_utf8_lossy(&out.stderr));
-    assert_eq!(line.matches(" | ").count(), 0, "one diagnostic expected: {line}");
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("DIAGNOSTICS") || l.starts_with("NONE"))
+        .unwrap_or("");
+    assert!(
+        line.starts_with("DIAGNOSTICS 1:14-1:22 unknown type `Grasable`"),
+        "got: {stdout:?}\nstderr: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        line.matches(" | ").count(),
+        0,
+        "one diagnostic expected: {line}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -52,7 +52,12 @@ impl Client {
                 }
             }
         });
-        Client { child, stdin, rx, next_id: 1 }
+        Client {
+            child,
+            stdin,
+            rx,
+            next_id: 1,
+        }
     }
 
     fn send(&mut self, v: Value) {
@@ -72,7 +77,10 @@ impl Client {
         self.send(json!({"jsonrpc": "2.0", "id": id, "method": method, "params": params}));
         let mut others = Vec::new();
         loop {
-            let m = self.rx.recv_timeout(Duration::from_secs(20)).expect("a response in time");
+            let m = self
+                .rx
+                .recv_timeout(Duration::from_secs(20))
+                .expect("a response in time");
             if m["id"] == json!(id) {
                 return (m, others);
             }
@@ -82,7 +90,10 @@ impl Client {
 
     fn next_notification(&mut self, method: &str) -> Value {
         loop {
-            let m = self.rx.recv_timeout(Duration::from_secs(20)).expect("a notification in time");
+            let m = self
+                .rx
+                .recv_timeout(Duration::from_secs(20))
+                .expect("a notification in time");
             if m["method"] == method {
                 return m;
             }
@@ -124,7 +135,10 @@ fn a_full_editing_session() {
     let cache = std::env::temp_dir().join(format!("nsvlac-lsp-test-{}", std::process::id()));
     let mut c = Client::start(&cache);
 
-    let (init, _) = c.request("initialize", json!({"processId": null, "rootUri": null, "capabilities": {}}));
+    let (init, _) = c.request(
+        "initialize",
+        json!({"processId": null, "rootUri": null, "capabilities": {}}),
+    );
     let caps = &init["result"]["capabilities"];
     assert_eq!(caps["textDocumentSync"], 1, "{init}");
     assert_eq!(caps["positionEncoding"], "utf-16");
@@ -147,49 +161,123 @@ fn a_full_editing_session() {
     assert_eq!(d["severity"], 1);
     assert_eq!(d["source"], "nsvlac");
     // `  pre Holding(object) hint "😀é" when object: ` is 46 UTF-16 units (49 bytes).
-    assert_eq!(d["range"], json!({"start": pos(5, 46), "end": pos(5, 54)}), "{d:#}");
-    assert!(d["message"].as_str().unwrap().contains("did you mean: `Openable`"), "{d:#}");
+    assert_eq!(
+        d["range"],
+        json!({"start": pos(5, 46), "end": pos(5, 54)}),
+        "{d:#}"
+    );
+    assert!(
+        d["message"]
+            .as_str()
+            .unwrap()
+            .contains("did you mean: `Openable`"),
+        "{d:#}"
+    );
 
     // Hover on `place_on` (line 13): the primitive's signature and doc.
-    let (h, _) = c.request("textDocument/hover", json!({"textDocument": {"uri": URI}, "position": pos(13, 4)}));
+    let (h, _) = c.request(
+        "textDocument/hover",
+        json!({"textDocument": {"uri": URI}, "position": pos(13, 4)}),
+    );
     let value = h["result"]["contents"]["value"].as_str().unwrap();
-    assert!(value.contains("primitive place_on(object: Graspable, support: Surface)"), "{value}");
-    assert!(value.contains("Put the held object on a surface."), "{value}");
-    assert_eq!(h["result"]["range"], json!({"start": pos(13, 2), "end": pos(13, 10)}));
+    assert!(
+        value.contains("primitive place_on(object: Graspable, support: Surface)"),
+        "{value}"
+    );
+    assert!(
+        value.contains("Put the held object on a surface."),
+        "{value}"
+    );
+    assert_eq!(
+        h["result"]["range"],
+        json!({"start": pos(13, 2), "end": pos(13, 10)})
+    );
 
     // Hover on the scene object `mug_1` in a step: category and affordances.
-    let (h, _) = c.request("textDocument/hover", json!({"textDocument": {"uri": URI}, "position": pos(12, 8)}));
+    let (h, _) = c.request(
+        "textDocument/hover",
+        json!({"textDocument": {"uri": URI}, "position": pos(12, 8)}),
+    );
     let value = h["result"]["contents"]["value"].as_str().unwrap();
-    assert!(value.contains("object mug_1: mug") && value.contains("Graspable"), "{value}");
+    assert!(
+        value.contains("object mug_1: mug") && value.contains("Graspable"),
+        "{value}"
+    );
 
     // Definition of `mug_1` in a step: its declaration in the scene.
-    let (d, _) = c.request("textDocument/definition", json!({"textDocument": {"uri": URI}, "position": pos(12, 8)}));
+    let (d, _) = c.request(
+        "textDocument/definition",
+        json!({"textDocument": {"uri": URI}, "position": pos(12, 8)}),
+    );
     assert_eq!(d["result"]["uri"], URI);
-    assert_eq!(d["result"]["range"], json!({"start": pos(9, 9), "end": pos(9, 14)}));
+    assert_eq!(
+        d["result"]["range"],
+        json!({"start": pos(9, 9), "end": pos(9, 14)})
+    );
 
     // Definition of the plan named by the test.
-    let (d, _) = c.request("textDocument/definition", json!({"textDocument": {"uri": URI}, "position": pos(16, 8)}));
-    assert_eq!(d["result"]["range"], json!({"start": pos(11, 5), "end": pos(11, 6)}));
+    let (d, _) = c.request(
+        "textDocument/definition",
+        json!({"textDocument": {"uri": URI}, "position": pos(16, 8)}),
+    );
+    assert_eq!(
+        d["result"]["range"],
+        json!({"start": pos(11, 5), "end": pos(11, 6)})
+    );
 
     // Definition of `pick`: into the materialised stdlib file.
-    let (d, _) = c.request("textDocument/definition", json!({"textDocument": {"uri": URI}, "position": pos(12, 3)}));
+    let (d, _) = c.request(
+        "textDocument/definition",
+        json!({"textDocument": {"uri": URI}, "position": pos(12, 3)}),
+    );
     let target = d["result"]["uri"].as_str().unwrap();
-    assert!(target.starts_with("file://") && target.ends_with("/primitives.nsv"), "{d}");
+    assert!(
+        target.starts_with("file://") && target.ends_with("/primitives.nsv"),
+        "{d}"
+    );
     let path = target.strip_prefix("file://").unwrap();
     let text = std::fs::read_to_string(path).unwrap();
     let r = &d["result"]["range"];
-    let line = text.lines().nth(r["start"]["line"].as_u64().unwrap() as usize).unwrap();
-    let (s, e) = (r["start"]["character"].as_u64().unwrap() as usize, r["end"]["character"].as_u64().unwrap() as usize);
+    let line = text
+        .lines()
+        .nth(r["start"]["line"].as_u64().unwrap() as usize)
+        .unwrap();
+    let (s, e) = (
+        r["start"]["character"].as_u64().unwrap() as usize,
+        r["end"]["character"].as_u64().unwrap() as usize,
+    );
     assert_eq!(&line[s..e], "pick", "{line}");
 
     // Completion at the head of a new step: primitive names.
-    let (comp, _) = c.request("textDocument/completion", json!({"textDocument": {"uri": URI}, "position": pos(13, 2)}));
-    let labels: Vec<&str> = comp["result"].as_array().unwrap().iter().map(|i| i["label"].as_str().unwrap()).collect();
-    assert!(labels.contains(&"place_in") && labels.contains(&"rotate"), "{labels:?}");
+    let (comp, _) = c.request(
+        "textDocument/completion",
+        json!({"textDocument": {"uri": URI}, "position": pos(13, 2)}),
+    );
+    let labels: Vec<&str> = comp["result"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|i| i["label"].as_str().unwrap())
+        .collect();
+    assert!(
+        labels.contains(&"place_in") && labels.contains(&"rotate"),
+        "{labels:?}"
+    );
     // After the op: scene objects.
-    let (comp, _) = c.request("textDocument/completion", json!({"textDocument": {"uri": URI}, "position": pos(12, 7)}));
-    let labels: Vec<&str> = comp["result"].as_array().unwrap().iter().map(|i| i["label"].as_str().unwrap()).collect();
-    assert!(labels.contains(&"mug_1") && labels.contains(&"main_table"), "{labels:?}");
+    let (comp, _) = c.request(
+        "textDocument/completion",
+        json!({"textDocument": {"uri": URI}, "position": pos(12, 7)}),
+    );
+    let labels: Vec<&str> = comp["result"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|i| i["label"].as_str().unwrap())
+        .collect();
+    assert!(
+        labels.contains(&"mug_1") && labels.contains(&"main_table"),
+        "{labels:?}"
+    );
 
     // Fix the error with an incremental edit, as editors with range sync send it.
     c.notify(
@@ -218,7 +306,10 @@ fn a_full_editing_session() {
     );
 
     // A request the server does not know gets an error, not a crash.
-    let (u, _) = c.request("textDocument/references", json!({"textDocument": {"uri": URI}, "position": pos(0, 0)}));
+    let (u, _) = c.request(
+        "textDocument/references",
+        json!({"textDocument": {"uri": URI}, "position": pos(0, 0)}),
+    );
     assert!(u["error"].is_object());
 
     let (s, _) = c.request("shutdown", Value::Null);

@@ -50,7 +50,9 @@ pub fn run(_args: Args) -> Exit {
     });
     // `initialize_start` + `initialize_finish` (not `initialize`, which would nest the
     // result under a second `capabilities` key).
-    let started = connection.initialize_start().and_then(|(id, _params)| connection.initialize_finish(id, init));
+    let started = connection
+        .initialize_start()
+        .and_then(|(id, _params)| connection.initialize_finish(id, init));
     if let Err(e) = started {
         eprintln!("error[E0003]: nsvlac lsp: the client did not initialise: {e}");
         return Exit::Usage;
@@ -70,7 +72,14 @@ pub fn run(_args: Args) -> Exit {
         };
         let replies = match std::panic::catch_unwind(AssertUnwindSafe(|| srv.handle(msg))) {
             Ok(r) => r,
-            Err(_) => id.map(|id| vec![Message::Response(server::internal_error(id, "a handler panicked"))]).unwrap_or_default(),
+            Err(_) => id
+                .map(|id| {
+                    vec![Message::Response(server::internal_error(
+                        id,
+                        "a handler panicked",
+                    ))]
+                })
+                .unwrap_or_default(),
         };
         for r in replies {
             if connection.sender.send(r).is_err() {

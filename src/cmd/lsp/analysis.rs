@@ -13,7 +13,8 @@ use nsvla_compiler::nsv::syntax::{File, Statement};
 use nsvla_compiler::scene::{Entity, Region, Scene};
 use nsvla_compiler::stdlib::{self, Stdlib};
 use nsvla_compiler::vocab::{
-    Category, DeclSite, Literal, Param, PredicateDecl, Primitive, Term, TypeDecl, Vocabulary, WordClass,
+    Category, DeclSite, Literal, Param, PredicateDecl, Primitive, Term, TypeDecl, Vocabulary,
+    WordClass,
 };
 use std::fmt::Write as _;
 
@@ -54,7 +55,15 @@ impl Analysis {
         let (module, d) = nsvla_compiler::nsv::lower(&file, source);
         diagnostics.extend(d);
         diagnostics.extend(checks(&file, &module, &sources));
-        Analysis { text: text.to_string(), sources, source, file, module, diagnostics, index: LineIndex::new(text) }
+        Analysis {
+            text: text.to_string(),
+            sources,
+            source,
+            file,
+            module,
+            diagnostics,
+            index: LineIndex::new(text),
+        }
     }
 }
 
@@ -91,16 +100,32 @@ impl Analysis {
         &std().vocab
     }
     fn type_decl(&self, n: &str) -> Option<&TypeDecl> {
-        self.module.types.iter().find(|t| t.name == n).or_else(|| self.vocab().type_decl(n))
+        self.module
+            .types
+            .iter()
+            .find(|t| t.name == n)
+            .or_else(|| self.vocab().type_decl(n))
     }
     fn predicate(&self, n: &str) -> Option<&PredicateDecl> {
-        self.module.predicates.iter().chain(self.vocab().predicates.iter()).find(|p| p.name == n)
+        self.module
+            .predicates
+            .iter()
+            .chain(self.vocab().predicates.iter())
+            .find(|p| p.name == n)
     }
     fn primitive(&self, n: &str) -> Option<&Primitive> {
-        self.module.primitives.iter().find(|p| p.name == n).or_else(|| self.vocab().primitive(n))
+        self.module
+            .primitives
+            .iter()
+            .find(|p| p.name == n)
+            .or_else(|| self.vocab().primitive(n))
     }
     fn category(&self, n: &str) -> Option<&Category> {
-        self.module.categories.iter().find(|c| c.name == n).or_else(|| self.vocab().category(n))
+        self.module
+            .categories
+            .iter()
+            .find(|c| c.name == n)
+            .or_else(|| self.vocab().category(n))
     }
     fn word_class(&self, n: &str, verbs: bool) -> Option<Symbol<'_>> {
         let lexes = [&self.module.lexicon, &self.vocab().lexicon];
@@ -108,7 +133,11 @@ impl Analysis {
             let lists: Vec<(&'static str, &Vec<WordClass>)> = if verbs {
                 vec![("verb", &l.verbs)]
             } else {
-                vec![("relation", &l.relations), ("particle", &l.particles), ("word", &l.words)]
+                vec![
+                    ("relation", &l.relations),
+                    ("particle", &l.particles),
+                    ("word", &l.words),
+                ]
             };
             for (kind, list) in lists {
                 if let Some(w) = list.iter().find(|w| w.class == n) {
@@ -127,9 +156,16 @@ impl Analysis {
     }
     fn scene_by_name(&self, n: &str) -> Option<Symbol<'_>> {
         if let Some(i) = self.module.scenes.iter().position(|s| s.id == n) {
-            return Some(Symbol::Scene(&self.module.scenes[i], &self.module.scene_sites[i]));
+            return Some(Symbol::Scene(
+                &self.module.scenes[i],
+                &self.module.scene_sites[i],
+            ));
         }
-        self.module.imports.iter().find(|i| i.id() == n).map(Symbol::Import)
+        self.module
+            .imports
+            .iter()
+            .find(|i| i.id() == n)
+            .map(Symbol::Import)
     }
 
     /// The symbol whose name is under `offset`, if any.
@@ -143,26 +179,39 @@ impl Analysis {
                 UseKind::Primitive => self.primitive(&u.name).map(Symbol::Primitive),
                 UseKind::Category { .. } => self.category(&u.name).map(Symbol::Category),
                 UseKind::VerbClass => self.word_class(&u.name, true),
-                UseKind::FrameItem { op } => match self.primitive(op).and_then(|p| p.param(&u.name).map(|q| (p, q))) {
+                UseKind::FrameItem { op } => match self
+                    .primitive(op)
+                    .and_then(|p| p.param(&u.name).map(|q| (p, q)))
+                {
                     Some((p, q)) => Some(Symbol::Param(p, q)),
                     None => self.word_class(&u.name, false),
                 },
-                UseKind::AtomArg { pred, .. } => Some(Symbol::Keyword(u.name.clone(), format!("predicate `{pred}`"))),
+                UseKind::AtomArg { pred, .. } => Some(Symbol::Keyword(
+                    u.name.clone(),
+                    format!("predicate `{pred}`"),
+                )),
                 UseKind::SceneName { scene } => self.scene_name(*scene, &u.name),
                 UseKind::Scene => self.scene_by_name(&u.name),
                 UseKind::Plan => m.plans.iter().find(|p| p.name == u.name).map(Symbol::Plan),
             };
             if let Some(symbol) = symbol {
-                return Some(Hit { symbol, span: u.span.clone() });
+                return Some(Hit {
+                    symbol,
+                    span: u.span.clone(),
+                });
             }
         }
         // Plan-step arguments: scene names, keywords, parameter names.
-        let steps = m.plans.iter().map(|p| (p.scene, &p.steps)).chain(m.tests.iter().flat_map(|t| {
-            t.expects.iter().filter_map(move |e| match &e.kind {
-                decl::ExpectKind::Steps(s) => Some((t.scene, s)),
-                _ => None,
-            })
-        }));
+        let steps = m
+            .plans
+            .iter()
+            .map(|p| (p.scene, &p.steps))
+            .chain(m.tests.iter().flat_map(|t| {
+                t.expects.iter().filter_map(move |e| match &e.kind {
+                    decl::ExpectKind::Steps(s) => Some((t.scene, s)),
+                    _ => None,
+                })
+            }));
         for (scene, steps) in steps {
             for step in steps.iter().filter(|s| covers(&s.span, offset)) {
                 let prim = self.primitive(&step.op);
@@ -170,7 +219,10 @@ impl Analysis {
                     if let (Some((name, nsp)), Some(p)) = (&a.param, prim) {
                         if covers(nsp, offset) {
                             if let Some(q) = p.param(name) {
-                                return Some(Hit { symbol: Symbol::Param(p, q), span: nsp.clone() });
+                                return Some(Hit {
+                                    symbol: Symbol::Param(p, q),
+                                    span: nsp.clone(),
+                                });
                             }
                         }
                     }
@@ -183,11 +235,17 @@ impl Analysis {
                     });
                     if let Some(q) = param.filter(|q| q.keyword.is_some()) {
                         let of = format!("parameter `{}` of `{}`", q.name, step.op);
-                        return Some(Hit { symbol: Symbol::Keyword(a.value.clone(), of), span: a.value_span.clone() });
+                        return Some(Hit {
+                            symbol: Symbol::Keyword(a.value.clone(), of),
+                            span: a.value_span.clone(),
+                        });
                     }
                     if let Some(SceneRef::Inline(si)) = scene {
                         if let Some(symbol) = self.scene_name(si, &a.value) {
-                            return Some(Hit { symbol, span: a.value_span.clone() });
+                            return Some(Hit {
+                                symbol,
+                                span: a.value_span.clone(),
+                            });
                         }
                     }
                 }
@@ -196,16 +254,28 @@ impl Analysis {
         // Declarations themselves.
         let here = |site: &DeclSite| site.source == Some(self.source) && covers(&site.span, offset);
         if let Some(t) = m.types.iter().find(|t| here(&t.site)) {
-            return Some(Hit { symbol: Symbol::Type(t), span: t.site.span.clone() });
+            return Some(Hit {
+                symbol: Symbol::Type(t),
+                span: t.site.span.clone(),
+            });
         }
         if let Some(p) = m.predicates.iter().find(|p| here(&p.site)) {
-            return Some(Hit { symbol: Symbol::Predicate(p), span: p.site.span.clone() });
+            return Some(Hit {
+                symbol: Symbol::Predicate(p),
+                span: p.site.span.clone(),
+            });
         }
         if let Some(p) = m.primitives.iter().find(|p| here(&p.site)) {
-            return Some(Hit { symbol: Symbol::Primitive(p), span: p.site.span.clone() });
+            return Some(Hit {
+                symbol: Symbol::Primitive(p),
+                span: p.site.span.clone(),
+            });
         }
         if let Some(c) = m.categories.iter().find(|c| here(&c.site)) {
-            return Some(Hit { symbol: Symbol::Category(c), span: c.site.span.clone() });
+            return Some(Hit {
+                symbol: Symbol::Category(c),
+                span: c.site.span.clone(),
+            });
         }
         for (kind, list) in [
             ("verb", &m.lexicon.verbs),
@@ -214,30 +284,48 @@ impl Analysis {
             ("word", &m.lexicon.words),
         ] {
             if let Some(w) = list.iter().find(|w| here(&w.site)) {
-                return Some(Hit { symbol: Symbol::WordClass(kind, w), span: w.site.span.clone() });
+                return Some(Hit {
+                    symbol: Symbol::WordClass(kind, w),
+                    span: w.site.span.clone(),
+                });
             }
         }
         if let Some(p) = m.plans.iter().find(|p| here(&p.site)) {
-            return Some(Hit { symbol: Symbol::Plan(p), span: p.site.span.clone() });
+            return Some(Hit {
+                symbol: Symbol::Plan(p),
+                span: p.site.span.clone(),
+            });
         }
         for (i, sc) in m.scenes.iter().enumerate() {
             if let Some(site) = m.scene_sites.get(i).filter(|s| here(s)) {
-                return Some(Hit { symbol: Symbol::Scene(sc, site), span: site.span.clone() });
+                return Some(Hit {
+                    symbol: Symbol::Scene(sc, site),
+                    span: site.span.clone(),
+                });
             }
             for e in sc.entities() {
                 if let Some(sp) = e.span.as_ref().filter(|sp| covers(sp, offset)) {
-                    return Some(Hit { symbol: Symbol::Entity(sc, e), span: sp.clone() });
+                    return Some(Hit {
+                        symbol: Symbol::Entity(sc, e),
+                        span: sp.clone(),
+                    });
                 }
             }
             for r in &sc.regions {
                 if let Some(sp) = r.span.as_ref().filter(|sp| covers(sp, offset)) {
-                    return Some(Hit { symbol: Symbol::Region(sc, r), span: sp.clone() });
+                    return Some(Hit {
+                        symbol: Symbol::Region(sc, r),
+                        span: sp.clone(),
+                    });
                 }
             }
         }
         for imp in &m.imports {
             if let Some(sp) = imp.name_span.as_ref().filter(|sp| covers(sp, offset)) {
-                return Some(Hit { symbol: Symbol::Import(imp), span: sp.clone() });
+                return Some(Hit {
+                    symbol: Symbol::Import(imp),
+                    span: sp.clone(),
+                });
             }
         }
         None
@@ -256,7 +344,11 @@ impl Analysis {
         };
         match symbol {
             Symbol::Type(t) => {
-                let sup = if t.supertypes.is_empty() { String::new() } else { format!(": {}", t.supertypes.join(", ")) };
+                let sup = if t.supertypes.is_empty() {
+                    String::new()
+                } else {
+                    format!(": {}", t.supertypes.join(", "))
+                };
                 code(&mut out, &format!("type {}{sup}", t.name));
                 doc(&mut out, &t.doc);
             }
@@ -276,13 +368,19 @@ impl Analysis {
                 }
             }
             Symbol::Category(c) => {
-                code(&mut out, &format!("category {}: {}", c.name, c.types.join(", ")));
+                code(
+                    &mut out,
+                    &format!("category {}: {}", c.name, c.types.join(", ")),
+                );
                 doc(&mut out, &c.doc);
                 self.category_details(c, &mut out);
             }
             Symbol::WordClass(kind, w) => {
                 let phrases: Vec<String> = w.phrases.iter().map(|p| format!("{p:?}")).collect();
-                code(&mut out, &format!("{kind} {} = {}", w.class, phrases.join(", ")));
+                code(
+                    &mut out,
+                    &format!("{kind} {} = {}", w.class, phrases.join(", ")),
+                );
             }
             Symbol::Keyword(word, of) => {
                 let _ = writeln!(out, "keyword `{word}` of {of}");
@@ -296,7 +394,11 @@ impl Analysis {
                 let _ = writeln!(out, "\nin scene `{}`", sc.id);
                 match self.category(&e.category) {
                     Some(c) => {
-                        let _ = writeln!(out, "\n**affordances:** {}", self.affordances(&c.types).join(", "));
+                        let _ = writeln!(
+                            out,
+                            "\n**affordances:** {}",
+                            self.affordances(&c.types).join(", ")
+                        );
                         doc(&mut out, &c.doc);
                         self.category_details(c, &mut out);
                     }
@@ -316,9 +418,16 @@ impl Analysis {
                 }
                 code(&mut out, &line);
                 let _ = writeln!(out, "\n`{}` in scene `{}`", r.name, sc.id);
-                let decl = sc.entity(&r.target).and_then(|e| self.category(&e.category)).and_then(|c| c.region(&r.local));
+                let decl = sc
+                    .entity(&r.target)
+                    .and_then(|e| self.category(&e.category))
+                    .and_then(|c| c.region(&r.local));
                 if let Some(d) = decl {
-                    let _ = writeln!(out, "\n**affordances:** {}", self.affordances(&d.types).join(", "));
+                    let _ = writeln!(
+                        out,
+                        "\n**affordances:** {}",
+                        self.affordances(&d.types).join(", ")
+                    );
                 }
             }
             Symbol::Scene(sc, _) => {
@@ -458,7 +567,12 @@ impl Analysis {
         let mut out = Vec::new();
         let keywords = |ks: &[&str], out: &mut Vec<Completion>| {
             for k in ks {
-                out.push(Completion { label: k.to_string(), kind: CompletionKind::Keyword, detail: None, doc: None });
+                out.push(Completion {
+                    label: k.to_string(),
+                    kind: CompletionKind::Keyword,
+                    detail: None,
+                    doc: None,
+                });
             }
         };
         let in_steps = matches!(heads.last(), Some(&"plan") | Some(&"expect"));
@@ -477,7 +591,11 @@ impl Analysis {
             return out;
         }
         // Primitive names (the heads of plan steps, and words anywhere else).
-        let prims = self.module.primitives.iter().chain(self.vocab().primitives.iter());
+        let prims = self
+            .module
+            .primitives
+            .iter()
+            .chain(self.vocab().primitives.iter());
         for p in prims {
             if out.iter().any(|c: &Completion| c.label == p.name) {
                 continue;
@@ -512,9 +630,19 @@ impl Analysis {
         }
         if !in_steps {
             for t in self.module.types.iter().chain(self.vocab().types.iter()) {
-                out.push(Completion { label: t.name.clone(), kind: CompletionKind::Type, detail: None, doc: t.doc.clone() });
+                out.push(Completion {
+                    label: t.name.clone(),
+                    kind: CompletionKind::Type,
+                    detail: None,
+                    doc: t.doc.clone(),
+                });
             }
-            for p in self.module.predicates.iter().chain(self.vocab().predicates.iter()) {
+            for p in self
+                .module
+                .predicates
+                .iter()
+                .chain(self.vocab().predicates.iter())
+            {
                 out.push(Completion {
                     label: p.name.clone(),
                     kind: CompletionKind::Predicate,
@@ -522,7 +650,12 @@ impl Analysis {
                     doc: p.doc.clone(),
                 });
             }
-            for c in self.module.categories.iter().chain(self.vocab().categories.iter()) {
+            for c in self
+                .module
+                .categories
+                .iter()
+                .chain(self.vocab().categories.iter())
+            {
                 out.push(Completion {
                     label: c.name.clone(),
                     kind: CompletionKind::Category,
@@ -598,7 +731,12 @@ fn literal_text(l: &Literal) -> String {
             Term::Wildcard => "_".into(),
         })
         .collect();
-    format!("{}{}({})", if l.negated { "!" } else { "" }, l.pred, args.join(", "))
+    format!(
+        "{}{}({})",
+        if l.negated { "!" } else { "" },
+        l.pred,
+        args.join(", ")
+    )
 }
 
 /// A primitive as `.nsv` text (its declaration without doc comments).
@@ -620,7 +758,11 @@ pub fn primitive_text(p: &Primitive) -> String {
     }
     for (kw, lits) in [("eff", &p.effects), ("goal", &p.goal)] {
         if !lits.is_empty() {
-            let _ = writeln!(body, "  {kw} {}", lits.iter().map(literal_text).collect::<Vec<_>>().join(", "));
+            let _ = writeln!(
+                body,
+                "  {kw} {}",
+                lits.iter().map(literal_text).collect::<Vec<_>>().join(", ")
+            );
         }
     }
     if !body.is_empty() {
@@ -644,7 +786,11 @@ mod tests {
     );
 
     fn at(a: &Analysis, needle: &str, nth: usize) -> usize {
-        a.text.match_indices(needle).nth(nth).map(|(i, _)| i + 1).unwrap_or_else(|| panic!("{needle}"))
+        a.text
+            .match_indices(needle)
+            .nth(nth)
+            .map(|(i, _)| i + 1)
+            .unwrap_or_else(|| panic!("{needle}"))
     }
 
     #[test]
@@ -658,20 +804,31 @@ mod tests {
         let h = a.symbol_at(at(&a, "place_on", 0)).unwrap();
         assert!(matches!(h.symbol, Symbol::Primitive(p) if p.name == "place_on"));
         let text = a.hover_text(&h.symbol);
-        assert!(text.contains("primitive place_on(object: Graspable, support: Surface)"), "{text}");
-        assert!(text.contains("pre Holding(object) hint \"pick it up first\""), "{text}");
+        assert!(
+            text.contains("primitive place_on(object: Graspable, support: Surface)"),
+            "{text}"
+        );
+        assert!(
+            text.contains("pre Holding(object) hint \"pick it up first\""),
+            "{text}"
+        );
         assert!(text.contains("Put the held object on a surface."), "{text}");
 
         let h = a.symbol_at(at(&a, "mug_1", 2)).unwrap(); // in `pick mug_1`
         let text = a.hover_text(&h.symbol);
-        assert!(text.contains("object mug_1: mug") && text.contains("Graspable, Thing, Pushable"), "{text}");
+        assert!(
+            text.contains("object mug_1: mug") && text.contains("Graspable, Thing, Pushable"),
+            "{text}"
+        );
 
         let h = a.symbol_at(at(&a, "left", 0)).unwrap();
         assert!(matches!(h.symbol, Symbol::Keyword(ref w, _) if w == "left"));
 
         let h = a.symbol_at(at(&a, "check p", 0) + 6).unwrap();
         assert!(matches!(h.symbol, Symbol::Plan(p) if p.name == "p"));
-        assert!(a.hover_text(&h.symbol).contains("place_on mug_1, main_table_plate_region"));
+        assert!(a
+            .hover_text(&h.symbol)
+            .contains("place_on mug_1, main_table_plate_region"));
 
         let h = a.symbol_at(at(&a, "main_table_plate_region", 1)).unwrap();
         assert!(matches!(h.symbol, Symbol::Region(_, r) if r.local == "plate_region"));
@@ -696,17 +853,31 @@ mod tests {
     #[test]
     fn completion_by_context() {
         let a = Analysis::new(DOC);
-        let labels = |o: usize| a.completions(o).into_iter().map(|c| c.label).collect::<Vec<_>>();
+        let labels = |o: usize| {
+            a.completions(o)
+                .into_iter()
+                .map(|c| c.label)
+                .collect::<Vec<_>>()
+        };
         // At the head of a plan step: primitives only.
         let in_plan = at(&a, "  pick mug_1", 0) + 1;
         let l = labels(in_plan);
-        assert!(l.contains(&"place_on".to_string()) && !l.contains(&"mug_1".to_string()), "{l:?}");
+        assert!(
+            l.contains(&"place_on".to_string()) && !l.contains(&"mug_1".to_string()),
+            "{l:?}"
+        );
         // After a step's op: scene objects too.
         let l = labels(at(&a, "pick mug_1", 0) + 5);
-        assert!(l.contains(&"mug_1".to_string()) && l.contains(&"main_table_plate_region".to_string()), "{l:?}");
+        assert!(
+            l.contains(&"mug_1".to_string()) && l.contains(&"main_table_plate_region".to_string()),
+            "{l:?}"
+        );
         // Top level and inside a scene: keywords.
         assert!(labels(0).contains(&"primitive".to_string()));
         let l = labels(at(&a, "  object mug_1", 0) + 1);
-        assert!(l.contains(&"fixture".to_string()) && l.contains(&"init".to_string()), "{l:?}");
+        assert!(
+            l.contains(&"fixture".to_string()) && l.contains(&"init".to_string()),
+            "{l:?}"
+        );
     }
 }

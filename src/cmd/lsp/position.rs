@@ -24,7 +24,12 @@ impl LineIndex {
     /// The text of line `line` without its line ending.
     fn line_text<'t>(&self, text: &'t str, line: usize) -> &'t str {
         let start = self.starts[line].min(text.len());
-        let end = self.starts.get(line + 1).map(|e| e - 1).unwrap_or(text.len()).min(text.len());
+        let end = self
+            .starts
+            .get(line + 1)
+            .map(|e| e - 1)
+            .unwrap_or(text.len())
+            .min(text.len());
         let s = &text[start..end.max(start)];
         s.strip_suffix('\r').unwrap_or(s)
     }
@@ -40,7 +45,10 @@ impl LineIndex {
         let content = self.line_text(text, line);
         let upto = (offset - start).min(content.len());
         let character: usize = content[..upto].chars().map(char::len_utf16).sum();
-        Position { line: line as u32, character: character as u32 }
+        Position {
+            line: line as u32,
+            character: character as u32,
+        }
     }
 
     /// The byte offset of `pos` (clamped as described in the module docs).
@@ -98,10 +106,22 @@ mod tests {
         assert_eq!(ix.end(text), pos(2, 4));
         assert_eq!(ix.offset(text, pos(1, 1)), 5);
         assert_eq!(ix.offset(text, pos(1, 3)), 9);
-        assert_eq!(ix.offset(text, pos(1, 2)), 5, "inside the surrogate pair: start of 😀");
-        assert_eq!(ix.offset(text, pos(1, 99)), 10, "past the line: end of its text");
+        assert_eq!(
+            ix.offset(text, pos(1, 2)),
+            5,
+            "inside the surrogate pair: start of 😀"
+        );
+        assert_eq!(
+            ix.offset(text, pos(1, 99)),
+            10,
+            "past the line: end of its text"
+        );
         assert_eq!(ix.offset(text, pos(9, 0)), text.len());
-        assert_eq!(ix.position(text, 6), pos(1, 1), "inside 😀: floored to its start");
+        assert_eq!(
+            ix.position(text, 6),
+            pos(1, 1),
+            "inside 😀: floored to its start"
+        );
     }
 
     #[test]

@@ -8,10 +8,11 @@ use lsp_server::{ErrorCode, Message, Notification, Request, RequestId, Response}
 use lsp_types::notification::Notification as _;
 use lsp_types::request::Request as _;
 use lsp_types::{
-    CompletionItem, CompletionItemKind, CompletionParams, CompletionResponse, DiagnosticRelatedInformation,
-    DiagnosticSeverity, DidChangeTextDocumentParams, DidCloseTextDocumentParams, DidOpenTextDocumentParams,
-    DocumentFormattingParams, Documentation, GotoDefinitionParams, GotoDefinitionResponse, Hover, HoverContents,
-    HoverParams, Location, MarkupContent, MarkupKind, NumberOrString, Position, PublishDiagnosticsParams, Range,
+    CompletionItem, CompletionItemKind, CompletionParams, CompletionResponse,
+    DiagnosticRelatedInformation, DiagnosticSeverity, DidChangeTextDocumentParams,
+    DidCloseTextDocumentParams, DidOpenTextDocumentParams, DocumentFormattingParams, Documentation,
+    GotoDefinitionParams, GotoDefinitionResponse, Hover, HoverContents, HoverParams, Location,
+    MarkupContent, MarkupKind, NumberOrString, Position, PublishDiagnosticsParams, Range,
     TextDocumentContentChangeEvent, TextEdit, Uri,
 };
 use nsvla_compiler::diag::{Diagnostic, Severity, SourceId};
@@ -56,7 +57,10 @@ impl Server {
                 }
             }
         }
-        Server { docs: BTreeMap::new(), stdlib_uris }
+        Server {
+            docs: BTreeMap::new(),
+            stdlib_uris,
+        }
     }
 
     /// Handle one message; returns what to send back (responses and notifications).
@@ -69,16 +73,22 @@ impl Server {
     }
 
     fn notification(&mut self, n: Notification) -> Vec<Message> {
-        use lsp_types::notification::{DidChangeTextDocument, DidCloseTextDocument, DidOpenTextDocument};
+        use lsp_types::notification::{
+            DidChangeTextDocument, DidCloseTextDocument, DidOpenTextDocument,
+        };
         match n.method.as_str() {
             DidOpenTextDocument::METHOD => {
-                let Ok(p) = serde_json::from_value::<DidOpenTextDocumentParams>(n.params) else { return vec![] };
+                let Ok(p) = serde_json::from_value::<DidOpenTextDocumentParams>(n.params) else {
+                    return vec![];
+                };
                 let uri = p.text_document.uri;
                 self.open(uri.as_str(), p.text_document.version, &p.text_document.text);
                 self.publish(&uri)
             }
             DidChangeTextDocument::METHOD => {
-                let Ok(p) = serde_json::from_value::<DidChangeTextDocumentParams>(n.params) else { return vec![] };
+                let Ok(p) = serde_json::from_value::<DidChangeTextDocumentParams>(n.params) else {
+                    return vec![];
+                };
                 let uri = p.text_document.uri;
                 if !self.change(uri.as_str(), p.text_document.version, &p.content_changes) {
                     return vec![];
@@ -86,7 +96,9 @@ impl Server {
                 self.publish(&uri)
             }
             DidCloseTextDocument::METHOD => {
-                let Ok(p) = serde_json::from_value::<DidCloseTextDocumentParams>(n.params) else { return vec![] };
+                let Ok(p) = serde_json::from_value::<DidCloseTextDocumentParams>(n.params) else {
+                    return vec![];
+                };
                 self.docs.remove(p.text_document.uri.as_str());
                 vec![publish(p.text_document.uri, Vec::new(), None)]
             }
@@ -96,13 +108,26 @@ impl Server {
 
     /// Open (or replace) a document.
     pub fn open(&mut self, uri: &str, version: i32, text: &str) {
-        self.docs.insert(uri.to_string(), Document { version, analysis: Analysis::new(text) });
+        self.docs.insert(
+            uri.to_string(),
+            Document {
+                version,
+                analysis: Analysis::new(text),
+            },
+        );
     }
 
     /// Apply content changes in order (a change without a range replaces the text). False
     /// if the document is not open.
-    pub fn change(&mut self, uri: &str, version: i32, changes: &[TextDocumentContentChangeEvent]) -> bool {
-        let Some(doc) = self.docs.get(uri) else { return false };
+    pub fn change(
+        &mut self,
+        uri: &str,
+        version: i32,
+        changes: &[TextDocumentContentChangeEvent],
+    ) -> bool {
+        let Some(doc) = self.docs.get(uri) else {
+            return false;
+        };
         let mut text = doc.text().to_string();
         for c in changes {
             match c.range {
@@ -115,13 +140,26 @@ impl Server {
                 }
             }
         }
-        self.docs.insert(uri.to_string(), Document { version, analysis: Analysis::new(&text) });
+        self.docs.insert(
+            uri.to_string(),
+            Document {
+                version,
+                analysis: Analysis::new(&text),
+            },
+        );
         true
     }
 
     fn publish(&self, uri: &Uri) -> Vec<Message> {
-        let Some(doc) = self.docs.get(uri.as_str()) else { return vec![] };
-        let diags = doc.analysis.diagnostics.iter().map(|d| self.to_lsp(uri, &doc.analysis, d)).collect();
+        let Some(doc) = self.docs.get(uri.as_str()) else {
+            return vec![];
+        };
+        let diags = doc
+            .analysis
+            .diagnostics
+            .iter()
+            .map(|d| self.to_lsp(uri, &doc.analysis, d))
+            .collect();
         vec![publish(uri.clone(), diags, Some(doc.version))]
     }
 
@@ -149,7 +187,10 @@ impl Server {
             .iter()
             .filter_map(|l| {
                 let loc = self.location(uri, a, l.source, &l.span)?;
-                Some(DiagnosticRelatedInformation { location: loc, message: l.message.clone() })
+                Some(DiagnosticRelatedInformation {
+                    location: loc,
+                    message: l.message.clone(),
+                })
             })
             .collect();
         lsp_types::Diagnostic {
@@ -162,21 +203,40 @@ impl Server {
             code: Some(NumberOrString::String(d.code.as_str().to_string())),
             source: Some("nsvlac".into()),
             message,
-            related_information: if related.is_empty() { None } else { Some(related) },
+            related_information: if related.is_empty() {
+                None
+            } else {
+                Some(related)
+            },
             ..Default::default()
         }
     }
 
     /// A location in this document or in a materialised stdlib file.
-    fn location(&self, uri: &Uri, a: &Analysis, source: SourceId, span: &std::ops::Range<usize>) -> Option<Location> {
+    fn location(
+        &self,
+        uri: &Uri,
+        a: &Analysis,
+        source: SourceId,
+        span: &std::ops::Range<usize>,
+    ) -> Option<Location> {
         if source == a.source {
-            return Some(Location { uri: uri.clone(), range: range_of(a, span) });
+            return Some(Location {
+                uri: uri.clone(),
+                range: range_of(a, span),
+            });
         }
         let target = self.stdlib_uris.get(&source)?;
         let text = a.sources.text(source);
         let ix = LineIndex::new(text);
-        let range = Range { start: ix.position(text, span.start), end: ix.position(text, span.end) };
-        Some(Location { uri: target.clone(), range })
+        let range = Range {
+            start: ix.position(text, span.start),
+            end: ix.position(text, span.end),
+        };
+        Some(Location {
+            uri: target.clone(),
+            range,
+        })
     }
 
     fn request(&mut self, req: Request) -> Response {
@@ -195,14 +255,16 @@ impl Server {
                 let tp = p.text_document_position;
                 to_value(self.completion(&tp.text_document.uri, tp.position))
             }),
-            Formatting::METHOD => {
-                parse::<DocumentFormattingParams>(&req).map(|p| to_value(self.formatting(&p.text_document.uri)))
-            }
-            _ => Err(Response::new_err(id.clone(), ErrorCode::MethodNotFound as i32, format!("unknown method {}", req.method))),
+            Formatting::METHOD => parse::<DocumentFormattingParams>(&req)
+                .map(|p| to_value(self.formatting(&p.text_document.uri))),
+            _ => Err((
+                ErrorCode::MethodNotFound,
+                format!("unknown method {}", req.method),
+            )),
         };
         match result {
             Ok(v) => Response::new_ok(id, v),
-            Err(r) => r,
+            Err((code, message)) => Response::new_err(id, code as i32, message),
         }
     }
 
@@ -210,7 +272,10 @@ impl Server {
         let a = &self.docs.get(uri.as_str())?.analysis;
         let hit = a.symbol_at(a.index.offset(&a.text, pos))?;
         Some(Hover {
-            contents: HoverContents::Markup(MarkupContent { kind: MarkupKind::Markdown, value: a.hover_text(&hit.symbol) }),
+            contents: HoverContents::Markup(MarkupContent {
+                kind: MarkupKind::Markdown,
+                value: a.hover_text(&hit.symbol),
+            }),
             range: Some(range_of(a, &hit.span)),
         })
     }
@@ -223,10 +288,14 @@ impl Server {
             let base = uri_to_path(uri)?;
             let path = base.parent()?.join(&imp.path);
             let target = path_to_uri(&std::fs::canonicalize(path).ok()?)?;
-            return Some(GotoDefinitionResponse::Scalar(Location { uri: target, range: Range::default() }));
+            return Some(GotoDefinitionResponse::Scalar(Location {
+                uri: target,
+                range: Range::default(),
+            }));
         }
         let (source, span) = a.definition(&hit.symbol)?;
-        self.location(uri, a, source, &span).map(GotoDefinitionResponse::Scalar)
+        self.location(uri, a, source, &span)
+            .map(GotoDefinitionResponse::Scalar)
     }
 
     pub fn completion(&self, uri: &Uri, pos: Position) -> Option<CompletionResponse> {
@@ -245,7 +314,12 @@ impl Server {
                     CompletionKind::Category => CompletionItemKind::CLASS,
                 }),
                 detail: c.detail,
-                documentation: c.doc.map(|d| Documentation::MarkupContent(MarkupContent { kind: MarkupKind::Markdown, value: d })),
+                documentation: c.doc.map(|d| {
+                    Documentation::MarkupContent(MarkupContent {
+                        kind: MarkupKind::Markdown,
+                        value: d,
+                    })
+                }),
                 ..Default::default()
             })
             .collect();
@@ -260,14 +334,20 @@ impl Server {
         if formatted == a.text {
             return Some(Vec::new());
         }
-        let range = Range { start: Position::default(), end: a.index.end(&a.text) };
-        Some(vec![TextEdit { range, new_text: formatted }])
+        let range = Range {
+            start: Position::default(),
+            end: a.index.end(&a.text),
+        };
+        Some(vec![TextEdit {
+            range,
+            new_text: formatted,
+        }])
     }
 }
 
-fn parse<P: serde::de::DeserializeOwned>(req: &Request) -> Result<P, Response> {
+fn parse<P: serde::de::DeserializeOwned>(req: &Request) -> Result<P, (ErrorCode, String)> {
     serde_json::from_value(req.params.clone())
-        .map_err(|e| Response::new_err(req.id.clone(), ErrorCode::InvalidParams as i32, e.to_string()))
+        .map_err(|e| (ErrorCode::InvalidParams, e.to_string()))
 }
 
 fn to_value<T: serde::Serialize>(v: T) -> serde_json::Value {
@@ -276,12 +356,22 @@ fn to_value<T: serde::Serialize>(v: T) -> serde_json::Value {
 
 fn publish(uri: Uri, diagnostics: Vec<lsp_types::Diagnostic>, version: Option<i32>) -> Message {
     use lsp_types::notification::PublishDiagnostics;
-    let params = PublishDiagnosticsParams { uri, diagnostics, version };
-    Message::Notification(Notification::new(PublishDiagnostics::METHOD.to_string(), params))
+    let params = PublishDiagnosticsParams {
+        uri,
+        diagnostics,
+        version,
+    };
+    Message::Notification(Notification::new(
+        PublishDiagnostics::METHOD.to_string(),
+        params,
+    ))
 }
 
 fn range_of(a: &Analysis, span: &std::ops::Range<usize>) -> Range {
-    Range { start: a.index.position(&a.text, span.start), end: a.index.position(&a.text, span.end) }
+    Range {
+        start: a.index.position(&a.text, span.start),
+        end: a.index.position(&a.text, span.end),
+    }
 }
 
 /// Write stdlib's files under `dir/<hash of their content>/` (once; atomically) and
@@ -358,7 +448,10 @@ pub fn capabilities() -> lsp_types::ServerCapabilities {
         text_document_sync: Some(TextDocumentSyncCapability::Kind(TextDocumentSyncKind::FULL)),
         hover_provider: Some(HoverProviderCapability::Simple(true)),
         definition_provider: Some(OneOf::Left(true)),
-        completion_provider: Some(CompletionOptions { trigger_characters: Some(vec![" ".into(), ":".into()]), ..Default::default() }),
+        completion_provider: Some(CompletionOptions {
+            trigger_characters: Some(vec![" ".into(), ":".into()]),
+            ..Default::default()
+        }),
         document_formatting_provider: Some(OneOf::Left(true)),
         ..Default::default()
     }
@@ -366,7 +459,11 @@ pub fn capabilities() -> lsp_types::ServerCapabilities {
 
 /// A response for a request whose handler panicked (the server keeps running).
 pub fn internal_error(id: RequestId, what: &str) -> Response {
-    Response::new_err(id, ErrorCode::InternalError as i32, format!("internal error in nsvlac lsp: {what}"))
+    Response::new_err(
+        id,
+        ErrorCode::InternalError as i32,
+        format!("internal error in nsvlac lsp: {what}"),
+    )
 }
 
 #[cfg(test)]
@@ -384,7 +481,10 @@ mod tests {
         let u = path_to_uri(p).unwrap();
         assert_eq!(u.as_str(), "file:///tmp/a%20b/%C3%A9%25.nsv");
         assert_eq!(uri_to_path(&u).unwrap(), p);
-        assert_eq!(uri_to_path(&uri("file://localhost/x/y.nsv")).unwrap(), Path::new("/x/y.nsv"));
+        assert_eq!(
+            uri_to_path(&uri("file://localhost/x/y.nsv")).unwrap(),
+            Path::new("/x/y.nsv")
+        );
         assert!(uri_to_path(&uri("untitled:Untitled-1")).is_none());
     }
 
@@ -395,24 +495,54 @@ mod tests {
         let text = "primitive p(o: Thing) {\n  pre Holding(o) hint \"😀é\" when o: Openabel\n}\n";
         s.open("file:///t.nsv", 1, text);
         let out = s.publish(&uri("file:///t.nsv"));
-        let Message::Notification(n) = &out[0] else { panic!() };
+        let Message::Notification(n) = &out[0] else {
+            panic!()
+        };
         let p: PublishDiagnosticsParams = serde_json::from_value(n.params.clone()).unwrap();
         assert_eq!(p.diagnostics.len(), 1);
         let d = &p.diagnostics[0];
         assert_eq!(d.code, Some(NumberOrString::String("E0803".into())));
-        assert_eq!((d.range.start.line, d.range.start.character, d.range.end.character), (1, 36, 44));
-        assert!(d.message.contains("did you mean: `Openable`"), "{}", d.message);
+        assert_eq!(
+            (
+                d.range.start.line,
+                d.range.start.character,
+                d.range.end.character
+            ),
+            (1, 36, 44)
+        );
+        assert!(
+            d.message.contains("did you mean: `Openable`"),
+            "{}",
+            d.message
+        );
     }
 
     #[test]
     fn incremental_changes_apply_in_order() {
         let mut s = Server::new(None);
         s.open("u", 1, "type A\n");
-        let r = |l1, c1, l2, c2| Some(Range { start: Position::new(l1, c1), end: Position::new(l2, c2) });
+        let r = |l1, c1, l2, c2| {
+            Some(Range {
+                start: Position::new(l1, c1),
+                end: Position::new(l2, c2),
+            })
+        };
         let changes = [
-            TextDocumentContentChangeEvent { range: r(0, 6, 0, 6), range_length: None, text: ": Thing".into() },
-            TextDocumentContentChangeEvent { range: r(0, 5, 0, 6), range_length: None, text: "Bé".into() },
-            TextDocumentContentChangeEvent { range: r(0, 7, 0, 7), range_length: None, text: "x".into() },
+            TextDocumentContentChangeEvent {
+                range: r(0, 6, 0, 6),
+                range_length: None,
+                text: ": Thing".into(),
+            },
+            TextDocumentContentChangeEvent {
+                range: r(0, 5, 0, 6),
+                range_length: None,
+                text: "Bé".into(),
+            },
+            TextDocumentContentChangeEvent {
+                range: r(0, 7, 0, 7),
+                range_length: None,
+                text: "x".into(),
+            },
         ];
         assert!(s.change("u", 2, &changes));
         assert_eq!(s.docs["u"].text(), "type Béx: Thing\n");
