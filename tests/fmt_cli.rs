@@ -134,4 +134,15 @@ fn standard_input_to_standard_output() {
     let o = child.wait_with_output().unwrap();
     assert_eq!(o.status.code(), Some(0));
     assert_eq!(text(&o.stdout), PRETTY);
+
+    let mut child = Command::new(env!("CARGO_BIN_EXE_nsvlac"))
+        .args(["fmt", "--check", "-"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child.stdin.take().unwrap().write_all(UGLY.as_bytes()).unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(text(&o.stdout), "<stdin>\n");
 }

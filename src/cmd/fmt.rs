@@ -49,7 +49,7 @@ pub fn run(args: Args) -> Exit {
     }
     for f in &files {
         if f.as_os_str() == "-" {
-            stdin(&mut out);
+            stdin(args.check, &mut out);
         } else {
             one(f, args.check, &mut out);
         }
@@ -145,7 +145,9 @@ fn one(path: &Path, check: bool, out: &mut Outcome) {
     }
 }
 
-fn stdin(out: &mut Outcome) {
+/// Standard input to standard output; with `--check`, print `<stdin>` instead if it is
+/// not formatted.
+fn stdin(check: bool, out: &mut Outcome) {
     let mut text = String::new();
     if let Err(e) = std::io::stdin().read_to_string(&mut text) {
         io_error(Code::IoRead, Path::new("<stdin>"), &e);
@@ -155,6 +157,12 @@ fn stdin(out: &mut Outcome) {
     match fmt::format(&text) {
         Ok(f) => {
             out.would_change |= f != text;
+            if check {
+                if f != text {
+                    println!("<stdin>");
+                }
+                return;
+            }
             let mut so = std::io::stdout().lock();
             if so.write_all(f.as_bytes()).and_then(|_| so.flush()).is_err() {
                 out.io_error = true;
