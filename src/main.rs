@@ -31,6 +31,8 @@ enum Command {
     Devset(cmd::devset::Args),
     /// Format .nsv files in place (`--check`: only report the files that would change)
     Fmt(cmd::fmt::Args),
+    /// Run the language server for .nsv files (LSP over standard input and output)
+    Lsp(cmd::lsp::Args),
 }
 
 fn main() -> ExitCode {
@@ -46,6 +48,7 @@ fn main() -> ExitCode {
         Command::Explain(a) => cmd::explain::run(a),
         Command::Devset(a) => cmd::devset::run(a),
         Command::Fmt(a) => cmd::fmt::run(a),
+        Command::Lsp(a) => cmd::lsp::run(a),
     });
     match result {
         Ok(code) => code.into(),

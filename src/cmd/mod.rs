@@ -6,6 +6,7 @@ pub mod compile;
 pub mod devset;
 pub mod explain;
 pub mod fmt;
+pub mod lsp;
 
 use std::process::ExitCode;
 

@@ -283,14 +283,16 @@ impl<'a> Fmt<'a> {
 }
 
 fn space_between(prev: Kind, next: Kind) -> bool {
-    match (prev, next) {
-        (_, Kind::Close) => false,
-        (Kind::CallOpen | Kind::GroupOpen, _) => false,
-        (_, Kind::CallOpen) => false,
-        (_, Kind::Punct(Punct::Colon | Punct::Comma)) => false,
-        (Kind::Punct(Punct::Bang), _) => false,
-        _ => true,
-    }
+    !matches!(
+        (prev, next),
+        (
+            _,
+            Kind::Close | Kind::CallOpen | Kind::Punct(Punct::Colon | Punct::Comma)
+        ) | (
+            Kind::CallOpen | Kind::GroupOpen | Kind::Punct(Punct::Bang),
+            _
+        )
+    )
 }
 
 #[cfg(test)]

@@ -167,8 +167,7 @@ impl<'a> Parser<'a> {
     fn items(&mut self, in_block: bool) -> Vec<Statement> {
         let mut out: Vec<Statement> = Vec::new();
         let mut docs: Vec<Doc> = Vec::new();
-        loop {
-            let Some(kind) = self.kind() else { break };
+        while let Some(kind) = self.kind() {
             match kind {
                 TokenKind::Newline | TokenKind::Semi => {
                     self.pos += 1;
@@ -317,10 +316,7 @@ impl<'a> Parser<'a> {
         let mut terms = Vec::new();
         let mut block = None;
         let mut end = head_tok.span.end;
-        loop {
-            let Some(kind) = self.skip_trivia() else {
-                break;
-            };
+        while let Some(kind) = self.skip_trivia() {
             match kind {
                 TokenKind::Newline => {
                     if continues(self.last) {
