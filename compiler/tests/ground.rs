@@ -12,7 +12,7 @@ mod support;
 use nsvla_compiler::diag::render::{to_text, TextOptions};
 use nsvla_compiler::diag::{has_errors, Diagnostic, SourceId, Sources};
 use nsvla_compiler::ground::{self, GroundStep};
-use nsvla_compiler::instr::ast::DraftStep;
+use nsvla_compiler::instr::{self, ast::DraftStep};
 use nsvla_compiler::scene::{bddl, Atom, Scene};
 use nsvla_compiler::stdlib;
 use nsvla_compiler::vocab::{Term, Vocabulary};
@@ -99,13 +99,26 @@ struct Run {
     rendered: String,
 }
 
+/// Ground `instruction` in the scene. With `step_lines`, the draft steps are the
+/// hand-written ones; without, they come from the instruction parser (`instr::parse` and
+/// `instr::lower`), whose diagnostics are reported too.
 fn run(scene_ref: &str, instruction: &str, step_lines: &[&str]) -> (Scene, Vec<DraftStep>, Run) {
     let std = stdlib::get();
     let mut sources = std.sources.clone();
     let sc = scene(scene_ref, &mut sources);
     let iid: SourceId = sources.add("<instruction>", instruction.to_string());
-    let drafts = support::steps::parse_steps(step_lines, instruction);
-    let (steps, diags) = ground::ground(&drafts, &sc, &std.vocab, iid);
+    let mut diags = Vec::new();
+    let drafts = if step_lines.is_empty() {
+        let (ins, d) = instr::parse(instruction, iid, &std.vocab.lexicon);
+        diags.extend(d);
+        let (drafts, d) = instr::lower(&ins, &std.vocab, iid);
+        diags.extend(d);
+        drafts
+    } else {
+        support::steps::parse_steps(step_lines, instruction)
+    };
+    let (steps, d) = ground::ground(&drafts, &sc, &std.vocab, iid);
+    diags.extend(d);
     let rendered = to_text(&diags, &sources, TextOptions::default());
     (
         sc,
@@ -170,6 +183,70 @@ fn libero_tasks_ground_to_their_goals() {
         failures.join("\n")
     );
     insta::assert_snapshot!(summary);
+}
+
+/// The same 40 tasks end to end: the instruction parser's draft steps, grounded, reach
+/// the task's goal; and they ground to the same steps as the hand-written drafts.
+#[test]
+fn libero_tasks_end_to_end() {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/ground/libero.steps"),
+    )
+    .unwrap();
+    let vocab = &stdlib::get().vocab;
+    let mut failures = Vec::new();
+    for block in text.split("\ntask ").skip(1) {
+        let mut lines = block.lines();
+        let task = lines.next().unwrap().trim().to_string();
+        let hand: Vec<&str> = lines
+            .map(str::trim)
+            .filter(|l| l.starts_with("step "))
+            .collect();
+        let path = format!("libero/{task}.bddl");
+        let mut tmp = Sources::new();
+        let instruction = scene(&path, &mut tmp).language.unwrap();
+        let (sc, _, r) = run(&path, &instruction, &[]);
+        let (_, _, h) = run(&path, &instruction, &hand);
+        let produced = goal_atoms(&r.steps, vocab);
+        let missing: Vec<String> = sc
+            .goal
+            .iter()
+            .filter(|g| !produced.contains(g) && !sc.init.contains(g))
+            .map(|g| g.to_string())
+            .collect();
+        let same = show_bindings(&r.steps) == show_bindings(&h.steps);
+        if has_errors(&r.diags) || !missing.is_empty() || !same {
+            failures.push(format!(
+                "{task}: {instruction}\n  missing goal atoms: {missing:?}\n  parser:\n{}  hand:\n{}{}",
+                show_bindings(&r.steps),
+                show_bindings(&h.steps),
+                r.rendered
+            ));
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} of 40 tasks fail end to end:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
+
+fn show_bindings(steps: &[GroundStep]) -> String {
+    steps
+        .iter()
+        .map(|s| {
+            format!(
+                "    {}({})\n",
+                s.op,
+                s.args
+                    .iter()
+                    .map(|a| format!("{}={}", a.slot, a.value))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        })
+        .collect()
 }
 
 #[test]

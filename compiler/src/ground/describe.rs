@@ -259,7 +259,11 @@ impl<'a> World<'a> {
                 continue;
             }
             if let Some(fit) = self.fit_words(r, &ws.words) {
-                let mut ev = vec![format!("`{}` names {}", fit.noun_text, describe_cat(r))];
+                let mut ev = if self.words.generic.contains(&fit.noun_text) {
+                    vec![format!("`{}` fits anything", fit.noun_text)]
+                } else {
+                    vec![format!("`{}` names {}", fit.noun_text, describe_cat(r))]
+                };
                 for a in &fit.attrs {
                     ev.push(format!("it is {}", ws.words[*a].text));
                 }

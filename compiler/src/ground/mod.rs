@@ -637,8 +637,26 @@ impl<'a> Grounder<'a> {
                     } else {
                         cands.clone()
                     };
-                    self.report_ambiguous(d, &shown, k);
-                    return Err(());
+                    // A definite description of one thing prefers the one the instruction
+                    // talked about last ("open the bottom drawer ... then close the drawer").
+                    let salient = (k == 1)
+                        .then(|| {
+                            self.disc.mentions.iter().rev().find_map(|m| {
+                                shown.iter().find(|c| self.world.refs[c.idx].name == m.name)
+                            })
+                        })
+                        .flatten()
+                        .cloned();
+                    match salient {
+                        Some(mut c) => {
+                            c.evidence.push("the one mentioned last".to_string());
+                            cands = vec![c];
+                        }
+                        None => {
+                            self.report_ambiguous(d, &shown, k);
+                            return Err(());
+                        }
+                    }
                 }
             }
             if cands.len() < k {
