@@ -16,14 +16,8 @@ fn analyse(name: &str, text: &str) -> String {
     diags.extend(d);
     diags.extend(nsv::decl::check_against(&module, &std.vocab));
     for d in &diags {
-        let p = d
-            .primary
-            .as_ref()
-            .expect("every .nsv diagnostic has a location");
-        assert!(
-            text.is_char_boundary(p.span.start) && text.is_char_boundary(p.span.end),
-            "{d:?}"
-        );
+        let p = d.primary.as_ref().expect("every .nsv diagnostic has a location");
+        assert!(text.is_char_boundary(p.span.start) && text.is_char_boundary(p.span.end), "{d:?}");
         assert!(p.span.end <= text.len(), "{d:?}");
     }
     let mut out = String::from("----- source -----\n");
@@ -61,18 +55,10 @@ fn every_nsv_code_has_a_fixture() {
         let fixture = std::fs::read_dir(&dir)
             .unwrap()
             .filter_map(|e| e.ok())
-            .find(|e| {
-                e.file_name()
-                    .to_string_lossy()
-                    .starts_with(&c.to_ascii_lowercase())
-            })
+            .find(|e| e.file_name().to_string_lossy().starts_with(&c.to_ascii_lowercase()))
             .unwrap_or_else(|| panic!("no fixture for {c} in tests/nsv/"));
         let text = std::fs::read_to_string(fixture.path()).unwrap();
         let out = analyse("f.nsv", &text);
-        assert!(
-            out.contains(&format!("[{c}]")),
-            "fixture {:?} does not produce {c}:\n{out}",
-            fixture.path()
-        );
+        assert!(out.contains(&format!("[{c}]")), "fixture {:?} does not produce {c}:\n{out}", fixture.path());
     }
 }

@@ -9,15 +9,8 @@ use nsvla_compiler::stdlib;
 use proptest::prelude::*;
 
 fn check_span(text: &str, s: &std::ops::Range<usize>, what: &str) {
-    assert!(
-        s.start <= s.end && s.end <= text.len(),
-        "{what} span {s:?} outside 0..{}",
-        text.len()
-    );
-    assert!(
-        text.is_char_boundary(s.start) && text.is_char_boundary(s.end),
-        "{what} span {s:?} not on char boundaries"
-    );
+    assert!(s.start <= s.end && s.end <= text.len(), "{what} span {s:?} outside 0..{}", text.len());
+    assert!(text.is_char_boundary(s.start) && text.is_char_boundary(s.end), "{what} span {s:?} not on char boundaries");
 }
 
 fn check_term(text: &str, t: &Term) {
@@ -47,13 +40,8 @@ fn check_diags(text: &str, diags: &[Diagnostic]) {
     for d in diags {
         let p = d.primary.as_ref().expect("located");
         check_span(text, &p.span, "diagnostic");
-        d.secondary
-            .iter()
-            .filter(|l| l.source == SourceId(0))
-            .for_each(|l| check_span(text, &l.span, "label"));
-        d.fixes
-            .iter()
-            .for_each(|f| check_span(text, &f.span, "fix"));
+        d.secondary.iter().filter(|l| l.source == SourceId(0)).for_each(|l| check_span(text, &l.span, "label"));
+        d.fixes.iter().for_each(|f| check_span(text, &f.span, "fix"));
     }
 }
 
@@ -61,9 +49,7 @@ fn check_diags(text: &str, diags: &[Diagnostic]) {
 fn run_all(text: &str) {
     let (file, diags) = nsv::parse(text, SourceId(0));
     check_diags(text, &diags);
-    file.statements
-        .iter()
-        .for_each(|s| check_statement(text, s));
+    file.statements.iter().for_each(|s| check_statement(text, s));
     let mut last = 0;
     for c in &file.comments {
         check_span(text, &c.span, "comment");
@@ -80,70 +66,11 @@ fn run_all(text: &str) {
 }
 
 const FRAGMENTS: &[&str] = &[
-    "type",
-    "predicate",
-    "primitive",
-    "category",
-    "scene",
-    "plan",
-    "test",
-    "region",
-    "on",
-    "ranges",
-    "yaw",
-    "expect",
-    "error",
-    "compile",
-    "check",
-    "pre",
-    "eff",
-    "goal",
-    "when",
-    "hint",
-    "alias",
-    "frame",
-    "verb",
-    "noun",
-    "fixture",
-    "object",
-    "init",
-    "x",
-    "_",
-    "On",
-    "Holding",
-    "Graspable",
-    "E0701",
-    "(",
-    ")",
-    "{",
-    "}",
-    ":",
-    ",",
-    "=",
-    "!",
-    "|",
-    "->",
-    "*",
-    ";",
-    "\n",
-    "\n\n",
-    " ",
-    "\"s\"",
-    "\"é\\n\"",
-    "\"open",
-    "\"bad\\q\"",
-    "// c",
-    "/// d",
-    "1.5",
-    "-2",
-    "1e3",
-    "-",
-    "¤",
-    "é",
-    "\t",
-    "\r\n",
-    "keyword",
-    "0.27499999999999997",
+    "type", "predicate", "primitive", "category", "scene", "plan", "test", "region", "on", "ranges", "yaw",
+    "expect", "error", "compile", "check", "pre", "eff", "goal", "when", "hint", "alias", "frame", "verb",
+    "noun", "fixture", "object", "init", "x", "_", "On", "Holding", "Graspable", "E0701", "(", ")", "{", "}",
+    ":", ",", "=", "!", "|", "->", "*", ";", "\n", "\n\n", " ", "\"s\"", "\"é\\n\"", "\"open", "\"bad\\q\"",
+    "// c", "/// d", "1.5", "-2", "1e3", "-", "¤", "é", "\t", "\r\n", "keyword", "0.27499999999999997",
 ];
 
 proptest! {
@@ -189,22 +116,13 @@ fn comments(f: &File) -> Vec<String> {
 
 fn assert_formatter_laws(src: &str) {
     let once = fmt::format(src).unwrap_or_else(|d| panic!("refused a valid file:\n{src}\n{d:#?}"));
-    let twice =
-        fmt::format(&once).unwrap_or_else(|d| panic!("refused its own output:\n{once}\n{d:#?}"));
+    let twice = fmt::format(&once).unwrap_or_else(|d| panic!("refused its own output:\n{once}\n{d:#?}"));
     assert_eq!(twice, once, "not idempotent; input:\n{src}");
     let (a, _) = nsv::parse(src, SourceId(0));
     let (b, db) = nsv::parse(&once, SourceId(0));
     assert!(!nsvla_compiler::diag::has_errors(&db));
-    assert_eq!(
-        b.dump(),
-        a.dump(),
-        "statements changed; input:\n{src}\noutput:\n{once}"
-    );
-    assert_eq!(
-        comments(&b),
-        comments(&a),
-        "comments changed; input:\n{src}\noutput:\n{once}"
-    );
+    assert_eq!(b.dump(), a.dump(), "statements changed; input:\n{src}\noutput:\n{once}");
+    assert_eq!(comments(&b), comments(&a), "comments changed; input:\n{src}\noutput:\n{once}");
 }
 
 // ---- a generator of valid files -----------------------------------------------------------
@@ -255,8 +173,7 @@ fn word() -> impl Strategy<Value = GTerm> {
 fn term() -> impl Strategy<Value = GTerm> {
     word().prop_recursive(3, 16, 4, |inner| {
         prop_oneof![
-            (ident(), proptest::collection::vec(inner.clone(), 0..4))
-                .prop_map(|(n, a)| GTerm::Call(n, a)),
+            (ident(), proptest::collection::vec(inner.clone(), 0..4)).prop_map(|(n, a)| GTerm::Call(n, a)),
             proptest::collection::vec(inner, 0..4).prop_map(GTerm::Group),
         ]
     })
@@ -273,13 +190,7 @@ fn stmt() -> impl Strategy<Value = GStmt> {
         proptest::collection::vec(term(), 0..5),
         proptest::option::weighted(0.2, comment()),
     )
-        .prop_map(|(docs, head, terms, trailing)| GStmt {
-            docs,
-            head,
-            terms,
-            block: None,
-            trailing,
-        });
+        .prop_map(|(docs, head, terms, trailing)| GStmt { docs, head, terms, block: None, trailing });
     leaf.prop_recursive(2, 12, 4, |inner| {
         (
             proptest::collection::vec("[a-z é]{0,6}", 0..2),
@@ -288,13 +199,7 @@ fn stmt() -> impl Strategy<Value = GStmt> {
             proptest::collection::vec(inner, 0..4),
             proptest::option::weighted(0.2, comment()),
         )
-            .prop_map(|(docs, head, terms, block, trailing)| GStmt {
-                docs,
-                head,
-                terms,
-                block: Some(block),
-                trailing,
-            })
+            .prop_map(|(docs, head, terms, block, trailing)| GStmt { docs, head, terms, block: Some(block), trailing })
     })
 }
 
@@ -320,13 +225,7 @@ fn is_wordish(t: &GTerm) -> bool {
 }
 
 /// Render terms; `in_parens` allows a line break after `(` and `,`.
-fn render_terms(
-    ts: &[GTerm],
-    out: &mut String,
-    lay: &mut Layout,
-    in_parens: bool,
-    prev_wordish: &mut bool,
-) {
+fn render_terms(ts: &[GTerm], out: &mut String, lay: &mut Layout, in_parens: bool, prev_wordish: &mut bool) {
     for t in ts {
         // Separation from the previous token.
         let need_space = *prev_wordish && (is_wordish(t) || matches!(t, GTerm::Group(_)));
@@ -424,40 +323,25 @@ fn render(stmts: &[GStmt], level: usize, out: &mut String, lay: &mut Layout) {
 }
 
 fn file_strategy() -> impl Strategy<Value = String> {
-    (
-        proptest::collection::vec(stmt(), 0..6),
-        proptest::collection::vec(any::<u8>(), 256),
-    )
-        .prop_map(|(stmts, bytes)| {
-            let mut out = String::new();
-            let mut lay = Layout {
-                bytes: &bytes,
-                i: 0,
-            };
-            render(&stmts, 0, &mut out, &mut lay);
-            out
-        })
+    (proptest::collection::vec(stmt(), 0..6), proptest::collection::vec(any::<u8>(), 256)).prop_map(|(stmts, bytes)| {
+        let mut out = String::new();
+        let mut lay = Layout { bytes: &bytes, i: 0 };
+        render(&stmts, 0, &mut out, &mut lay);
+        out
+    })
 }
 
 #[test]
 fn formatter_laws_on_stdlib_and_examples() {
-    let mut files: Vec<(String, String)> = stdlib::FILES
-        .iter()
-        .map(|(n, t)| (format!("stdlib/{n}"), t.to_string()))
-        .collect();
+    let mut files: Vec<(String, String)> =
+        stdlib::FILES.iter().map(|(n, t)| (format!("stdlib/{n}"), t.to_string())).collect();
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     for dir in ["examples", "compiler/tests/nsv"] {
         if let Ok(rd) = std::fs::read_dir(root.join(dir)) {
             let mut paths: Vec<_> = rd.filter_map(|e| e.ok()).map(|e| e.path()).collect();
             paths.sort();
-            for p in paths
-                .into_iter()
-                .filter(|p| p.extension().is_some_and(|e| e == "nsv"))
-            {
-                files.push((
-                    p.display().to_string(),
-                    std::fs::read_to_string(&p).unwrap(),
-                ));
+            for p in paths.into_iter().filter(|p| p.extension().is_some_and(|e| e == "nsv")) {
+                files.push((p.display().to_string(), std::fs::read_to_string(&p).unwrap()));
             }
         }
     }
@@ -476,14 +360,7 @@ fn formatter_laws_on_stdlib_and_examples() {
 
 #[test]
 fn own_stdlib_files_are_formatted() {
-    for (name, text) in stdlib::FILES
-        .iter()
-        .filter(|(n, _)| *n == "types.nsv" || *n == "primitives.nsv")
-    {
-        assert_eq!(
-            &fmt::format(text).unwrap(),
-            text,
-            "stdlib/{name} is not formatted"
-        );
+    for (name, text) in stdlib::FILES.iter().filter(|(n, _)| *n == "types.nsv" || *n == "primitives.nsv") {
+        assert_eq!(&fmt::format(text).unwrap(), text, "stdlib/{name} is not formatted");
     }
 }

@@ -164,9 +164,7 @@ impl Index {
                 if words.is_empty() {
                     continue;
                 }
-                ix.relation_phrase
-                    .entry(c.class.clone())
-                    .or_insert_with(|| words.join(" "));
+                ix.relation_phrase.entry(c.class.clone()).or_insert_with(|| words.join(" "));
                 let e = ix.entry_for(&words);
                 if ix.entries[e].relation.is_none() {
                     ix.entries[e].relation = Some(cid);
@@ -233,24 +231,13 @@ impl Index {
                 }
             }
         }
-        let of = ix
-            .classes
-            .iter()
-            .position(|c| c == class::OF)
-            .map(|i| i as u16);
+        let of = ix.classes.iter().position(|c| c == class::OF).map(|i| i as u16);
         for e in &mut ix.entries {
             e.tag = tag_of(e, of);
         }
         for f in &lex.frames {
-            let shape = FrameShape {
-                op: f.op.clone(),
-                verb: f.verb.clone(),
-                items: shape_of(&f.pattern),
-            };
-            ix.frames_by_verb
-                .entry(f.verb.clone())
-                .or_default()
-                .push(ix.frames.len());
+            let shape = FrameShape { op: f.op.clone(), verb: f.verb.clone(), items: shape_of(&f.pattern) };
+            ix.frames_by_verb.entry(f.verb.clone()).or_default().push(ix.frames.len());
             ix.frames.push(shape);
         }
         ix
@@ -267,10 +254,7 @@ impl Index {
     }
 
     pub fn class_name(&self, id: u16) -> &str {
-        self.classes
-            .get(id as usize)
-            .map(String::as_str)
-            .unwrap_or("")
+        self.classes.get(id as usize).map(String::as_str).unwrap_or("")
     }
 
     fn word_id_or_insert(&mut self, w: &str) -> u32 {
@@ -347,11 +331,7 @@ impl Index {
     }
 
     pub fn frames_for(&self, verb_class: &str) -> impl Iterator<Item = &FrameShape> {
-        self.frames_by_verb
-            .get(verb_class)
-            .into_iter()
-            .flatten()
-            .map(move |&i| &self.frames[i])
+        self.frames_by_verb.get(verb_class).into_iter().flatten().map(move |&i| &self.frames[i])
     }
 
     fn decompose(&self, words: &[String]) -> Option<Decomp> {
@@ -374,11 +354,7 @@ impl Index {
             _ => None,
         };
         let end = words.len() - 1;
-        (i < end).then_some(Decomp {
-            lead_class,
-            det,
-            noun: (i as u8, end as u8),
-        })
+        (i < end).then_some(Decomp { lead_class, det, noun: (i as u8, end as u8) })
     }
 }
 
@@ -441,10 +417,7 @@ pub fn shape_of(pattern: &[FrameItem]) -> Vec<Item> {
     while i < pattern.len() {
         match (&pattern[i], pattern.get(i + 1)) {
             (FrameItem::Word(c), Some(FrameItem::Slot(p))) => {
-                items.push(Item::Rel {
-                    class: c.clone(),
-                    param: p.clone(),
-                });
+                items.push(Item::Rel { class: c.clone(), param: p.clone() });
                 i += 2;
             }
             (FrameItem::Word(c), _) => {
@@ -457,10 +430,7 @@ pub fn shape_of(pattern: &[FrameItem]) -> Vec<Item> {
                 i += 1;
             }
             (FrameItem::Slot(a), Some(FrameItem::Slot(b))) => {
-                items.push(Item::KwRel {
-                    kw: a.clone(),
-                    np: b.clone(),
-                });
+                items.push(Item::KwRel { kw: a.clone(), np: b.clone() });
                 i += 2;
             }
             (FrameItem::Slot(p), _) => {
@@ -494,28 +464,15 @@ pub fn gerunds(verb: &str) -> Vec<String> {
     if verb.ends_with("ie") {
         return vec![format!("{}ying", &verb[..verb.len() - 2])];
     }
-    if verb.ends_with('e')
-        && !verb.ends_with("ee")
-        && !verb.ends_with("ye")
-        && !verb.ends_with("oe")
-    {
+    if verb.ends_with('e') && !verb.ends_with("ee") && !verb.ends_with("ye") && !verb.ends_with("oe") {
         return vec![format!("{}ing", &verb[..verb.len() - 1])];
     }
     let n = b.len();
-    let cvc = n >= 3
-        && !vowel(b[n - 1])
-        && !matches!(b[n - 1], b'w' | b'x' | b'y')
-        && vowel(b[n - 2])
-        && !vowel(b[n - 3]);
+    let cvc = n >= 3 && !vowel(b[n - 1]) && !matches!(b[n - 1], b'w' | b'x' | b'y') && vowel(b[n - 2]) && !vowel(b[n - 3]);
     if cvc {
-        let groups =
-            b.windows(2).filter(|w| !vowel(w[0]) && vowel(w[1])).count() + usize::from(vowel(b[0]));
+        let groups = b.windows(2).filter(|w| !vowel(w[0]) && vowel(w[1])).count() + usize::from(vowel(b[0]));
         let doubled = format!("{verb}{}ing", b[n - 1] as char);
-        return if groups <= 1 {
-            vec![doubled]
-        } else {
-            vec![format!("{verb}ing"), doubled]
-        };
+        return if groups <= 1 { vec![doubled] } else { vec![format!("{verb}ing"), doubled] };
     }
     vec![format!("{verb}ing")]
 }

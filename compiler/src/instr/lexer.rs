@@ -112,13 +112,7 @@ pub fn lex_into(text: &str, out: &mut Lexed) {
             Ok(Raw::Word) => word(text, span.start, span.end, out),
             Ok(Raw::Number) => {
                 let n = text[span.clone()].parse::<u32>().unwrap_or(u32::MAX);
-                push(
-                    out,
-                    Kind::Number(n),
-                    span.start,
-                    span.end,
-                    &text[span.clone()],
-                );
+                push(out, Kind::Number(n), span.start, span.end, &text[span.clone()]);
             }
             Ok(Raw::Ordinal) => {
                 let digits = text[span.clone()].trim_end_matches(|c: char| c.is_ascii_alphabetic());
@@ -159,8 +153,7 @@ fn push_lower(out: &mut Lexed, text: &str, start: usize, end: usize) {
     let s = &text[start..end];
     let text_start = out.buf.len() as u32;
     if s.is_ascii() {
-        out.buf
-            .extend(s.bytes().map(|b| b.to_ascii_lowercase() as char));
+        out.buf.extend(s.bytes().map(|b| b.to_ascii_lowercase() as char));
     } else {
         for c in s.chars() {
             if c == '’' {
@@ -196,10 +189,7 @@ fn word(text: &str, start: usize, end: usize, out: &mut Lexed) {
         return;
     }
     let mut part_start = start;
-    let mut parts = s
-        .char_indices()
-        .filter(|&(_, c)| is_hyphen(c))
-        .map(|(i, c)| (start + i, c.len_utf8()));
+    let mut parts = s.char_indices().filter(|&(_, c)| is_hyphen(c)).map(|(i, c)| (start + i, c.len_utf8()));
     loop {
         let (part_end, next) = match parts.next() {
             Some((i, len)) => (i, Some(i + len)),
@@ -220,9 +210,7 @@ fn word(text: &str, start: usize, end: usize, out: &mut Lexed) {
 }
 
 /// Subjects whose `'s` is "is" ("it's"), not a possessive.
-const IS_STEMS: &[&str] = &[
-    "it", "that", "there", "here", "what", "who", "he", "she", "where", "how", "this",
-];
+const IS_STEMS: &[&str] = &["it", "that", "there", "here", "what", "who", "he", "she", "where", "how", "this"];
 
 /// One part of a hyphen compound: "robot's", "don't", "let's", "o'clock".
 fn part(text: &str, start: usize, end: usize, out: &mut Lexed) {
@@ -230,10 +218,7 @@ fn part(text: &str, start: usize, end: usize, out: &mut Lexed) {
         return;
     }
     let s = &text[start..end];
-    let apos = s
-        .char_indices()
-        .filter(|&(_, c)| is_apostrophe(c))
-        .collect::<Vec<_>>();
+    let apos = s.char_indices().filter(|&(_, c)| is_apostrophe(c)).collect::<Vec<_>>();
     if apos.len() != 1 {
         push_lower(out, text, start, end);
         return;
@@ -249,10 +234,7 @@ fn part(text: &str, start: usize, end: usize, out: &mut Lexed) {
                 "can" => ("can".to_string(), stem_end),
                 "won" => ("will".to_string(), stem_end),
                 "shan" => ("shall".to_string(), stem_end),
-                other => (
-                    other.strip_suffix('n').unwrap_or(other).to_string(),
-                    stem_end - 1,
-                ),
+                other => (other.strip_suffix('n').unwrap_or(other).to_string(), stem_end - 1),
             };
             push(out, Kind::Word, start, base_end, &base);
             push(out, Kind::Word, base_end, end, "not");
@@ -288,10 +270,7 @@ mod tests {
 
     fn words(text: &str) -> Vec<(String, String)> {
         let l = lex(text);
-        l.tokens
-            .iter()
-            .map(|t| (l.text(t).to_string(), text[t.span()].to_string()))
-            .collect()
+        l.tokens.iter().map(|t| (l.text(t).to_string(), text[t.span()].to_string())).collect()
     }
 
     #[test]
@@ -309,22 +288,8 @@ mod tests {
         assert_eq!(
             pairs,
             [
-                "do=Do",
-                "not=n't",
-                "touch=touch",
-                "the=the",
-                "robot=robot",
-                "'s=’s",
-                "bowl=bowl",
-                ",=,",
-                "let=let",
-                "us='s",
-                "go=go",
-                ".=;",
-                "it=it",
-                "is='s",
-                "can=can",
-                "not='t"
+                "do=Do", "not=n't", "touch=touch", "the=the", "robot=robot", "'s=’s", "bowl=bowl", ",=,", "let=let",
+                "us='s", "go=go", ".=;", "it=it", "is='s", "can=can", "not='t"
             ]
         );
     }
@@ -333,28 +298,9 @@ mod tests {
     fn hyphens_split_words() {
         let w = words("the yellow-white mug at the top‐left");
         let pairs: Vec<_> = w.iter().map(|(a, b)| format!("{a}={b}")).collect();
-        assert_eq!(
-            pairs,
-            [
-                "the=the",
-                "yellow=yellow",
-                "white=white",
-                "mug=mug",
-                "at=at",
-                "the=the",
-                "top=top",
-                "left=left"
-            ]
-        );
-        let joined: Vec<bool> = lex("the yellow-white mug at the top‐left")
-            .tokens
-            .iter()
-            .map(|t| t.joined)
-            .collect();
-        assert_eq!(
-            joined,
-            [false, false, true, false, false, false, false, true]
-        );
+        assert_eq!(pairs, ["the=the", "yellow=yellow", "white=white", "mug=mug", "at=at", "the=the", "top=top", "left=left"]);
+        let joined: Vec<bool> = lex("the yellow-white mug at the top‐left").tokens.iter().map(|t| t.joined).collect();
+        assert_eq!(joined, [false, false, true, false, false, false, false, true]);
     }
 
     #[test]

@@ -18,12 +18,7 @@ use super::index::{FrameShape, Index, Item};
 use crate::diag::{Code, Diagnostic, SourceId};
 use crate::vocab::{Primitive, Vocabulary};
 
-pub fn lower(
-    ix: &Index,
-    ins: &Instruction,
-    vocab: &Vocabulary,
-    source: SourceId,
-) -> (Vec<DraftStep>, Vec<Diagnostic>) {
+pub fn lower(ix: &Index, ins: &Instruction, vocab: &Vocabulary, source: SourceId) -> (Vec<DraftStep>, Vec<Diagnostic>) {
     let mut steps = Vec::new();
     let mut diags = Vec::new();
     let mut reported_ops: Vec<String> = Vec::new();
@@ -47,10 +42,7 @@ pub fn lower(
             if let Some(b) = match_frame(ix, f, prim, clause) {
                 let unused = b.used.iter().filter(|u| !**u).count();
                 let missing = b.missing;
-                if best
-                    .as_ref()
-                    .is_none_or(|(u, m, _, _)| (unused, missing) < (*u, *m))
-                {
+                if best.as_ref().is_none_or(|(u, m, _, _)| (unused, missing) < (*u, *m)) {
                     best = Some((unused, missing, f, b));
                 }
             }
@@ -69,23 +61,14 @@ pub fn lower(
             if is_relation {
                 dangling = true;
                 diags.push(
-                    Diagnostic::new(
-                        Code::DanglingPreposition,
-                        format!("`{}` has no noun phrase after it", p.text),
-                    )
-                    .at(source, p.span.clone(), format!("{} what?", p.text))
-                    .with_label(source, clause.span.clone(), "in this clause"),
+                    Diagnostic::new(Code::DanglingPreposition, format!("`{}` has no noun phrase after it", p.text))
+                        .at(source, p.span.clone(), format!("{} what?", p.text))
+                        .with_label(source, clause.span.clone(), "in this clause"),
                 );
             } else {
                 diags.push(
-                    Diagnostic::new(
-                        Code::IgnoredParticle,
-                        format!(
-                            "`{}` does not change what `{}` does here",
-                            p.text, clause.verb.text
-                        ),
-                    )
-                    .at(source, p.span.clone(), "ignored"),
+                    Diagnostic::new(Code::IgnoredParticle, format!("`{}` does not change what `{}` does here", p.text, clause.verb.text))
+                        .at(source, p.span.clone(), "ignored"),
                 );
             }
         }
@@ -101,29 +84,15 @@ pub fn lower(
                     let value = bound
                         .binds
                         .iter()
-                        .find(|(name, _)| {
-                            name == &param.name || param.aliases.iter().any(|a| a == name)
-                        })
+                        .find(|(name, _)| name == &param.name || param.aliases.iter().any(|a| a == name))
                         .map(|(_, v)| v.clone())
                         .unwrap_or(ArgValue::Missing);
-                    DraftArg {
-                        slot: param.name.clone(),
-                        value,
-                    }
+                    DraftArg { slot: param.name.clone(), value }
                 })
                 .collect(),
-            None => bound
-                .binds
-                .into_iter()
-                .map(|(slot, value)| DraftArg { slot, value })
-                .collect(),
+            None => bound.binds.into_iter().map(|(slot, value)| DraftArg { slot, value }).collect(),
         };
-        steps.push(DraftStep {
-            op: frame.op.clone(),
-            span: clause.span.clone(),
-            clause: ci,
-            args,
-        });
+        steps.push(DraftStep { op: frame.op.clone(), span: clause.span.clone(), clause: ci, args });
     }
     (steps, diags)
 }
@@ -148,26 +117,15 @@ fn keywords<'p>(prim: &'p Primitive, param: &str) -> Option<&'p [String]> {
 /// The classes a particle's phrase belongs to: (particle class, relation class).
 fn particle_classes<'i>(ix: &'i Index, w: &Word) -> (Option<&'i str>, Option<&'i str>) {
     match ix.lookup_text(&w.text) {
-        Some(e) => (
-            e.particle.map(|c| ix.class_name(c)),
-            e.relation.map(|c| ix.class_name(c)),
-        ),
+        Some(e) => (e.particle.map(|c| ix.class_name(c)), e.relation.map(|c| ix.class_name(c))),
         None => (None, None),
     }
 }
 
 fn match_frame(ix: &Index, f: &FrameShape, prim: &Primitive, clause: &Clause) -> Option<Bound> {
     let comps = &clause.complements;
-    let pclasses: Vec<_> = clause
-        .particles
-        .iter()
-        .map(|p| particle_classes(ix, p))
-        .collect();
-    let mut b = Bound {
-        binds: Vec::new(),
-        used: vec![false; clause.particles.len()],
-        missing: 0,
-    };
+    let pclasses: Vec<_> = clause.particles.iter().map(|p| particle_classes(ix, p)).collect();
+    let mut b = Bound { binds: Vec::new(), used: vec![false; clause.particles.len()], missing: 0 };
     let mut ci = 0;
     for item in &f.items {
         match item {
@@ -185,11 +143,8 @@ fn match_frame(ix: &Index, f: &FrameShape, prim: &Primitive, clause: &Clause) ->
                 ci += 1;
             }
             Item::Bare(class) => {
-                let p = (0..pclasses.len()).find(|&p| {
-                    !b.used[p]
-                        && (pclasses[p].0 == Some(class.as_str())
-                            || pclasses[p].1 == Some(class.as_str()))
-                });
+                let p = (0..pclasses.len())
+                    .find(|&p| !b.used[p] && (pclasses[p].0 == Some(class.as_str()) || pclasses[p].1 == Some(class.as_str())));
                 if let Some(p) = p {
                     b.used[p] = true;
                 } else {
@@ -207,33 +162,17 @@ fn match_frame(ix: &Index, f: &FrameShape, prim: &Primitive, clause: &Clause) ->
                 if c.np.is_none() || !allowed.iter().any(|k| k == &c.relation) {
                     return None;
                 }
-                b.binds.push((
-                    kw.clone(),
-                    ArgValue::Keyword {
-                        word: c.relation.clone(),
-                        span: c.span.clone(),
-                    },
-                ));
+                b.binds.push((kw.clone(), ArgValue::Keyword { word: c.relation.clone(), span: c.span.clone() }));
                 b.binds.push((np.clone(), np_value(&c.np)));
                 ci += 1;
             }
             Item::Kw(param) => {
                 let allowed = keywords(prim, param)?;
-                let p = (0..pclasses.len()).find(|&p| {
-                    !b.used[p]
-                        && pclasses[p]
-                            .0
-                            .is_some_and(|c| allowed.iter().any(|k| k == c))
-                })?;
+                let p = (0..pclasses.len())
+                    .find(|&p| !b.used[p] && pclasses[p].0.is_some_and(|c| allowed.iter().any(|k| k == c)))?;
                 b.used[p] = true;
                 let word = pclasses[p].0.unwrap_or_default().to_string();
-                b.binds.push((
-                    param.clone(),
-                    ArgValue::Keyword {
-                        word,
-                        span: clause.particles[p].span.clone(),
-                    },
-                ));
+                b.binds.push((param.clone(), ArgValue::Keyword { word, span: clause.particles[p].span.clone() }));
             }
         }
     }
@@ -241,15 +180,8 @@ fn match_frame(ix: &Index, f: &FrameShape, prim: &Primitive, clause: &Clause) ->
         return None;
     }
     let named = |n: &str| b.binds.iter().any(|(k, _)| k == n);
-    b.missing = prim
-        .params
-        .iter()
-        .filter(|p| !named(&p.name) && !p.aliases.iter().any(|a| named(a)))
-        .count()
-        + b.binds
-            .iter()
-            .filter(|(_, v)| matches!(v, ArgValue::Missing))
-            .count();
+    b.missing = prim.params.iter().filter(|p| !named(&p.name) && !p.aliases.iter().any(|a| named(a))).count()
+        + b.binds.iter().filter(|(_, v)| matches!(v, ArgValue::Missing)).count();
     Some(b)
 }
 
@@ -269,10 +201,7 @@ fn render_frame(ix: &Index, verb: &str, f: &FrameShape) -> String {
 }
 
 fn phrase(ix: &Index, class: &str) -> String {
-    ix.relation_phrase
-        .get(class)
-        .cloned()
-        .unwrap_or_else(|| class.to_string())
+    ix.relation_phrase.get(class).cloned().unwrap_or_else(|| class.to_string())
 }
 
 /// How the clause reads: `put <object> under <noun phrase>`.
@@ -295,47 +224,23 @@ fn render_clause(ix: &Index, clause: &Clause) -> String {
     s
 }
 
-fn no_frame(
-    ix: &Index,
-    clause: &Clause,
-    frames: &[&FrameShape],
-    vocab: &Vocabulary,
-    source: SourceId,
-) -> Diagnostic {
+fn no_frame(ix: &Index, clause: &Clause, frames: &[&FrameShape], vocab: &Vocabulary, source: SourceId) -> Diagnostic {
     let seen = render_clause(ix, clause);
-    let mut d = Diagnostic::new(
-        Code::NoFrame,
-        format!("`{}` cannot be used as `{seen}`", clause.verb.text),
-    )
-    .at(
-        source,
-        clause.span.clone(),
-        "no frame of the lexicon matches this clause",
-    );
+    let mut d = Diagnostic::new(Code::NoFrame, format!("`{}` cannot be used as `{seen}`", clause.verb.text))
+        .at(source, clause.span.clone(), "no frame of the lexicon matches this clause");
     for c in &clause.complements {
         d = d.with_label(source, c.span.clone(), format!("relation `{}`", c.relation));
     }
     if frames.is_empty() {
-        d = d.with_note(format!(
-            "the lexicon has no frame for verb class `{}`",
-            clause.verb.class
-        ));
+        d = d.with_note(format!("the lexicon has no frame for verb class `{}`", clause.verb.class));
     } else {
-        let accepted: Vec<String> = frames
-            .iter()
-            .map(|f| format!("`{}`", render_frame(ix, &clause.verb.text, f)))
-            .collect();
-        d = d.with_note(format!(
-            "`{}` takes: {}",
-            clause.verb.text,
-            accepted.join(", ")
-        ));
+        let accepted: Vec<String> = frames.iter().map(|f| format!("`{}`", render_frame(ix, &clause.verb.text, f))).collect();
+        d = d.with_note(format!("`{}` takes: {}", clause.verb.text, accepted.join(", ")));
         for f in frames {
             for item in &f.items {
                 if let Item::KwRel { kw, .. } | Item::Kw(kw) = item {
                     if let Some(kws) = vocab.primitive(&f.op).and_then(|p| keywords(p, kw)) {
-                        let list: Vec<String> =
-                            kws.iter().map(|k| format!("`{}`", phrase(ix, k))).collect();
+                        let list: Vec<String> = kws.iter().map(|k| format!("`{}`", phrase(ix, k))).collect();
                         let note = format!("<{kw}> of `{}` is one of {}", f.op, list.join(", "));
                         if !d.notes.contains(&note) {
                             d = d.with_note(note);

@@ -40,9 +40,7 @@ pub struct Parser {
 
 impl Parser {
     pub fn new(lexicon: &Lexicon) -> Parser {
-        Parser {
-            index: index::Index::new(lexicon),
-        }
+        Parser { index: index::Index::new(lexicon) }
     }
 
     /// Parse an instruction (see [`parse`]).
@@ -67,11 +65,7 @@ impl Parser {
 /// Never fails and never panics: a partly understood instruction keeps every clause it
 /// understood, and each problem is reported as its own diagnostic (`E01xx`, `W01xx`,
 /// `N01xx`). Spans are byte ranges into `text` on char boundaries.
-pub fn parse(
-    text: &str,
-    source: SourceId,
-    lexicon: &Lexicon,
-) -> (ast::Instruction, Vec<Diagnostic>) {
+pub fn parse(text: &str, source: SourceId, lexicon: &Lexicon) -> (ast::Instruction, Vec<Diagnostic>) {
     with_parser(lexicon, |p| p.parse(text, source))
 }
 
@@ -79,11 +73,7 @@ pub fn parse(
 /// clause, no inserted picks, conjoined objects kept as one noun phrase, `Missing` for a
 /// slot the sentence left empty. A clause no frame matches is an error naming the verb, the
 /// pattern it saw and the patterns the verb accepts.
-pub fn lower(
-    ins: &ast::Instruction,
-    vocab: &Vocabulary,
-    source: SourceId,
-) -> (Vec<ast::DraftStep>, Vec<Diagnostic>) {
+pub fn lower(ins: &ast::Instruction, vocab: &Vocabulary, source: SourceId) -> (Vec<ast::DraftStep>, Vec<Diagnostic>) {
     with_parser(&vocab.lexicon, |p| p.lower(ins, vocab, source))
 }
 

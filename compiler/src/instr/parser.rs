@@ -68,24 +68,12 @@ struct Ctx<'a> {
 }
 
 pub fn parse(ix: &Index, text: &str, source: SourceId) -> (Instruction, Vec<Diagnostic>) {
-    let mut cx = Ctx {
-        ix,
-        text,
-        source,
-        lexed: lexer::lex(text),
-        toks: Vec::new(),
-        tags: String::new(),
-        diags: Vec::new(),
-    };
+    let mut cx = Ctx { ix, text, source, lexed: lexer::lex(text), toks: Vec::new(), tags: String::new(), diags: Vec::new() };
     for r in std::mem::take(&mut cx.lexed.ignored) {
         let shown = &text[r.clone()];
         cx.diags.push(
             Diagnostic::new(Code::IgnoredCharacter, format!("ignored `{shown}`"))
-                .at(
-                    source,
-                    r.clone(),
-                    "this carries no meaning in an instruction",
-                )
+                .at(source, r.clone(), "this carries no meaning in an instruction")
                 .with_fix(source, r, "", "not needed"),
         );
     }
@@ -104,11 +92,7 @@ fn is_wordish(tag: u8) -> bool {
 
 /// A plural-looking head noun ("pots", "boxes"; not "glass", "bus").
 fn plural_head(w: &str) -> bool {
-    w.len() > 3
-        && w.ends_with('s')
-        && !w.ends_with("ss")
-        && !w.ends_with("us")
-        && !w.ends_with("is")
+    w.len() > 3 && w.ends_with('s') && !w.ends_with("ss") && !w.ends_with("us") && !w.ends_with("is")
 }
 
 impl<'a> Ctx<'a> {
@@ -131,23 +115,11 @@ impl<'a> Ctx<'a> {
                 Kind::Ordinal(v) => (b'o', 1, NONE, v),
                 Kind::Word | Kind::Possessive => match self.ix.longest(&ids[i..]) {
                     // The second part of a hyphen compound is part of a word ("top-left").
-                    Some((e, len))
-                        if t.joined
-                            && matches!(self.ix.entries[e as usize].tag, b'p' | b'v' | b'g') =>
-                    {
+                    Some((e, len)) if t.joined && matches!(self.ix.entries[e as usize].tag, b'p' | b'v' | b'g') => {
                         (b'w', len, e, 0)
                     }
                     Some((e, len)) => (self.ix.entries[e as usize].tag, len, e, 0),
-                    None => (
-                        if t.kind == Kind::Possessive {
-                            b'z'
-                        } else {
-                            b'w'
-                        },
-                        1,
-                        NONE,
-                        0,
-                    ),
+                    None => (if t.kind == Kind::Possessive { b'z' } else { b'w' }, 1, NONE, 0),
                 },
             };
             let last = toks[i + len - 1];
@@ -169,10 +141,7 @@ impl<'a> Ctx<'a> {
             self.diags.push(
                 Diagnostic::new(
                     Code::InstructionTooLong,
-                    format!(
-                        "the instruction has {} words; only the first {MAX_TOKENS} are read",
-                        self.toks.len()
-                    ),
+                    format!("the instruction has {} words; only the first {MAX_TOKENS} are read", self.toks.len()),
                 )
                 .at(self.source, span, "not read"),
             );
@@ -190,11 +159,7 @@ impl<'a> Ctx<'a> {
 
     fn span_of(&self, start: usize, end: usize) -> Span {
         if start >= end || end > self.toks.len() {
-            let at = self
-                .toks
-                .get(start)
-                .map(|t| t.start as usize)
-                .unwrap_or(self.text.len());
+            let at = self.toks.get(start).map(|t| t.start as usize).unwrap_or(self.text.len());
             return at..at;
         }
         self.toks[start].start as usize..self.toks[end - 1].end as usize
@@ -220,18 +185,12 @@ impl<'a> Ctx<'a> {
     }
 
     fn word(&self, i: usize) -> Word {
-        Word {
-            text: self.text_of(i),
-            span: self.span(i),
-        }
+        Word { text: self.text_of(i), span: self.span(i) }
     }
 
     fn lex_word(&self, k: usize) -> Word {
         let t = &self.lexed.tokens[k];
-        Word {
-            text: self.lexed.text(t).to_string(),
-            span: t.span(),
-        }
+        Word { text: self.lexed.text(t).to_string(), span: t.span() }
     }
 
     fn class_of_verb(&self, i: usize) -> String {
@@ -276,10 +235,7 @@ impl<'a> Ctx<'a> {
         let tags = std::mem::take(&mut self.tags);
         let pieces = match Tags::parse(Rule::instruction, &tags) {
             Ok(mut pairs) => match pairs.next() {
-                Some(top) => top
-                    .into_inner()
-                    .filter_map(|p| self.piece(p))
-                    .collect::<Vec<_>>(),
+                Some(top) => top.into_inner().filter_map(|p| self.piece(p)).collect::<Vec<_>>(),
                 None => Vec::new(),
             },
             Err(e) => {
@@ -308,17 +264,11 @@ impl<'a> Ctx<'a> {
     }
 
     fn assemble(&mut self, mut pieces: Vec<Piece>) -> Vec<Clause> {
-        let unit_at: Vec<usize> = pieces
-            .iter()
-            .enumerate()
-            .filter(|(_, p)| matches!(p, Piece::Unit(_)))
-            .map(|(i, _)| i)
-            .collect();
+        let unit_at: Vec<usize> =
+            pieces.iter().enumerate().filter(|(_, p)| matches!(p, Piece::Unit(_))).map(|(i, _)| i).collect();
         let any_unit = !unit_at.is_empty();
         for k in 0..pieces.len() {
-            let Piece::Junk(a, b) = pieces[k] else {
-                continue;
-            };
+            let Piece::Junk(a, b) = pieces[k] else { continue };
             let adjacent = k > 0 && matches!(pieces[k - 1], Piece::Unit(_));
             let leading = unit_at.first().is_none_or(|&u| u > k);
             let unit_after = unit_at.last().is_some_and(|&u| u > k);
@@ -333,20 +283,14 @@ impl<'a> Ctx<'a> {
             }
         }
         // A connective with nothing after it.
-        let last_meaningful = pieces
-            .iter()
-            .rev()
-            .find(|p| !matches!(p, Piece::Sep(i) if matches!(self.toks[*i].tag, b'.' | b',')));
+        let last_meaningful = pieces.iter().rev().find(|p| !matches!(p, Piece::Sep(i) if matches!(self.toks[*i].tag, b'.' | b',')));
         if let Some(Piece::Sep(i)) = last_meaningful {
             let i = *i;
             let w = self.text_of(i);
             self.diags.push(
-                Diagnostic::new(
-                    Code::DanglingConnective,
-                    format!("`{w}` is not followed by an action"),
-                )
-                .at(self.source, self.span(i), "expected a clause after this")
-                .with_help("finish the instruction, or remove the connective"),
+                Diagnostic::new(Code::DanglingConnective, format!("`{w}` is not followed by an action"))
+                    .at(self.source, self.span(i), "expected a clause after this")
+                    .with_help("finish the instruction, or remove the connective"),
             );
         }
         let mut out = Vec::new();
@@ -371,12 +315,7 @@ impl<'a> Ctx<'a> {
     }
 
     fn example(&self) -> String {
-        let verb = self
-            .ix
-            .verb_phrases
-            .iter()
-            .find(|(p, _)| p == "put")
-            .or(self.ix.verb_phrases.first());
+        let verb = self.ix.verb_phrases.iter().find(|(p, _)| p == "put").or(self.ix.verb_phrases.first());
         match verb {
             Some((p, _)) => format!("{p} the mug on the plate"),
             None => "put the mug on the plate".to_string(),
@@ -386,9 +325,7 @@ impl<'a> Ctx<'a> {
     // ---- units and clauses ----------------------------------------------------------
 
     fn unit(&mut self, p: Pair<'_, Rule>) -> Vec<RawClause> {
-        let Some(inner) = p.into_inner().next() else {
-            return Vec::new();
-        };
+        let Some(inner) = p.into_inner().next() else { return Vec::new() };
         let mut order = b'e';
         let mut sub = Vec::new();
         let mut mains: Vec<RawClause> = Vec::new();
@@ -512,13 +449,7 @@ impl<'a> Ctx<'a> {
         for c in p.into_inner() {
             match c.as_rule() {
                 Rule::quant => {
-                    quant = self.entry(c.as_span().start()).map(|e| {
-                        if e.both {
-                            Quantifier::Both
-                        } else {
-                            Quantifier::All
-                        }
-                    })
+                    quant = self.entry(c.as_span().start()).map(|e| if e.both { Quantifier::Both } else { Quantifier::All })
                 }
                 Rule::item => items.push(self.item(c)),
                 Rule::list | Rule::clist => {
@@ -532,10 +463,7 @@ impl<'a> Ctx<'a> {
             }
         }
         if items.len() == 1 {
-            let mut np = items.pop().unwrap_or(NounPhrase::Conjunction {
-                span: span.clone(),
-                items: Vec::new(),
-            });
+            let mut np = items.pop().unwrap_or(NounPhrase::Conjunction { span: span.clone(), items: Vec::new() });
             if let NounPhrase::Description(d) = &mut np {
                 if quant.is_some() {
                     if d.quantifier.is_none() {
@@ -553,10 +481,7 @@ impl<'a> Ctx<'a> {
 
     fn item(&mut self, p: Pair<'_, Rule>) -> NounPhrase {
         let Some(c) = p.into_inner().next() else {
-            return NounPhrase::Conjunction {
-                span: 0..0,
-                items: Vec::new(),
-            };
+            return NounPhrase::Conjunction { span: 0..0, items: Vec::new() };
         };
         match c.as_rule() {
             Rule::pronoun => self.pronoun(c.as_span().start()),
@@ -566,10 +491,7 @@ impl<'a> Ctx<'a> {
 
     fn pronoun(&self, i: usize) -> NounPhrase {
         let plural = self.entry(i).and_then(|e| e.pronoun).unwrap_or(false);
-        NounPhrase::Pronoun {
-            word: self.word(i),
-            plural,
-        }
+        NounPhrase::Pronoun { word: self.word(i), plural }
     }
 
     fn desc(&mut self, p: Pair<'_, Rule>) -> NounPhrase {
@@ -597,20 +519,13 @@ impl<'a> Ctx<'a> {
             }
         }
         let Some(mut base) = base else {
-            return NounPhrase::Conjunction {
-                span: 0..0,
-                items: Vec::new(),
-            };
+            return NounPhrase::Conjunction { span: 0..0, items: Vec::new() };
         };
         // "the drawer of the cabinet of the kitchen": each `of` nests in the one before.
         let mut acc: Option<(usize, NounPhrase)> = None;
         while let Some((of, mut np)) = tails.pop() {
             if let Some((of2, inner)) = acc.take() {
-                let c = Complement {
-                    relation: self.relation_class(of2).to_string(),
-                    span: self.span(of2),
-                    np: Some(inner),
-                };
+                let c = Complement { relation: self.relation_class(of2).to_string(), span: self.span(of2), np: Some(inner) };
                 match &mut np {
                     NounPhrase::Description(d) => push_relative(d, c),
                     _ => push_relative(&mut base, c),
@@ -619,11 +534,7 @@ impl<'a> Ctx<'a> {
             acc = Some((of, np));
         }
         if let Some((of, inner)) = acc {
-            let c = Complement {
-                relation: self.relation_class(of).to_string(),
-                span: self.span(of),
-                np: Some(inner),
-            };
+            let c = Complement { relation: self.relation_class(of).to_string(), span: self.span(of), np: Some(inner) };
             push_relative(&mut base, c);
         }
         NounPhrase::Description(base)
@@ -652,12 +563,8 @@ impl<'a> Ctx<'a> {
                     for e in c.into_inner() {
                         let es = e.as_span();
                         match e.as_rule() {
-                            Rule::count => {
-                                d.quantifier = Some(Quantifier::Count(self.number(es.start())))
-                            }
-                            Rule::ord => {
-                                d.ordinal = Some((self.number(es.start()), self.span(es.start())))
-                            }
+                            Rule::count => d.quantifier = Some(Quantifier::Count(self.number(es.start()))),
+                            Rule::ord => d.ordinal = Some((self.number(es.start()), self.span(es.start()))),
                             Rule::words => {
                                 for i in es.start()..es.end() {
                                     if !matches!(self.toks[i].tag, b'a' | b'z') {
@@ -674,9 +581,7 @@ impl<'a> Ctx<'a> {
             }
         }
         let head_plural = d.words.last().is_some_and(|w| plural_head(&w.text));
-        d.plural = head_plural
-            || plural_det
-            || matches!(d.quantifier, Some(Quantifier::Count(n)) if n > 1);
+        d.plural = head_plural || plural_det || matches!(d.quantifier, Some(Quantifier::Count(n)) if n > 1);
         d
     }
 
@@ -693,13 +598,8 @@ impl<'a> Ctx<'a> {
             );
             return None;
         }
-        let verb = Verb {
-            class: self.class_of_verb(raw.verb),
-            text: self.text_of(raw.verb),
-            span: self.span(raw.verb),
-        };
-        let mut particles: Vec<(usize, Word)> =
-            raw.particles.iter().map(|&i| (i, self.word(i))).collect();
+        let verb = Verb { class: self.class_of_verb(raw.verb), text: self.text_of(raw.verb), span: self.span(raw.verb) };
+        let mut particles: Vec<(usize, Word)> = raw.particles.iter().map(|&i| (i, self.word(i))).collect();
         let mut comps = Vec::new();
         for c in raw.comps {
             let can_stand_alone = self.entry(c.rel).is_some_and(|e| e.particle.is_some());
@@ -712,11 +612,7 @@ impl<'a> Ctx<'a> {
         particles.sort_by_key(|(i, _)| *i);
         let (object, complements) = self.attach(&verb.class, raw.object, comps, &particles);
         let start = self.span(raw.start).start;
-        let end = if raw.end > raw.start {
-            self.span(raw.end - 1).end
-        } else {
-            verb.span.end
-        };
+        let end = if raw.end > raw.start { self.span(raw.end - 1).end } else { verb.span.end };
         Some(Clause {
             span: start..end.max(start),
             verb,
@@ -751,10 +647,7 @@ impl<'a> Ctx<'a> {
             .iter()
             .map(|(i, _)| {
                 let e = self.entry(*i);
-                (
-                    e.and_then(|e| e.particle).map(|c| self.ix.class_name(c)),
-                    e.and_then(|e| e.relation).map(|c| self.ix.class_name(c)),
-                )
+                (e.and_then(|e| e.particle).map(|c| self.ix.class_name(c)), e.and_then(|e| e.relation).map(|c| self.ix.class_name(c)))
             })
             .collect();
         // Readings: (mask of clause-level complements, re-read complements).
@@ -763,28 +656,18 @@ impl<'a> Ctx<'a> {
             // A repeated preposition ("the bowl on the stove on the plate") makes the first
             // describe the object; otherwise a phrase describes the noun just before it
             // ("in the drawer on the left").
-            let dup = (0..n).any(|i| {
-                (0..i)
-                    .any(|j| self.relation_class(comps[i].rel) == self.relation_class(comps[j].rel))
-            });
+            let dup = (0..n).any(|i| (0..i).any(|j| self.relation_class(comps[i].rel) == self.relation_class(comps[j].rel)));
             'search: for reanalyse in [false, true] {
                 for count in (0..=n).rev() {
                     // (specific items used, index sum) -> best reading
                     let mut best: Option<((usize, i64), u32, u32)> = None;
                     for mask in 0..(1u32 << n) {
-                        if mask.count_ones() as usize != count
-                            || !self.targets_ok(mask, &object, &comps)
-                        {
+                        if mask.count_ones() as usize != count || !self.targets_ok(mask, &object, &comps) {
                             continue;
                         }
                         for f in &frames {
-                            if let Some((re, specific)) =
-                                self.loose_match(f, mask, &comps, &pinfo, reanalyse)
-                            {
-                                let sum: i64 = (0..n)
-                                    .filter(|&i| mask & (1 << i) != 0)
-                                    .map(|i| i as i64)
-                                    .sum();
+                            if let Some((re, specific)) = self.loose_match(f, mask, &comps, &pinfo, reanalyse) {
+                                let sum: i64 = (0..n).filter(|&i| mask & (1 << i) != 0).map(|i| i as i64).sum();
                                 let key = (specific, if dup { sum } else { -sum });
                                 if best.as_ref().is_none_or(|(k, _, _)| key > *k) {
                                     best = Some((key, mask, re));
@@ -811,9 +694,7 @@ impl<'a> Ctx<'a> {
             }
             let Some(c) = slots[i].take() else { continue };
             let comp = self.complement(c);
-            let target = (0..i)
-                .rev()
-                .find(|&j| slots[j].as_ref().is_some_and(|s| s.np.is_some()));
+            let target = (0..i).rev().find(|&j| slots[j].as_ref().is_some_and(|s| s.np.is_some()));
             let np = match target {
                 Some(j) => slots[j].as_mut().and_then(|s| s.np.as_mut()),
                 None => object.as_mut(),
@@ -827,11 +708,7 @@ impl<'a> Ctx<'a> {
         for (i, slot) in slots.into_iter().enumerate() {
             if let Some(c) = slot {
                 let reanalysed = i < 32 && re & (1 << i) != 0;
-                out.push(if reanalysed {
-                    self.reanalysed(c)
-                } else {
-                    self.complement(c)
-                });
+                out.push(if reanalysed { self.reanalysed(c) } else { self.complement(c) });
             } else if let Some(c) = relatives[i].take() {
                 out.push(c);
             }
@@ -881,10 +758,7 @@ impl<'a> Ctx<'a> {
                     if self.relation_class(c.rel) == class {
                         ci += 1;
                         specific += 1;
-                    } else if reanalyse
-                        && c.np.is_some()
-                        && self.lead_class(c.rel) == Some(class.as_str())
-                    {
+                    } else if reanalyse && c.np.is_some() && self.lead_class(c.rel) == Some(class.as_str()) {
                         re |= 1 << k;
                         ci += 1;
                     } else {
@@ -893,9 +767,7 @@ impl<'a> Ctx<'a> {
                 }
                 Item::Bare(class) => {
                     let p = (0..pinfo.len()).find(|&p| {
-                        !used[p]
-                            && (pinfo[p].0 == Some(class.as_str())
-                                || pinfo[p].1 == Some(class.as_str()))
+                        !used[p] && (pinfo[p].0 == Some(class.as_str()) || pinfo[p].1 == Some(class.as_str()))
                     });
                     if let Some(p) = p {
                         used[p] = true;
@@ -909,9 +781,7 @@ impl<'a> Ctx<'a> {
                 }
                 Item::KwRel { .. } => {
                     let &k = sel.get(ci)?;
-                    if comps[k].np.is_none()
-                        || self.relation_class(comps[k].rel) == super::index::class::OF
-                    {
+                    if comps[k].np.is_none() || self.relation_class(comps[k].rel) == super::index::class::OF {
                         return None;
                     }
                     ci += 1;
@@ -927,40 +797,23 @@ impl<'a> Ctx<'a> {
 
     fn lead_class(&self, rel: usize) -> Option<&'a str> {
         let ix: &'a Index = self.ix;
-        self.entry(rel)
-            .and_then(|e| e.decomp)
-            .map(|d| ix.class_name(d.lead_class))
+        self.entry(rel).and_then(|e| e.decomp).map(|d| ix.class_name(d.lead_class))
     }
 
     fn complement(&self, c: RawComp) -> Complement {
-        Complement {
-            relation: self.relation_class(c.rel).to_string(),
-            span: self.span(c.rel),
-            np: c.np,
-        }
+        Complement { relation: self.relation_class(c.rel).to_string(), span: self.span(c.rel), np: c.np }
     }
 
     /// "to the front of the stove" read as "to" + "the front of the stove".
     fn reanalysed(&self, c: RawComp) -> Complement {
-        let Some(d) = self.entry(c.rel).and_then(|e| e.decomp) else {
-            return self.complement(c);
-        };
+        let Some(d) = self.entry(c.rel).and_then(|e| e.decomp) else { return self.complement(c) };
         let t = self.toks[c.rel];
         let first = t.first as usize;
         let of = t.last as usize - 1;
         let determiner = d.det.map(|k| self.lex_word(first + k as usize));
-        let words: Vec<Word> = (first + d.noun.0 as usize..first + d.noun.1 as usize)
-            .map(|k| self.lex_word(k))
-            .collect();
-        let start = determiner
-            .as_ref()
-            .or(words.first())
-            .map(|w| w.span.start)
-            .unwrap_or(t.start as usize);
-        let end =
-            c.np.as_ref()
-                .map(|np| np.span().end)
-                .unwrap_or(t.end as usize);
+        let words: Vec<Word> = (first + d.noun.0 as usize..first + d.noun.1 as usize).map(|k| self.lex_word(k)).collect();
+        let start = determiner.as_ref().or(words.first()).map(|w| w.span.start).unwrap_or(t.start as usize);
+        let end = c.np.as_ref().map(|np| np.span().end).unwrap_or(t.end as usize);
         let of_word = self.lex_word(of);
         let desc = Description {
             span: start..end,
@@ -969,11 +822,7 @@ impl<'a> Ctx<'a> {
             ordinal: None,
             plural: words.last().is_some_and(|w| plural_head(&w.text)),
             words,
-            relatives: vec![Complement {
-                relation: super::index::class::OF.to_string(),
-                span: of_word.span,
-                np: c.np,
-            }],
+            relatives: vec![Complement { relation: super::index::class::OF.to_string(), span: of_word.span, np: c.np }],
         };
         let lead = self.lex_word(first);
         Complement {
@@ -985,15 +834,7 @@ impl<'a> Ctx<'a> {
 
     // ---- what is not a clause -------------------------------------------------------
 
-    fn junk(
-        &mut self,
-        a: usize,
-        b: usize,
-        adjacent: bool,
-        leading: bool,
-        unit_after: bool,
-        any_unit: bool,
-    ) {
+    fn junk(&mut self, a: usize, b: usize, adjacent: bool, leading: bool, unit_after: bool, any_unit: bool) {
         let span = self.span_of(a, b);
         let tags = self.tags.as_bytes()[a..b].to_vec();
         let quoted = format!("`{}`", &self.text[span.clone()]);
@@ -1010,26 +851,20 @@ impl<'a> Ctx<'a> {
         if let Some(i) = find(b'c') {
             let w = self.text_of(i);
             self.diags.push(
-                Diagnostic::new(
-                    Code::ConditionalAction,
-                    format!("conditions (`{w} ...`) are not supported"),
-                )
-                .at(self.source, self.span(i), "condition")
-                .with_label(self.source, span, "this part is left out")
-                .with_help("a plan is fixed before it runs: say what to do, without a condition"),
+                Diagnostic::new(Code::ConditionalAction, format!("conditions (`{w} ...`) are not supported"))
+                    .at(self.source, self.span(i), "condition")
+                    .with_label(self.source, span, "this part is left out")
+                    .with_help("a plan is fixed before it runs: say what to do, without a condition"),
             );
             return;
         }
         if let Some(i) = find(b'h') {
             let w = self.text_of(i);
             self.diags.push(
-                Diagnostic::new(
-                    Code::Alternatives,
-                    format!("alternatives (`{w}`) are not supported"),
-                )
-                .at(self.source, self.span(i), "choose one")
-                .with_label(self.source, span, "this part is left out")
-                .with_help("name one object or one action"),
+                Diagnostic::new(Code::Alternatives, format!("alternatives (`{w}`) are not supported"))
+                    .at(self.source, self.span(i), "choose one")
+                    .with_label(self.source, span, "this part is left out")
+                    .with_help("name one object or one action"),
             );
             return;
         }
@@ -1037,15 +872,10 @@ impl<'a> Ctx<'a> {
         if matches!(first, b'b' | b'e') {
             let w = self.text_of(a);
             self.diags.push(
-                Diagnostic::new(
-                    Code::DanglingConnective,
-                    format!("`{w}` must be followed by an action"),
-                )
-                .at(self.source, self.span(a), "expected a verb after this")
-                .with_label(self.source, span, "not an action")
-                .with_help(format!(
-                    "e.g. `{w} opening the drawer, put the bowl inside`"
-                )),
+                Diagnostic::new(Code::DanglingConnective, format!("`{w}` must be followed by an action"))
+                    .at(self.source, self.span(a), "expected a verb after this")
+                    .with_label(self.source, span, "not an action")
+                    .with_help(format!("e.g. `{w} opening the drawer, put the bowl inside`")),
             );
             return;
         }
@@ -1054,33 +884,20 @@ impl<'a> Ctx<'a> {
             if det_alone {
                 let w = self.text_of(a);
                 self.diags.push(
-                    Diagnostic::new(
-                        Code::IncompleteNounPhrase,
-                        format!("`{w}` is not followed by a noun"),
-                    )
-                    .at(
-                        self.source,
-                        self.span(a),
-                        "expected a noun after this",
-                    ),
+                    Diagnostic::new(Code::IncompleteNounPhrase, format!("`{w}` is not followed by a noun"))
+                        .at(self.source, self.span(a), "expected a noun after this"),
                 );
             } else if first == b'f' && b - a == 1 {
                 let w = self.text_of(a);
                 self.diags.push(
-                    Diagnostic::new(
-                        Code::DanglingPreposition,
-                        format!("`{w}` has no noun phrase after it"),
-                    )
-                    .at(self.source, self.span(a), "of what?"),
+                    Diagnostic::new(Code::DanglingPreposition, format!("`{w}` has no noun phrase after it"))
+                        .at(self.source, self.span(a), "of what?"),
                 );
             } else {
                 self.diags.push(
-                    Diagnostic::new(
-                        Code::UnexpectedWords,
-                        format!("cannot place {quoted} in the clause before it"),
-                    )
-                    .at(self.source, span, "not understood here")
-                    .with_help("start a new clause with `and` and a verb, or rephrase"),
+                    Diagnostic::new(Code::UnexpectedWords, format!("cannot place {quoted} in the clause before it"))
+                        .at(self.source, span, "not understood here")
+                        .with_help("start a new clause with `and` and a verb, or rephrase"),
                 );
             }
             return;
@@ -1088,14 +905,9 @@ impl<'a> Ctx<'a> {
         if first == b'g' {
             let w = self.text_of(a);
             self.diags.push(
-                Diagnostic::new(
-                    Code::NoVerb,
-                    format!("{quoted} has no verb in the imperative"),
-                )
-                .at(self.source, span, "no action")
-                .with_help(format!(
-                    "say it as a command (not `{w}`), or join it with `after` / `before`"
-                )),
+                Diagnostic::new(Code::NoVerb, format!("{quoted} has no verb in the imperative"))
+                    .at(self.source, span, "no action")
+                    .with_help(format!("say it as a command (not `{w}`), or join it with `after` / `before`")),
             );
             return;
         }
@@ -1110,21 +922,15 @@ impl<'a> Ctx<'a> {
         }
         if leading && unit_after {
             self.diags.push(
-                Diagnostic::new(
-                    Code::ContextSentence,
-                    format!("{quoted} asks for no action: read as context"),
-                )
-                .at(self.source, span, "context, not an action"),
+                Diagnostic::new(Code::ContextSentence, format!("{quoted} asks for no action: read as context"))
+                    .at(self.source, span, "context, not an action"),
             );
             return;
         }
         self.diags.push(
             Diagnostic::new(Code::NoVerb, format!("{quoted} has no action verb"))
                 .at(self.source, span, "no verb")
-                .with_help(format!(
-                    "start the clause with a verb: {}",
-                    self.verb_examples()
-                )),
+                .with_help(format!("start the clause with a verb: {}", self.verb_examples())),
         );
     }
 
@@ -1135,27 +941,19 @@ impl<'a> Ctx<'a> {
                 seen.push((p.as_str(), *c));
             }
         }
-        seen.iter()
-            .map(|(p, _)| format!("`{p}`"))
-            .collect::<Vec<_>>()
-            .join(", ")
+        seen.iter().map(|(p, _)| format!("`{p}`")).collect::<Vec<_>>().join(", ")
     }
 
     fn unknown_verb(&mut self, i: usize, suggestion: Option<String>) {
         let span = self.span(i);
-        let mut d = Diagnostic::new(
-            Code::UnknownVerb,
-            format!("unknown verb `{}`", &self.text[span.clone()]),
-        )
-        .at(self.source, span.clone(), "not a verb the lexicon knows");
+        let mut d = Diagnostic::new(Code::UnknownVerb, format!("unknown verb `{}`", &self.text[span.clone()]))
+            .at(self.source, span.clone(), "not a verb the lexicon knows");
         match suggestion {
             Some(s) => {
                 let written = &self.text[span.clone()];
                 let replacement = if written.chars().next().is_some_and(char::is_uppercase) {
                     let mut c = s.chars();
-                    c.next()
-                        .map(|f| f.to_uppercase().chain(c).collect())
-                        .unwrap_or_default()
+                    c.next().map(|f| f.to_uppercase().chain(c).collect()).unwrap_or_default()
                 } else {
                     s.clone()
                 };
@@ -1195,9 +993,7 @@ impl<'a> Ctx<'a> {
 fn attachable(np: &NounPhrase) -> bool {
     match np {
         NounPhrase::Description(_) => true,
-        NounPhrase::Conjunction { items, .. } => items
-            .last()
-            .is_some_and(|i| matches!(i, NounPhrase::Description(_))),
+        NounPhrase::Conjunction { items, .. } => items.last().is_some_and(|i| matches!(i, NounPhrase::Description(_))),
         NounPhrase::Pronoun { .. } => false,
     }
 }

@@ -66,23 +66,11 @@ fn tasks() -> Vec<(String, String)> {
                 continue;
             }
             let text = std::fs::read_to_string(&f).expect("bddl");
-            let line = text
-                .lines()
-                .find(|l| l.contains("(:language"))
-                .expect("a (:language ...) line");
-            let lang = line
-                .trim()
-                .trim_start_matches("(:language")
-                .trim()
-                .trim_end_matches(')')
-                .trim()
-                .to_string();
+            let line = text.lines().find(|l| l.contains("(:language")).expect("a (:language ...) line");
+            let lang = line.trim().trim_start_matches("(:language").trim().trim_end_matches(')').trim().to_string();
             let key = format!(
                 "{}/{}",
-                suite
-                    .file_name()
-                    .and_then(|s| s.to_str())
-                    .unwrap_or_default(),
+                suite.file_name().and_then(|s| s.to_str()).unwrap_or_default(),
                 f.file_stem().and_then(|s| s.to_str()).unwrap_or_default()
             );
             out.push((key, lang));
@@ -97,18 +85,10 @@ fn all_forty_lower_to_the_stated_ops() {
     let tasks = tasks();
     assert_eq!(tasks.len(), 40, "the 40 LIBERO task files");
     for (key, lang) in &tasks {
-        let expected = EXPECTED
-            .iter()
-            .find(|(k, _)| k == key)
-            .unwrap_or_else(|| panic!("no expectation for {key}"))
-            .1;
+        let expected = EXPECTED.iter().find(|(k, _)| k == key).unwrap_or_else(|| panic!("no expectation for {key}")).1;
         let r = run(lang);
         assert!(r.errors().is_empty(), "{key}: `{lang}`\n{}", r.rendered());
-        assert!(
-            r.diags.is_empty(),
-            "{key}: `{lang}` has diagnostics\n{}",
-            r.rendered()
-        );
+        assert!(r.diags.is_empty(), "{key}: `{lang}` has diagnostics\n{}", r.rendered());
         assert_eq!(r.ops(), expected, "{key}: `{lang}`\n{}", r.summary());
     }
 }
@@ -130,39 +110,21 @@ fn snapshot_of_the_forty() {
 /// description must stay on the picked object, not become a destination.
 #[test]
 fn spatial_descriptions_stay_on_the_picked_bowl() {
-    for (key, lang) in tasks()
-        .iter()
-        .filter(|(k, _)| k.starts_with("libero_spatial/"))
-    {
+    for (key, lang) in tasks().iter().filter(|(k, _)| k.starts_with("libero_spatial/")) {
         let r = run(lang);
         let pick = &r.steps[0];
-        let ArgValue::Np {
-            np: NounPhrase::Description(d),
-        } = &pick.args[0].value
-        else {
+        let ArgValue::Np { np: NounPhrase::Description(d) } = &pick.args[0].value else {
             panic!("{key}: pick object is not a description: {}", step(pick));
         };
-        assert!(
-            d.words.iter().any(|w| w.text == "bowl"),
-            "{key}: {}",
-            step(pick)
-        );
+        assert!(d.words.iter().any(|w| w.text == "bowl"), "{key}: {}", step(pick));
         let expected = ["between", "from", "next_to", "in", "on"]
             .into_iter()
             .find(|rel| key.contains(&format!("_{rel}_")))
             .unwrap_or_else(|| panic!("{key}: no relation in the name"));
         let rel = d.relatives.first().map(|c| c.relation.as_str());
-        assert_eq!(
-            rel,
-            Some(expected),
-            "{key}: {}",
-            np(&NounPhrase::Description(d.clone()))
-        );
+        assert_eq!(rel, Some(expected), "{key}: {}", np(&NounPhrase::Description(d.clone())));
         // "place it on the plate": the second step's object is the pronoun.
-        let ArgValue::Np {
-            np: NounPhrase::Pronoun { word, .. },
-        } = &r.steps[1].args[0].value
-        else {
+        let ArgValue::Np { np: NounPhrase::Pronoun { word, .. } } = &r.steps[1].args[0].value else {
             panic!("{key}: place object is not `it`");
         };
         assert_eq!(word.text, "it");

@@ -44,84 +44,29 @@ const GROUPS: &[(&str, &[&str])] = &[
     ),
     (
         "turn on the stove",
-        &[
-            "switch on the stove",
-            "turn the stove on",
-            "activate the stove",
-            "ignite the stove",
-            "light the stove",
-            "Can you switch the stove on?",
-            "power on the stove",
-        ],
+        &["switch on the stove", "turn the stove on", "activate the stove", "ignite the stove", "light the stove", "Can you switch the stove on?", "power on the stove"],
     ),
     (
         "turn off the stove",
-        &[
-            "switch off the stove",
-            "turn the stove off",
-            "deactivate the stove",
-            "shut off the stove",
-            "switch the stove off please",
-        ],
+        &["switch off the stove", "turn the stove off", "deactivate the stove", "shut off the stove", "switch the stove off please"],
     ),
-    (
-        "close the microwave",
-        &[
-            "shut the microwave",
-            "could you close the microwave",
-            "Close the microwave.",
-        ],
-    ),
+    ("close the microwave", &["shut the microwave", "could you close the microwave", "Close the microwave."]),
     (
         "put the chocolate pudding to the right of the plate",
-        &[
-            "place the chocolate pudding right of the plate",
-            "set the chocolate pudding on the right side of the plate",
-        ],
+        &["place the chocolate pudding right of the plate", "set the chocolate pudding on the right side of the plate"],
     ),
-    (
-        "rotate the knob left",
-        &[
-            "turn the knob to the left",
-            "turn the knob counterclockwise",
-            "twist the knob left",
-            "turn the knob counter-clockwise",
-        ],
-    ),
-    (
-        "push the plate to the stove",
-        &[
-            "slide the plate to the stove",
-            "shove the plate towards the stove",
-            "move the plate to the stove",
-        ],
-    ),
-    (
-        "put the alphabet soup and the tomato sauce in the basket",
-        &["put both the alphabet soup and the tomato sauce in the basket"],
-    ),
-    (
-        "put the yellow and white mug on the plate",
-        &[
-            "put the yellow-white mug on the plate",
-            "Put the Yellow and White mug on the plate",
-        ],
-    ),
-    (
-        "pick the bowl",
-        &["pick up the bowl", "pick the bowl up", "lift the bowl up"],
-    ),
+    ("rotate the knob left", &["turn the knob to the left", "turn the knob counterclockwise", "twist the knob left", "turn the knob counter-clockwise"]),
+    ("push the plate to the stove", &["slide the plate to the stove", "shove the plate towards the stove", "move the plate to the stove"]),
+    ("put the alphabet soup and the tomato sauce in the basket", &["put both the alphabet soup and the tomato sauce in the basket"]),
+    ("put the yellow and white mug on the plate", &["put the yellow-white mug on the plate", "Put the Yellow and White mug on the plate"]),
+    ("pick the bowl", &["pick up the bowl", "pick the bowl up", "lift the bowl up"]),
 ];
 
 #[test]
 fn paraphrases_lower_like_their_canonical_form() {
     for (canonical, variants) in GROUPS {
         let c = run(canonical);
-        assert!(
-            c.errors().is_empty() && !c.steps.is_empty(),
-            "`{canonical}`\n{}",
-            c.rendered()
-        );
+        assert!(c.errors().is_empty() && !c.steps.is_empty(), "`{canonical}`\n{}", c.rendered());
         for v in *variants {
             let r = run(v);
             assert!(r.errors().is_empty(), "`{v}`\n{}", r.rendered());

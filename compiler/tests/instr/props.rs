@@ -62,21 +62,11 @@ fn all_spans(r: &Run) -> Vec<Span> {
 fn check(text: &str) -> Result<(), TestCaseError> {
     let r = run(text);
     for s in all_spans(&r) {
-        prop_assert!(
-            s.start <= s.end && s.end <= text.len(),
-            "span {s:?} outside {} bytes of {text:?}",
-            text.len()
-        );
-        prop_assert!(
-            text.is_char_boundary(s.start) && text.is_char_boundary(s.end),
-            "span {s:?} splits a char of {text:?}"
-        );
+        prop_assert!(s.start <= s.end && s.end <= text.len(), "span {s:?} outside {} bytes of {text:?}", text.len());
+        prop_assert!(text.is_char_boundary(s.start) && text.is_char_boundary(s.end), "span {s:?} splits a char of {text:?}");
     }
     for c in &r.ins.clauses {
-        prop_assert!(
-            r.steps.iter().all(|s| s.clause < r.ins.clauses.len()),
-            "step clause index out of range"
-        );
+        prop_assert!(r.steps.iter().all(|s| s.clause < r.ins.clauses.len()), "step clause index out of range");
         let _ = c;
     }
     // The same input gives the same output.
@@ -89,104 +79,17 @@ fn check(text: &str) -> Result<(), TestCaseError> {
 /// Pieces that make instruction-like strings: lexicon words, punctuation, apostrophes,
 /// hyphens, numbers, multi-byte characters and odd whitespace.
 const PIECES: &[&str] = &[
-    "put",
-    "pick",
-    "up",
-    "the",
-    "a",
-    "mug",
-    "plate",
-    "bowl",
-    "on",
-    "in",
-    "inside",
-    "to",
-    "the",
-    "left",
-    "of",
-    "right",
-    "front",
-    "next",
-    "between",
-    "and",
-    "then",
-    "after",
-    "before",
-    "once",
-    "it",
-    "them",
-    "both",
-    "all",
-    "two",
-    "2nd",
-    "first",
-    "one",
-    "open",
-    "close",
-    "turn",
-    "on",
-    "off",
-    "switch",
-    "rotate",
-    "push",
-    "move",
-    "please",
-    "could",
-    "you",
-    "don't",
-    "not",
-    "if",
-    "or",
-    "robot's",
-    "yellow-white",
-    "top-left",
-    "'",
-    "-",
-    ",",
-    ";",
-    ".",
-    "!",
-    "?",
-    ":",
-    "&",
-    "putting",
-    "opening",
-    "é",
-    "🙂",
-    "\u{301}",
-    "\t",
-    "  ",
-    "\n",
-    "\"",
-    "(",
-    ")",
-    "42",
-    "99999999999",
-    "that",
-    "this one",
-    "one",
-    "from",
-    "table",
-    "center",
-    "drawer",
-    "of",
-    "cabinet",
-    "knob",
-    "clockwise",
-    "counter-clockwise",
-    "ß",
-    "İ",
+    "put", "pick", "up", "the", "a", "mug", "plate", "bowl", "on", "in", "inside", "to", "the", "left", "of", "right",
+    "front", "next", "between", "and", "then", "after", "before", "once", "it", "them", "both", "all", "two", "2nd",
+    "first", "one", "open", "close", "turn", "on", "off", "switch", "rotate", "push", "move", "please", "could", "you",
+    "don't", "not", "if", "or", "robot's", "yellow-white", "top-left", "'", "-", ",", ";", ".", "!", "?", ":", "&",
+    "putting", "opening", "é", "🙂", "\u{301}", "\t", "  ", "\n", "\"", "(", ")", "42", "99999999999", "that", "this one",
+    "one", "from", "table", "center", "drawer", "of", "cabinet", "knob", "clockwise", "counter-clockwise", "ß", "İ",
 ];
 
 fn pieces() -> impl Strategy<Value = String> {
-    prop::collection::vec(
-        (
-            prop::sample::select(PIECES),
-            prop::sample::select(&[" ", "", "  ", ", "][..]),
-        ),
-        0..24,
-    )
-    .prop_map(|v| v.into_iter().map(|(p, s)| format!("{p}{s}")).collect())
+    prop::collection::vec((prop::sample::select(PIECES), prop::sample::select(&[" ", "", "  ", ", "][..])), 0..24)
+        .prop_map(|v| v.into_iter().map(|(p, s)| format!("{p}{s}")).collect())
 }
 
 proptest! {

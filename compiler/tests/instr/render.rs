@@ -14,14 +14,9 @@ pub fn vocab() -> &'static Vocabulary {
 /// `#n` an ordinal, `both:` / `all:` / `n:` a quantifier.
 pub fn np(n: &NounPhrase) -> String {
     match n {
-        NounPhrase::Pronoun { word, plural } => {
-            format!("{}{}", word.text, if *plural { "*" } else { "" })
-        }
+        NounPhrase::Pronoun { word, plural } => format!("{}{}", word.text, if *plural { "*" } else { "" }),
         NounPhrase::Conjunction { items, .. } => {
-            format!(
-                "(and {})",
-                items.iter().map(np).collect::<Vec<_>>().join(" ")
-            )
+            format!("(and {})", items.iter().map(np).collect::<Vec<_>>().join(" "))
         }
         NounPhrase::Description(d) => {
             let mut parts: Vec<String> = Vec::new();
@@ -39,11 +34,7 @@ pub fn np(n: &NounPhrase) -> String {
             }
             parts.extend(d.words.iter().map(|w| w.text.clone()));
             for r in &d.relatives {
-                parts.push(format!(
-                    "[{} {}]",
-                    r.relation,
-                    r.np.as_ref().map(np).unwrap_or_else(|| "-".into())
-                ));
+                parts.push(format!("[{} {}]", r.relation, r.np.as_ref().map(np).unwrap_or_else(|| "-".into())));
             }
             format!("({}{})", parts.join(" "), if d.plural { "*" } else { "" })
         }
@@ -77,13 +68,7 @@ pub fn run(text: &str) -> Run {
     let (ins, mut diags) = instr::parse(text, id, &vocab().lexicon);
     let (steps, more) = instr::lower(&ins, vocab(), id);
     diags.extend(more);
-    Run {
-        ins,
-        steps,
-        diags,
-        sources,
-        id,
-    }
+    Run { ins, steps, diags, sources, id }
 }
 
 impl Run {
@@ -114,10 +99,7 @@ pub fn report(text: &str) -> String {
         out.push_str(&format!("  {}\n", step(s)));
     }
     for s in &r.steps {
-        out.push_str(&format!(
-            "  json {}\n",
-            serde_json::to_string(s).expect("steps serialise")
-        ));
+        out.push_str(&format!("  json {}\n", serde_json::to_string(s).expect("steps serialise")));
     }
     let diags = r.rendered();
     for line in diags.lines() {
