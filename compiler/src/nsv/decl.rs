@@ -27,8 +27,8 @@ use super::syntax::{span_of, split_commas, File, Punct, Statement, Term, TermKin
 use crate::diag::{Code, Diagnostic, SourceId, Span};
 use crate::scene::{Atom, Entity, EntityKind, Region, Scene};
 use crate::vocab::{
-    Category, CategoryKind, Condition, DeclSite, Frame, FrameItem, Lexicon, Literal, Param, PredicateDecl, Primitive,
-    RegionDecl, Term as VTerm, TypeDecl, Vocabulary, WordClass,
+    Category, CategoryKind, Condition, DeclSite, Frame, FrameItem, Lexicon, Literal, Param,
+    PredicateDecl, Primitive, RegionDecl, Term as VTerm, TypeDecl, Vocabulary, WordClass,
 };
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -55,7 +55,9 @@ pub const CATEGORY_KEYWORDS: &[&str] = &["noun", "attr", "region"];
 /// Head keywords inside a category's `region { }`.
 pub const REGION_KEYWORDS: &[&str] = &["noun", "attr", "joint", "default"];
 /// Head keywords inside `scene NAME { }`.
-pub const SCENE_KEYWORDS: &[&str] = &["fixture", "object", "region", "init", "goal", "language", "problem", "interest"];
+pub const SCENE_KEYWORDS: &[&str] = &[
+    "fixture", "object", "region", "init", "goal", "language", "problem", "interest",
+];
 /// Head keywords inside `test "..." { }`.
 pub const TEST_KEYWORDS: &[&str] = &["compile", "check", "expect", "scene"];
 /// The words after `expect`.
@@ -76,6 +78,8 @@ pub struct Module {
     /// Inline `scene NAME { ... }` declarations (`origin` is left `None`: the driver knows
     /// the path; `source` is the module's source).
     pub scenes: Vec<Scene>,
+    /// Parallel to `scenes`: where each scene's name is.
+    pub scene_sites: Vec<DeclSite>,
     /// `scene "path"` and `scene NAME = "path"`.
     pub imports: Vec<SceneImport>,
     pub plans: Vec<PlanDecl>,
@@ -118,7 +122,11 @@ impl SceneImport {
             return n.clone();
         }
         let file = self.path.rsplit(['/', '\\']).next().unwrap_or(&self.path);
-        file.rsplit_once('.').map(|(stem, _)| stem).filter(|s| !s.is_empty()).unwrap_or(file).to_string()
+        file.rsplit_once('.')
+            .map(|(stem, _)| stem)
+            .filter(|s| !s.is_empty())
+            .unwrap_or(file)
+            .to_string()
     }
 }
 
@@ -195,7 +203,10 @@ pub struct Expect {
 #[derive(Clone, Debug, PartialEq)]
 pub enum ExpectKind {
     /// `expect plan NAME`: the result equals the declared plan.
-    Plan { name: String, name_span: Span },
+    Plan {
+        name: String,
+        name_span: Span,
+    },
     /// `expect plan { steps }`.
     Steps(Vec<PlanStep>),
     /// `expect ops pick, place_on`: the ops of the result, in order.
@@ -203,9 +214,19 @@ pub enum ExpectKind {
     /// `expect goal On(a, b), ...`: every atom is in the goal.
     Goal(Vec<(Atom, Span)>),
     /// `expect error CODE [at "text"]`.
-    Error { code: Code, code_span: Span, at: Option<(String, Span)> },
-    Warning { code: Code, code_span: Span },
-    Note { code: Code, code_span: Span },
+    Error {
+        code: Code,
+        code_span: Span,
+        at: Option<(String, Span)>,
+    },
+    Warning {
+        code: Code,
+        code_span: Span,
+    },
+    Note {
+        code: Code,
+        code_span: Span,
+    },
     /// `expect valid`: no errors.
     Valid,
 }
@@ -235,14 +256,29 @@ pub enum UseKind {
     /// Argument `index` of a `pred` atom in scene `scene` (index into
     /// [`Module::scenes`]) that is not a name of the scene: valid only as a keyword the
     /// predicate declares.
-    AtomArg { pred: String, index: usize, scene: usize },
+    AtomArg {
+        pred: String,
+        index: usize,
+        scene: usize,
+    },
+    /// An entity or region of inline scene `scene` (index into [`Module::scenes`]), named
+    /// in the scene's own statements (region targets, atoms, `interest`). Checked by
+    /// `lower`; recorded for the editor.
+    SceneName { scene: usize },
+    /// A scene named by a test (`scene NAME`).
+    Scene,
+    /// A plan named by a test (`check NAME`, `expect plan NAME`).
+    Plan,
 }
 
 /// Lower a parsed file.
 pub fn lower(file: &File, source: SourceId) -> (Module, Vec<Diagnostic>) {
     let mut l = Lower {
         source,
-        m: Module { source, ..Module::default() },
+        m: Module {
+            source,
+            ..Module::default()
+        },
         diags: Vec::new(),
         current_scene: None,
         scene_name_spans: Vec::new(),
@@ -256,8 +292,11 @@ pub fn lower(file: &File, source: SourceId) -> (Module, Vec<Diagnostic>) {
         if !l.m.plans.iter().any(|p| p.name == name) {
             let cands: Vec<&str> = l.m.plans.iter().map(|p| p.name.as_str()).collect();
             let sugg = did_you_mean(&name, cands);
-            let d = Diagnostic::new(Code::NsvUnknownPlan, format!("no plan named `{name}` in this file"))
-                .at(source, span.clone(), "not a plan of this file");
+            let d = Diagnostic::new(
+                Code::NsvUnknownPlan,
+                format!("no plan named `{name}` in this file"),
+            )
+            .at(source, span.clone(), "not a plan of this file");
             l.diags.push(with_suggestion(d, source, span, sugg));
         }
     }
@@ -266,7 +305,12 @@ pub fn lower(file: &File, source: SourceId) -> (Module, Vec<Diagnostic>) {
 
 /// Attach a did-you-mean as a machine-applicable fix (renderers show it as help:
 /// "did you mean: `name`").
-fn with_suggestion(mut d: Diagnostic, source: SourceId, span: Span, sugg: Option<String>) -> Diagnostic {
+fn with_suggestion(
+    mut d: Diagnostic,
+    source: SourceId,
+    span: Span,
+    sugg: Option<String>,
+) -> Diagnostic {
     if let Some(s) = sugg {
         d = d.with_fix(source, span, s, "did you mean");
     }
@@ -294,10 +338,20 @@ struct Cur<'t> {
 
 impl<'t> Cur<'t> {
     fn new(s: &'t Statement) -> Self {
-        Cur { ts: &s.terms, i: 0, last: s.head.span.clone(), failed: Default::default() }
+        Cur {
+            ts: &s.terms,
+            i: 0,
+            last: s.head.span.clone(),
+            failed: Default::default(),
+        }
     }
     fn over(ts: &'t [Term], anchor: Span) -> Self {
-        Cur { ts, i: 0, last: anchor, failed: Default::default() }
+        Cur {
+            ts,
+            i: 0,
+            last: anchor,
+            failed: Default::default(),
+        }
     }
     fn peek(&self) -> Option<&'t Term> {
         self.ts.get(self.i)
@@ -338,7 +392,10 @@ impl<'t> Cur<'t> {
 }
 
 fn site(source: SourceId, span: &Span) -> DeclSite {
-    DeclSite { source: Some(source), span: span.clone() }
+    DeclSite {
+        source: Some(source),
+        span: span.clone(),
+    }
 }
 
 impl Lower {
@@ -350,7 +407,11 @@ impl Lower {
         self.push(d);
     }
     fn use_(&mut self, kind: UseKind, name: &str, span: &Span) {
-        self.m.uses.push(Use { kind, name: name.to_string(), span: span.clone() });
+        self.m.uses.push(Use {
+            kind,
+            name: name.to_string(),
+            span: span.clone(),
+        });
     }
 
     /// "expected X": at the next term if there is one, else after the last one read.
@@ -359,11 +420,21 @@ impl Lower {
         match cur.peek() {
             Some(t) => {
                 let msg = format!("expected {what}, found {}", t.describe());
-                self.err(Code::NsvMalformed, msg, t.span.clone(), format!("expected {what}"));
+                self.err(
+                    Code::NsvMalformed,
+                    msg,
+                    t.span.clone(),
+                    format!("expected {what}"),
+                );
             }
             None => {
                 let msg = format!("expected {what}");
-                self.err(Code::NsvMalformed, msg, cur.last.clone(), format!("expected {what} after this"));
+                self.err(
+                    Code::NsvMalformed,
+                    msg,
+                    cur.last.clone(),
+                    format!("expected {what} after this"),
+                );
             }
         }
     }
@@ -416,16 +487,22 @@ impl Lower {
     fn unknown_keyword(&mut self, s: &Statement, allowed: &[&str], context: &str) {
         let name = &s.head.name;
         let sugg = did_you_mean(name, allowed.iter().copied());
-        let d = Diagnostic::new(Code::NsvUnknownKeyword, format!("unknown statement `{name}` {context}"))
-            .at(self.source, s.head.span.clone(), "not a keyword here")
-            .with_note(format!("expected one of: {}", allowed.join(", ")));
+        let d = Diagnostic::new(
+            Code::NsvUnknownKeyword,
+            format!("unknown statement `{name}` {context}"),
+        )
+        .at(self.source, s.head.span.clone(), "not a keyword here")
+        .with_note(format!("expected one of: {}", allowed.join(", ")));
         let d = with_suggestion(d, self.source, s.head.span.clone(), sugg);
         self.push(d);
     }
     fn duplicate(&mut self, what: &str, name: &str, span: &Span, first: &Span) {
-        let d = Diagnostic::new(Code::NsvDuplicate, format!("{what} `{name}` is declared twice"))
-            .at(self.source, span.clone(), "declared again here")
-            .with_label(self.source, first.clone(), "first declared here");
+        let d = Diagnostic::new(
+            Code::NsvDuplicate,
+            format!("{what} `{name}` is declared twice"),
+        )
+        .at(self.source, span.clone(), "declared again here")
+        .with_label(self.source, first.clone(), "first declared here");
         self.push(d);
     }
 
@@ -450,7 +527,9 @@ impl Lower {
     fn type_decl(&mut self, s: &Statement) {
         self.no_block(s);
         let mut cur = Cur::new(s);
-        let Some((name, span)) = self.expect_ident(&mut cur, "the type's name") else { return };
+        let Some((name, span)) = self.expect_ident(&mut cur, "the type's name") else {
+            return;
+        };
         let mut supertypes = Vec::new();
         if cur.eat(Punct::Colon) {
             for (n, sp) in self.name_list(&mut cur, "a supertype") {
@@ -464,7 +543,12 @@ impl Lower {
             self.duplicate("type", name, &span, &first);
             return;
         }
-        self.m.types.push(TypeDecl { name: name.to_string(), supertypes, doc: s.doc(), site: site(self.source, &span) });
+        self.m.types.push(TypeDecl {
+            name: name.to_string(),
+            supertypes,
+            doc: s.doc(),
+            site: site(self.source, &span),
+        });
     }
 
     /// `a, b, c` (at least one name) up to the end of the terms.
@@ -500,9 +584,17 @@ impl Lower {
                 }
                 Some(t) if t.ident().is_some() => {
                     let word = t.ident().expect("checked");
-                    let d = Diagnostic::new(Code::NsvMalformed, format!("expected {what} in quotes, found `{word}`"))
-                        .at(self.source, t.span.clone(), "phrases are strings")
-                        .with_fix(self.source, t.span.clone(), escape(word), "quote it");
+                    let d = Diagnostic::new(
+                        Code::NsvMalformed,
+                        format!("expected {what} in quotes, found `{word}`"),
+                    )
+                    .at(self.source, t.span.clone(), "phrases are strings")
+                    .with_fix(
+                        self.source,
+                        t.span.clone(),
+                        escape(word),
+                        "quote it",
+                    );
                     self.push(d);
                     out.push(word.to_string());
                     cur.next();
@@ -533,19 +625,35 @@ impl Lower {
         };
         let TermKind::Call { name, args, .. } = &t.kind else {
             let msg = format!("expected `Name(Type, ...)`, found {}", t.describe());
-            self.err(Code::NsvMalformed, msg, t.span.clone(), "a predicate is declared like `On(Thing, Thing)`");
+            self.err(
+                Code::NsvMalformed,
+                msg,
+                t.span.clone(),
+                "a predicate is declared like `On(Thing, Thing)`",
+            );
             return;
         };
         let mut params = Vec::new();
         let mut keywords = Vec::new();
         for item in split_commas(args) {
             match item {
-                [Term { kind: TermKind::Ident(ty), span }] => {
+                [Term {
+                    kind: TermKind::Ident(ty),
+                    span,
+                }] => {
                     self.use_(UseKind::Type, ty, span);
                     params.push(ty.clone());
                     keywords.push(None);
                 }
-                [Term { kind: TermKind::Call { name: k, args: words, .. }, .. }] if k.name == "keyword" => {
+                [Term {
+                    kind:
+                        TermKind::Call {
+                            name: k,
+                            args: words,
+                            ..
+                        },
+                    ..
+                }] if k.name == "keyword" => {
                     let mut c = Cur::over(words, k.span.clone());
                     let ws = self.name_list(&mut c, "a keyword");
                     params.push("keyword".to_string());
@@ -587,7 +695,12 @@ impl Lower {
         };
         let TermKind::Call { name, args, .. } = &t.kind else {
             let msg = format!("expected `name(param: Type, ...)`, found {}", t.describe());
-            self.err(Code::NsvMalformed, msg, t.span.clone(), "a primitive is declared like `pick(object: Graspable)`");
+            self.err(
+                Code::NsvMalformed,
+                msg,
+                t.span.clone(),
+                "a primitive is declared like `pick(object: Graspable)`",
+            );
             return;
         };
         self.expect_end(&cur, "the primitive's parameters");
@@ -596,26 +709,38 @@ impl Lower {
         for item in split_commas(args) {
             let anchor = span_of(item).unwrap_or(t.span.clone());
             let mut c = Cur::over(item, anchor);
-            let Some((pname, pspan)) = self.expect_ident(&mut c, "a parameter name") else { continue };
+            let Some((pname, pspan)) = self.expect_ident(&mut c, "a parameter name") else {
+                continue;
+            };
             if !self.expect_punct(&mut c, Punct::Colon, "`:` and the parameter's type") {
                 continue;
             }
-            let mut param = Param { name: pname.to_string(), types: Vec::new(), aliases: Vec::new(), keyword: None };
+            let mut param = Param {
+                name: pname.to_string(),
+                types: Vec::new(),
+                aliases: Vec::new(),
+                keyword: None,
+            };
             match c.peek().map(|t| &t.kind) {
-                Some(TermKind::Call { name: k, args: words, .. }) if k.name == "keyword" => {
+                Some(TermKind::Call {
+                    name: k,
+                    args: words,
+                    ..
+                }) if k.name == "keyword" => {
                     let mut wc = Cur::over(words, k.span.clone());
                     let ws = self.name_list(&mut wc, "a keyword");
                     param.keyword = Some(ws.into_iter().map(|(w, _)| w).collect());
                     c.next();
                 }
-                _ => loop {
-                    let Some((ty, tspan)) = self.expect_ident(&mut c, "a type") else { break };
-                    self.use_(UseKind::Type, ty, &tspan);
-                    param.types.push(ty.to_string());
-                    if !c.eat(Punct::Pipe) {
-                        break;
+                _ => {
+                    while let Some((ty, tspan)) = self.expect_ident(&mut c, "a type") {
+                        self.use_(UseKind::Type, ty, &tspan);
+                        param.types.push(ty.to_string());
+                        if !c.eat(Punct::Pipe) {
+                            break;
+                        }
                     }
-                },
+                }
             }
             self.expect_end(&c, "the parameter's type");
             if let Some(i) = params.iter().position(|p| p.name == param.name) {
@@ -679,18 +804,33 @@ impl Lower {
         self.m.primitives.push(prim);
     }
 
-    fn alias(&mut self, c: &Statement, prim: &mut Primitive, param_spans: &[Span], seen: &mut BTreeMap<String, Span>) {
+    fn alias(
+        &mut self,
+        c: &Statement,
+        prim: &mut Primitive,
+        param_spans: &[Span],
+        seen: &mut BTreeMap<String, Span>,
+    ) {
         self.no_block(c);
         let mut cur = Cur::new(c);
-        let Some((pname, pspan)) = self.expect_ident(&mut cur, "a parameter name") else { return };
-        if !self.expect_punct(&mut cur, Punct::Eq, "`=` and the other names of the parameter") {
+        let Some((pname, pspan)) = self.expect_ident(&mut cur, "a parameter name") else {
+            return;
+        };
+        if !self.expect_punct(
+            &mut cur,
+            Punct::Eq,
+            "`=` and the other names of the parameter",
+        ) {
             return;
         }
         let keys = self.name_list(&mut cur, "an alias");
         let Some(idx) = prim.params.iter().position(|p| p.name == pname) else {
             let sugg = did_you_mean(pname, prim.params.iter().map(|p| p.name.as_str()));
-            let d = Diagnostic::new(Code::NsvUnknownParam, format!("`{}` has no parameter `{pname}`", prim.name))
-                .at(self.source, pspan.clone(), "not a parameter");
+            let d = Diagnostic::new(
+                Code::NsvUnknownParam,
+                format!("`{}` has no parameter `{pname}`", prim.name),
+            )
+            .at(self.source, pspan.clone(), "not a parameter");
             let d = with_suggestion(d, self.source, pspan, sugg);
             self.push(d);
             return;
@@ -720,18 +860,34 @@ impl Lower {
         while !cur.at_end() {
             if let Some(wspan) = cur.eat_word("when") {
                 if when.is_some() {
-                    self.err(Code::NsvMalformed, "a precondition has one `when`", wspan, "second `when`");
+                    self.err(
+                        Code::NsvMalformed,
+                        "a precondition has one `when`",
+                        wspan,
+                        "second `when`",
+                    );
                 }
-                let Some((p, psp)) = self.expect_ident(&mut cur, "a parameter name after `when`") else { break };
+                let Some((p, psp)) = self.expect_ident(&mut cur, "a parameter name after `when`")
+                else {
+                    break;
+                };
                 if !self.expect_punct(&mut cur, Punct::Colon, "`:` and a type") {
                     break;
                 }
-                let Some((ty, tsp)) = self.expect_ident(&mut cur, "a type") else { break };
+                let Some((ty, tsp)) = self.expect_ident(&mut cur, "a type") else {
+                    break;
+                };
                 self.use_(UseKind::Type, ty, &tsp);
                 if prim.param(p).is_none() {
                     let sugg = did_you_mean(p, prim.params.iter().map(|p| p.name.as_str()));
-                    let d = Diagnostic::new(Code::NsvWhenUnknownParam, format!("`when` names `{p}`, which is not a parameter of `{}`", prim.name))
-                        .at(self.source, psp.clone(), "not a parameter");
+                    let d = Diagnostic::new(
+                        Code::NsvWhenUnknownParam,
+                        format!(
+                            "`when` names `{p}`, which is not a parameter of `{}`",
+                            prim.name
+                        ),
+                    )
+                    .at(self.source, psp.clone(), "not a parameter");
                     let d = with_suggestion(d, self.source, psp, sugg);
                     self.push(d);
                 } else {
@@ -740,7 +896,12 @@ impl Lower {
                 }
             } else if let Some(hspan) = cur.eat_word("hint") {
                 if hint.is_some() {
-                    self.err(Code::NsvMalformed, "a precondition has one `hint`", hspan, "second `hint`");
+                    self.err(
+                        Code::NsvMalformed,
+                        "a precondition has one `hint`",
+                        hspan,
+                        "second `hint`",
+                    );
                 }
                 match cur.peek().and_then(Term::string) {
                     Some(text) => {
@@ -757,7 +918,11 @@ impl Lower {
                 break;
             }
         }
-        Some(Condition { literal: literal?, when, hint })
+        Some(Condition {
+            literal: literal?,
+            when,
+            hint,
+        })
     }
 
     /// `[!]Pred(term, ...)` in a primitive: terms are parameters, `_` or constants.
@@ -772,8 +937,13 @@ impl Lower {
                 Some(n) => format!("write `{n}()` for a predicate with no arguments"),
                 None => "a literal is `Pred(arg, ...)`, or `!Pred(arg, ...)` to delete it".into(),
             };
-            let msg = format!("expected a literal such as `Holding(object)`, found {}", t.describe());
-            let d = Diagnostic::new(Code::NsvMalformed, msg).at(self.source, t.span.clone(), "not a literal").with_help(hint);
+            let msg = format!(
+                "expected a literal such as `Holding(object)`, found {}",
+                t.describe()
+            );
+            let d = Diagnostic::new(Code::NsvMalformed, msg)
+                .at(self.source, t.span.clone(), "not a literal")
+                .with_help(hint);
             self.push(d);
             cur.next();
             return None;
@@ -783,30 +953,47 @@ impl Lower {
         let items = split_commas(args);
         for item in &items {
             match item {
-                [Term { kind: TermKind::Ident(x), span }] => {
+                [Term {
+                    kind: TermKind::Ident(x),
+                    span,
+                }] => {
                     if x == "_" {
                         terms.push(VTerm::Wildcard);
                     } else if let Some(p) = prim.params.iter().find(|p| &p.name == x) {
                         terms.push(VTerm::Param(p.name.clone()));
-                    } else if prim.params.iter().any(|p| p.keyword.as_ref().is_some_and(|ws| ws.contains(x))) {
+                    } else if prim
+                        .params
+                        .iter()
+                        .any(|p| p.keyword.as_ref().is_some_and(|ws| ws.contains(x)))
+                    {
                         terms.push(VTerm::Const(x.clone()));
                     } else {
                         let sugg = did_you_mean(x, prim.params.iter().map(|p| p.name.as_str()));
                         let d = Diagnostic::new(
                             Code::NsvUnknownTerm,
-                            format!("`{x}` is not a parameter of `{}`, `_` or a constant", prim.name),
+                            format!(
+                                "`{x}` is not a parameter of `{}`, `_` or a constant",
+                                prim.name
+                            ),
                         )
                         .at(self.source, span.clone(), "unknown name")
                         .with_note(format!(
                             "the parameters are: {}",
-                            prim.params.iter().map(|p| p.name.as_str()).collect::<Vec<_>>().join(", ")
+                            prim.params
+                                .iter()
+                                .map(|p| p.name.as_str())
+                                .collect::<Vec<_>>()
+                                .join(", ")
                         ));
                         let d = with_suggestion(d, self.source, span.clone(), sugg);
                         self.push(d);
                         terms.push(VTerm::Const(x.clone()));
                     }
                 }
-                [Term { kind: TermKind::Str(v), .. }] => terms.push(VTerm::Const(v.clone())),
+                [Term {
+                    kind: TermKind::Str(v),
+                    ..
+                }] => terms.push(VTerm::Const(v.clone())),
                 _ => {
                     let span = span_of(item).unwrap_or(t.span.clone());
                     self.err(
@@ -819,7 +1006,11 @@ impl Lower {
             }
         }
         self.check_arity(&name.name, items.len(), &name.span);
-        Some(Literal { negated, pred: name.name.clone(), args: terms })
+        Some(Literal {
+            negated,
+            pred: name.name.clone(),
+            args: terms,
+        })
     }
 
     /// Record a predicate use; check its arity now if the module declares it.
@@ -839,7 +1030,9 @@ impl Lower {
 
     fn category(&mut self, s: &Statement) {
         let mut cur = Cur::new(s);
-        let Some((name, span)) = self.expect_ident(&mut cur, "the category's name") else { return };
+        let Some((name, span)) = self.expect_ident(&mut cur, "the category's name") else {
+            return;
+        };
         let mut types = Vec::new();
         if self.expect_punct(&mut cur, Punct::Colon, "`:` and the category's types") {
             for (n, sp) in self.name_list(&mut cur, "a type") {
@@ -848,7 +1041,11 @@ impl Lower {
             }
         }
         self.expect_end(&cur, "the category's types");
-        let kind = if types.iter().any(|t| t == "Fixture") { CategoryKind::Fixture } else { CategoryKind::Object };
+        let kind = if types.iter().any(|t| t == "Fixture") {
+            CategoryKind::Fixture
+        } else {
+            CategoryKind::Object
+        };
         let mut cat = Category {
             name: name.to_string(),
             kind,
@@ -956,7 +1153,12 @@ impl Lower {
                     let mut cur = Cur::new(c);
                     if let Some((j, jsp)) = self.expect_ident(&mut cur, "the joint's name") {
                         if r.joint.is_some() {
-                            self.err(Code::NsvMalformed, "a region rides on one joint", jsp, "second `joint`");
+                            self.err(
+                                Code::NsvMalformed,
+                                "a region rides on one joint",
+                                jsp,
+                                "second `joint`",
+                            );
                         } else {
                             r.joint = Some(j.to_string());
                         }
@@ -969,10 +1171,16 @@ impl Lower {
                     for (t, tsp) in self.name_list(&mut cur, "a type") {
                         self.use_(UseKind::Type, &t, &tsp);
                         if !r.types.contains(&t) {
-                            let msg = format!("`default {t}`: the region `{}` does not have type `{t}`", r.name);
+                            let msg = format!(
+                                "`default {t}`: the region `{}` does not have type `{t}`",
+                                r.name
+                            );
                             let d = Diagnostic::new(Code::NsvMalformed, msg)
                                 .at(self.source, tsp, "not one of the region's types")
-                                .with_help(format!("the region's types are: {}", r.types.join(", ")));
+                                .with_help(format!(
+                                    "the region's types are: {}",
+                                    r.types.join(", ")
+                                ));
                             self.push(d);
                         } else if !r.default_for.contains(&t) {
                             r.default_for.push(t);
@@ -990,7 +1198,9 @@ impl Lower {
     fn word_class(&mut self, s: &Statement) {
         self.no_block(s);
         let mut cur = Cur::new(s);
-        let Some((class, span)) = self.expect_ident(&mut cur, "the word class") else { return };
+        let Some((class, span)) = self.expect_ident(&mut cur, "the word class") else {
+            return;
+        };
         if !self.expect_punct(&mut cur, Punct::Eq, "`=` and the phrases of the class") {
             return;
         }
@@ -1007,7 +1217,11 @@ impl Lower {
             self.duplicate(&what, class, &span, &first);
             return;
         }
-        list.push(WordClass { class: class.to_string(), phrases, site: site(self.source, &span) });
+        list.push(WordClass {
+            class: class.to_string(),
+            phrases,
+            site: site(self.source, &span),
+        });
     }
 
     fn filler(&mut self, s: &Statement) {
@@ -1023,11 +1237,20 @@ impl Lower {
     fn frame(&mut self, s: &Statement) {
         self.no_block(s);
         let mut cur = Cur::new(s);
-        let Some((op, op_span)) = self.expect_ident(&mut cur, "the primitive the frame selects") else { return };
-        if !self.expect_punct(&mut cur, Punct::Eq, "`=`, the verb class and the frame's items") {
+        let Some((op, op_span)) = self.expect_ident(&mut cur, "the primitive the frame selects")
+        else {
+            return;
+        };
+        if !self.expect_punct(
+            &mut cur,
+            Punct::Eq,
+            "`=`, the verb class and the frame's items",
+        ) {
             return;
         }
-        let Some((verb, verb_span)) = self.expect_ident(&mut cur, "a verb class") else { return };
+        let Some((verb, verb_span)) = self.expect_ident(&mut cur, "a verb class") else {
+            return;
+        };
         self.use_(UseKind::Primitive, op, &op_span);
         self.use_(UseKind::VerbClass, verb, &verb_span);
         let mut items = Vec::new();
@@ -1072,7 +1295,9 @@ impl Lower {
                 self.import(None, path, t.span.clone(), s);
             }
             Some(TermKind::Ident(_)) => {
-                let (name, nspan) = self.expect_ident(&mut cur, "the scene's name").expect("peeked");
+                let (name, nspan) = self
+                    .expect_ident(&mut cur, "the scene's name")
+                    .expect("peeked");
                 if cur.eat(Punct::Eq) {
                     self.no_block(s);
                     match cur.peek().map(|t| &t.kind) {
@@ -1109,7 +1334,11 @@ impl Lower {
         if let Some(i) = self.m.scenes.iter().position(|sc| sc.id == id) {
             return Some(self.scene_name_spans.get(i).cloned().unwrap_or_default());
         }
-        self.m.imports.iter().find(|i| i.id() == id).map(|i| i.name_span.clone().unwrap_or(i.path_span.clone()))
+        self.m
+            .imports
+            .iter()
+            .find(|i| i.id() == id)
+            .map(|i| i.name_span.clone().unwrap_or(i.path_span.clone()))
     }
 
     fn import(&mut self, name: Option<(String, Span)>, path: &str, path_span: Span, s: &Statement) {
@@ -1139,7 +1368,11 @@ impl Lower {
             return;
         }
         let scene_index = self.m.scenes.len();
-        let mut sc = Scene { id: name.to_string(), source: Some(self.source), ..Scene::default() };
+        let mut sc = Scene {
+            id: name.to_string(),
+            source: Some(self.source),
+            ..Scene::default()
+        };
         // Names first (entities, then regions), so atoms may name what is declared below.
         let mut names: BTreeMap<String, Span> = BTreeMap::new();
         let mut malformed: BTreeSet<String> = BTreeSet::new();
@@ -1149,16 +1382,28 @@ impl Lower {
                 "fixture" | "object" => {
                     self.no_block(c);
                     let mut cur = Cur::new(c);
-                    let Some((n, nsp)) = self.expect_ident(&mut cur, "the entity's name") else { continue };
+                    let Some((n, nsp)) = self.expect_ident(&mut cur, "the entity's name") else {
+                        continue;
+                    };
                     // A malformed entity still declares its name (no cascades of E0812).
                     malformed.insert(n.to_string());
                     if !self.expect_punct(&mut cur, Punct::Colon, "`:` and the entity's category") {
                         continue;
                     }
-                    let Some((cat, csp)) = self.expect_ident(&mut cur, "a category") else { continue };
+                    let Some((cat, csp)) = self.expect_ident(&mut cur, "a category") else {
+                        continue;
+                    };
                     self.expect_end(&cur, "the entity's category");
-                    let kind = if c.head.name == "fixture" { EntityKind::Fixture } else { EntityKind::Object };
-                    let ckind = if kind == EntityKind::Fixture { CategoryKind::Fixture } else { CategoryKind::Object };
+                    let kind = if c.head.name == "fixture" {
+                        EntityKind::Fixture
+                    } else {
+                        EntityKind::Object
+                    };
+                    let ckind = if kind == EntityKind::Fixture {
+                        CategoryKind::Fixture
+                    } else {
+                        CategoryKind::Object
+                    };
                     self.use_(UseKind::Category { kind: ckind }, cat, &csp);
                     if let Some(first) = names.get(n) {
                         let first = first.clone();
@@ -1166,7 +1411,12 @@ impl Lower {
                         continue;
                     }
                     names.insert(n.to_string(), nsp.clone());
-                    let e = Entity { name: n.to_string(), category: cat.to_string(), kind, span: Some(nsp) };
+                    let e = Entity {
+                        name: n.to_string(),
+                        category: cat.to_string(),
+                        kind,
+                        span: Some(nsp),
+                    };
                     if kind == EntityKind::Fixture {
                         sc.fixtures.push(e);
                     } else {
@@ -1236,6 +1486,7 @@ impl Lower {
                     let mut cur = Cur::new(c);
                     for (n, nsp) in self.name_list(&mut cur, "an entity") {
                         if names.contains_key(&n) {
+                            self.use_(UseKind::SceneName { scene: scene_index }, &n, &nsp);
                             sc.obj_of_interest.push(n);
                         } else {
                             self.unknown_scene_name(&n, nsp, &names, name);
@@ -1245,21 +1496,36 @@ impl Lower {
                 _ => self.unknown_keyword(c, SCENE_KEYWORDS, "in a scene"),
             }
         }
+        self.m.scene_sites.push(site(self.source, &nspan));
         self.scene_name_spans.push(nspan);
         self.m.scenes.push(sc);
         self.current_scene = Some(SceneRef::Inline(scene_index));
     }
 
-    fn unknown_scene_name(&mut self, n: &str, span: Span, names: &BTreeMap<String, Span>, scene: &str) {
+    fn unknown_scene_name(
+        &mut self,
+        n: &str,
+        span: Span,
+        names: &BTreeMap<String, Span>,
+        scene: &str,
+    ) {
         let sugg = did_you_mean(n, names.keys().map(String::as_str));
-        let d = Diagnostic::new(Code::NsvUnknownSceneName, format!("scene `{scene}` has no entity or region `{n}`"))
-            .at(self.source, span.clone(), "not declared in the scene");
+        let d = Diagnostic::new(
+            Code::NsvUnknownSceneName,
+            format!("scene `{scene}` has no entity or region `{n}`"),
+        )
+        .at(self.source, span.clone(), "not declared in the scene");
         let d = with_suggestion(d, self.source, span, sugg);
         self.push(d);
     }
 
     /// `region NAME on TARGET [ranges (x0, y0, x1, y1)...] [yaw (min, max)]`.
-    fn scene_region(&mut self, c: &Statement, sc: &Scene, malformed: &BTreeSet<String>) -> Option<Region> {
+    fn scene_region(
+        &mut self,
+        c: &Statement,
+        sc: &Scene,
+        malformed: &BTreeSet<String>,
+    ) -> Option<Region> {
         self.no_block(c);
         let mut cur = Cur::new(c);
         let (local, lspan) = self.expect_ident(&mut cur, "the region's name")?;
@@ -1272,10 +1538,15 @@ impl Lower {
             return None;
         }
         if sc.entity(target).is_none() {
-            let ents: BTreeMap<String, Span> = sc.entities().map(|e| (e.name.clone(), e.span.clone().unwrap_or_default())).collect();
+            let ents: BTreeMap<String, Span> = sc
+                .entities()
+                .map(|e| (e.name.clone(), e.span.clone().unwrap_or_default()))
+                .collect();
             self.unknown_scene_name(target, tspan, &ents, &sc.id);
             return None;
         }
+        let scene_index = self.m.scenes.len();
+        self.use_(UseKind::SceneName { scene: scene_index }, target, &tspan);
         let mut region = Region {
             name: format!("{target}_{local}"),
             local: local.to_string(),
@@ -1286,15 +1557,23 @@ impl Lower {
         };
         while !cur.at_end() {
             // `ranges(...)` / `yaw(...)` written as calls are accepted too.
-            if let Some(Term { kind: TermKind::Call { name: n, args, .. }, span }) = cur.peek() {
+            if let Some(Term {
+                kind: TermKind::Call { name: n, args, .. },
+                span,
+            }) = cur.peek()
+            {
                 if n.name == "ranges" || n.name == "yaw" {
                     cur.next();
                     if n.name == "ranges" {
-                        if let Some(v) = self.numbers::<4>(args, span, "a rectangle `(x0, y0, x1, y1)`") {
+                        if let Some(v) =
+                            self.numbers::<4>(args, span, "a rectangle `(x0, y0, x1, y1)`")
+                        {
                             region.ranges.push(v);
                         }
                         self.more_ranges(&mut cur, &mut region);
-                    } else if let Some(v) = self.numbers::<2>(args, span, "a yaw range `(min, max)`") {
+                    } else if let Some(v) =
+                        self.numbers::<2>(args, span, "a yaw range `(min, max)`")
+                    {
                         region.yaw = Some(v);
                     }
                     continue;
@@ -1307,9 +1586,16 @@ impl Lower {
                 }
             } else if cur.eat_word("yaw").is_some() {
                 match cur.peek() {
-                    Some(t @ Term { kind: TermKind::Group { terms, .. }, .. }) => {
+                    Some(
+                        t @ Term {
+                            kind: TermKind::Group { terms, .. },
+                            ..
+                        },
+                    ) => {
                         cur.next();
-                        if let Some(v) = self.numbers::<2>(terms, &t.span, "a yaw range `(min, max)`") {
+                        if let Some(v) =
+                            self.numbers::<2>(terms, &t.span, "a yaw range `(min, max)`")
+                        {
                             region.yaw = Some(v);
                         }
                     }
@@ -1335,7 +1621,9 @@ impl Lower {
                 cur.next();
                 continue;
             }
-            let TermKind::Group { terms, .. } = &t.kind else { break };
+            let TermKind::Group { terms, .. } = &t.kind else {
+                break;
+            };
             cur.next();
             if let Some(v) = self.numbers::<4>(terms, &t.span, "a rectangle `(x0, y0, x1, y1)`") {
                 region.ranges.push(v);
@@ -1345,13 +1633,21 @@ impl Lower {
         any
     }
     /// Exactly `N` comma-separated numbers (the inside of a group spanning `span`).
-    fn numbers<const N: usize>(&mut self, terms: &[Term], span: &Span, what: &str) -> Option<[f64; N]> {
+    fn numbers<const N: usize>(
+        &mut self,
+        terms: &[Term],
+        span: &Span,
+        what: &str,
+    ) -> Option<[f64; N]> {
         let items = split_commas(terms);
         let mut out = [0.0; N];
         let mut ok = items.len() == N;
         for (i, item) in items.iter().enumerate() {
             match item {
-                [Term { kind: TermKind::Number(n), .. }] => match n.parse::<f64>() {
+                [Term {
+                    kind: TermKind::Number(n),
+                    ..
+                }] => match n.parse::<f64>() {
                     Ok(v) if v.is_finite() => {
                         if i < N {
                             out[i] = v;
@@ -1364,7 +1660,12 @@ impl Lower {
         }
         if !ok {
             let msg = format!("expected {what}: {N} numbers separated by commas");
-            self.err(Code::NsvMalformed, msg, span.clone(), format!("expected {N} numbers"));
+            self.err(
+                Code::NsvMalformed,
+                msg,
+                span.clone(),
+                format!("expected {N} numbers"),
+            );
             return None;
         }
         Some(out)
@@ -1387,12 +1688,20 @@ impl Lower {
         for item in split_commas(&c.terms) {
             let anchor = span_of(item).unwrap_or(c.head.span.clone());
             let mut ic = Cur::over(item, anchor.clone());
-            let Some((atom, arg_spans, aspan)) = self.atom(&mut ic) else { continue };
+            let Some((atom, arg_spans, aspan)) = self.atom(&mut ic) else {
+                continue;
+            };
             self.expect_end(&ic, "the atom");
-            let decl = self.m.predicates.iter().find(|p| p.name == atom.pred).cloned();
+            let decl = self
+                .m
+                .predicates
+                .iter()
+                .find(|p| p.name == atom.pred)
+                .cloned();
             let mut ok = true;
             for (i, (arg, sp)) in atom.args.iter().zip(arg_spans.iter()).enumerate() {
                 if names.contains_key(arg) {
+                    self.use_(UseKind::SceneName { scene: scene_index }, arg, sp);
                     continue;
                 }
                 match &decl {
@@ -1406,7 +1715,15 @@ impl Lower {
                     None => {
                         // Maybe a keyword of a predicate declared elsewhere: decided in
                         // `check_against`.
-                        self.use_(UseKind::AtomArg { pred: atom.pred.clone(), index: i, scene: scene_index }, arg, sp);
+                        self.use_(
+                            UseKind::AtomArg {
+                                pred: atom.pred.clone(),
+                                index: i,
+                                scene: scene_index,
+                            },
+                            arg,
+                            sp,
+                        );
                     }
                 }
             }
@@ -1421,7 +1738,12 @@ impl Lower {
     fn atom(&mut self, cur: &mut Cur) -> Option<(Atom, Vec<Span>, Span)> {
         if let Some(b) = cur.peek().filter(|t| t.is_punct(Punct::Bang)) {
             let sp = b.span.clone();
-            self.err(Code::NsvMalformed, "an atom cannot be negated here", sp, "remove the `!`");
+            self.err(
+                Code::NsvMalformed,
+                "an atom cannot be negated here",
+                sp,
+                "remove the `!`",
+            );
             cur.next();
         }
         let Some(t) = cur.peek() else {
@@ -1439,13 +1761,21 @@ impl Lower {
         let mut spans = Vec::new();
         for item in &items {
             match item {
-                [Term { kind: TermKind::Ident(x), span }] => {
+                [Term {
+                    kind: TermKind::Ident(x),
+                    span,
+                }] => {
                     names.push(x.clone());
                     spans.push(span.clone());
                 }
                 _ => {
                     let span = span_of(item).unwrap_or(t.span.clone());
-                    self.err(Code::NsvMalformed, "expected a name", span, "an atom's argument is one name");
+                    self.err(
+                        Code::NsvMalformed,
+                        "expected a name",
+                        span,
+                        "an atom's argument is one name",
+                    );
                     return None;
                 }
             }
@@ -1458,10 +1788,17 @@ impl Lower {
 
     fn plan(&mut self, s: &Statement) {
         let mut cur = Cur::new(s);
-        let Some((name, span)) = self.expect_ident(&mut cur, "the plan's name") else { return };
+        let Some((name, span)) = self.expect_ident(&mut cur, "the plan's name") else {
+            return;
+        };
         self.expect_end(&cur, "the plan's name");
         if s.block.is_none() {
-            self.err(Code::NsvMalformed, format!("plan `{name}` has no steps"), span.clone(), "expected `{` after the name");
+            self.err(
+                Code::NsvMalformed,
+                format!("plan `{name}` has no steps"),
+                span.clone(),
+                "expected `{` after the name",
+            );
         }
         let steps = self.steps(s.children());
         if let Some(prev) = self.m.plans.iter().find(|p| p.name == name) {
@@ -1492,22 +1829,43 @@ impl Lower {
                     cur.next();
                     continue;
                 }
-                let Some((v, vsp)) = self.expect_ident(&mut cur, "an argument") else { break };
+                let Some((v, vsp)) = self.expect_ident(&mut cur, "an argument") else {
+                    break;
+                };
                 if cur.eat(Punct::Colon) {
-                    let Some((val, valsp)) = self.expect_ident(&mut cur, "the argument's value") else { break };
+                    let Some((val, valsp)) = self.expect_ident(&mut cur, "the argument's value")
+                    else {
+                        break;
+                    };
                     named_seen = true;
-                    args.push(PlanArg { param: Some((v.to_string(), vsp)), value: val.to_string(), value_span: valsp });
+                    args.push(PlanArg {
+                        param: Some((v.to_string(), vsp)),
+                        value: val.to_string(),
+                        value_span: valsp,
+                    });
                 } else {
                     if named_seen {
-                        let d = Diagnostic::new(Code::NsvMalformed, "a positional argument after a named one")
-                            .at(self.source, vsp.clone(), "positional")
-                            .with_help("write every argument as `param: value` once one is named");
+                        let d = Diagnostic::new(
+                            Code::NsvMalformed,
+                            "a positional argument after a named one",
+                        )
+                        .at(self.source, vsp.clone(), "positional")
+                        .with_help("write every argument as `param: value` once one is named");
                         self.push(d);
                     }
-                    args.push(PlanArg { param: None, value: v.to_string(), value_span: vsp });
+                    args.push(PlanArg {
+                        param: None,
+                        value: v.to_string(),
+                        value_span: vsp,
+                    });
                 }
             }
-            out.push(PlanStep { op: c.head.name.clone(), op_span: c.head.span.clone(), args, span: c.span.clone() });
+            out.push(PlanStep {
+                op: c.head.name.clone(),
+                op_span: c.head.span.clone(),
+                args,
+                span: c.span.clone(),
+            });
         }
         out
     }
@@ -1525,7 +1883,12 @@ impl Lower {
         let name = t.string().expect("checked").to_string();
         let name_span = t.span.clone();
         if s.block.is_none() {
-            self.err(Code::NsvMalformed, "a test has a body", name_span.clone(), "expected `{` after the name");
+            self.err(
+                Code::NsvMalformed,
+                "a test has a body",
+                name_span.clone(),
+                "expected `{` after the name",
+            );
             return;
         }
         let mut test = TestDecl {
@@ -1547,7 +1910,10 @@ impl Lower {
                         match cur.peek().filter(|t| t.string().is_some()) {
                             Some(t) => {
                                 cur.next();
-                                Some(TestAction::Compile { instruction: t.string().expect("checked").into(), span: t.span.clone() })
+                                Some(TestAction::Compile {
+                                    instruction: t.string().expect("checked").into(),
+                                    span: t.span.clone(),
+                                })
                             }
                             None => {
                                 self.expected(&cur, "the instruction in quotes");
@@ -1555,10 +1921,15 @@ impl Lower {
                             }
                         }
                     } else {
-                        self.expect_ident(&mut cur, "the name of a plan").map(|(p, sp)| {
-                            pending_plans.push((p.to_string(), sp.clone()));
-                            TestAction::Check { plan: p.to_string(), span: sp }
-                        })
+                        self.expect_ident(&mut cur, "the name of a plan")
+                            .map(|(p, sp)| {
+                                pending_plans.push((p.to_string(), sp.clone()));
+                                self.use_(UseKind::Plan, p, &sp);
+                                TestAction::Check {
+                                    plan: p.to_string(),
+                                    span: sp,
+                                }
+                            })
                     };
                     self.expect_end(&cur, "the test's action");
                     if let Some(first) = &action_span {
@@ -1580,14 +1951,26 @@ impl Lower {
                 "scene" => {
                     self.no_block(c);
                     let mut cur = Cur::new(c);
-                    if let Some((sn, ssp)) = self.expect_ident(&mut cur, "the name of a scene declared above") {
+                    if let Some((sn, ssp)) =
+                        self.expect_ident(&mut cur, "the name of a scene declared above")
+                    {
                         match self.find_scene(sn) {
-                            Some(r) => test.scene = Some(r),
+                            Some(r) => {
+                                self.use_(UseKind::Scene, sn, &ssp);
+                                test.scene = Some(r);
+                            }
                             None => {
                                 let ids = self.scene_ids();
                                 let sugg = did_you_mean(sn, ids.iter().map(String::as_str));
-                                let d = Diagnostic::new(Code::NsvUnknownScene, format!("no scene `{sn}` is declared above"))
-                                    .at(self.source, ssp.clone(), "unknown scene");
+                                let d = Diagnostic::new(
+                                    Code::NsvUnknownScene,
+                                    format!("no scene `{sn}` is declared above"),
+                                )
+                                .at(
+                                    self.source,
+                                    ssp.clone(),
+                                    "unknown scene",
+                                );
                                 let d = with_suggestion(d, self.source, ssp, sugg);
                                 self.push(d);
                             }
@@ -1599,9 +1982,12 @@ impl Lower {
             }
         }
         if action_span.is_none() {
-            let d = Diagnostic::new(Code::NsvTestAction, format!("test \"{name}\" has no action"))
-                .at(self.source, name_span.clone(), "this test does nothing")
-                .with_help("add `compile \"instruction\"` or `check PLAN`");
+            let d = Diagnostic::new(
+                Code::NsvTestAction,
+                format!("test \"{name}\" has no action"),
+            )
+            .at(self.source, name_span.clone(), "this test does nothing")
+            .with_help("add `compile \"instruction\"` or `check PLAN`");
             self.push(d);
         }
         if let Some(prev) = self.m.tests.iter().find(|t| t.name == name) {
@@ -1616,13 +2002,23 @@ impl Lower {
         if let Some(i) = self.m.scenes.iter().position(|s| s.id == id) {
             return Some(SceneRef::Inline(i));
         }
-        self.m.imports.iter().position(|i| i.id() == id).map(SceneRef::Import)
+        self.m
+            .imports
+            .iter()
+            .position(|i| i.id() == id)
+            .map(SceneRef::Import)
     }
 
     fn expect(&mut self, c: &Statement, pending_plans: &mut Vec<(String, Span)>) -> Option<Expect> {
         let mut cur = Cur::new(c);
-        let Some((kind, kspan)) = cur.peek().and_then(|t| t.ident().map(|k| (k, t.span.clone()))) else {
-            self.expected(&cur, "what to expect (`plan`, `ops`, `goal`, `error`, `warning`, `note` or `valid`)");
+        let Some((kind, kspan)) = cur
+            .peek()
+            .and_then(|t| t.ident().map(|k| (k, t.span.clone())))
+        else {
+            self.expected(
+                &cur,
+                "what to expect (`plan`, `ops`, `goal`, `error`, `warning`, `note` or `valid`)",
+            );
             return None;
         };
         cur.next();
@@ -1636,10 +2032,15 @@ impl Lower {
                     self.expect_end(&cur, "`expect plan`");
                     ExpectKind::Steps(self.steps(c.children()))
                 } else {
-                    let (n, nsp) = self.expect_ident(&mut cur, "the name of a plan, or `{ steps }`")?;
+                    let (n, nsp) =
+                        self.expect_ident(&mut cur, "the name of a plan, or `{ steps }`")?;
                     self.expect_end(&cur, "the plan's name");
                     pending_plans.push((n.to_string(), nsp.clone()));
-                    ExpectKind::Plan { name: n.to_string(), name_span: nsp }
+                    self.use_(UseKind::Plan, n, &nsp);
+                    ExpectKind::Plan {
+                        name: n.to_string(),
+                        name_span: nsp,
+                    }
                 }
             }
             "ops" => {
@@ -1680,7 +2081,11 @@ impl Lower {
                 }
                 self.expect_end(&cur, "the expectation");
                 match k {
-                    "error" => ExpectKind::Error { code, code_span, at },
+                    "error" => ExpectKind::Error {
+                        code,
+                        code_span,
+                        at,
+                    },
                     "warning" => ExpectKind::Warning { code, code_span },
                     _ => ExpectKind::Note { code, code_span },
                 }
@@ -1691,9 +2096,10 @@ impl Lower {
             }
             other => {
                 let sugg = did_you_mean(other, EXPECT_KINDS.iter().copied());
-                let d = Diagnostic::new(Code::NsvMalformed, format!("unknown expectation `{other}`"))
-                    .at(self.source, kspan.clone(), "not an expectation")
-                    .with_note(format!("expected one of: {}", EXPECT_KINDS.join(", ")));
+                let d =
+                    Diagnostic::new(Code::NsvMalformed, format!("unknown expectation `{other}`"))
+                        .at(self.source, kspan.clone(), "not an expectation")
+                        .with_note(format!("expected one of: {}", EXPECT_KINDS.join(", ")));
                 let d = with_suggestion(d, self.source, kspan, sugg);
                 self.push(d);
                 return None;
@@ -1709,9 +2115,12 @@ impl Lower {
             Some(c) => Some((c, sp)),
             None => {
                 let sugg = did_you_mean(text, Code::ALL.iter().map(|c| c.as_str()));
-                let d = Diagnostic::new(Code::NsvUnknownCode, format!("`{text}` is not a diagnostic code"))
-                    .at(self.source, sp.clone(), "unknown code")
-                    .with_note("`nsvlac explain --list` lists every code");
+                let d = Diagnostic::new(
+                    Code::NsvUnknownCode,
+                    format!("`{text}` is not a diagnostic code"),
+                )
+                .at(self.source, sp.clone(), "unknown code")
+                .with_note("`nsvlac explain --list` lists every code");
                 let d = with_suggestion(d, self.source, sp, sugg);
                 self.push(d);
                 None
@@ -1727,11 +2136,22 @@ fn same_frame(a: &FrameDecl, b: &FrameDecl) -> bool {
         && a.items.iter().zip(&b.items).all(|(x, y)| x.0 == y.0)
 }
 
-fn arity_error(source: SourceId, pred: &str, expected: usize, got: usize, span: Span, params: &[String]) -> Diagnostic {
+fn arity_error(
+    source: SourceId,
+    pred: &str,
+    expected: usize,
+    got: usize,
+    span: Span,
+    params: &[String],
+) -> Diagnostic {
     let plural = |n: usize| if n == 1 { "argument" } else { "arguments" };
     Diagnostic::new(
         Code::NsvArity,
-        format!("`{pred}` takes {expected} {}, but {got} {} given", plural(expected), if got == 1 { "is" } else { "are" }),
+        format!(
+            "`{pred}` takes {expected} {}, but {got} {} given",
+            plural(expected),
+            if got == 1 { "is" } else { "are" }
+        ),
     )
     .at(source, span, format!("given {got} {}", plural(got)))
     .with_note(format!("`{pred}({})`", params.join(", ")))
@@ -1747,33 +2167,86 @@ struct Env<'a> {
 
 impl<'a> Env<'a> {
     fn types(&self) -> Vec<&'a str> {
-        dedup(self.m.types.iter().map(|t| t.name.as_str()).chain(self.v.types.iter().map(|t| t.name.as_str())))
+        dedup(
+            self.m
+                .types
+                .iter()
+                .map(|t| t.name.as_str())
+                .chain(self.v.types.iter().map(|t| t.name.as_str())),
+        )
     }
     fn predicate(&self, n: &str) -> Option<&'a PredicateDecl> {
-        self.m.predicates.iter().chain(self.v.predicates.iter()).find(|p| p.name == n)
+        self.m
+            .predicates
+            .iter()
+            .chain(self.v.predicates.iter())
+            .find(|p| p.name == n)
     }
     fn predicates(&self) -> Vec<&'a str> {
-        dedup(self.m.predicates.iter().chain(self.v.predicates.iter()).map(|p| p.name.as_str()))
+        dedup(
+            self.m
+                .predicates
+                .iter()
+                .chain(self.v.predicates.iter())
+                .map(|p| p.name.as_str()),
+        )
     }
     fn primitive(&self, n: &str) -> Option<&'a Primitive> {
-        self.m.primitives.iter().chain(self.v.primitives.iter()).find(|p| p.name == n)
+        self.m
+            .primitives
+            .iter()
+            .chain(self.v.primitives.iter())
+            .find(|p| p.name == n)
     }
     fn primitives(&self) -> Vec<&'a str> {
-        dedup(self.m.primitives.iter().chain(self.v.primitives.iter()).map(|p| p.name.as_str()))
+        dedup(
+            self.m
+                .primitives
+                .iter()
+                .chain(self.v.primitives.iter())
+                .map(|p| p.name.as_str()),
+        )
     }
     fn category(&self, n: &str) -> Option<&'a Category> {
-        self.m.categories.iter().chain(self.v.categories.iter()).find(|c| c.name == n)
+        self.m
+            .categories
+            .iter()
+            .chain(self.v.categories.iter())
+            .find(|c| c.name == n)
     }
     fn categories(&self, kind: CategoryKind) -> Vec<&'a str> {
-        dedup(self.m.categories.iter().chain(self.v.categories.iter()).filter(|c| c.kind == kind).map(|c| c.name.as_str()))
+        dedup(
+            self.m
+                .categories
+                .iter()
+                .chain(self.v.categories.iter())
+                .filter(|c| c.kind == kind)
+                .map(|c| c.name.as_str()),
+        )
     }
     fn verb_classes(&self) -> Vec<&'a str> {
-        dedup(self.m.lexicon.verbs.iter().chain(self.v.lexicon.verbs.iter()).map(|w| w.class.as_str()))
+        dedup(
+            self.m
+                .lexicon
+                .verbs
+                .iter()
+                .chain(self.v.lexicon.verbs.iter())
+                .map(|w| w.class.as_str()),
+        )
     }
     /// Classes a frame may require: relations, particles and other word classes.
     fn word_classes(&self) -> Vec<&'a str> {
         let l = [&self.m.lexicon, &self.v.lexicon];
-        dedup(l.iter().flat_map(|x| x.relations.iter().chain(x.particles.iter()).chain(x.words.iter())).map(|w| w.class.as_str()))
+        dedup(
+            l.iter()
+                .flat_map(|x| {
+                    x.relations
+                        .iter()
+                        .chain(x.particles.iter())
+                        .chain(x.words.iter())
+                })
+                .map(|w| w.class.as_str()),
+        )
     }
 }
 
@@ -1790,14 +2263,24 @@ pub fn check_against(m: &Module, vocab: &Vocabulary) -> Vec<Diagnostic> {
     let mut out = Vec::new();
     let unknown = |code: Code, what: &str, name: &str, span: &Span, cands: Vec<&str>| {
         let sugg = did_you_mean(name, cands.iter().copied());
-        let d = Diagnostic::new(code, format!("unknown {what} `{name}`")).at(src, span.clone(), format!("not a declared {what}"));
+        let d = Diagnostic::new(code, format!("unknown {what} `{name}`")).at(
+            src,
+            span.clone(),
+            format!("not a declared {what}"),
+        );
         with_suggestion(d, src, span.clone(), sugg)
     };
     for u in &m.uses {
         match &u.kind {
             UseKind::Type => {
                 if !env.types().contains(&u.name.as_str()) {
-                    out.push(unknown(Code::NsvUnknownType, "type", &u.name, &u.span, env.types()));
+                    out.push(unknown(
+                        Code::NsvUnknownType,
+                        "type",
+                        &u.name,
+                        &u.span,
+                        env.types(),
+                    ));
                 }
             }
             UseKind::Predicate { arity } => {
@@ -1805,9 +2288,22 @@ pub fn check_against(m: &Module, vocab: &Vocabulary) -> Vec<Diagnostic> {
                     continue; // checked by `lower`
                 }
                 match env.predicate(&u.name) {
-                    None => out.push(unknown(Code::NsvUnknownPredicate, "predicate", &u.name, &u.span, env.predicates())),
+                    None => out.push(unknown(
+                        Code::NsvUnknownPredicate,
+                        "predicate",
+                        &u.name,
+                        &u.span,
+                        env.predicates(),
+                    )),
                     Some(p) if p.params.len() != *arity => {
-                        let mut d = arity_error(src, &u.name, p.params.len(), *arity, u.span.clone(), &p.params);
+                        let mut d = arity_error(
+                            src,
+                            &u.name,
+                            p.params.len(),
+                            *arity,
+                            u.span.clone(),
+                            &p.params,
+                        );
                         if let Some(s) = p.site.source {
                             d = d.with_label(s, p.site.span.clone(), "declared here");
                         }
@@ -1818,22 +2314,37 @@ pub fn check_against(m: &Module, vocab: &Vocabulary) -> Vec<Diagnostic> {
             }
             UseKind::Primitive => {
                 if env.primitive(&u.name).is_none() {
-                    out.push(unknown(Code::NsvUnknownPrimitive, "primitive", &u.name, &u.span, env.primitives()));
+                    out.push(unknown(
+                        Code::NsvUnknownPrimitive,
+                        "primitive",
+                        &u.name,
+                        &u.span,
+                        env.primitives(),
+                    ));
                 }
             }
             UseKind::Category { kind } => match env.category(&u.name) {
-                None => out.push(unknown(Code::NsvUnknownCategory, "category", &u.name, &u.span, env.categories(*kind))),
+                None => out.push(unknown(
+                    Code::NsvUnknownCategory,
+                    "category",
+                    &u.name,
+                    &u.span,
+                    env.categories(*kind),
+                )),
                 Some(c) if c.kind != *kind => {
                     let (decl, is) = match kind {
                         CategoryKind::Fixture => ("a fixture", "an object category"),
-                        CategoryKind::Object => ("an object", "a fixture category (it has type `Fixture`)"),
+                        CategoryKind::Object => {
+                            ("an object", "a fixture category (it has type `Fixture`)")
+                        }
                     };
-                    let mut d = Diagnostic::new(Code::NsvCategoryKind, format!("`{}` is {is}", u.name))
-                        .at(src, u.span.clone(), format!("declared as {decl}"))
-                        .with_help(match kind {
-                            CategoryKind::Fixture => "declare it with `object`",
-                            CategoryKind::Object => "declare it with `fixture`",
-                        });
+                    let mut d =
+                        Diagnostic::new(Code::NsvCategoryKind, format!("`{}` is {is}", u.name))
+                            .at(src, u.span.clone(), format!("declared as {decl}"))
+                            .with_help(match kind {
+                                CategoryKind::Fixture => "declare it with `object`",
+                                CategoryKind::Object => "declare it with `fixture`",
+                            });
                     if let Some(s) = c.site.source {
                         d = d.with_label(s, c.site.span.clone(), "category declared here");
                     }
@@ -1843,7 +2354,13 @@ pub fn check_against(m: &Module, vocab: &Vocabulary) -> Vec<Diagnostic> {
             },
             UseKind::VerbClass => {
                 if !env.verb_classes().contains(&u.name.as_str()) {
-                    out.push(unknown(Code::NsvUnknownWordClass, "verb class", &u.name, &u.span, env.verb_classes()));
+                    out.push(unknown(
+                        Code::NsvUnknownWordClass,
+                        "verb class",
+                        &u.name,
+                        &u.span,
+                        env.verb_classes(),
+                    ));
                 }
             }
             UseKind::FrameItem { op } => {
@@ -1856,15 +2373,23 @@ pub fn check_against(m: &Module, vocab: &Vocabulary) -> Vec<Diagnostic> {
                 let sugg = did_you_mean(&u.name, cands);
                 let d = Diagnostic::new(
                     Code::NsvFrameItem,
-                    format!("`{}` is neither a parameter of `{op}` nor a word class", u.name),
+                    format!(
+                        "`{}` is neither a parameter of `{op}` nor a word class",
+                        u.name
+                    ),
                 )
                 .at(src, u.span.clone(), "unknown frame item")
                 .with_note(format!(
                     "the parameters of `{op}` are: {}",
-                    p.params.iter().map(|q| q.name.as_str()).collect::<Vec<_>>().join(", ")
+                    p.params
+                        .iter()
+                        .map(|q| q.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 ));
                 out.push(with_suggestion(d, src, u.span.clone(), sugg));
             }
+            UseKind::SceneName { .. } | UseKind::Scene | UseKind::Plan => {}
             UseKind::AtomArg { pred, index, scene } => {
                 let is_kw = env
                     .predicate(pred)
@@ -1873,23 +2398,33 @@ pub fn check_against(m: &Module, vocab: &Vocabulary) -> Vec<Diagnostic> {
                 if is_kw {
                     continue;
                 }
-                let Some(sc) = m.scenes.get(*scene) else { continue };
-                let names: Vec<&str> = sc.entities().map(|e| e.name.as_str()).chain(sc.regions.iter().map(|r| r.name.as_str())).collect();
+                let Some(sc) = m.scenes.get(*scene) else {
+                    continue;
+                };
+                let names: Vec<&str> = sc
+                    .entities()
+                    .map(|e| e.name.as_str())
+                    .chain(sc.regions.iter().map(|r| r.name.as_str()))
+                    .collect();
                 let sugg = did_you_mean(&u.name, names);
-                let d = Diagnostic::new(Code::NsvUnknownSceneName, format!("scene `{}` has no entity or region `{}`", sc.id, u.name))
-                    .at(src, u.span.clone(), "not declared in the scene");
+                let d = Diagnostic::new(
+                    Code::NsvUnknownSceneName,
+                    format!("scene `{}` has no entity or region `{}`", sc.id, u.name),
+                )
+                .at(src, u.span.clone(), "not declared in the scene");
                 out.push(with_suggestion(d, src, u.span.clone(), sugg));
             }
         }
     }
-    let steps = m
-        .plans
-        .iter()
-        .flat_map(|p| p.steps.iter())
-        .chain(m.tests.iter().flat_map(|t| t.expects.iter()).flat_map(|e| match &e.kind {
-            ExpectKind::Steps(s) => s.as_slice(),
-            _ => &[],
-        }));
+    let steps = m.plans.iter().flat_map(|p| p.steps.iter()).chain(
+        m.tests
+            .iter()
+            .flat_map(|t| t.expects.iter())
+            .flat_map(|e| match &e.kind {
+                ExpectKind::Steps(s) => s.as_slice(),
+                _ => &[],
+            }),
+    );
     for step in steps {
         if let Some(p) = env.primitive(&step.op) {
             check_step(src, step, p, &mut out);
@@ -1912,7 +2447,11 @@ fn check_step(src: SourceId, step: &PlanStep, p: &Primitive, out: &mut Vec<Diagn
                     let n = p.params.len();
                     let d = Diagnostic::new(
                         Code::NsvArity,
-                        format!("`{}` takes {n} {}, but more are given", p.name, if n == 1 { "argument" } else { "arguments" }),
+                        format!(
+                            "`{}` takes {n} {}, but more are given",
+                            p.name,
+                            if n == 1 { "argument" } else { "arguments" }
+                        ),
                     )
                     .at(src, a.value_span.clone(), "one argument too many")
                     .with_note(signature(p));
@@ -1921,13 +2460,20 @@ fn check_step(src: SourceId, step: &PlanStep, p: &Primitive, out: &mut Vec<Diagn
                 }
                 i
             }
-            Some((name, nsp)) => match p.params.iter().position(|q| &q.name == name || q.aliases.contains(name)) {
+            Some((name, nsp)) => match p
+                .params
+                .iter()
+                .position(|q| &q.name == name || q.aliases.contains(name))
+            {
                 Some(i) => i,
                 None => {
                     let sugg = did_you_mean(name, p.params.iter().map(|q| q.name.as_str()));
-                    let d = Diagnostic::new(Code::NsvUnknownParam, format!("`{}` has no parameter `{name}`", p.name))
-                        .at(src, nsp.clone(), "not a parameter")
-                        .with_note(signature(p));
+                    let d = Diagnostic::new(
+                        Code::NsvUnknownParam,
+                        format!("`{}` has no parameter `{name}`", p.name),
+                    )
+                    .at(src, nsp.clone(), "not a parameter")
+                    .with_note(signature(p));
                     out.push(with_suggestion(d, src, nsp.clone(), sugg));
                     unknown_param = true;
                     continue;
@@ -1935,9 +2481,12 @@ fn check_step(src: SourceId, step: &PlanStep, p: &Primitive, out: &mut Vec<Diagn
             },
         };
         if let Some(prev) = bound[idx] {
-            let d = Diagnostic::new(Code::NsvDuplicate, format!("parameter `{}` is given twice", p.params[idx].name))
-                .at(src, a.value_span.clone(), "given again here")
-                .with_label(src, prev.value_span.clone(), "first given here");
+            let d = Diagnostic::new(
+                Code::NsvDuplicate,
+                format!("parameter `{}` is given twice", p.params[idx].name),
+            )
+            .at(src, a.value_span.clone(), "given again here")
+            .with_label(src, prev.value_span.clone(), "first given here");
             out.push(d);
             continue;
         }
@@ -1947,7 +2496,10 @@ fn check_step(src: SourceId, step: &PlanStep, p: &Primitive, out: &mut Vec<Diagn
                 let sugg = did_you_mean(&a.value, words.iter().map(String::as_str));
                 let d = Diagnostic::new(
                     Code::NsvBadKeyword,
-                    format!("`{}` is not a valid `{}` of `{}`", a.value, p.params[idx].name, p.name),
+                    format!(
+                        "`{}` is not a valid `{}` of `{}`",
+                        a.value, p.params[idx].name, p.name
+                    ),
                 )
                 .at(src, a.value_span.clone(), "not one of the keywords")
                 .with_note(format!("expected one of: {}", words.join(", ")));
@@ -1955,12 +2507,30 @@ fn check_step(src: SourceId, step: &PlanStep, p: &Primitive, out: &mut Vec<Diagn
             }
         }
     }
-    let missing: Vec<&str> = p.params.iter().zip(&bound).filter(|(_, b)| b.is_none()).map(|(q, _)| q.name.as_str()).collect();
+    let missing: Vec<&str> = p
+        .params
+        .iter()
+        .zip(&bound)
+        .filter(|(_, b)| b.is_none())
+        .map(|(q, _)| q.name.as_str())
+        .collect();
     if !missing.is_empty() && !unknown_param {
-        let list = missing.iter().map(|m| format!("`{m}`")).collect::<Vec<_>>().join(", ");
+        let list = missing
+            .iter()
+            .map(|m| format!("`{m}`"))
+            .collect::<Vec<_>>()
+            .join(", ");
         let d = Diagnostic::new(
             Code::NsvArity,
-            format!("step `{}` is missing {} {list}", p.name, if missing.len() == 1 { "argument" } else { "arguments" }),
+            format!(
+                "step `{}` is missing {} {list}",
+                p.name,
+                if missing.len() == 1 {
+                    "argument"
+                } else {
+                    "arguments"
+                }
+            ),
         )
         .at(src, step.op_span.clone(), "incomplete step")
         .with_note(signature(p));
@@ -1992,8 +2562,15 @@ impl Vocabulary {
         let src = module.source;
         let mut out = Vec::new();
         let dup = |what: &str, name: &str, at: &DeclSite, first: &DeclSite| {
-            let mut d = Diagnostic::new(Code::NsvDuplicate, format!("{what} `{name}` is already declared"))
-                .at(at.source.unwrap_or(src), at.span.clone(), "declared again here");
+            let mut d = Diagnostic::new(
+                Code::NsvDuplicate,
+                format!("{what} `{name}` is already declared"),
+            )
+            .at(
+                at.source.unwrap_or(src),
+                at.span.clone(),
+                "declared again here",
+            );
             if let Some(s) = first.source {
                 d = d.with_label(s, first.span.clone(), "first declared here");
             }
@@ -2026,8 +2603,16 @@ impl Vocabulary {
         let lex = &module.lexicon;
         let classes: [(&str, &Vec<WordClass>, &mut Vec<WordClass>); 4] = [
             ("verb class", &lex.verbs, &mut self.lexicon.verbs),
-            ("relation class", &lex.relations, &mut self.lexicon.relations),
-            ("particle class", &lex.particles, &mut self.lexicon.particles),
+            (
+                "relation class",
+                &lex.relations,
+                &mut self.lexicon.relations,
+            ),
+            (
+                "particle class",
+                &lex.particles,
+                &mut self.lexicon.particles,
+            ),
             ("word class", &lex.words, &mut self.lexicon.words),
         ];
         for (what, new, base) in classes {
@@ -2048,13 +2633,25 @@ impl Vocabulary {
             let pattern: Vec<FrameItem> = f
                 .items
                 .iter()
-                .map(|(item, _)| match prim.as_ref().and_then(|p| p.param(item)) {
-                    Some(param) => FrameItem::Slot(param.name.clone()),
-                    None => FrameItem::Word(item.clone()),
-                })
+                .map(
+                    |(item, _)| match prim.as_ref().and_then(|p| p.param(item)) {
+                        Some(param) => FrameItem::Slot(param.name.clone()),
+                        None => FrameItem::Word(item.clone()),
+                    },
+                )
                 .collect();
-            let frame = Frame { op: f.op.clone(), verb: f.verb.clone(), pattern, site: f.site.clone() };
-            match self.lexicon.frames.iter().find(|x| x.op == frame.op && x.verb == frame.verb && x.pattern == frame.pattern) {
+            let frame = Frame {
+                op: f.op.clone(),
+                verb: f.verb.clone(),
+                pattern,
+                site: f.site.clone(),
+            };
+            match self
+                .lexicon
+                .frames
+                .iter()
+                .find(|x| x.op == frame.op && x.verb == frame.verb && x.pattern == frame.pattern)
+            {
                 Some(prev) => out.push(dup("frame", &f.op, &f.site, &prev.site)),
                 None => self.lexicon.frames.push(frame),
             }
@@ -2082,7 +2679,10 @@ mod tests {
     fn vocabulary_declarations() {
         let m = lower_ok(FILE);
         assert_eq!(m.types[0].name, "Wipeable");
-        assert_eq!(m.types[0].doc.as_deref(), Some("Something the cloth can wipe."));
+        assert_eq!(
+            m.types[0].doc.as_deref(),
+            Some("Something the cloth can wipe.")
+        );
         assert_eq!(&FILE[m.types[0].site.span.clone()], "Wipeable");
         assert_eq!(m.types[0].site.source, Some(SourceId(7)));
         let wipe = &m.primitives[0];
@@ -2090,7 +2690,14 @@ mod tests {
         assert_eq!(wipe.pre.len(), 2);
         assert_eq!(wipe.pre[0].hint.as_deref(), Some("pick up the cloth first"));
         assert_eq!(wipe.pre[1].when, Some(("object".into(), "Openable".into())));
-        assert_eq!(wipe.effects, [Literal { negated: false, pred: "Clean".into(), args: vec![VTerm::Param("object".into())] }]);
+        assert_eq!(
+            wipe.effects,
+            [Literal {
+                negated: false,
+                pred: "Clean".into(),
+                args: vec![VTerm::Param("object".into())]
+            }]
+        );
         let counter = &m.categories[1];
         assert_eq!(counter.kind, CategoryKind::Fixture);
         assert_eq!(m.categories[0].kind, CategoryKind::Object);
@@ -2101,7 +2708,14 @@ mod tests {
         assert_eq!(m.lexicon.verbs[0].phrases, ["wipe", "clean"]);
         assert_eq!(m.lexicon.fillers, ["please"]);
         assert!(m.lexicon.frames.is_empty());
-        assert_eq!(m.frames[0].items.iter().map(|i| i.0.as_str()).collect::<Vec<_>>(), ["object", "with", "tool"]);
+        assert_eq!(
+            m.frames[0]
+                .items
+                .iter()
+                .map(|i| i.0.as_str())
+                .collect::<Vec<_>>(),
+            ["object", "with", "tool"]
+        );
     }
 
     #[test]
@@ -2112,14 +2726,23 @@ mod tests {
         assert_eq!(sc.fixtures[0].name, "counter_1");
         assert_eq!(sc.objects[0].category, "cloth");
         let r = sc.region("counter_1_cloth_region").unwrap();
-        assert_eq!((r.local.as_str(), r.target.as_str()), ("cloth_region", "counter_1"));
+        assert_eq!(
+            (r.local.as_str(), r.target.as_str()),
+            ("cloth_region", "counter_1")
+        );
         assert_eq!(r.ranges, [[0.0, -0.1, 0.1, 0.0], [0.2, 0.2, 0.3, 0.3]]);
-        assert_eq!(r.yaw, Some([0.0, 3.14]));
+        assert_eq!(r.yaw, Some([0.0, 2.5]));
         assert!(sc.region("counter_1_drawer").unwrap().ranges.is_empty());
         assert_eq!(sc.init[1], Atom::new("Open", ["counter_1_drawer"]));
         assert_eq!(sc.goal, [Atom::new("Clean", ["counter_1_drawer"])]);
-        assert_eq!(sc.language.as_deref(), Some("wipe the drawer with the cloth"));
-        assert_eq!(&FILE[sc.language_span.clone().unwrap()], "\"wipe the drawer with the cloth\"");
+        assert_eq!(
+            sc.language.as_deref(),
+            Some("wipe the drawer with the cloth")
+        );
+        assert_eq!(
+            &FILE[sc.language_span.clone().unwrap()],
+            "\"wipe the drawer with the cloth\""
+        );
         let plan = &m.plans[0];
         assert_eq!(plan.scene, Some(SceneRef::Inline(0)));
         assert_eq!(plan.doc.as_deref(), Some("The whole task by hand."));
@@ -2128,10 +2751,16 @@ mod tests {
         assert_eq!(plan.steps[2].args[1].param.as_ref().unwrap().0, "rag");
         let t = &m.tests[0];
         assert_eq!(t.name, "wiping compiles");
-        assert!(matches!(&t.action, Some(TestAction::Compile { instruction, .. }) if instruction.starts_with("please")));
+        assert!(
+            matches!(&t.action, Some(TestAction::Compile { instruction, .. }) if instruction.starts_with("please"))
+        );
         assert!(matches!(&t.expects[0].kind, ExpectKind::Ops(ops) if ops.len() == 2));
-        assert!(matches!(&t.expects[1].kind, ExpectKind::Goal(g) if g[0].0 == Atom::new("Clean", ["counter_1_drawer"])));
-        assert!(matches!(&t.expects[2].kind, ExpectKind::Plan { name, .. } if name == "wipe_drawer"));
+        assert!(
+            matches!(&t.expects[1].kind, ExpectKind::Goal(g) if g[0].0 == Atom::new("Clean", ["counter_1_drawer"]))
+        );
+        assert!(
+            matches!(&t.expects[2].kind, ExpectKind::Plan { name, .. } if name == "wipe_drawer")
+        );
         assert!(matches!(&m.tests[1].expects[0].kind, ExpectKind::Valid));
         assert_eq!(m.tests[1].scene, Some(SceneRef::Inline(0)));
     }
@@ -2169,7 +2798,11 @@ mod tests {
         let f = v.lexicon.frames.iter().find(|f| f.op == "wipe").unwrap();
         assert_eq!(
             f.pattern,
-            [FrameItem::Slot("object".into()), FrameItem::Word("with".into()), FrameItem::Slot("tool".into())]
+            [
+                FrameItem::Slot("object".into()),
+                FrameItem::Word("with".into()),
+                FrameItem::Slot("tool".into())
+            ]
         );
         // Checking against a vocabulary that already holds the module changes nothing.
         assert!(check_against(&m, &v).is_empty());
@@ -2182,7 +2815,9 @@ mod tests {
     #[test]
     fn frame_items_resolve_through_aliases() {
         let std = crate::stdlib::get();
-        let m = lower_ok("relation in = \"into\"\nverb put = \"put\"\nframe place_in = put object in support\n");
+        let m = lower_ok(
+            "relation in = \"into\"\nverb put = \"put\"\nframe place_in = put object in support\n",
+        );
         assert!(check_against(&m, &std.vocab).is_empty());
         let mut v = std.vocab.clone();
         assert!(v.extend(&m).is_empty());

@@ -38,7 +38,13 @@ pub fn format_with(text: &str, source: SourceId) -> Result<String, Vec<Diagnosti
 /// Format an already parsed file that has no syntax errors (`file` must come from
 /// parsing `text`).
 pub fn format_file(text: &str, file: &File) -> String {
-    let mut f = Fmt { text, comments: &file.comments, ci: 0, out: String::new(), last_end: 0 };
+    let mut f = Fmt {
+        text,
+        comments: &file.comments,
+        ci: 0,
+        out: String::new(),
+        last_end: 0,
+    };
     f.items(&file.statements, 0, text.len());
     while f.out.ends_with('\n') {
         f.out.pop();
@@ -134,7 +140,11 @@ impl<'a> Fmt<'a> {
     fn trailing_comment(&mut self) {
         if let Some(c) = self.comments.get(self.ci) {
             let gap = self.gap(self.last_end, c.span.start);
-            if c.span.start >= self.last_end && gap.chars().all(|ch| ch == ' ' || ch == '\t' || ch == ';' || ch == '\r') {
+            if c.span.start >= self.last_end
+                && gap
+                    .chars()
+                    .all(|ch| ch == ' ' || ch == '\t' || ch == ';' || ch == '\r')
+            {
                 self.out.push(' ');
                 self.out.push_str(&c.text);
                 self.last_end = c.span.end;
@@ -145,7 +155,11 @@ impl<'a> Fmt<'a> {
 
     fn statement(&mut self, s: &Statement, level: usize) {
         self.out.push_str(&indent(level));
-        let mut atoms = vec![Atom { text: &s.head.name, kind: Kind::Word, span: s.head.span.clone() }];
+        let mut atoms = vec![Atom {
+            text: &s.head.name,
+            kind: Kind::Word,
+            span: s.head.span.clone(),
+        }];
         for t in &s.terms {
             self.flatten(t, &mut atoms);
         }
@@ -193,7 +207,10 @@ impl<'a> Fmt<'a> {
 
     fn block(&mut self, b: &Block, level: usize) {
         let close = b.span.end.saturating_sub(1);
-        let has_comments = self.comments.get(self.ci).is_some_and(|c| c.span.start < close);
+        let has_comments = self
+            .comments
+            .get(self.ci)
+            .is_some_and(|c| c.span.start < close);
         if b.statements.is_empty() && !has_comments {
             self.out.push_str(" {}");
             self.last_end = b.span.end;
@@ -211,28 +228,54 @@ impl<'a> Fmt<'a> {
 
     fn flatten(&self, t: &'a Term, out: &mut Vec<Atom<'a>>) {
         match &t.kind {
-            TermKind::Ident(_) | TermKind::Number(_) | TermKind::Str(_) => {
-                out.push(Atom { text: &self.text[t.span.clone()], kind: Kind::Word, span: t.span.clone() })
-            }
-            TermKind::Punct(p) => out.push(Atom { text: p.as_str(), kind: Kind::Punct(*p), span: t.span.clone() }),
+            TermKind::Ident(_) | TermKind::Number(_) | TermKind::Str(_) => out.push(Atom {
+                text: &self.text[t.span.clone()],
+                kind: Kind::Word,
+                span: t.span.clone(),
+            }),
+            TermKind::Punct(p) => out.push(Atom {
+                text: p.as_str(),
+                kind: Kind::Punct(*p),
+                span: t.span.clone(),
+            }),
             TermKind::Call { name, args, closed } => {
-                out.push(Atom { text: &name.name, kind: Kind::Word, span: name.span.clone() });
+                out.push(Atom {
+                    text: &name.name,
+                    kind: Kind::Word,
+                    span: name.span.clone(),
+                });
                 let open = name.span.end..name.span.end + 1;
-                out.push(Atom { text: "(", kind: Kind::CallOpen, span: open });
+                out.push(Atom {
+                    text: "(",
+                    kind: Kind::CallOpen,
+                    span: open,
+                });
                 for a in args {
                     self.flatten(a, out);
                 }
                 if *closed {
-                    out.push(Atom { text: ")", kind: Kind::Close, span: t.span.end - 1..t.span.end });
+                    out.push(Atom {
+                        text: ")",
+                        kind: Kind::Close,
+                        span: t.span.end - 1..t.span.end,
+                    });
                 }
             }
             TermKind::Group { terms, closed } => {
-                out.push(Atom { text: "(", kind: Kind::GroupOpen, span: t.span.start..t.span.start + 1 });
+                out.push(Atom {
+                    text: "(",
+                    kind: Kind::GroupOpen,
+                    span: t.span.start..t.span.start + 1,
+                });
                 for a in terms {
                     self.flatten(a, out);
                 }
                 if *closed {
-                    out.push(Atom { text: ")", kind: Kind::Close, span: t.span.end - 1..t.span.end });
+                    out.push(Atom {
+                        text: ")",
+                        kind: Kind::Close,
+                        span: t.span.end - 1..t.span.end,
+                    });
                 }
             }
         }
@@ -240,14 +283,16 @@ impl<'a> Fmt<'a> {
 }
 
 fn space_between(prev: Kind, next: Kind) -> bool {
-    match (prev, next) {
-        (_, Kind::Close) => false,
-        (Kind::CallOpen | Kind::GroupOpen, _) => false,
-        (_, Kind::CallOpen) => false,
-        (_, Kind::Punct(Punct::Colon | Punct::Comma)) => false,
-        (Kind::Punct(Punct::Bang), _) => false,
-        _ => true,
-    }
+    !matches!(
+        (prev, next),
+        (
+            _,
+            Kind::Close | Kind::CallOpen | Kind::Punct(Punct::Colon | Punct::Comma)
+        ) | (
+            Kind::CallOpen | Kind::GroupOpen | Kind::Punct(Punct::Bang),
+            _
+        )
+    )
 }
 
 #[cfg(test)]
@@ -262,14 +307,23 @@ mod tests {
 
     #[test]
     fn canonical_spacing() {
-        assert_eq!(fmt("type  Graspable :Thing ,Pushable"), "type Graspable: Thing, Pushable\n");
+        assert_eq!(
+            fmt("type  Graspable :Thing ,Pushable"),
+            "type Graspable: Thing, Pushable\n"
+        );
         assert_eq!(
             fmt("primitive p( o :A|B ,k:keyword( x,y ) ){pre ! H( o ) when o:A hint \"x\"}"),
             "primitive p(o: A | B, k: keyword(x, y)) {\n  pre !H(o) when o: A hint \"x\"\n}\n"
         );
         // `ranges(` is a call, `ranges (` a name and a group: the formatter keeps the difference.
-        assert_eq!(fmt("region r on t ranges(1,2,3,4)  yaw ( 0 , 1 )"), "region r on t ranges(1, 2, 3, 4) yaw (0, 1)\n");
-        assert_eq!(fmt("verb  v=\"a\" ,\"b\"\nframe f=v a->b * c"), "verb v = \"a\", \"b\"\nframe f = v a -> b * c\n");
+        assert_eq!(
+            fmt("region r on t ranges(1,2,3,4)  yaw ( 0 , 1 )"),
+            "region r on t ranges(1, 2, 3, 4) yaw (0, 1)\n"
+        );
+        assert_eq!(
+            fmt("verb  v=\"a\" ,\"b\"\nframe f=v a->b * c"),
+            "verb v = \"a\", \"b\"\nframe f = v a -> b * c\n"
+        );
     }
 
     #[test]
@@ -325,7 +379,10 @@ mod tests {
 
     #[test]
     fn strings_keep_their_escapes() {
-        assert_eq!(fmt("noun \"a \\\"b\\\" \\\\ é\""), "noun \"a \\\"b\\\" \\\\ é\"\n");
+        assert_eq!(
+            fmt("noun \"a \\\"b\\\" \\\\ é\""),
+            "noun \"a \\\"b\\\" \\\\ é\"\n"
+        );
     }
 
     #[test]

@@ -16,9 +16,21 @@ pub const MAX_DEPTH: usize = 128;
 /// Parse `text` (registered as `source`) into a statement tree and its syntax diagnostics.
 pub fn parse(text: &str, source: SourceId) -> (File, Vec<Diagnostic>) {
     let tokens = lex(text);
-    let mut p = Parser { text, source, tokens, pos: 0, comments: Vec::new(), diags: Vec::new(), last: None, depth: 0 };
+    let mut p = Parser {
+        text,
+        source,
+        tokens,
+        pos: 0,
+        comments: Vec::new(),
+        diags: Vec::new(),
+        last: None,
+        depth: 0,
+    };
     let statements = p.items(false);
-    let file = File { statements, comments: p.comments };
+    let file = File {
+        statements,
+        comments: p.comments,
+    };
     (file, p.diags)
 }
 
@@ -35,7 +47,10 @@ struct Parser<'a> {
 }
 
 fn continues(kind: Option<TokenKind>) -> bool {
-    matches!(kind, Some(TokenKind::Comma | TokenKind::Eq | TokenKind::Pipe | TokenKind::Arrow))
+    matches!(
+        kind,
+        Some(TokenKind::Comma | TokenKind::Eq | TokenKind::Pipe | TokenKind::Arrow)
+    )
 }
 
 impl<'a> Parser<'a> {
@@ -56,16 +71,31 @@ impl<'a> Parser<'a> {
         self.pos += 1;
         t
     }
-    fn error(&mut self, code: Code, msg: impl Into<String>, span: Span, label: impl Into<String>) -> &mut Diagnostic {
-        self.diags.push(Diagnostic::new(code, msg).at(self.source, span, label));
+    fn error(
+        &mut self,
+        code: Code,
+        msg: impl Into<String>,
+        span: Span,
+        label: impl Into<String>,
+    ) -> &mut Diagnostic {
+        self.diags
+            .push(Diagnostic::new(code, msg).at(self.source, span, label));
         self.diags.last_mut().expect("just pushed")
     }
     /// Record the comment at the cursor and advance. Returns it.
     fn take_comment(&mut self) -> Comment {
         let t = self.bump();
         let text = self.slice(&t.span).trim_end().to_string();
-        let kind = if t.kind == TokenKind::DocComment { CommentKind::Doc } else { CommentKind::Line };
-        let c = Comment { kind, text, span: t.span };
+        let kind = if t.kind == TokenKind::DocComment {
+            CommentKind::Doc
+        } else {
+            CommentKind::Line
+        };
+        let c = Comment {
+            kind,
+            text,
+            span: t.span,
+        };
         self.comments.push(c.clone());
         c
     }
@@ -110,7 +140,12 @@ impl<'a> Parser<'a> {
                 } else {
                     format!("unexpected characters `{s}`")
                 };
-                let d = self.error(Code::NsvUnexpectedChar, msg, t.span.clone(), "not part of the .nsv language");
+                let d = self.error(
+                    Code::NsvUnexpectedChar,
+                    msg,
+                    t.span.clone(),
+                    "not part of the .nsv language",
+                );
                 if s.starts_with('-') {
                     d.help = Some("`-` only starts a number (`-0.5`) or an arrow (`->`)".into());
                 }
@@ -132,8 +167,7 @@ impl<'a> Parser<'a> {
     fn items(&mut self, in_block: bool) -> Vec<Statement> {
         let mut out: Vec<Statement> = Vec::new();
         let mut docs: Vec<Doc> = Vec::new();
-        loop {
-            let Some(kind) = self.kind() else { break };
+        while let Some(kind) = self.kind() {
             match kind {
                 TokenKind::Newline | TokenKind::Semi => {
                     self.pos += 1;
@@ -145,18 +179,31 @@ impl<'a> Parser<'a> {
                     let c = self.take_comment();
                     let body = &c.text[3..];
                     let body = body.strip_prefix(' ').unwrap_or(body);
-                    docs.push(Doc { text: body.to_string(), span: c.span });
+                    docs.push(Doc {
+                        text: body.to_string(),
+                        span: c.span,
+                    });
                 }
                 TokenKind::RBrace if in_block => break,
                 TokenKind::RParen => {
                     let t = self.bump();
-                    self.error(Code::NsvUnmatchedDelimiter, "unmatched `)`", t.span, "there is no `(` for this `)`")
-                        .help = Some("remove it, or add the `(` it closes".into());
+                    self.error(
+                        Code::NsvUnmatchedDelimiter,
+                        "unmatched `)`",
+                        t.span,
+                        "there is no `(` for this `)`",
+                    )
+                    .help = Some("remove it, or add the `(` it closes".into());
                 }
                 TokenKind::RBrace => {
                     let t = self.bump();
-                    self.error(Code::NsvUnmatchedDelimiter, "unmatched `}`", t.span, "there is no `{` for this `}`")
-                        .help = Some("remove it, or add the `{` it closes".into());
+                    self.error(
+                        Code::NsvUnmatchedDelimiter,
+                        "unmatched `}`",
+                        t.span,
+                        "there is no `{` for this `}`",
+                    )
+                    .help = Some("remove it, or add the `{` it closes".into());
                 }
                 TokenKind::Ident => {
                     let s = self.statement(std::mem::take(&mut docs));
@@ -202,8 +249,16 @@ impl<'a> Parser<'a> {
         }
         if let Some(first) = docs.first() {
             let span = first.span.start..docs.last().map(|d| d.span.end).unwrap_or(first.span.end);
-            self.error(Code::NsvDanglingDoc, "this doc comment documents nothing", span, "no declaration follows")
-                .help = Some("write it just above the declaration it describes, or make it a `//` comment".into());
+            self.error(
+                Code::NsvDanglingDoc,
+                "this doc comment documents nothing",
+                span,
+                "no declaration follows",
+            )
+            .help = Some(
+                "write it just above the declaration it describes, or make it a `//` comment"
+                    .into(),
+            );
         }
         out
     }
@@ -213,7 +268,9 @@ impl<'a> Parser<'a> {
     fn skip_line(&mut self) {
         while let Some(k) = self.kind() {
             match k {
-                TokenKind::Newline | TokenKind::Semi | TokenKind::LBrace | TokenKind::RBrace => break,
+                TokenKind::Newline | TokenKind::Semi | TokenKind::LBrace | TokenKind::RBrace => {
+                    break
+                }
                 k if k.is_trivia() => {
                     self.take_comment();
                 }
@@ -251,13 +308,15 @@ impl<'a> Parser<'a> {
 
     fn statement(&mut self, docs: Vec<Doc>) -> Statement {
         let head_tok = self.bump();
-        let head = Ident { name: self.slice(&head_tok.span).to_string(), span: head_tok.span.clone() };
+        let head = Ident {
+            name: self.slice(&head_tok.span).to_string(),
+            span: head_tok.span.clone(),
+        };
         self.last = Some(TokenKind::Ident);
         let mut terms = Vec::new();
         let mut block = None;
         let mut end = head_tok.span.end;
-        loop {
-            let Some(kind) = self.skip_trivia() else { break };
+        while let Some(kind) = self.skip_trivia() {
             match kind {
                 TokenKind::Newline => {
                     if continues(self.last) {
@@ -294,15 +353,23 @@ impl<'a> Parser<'a> {
                                 sp,
                                 "this starts a new statement",
                             );
-                            d.help = Some("put the next statement on its own line, or separate it with `;`".into());
+                            d.help = Some(
+                                "put the next statement on its own line, or separate it with `;`"
+                                    .into(),
+                            );
                         }
                     }
                     break;
                 }
                 TokenKind::RParen => {
                     let t = self.bump();
-                    self.error(Code::NsvUnmatchedDelimiter, "unmatched `)`", t.span, "there is no `(` for this `)`")
-                        .help = Some("remove it, or add the `(` it closes".into());
+                    self.error(
+                        Code::NsvUnmatchedDelimiter,
+                        "unmatched `)`",
+                        t.span,
+                        "there is no `(` for this `)`",
+                    )
+                    .help = Some("remove it, or add the `(` it closes".into());
                 }
                 _ => {
                     if let Some(t) = self.term() {
@@ -313,7 +380,13 @@ impl<'a> Parser<'a> {
             }
         }
         self.last = None;
-        Statement { docs, span: head_tok.span.start..end, head, terms, block }
+        Statement {
+            docs,
+            span: head_tok.span.start..end,
+            head,
+            terms,
+            block,
+        }
     }
 
     /// `{ statements }`; the cursor is on `{`. `None` if nesting is too deep (the brace
@@ -321,7 +394,12 @@ impl<'a> Parser<'a> {
     fn block(&mut self) -> Option<Block> {
         let open = self.bump();
         if self.depth >= MAX_DEPTH {
-            self.error(Code::NsvNestingTooDeep, "blocks are nested too deeply", open.span, "the block from here is skipped");
+            self.error(
+                Code::NsvNestingTooDeep,
+                "blocks are nested too deeply",
+                open.span,
+                "the block from here is skipped",
+            );
             self.skip_nested(TokenKind::LBrace, TokenKind::RBrace);
             return None;
         }
@@ -336,7 +414,12 @@ impl<'a> Parser<'a> {
         } else {
             let eof = self.text.len();
             let source = self.source;
-            let d = self.error(Code::NsvUnclosedDelimiter, "unclosed `{`", open.span.clone(), "this `{` is never closed");
+            let d = self.error(
+                Code::NsvUnclosedDelimiter,
+                "unclosed `{`",
+                open.span.clone(),
+                "this `{` is never closed",
+            );
             d.secondary.push(crate::diag::Label {
                 source,
                 span: eof..eof,
@@ -346,7 +429,11 @@ impl<'a> Parser<'a> {
             (eof, false)
         };
         self.last = Some(TokenKind::RBrace);
-        Some(Block { statements, span: open.span.start..end, closed })
+        Some(Block {
+            statements,
+            span: open.span.start..end,
+            closed,
+        })
     }
 
     /// One term at the cursor (which is not a newline, `;`, brace or `)`). `None` for a
@@ -357,22 +444,42 @@ impl<'a> Parser<'a> {
         let term = match kind {
             TokenKind::Ident => {
                 let name = self.slice(&t.span).to_string();
-                let call = self.tokens.get(self.pos).is_some_and(|n| n.kind == TokenKind::LParen && n.span.start == t.span.end);
+                let call = self
+                    .tokens
+                    .get(self.pos)
+                    .is_some_and(|n| n.kind == TokenKind::LParen && n.span.start == t.span.end);
                 if call {
-                    let ident = Ident { name, span: t.span.clone() };
+                    let ident = Ident {
+                        name,
+                        span: t.span.clone(),
+                    };
                     self.last = Some(TokenKind::Ident);
                     let open = self.bump();
                     match self.group_body(open.span.clone()) {
-                        Some((args, end, closed)) => {
-                            Term { kind: TermKind::Call { name: ident, args, closed }, span: t.span.start..end }
-                        }
-                        None => Term { kind: TermKind::Ident(ident.name), span: ident.span },
+                        Some((args, end, closed)) => Term {
+                            kind: TermKind::Call {
+                                name: ident,
+                                args,
+                                closed,
+                            },
+                            span: t.span.start..end,
+                        },
+                        None => Term {
+                            kind: TermKind::Ident(ident.name),
+                            span: ident.span,
+                        },
                     }
                 } else {
-                    Term { kind: TermKind::Ident(name), span: t.span.clone() }
+                    Term {
+                        kind: TermKind::Ident(name),
+                        span: t.span.clone(),
+                    }
                 }
             }
-            TokenKind::Number => Term { kind: TermKind::Number(self.slice(&t.span).to_string()), span: t.span.clone() },
+            TokenKind::Number => Term {
+                kind: TermKind::Number(self.slice(&t.span).to_string()),
+                span: t.span.clone(),
+            },
             TokenKind::String | TokenKind::UnterminatedString => {
                 if kind == TokenKind::UnterminatedString {
                     self.lexical_error(&t);
@@ -388,10 +495,16 @@ impl<'a> Parser<'a> {
                     )
                     .help = Some("the escapes are `\\\"`, `\\\\`, `\\n` and `\\t`; write `\\\\` for a backslash".into());
                 }
-                Term { kind: TermKind::Str(value), span: t.span.clone() }
+                Term {
+                    kind: TermKind::Str(value),
+                    span: t.span.clone(),
+                }
             }
             TokenKind::LParen => match self.group_body(t.span.clone()) {
-                Some((terms, end, closed)) => Term { kind: TermKind::Group { terms, closed }, span: t.span.start..end },
+                Some((terms, end, closed)) => Term {
+                    kind: TermKind::Group { terms, closed },
+                    span: t.span.start..end,
+                },
                 None => return None,
             },
             TokenKind::Colon => punct(Punct::Colon, &t),
@@ -424,7 +537,12 @@ impl<'a> Parser<'a> {
     /// group and whether it was closed; `None` if nesting is too deep.
     fn group_body(&mut self, open: Span) -> Option<(Vec<Term>, usize, bool)> {
         if self.depth >= MAX_DEPTH {
-            self.error(Code::NsvNestingTooDeep, "parentheses are nested too deeply", open, "the group from here is skipped");
+            self.error(
+                Code::NsvNestingTooDeep,
+                "parentheses are nested too deeply",
+                open,
+                "the group from here is skipped",
+            );
             self.skip_nested(TokenKind::LParen, TokenKind::RParen);
             self.last = Some(TokenKind::RParen);
             return None;
@@ -465,7 +583,12 @@ impl<'a> Parser<'a> {
         if !closed {
             let at = self.span().start;
             let source = self.source;
-            let d = self.error(Code::NsvUnclosedDelimiter, "unclosed `(`", open, "this `(` is never closed");
+            let d = self.error(
+                Code::NsvUnclosedDelimiter,
+                "unclosed `(`",
+                open,
+                "this `(` is never closed",
+            );
             d.secondary.push(crate::diag::Label {
                 source,
                 span: at..at,
@@ -479,7 +602,10 @@ impl<'a> Parser<'a> {
 }
 
 fn punct(p: Punct, t: &Token) -> Term {
-    Term { kind: TermKind::Punct(p), span: t.span.clone() }
+    Term {
+        kind: TermKind::Punct(p),
+        span: t.span.clone(),
+    }
 }
 
 #[cfg(test)]
@@ -488,7 +614,19 @@ mod tests {
 
     fn dump(text: &str) -> (String, Vec<String>) {
         let (f, d) = parse(text, SourceId(0));
-        (f.dump(), d.iter().map(|d| format!("{} {:?} {}", d.code, d.primary.as_ref().map(|p| p.span.clone()), d.message)).collect())
+        (
+            f.dump(),
+            d.iter()
+                .map(|d| {
+                    format!(
+                        "{} {:?} {}",
+                        d.code,
+                        d.primary.as_ref().map(|p| p.span.clone()),
+                        d.message
+                    )
+                })
+                .collect(),
+        )
     }
 
     #[test]
@@ -513,16 +651,26 @@ mod tests {
     fn semicolons_and_one_line_blocks() {
         let (d, e) = dump("primitive t(o: S) { pre H(); eff T(o) }; type X\n");
         assert!(e.is_empty(), "{e:?}");
-        assert_eq!(d, "primitive t(o : S) {\n  pre H()\n  eff T(o)\n}\ntype X\n");
+        assert_eq!(
+            d,
+            "primitive t(o : S) {\n  pre H()\n  eff T(o)\n}\ntype X\n"
+        );
     }
 
     #[test]
     fn recovers_from_every_error() {
         let src = "type A: (Thing\ntype B ¤ C\n) x\n\"open\ntype D\n}\nscene s {\n  object o: c\n";
         let (d, e) = dump(src);
-        assert_eq!(d, "type A : #(Thing?\ntype B C\nx\ntype D\nscene s {?\n  object o : c\n}\n");
+        assert_eq!(
+            d,
+            "type A : #(Thing?\ntype B C\nx\ntype D\nscene s {?\n  object o : c\n}\n"
+        );
         let codes: Vec<&str> = e.iter().map(|s| &s[..5]).collect();
-        assert_eq!(codes, ["E0701", "E0703", "E0702", "E0704", "E0702", "E0701"], "{e:#?}");
+        assert_eq!(
+            codes,
+            ["E0701", "E0703", "E0702", "E0704", "E0702", "E0701"],
+            "{e:#?}"
+        );
     }
 
     #[test]
