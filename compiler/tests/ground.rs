@@ -277,3 +277,139 @@ fn cases() {
         ));
     });
 }
+
+/// Every machine-applicable fix of an ambiguity, applied to the instruction, makes the
+/// noun phrase ground to the thing the fix says it means (through the real parser).
+#[test]
+fn ambiguity_fixes_disambiguate() {
+    use nsvla_compiler::diag::{Code, Fix};
+    let cases = [
+        ("stdlib:kitchen_two_plates", "put the mug on the plate"),
+        ("stdlib:kitchen", "open the drawer"),
+        ("libero/libero_10/LIVING_ROOM_SCENE5_put_the_white_mug_on_the_left_plate_and_put_the_yellow_and_white_mug_on_the_right_plate.bddl", "put the mug on the plate"),
+        ("libero/libero_spatial/pick_up_the_black_bowl_on_the_ramekin_and_place_it_on_the_plate.bddl", "pick up the black bowl and place it on the plate"),
+        ("libero/libero_spatial/pick_up_the_black_bowl_next_to_the_plate_and_place_it_on_the_plate.bddl", "put the bowl on the plate"),
+        ("./scenes/geometry.bddl", "put the mug on the plate"),
+    ];
+    let mut applied = 0;
+    for (scene_ref, text) in cases {
+        let (_, _, r) = run(scene_ref, text, &[]);
+        let amb: Vec<&Diagnostic> = r
+            .diags
+            .iter()
+            .filter(|d| d.code == Code::GroundAmbiguous)
+            .collect();
+        assert!(!amb.is_empty(), "{text}: not ambiguous in {scene_ref}");
+        let most = amb.iter().map(|d| d.fixes.len()).max().unwrap();
+        assert!(most > 0, "{text}: no fixes");
+        for k in 0..most {
+            // The k-th alternative of every ambiguity, applied together.
+            let mut fixes: Vec<&Fix> = amb
+                .iter()
+                .filter_map(|d| d.fixes.get(k % d.fixes.len()))
+                .collect();
+            fixes.sort_by_key(|f| std::cmp::Reverse(f.span.start));
+            let mut fixed = text.to_string();
+            for f in &fixes {
+                fixed.replace_range(f.span.clone(), &f.replacement);
+            }
+            let (_, _, r2) = run(scene_ref, &fixed, &[]);
+            assert!(
+                !has_errors(&r2.diags),
+                "`{fixed}` (fixed from `{text}`) still fails:\n{}",
+                r2.rendered
+            );
+            for f in &fixes {
+                let meant = f.message.split('`').nth(1).unwrap();
+                assert!(
+                    r2.steps
+                        .iter()
+                        .flat_map(|s| &s.args)
+                        .any(|a| a.value == meant || a.value.starts_with(&format!("{meant}_"))),
+                    "`{fixed}` does not ground to `{meant}`:\n{}",
+                    show_steps(&r2.steps)
+                );
+                applied += 1;
+            }
+        }
+    }
+    assert!(applied >= 12, "{applied}");
+}
+
+#[test]
+fn loose_names_of_external_plans() {
+    let std = stdlib::get();
+    let mut sources = Sources::new();
+    let living5 = scene("libero/libero_10/LIVING_ROOM_SCENE5_put_the_white_mug_on_the_left_plate_and_put_the_yellow_and_white_mug_on_the_right_plate.bddl", &mut sources);
+    let living1 = scene("libero/libero_10/LIVING_ROOM_SCENE1_put_both_the_alphabet_soup_and_the_cream_cheese_box_in_the_basket.bddl", &mut sources);
+    let t = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+    let r = |text: &str, types: &[&str], s: &Scene| {
+        ground::resolve_name(text, &t(types), s, &std.vocab)
+    };
+    assert_eq!(
+        r("white_mug", &["Graspable"], &living5).unwrap(),
+        "porcelain_mug_1"
+    );
+    assert_eq!(
+        r("yellow_white_mug", &["Graspable"], &living5).unwrap(),
+        "white_yellow_mug_1"
+    );
+    assert_eq!(r("left_plate", &["Surface"], &living5).unwrap(), "plate_1");
+    assert_eq!(r("right plate", &["Surface"], &living5).unwrap(), "plate_2");
+    assert_eq!(r("plate_2", &["Surface"], &living5).unwrap(), "plate_2");
+    assert_eq!(
+        r("basket", &["Container"], &living1).unwrap(),
+        "basket_1_contain_region"
+    );
+    assert_eq!(
+        r("cream_cheese_box", &["Graspable"], &living1).unwrap(),
+        "cream_cheese_1"
+    );
+    let e = r("mug", &["Graspable"], &living5).unwrap_err();
+    assert_eq!(e.code.as_str(), "E0201");
+    assert!(e.primary.is_none(), "loose names have no span of their own");
+    assert!(
+        !e.fixes.iter().any(|f| f.span != (0..0)),
+        "no fixes into a phantom source"
+    );
+    assert_eq!(
+        r("kettle", &[], &living5).unwrap_err().code.as_str(),
+        "E0202"
+    );
+}
+
+#[test]
+fn types_of_scene_names() {
+    let std = stdlib::get();
+    let mut sources = Sources::new();
+    let living1 = scene("libero/libero_10/LIVING_ROOM_SCENE1_put_both_the_alphabet_soup_and_the_cream_cheese_box_in_the_basket.bddl", &mut sources);
+    let unknown = scene("./scenes/unknown.bddl", &mut sources);
+    let t = |n: &str, s: &Scene| ground::types_of(n, s, &std.vocab);
+    assert_eq!(
+        t("basket_1_contain_region", &living1),
+        ["Container", "Thing"]
+    );
+    assert_eq!(t("basket_1", &living1), ["Graspable", "Thing", "Pushable"]);
+    assert_eq!(
+        t("living_room_table_basket_init_region", &living1),
+        ["Region", "Surface", "Thing"]
+    );
+    assert_eq!(
+        t("living_room_table", &living1),
+        ["Fixture", "Surface", "Thing"]
+    );
+    assert_eq!(
+        t("green_teapot_1", &unknown),
+        ["Graspable", "Thing", "Pushable"]
+    );
+    assert!(t("no_such_thing", &living1).is_empty());
+    let kitchen = std.scene("kitchen").unwrap();
+    assert_eq!(
+        t("wooden_cabinet_1_top_region", kitchen),
+        ["Container", "Openable", "Thing"]
+    );
+    assert_eq!(
+        t("flat_stove_1", kitchen),
+        ["Fixture", "Switchable", "Thing"]
+    );
+}
