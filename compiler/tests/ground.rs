@@ -337,6 +337,7 @@ fn ambiguity_fixes_disambiguate() {
 }
 
 #[test]
+#[allow(clippy::result_large_err)]
 fn loose_names_of_external_plans() {
     let std = stdlib::get();
     let mut sources = Sources::new();

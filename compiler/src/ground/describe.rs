@@ -139,6 +139,14 @@ impl<'a> World<'a> {
     }
 }
 
+/// Resolves the noun phrase of a relative to the sets of things it names (one per
+/// conjunct).
+pub type RelResolver<'r, 'a> =
+    dyn FnMut(&World<'a>, &NounPhrase, &mut Reporter) -> Result<Vec<Vec<String>>, ()> + 'r;
+
+/// A relative with its resolved references: (relation, sets, span, noun phrase).
+type RelSet<'d> = (&'d str, Vec<Vec<String>>, Span, Option<&'d NounPhrase>);
+
 /// The result of matching a description before counting: the candidates and whether a
 /// preference (not the words themselves) decided between fitting candidates.
 pub struct Matched {
@@ -189,11 +197,7 @@ impl<'a> World<'a> {
         &self,
         d: &Description,
         rep: &mut Reporter,
-        resolve_rel: &mut dyn FnMut(
-            &World<'a>,
-            &NounPhrase,
-            &mut Reporter,
-        ) -> Result<Vec<Vec<String>>, ()>,
+        resolve_rel: &mut RelResolver<'_, 'a>,
     ) -> Result<Matched, ()> {
         let ws = split_of(d);
         // "in the middle", "on the left", "at the back": a relative that is only position
@@ -241,7 +245,7 @@ impl<'a> World<'a> {
             relatives.push(("of", Some(np), np.span()));
         }
         // Resolve every relative's noun phrase once.
-        let mut rel_sets: Vec<(&str, Vec<Vec<String>>, Span, Option<&NounPhrase>)> = Vec::new();
+        let mut rel_sets: Vec<RelSet> = Vec::new();
         for (rel, np, span) in &relatives {
             match np {
                 Some(np) => {
@@ -446,11 +450,7 @@ impl<'a> World<'a> {
 
     /// Table regions matched by the words of their names ("table center", "the front of the
     /// stove"). `None` if no region fits.
-    fn match_places(
-        &self,
-        ws: &Words,
-        rels: &[(&str, Vec<Vec<String>>, Span, Option<&NounPhrase>)],
-    ) -> Option<Vec<Cand>> {
+    fn match_places(&self, ws: &Words, rels: &[RelSet]) -> Option<Vec<Cand>> {
         let mut scored: Vec<(usize, usize)> = Vec::new(); // (leftover, idx)
         'regions: for (i, r) in self.refs.iter().enumerate() {
             if r.kind != RefKind::TableRegion {

@@ -108,6 +108,7 @@ pub fn ground(
 /// underscores are read as spaces and the words are grounded like a noun phrase, and a
 /// whole entity is refined to its default region when the slot needs it. The error has no
 /// span: the caller knows where the name was written.
+#[allow(clippy::result_large_err)] // the contract: one `Diagnostic`, as every phase reports
 pub fn resolve_name(
     text: &str,
     types: &[String],
