@@ -195,6 +195,8 @@ struct Grounder<'a> {
     disc: Discourse,
     /// Unknown categories already noted.
     noted_unknown: BTreeSet<String>,
+    /// Things the current step's relatives named, remembered before its arguments.
+    relative_mentions: Vec<String>,
 }
 
 /// What a step needs of its argument slots.
@@ -213,6 +215,7 @@ impl<'a> Grounder<'a> {
             },
             disc: Discourse::default(),
             noted_unknown: BTreeSet::new(),
+            relative_mentions: Vec::new(),
         }
     }
 
@@ -431,6 +434,12 @@ impl<'a> Grounder<'a> {
 
     /// Record a step's referents in the discourse.
     fn remember(&mut self, prim: &Primitive, values: &[Option<Vec<Bound>>]) {
+        for name in std::mem::take(&mut self.relative_mentions) {
+            self.disc.mentions.push(Mention {
+                name,
+                opened: false,
+            });
+        }
         let mut first_object = true;
         for (pi, p) in prim.params.iter().enumerate() {
             if p.keyword.is_some() {
@@ -598,11 +607,21 @@ impl<'a> Grounder<'a> {
     /// Resolve a description to as many referents as it asks for.
     fn description(&mut self, d: &Description, want: &[String]) -> Result<Vec<Bound>, ()> {
         let disc = self.disc.clone();
+        let mut named: Vec<String> = Vec::new();
         let m = {
-            let mut rel =
-                |w: &World<'a>, np: &NounPhrase, rep: &mut Reporter| rel_sets(w, np, rep, &disc);
-            self.world.match_description(d, &mut self.rep, &mut rel)?
+            // Things a relative names on its own ("the bowl in the top drawer") become
+            // mentions too: "... and close it" may mean the drawer.
+            let mut rel = |w: &World<'a>, np: &NounPhrase, rep: &mut Reporter| {
+                let r = rel_sets(w, np, rep, &disc);
+                if let Ok(sets) = &r {
+                    named.extend(sets.iter().filter(|s| s.len() == 1).map(|s| s[0].clone()));
+                }
+                r
+            };
+            self.world.match_description(d, &mut self.rep, &mut rel)
         };
+        self.relative_mentions.extend(named);
+        let m = m?;
         let mut cands = m.cands;
         let asked: Option<usize> = match d.quantifier {
             Some(Quantifier::Both) => Some(2),
