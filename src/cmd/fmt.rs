@@ -49,7 +49,7 @@ pub fn run(args: Args) -> Exit {
     }
     for f in &files {
         if f.as_os_str() == "-" {
-            stdin(&mut out);
+            stdin(args.check, &mut out);
         } else {
             one(f, args.check, &mut out);
         }
@@ -65,10 +65,14 @@ pub fn run(args: Args) -> Exit {
 
 /// `*.nsv` files under `dir`, sorted, recursively (hidden directories skipped).
 fn collect(dir: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
-    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)?.map(|e| e.map(|e| e.path())).collect::<Result<_, _>>()?;
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)?
+        .map(|e| e.map(|e| e.path()))
+        .collect::<Result<_, _>>()?;
     entries.sort();
     for p in entries {
-        let hidden = p.file_name().is_some_and(|n| n.to_string_lossy().starts_with('.'));
+        let hidden = p
+            .file_name()
+            .is_some_and(|n| n.to_string_lossy().starts_with('.'));
         if p.is_dir() {
             if !hidden {
                 collect(&p, out)?;
@@ -81,7 +85,11 @@ fn collect(dir: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
 }
 
 fn io_error(code: Code, path: &Path, e: &std::io::Error) {
-    let what = if code == Code::IoRead { "read" } else { "write" };
+    let what = if code == Code::IoRead {
+        "read"
+    } else {
+        "write"
+    };
     eprintln!("error[{code}]: cannot {what} `{}`: {e}", path.display());
 }
 
@@ -137,7 +145,9 @@ fn one(path: &Path, check: bool, out: &mut Outcome) {
     }
 }
 
-fn stdin(out: &mut Outcome) {
+/// Standard input to standard output; with `--check`, print `<stdin>` instead if it is
+/// not formatted.
+fn stdin(check: bool, out: &mut Outcome) {
     let mut text = String::new();
     if let Err(e) = std::io::stdin().read_to_string(&mut text) {
         io_error(Code::IoRead, Path::new("<stdin>"), &e);
@@ -147,6 +157,12 @@ fn stdin(out: &mut Outcome) {
     match fmt::format(&text) {
         Ok(f) => {
             out.would_change |= f != text;
+            if check {
+                if f != text {
+                    println!("<stdin>");
+                }
+                return;
+            }
             let mut so = std::io::stdout().lock();
             if so.write_all(f.as_bytes()).and_then(|_| so.flush()).is_err() {
                 out.io_error = true;
@@ -162,8 +178,14 @@ fn stdin(out: &mut Outcome) {
 /// Write `text` to a temporary file beside `path` (same permissions), then rename it over
 /// `path`: readers see the old file or the new one, never a half-written one.
 fn write_atomically(path: &Path, text: &str) -> std::io::Result<()> {
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let file = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let file = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = dir.join(format!(".{file}.nsvlac-fmt-{}.tmp", std::process::id()));
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
