@@ -1492,10 +1492,16 @@ impl Lower {
                 "init" | "goal" => {
                     self.no_block(c);
                     let atoms = self.scene_atoms(c, &names, scene_index, name);
-                    if c.head.name == "init" {
-                        sc.init.extend(atoms.into_iter().map(|(a, _)| a));
-                    } else {
-                        sc.goal.extend(atoms.into_iter().map(|(a, _)| a));
+                    // Atom spans go to `init_spans`/`goal_spans` (parallel to the atoms)
+                    // so that grounding can point at "initialised here".
+                    for (a, sp) in atoms {
+                        if c.head.name == "init" {
+                            sc.init.push(a);
+                            sc.init_spans.push(sp);
+                        } else {
+                            sc.goal.push(a);
+                            sc.goal_spans.push(sp);
+                        }
                     }
                 }
                 "language" | "problem" => {
@@ -2855,9 +2861,8 @@ mod tests {
     #[test]
     fn frame_items_resolve_through_aliases() {
         let std = crate::stdlib::get();
-        let m = lower_ok(
-            "relation in = \"into\"\nverb put = \"put\"\nframe place_in = put object in support\n",
-        );
+        // Class names stdlib/lexicon.nsv does not use (a second `relation in` would be a duplicate).
+        let m = lower_ok("relation inward = \"inward\"\nverb stow = \"stow\"\nframe place_in = stow object inward support\n");
         assert!(check_against(&m, &std.vocab).is_empty());
         let mut v = std.vocab.clone();
         assert!(v.extend(&m).is_empty());
