@@ -21,15 +21,31 @@ use crate::scene::{bddl, Scene, SceneOrigin};
 use crate::stdlib;
 use crate::vocab::Vocabulary;
 use std::path::Path;
+use std::sync::{Arc, OnceLock};
 
 /// The scene `compile` uses when none is given.
 pub const DEFAULT_SCENE: &str = "kitchen";
 
 /// Everything one run of the compiler needs: sources and the vocabulary.
-#[derive(Clone, Debug)]
+#[derive(Clone)]
 pub struct Session {
     pub sources: Sources,
     pub vocab: Vocabulary,
+    /// The instruction parser compiled from `vocab.lexicon`; rebuilt when a loaded `.nsv`
+    /// file extends the vocabulary.
+    parser: Arc<instr::Parser>,
+}
+
+impl std::fmt::Debug for Session {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Session").field("sources", &self.sources).finish_non_exhaustive()
+    }
+}
+
+/// The parser for stdlib's lexicon, compiled once per process.
+fn stdlib_parser() -> Arc<instr::Parser> {
+    static PARSER: OnceLock<Arc<instr::Parser>> = OnceLock::new();
+    PARSER.get_or_init(|| Arc::new(instr::Parser::new(&stdlib::get().vocab.lexicon))).clone()
 }
 
 /// The outcome of compiling an instruction or checking a plan.
@@ -65,6 +81,7 @@ impl Session {
         Session {
             sources: std.sources.clone(),
             vocab: std.vocab.clone(),
+            parser: stdlib_parser(),
         }
     }
 
@@ -103,7 +120,11 @@ impl Session {
         let (module, d) = nsv::lower(&tree, id);
         diags.extend(d);
         diags.extend(nsv::decl::check_against(&module, &self.vocab));
+        let before = self.vocab.lexicon.clone();
         diags.extend(self.vocab.extend(&module));
+        if self.vocab.lexicon != before {
+            self.parser = Arc::new(instr::Parser::new(&self.vocab.lexicon));
+        }
         if has_errors(&diags) {
             return (None, diags);
         }
@@ -156,9 +177,9 @@ impl Session {
             source,
             ..Default::default()
         };
-        let (syntax, d) = instr::parse(instruction, source, &self.vocab.lexicon);
+        let (syntax, d) = self.parser.parse(instruction, source);
         out.diagnostics.extend(d);
-        let (draft, d) = instr::lower(&syntax, &self.vocab, source);
+        let (draft, d) = self.parser.lower(&syntax, &self.vocab, source);
         out.diagnostics.extend(d);
         // Ground what was understood even if some clause failed: every error is reported.
         let (grounded, d) = ground::ground(&draft, scene, &self.vocab, source);

@@ -390,7 +390,10 @@ fn types_of_scene_names() {
         t("basket_1_contain_region", &living1),
         ["Container", "Thing"]
     );
-    assert_eq!(t("basket_1", &living1), ["Graspable", "Thing", "Pushable"]);
+    assert_eq!(
+        t("basket_1", &living1),
+        ["Graspable", "Thing", "Pushable", "Rotatable"]
+    );
     assert_eq!(
         t("living_room_table_basket_init_region", &living1),
         ["Region", "Surface", "Thing"]
@@ -401,7 +404,7 @@ fn types_of_scene_names() {
     );
     assert_eq!(
         t("green_teapot_1", &unknown),
-        ["Graspable", "Thing", "Pushable"]
+        ["Graspable", "Thing", "Pushable", "Rotatable"]
     );
     assert!(t("no_such_thing", &living1).is_empty());
     let kitchen = std.scene("kitchen").unwrap();

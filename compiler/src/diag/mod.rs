@@ -158,6 +158,18 @@ impl Sources {
         });
         id
     }
+    /// Number of sources; with [`Sources::truncate`], a long-running tool (a benchmark, a
+    /// server) forgets the sources of finished requests.
+    pub fn len(&self) -> usize {
+        self.files.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.files.is_empty()
+    }
+    /// Forget every source added after the first `len`.
+    pub fn truncate(&mut self, len: usize) {
+        self.files.truncate(len);
+    }
     pub fn get(&self, id: SourceId) -> Option<&SourceFile> {
         self.files.get(id.0 as usize)
     }
