@@ -31,6 +31,8 @@ enum Command {
     Devset(cmd::devset::Args),
     /// Format .nsv files in place (`--check`: only report the files that would change)
     Fmt(cmd::fmt::Args),
+    /// Run the plan unit tests of .nsv files (default: examples/)
+    Test(cmd::test::Args),
     /// Run the language server for .nsv files (LSP over standard input and output)
     Lsp(cmd::lsp::Args),
 }
@@ -49,6 +51,7 @@ fn main() -> ExitCode {
         Command::Devset(a) => cmd::devset::run(a),
         Command::Fmt(a) => cmd::fmt::run(a),
         Command::Lsp(a) => cmd::lsp::run(a),
+        Command::Test(a) => cmd::test::run(a),
     });
     match result {
         Ok(code) => code.into(),

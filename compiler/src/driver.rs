@@ -120,11 +120,7 @@ impl Session {
         let (module, d) = nsv::lower(&tree, id);
         diags.extend(d);
         diags.extend(nsv::decl::check_against(&module, &self.vocab));
-        let before = self.vocab.lexicon.clone();
-        diags.extend(self.vocab.extend(&module));
-        if self.vocab.lexicon != before {
-            self.parser = Arc::new(instr::Parser::new(&self.vocab.lexicon));
-        }
+        diags.extend(self.extend(&module));
         if has_errors(&diags) {
             return (None, diags);
         }
@@ -168,6 +164,38 @@ impl Session {
                 (None, diags)
             }
         }
+    }
+
+    /// Add a `.nsv` module's vocabulary declarations to the session (`E0802` for names
+    /// the vocabulary already has); the instruction parser is rebuilt when the lexicon
+    /// changes.
+    pub fn extend(&mut self, module: &nsv::decl::Module) -> Vec<Diagnostic> {
+        let before = self.vocab.lexicon.clone();
+        let diags = self.vocab.extend(module);
+        if self.vocab.lexicon != before {
+            self.parser = Arc::new(instr::Parser::new(&self.vocab.lexicon));
+        }
+        diags
+    }
+
+    /// Check steps that are already grounded (a `.nsv` plan: arguments are scene names,
+    /// spans point into `source`) against a scene, through the same checker and IR
+    /// emission as [`Session::compile`] and [`Session::check_plan`]. `instruction` goes
+    /// into the IR document.
+    pub fn check_steps(
+        &mut self,
+        source: SourceId,
+        instruction: &str,
+        steps: &[PlanStep],
+        scene: &Scene,
+        goal: SceneGoal,
+    ) -> Compilation {
+        let mut out = Compilation {
+            source,
+            ..Default::default()
+        };
+        self.finish(&mut out, instruction, scene, steps, goal, false);
+        out
     }
 
     /// Compile an instruction against a scene.

@@ -2,11 +2,13 @@
 //! [`Exit`] code; printing goes through the renderers of `nsvla_compiler::diag`.
 
 pub mod check;
+pub mod check_nsv;
 pub mod compile;
 pub mod devset;
 pub mod explain;
 pub mod fmt;
 pub mod lsp;
+pub mod test;
 
 use std::process::ExitCode;
 

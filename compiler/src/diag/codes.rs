@@ -198,6 +198,8 @@ codes! {
     NsvUnknownScene = ("E0818", Error, "a scene that is not declared above");
     NsvBadKeyword = ("E0819", Error, "a keyword argument outside the parameter's closed class");
     NsvCategoryKind = ("E0820", Error, "a fixture declared with an object category, or an object with a fixture category");
+    /// A plan unit test (`test "..." { ... }`) failed: an expectation does not hold.
+    NsvTestFailed = ("E0821", Error, "a plan test's expectation does not hold");
 }
 
 impl std::fmt::Display for Code {

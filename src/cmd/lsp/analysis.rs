@@ -2,12 +2,14 @@
 //! symbol under a cursor (for hover, go-to-definition) and what may be typed there
 //! (completion). Positions here are byte offsets; the server converts.
 //!
-//! [`checks`] is the one place where a document's diagnostics are computed (the plan and
-//! test checks of `nsvla_compiler::driver` are to be added there); [`analyze`] is its
+//! [`checks`] is the one place where a document's diagnostics are computed (declarations,
+//! plan checks and test runs through `nsvla_compiler::nsvtest`); [`analyze`] is its
 //! text-in, diagnostics-out form.
 
 use super::position::LineIndex;
-use nsvla_compiler::diag::{Diagnostic, SourceId, Sources, Span};
+use nsvla_compiler::diag::{Code, Diagnostic, Severity, SourceId, Sources, Span};
+use nsvla_compiler::driver::Session;
+use nsvla_compiler::nsvtest;
 use nsvla_compiler::nsv::decl::{self, Module, SceneImport, SceneRef, UseKind};
 use nsvla_compiler::nsv::syntax::{File, Statement};
 use nsvla_compiler::scene::{Entity, Region, Scene};
@@ -17,6 +19,7 @@ use nsvla_compiler::vocab::{
     WordClass,
 };
 use std::fmt::Write as _;
+use std::path::Path;
 
 /// The diagnostics of a document.
 #[cfg_attr(not(test), allow(dead_code))]
@@ -24,10 +27,66 @@ pub fn analyze(text: &str) -> Vec<Diagnostic> {
     Analysis::new(text).diagnostics
 }
 
-/// The checks run on a parsed document, after its syntax errors: declarations (`E08xx`)
-/// and every reference checked against stdlib. Extend here.
-fn checks(_file: &File, module: &Module, _sources: &Sources) -> Vec<Diagnostic> {
-    decl::check_against(module, &std().vocab)
+/// The checks run on a parsed document, after its syntax and lowering diagnostics
+/// (`earlier`): declarations (`E08xx`) and every reference checked against stdlib; the
+/// document's vocabulary added to stdlib's (`E0802` for clashes); its imports read
+/// (relative to `dir`); every plan checked against its scene (VAL errors such as `E0401`
+/// on the failing step); every test run, a failed expectation reported as `E0821` on it
+/// together with the action's unexpected errors. Notes of plan checks and of the actions
+/// are left out (they are about the scene, not the document).
+fn checks(
+    _file: &File,
+    module: &Module,
+    sources: &Sources,
+    earlier: &[Diagnostic],
+    dir: Option<&Path>,
+) -> Vec<Diagnostic> {
+    let mut out = decl::check_against(module, &std().vocab);
+    let mut session = Session::new();
+    session.sources = sources.clone();
+    let mut loaded = nsvtest::prepare(
+        &mut session,
+        "<document>",
+        module.clone(),
+        dir.map(Path::to_path_buf),
+    );
+    out.append(&mut loaded.diagnostics);
+    loaded.diagnostics = earlier.iter().chain(&out).cloned().collect();
+    for (_, c) in nsvtest::check_plans(&mut session, &loaded) {
+        out.extend(c.diagnostics.into_iter().filter(|d| d.severity != Severity::Note));
+    }
+    for (t, r) in module
+        .tests
+        .iter()
+        .zip(nsvtest::run_tests(&mut session, &loaded))
+    {
+        if r.passed() {
+            continue;
+        }
+        let expected: Vec<Code> = t
+            .expects
+            .iter()
+            .filter_map(|e| match &e.kind {
+                decl::ExpectKind::Error { code, .. } => Some(*code),
+                _ => None,
+            })
+            .collect();
+        for f in &r.failures {
+            out.push(f.to_diagnostic(module.source, &r.name));
+        }
+        out.extend(
+            r.diagnostics
+                .into_iter()
+                .filter(|d| d.is_error() && !expected.contains(&d.code)),
+        );
+    }
+    // Only labels this document's table knows (the server resolves them).
+    let known = sources.len() as u32;
+    for d in &mut out {
+        d.secondary.retain(|l| l.source.0 < known);
+        d.fixes.retain(|f| f.source.0 < known);
+    }
+    out
 }
 
 /// One analysed document.
@@ -48,13 +107,20 @@ fn std() -> &'static Stdlib {
 }
 
 impl Analysis {
+    /// A document that is not a file (imports cannot be resolved).
     pub fn new(text: &str) -> Self {
+        Self::with_dir(text, None)
+    }
+
+    /// A document in directory `dir` (what its scene imports are relative to).
+    pub fn with_dir(text: &str, dir: Option<&Path>) -> Self {
         let mut sources = std().sources.clone();
         let source = sources.add("<document>", text);
         let (file, mut diagnostics) = nsvla_compiler::nsv::parse(text, source);
         let (module, d) = nsvla_compiler::nsv::lower(&file, source);
         diagnostics.extend(d);
-        diagnostics.extend(checks(&file, &module, &sources));
+        let more = checks(&file, &module, &sources, &diagnostics, dir);
+        diagnostics.extend(more);
         Analysis {
             text: text.to_string(),
             sources,

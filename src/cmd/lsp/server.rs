@@ -112,7 +112,7 @@ impl Server {
             uri.to_string(),
             Document {
                 version,
-                analysis: Analysis::new(text),
+                analysis: Analysis::with_dir(text, dir_of(uri).as_deref()),
             },
         );
     }
@@ -144,7 +144,7 @@ impl Server {
             uri.to_string(),
             Document {
                 version,
-                analysis: Analysis::new(&text),
+                analysis: Analysis::with_dir(&text, dir_of(uri).as_deref()),
             },
         );
         true
@@ -416,6 +416,12 @@ pub fn path_to_uri(path: &Path) -> Option<Uri> {
         }
     }
     Uri::from_str(&out).ok()
+}
+
+/// The directory of a `file://` document (what its imports are relative to).
+fn dir_of(uri: &str) -> Option<PathBuf> {
+    let uri: Uri = uri.parse().ok()?;
+    uri_to_path(&uri)?.parent().map(Path::to_path_buf)
 }
 
 /// The path of a `file://` URI.
