@@ -20,8 +20,9 @@ io.stdout:write((ok and "DIAGNOSTICS " or "NONE ") .. table.concat(out, " | ") .
 vim.cmd("qa!")
 "#;
 
-#[test]
-fn neovim_receives_the_diagnostic_with_its_range() {
+/// Open `text` as `name` in headless Neovim with `nsvlac lsp` attached; the probe's line
+/// (`DIAGNOSTICS ...` or `NONE`), or `None` when nvim is not installed.
+fn probe(name: &str, text: &str) -> Option<String> {
     if Command::new("nvim")
         .arg("--version")
         .stdout(Stdio::null())
@@ -29,26 +30,18 @@ fn neovim_receives_the_diagnostic_with_its_range() {
         .is_err()
     {
         eprintln!("NOTICE: nvim is not installed; skipping the Neovim LSP test (`apt-get install neovim`)");
-        return;
+        return None;
     }
-    let dir = std::env::temp_dir().join(format!("nsvlac-nvim-{}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!(
+        "nsvlac-nvim-{}-{}",
+        std::process::id(),
+        name.replace('.', "_")
+    ));
     std::fs::create_dir_all(&dir).unwrap();
-    // Only ASCII before the error: Neovim 0.7 reports columns in bytes, the server in
-    // UTF-16 units, and they agree on ASCII.
-    std::fs::write(
-        dir.join("kitchen.nsv"),
-        "type Mug: Thing\ncategory mug: Grasable\n",
-    )
-    .unwrap();
+    std::fs::write(dir.join(name), text).unwrap();
     std::fs::write(dir.join("probe.lua"), PROBE).unwrap();
     let mut child = Command::new("nvim")
-        .args([
-            "--headless",
-            "--clean",
-            "-c",
-            "luafile probe.lua",
-            "kitchen.nsv",
-        ])
+        .args(["--headless", "--clean", "-c", "luafile probe.lua", name])
         .current_dir(&dir)
         .env("LSP_CMD", format!("{} lsp", env!("CARGO_BIN_EXE_nsvlac")))
         .env("XDG_CACHE_HOME", dir.join("cache"))
@@ -70,16 +63,50 @@ fn neovim_receives_the_diagnostic_with_its_range() {
     let line = stdout
         .lines()
         .find(|l| l.starts_with("DIAGNOSTICS") || l.starts_with("NONE"))
-        .unwrap_or("");
+        .map(str::to_string)
+        .unwrap_or_else(|| {
+            format!(
+                "no probe line; stdout: {stdout:?}; stderr: {}",
+                String::from_utf8_lossy(&out.stderr)
+            )
+        });
+    let _ = std::fs::remove_dir_all(&dir);
+    Some(line)
+}
+
+#[test]
+fn neovim_receives_the_diagnostic_with_its_range() {
+    // Only ASCII before the error: Neovim 0.7 reports columns in bytes, the server in
+    // UTF-16 units, and they agree on ASCII.
+    let Some(line) = probe("kitchen.nsv", "type Mug: Thing\ncategory mug_toy: Grasable\n") else {
+        return;
+    };
     assert!(
-        line.starts_with("DIAGNOSTICS 1:14-1:22 unknown type `Grasable`"),
-        "got: {stdout:?}\nstderr: {}",
-        String::from_utf8_lossy(&out.stderr)
+        line.starts_with("DIAGNOSTICS 1:18-1:26 unknown type `Grasable`"),
+        "got: {line}"
     );
     assert_eq!(
         line.matches(" | ").count(),
         0,
         "one diagnostic expected: {line}"
     );
-    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The plan checker's error (VAL: an unmet precondition) arrives on the failing step.
+#[test]
+fn neovim_shows_a_plan_check_error_on_its_step() {
+    let text = concat!(
+        "plan forgets_to_open {\n",
+        "  pick akita_black_bowl_1\n",
+        "  place_in akita_black_bowl_1 wooden_cabinet_1_top_region\n",
+        "}\n",
+    );
+    let Some(line) = probe("drawer.nsv", text) else {
+        return;
+    };
+    assert!(
+        line.starts_with("DIAGNOSTICS 2:2-2:57 step 2 (place_in akita_black_bowl_1 wooden_cabinet_1_top_region) cannot run: Open(wooden_cabinet_1_top_region) does not hold"),
+        "got: {line}"
+    );
+    assert_eq!(line.matches(" | ").count(), 0, "one diagnostic expected: {line}");
 }

@@ -106,16 +106,16 @@ const URI: &str = "file:///project/kitchen.nsv";
 /// Line 1 has an unknown type after a string holding `😀` (2 UTF-16 units, 4 bytes) and
 /// `é` (1 unit, 2 bytes): the range must count UTF-16 units.
 const TEXT: &str = concat!(
-    "category mug: Graspable {\n",
+    "category tin_mug: Graspable {\n",
     "  noun \"😀é mug\", \"cup\"\n",
     "}\n",
-    "category table: Fixture, Surface\n",
+    "category desk: Fixture, Surface\n",
     "primitive wipe(object: Graspable) {\n",
     "  pre Holding(object) hint \"😀é\" when object: Openabel\n",
     "}\n",
     "scene kitchen {\n",
-    "  fixture main_table: table\n",
-    "  object mug_1: mug\n",
+    "  fixture main_table: desk\n",
+    "  object mug_1: tin_mug\n",
     "}\n",
     "plan p {\n",
     "  pick mug_1\n",
@@ -200,7 +200,7 @@ fn a_full_editing_session() {
     );
     let value = h["result"]["contents"]["value"].as_str().unwrap();
     assert!(
-        value.contains("object mug_1: mug") && value.contains("Graspable"),
+        value.contains("object mug_1: tin_mug") && value.contains("Graspable"),
         "{value}"
     );
 
@@ -317,5 +317,62 @@ fn a_full_editing_session() {
     c.notify("exit", Value::Null);
     let status = c.child.wait().unwrap();
     assert!(status.success(), "{status:?}");
+    let _ = std::fs::remove_dir_all(&cache);
+}
+
+/// Plans are checked and tests run as the document is edited: a VAL error (`E0401`) on
+/// the failing step, a failed expectation (`E0821`) on the `expect` statement; fixing the
+/// test clears it.
+#[test]
+fn plan_checks_and_failing_tests_are_published() {
+    let cache = std::env::temp_dir().join(format!("nsvlac-lsp-test-plans-{}", std::process::id()));
+    let mut c = Client::start(&cache);
+    let _ = c.request(
+        "initialize",
+        json!({"processId": null, "rootUri": null, "capabilities": {}}),
+    );
+    c.notify("initialized", json!({}));
+    let text = concat!(
+        "plan forgets_to_open {\n",
+        "  pick akita_black_bowl_1\n",
+        "  place_in akita_black_bowl_1 wooden_cabinet_1_top_region\n",
+        "}\n",
+        "test \"the mug goes on the plate\" {\n",
+        "  compile \"put the mug on the plate\"\n",
+        "  expect ops pick, place_in\n",
+        "}\n",
+    );
+    c.notify(
+        "textDocument/didOpen",
+        json!({"textDocument": {"uri": URI, "languageId": "nsv", "version": 1, "text": text}}),
+    );
+    let diags = c.next_notification("textDocument/publishDiagnostics");
+    let list = diags["params"]["diagnostics"].as_array().unwrap();
+    let codes: Vec<&str> = list.iter().map(|d| d["code"].as_str().unwrap()).collect();
+    assert_eq!(codes, ["E0401", "E0821"], "{list:#?}");
+    assert_eq!(list[0]["range"], json!({"start": pos(2, 2), "end": pos(2, 57)}));
+    let m = list[0]["message"].as_str().unwrap();
+    assert!(
+        m.contains("Open(wooden_cabinet_1_top_region) does not hold") && m.contains("open it first"),
+        "{m}"
+    );
+    assert_eq!(list[1]["range"], json!({"start": pos(6, 2), "end": pos(6, 27)}));
+    let m = list[1]["message"].as_str().unwrap();
+    assert!(m.contains("the ops differ") && m.contains("+ place_on"), "{m}");
+
+    // Correct the expectation: only the plan's error remains.
+    c.notify(
+        "textDocument/didChange",
+        json!({"textDocument": {"uri": URI, "version": 2},
+               "contentChanges": [{"range": {"start": pos(6, 19), "end": pos(6, 27)}, "text": "place_on"}]}),
+    );
+    let diags = c.next_notification("textDocument/publishDiagnostics");
+    let list = diags["params"]["diagnostics"].as_array().unwrap();
+    let codes: Vec<&str> = list.iter().map(|d| d["code"].as_str().unwrap()).collect();
+    assert_eq!(codes, ["E0401"], "{list:#?}");
+
+    let _ = c.request("shutdown", Value::Null);
+    c.notify("exit", Value::Null);
+    assert!(c.child.wait().unwrap().success());
     let _ = std::fs::remove_dir_all(&cache);
 }
