@@ -78,7 +78,10 @@ fn probe(name: &str, text: &str) -> Option<String> {
 fn neovim_receives_the_diagnostic_with_its_range() {
     // Only ASCII before the error: Neovim 0.7 reports columns in bytes, the server in
     // UTF-16 units, and they agree on ASCII.
-    let Some(line) = probe("kitchen.nsv", "type Mug: Thing\ncategory mug_toy: Grasable\n") else {
+    let Some(line) = probe(
+        "kitchen.nsv",
+        "type Mug: Thing\ncategory mug_toy: Grasable\n",
+    ) else {
         return;
     };
     assert!(
@@ -108,5 +111,9 @@ fn neovim_shows_a_plan_check_error_on_its_step() {
         line.starts_with("DIAGNOSTICS 2:2-2:57 step 2 (place_in akita_black_bowl_1 wooden_cabinet_1_top_region) cannot run: Open(wooden_cabinet_1_top_region) does not hold"),
         "got: {line}"
     );
-    assert_eq!(line.matches(" | ").count(), 0, "one diagnostic expected: {line}");
+    assert_eq!(
+        line.matches(" | ").count(),
+        0,
+        "one diagnostic expected: {line}"
+    );
 }

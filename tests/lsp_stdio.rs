@@ -350,15 +350,25 @@ fn plan_checks_and_failing_tests_are_published() {
     let list = diags["params"]["diagnostics"].as_array().unwrap();
     let codes: Vec<&str> = list.iter().map(|d| d["code"].as_str().unwrap()).collect();
     assert_eq!(codes, ["E0401", "E0821"], "{list:#?}");
-    assert_eq!(list[0]["range"], json!({"start": pos(2, 2), "end": pos(2, 57)}));
+    assert_eq!(
+        list[0]["range"],
+        json!({"start": pos(2, 2), "end": pos(2, 57)})
+    );
     let m = list[0]["message"].as_str().unwrap();
     assert!(
-        m.contains("Open(wooden_cabinet_1_top_region) does not hold") && m.contains("open it first"),
+        m.contains("Open(wooden_cabinet_1_top_region) does not hold")
+            && m.contains("open it first"),
         "{m}"
     );
-    assert_eq!(list[1]["range"], json!({"start": pos(6, 2), "end": pos(6, 27)}));
+    assert_eq!(
+        list[1]["range"],
+        json!({"start": pos(6, 2), "end": pos(6, 27)})
+    );
     let m = list[1]["message"].as_str().unwrap();
-    assert!(m.contains("the ops differ") && m.contains("+ place_on"), "{m}");
+    assert!(
+        m.contains("the ops differ") && m.contains("+ place_on"),
+        "{m}"
+    );
 
     // Correct the expectation: only the plan's error remains.
     c.notify(

@@ -32,14 +32,25 @@ fn stdout(o: &Output) -> String {
 fn the_examples_pass_and_are_formatted() {
     let out = nsvlac(&["test", "examples/"], &root());
     let text = stdout(&out);
-    assert_eq!(out.status.code(), Some(0), "{text}\n{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{text}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let last = text.lines().last().unwrap_or_default();
     let (passed, rest) = last.split_once(" passed, ").expect("closing line");
     assert_eq!(rest, "0 failed", "{last}");
     let passed: usize = passed.parse().unwrap();
     let files = std::fs::read_dir(root().join("examples"))
         .unwrap()
-        .filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "nsv"))
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "nsv")
+        })
         .count();
     assert!(files >= 12, "{files} example files");
     assert!(passed >= files, "{passed} tests in {files} files");
@@ -86,9 +97,15 @@ fn a_failing_test_fails_with_a_diff() {
     assert_eq!(lines[0], "ok     failing.nsv:6  passes");
     assert_eq!(lines[1], "FAILED failing.nsv:11  wrong ops");
     assert_eq!(lines[2], "FAILED failing.nsv:16  wrong code");
-    assert!(text.contains("line 13: the ops differ (- expected, + actual)"), "{text}");
+    assert!(
+        text.contains("line 13: the ops differ (- expected, + actual)"),
+        "{text}"
+    );
     assert!(text.contains("    - place_on\n    + place_in\n"), "{text}");
-    assert!(text.contains("line 18: no error E0201 was reported"), "{text}");
+    assert!(
+        text.contains("line 18: no error E0201 was reported"),
+        "{text}"
+    );
     assert_eq!(lines.last(), Some(&"1 passed, 2 failed"));
 
     let out = nsvlac(&["test", "--format", "json", "."], &dir);
@@ -100,8 +117,14 @@ fn a_failing_test_fails_with_a_diff() {
     assert_eq!(t["name"], "wrong ops");
     assert_eq!(t["passed"], false);
     assert_eq!(t["failures"][0]["kind"], "ops");
-    assert_eq!(t["failures"][0]["expected"], serde_json::json!(["pick", "place_on"]));
-    assert_eq!(t["failures"][0]["actual"], serde_json::json!(["pick", "place_in"]));
+    assert_eq!(
+        t["failures"][0]["expected"],
+        serde_json::json!(["pick", "place_on"])
+    );
+    assert_eq!(
+        t["failures"][0]["actual"],
+        serde_json::json!(["pick", "place_in"])
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -119,13 +142,23 @@ fn a_file_with_errors_fails_and_imports_are_relative_to_it() {
         "scene \"../task.bddl\"\ntest \"own instruction\" {\n  compile \"put the bowl on the plate\"\n  expect goal On(akita_black_bowl_1, plate_1)\n}\n",
     )
     .unwrap();
-    std::fs::write(dir.join("broken.nsv"), "plan p {\n  pik porcelain_mug_1\n}\n").unwrap();
+    std::fs::write(
+        dir.join("broken.nsv"),
+        "plan p {\n  pik porcelain_mug_1\n}\n",
+    )
+    .unwrap();
     let out = nsvlac(&["test", "."], &dir);
     let text = stdout(&out);
     assert_eq!(out.status.code(), Some(1), "{text}");
-    assert!(text.contains("FAILED ./broken.nsv (the file has errors)"), "{text}");
+    assert!(
+        text.contains("FAILED ./broken.nsv (the file has errors)"),
+        "{text}"
+    );
     assert!(text.contains("E0810"), "{text}");
-    assert!(text.contains("ok     ./sub/imports.nsv:2  own instruction"), "{text}");
+    assert!(
+        text.contains("ok     ./sub/imports.nsv:2  own instruction"),
+        "{text}"
+    );
     assert_eq!(text.lines().last(), Some("1 passed, 1 failed"));
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -29,7 +29,9 @@
 //! location kept as a secondary label).
 
 use crate::check::{PlanStep, SceneGoal};
-use crate::diag::{has_errors, suggest::did_you_mean, Code, Diagnostic, Label, Severity, SourceId, Span};
+use crate::diag::{
+    has_errors, suggest::did_you_mean, Code, Diagnostic, Label, Severity, SourceId, Span,
+};
 use crate::driver::{Compilation, Session};
 use crate::ground;
 use crate::nsv::decl::{self, ExpectKind, Module, PlanDecl, SceneRef, TestAction, TestDecl};
@@ -72,7 +74,11 @@ impl Loaded {
                 Some(Some(s)) => Ok(s.clone()),
                 _ => Err(format!(
                     "the scene `{}` could not be loaded",
-                    self.module.imports.get(i).map(|m| m.path.as_str()).unwrap_or("?")
+                    self.module
+                        .imports
+                        .get(i)
+                        .map(|m| m.path.as_str())
+                        .unwrap_or("?")
                 )),
             },
         }
@@ -82,13 +88,18 @@ impl Loaded {
 /// Read, parse and load a `.nsv` file.
 pub fn load_file(session: &mut Session, path: &Path) -> Loaded {
     match std::fs::read_to_string(path) {
-        Ok(text) => load_text(session, &path.display().to_string(), &text, path.parent().map(|d| {
-            if d.as_os_str().is_empty() {
-                PathBuf::from(".")
-            } else {
-                d.to_path_buf()
-            }
-        })),
+        Ok(text) => load_text(
+            session,
+            &path.display().to_string(),
+            &text,
+            path.parent().map(|d| {
+                if d.as_os_str().is_empty() {
+                    PathBuf::from(".")
+                } else {
+                    d.to_path_buf()
+                }
+            }),
+        ),
         Err(e) => Loaded {
             name: path.display().to_string(),
             source: SourceId::default(),
@@ -126,9 +137,12 @@ pub fn prepare(session: &mut Session, name: &str, module: Module, dir: Option<Pa
     for imp in &module.imports {
         let Some(dir) = &dir else {
             diags.push(
-                Diagnostic::new(Code::IoRead, format!("cannot read `{}`: the document has no directory", imp.path))
-                    .at(source, imp.path_span.clone(), "imported here")
-                    .with_help("save the file, so that the path can be resolved relative to it"),
+                Diagnostic::new(
+                    Code::IoRead,
+                    format!("cannot read `{}`: the document has no directory", imp.path),
+                )
+                .at(source, imp.path_span.clone(), "imported here")
+                .with_help("save the file, so that the path can be resolved relative to it"),
             );
             imports.push(None);
             continue;
@@ -219,13 +233,14 @@ pub fn check_plan(
                 if !scene.has_name(&a.value) {
                     let mut d = Diagnostic::new(
                         Code::NsvUnknownSceneName,
-                        format!("`{}` is not an entity or region of scene `{}`", a.value, scene.id),
+                        format!(
+                            "`{}` is not an entity or region of scene `{}`",
+                            a.value, scene.id
+                        ),
                     )
                     .at(source, a.value_span.clone(), "not in the scene");
                     if let Some(s) = did_you_mean(&a.value, names.iter().copied()) {
-                        d = d
-                            .with_help(format!("did you mean `{s}`?"))
-                            .with_fix(source, a.value_span.clone(), s.clone(), format!("use `{s}`"));
+                        d = d.with_fix(source, a.value_span.clone(), s, "did you mean");
                     }
                     diags.push(d);
                 } else {
@@ -247,7 +262,11 @@ pub fn check_plan(
                                 ),
                             )
                             .at(source, a.value_span.clone(), format!("not {want}"))
-                            .with_note(format!("`{}` is {}", a.value, have.join(", "))),
+                            .with_note(format!(
+                                "`{}` is {}",
+                                a.value,
+                                have.join(", ")
+                            )),
                         );
                     }
                 }
@@ -292,7 +311,10 @@ pub fn check_plan(
 fn actual_of(out: &Compilation) -> (Vec<String>, Vec<Atom>) {
     match &out.checked {
         Some(c) => (
-            c.steps.iter().map(|s| step_line(&s.op, s.args.iter().map(|(_, v)| v.as_str()))).collect(),
+            c.steps
+                .iter()
+                .map(|s| step_line(&s.op, s.args.iter().map(|(_, v)| v.as_str())))
+                .collect(),
             c.goal.iter().chain(&c.goal_from_scene).cloned().collect(),
         ),
         None => (Vec::new(), Vec::new()),
@@ -340,7 +362,11 @@ pub fn declared_lines(session: &Session, steps: &[decl::PlanStep]) -> Vec<String
 fn expected_to_fail(m: &Module) -> Vec<&str> {
     m.tests
         .iter()
-        .filter(|t| t.expects.iter().any(|e| matches!(e.kind, ExpectKind::Error { .. })))
+        .filter(|t| {
+            t.expects
+                .iter()
+                .any(|e| matches!(e.kind, ExpectKind::Error { .. }))
+        })
         .filter_map(|t| match &t.action {
             Some(TestAction::Check { plan, .. }) => Some(plan.as_str()),
             _ => None,
@@ -353,9 +379,9 @@ fn expected_to_fail(m: &Module) -> Vec<&str> {
 fn has_error_in(loaded: &Loaded, span: &Span) -> bool {
     loaded.diagnostics.iter().any(|d| {
         d.is_error()
-            && d.primary
-                .as_ref()
-                .is_some_and(|p| p.source == loaded.source && p.span.start >= span.start && p.span.end <= span.end)
+            && d.primary.as_ref().is_some_and(|p| {
+                p.source == loaded.source && p.span.start >= span.start && p.span.end <= span.end
+            })
     })
 }
 
@@ -369,7 +395,14 @@ pub fn check_plans(session: &mut Session, loaded: &Loaded) -> Vec<(String, PlanC
             continue;
         }
         let check = match loaded.scene(session, plan.scene) {
-            Ok(scene) => check_plan(session, loaded, &plan.name, &plan.steps, &plan.site.span, &scene),
+            Ok(scene) => check_plan(
+                session,
+                loaded,
+                &plan.name,
+                &plan.steps,
+                &plan.site.span,
+                &scene,
+            ),
             // The import's own error is in `loaded.diagnostics`.
             Err(_) => continue,
         };
@@ -453,8 +486,11 @@ impl Failure {
 
     /// The failure as an `E0821` diagnostic in `source`.
     pub fn to_diagnostic(&self, source: SourceId, test: &str) -> Diagnostic {
-        let mut d = Diagnostic::new(Code::NsvTestFailed, format!("test \"{test}\" failed: {}", self.message))
-            .at(source, self.span.clone(), "this expectation does not hold");
+        let mut d = Diagnostic::new(
+            Code::NsvTestFailed,
+            format!("test \"{test}\" failed: {}", self.message),
+        )
+        .at(source, self.span.clone(), "this expectation does not hold");
         for line in self.diff().lines() {
             d = d.with_note(line.to_string());
         }
@@ -514,7 +550,13 @@ fn setup_failure(t: &TestDecl, span: Span, message: String) -> TestResult {
 
 /// Move the labels and fixes of an instruction's diagnostics into its string literal in
 /// the `.nsv` file (exactly when the literal has no escapes, else onto the whole literal).
-fn relocate_instruction(mut d: Diagnostic, instr: SourceId, text: &str, nsv: SourceId, lit: &Span) -> Diagnostic {
+fn relocate_instruction(
+    mut d: Diagnostic,
+    instr: SourceId,
+    text: &str,
+    nsv: SourceId,
+    lit: &Span,
+) -> Diagnostic {
     let exact = lit.len() == text.len() + 2;
     let map = |s: &Span| -> Span {
         if exact {
@@ -543,7 +585,11 @@ fn relocate_instruction(mut d: Diagnostic, instr: SourceId, text: &str, nsv: Sou
 fn run_test(session: &mut Session, loaded: &Loaded, t: &TestDecl) -> TestResult {
     let src = loaded.source;
     if has_error_in(loaded, &t.span) {
-        return setup_failure(t, t.name_span.clone(), "the test has errors (see above)".into());
+        return setup_failure(
+            t,
+            t.name_span.clone(),
+            "the test has errors (see above)".into(),
+        );
     }
     let Some(action) = &t.action else {
         return setup_failure(t, t.name_span.clone(), "the test has no action".into());
@@ -585,14 +631,22 @@ fn run_test(session: &mut Session, loaded: &Loaded, t: &TestDecl) -> TestResult 
                     return setup_failure(t, span.clone(), format!("no plan `{plan}`"));
                 };
                 if has_error_in(loaded, &p.span) {
-                    return setup_failure(t, span.clone(), format!("plan `{plan}` has errors (see above)"));
+                    return setup_failure(
+                        t,
+                        span.clone(),
+                        format!("plan `{plan}` has errors (see above)"),
+                    );
                 }
                 let c = check_plan(session, loaded, &p.name, &p.steps, span, &scene);
                 let text = session.sources.text(src).to_string();
                 let texts = c
                     .diagnostics
                     .iter()
-                    .map(|d| d.primary.as_ref().and_then(|p| text.get(p.span.clone()).map(str::to_string)))
+                    .map(|d| {
+                        d.primary
+                            .as_ref()
+                            .and_then(|p| text.get(p.span.clone()).map(str::to_string))
+                    })
                     .collect();
                 let produced = c.ran && !has_errors(&c.diagnostics);
                 (c.diagnostics, texts, c.steps, c.goal, produced)
@@ -624,7 +678,16 @@ fn run_test(session: &mut Session, loaded: &Loaded, t: &TestDecl) -> TestResult 
                 let Some(p) = loaded.module.plans.iter().find(|p| &p.name == name) else {
                     continue; // E0813 was reported by `lower`
                 };
-                compare_plan(session, p, &p.steps, e, produced, &steps, &mut failures, &no_plan);
+                compare_plan(
+                    session,
+                    p,
+                    &p.steps,
+                    e,
+                    produced,
+                    &steps,
+                    &mut failures,
+                    &no_plan,
+                );
             }
             ExpectKind::Steps(st) => {
                 let p = PlanDecl {
@@ -635,7 +698,16 @@ fn run_test(session: &mut Session, loaded: &Loaded, t: &TestDecl) -> TestResult 
                     site: Default::default(),
                     span: e.span.clone(),
                 };
-                compare_plan(session, &p, st, e, produced, &steps, &mut failures, &no_plan);
+                compare_plan(
+                    session,
+                    &p,
+                    st,
+                    e,
+                    produced,
+                    &steps,
+                    &mut failures,
+                    &no_plan,
+                );
             }
             ExpectKind::Ops(ops) => {
                 let want: Vec<String> = ops.iter().map(|(o, _)| o.clone()).collect();
@@ -708,7 +780,11 @@ fn run_test(session: &mut Session, loaded: &Loaded, t: &TestDecl) -> TestResult 
                     Severity::Note
                 };
                 if !diags.iter().any(|d| d.severity == sev && d.code == *code) {
-                    let what = if sev == Severity::Warning { "warning" } else { "note" };
+                    let what = if sev == Severity::Warning {
+                        "warning"
+                    } else {
+                        "note"
+                    };
                     failures.push(Failure {
                         kind: FailureKind::MissingCode,
                         span: e.span.clone(),
@@ -746,7 +822,11 @@ fn run_test(session: &mut Session, loaded: &Loaded, t: &TestDecl) -> TestResult 
         failures.push(Failure {
             kind: FailureKind::UnexpectedError,
             span: action_span,
-            message: format!("unexpected error{}: {}", if unexpected.len() == 1 { "" } else { "s" }, unexpected.join(", ")),
+            message: format!(
+                "unexpected error{}: {}",
+                if unexpected.len() == 1 { "" } else { "s" },
+                unexpected.join(", ")
+            ),
             expected: expected_errors.iter().map(Code::to_string).collect(),
             actual: unexpected,
         });

@@ -34,7 +34,11 @@ plan typo {
 #[test]
 fn a_plan_that_violates_a_precondition_fails_at_its_step() {
     let (mut s, l) = load(KITCHEN);
-    assert!(l.diagnostics.iter().all(|d| !d.is_error()), "{:#?}", l.diagnostics);
+    assert!(
+        l.diagnostics.iter().all(|d| !d.is_error()),
+        "{:#?}",
+        l.diagnostics
+    );
     let checks = nsvtest::check_plans(&mut s, &l);
     let names: Vec<&str> = checks.iter().map(|(n, _)| n.as_str()).collect();
     assert_eq!(names, ["forgets_to_open", "fine", "typo"]);
@@ -48,11 +52,18 @@ fn a_plan_that_violates_a_precondition_fails_at_its_step() {
         covered(e[0], &s.sources),
         "place_in akita_black_bowl_1 wooden_cabinet_1_top_region"
     );
-    assert!(e[0].message.contains("Open(wooden_cabinet_1_top_region)"), "{}", e[0].message);
+    assert!(
+        e[0].message.contains("Open(wooden_cabinet_1_top_region)"),
+        "{}",
+        e[0].message
+    );
 
     let fine = &checks[1].1;
     assert!(fine.ran && !nsvla_compiler::diag::has_errors(&fine.diagnostics));
-    assert_eq!(fine.steps, ["pick porcelain_mug_1", "place_on porcelain_mug_1 plate_1"]);
+    assert_eq!(
+        fine.steps,
+        ["pick porcelain_mug_1", "place_on porcelain_mug_1 plate_1"]
+    );
 
     let typo = &checks[2].1;
     let d = &typo.diagnostics[0];
@@ -64,7 +75,8 @@ fn a_plan_that_violates_a_precondition_fails_at_its_step() {
 
 #[test]
 fn a_plan_a_test_expects_to_fail_is_left_to_the_test() {
-    let text = format!("{KITCHEN}\ntest \"t\" {{\n  check forgets_to_open\n  expect error E0401\n}}\n");
+    let text =
+        format!("{KITCHEN}\ntest \"t\" {{\n  check forgets_to_open\n  expect error E0401\n}}\n");
     let (mut s, l) = load(&text);
     let checks = nsvtest::check_plans(&mut s, &l);
     assert!(checks.iter().all(|(n, _)| n != "forgets_to_open"));
@@ -101,10 +113,19 @@ test "wrong" {
         ]
     );
     let plan = &r.failures[0];
-    assert_eq!(plan.actual, ["pick porcelain_mug_1", "place_on porcelain_mug_1 plate_1"]);
+    assert_eq!(
+        plan.actual,
+        ["pick porcelain_mug_1", "place_on porcelain_mug_1 plate_1"]
+    );
     let diff = plan.diff();
-    assert!(diff.contains("- place_in porcelain_mug_1 basket_1_contain_region"), "{diff}");
-    assert!(diff.contains("+ place_on porcelain_mug_1 plate_1"), "{diff}");
+    assert!(
+        diff.contains("- place_in porcelain_mug_1 basket_1_contain_region"),
+        "{diff}"
+    );
+    assert!(
+        diff.contains("+ place_on porcelain_mug_1 plate_1"),
+        "{diff}"
+    );
     assert!(diff.contains("  pick porcelain_mug_1"), "{diff}");
     assert_eq!(r.failures[1].expected, ["pick", "place_in"]);
     assert_eq!(r.failures[1].actual, ["pick", "place_on"]);
@@ -142,7 +163,11 @@ test "unexpected" {
     let (mut s, l) = load(text);
     let rs = nsvtest::run_tests(&mut s, &l);
     assert!(rs[0].passed(), "{:#?}", rs[0].failures);
-    let e = rs[0].diagnostics.iter().find(|d| d.code == Code::GroundAmbiguous).unwrap();
+    let e = rs[0]
+        .diagnostics
+        .iter()
+        .find(|d| d.code == Code::GroundAmbiguous)
+        .unwrap();
     assert_eq!(e.primary.as_ref().unwrap().source, l.source);
     assert_eq!(covered(e, &s.sources), "the plate");
     // `at` must match the words the error points at.
@@ -153,10 +178,14 @@ test "unexpected" {
 
 #[test]
 fn unexpected_errors_fail_a_test() {
-    let (mut s, l) = load("test \"t\" {\n  compile \"juggle the mug\"\n  expect warning W0101\n}\n");
+    let (mut s, l) =
+        load("test \"t\" {\n  compile \"juggle the mug\"\n  expect warning W0101\n}\n");
     let r = &nsvtest::run_tests(&mut s, &l)[0];
     let kinds: Vec<FailureKind> = r.failures.iter().map(|f| f.kind).collect();
-    assert_eq!(kinds, [FailureKind::MissingCode, FailureKind::UnexpectedError]);
+    assert_eq!(
+        kinds,
+        [FailureKind::MissingCode, FailureKind::UnexpectedError]
+    );
     assert_eq!(r.failures[1].actual, ["E0101 at \"juggle\""]);
 }
 
@@ -167,13 +196,20 @@ fn an_import_that_cannot_be_read_is_reported_at_the_import() {
     let text = "scene \"missing.bddl\"\ntest \"t\" {\n  compile \"put the mug on the plate\"\n}\n";
     let mut s = Session::new();
     let l = nsvtest::load_text(&mut s, "t.nsv", text, Some(dir.clone()));
-    let d = l.diagnostics.iter().find(|d| d.code == Code::IoRead).expect("E0001");
+    let d = l
+        .diagnostics
+        .iter()
+        .find(|d| d.code == Code::IoRead)
+        .expect("E0001");
     assert_eq!(covered(d, &s.sources), "\"missing.bddl\"");
     let r = &nsvtest::run_tests(&mut s, &l)[0];
     assert_eq!(r.failures[0].kind, FailureKind::Setup);
     // An import next to the file is found.
     std::fs::copy(
-        concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/libero/libero_goal/put_the_bowl_on_the_plate.bddl"),
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../tests/libero/libero_goal/put_the_bowl_on_the_plate.bddl"
+        ),
         dir.join("missing.bddl"),
     )
     .unwrap();

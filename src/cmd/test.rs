@@ -148,7 +148,11 @@ pub fn run(args: Args) -> Exit {
                         .collect();
                     if !shown.is_empty() {
                         failure_text.push_str("the action reported:\n");
-                        failure_text.push_str(&render::to_text(&shown, sources, TextOptions { color }));
+                        failure_text.push_str(&render::to_text(
+                            &shown,
+                            sources,
+                            TextOptions { color },
+                        ));
                     }
                     failure_text.push('\n');
                 }

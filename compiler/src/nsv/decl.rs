@@ -22,13 +22,14 @@
 //! Nothing here reads files: `scene "path.bddl"` becomes a [`SceneImport`] for the driver.
 
 use super::lexer::escape;
-use crate::diag::suggest::did_you_mean;
 use super::syntax::{span_of, split_commas, File, Punct, Statement, Term, TermKind};
+use crate::diag::suggest::did_you_mean;
 use crate::diag::{Code, Diagnostic, SourceId, Span};
 use crate::scene::{Atom, Entity, EntityKind, Region, Scene};
 use crate::vocab::{
     Category, CategoryKind, Condition, DeclSite, Frame, FrameItem, Lexicon, Literal, Param,
-    PredicateDecl, Primitive, RegionDecl, RepairCall, Term as VTerm, TypeDecl, Vocabulary, WordClass,
+    PredicateDecl, Primitive, RegionDecl, RepairCall, Term as VTerm, TypeDecl, Vocabulary,
+    WordClass,
 };
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -916,14 +917,22 @@ impl Lower {
                 }
             } else if let Some(rspan) = cur.eat_word("repair") {
                 if repair.is_some() {
-                    self.err(Code::NsvMalformed, "a precondition has one `repair`", rspan, "second `repair`");
+                    self.err(
+                        Code::NsvMalformed,
+                        "a precondition has one `repair`",
+                        rspan,
+                        "second `repair`",
+                    );
                 }
                 match self.repair_call(&mut cur, prim) {
                     Some(r) => repair = Some(r),
                     None => break,
                 }
             } else {
-                self.expected(&cur, "`when PARAM: TYPE`, `hint \"text\"` or `repair OP(args)`");
+                self.expected(
+                    &cur,
+                    "`when PARAM: TYPE`, `hint \"text\"` or `repair OP(args)`",
+                );
                 break;
             }
         }
@@ -938,11 +947,17 @@ impl Lower {
     /// `repair OP(param, ...)`: the step the checker may insert to make a precondition hold.
     fn repair_call(&mut self, cur: &mut Cur, prim: &Primitive) -> Option<RepairCall> {
         let Some(t) = cur.peek() else {
-            self.expected(cur, "a primitive call such as `pick(object)` after `repair`");
+            self.expected(
+                cur,
+                "a primitive call such as `pick(object)` after `repair`",
+            );
             return None;
         };
         let TermKind::Call { name, args, .. } = &t.kind else {
-            let msg = format!("expected a primitive call such as `pick(object)`, found {}", t.describe());
+            let msg = format!(
+                "expected a primitive call such as `pick(object)`, found {}",
+                t.describe()
+            );
             self.err(Code::NsvMalformed, msg, t.span.clone(), "not a call");
             cur.next();
             return None;
@@ -952,23 +967,37 @@ impl Lower {
         let mut terms = Vec::new();
         for item in &split_commas(args) {
             match item {
-                [Term { kind: TermKind::Ident(x), span }] => match prim.params.iter().find(|p| &p.name == x) {
+                [Term {
+                    kind: TermKind::Ident(x),
+                    span,
+                }] => match prim.params.iter().find(|p| &p.name == x) {
                     Some(p) => terms.push(VTerm::Param(p.name.clone())),
                     None => {
                         let sugg = did_you_mean(x, prim.params.iter().map(|p| p.name.as_str()));
-                        let d = Diagnostic::new(Code::NsvUnknownTerm, format!("`{x}` is not a parameter of `{}`", prim.name))
-                            .at(self.source, span.clone(), "unknown name");
+                        let d = Diagnostic::new(
+                            Code::NsvUnknownTerm,
+                            format!("`{x}` is not a parameter of `{}`", prim.name),
+                        )
+                        .at(self.source, span.clone(), "unknown name");
                         let d = with_suggestion(d, self.source, span.clone(), sugg);
                         self.push(d);
                     }
                 },
                 _ => {
                     let span = span_of(item).unwrap_or(t.span.clone());
-                    self.err(Code::NsvMalformed, "expected a parameter name", span, "a repair's argument is one parameter");
+                    self.err(
+                        Code::NsvMalformed,
+                        "expected a parameter name",
+                        span,
+                        "a repair's argument is one parameter",
+                    );
                 }
             }
         }
-        Some(RepairCall { op: name.name.clone(), args: terms })
+        Some(RepairCall {
+            op: name.name.clone(),
+            args: terms,
+        })
     }
 
     /// `[!]Pred(term, ...)` in a primitive: terms are parameters, `_` or constants.

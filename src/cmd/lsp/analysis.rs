@@ -9,9 +9,9 @@
 use super::position::LineIndex;
 use nsvla_compiler::diag::{Code, Diagnostic, Severity, SourceId, Sources, Span};
 use nsvla_compiler::driver::Session;
-use nsvla_compiler::nsvtest;
 use nsvla_compiler::nsv::decl::{self, Module, SceneImport, SceneRef, UseKind};
 use nsvla_compiler::nsv::syntax::{File, Statement};
+use nsvla_compiler::nsvtest;
 use nsvla_compiler::scene::{Entity, Region, Scene};
 use nsvla_compiler::stdlib::{self, Stdlib};
 use nsvla_compiler::vocab::{
@@ -53,7 +53,11 @@ fn checks(
     out.append(&mut loaded.diagnostics);
     loaded.diagnostics = earlier.iter().chain(&out).cloned().collect();
     for (_, c) in nsvtest::check_plans(&mut session, &loaded) {
-        out.extend(c.diagnostics.into_iter().filter(|d| d.severity != Severity::Note));
+        out.extend(
+            c.diagnostics
+                .into_iter()
+                .filter(|d| d.severity != Severity::Note),
+        );
     }
     for (t, r) in module
         .tests
@@ -842,9 +846,9 @@ mod tests {
     use super::*;
 
     const DOC: &str = concat!(
-        "category mug: Graspable {\n  noun \"mug\"\n}\n",
-        "category table: Fixture, Surface\n",
-        "scene kitchen {\n  fixture main_table: table\n  object mug_1: mug\n",
+        "category tin_mug: Graspable {\n  noun \"mug\"\n}\n",
+        "category desk: Fixture, Surface\n",
+        "scene kitchen {\n  fixture main_table: desk\n  object mug_1: tin_mug\n",
         "  region plate_region on main_table ranges (0, 0, 1, 1)\n",
         "  init On(mug_1, main_table_plate_region)\n}\n",
         "plan p {\n  pick mug_1\n  place_on mug_1 main_table_plate_region\n  rotate mug_1 left\n}\n",
@@ -883,7 +887,7 @@ mod tests {
         let h = a.symbol_at(at(&a, "mug_1", 2)).unwrap(); // in `pick mug_1`
         let text = a.hover_text(&h.symbol);
         assert!(
-            text.contains("object mug_1: mug") && text.contains("Graspable, Thing, Pushable"),
+            text.contains("object mug_1: tin_mug") && text.contains("Graspable, Thing, Pushable"),
             "{text}"
         );
 
