@@ -58,6 +58,11 @@ fn every_nsv_code_has_a_fixture() {
         if !(c[1..].starts_with("07") || c[1..].starts_with("08")) {
             continue;
         }
+        // Reported by the test runner, not by parsing and lowering: `tests/nsvtest.rs`
+        // and `tests/test_cli.rs` (root) produce it.
+        if *code == Code::NsvTestFailed {
+            continue;
+        }
         let fixture = std::fs::read_dir(&dir)
             .unwrap()
             .filter_map(|e| e.ok())
