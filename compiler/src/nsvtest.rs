@@ -446,8 +446,11 @@ pub struct Failure {
 
 impl Failure {
     /// The difference as text: a line diff (`-` expected, `+` actual) for plans and ops,
-    /// the two lists otherwise.
+    /// the two lists otherwise; empty when there is nothing to compare.
     pub fn diff(&self) -> String {
+        if self.expected.is_empty() && self.actual.is_empty() {
+            return String::new();
+        }
         match self.kind {
             FailureKind::Plan | FailureKind::Ops => {
                 let e = self.expected.join("\n") + "\n";
