@@ -64,6 +64,9 @@ pub fn files_of(paths: &[PathBuf]) -> Result<Vec<PathBuf>, Exit> {
             return Err(Exit::Usage);
         }
     }
+    // A file named twice (or inside two named directories) runs once.
+    let mut seen = std::collections::BTreeSet::new();
+    files.retain(|f| seen.insert(std::fs::canonicalize(f).unwrap_or_else(|_| f.clone())));
     Ok(files)
 }
 

@@ -1,0 +1,72 @@
+//! `nsvlac check FILE.nsv ...` through the real binary: declaration checks and every plan
+//! checked against its scene by the driver's checker (`src/cmd/check_nsv.rs`).
+//!
+//! `check.rs` (the lead's) dispatches `.nsv` files to `check_nsv::run`; on a branch where
+//! it is still the placeholder, these tests print a notice and return.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn check(args: &[&str], dir: &std::path::Path) -> Option<Output> {
+    let out = Command::new(env!("CARGO_BIN_EXE_nsvlac"))
+        .arg("check")
+        .args(args)
+        .current_dir(dir)
+        .env("NO_COLOR", "1")
+        .output()
+        .expect("nsvlac runs");
+    if String::from_utf8_lossy(&out.stderr).contains("`check` is being built") {
+        eprintln!("NOTICE: `nsvlac check` is not wired to check_nsv::run on this branch; skipping");
+        return None;
+    }
+    Some(out)
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("nsvlac-check-nsv-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn the_examples_check_clean() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let Some(out) = check(&["examples/"], &root) else {
+        return;
+    };
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn a_plan_that_breaks_a_precondition_is_an_error_at_its_step() {
+    let dir = tmp("val");
+    std::fs::write(
+        dir.join("drawer.nsv"),
+        "plan p {\n  pick akita_black_bowl_1\n  place_in akita_black_bowl_1 wooden_cabinet_1_top_region\n}\n",
+    )
+    .unwrap();
+    let Some(out) = check(&["drawer.nsv"], &dir) else {
+        return;
+    };
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("[E0401]"), "{err}");
+    assert!(err.contains("drawer.nsv:3:3"), "{err}");
+    assert!(err.contains("open it first"), "{err}");
+
+    let out = check(&["--format", "json", "drawer.nsv"], &dir).unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(v["files"][0]["ok"], false);
+    assert_eq!(v["files"][0]["plans"][0]["valid"], false);
+    assert_eq!(v["files"][0]["diagnostics"][0]["code"], "E0401");
+
+    let out = check(&["missing.nsv"], &dir).unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&dir);
+}
