@@ -1,7 +1,5 @@
-use super::{eprint_diagnostics, exit_for, load_scene, Exit, Format};
-use nsvla_compiler::diag::render;
+use super::{emit_compilation, load_scene, Exit, Format};
 use nsvla_compiler::driver::Session;
-use nsvla_compiler::ir::text::plan_text;
 use std::io::Read;
 
 #[derive(clap::Args)]
@@ -43,26 +41,5 @@ pub fn run(args: Args) -> Exit {
         },
     };
     let out = session.compile(&instruction, &scene);
-    match args.format {
-        Format::Json => {
-            let value = match &out.plan {
-                Some(plan) => serde_json::to_value(plan).unwrap_or_default(),
-                None => {
-                    serde_json::json!({"plan": null, "diagnostics": render::to_json(&out.diagnostics, &session.sources)})
-                }
-            };
-            println!(
-                "{}",
-                serde_json::to_string_pretty(&value).unwrap_or_default()
-            );
-        }
-        Format::Text => {
-            if let Some(plan) = &out.plan {
-                print!("{}", plan_text(plan));
-            }
-            eprint_diagnostics(&out.diagnostics, &session.sources);
-        }
-    }
-    exit_for(&out.diagnostics)
+    emit_compilation(&out, &session.sources, args.format)
 }
-

@@ -2,6 +2,7 @@
 //! [`Exit`] code; printing goes through the renderers of `nsvla_compiler::diag`.
 
 pub mod check;
+pub mod check_nsv;
 pub mod compile;
 pub mod devset;
 pub mod explain;
@@ -65,6 +66,71 @@ pub fn eprint_diagnostics(diags: &[Diagnostic], sources: &Sources) {
         "{}",
         render::to_text(diags, sources, render::TextOptions { color })
     );
+}
+
+/// Print the outcome of `compile` or `check --plan` and return its exit code.
+///
+/// Text: the plan on stdout, diagnostics on stderr. JSON: on success the plan IR document on
+/// stdout and, when there are warnings or notes, their JSON array on stderr; on failure
+/// `{"plan": null, "diagnostics": [...]}` on stdout, so a caller always parses stdout.
+pub fn emit_compilation(
+    out: &nsvla_compiler::driver::Compilation,
+    sources: &Sources,
+    format: Format,
+) -> Exit {
+    match format {
+        Format::Json => {
+            let diagnostics = render::to_json(&out.diagnostics, sources);
+            match &out.plan {
+                Some(plan) => {
+                    println!(
+                        "{}",
+                        serde_json::to_string_pretty(plan).unwrap_or_default()
+                    );
+                    if !out.diagnostics.is_empty() {
+                        eprintln!(
+                            "{}",
+                            serde_json::to_string_pretty(&diagnostics).unwrap_or_default()
+                        );
+                    }
+                }
+                None => println!(
+                    "{}",
+                    serde_json::to_string_pretty(
+                        &serde_json::json!({"plan": null, "diagnostics": diagnostics})
+                    )
+                    .unwrap_or_default()
+                ),
+            }
+        }
+        Format::Text => {
+            if let Some(plan) = &out.plan {
+                print!("{}", nsvla_compiler::ir::text::plan_text(plan));
+            }
+            eprint_diagnostics(&out.diagnostics, sources);
+        }
+    }
+    // A plan is only emitted without errors; a missing plan is always a failure.
+    match exit_for(&out.diagnostics) {
+        Exit::Ok if out.plan.is_none() => Exit::InputErrors,
+        e => e,
+    }
+}
+
+/// Read a file, or standard input for `-`.
+pub fn read_input(path: &std::path::Path) -> Result<String, Diagnostic> {
+    let result = if path.as_os_str() == "-" {
+        let mut s = String::new();
+        std::io::Read::read_to_string(&mut std::io::stdin(), &mut s).map(|_| s)
+    } else {
+        std::fs::read_to_string(path)
+    };
+    result.map_err(|e| {
+        Diagnostic::new(
+            Code::IoRead,
+            format!("cannot read `{}`: {e}", path.display()),
+        )
+    })
 }
 
 /// The scene named by `--scene`, or the default scene. On failure the diagnostics are

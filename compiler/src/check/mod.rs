@@ -25,7 +25,7 @@
 use crate::diag::{Code, Diagnostic, SourceId, Span};
 use crate::ir::InsertReason;
 use crate::scene::{Atom, Scene};
-use crate::vocab::{Literal, Primitive, Term, Vocabulary};
+use crate::vocab::{Literal, Primitive, RepairCall, Term, Vocabulary};
 use std::collections::{BTreeMap, BTreeSet};
 
 /// The symbolic state: the set of true ground atoms.
@@ -466,20 +466,10 @@ pub fn check(
             let Some(repair) = cond.repair.as_ref().filter(|_| repaired.insert(i)) else {
                 break;
             };
-            let Some(rprim) = vocab.primitive(&repair.op) else {
+            let Some((rprim, renv)) = bind_repair(&ck, repair, &env) else {
                 break;
             };
-            let renv: Env = rprim
-                .params
-                .iter()
-                .zip(&repair.args)
-                .filter_map(|(p, t)| match t {
-                    Term::Param(name) => env.get(name).map(|v| (p.name.clone(), v.clone())),
-                    Term::Const(c) => Some((p.name.clone(), c.clone())),
-                    Term::Wildcard => None,
-                })
-                .collect();
-            if renv.len() != rprim.params.len() || ck.unmet(rprim, &renv, &state).is_some() {
+            if ck.unmet(rprim, &renv, &state).is_some() {
                 break;
             }
             let index = plan.steps.len();
@@ -697,17 +687,21 @@ fn complete_scene_goal(
             continue;
         }
         match reaching_step(ck, want, state) {
-            Some((prim, env)) => {
-                let index = plan.steps.len();
-                let pre = ck.applied_pre(prim, &env);
-                let effects = apply(ck, prim, &env, state, hist, index);
-                let args: Vec<(String, String)> = prim.params.iter().map(|p| (p.name.clone(), env[&p.name].clone())).collect();
-                let step = CheckedStep { op: prim.name.clone(), args, span: None, inserted: Some(InsertReason::SceneGoal), pre, effects };
+            Some((prim, env, repair)) => {
+                let mut appended = Vec::new();
+                for (p, e) in repair.into_iter().chain([(prim, env)]) {
+                    let index = plan.steps.len();
+                    let pre = ck.applied_pre(p, &e);
+                    let effects = apply(ck, p, &e, state, hist, index);
+                    let args: Vec<(String, String)> = p.params.iter().map(|q| (q.name.clone(), e[&q.name].clone())).collect();
+                    let step = CheckedStep { op: p.name.clone(), args, span: None, inserted: Some(InsertReason::SceneGoal), pre, effects };
+                    appended.push(describe(&step, index));
+                    plan.steps.push(step);
+                }
                 ck.diags.push(
                     Diagnostic::new(Code::SceneGoalNotInInstruction, format!("the task file's goal also demands {want}, which the instruction does not mention"))
-                        .with_note(format!("appended {} to reach it (flagged `inserted: scene_goal` in the IR)", describe(&step, index))),
+                        .with_note(format!("appended {} to reach it (flagged `inserted: scene_goal` in the IR)", appended.join(" and "))),
                 );
-                plan.steps.push(step);
                 plan.goal_from_scene.push(want.clone());
                 goal.push(want.clone());
             }
@@ -728,8 +722,16 @@ fn list(atoms: &[Atom]) -> String {
 }
 
 /// A primitive whose goal literal yields `want`, with its parameters bound from the atom,
-/// whose parameter types accept the bound names and whose preconditions hold in `state`.
-fn reaching_step<'a>(ck: &Checker<'a>, want: &Atom, state: &State) -> Option<(&'a Primitive, Env)> {
+/// whose parameter types accept the bound names and whose preconditions hold in `state`,
+/// directly or after the declared repair of one unmet precondition (the repair step is
+/// returned first: `place_on` after an inserted `pick` is preferred to a `push_to`, in the
+/// vocabulary's order of declaration).
+#[allow(clippy::type_complexity)]
+fn reaching_step<'a>(
+    ck: &Checker<'a>,
+    want: &Atom,
+    state: &State,
+) -> Option<(&'a Primitive, Env, Option<(&'a Primitive, Env)>)> {
     for prim in &ck.vocab.primitives {
         for g in prim
             .goal
@@ -749,12 +751,54 @@ fn reaching_step<'a>(ck: &Checker<'a>, want: &Atom, state: &State) -> Option<(&'
                 let tys = (ck.types_of)(&env[&p.name]);
                 p.keyword.is_some() || p.types.iter().any(|t| tys.contains(t))
             });
-            if typed && ck.unmet(prim, &env, state).is_none() {
-                return Some((prim, env));
+            if !typed {
+                continue;
+            }
+            let Some(i) = ck.unmet(prim, &env, state) else {
+                return Some((prim, env, None));
+            };
+            if let Some(repair) = repair_for(ck, prim, &env, i, state) {
+                return Some((prim, env, Some(repair)));
             }
         }
     }
     None
+}
+
+/// A repair call bound to the enclosing step's arguments; `None` if the repair names an
+/// unknown primitive or leaves one of its parameters unbound.
+fn bind_repair<'a>(ck: &Checker<'a>, repair: &RepairCall, env: &Env) -> Option<(&'a Primitive, Env)> {
+    let rprim = ck.vocab.primitive(&repair.op)?;
+    let renv: Env = rprim
+        .params
+        .iter()
+        .zip(&repair.args)
+        .filter_map(|(p, t)| match t {
+            Term::Param(name) => env.get(name).map(|v| (p.name.clone(), v.clone())),
+            Term::Const(c) => Some((p.name.clone(), c.clone())),
+            Term::Wildcard => None,
+        })
+        .collect();
+    (renv.len() == rprim.params.len()).then_some((rprim, renv))
+}
+
+/// The declared repair of precondition `i` of `prim`, bound, if it can run in `state` and
+/// leaves every precondition of `prim` met.
+fn repair_for<'a>(
+    ck: &Checker<'a>,
+    prim: &Primitive,
+    env: &Env,
+    i: usize,
+    state: &State,
+) -> Option<(&'a Primitive, Env)> {
+    let (rprim, renv) = bind_repair(ck, prim.pre[i].repair.as_ref()?, env)?;
+    if ck.unmet(rprim, &renv, state).is_some() {
+        return None;
+    }
+    let mut after = state.clone();
+    let mut hist = History::default();
+    apply(ck, rprim, &renv, &mut after, &mut hist, 0);
+    ck.unmet(prim, env, &after).is_none().then_some((rprim, renv))
 }
 
 #[cfg(test)]
