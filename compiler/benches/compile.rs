@@ -15,7 +15,10 @@ fn tasks() -> (Session, Vec<(String, nsvla_compiler::scene::Scene)>) {
     for path in nsvla_compiler::devset::task_files(dir) {
         let (scene, _) = session.load_scene(&path);
         let scene = scene.expect("development scenes load");
-        out.push((scene.language.clone().expect("task files have a language"), scene));
+        out.push((
+            scene.language.clone().expect("task files have a language"),
+            scene,
+        ));
     }
     (session, out)
 }

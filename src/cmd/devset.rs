@@ -47,5 +47,9 @@ pub fn run(args: Args) -> Exit {
             println!("development set: {passed}/{} tasks pass", results.len());
         }
     }
-    if passed == results.len() { Exit::Ok } else { Exit::InputErrors }
+    if passed == results.len() {
+        Exit::Ok
+    } else {
+        Exit::InputErrors
+    }
 }

@@ -83,10 +83,7 @@ pub fn emit_compilation(
             let diagnostics = render::to_json(&out.diagnostics, sources);
             match &out.plan {
                 Some(plan) => {
-                    println!(
-                        "{}",
-                        serde_json::to_string_pretty(plan).unwrap_or_default()
-                    );
+                    println!("{}", serde_json::to_string_pretty(plan).unwrap_or_default());
                     if !out.diagnostics.is_empty() {
                         eprintln!(
                             "{}",
