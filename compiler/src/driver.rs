@@ -38,14 +38,18 @@ pub struct Session {
 
 impl std::fmt::Debug for Session {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Session").field("sources", &self.sources).finish_non_exhaustive()
+        f.debug_struct("Session")
+            .field("sources", &self.sources)
+            .finish_non_exhaustive()
     }
 }
 
 /// The parser for stdlib's lexicon, compiled once per process.
 fn stdlib_parser() -> Arc<instr::Parser> {
     static PARSER: OnceLock<Arc<instr::Parser>> = OnceLock::new();
-    PARSER.get_or_init(|| Arc::new(instr::Parser::new(&stdlib::get().vocab.lexicon))).clone()
+    PARSER
+        .get_or_init(|| Arc::new(instr::Parser::new(&stdlib::get().vocab.lexicon)))
+        .clone()
 }
 
 /// The outcome of compiling an instruction or checking a plan.
@@ -312,7 +316,17 @@ impl Session {
         spans: bool,
     ) {
         let vocab = &self.vocab;
-        let types_of = |name: &str| ground::types_of(name, scene, vocab);
+        // The checker asks for the same few names over and over: memoise per compilation.
+        let memo =
+            std::cell::RefCell::new(std::collections::BTreeMap::<String, Vec<String>>::new());
+        let types_of = |name: &str| {
+            if let Some(t) = memo.borrow().get(name) {
+                return t.clone();
+            }
+            let t = ground::types_of(name, scene, vocab);
+            memo.borrow_mut().insert(name.to_string(), t.clone());
+            t
+        };
         let opts = CheckOptions {
             source: out.source,
             scene_goal: goal,

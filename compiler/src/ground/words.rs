@@ -106,28 +106,53 @@ pub fn noun_words(s: &str) -> Vec<String> {
 }
 
 /// Singular forms a word may stand for (a crude English singulariser: enough to match
-/// "pots" to "pot", "boxes" to "box", "cookies" to "cookie", "knives" to "knife").
-fn variants(w: &str) -> Vec<String> {
-    let mut v = vec![w.to_string()];
+/// "pots" to "pot", "boxes" to "box", "cookies" to "cookie", "knives" to "knife"). Each
+/// form is a prefix of the word and a short suffix, so that comparing forms allocates
+/// nothing (grounding compares words in its inner loops).
+fn variants(w: &str) -> ([(&str, &'static str); 7], usize) {
+    let mut v = [("", ""); 7];
+    v[0] = (w, "");
+    let mut n = 1;
     if w.len() > 3 {
         if let Some(s) = w.strip_suffix("ies") {
-            v.push(format!("{s}y"));
-            v.push(format!("{s}ie"));
+            v[n] = (s, "y");
+            v[n + 1] = (s, "ie");
+            n += 2;
         }
         if let Some(s) = w.strip_suffix("ves") {
-            v.push(format!("{s}f"));
-            v.push(format!("{s}fe"));
+            v[n] = (s, "f");
+            v[n + 1] = (s, "fe");
+            n += 2;
         }
         if let Some(s) = w.strip_suffix("es") {
-            v.push(s.to_string());
+            v[n] = (s, "");
+            n += 1;
         }
         if let Some(s) = w.strip_suffix('s') {
             if !s.ends_with('s') {
-                v.push(s.to_string());
+                v[n] = (s, "");
+                n += 1;
             }
         }
     }
-    v
+    (v, n)
+}
+
+/// `a.0 + a.1 == b.0 + b.1`, without building the strings.
+fn same_form(a: (&str, &str), b: (&str, &str)) -> bool {
+    if a.0.len() + a.1.len() != b.0.len() + b.1.len() {
+        return false;
+    }
+    let (long, short) = if a.0.len() >= b.0.len() {
+        (a, b)
+    } else {
+        (b, a)
+    };
+    // long.0 = short.0 + mid, and short.1 = mid + long.1
+    long.0.starts_with(short.0) && {
+        let mid = &long.0[short.0.len()..];
+        short.1.starts_with(mid) && &short.1[mid.len()..] == long.1
+    }
 }
 
 /// True if two words are the same up to plural inflection.
@@ -135,9 +160,11 @@ pub fn same_word(a: &str, b: &str) -> bool {
     if a == b {
         return true;
     }
-    let va = variants(a);
-    let vb = variants(b);
-    va.iter().any(|x| vb.contains(x))
+    let (va, na) = variants(a);
+    let (vb, nb) = variants(b);
+    va[..na]
+        .iter()
+        .any(|x| vb[..nb].iter().any(|y| same_form(*x, *y)))
 }
 
 /// True if `set` holds `w` up to plural inflection.
