@@ -7,21 +7,31 @@
 //! test checks while expecting an error are left to `nsvlac test`. Text goes to stderr
 //! (ariadne), followed by one summary line per file on stdout; `--format json` prints
 //! `{"files": [{"file", "ok", "plans": [{"name", "valid", "steps"}], "diagnostics"}]}`.
-//! Exit codes: 0 no errors; 1 errors; 2 a file cannot be read.
+//! `-` reads a file from standard input. Exit codes: 0 no errors; 1 errors; 2 a file
+//! cannot be read.
 
-use super::{eprint_diagnostics, exit_for, Exit, Format};
+use super::{eprint_diagnostics, exit_for, read_input, Exit, Format};
 use nsvla_compiler::diag::{render, Diagnostic};
 use nsvla_compiler::driver::Session;
 use nsvla_compiler::nsvtest;
 use serde_json::json;
 
-// Called by `check.rs` for `nsvlac check FILE.nsv ...`.
-#[allow(dead_code)]
+/// Called by `check.rs` for `nsvlac check FILE.nsv ...` (`-`: standard input).
 pub fn run(files: &[std::path::PathBuf], format: Format) -> Exit {
-    let files = match super::test::files_of(files) {
+    // `-` is standard input (imports relative to the current directory).
+    let stdin = files.iter().any(|f| f.as_os_str() == "-");
+    let named: Vec<std::path::PathBuf> = files
+        .iter()
+        .filter(|f| f.as_os_str() != "-")
+        .cloned()
+        .collect();
+    let mut files = match super::test::files_of(&named) {
         Ok(f) => f,
         Err(e) => return e,
     };
+    if stdin {
+        files.insert(0, std::path::PathBuf::from("-"));
+    }
     if files.is_empty() {
         eprintln!("error[E0003]: no .nsv files to check");
         return Exit::Usage;
@@ -30,7 +40,18 @@ pub fn run(files: &[std::path::PathBuf], format: Format) -> Exit {
     let mut docs = Vec::new();
     for f in &files {
         let mut session = Session::new();
-        let loaded = nsvtest::load_file(&mut session, f);
+        let loaded = if f.as_os_str() == "-" {
+            match read_input(f) {
+                Ok(text) => nsvtest::load_text(&mut session, "<stdin>", &text, Some(".".into())),
+                Err(d) => {
+                    all.push(d.clone());
+                    eprint_diagnostics(&[d], &session.sources);
+                    continue;
+                }
+            }
+        } else {
+            nsvtest::load_file(&mut session, f)
+        };
         let mut diags = loaded.diagnostics.clone();
         let checks = nsvtest::check_plans(&mut session, &loaded);
         let mut plans = Vec::new();
