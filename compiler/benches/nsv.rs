@@ -6,7 +6,11 @@ use nsvla_compiler::diag::SourceId;
 use nsvla_compiler::{nsv, stdlib};
 
 fn corpus() -> String {
-    let mut s: String = stdlib::FILES.iter().map(|(_, t)| *t).collect::<Vec<_>>().join("\n");
+    let mut s: String = stdlib::FILES
+        .iter()
+        .map(|(_, t)| *t)
+        .collect::<Vec<_>>()
+        .join("\n");
     s.push('\n');
     s.push_str(include_str!("../tests/nsv/spec_examples.nsv"));
     s
