@@ -71,6 +71,8 @@ fn probe(name: &str, text: &str) -> Option<String> {
             )
         });
     let _ = std::fs::remove_dir_all(&dir);
+    // Shown with `cargo test --test lsp_nvim -- --nocapture`.
+    eprintln!("neovim, {name}: {line}");
     Some(line)
 }
 
@@ -109,6 +111,31 @@ fn neovim_shows_a_plan_check_error_on_its_step() {
     };
     assert!(
         line.starts_with("DIAGNOSTICS 2:2-2:57 step 2 (place_in akita_black_bowl_1 wooden_cabinet_1_top_region) cannot run: Open(wooden_cabinet_1_top_region) does not hold"),
+        "got: {line}"
+    );
+    assert_eq!(
+        line.matches(" | ").count(),
+        0,
+        "one diagnostic expected: {line}"
+    );
+}
+
+/// A failing plan test arrives as `E0821` on the expectation that does not hold.
+#[test]
+fn neovim_shows_a_failing_test_on_its_expectation() {
+    let text = concat!(
+        "test \"the mug goes on the plate\" {\n",
+        "  compile \"put the mug on the plate\"\n",
+        "  expect ops pick, place_in\n",
+        "}\n",
+    );
+    let Some(line) = probe("mug.nsv", text) else {
+        return;
+    };
+    assert!(
+        line.starts_with(
+            "DIAGNOSTICS 2:2-2:27 test \"the mug goes on the plate\" failed: the ops differ"
+        ),
         "got: {line}"
     );
     assert_eq!(
