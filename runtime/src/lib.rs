@@ -11,3 +11,7 @@
 pub mod control;
 pub mod demo;
 pub mod obs;
+pub mod catalog;
+pub mod kinematics;
+pub mod geometry;
+pub mod sim;

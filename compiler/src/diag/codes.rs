@@ -46,6 +46,24 @@ codes! {
     IoWrite = ("E0002", Error, "a file could not be written");
     Usage = ("E0003", Error, "the command line is inconsistent");
     Internal = ("E0099", Error, "internal compiler error (a bug in nsvla)");
+
+    // ---- E09xx: runtime (E0900-E0949: simulator, expert, episodes, demonstrations) ------
+    /// A scene entity's category is not in stdlib/objects.json; it is simulated as a box.
+    SimUnknownCategory = ("W0901", Warning, "unknown object category: simulated as a generic box");
+    /// NaN, infinite or runaway state in the physics: the episode is stopped.
+    SimUnstable = ("E0902", Error, "the simulation became numerically unstable");
+    /// Rejection sampling could not place an entity without interpenetration.
+    SimPlacement = ("E0903", Error, "an entity could not be placed without interpenetration");
+    /// The scene lacks what the simulator needs (a table or floor, a region's target...).
+    SimScene = ("E0904", Error, "the scene cannot be simulated");
+    /// A plan step names an operation or argument the runtime cannot execute.
+    SimPlanStep = ("E0905", Error, "a plan step cannot be executed by the runtime");
+    /// A demonstration file or directory is malformed.
+    DemoFormat = ("E0906", Error, "a demonstration file is malformed");
+    /// An init atom of the scene cannot be realised (e.g. an unknown region); it is ignored.
+    SimInitAtom = ("W0907", Warning, "an initial atom of the scene could not be realised");
+    /// A goal atom the simulator cannot evaluate geometrically.
+    SimPredicate = ("W0908", Warning, "a goal atom cannot be evaluated by the simulator");
 }
 
 impl std::fmt::Display for Code {

@@ -1,0 +1,472 @@
+//! The simulated world: a LIBERO-like tabletop built from a [`Scene`], with the arm of
+//! [`arm`], stepped by 7-D actions at 20 Hz.
+//!
+//! Invariants:
+//! - deterministic: bodies, colliders and joints are inserted in scene order, sampling uses
+//!   one seeded ChaCha stream, and rapier runs with `enhanced-determinism` on one thread;
+//! - nothing is ever attached to the gripper: objects move with the hand by friction only;
+//! - a numerically unstable state (NaN, runaway velocity, a body far outside the scene)
+//!   ends the step with an `E0902` diagnostic instead of a panic.
+
+pub mod arm;
+mod build;
+pub mod conv;
+
+use crate::catalog::{Category, JointSpec};
+use crate::geometry::{self, Iso, Obb, RegionFrame, V3};
+use crate::kinematics::{self, IkOptions, Joints};
+use crate::obs::{Action, ObjectObs, Observation, Proprio};
+use arm::{Arm, ArmParams};
+use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
+use nsvla_compiler::diag::{Code, Diagnostic};
+use nsvla_compiler::scene::model::Scene;
+use rapier3d::prelude::*;
+
+pub use build::ArenaSpec;
+
+/// Control frequency (Hz) and the limits of one action.
+pub const CONTROL_HZ: f64 = 20.0;
+pub const MAX_DPOS: f64 = 0.05;
+pub const MAX_DROT: f64 = 0.5;
+
+/// Collision groups.
+pub mod groups {
+    use rapier3d::prelude::Group;
+    pub const ARM: Group = Group::GROUP_1;
+    /// Static parts of fixtures.
+    pub const FIXTURE: Group = Group::GROUP_2;
+    /// Moving parts of fixtures (drawers, doors, knobs).
+    pub const PART: Group = Group::GROUP_3;
+    pub const OBJECT: Group = Group::GROUP_4;
+    pub const ARENA: Group = Group::GROUP_5;
+}
+
+/// Who a collider belongs to (stored in its `user_data`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Owner {
+    Arm,
+    Entity(usize),
+}
+
+pub(crate) fn user_data(owner: Owner, sub: usize) -> u128 {
+    let e = match owner {
+        Owner::Arm => 0u128,
+        Owner::Entity(i) => i as u128 + 1,
+    };
+    e | ((sub as u128) << 32)
+}
+
+pub(crate) fn owner_of(data: u128) -> (Owner, usize) {
+    let e = (data & 0xffff_ffff) as usize;
+    let sub = ((data >> 32) & 0xffff) as usize;
+    (if e == 0 { Owner::Arm } else { Owner::Entity(e - 1) }, sub)
+}
+
+/// Arm collider sub-ids: 0 base, 1..=7 links, 8 and 9 the fingers.
+pub const FINGER_IDS: [usize; 2] = [8, 9];
+
+/// Physics settings.
+#[derive(Clone, Copy, Debug)]
+pub struct SimConfig {
+    /// Physics steps per control step.
+    pub substeps: usize,
+    pub solver_iterations: usize,
+    /// Physics steps run before the episode starts, with the arm holding its home pose.
+    pub settle_steps: usize,
+    pub arm: ArmParams,
+    /// Allowed penetration (m).
+    pub allowed_error: f64,
+    /// Speculative contact distance (m).
+    pub prediction: f64,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        SimConfig {
+            substeps: 10,
+            solver_iterations: 4,
+            settle_steps: 40,
+            arm: ArmParams::default(),
+            allowed_error: 0.0005,
+            prediction: 0.004,
+        }
+    }
+}
+
+impl SimConfig {
+    pub fn dt(&self) -> f64 {
+        1.0 / (CONTROL_HZ * self.substeps as f64)
+    }
+}
+
+/// A moving part of a fixture: a drawer, a door, a knob.
+#[derive(Clone, Debug)]
+pub struct Part {
+    pub spec: JointSpec,
+    pub body: RigidBodyHandle,
+    pub joint: ImpulseJointHandle,
+}
+
+/// One scene entity in the simulation.
+#[derive(Clone, Debug)]
+pub struct EntitySim {
+    pub name: String,
+    pub category: String,
+    pub fixture: bool,
+    /// Catalog entry; `None` for an unknown category (simulated as a generic box).
+    pub cat: Option<&'static Category>,
+    /// The root body (fixed for fixtures and arenas).
+    pub body: RigidBodyHandle,
+    /// Moving parts, in the order of the category's joints.
+    pub parts: Vec<Part>,
+    /// Half extents of the generic box of an unknown category.
+    pub generic_half: Option<V3>,
+    /// A table or the floor.
+    pub is_arena: bool,
+    /// Collision shape of the root body, in the body frame (for rendering and queries).
+    pub shape: SharedShape,
+    /// Collision shapes of the parts, in their body frames.
+    pub part_shapes: Vec<SharedShape>,
+    /// Display colour (linear RGB).
+    pub color: [f32; 3],
+}
+
+/// The world.
+pub struct World {
+    pub cfg: SimConfig,
+    pub(crate) pw: PhysicsWorld,
+    pub scene: Scene,
+    pub entities: Vec<EntitySim>,
+    pub arm: Arm,
+    /// Index of the arena entity (the table or floor).
+    pub arena: usize,
+    pub arena_spec: ArenaSpec,
+    /// Control steps since reset.
+    pub step_index: u32,
+    /// Warnings from building the world (unknown categories, unrealised init atoms).
+    pub warnings: Vec<Diagnostic>,
+    pub seed: u64,
+    ik: IkOptions,
+}
+
+impl World {
+    /// Build the world for `scene`, sample its initial state with `seed`, and let it settle.
+    pub fn new(scene: &Scene, seed: u64, cfg: SimConfig) -> Result<World, Diagnostic> {
+        build::build(scene, seed, cfg)
+    }
+
+    pub fn bodies(&self) -> &RigidBodySet {
+        &self.pw.bodies
+    }
+    pub fn colliders(&self) -> &ColliderSet {
+        &self.pw.colliders
+    }
+    pub fn narrow_phase(&self) -> &NarrowPhase {
+        &self.pw.narrow_phase
+    }
+
+    pub fn entity_index(&self, name: &str) -> Option<usize> {
+        self.entities.iter().position(|e| e.name == name)
+    }
+
+    /// World pose of an entity's root body.
+    pub fn pose(&self, i: usize) -> Iso {
+        conv::iso(self.pw.bodies[self.entities[i].body].position())
+    }
+
+    pub fn part_pose(&self, i: usize, k: usize) -> Iso {
+        conv::iso(self.pw.bodies[self.entities[i].parts[k].body].position())
+    }
+
+    /// Joint values of an entity's parts, measured from the bodies (the category's joint
+    /// convention: slide along the axis, hinge angle about it, 0 at the asset pose).
+    pub fn joint_values(&self, i: usize) -> Vec<f64> {
+        let root = self.pose(i);
+        self.entities[i]
+            .parts
+            .iter()
+            .map(|p| {
+                let part = conv::iso(self.pw.bodies[p.body].position());
+                let rel = root.inverse() * part;
+                let axis = V3::new(p.spec.axis[0], p.spec.axis[1], p.spec.axis[2]).normalize();
+                if p.spec.is_slide() {
+                    rel.translation.vector.dot(&axis)
+                } else {
+                    let (ax, ang) = rel.rotation.axis_angle().map(|(a, t)| (a.into_inner(), t)).unwrap_or((axis, 0.0));
+                    geometry::wrap(ang * ax.dot(&axis).signum())
+                }
+            })
+            .collect()
+    }
+
+    /// The TCP pose.
+    pub fn tcp(&self) -> Iso {
+        self.arm.tcp(&self.pw.bodies)
+    }
+
+    /// The frame of a table region's ranges: the arena's workspace offset, or the pose of
+    /// the target fixture.
+    pub fn region_frame(&self, target: &str) -> Option<RegionFrame> {
+        let i = self.entity_index(target)?;
+        if i == self.arena {
+            Some(RegionFrame { pose: self.arena_spec.workspace_frame() })
+        } else {
+            Some(RegionFrame { pose: self.pose(i) })
+        }
+    }
+
+    /// Box of a named site on entity `i`, at its current joint values.
+    pub fn site_test_box(&self, i: usize, site: &str) -> Option<Obb> {
+        let cat = self.entities[i].cat?;
+        geometry::site_test_box(cat, site, &self.pose(i), &self.joint_values(i))
+    }
+
+    /// The observation of the current state.
+    pub fn observe(&self) -> Observation {
+        let tcp = self.tcp();
+        let q = self.arm.joints(&self.pw.multibody_joints);
+        let tq = tcp.rotation.quaternion().coords;
+        let mut joints = [0f32; 7];
+        for i in 0..7 {
+            joints[i] = q[i] as f32;
+        }
+        let proprio = Proprio {
+            ee_pos: f3(&tcp.translation.vector),
+            ee_quat: [tq.x as f32, tq.y as f32, tq.z as f32, tq.w as f32],
+            gripper: self.arm.gripper_opening(&self.pw.bodies) as f32,
+            joints,
+        };
+        let objects = (0..self.entities.len())
+            .map(|i| {
+                let e = &self.entities[i];
+                let p = self.pose(i);
+                let rel = tcp.inverse() * p;
+                let c = p.rotation.quaternion().coords;
+                let rc = rel.rotation.quaternion().coords;
+                ObjectObs {
+                    name: e.name.clone(),
+                    category: e.category.clone(),
+                    fixture: e.fixture,
+                    pos: f3(&p.translation.vector),
+                    quat: [c.x as f32, c.y as f32, c.z as f32, c.w as f32],
+                    rel_pos: f3(&rel.translation.vector),
+                    rel_quat: [rc.x as f32, rc.y as f32, rc.z as f32, rc.w as f32],
+                    joints: self.joint_values(i).iter().map(|v| *v as f32).collect(),
+                }
+            })
+            .collect();
+        Observation { step: self.step_index, proprio, objects }
+    }
+
+    /// Apply one 7-D action for one control step (1/20 s).
+    pub fn step(&mut self, action: &Action) -> Result<(), Diagnostic> {
+        if action.iter().any(|a| !a.is_finite()) {
+            return Err(Diagnostic::new(Code::SimUnstable, format!("action {action:?} is not finite"))
+                .with_help("policies must emit finite actions in [-1, 1]"));
+        }
+        let a: Vec<f64> = action.iter().map(|v| (*v as f64).clamp(-1.0, 1.0)).collect();
+        let tcp = self.tcp();
+        let dp = V3::new(a[0], a[1], a[2]) * MAX_DPOS;
+        let dr = V3::new(a[3], a[4], a[5]) * MAX_DROT;
+        let target = Iso::from_parts(
+            Translation3::from(tcp.translation.vector + dp),
+            UnitQuaternion::from_scaled_axis(dr) * tcp.rotation,
+        );
+        let base_target = self.arm.base_pose.inverse() * target;
+        let q_now = self.arm.joints(&self.pw.multibody_joints);
+        let sol = kinematics::ik(&base_target, &q_now, &self.arm.home, &self.ik);
+        // Gripper: -1 opens fully, +1 closes (target slightly past closed, so the fingers
+        // keep squeezing what they hold).
+        let g = a[6];
+        let finger = arm::FINGER_TRAVEL * (1.0 - g) / 2.0 - 0.004 * g.max(0.0);
+        self.arm.command(&self.pw.multibody_joints, sol.q, finger);
+        self.physics(self.cfg.substeps, true)?;
+        self.step_index += 1;
+        Ok(())
+    }
+
+    /// Run `n` physics steps (motors interpolating the current command when `interpolate`).
+    pub(crate) fn physics(&mut self, n: usize, interpolate: bool) -> Result<(), Diagnostic> {
+        let period = 1.0 / CONTROL_HZ;
+        for k in 0..n {
+            let (kk, nn) = if interpolate { (k, n) } else { (n - 1, n) };
+            self.arm.apply_motors(&mut self.pw.multibody_joints, &mut self.pw.impulse_joints, kk, nn, period);
+            let pw = &mut self.pw;
+            let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| pw.step()));
+            if r.is_err() {
+                return Err(Diagnostic::new(Code::SimUnstable, "the physics engine failed during a step")
+                    .with_note(format!("control step {}, physics sub-step {k}", self.step_index)));
+            }
+        }
+        self.check_stable()
+    }
+
+    fn check_stable(&self) -> Result<(), Diagnostic> {
+        for (h, rb) in self.pw.bodies.iter() {
+            if !rb.is_dynamic() {
+                continue;
+            }
+            let p = rb.translation();
+            let v = rb.linvel();
+            let w = rb.angvel();
+            let bad = !p.is_finite() || !v.is_finite() || !w.is_finite() || p.length() > 20.0 || v.length() > 30.0 || w.length() > 400.0;
+            if bad {
+                let who = rb
+                    .colliders()
+                    .first()
+                    .and_then(|c| self.pw.colliders.get(*c))
+                    .map(|c| match owner_of(c.user_data).0 {
+                        Owner::Arm => "the arm".to_string(),
+                        Owner::Entity(i) => format!("`{}`", self.entities[i].name),
+                    })
+                    .unwrap_or_else(|| format!("body {h:?}"));
+                return Err(Diagnostic::new(Code::SimUnstable, format!("{who} left the valid state (position {p:?}, velocity {v:?})"))
+                    .with_note(format!("control step {}", self.step_index))
+                    .with_help("this is a simulator defect or an extreme action sequence; the episode was stopped"));
+            }
+        }
+        Ok(())
+    }
+
+    /// Contact points between two colliders' owners closer than `tol` (m).
+    fn touching_pair(&self, c1: ColliderHandle, c2: ColliderHandle, tol: f64) -> bool {
+        if let Some(pair) = self.pw.narrow_phase.contact_pair(c1, c2) {
+            for m in pair.manifolds() {
+                for p in &m.points {
+                    if (p.dist as f64) <= tol {
+                        return true;
+                    }
+                }
+            }
+        }
+        false
+    }
+
+    /// Colliders of entity `i` (root and parts).
+    pub fn colliders_of(&self, i: usize) -> Vec<ColliderHandle> {
+        let e = &self.entities[i];
+        let mut out: Vec<ColliderHandle> = self.pw.bodies[e.body].colliders().to_vec();
+        for p in &e.parts {
+            out.extend_from_slice(self.pw.bodies[p.body].colliders());
+        }
+        out
+    }
+
+    /// True if entities `a` and `b` touch (contact points within 2 mm).
+    pub fn in_contact(&self, a: usize, b: usize) -> bool {
+        let cb = self.colliders_of(b);
+        for ca in self.colliders_of(a) {
+            for (c1, c2, pair) in self.pw.narrow_phase.contact_pairs_with(ca).map(|p| (p.collider1, p.collider2, p)) {
+                let other = if c1 == ca { c2 } else { c1 };
+                if cb.contains(&other) && pair.has_any_active_contact() && self.touching_pair(c1, c2, 0.002) {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
+    /// Which fingers touch entity `i`.
+    pub fn finger_contacts(&self, i: usize) -> [bool; 2] {
+        let mut out = [false; 2];
+        let ce = self.colliders_of(i);
+        for (k, fb) in self.arm.fingers.iter().enumerate() {
+            for fc in self.pw.bodies[*fb].colliders() {
+                for c in &ce {
+                    if self.touching_pair(*fc, *c, 0.002) {
+                        out[k] = true;
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// Entities (other than `i` and the arm) touching entity `i`.
+    pub fn contacts_of(&self, i: usize) -> Vec<usize> {
+        let mine = self.colliders_of(i);
+        let mut out = Vec::new();
+        for ca in &mine {
+            for pair in self.pw.narrow_phase.contact_pairs_with(*ca) {
+                let other = if pair.collider1 == *ca { pair.collider2 } else { pair.collider1 };
+                if !self.touching_pair(pair.collider1, pair.collider2, 0.002) {
+                    continue;
+                }
+                if let Some(c) = self.pw.colliders.get(other) {
+                    if let (Owner::Entity(j), _) = owner_of(c.user_data) {
+                        if j != i && !out.contains(&j) {
+                            out.push(j);
+                        }
+                    }
+                }
+            }
+        }
+        out.sort_unstable();
+        out
+    }
+
+    /// A hash of every dynamic body's pose and velocity, bit for bit (for determinism tests).
+    pub fn state_hash(&self) -> u64 {
+        // FNV-1a over the raw bits, in body insertion order.
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        let mut eat = |x: f32| {
+            for b in x.to_bits().to_le_bytes() {
+                h ^= b as u64;
+                h = h.wrapping_mul(0x100_0000_01b3);
+            }
+        };
+        for (_, rb) in self.pw.bodies.iter() {
+            let p = rb.position();
+            for x in [p.translation.x, p.translation.y, p.translation.z, p.rotation.x, p.rotation.y, p.rotation.z, p.rotation.w] {
+                eat(x);
+            }
+            let v = rb.linvel();
+            for x in [v.x, v.y, v.z] {
+                eat(x);
+            }
+        }
+        h
+    }
+
+    /// Axis-aligned world bounding box of entity `i`'s collision shapes.
+    pub fn aabb(&self, i: usize) -> (V3, V3) {
+        let mut lo = V3::repeat(f64::INFINITY);
+        let mut hi = V3::repeat(f64::NEG_INFINITY);
+        for c in self.colliders_of(i) {
+            if let Some(col) = self.pw.colliders.get(c) {
+                let a = col.compute_aabb();
+                lo = lo.inf(&conv::v64(a.mins));
+                hi = hi.sup(&conv::v64(a.maxs));
+            }
+        }
+        (lo, hi)
+    }
+
+    /// Set the arm to joint configuration `q` (at rest) — for tests and resets.
+    pub fn set_arm_configuration(&mut self, q: &Joints) {
+        self.arm.set_configuration(&mut self.pw.bodies, &mut self.pw.multibody_joints, q);
+    }
+
+    /// Inverse kinematics for a world TCP pose from the current configuration.
+    pub fn solve_ik(&self, target: &Iso) -> kinematics::IkSolution {
+        let base_target = self.arm.base_pose.inverse() * target;
+        let q_now = self.arm.joints(&self.pw.multibody_joints);
+        let mut opt = self.ik;
+        opt.max_iters = 100;
+        kinematics::ik(&base_target, &q_now, &self.arm.home, &opt)
+    }
+
+    /// Linear velocity of entity `i`'s root body.
+    pub fn linvel(&self, i: usize) -> V3 {
+        conv::v64(self.pw.bodies[self.entities[i].body].linvel())
+    }
+
+    /// Point helper for callers: world point of a local point on entity `i`.
+    pub fn to_world(&self, i: usize, local: &V3) -> V3 {
+        (self.pose(i) * Point3::from(*local)).coords
+    }
+}
+
+fn f3(v: &Vector3<f64>) -> [f32; 3] {
+    [v.x as f32, v.y as f32, v.z as f32]
+}
