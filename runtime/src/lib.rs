@@ -15,3 +15,4 @@ pub mod catalog;
 pub mod kinematics;
 pub mod geometry;
 pub mod sim;
+pub mod render;

@@ -1,8 +1,11 @@
-//! The simulated arm: a 7-link rapier multibody with Panda kinematics (see
-//! [`crate::kinematics`]), position motors with velocity feed-forward and torque limits on
-//! every joint, gravity-compensated links (as robosuite does), and a two-finger parallel
-//! gripper whose fingers ride on prismatic impulse joints with force-limited motors.
-//! Objects are held by friction only.
+//! The simulated arm: seven links with Panda kinematics (see [`crate::kinematics`]) joined
+//! by revolute joints whose position motors have velocity feed-forward and torque limits,
+//! gravity-compensated (as robosuite does), and a two-finger parallel gripper on prismatic
+//! joints with force-limited motors. Objects are held by friction only.
+//!
+//! Two joint formulations are available ([`ArmJoints`]): rapier impulse joints between
+//! rigid links (the default: several times cheaper per step in rapier 0.36), or a
+//! reduced-coordinate multibody.
 
 use super::conv;
 use super::groups;
@@ -11,7 +14,7 @@ use crate::kinematics::{self, Joints, DOF};
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
 use rapier3d::prelude::*;
 
-/// Finger half-thickness along the closing axis, half-width, half-length (m).
+/// Finger half-width, half-thickness along the closing axis, half-length (m).
 pub const FINGER_HALF: [f64; 3] = [0.0105, 0.006, 0.0268];
 /// Finger centre below the flange, along the hand's z (m).
 pub const FINGER_Z: f64 = 0.0852;
@@ -23,6 +26,7 @@ pub const FINGER_TRAVEL: f64 = 0.04;
 pub struct ArmParams {
     pub stiffness: [f64; DOF],
     pub damping: [f64; DOF],
+    /// Rotor inertia per joint (multibody only).
     pub armature: f64,
     pub joint_damping: f64,
     pub finger_stiffness: f64,
@@ -30,6 +34,10 @@ pub struct ArmParams {
     pub finger_force: f64,
     pub finger_mass: f64,
     pub finger_friction: f64,
+    /// Use a reduced-coordinate multibody instead of impulse joints.
+    pub multibody: bool,
+    /// With a multibody arm: fingers as multibody links too (else impulse joints).
+    pub multibody_fingers: bool,
 }
 
 impl Default for ArmParams {
@@ -44,8 +52,19 @@ impl Default for ArmParams {
             finger_force: 20.0,
             finger_mass: 0.05,
             finger_friction: 1.0,
+            multibody: true,
+            multibody_fingers: true,
         }
     }
+}
+
+/// The joints of the arm and gripper: 7 arm joints then 2 fingers.
+#[derive(Clone, Debug)]
+pub enum ArmJoints {
+    Impulse(Vec<ImpulseJointHandle>),
+    Multibody(Vec<MultibodyJointHandle>),
+    /// Multibody arm, fingers on impulse joints.
+    Mixed(Vec<MultibodyJointHandle>, Vec<ImpulseJointHandle>),
 }
 
 /// Handles and control state of the arm.
@@ -56,9 +75,10 @@ pub struct Arm {
     pub base_pose: Iso,
     pub base: RigidBodyHandle,
     pub links: [RigidBodyHandle; DOF],
-    pub joints: [MultibodyJointHandle; DOF],
     pub fingers: [RigidBodyHandle; 2],
-    pub finger_joints: [ImpulseJointHandle; 2],
+    pub joints: ArmJoints,
+    /// Joint frames (in parent, in child) of the 7 arm joints and the 2 finger joints.
+    frames: Vec<(Iso, Iso)>,
     pub home: Joints,
     /// Joint targets at the start and end of the current control step.
     pub q_from: Joints,
@@ -76,25 +96,29 @@ fn link_mass(i: usize) -> (f64, [f64; 3], [f64; 3]) {
         2 => (3.23, [0.03, 0.04, -0.07], [0.04, 0.04, 0.01]),
         3 => (3.59, [-0.05, 0.1, 0.03], [0.04, 0.01, 0.04]),
         4 => (1.23, [-0.01, 0.04, -0.1], [0.04, 0.04, 0.005]),
-        5 => (1.67, [0.06, -0.01, 0.01], [0.002, 0.004, 0.005]),
-        _ => (1.47, [0.0, 0.0, 0.12], [0.012, 0.012, 0.004]),
+        5 => (1.67, [0.06, -0.01, 0.01], [0.005, 0.005, 0.005]),
+        _ => (1.47, [0.0, 0.0, 0.12], [0.012, 0.012, 0.006]),
     }
-}
-
-fn rot_y(a: f64) -> UnitQuaternion<f64> {
-    UnitQuaternion::from_axis_angle(&Vector3::y_axis(), a)
 }
 
 /// Joint `i`'s frames in the parent and child link frames (joint axis = frame x axis).
 fn joint_frames(i: usize) -> (Iso, Iso) {
     let (a, d, alpha) = kinematics::DH[i];
-    let r = rot_y(-std::f64::consts::FRAC_PI_2);
+    let r = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), -std::f64::consts::FRAC_PI_2);
     let f1 = Iso::from_parts(
         Translation3::new(a, 0.0, 0.0),
         UnitQuaternion::from_axis_angle(&Vector3::x_axis(), alpha) * r,
     );
     let f2 = Iso::from_parts(Translation3::new(0.0, 0.0, -d), r);
     (f1, f2)
+}
+
+/// Finger `k`'s joint frames (in link 7, in the finger): x along +-hand y.
+fn finger_frames(k: usize) -> (Iso, Iso) {
+    let sign = if k == 0 { 1.0 } else { -1.0 };
+    let hand = kinematics::hand_from_link7();
+    let rs = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), sign * std::f64::consts::FRAC_PI_2);
+    (Iso::from_parts(Translation3::from(hand.translation.vector), hand.rotation * rs), Iso::from_parts(Translation3::identity(), rs))
 }
 
 fn arm_groups() -> InteractionGroups {
@@ -109,30 +133,31 @@ fn capsule_between(a: &V3, b: &V3, r: f64) -> SharedShape {
     }
 }
 
+/// World pose of finger `k` for link 7 at `link7` and opening `s`.
+fn finger_pose(link7: &Iso, k: usize, s: f64) -> Iso {
+    let sign = if k == 0 { 1.0 } else { -1.0 };
+    let hand = kinematics::hand_from_link7();
+    let origin = hand * Point3::new(0.0, sign * s, 0.0);
+    link7 * Iso::from_parts(Translation3::from(origin.coords), hand.rotation)
+}
+
 impl Arm {
-    /// Build the arm at `base_pose` in joint configuration `home`. The multibody's root is a
-    /// fixed body; link poses are set by forward kinematics on the first step.
-    pub fn build(
-        bodies: &mut RigidBodySet,
-        colliders: &mut ColliderSet,
-        impulse_joints: &mut ImpulseJointSet,
-        multibody_joints: &mut MultibodyJointSet,
-        base_pose: Iso,
-        home: Joints,
-        params: ArmParams,
-    ) -> Arm {
-        let user = |id: u128| super::user_data(super::Owner::Arm, id as usize);
-        let base = bodies.insert(RigidBodyBuilder::fixed().pose(conv::pose(&base_pose)));
+    /// Build the arm at `base_pose` in joint configuration `home`, fingers open.
+    pub fn build(pw: &mut PhysicsWorld, base_pose: Iso, home: Joints, params: ArmParams) -> Arm {
+        let user = |id: usize| super::user_data(super::Owner::Arm, id);
+        let base = pw.bodies.insert(RigidBodyBuilder::fixed().pose(conv::pose(&base_pose)));
         let c = ColliderBuilder::new(capsule_between(&V3::new(0.0, 0.0, 0.05), &V3::new(0.0, 0.0, 0.2), 0.07))
             .density(0.0)
             .collision_groups(arm_groups())
             .user_data(user(0))
             .build();
-        colliders.insert_with_parent(c, base, bodies);
+        pw.colliders.insert_with_parent(c, base, &mut pw.bodies);
 
         let poses = kinematics::link_poses(&home);
         let mut links = Vec::with_capacity(DOF);
-        let mut joints = Vec::with_capacity(DOF);
+        let mut frames = Vec::new();
+        let mut mb_handles = Vec::new();
+        let mut imp_handles = Vec::new();
         let mut parent = base;
         for i in 0..DOF {
             let (m, com, inertia) = link_mass(i);
@@ -140,24 +165,17 @@ impl Arm {
             let rb = RigidBodyBuilder::dynamic()
                 .pose(conv::pose(&world))
                 .gravity_scale(0.0)
-                .additional_mass_properties(MassProperties::new(
-                    conv::v(&V3::from(com)),
-                    m as f32,
-                    conv::v(&V3::from(inertia)),
-                ))
+                .additional_mass_properties(MassProperties::new(conv::v(&V3::from(com)), m as f32, conv::v(&V3::from(inertia))))
                 .build();
-            let h = bodies.insert(rb);
-            // Collision geometry: a capsule from this joint to the next one.
+            let h = pw.bodies.insert(rb);
             let shape = if i + 1 < DOF {
                 let next = kinematics::link_transform(i + 1, 0.0).translation.vector;
-                let r = if i < 4 { 0.06 } else { 0.05 };
-                capsule_between(&V3::zeros(), &next, r)
+                capsule_between(&V3::zeros(), &next, if i < 4 { 0.06 } else { 0.05 })
             } else {
-                // Link 7: the flange disc and the hand.
-                let hand = kinematics::hand_from_link7();
-                let hand_box = hand * Translation3::new(0.0, 0.0, 0.03);
+                // Link 7: the flange and the hand.
+                let hand_box = kinematics::hand_from_link7() * Translation3::new(0.0, 0.0, 0.03);
                 SharedShape::compound(vec![
-                    (conv::pose(&Iso::identity()), SharedShape::capsule(rapier3d::math::Vector::new(0.0, 0.0, 0.0), rapier3d::math::Vector::new(0.0, 0.0, 0.09), 0.045)),
+                    (conv::pose(&Iso::identity()), capsule_between(&V3::zeros(), &V3::new(0.0, 0.0, 0.09), 0.045)),
                     (conv::pose(&hand_box), SharedShape::cuboid(0.025, 0.095, 0.03)),
                 ])
             };
@@ -166,11 +184,12 @@ impl Arm {
                 .friction(0.8)
                 .friction_combine_rule(CoefficientCombineRule::Max)
                 .collision_groups(arm_groups())
-                .user_data(user(i as u128 + 1))
+                .user_data(user(i + 1))
                 .build();
-            colliders.insert_with_parent(c, h, bodies);
+            pw.colliders.insert_with_parent(c, h, &mut pw.bodies);
 
             let (f1, f2) = joint_frames(i);
+            frames.push((f1, f2));
             let (lo, hi) = kinematics::LIMITS[i];
             let joint = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
                 .local_frame1(conv::pose(&f1))
@@ -181,29 +200,25 @@ impl Arm {
                 .motor_max_force(JointAxis::AngX, kinematics::MAX_TORQUE[i] as f32)
                 .contacts_enabled(false)
                 .build();
-            let jh = multibody_joints.insert(parent, h, joint, true).expect("a fresh arm link joins the chain");
+            if params.multibody {
+                mb_handles.push(pw.multibody_joints.insert(parent, h, joint, true).expect("a fresh arm link joins the chain"));
+            } else {
+                imp_handles.push(pw.impulse_joints.insert(parent, h, joint, true));
+            }
             links.push(h);
-            joints.push(jh);
             parent = h;
         }
         let links: [RigidBodyHandle; DOF] = links.try_into().expect("7 links");
-        let joints: [MultibodyJointHandle; DOF] = joints.try_into().expect("7 joints");
 
-        // Fingers.
-        let hand = kinematics::hand_from_link7();
         let link7_world = base_pose * poses[DOF - 1];
-        let hand_y = hand.rotation * Vector3::y();
         let mut fingers = Vec::new();
-        let mut finger_joints = Vec::new();
-        for (k, sign) in [1.0f64, -1.0].into_iter().enumerate() {
-            let s = FINGER_TRAVEL;
-            let origin = hand * Point3::new(0.0, sign * s, 0.0);
-            let world = link7_world * Iso::from_parts(Translation3::from(origin.coords), hand.rotation);
+        for k in 0..2 {
+            let sign = if k == 0 { 1.0 } else { -1.0 };
             let rb = RigidBodyBuilder::dynamic()
-                .pose(conv::pose(&world))
-                .additional_solver_iterations(4)
+                .pose(conv::pose(&finger_pose(&link7_world, k, FINGER_TRAVEL)))
+                .gravity_scale(0.0)
                 .build();
-            let fh = bodies.insert(rb);
+            let fh = pw.bodies.insert(rb);
             let half = FINGER_HALF;
             let center = Iso::translation(0.0, sign * half[1], FINGER_Z);
             let vol = 8.0 * half[0] * half[1] * half[2];
@@ -213,92 +228,148 @@ impl Arm {
                 .friction(params.finger_friction as f32)
                 .friction_combine_rule(CoefficientCombineRule::Max)
                 .collision_groups(arm_groups())
-                .user_data(user(8 + k as u128))
+                .user_data(user(super::FINGER_IDS[k]))
                 .build();
-            colliders.insert_with_parent(c, fh, bodies);
-            let axis1 = hand_y * sign;
-            let joint = PrismaticJointBuilder::new(conv::v(&axis1))
-                .local_axis2(conv::v(&(Vector3::y() * sign)))
-                .local_anchor1(conv::v(&hand.translation.vector))
-                .local_anchor2(rapier3d::math::Vector::ZERO)
-                .limits([0.0, FINGER_TRAVEL as f32])
-                .motor_model(MotorModel::ForceBased)
-                .motor_position(s as f32, params.finger_stiffness as f32, params.finger_damping as f32)
-                .motor_max_force(params.finger_force as f32)
-                .contacts_enabled(false);
-            let jh = impulse_joints.insert(links[DOF - 1], fh, joint, true);
+            pw.colliders.insert_with_parent(c, fh, &mut pw.bodies);
+            let (f1, f2) = finger_frames(k);
+            frames.push((f1, f2));
+            let joint = GenericJointBuilder::new(JointAxesMask::LOCKED_PRISMATIC_AXES)
+                .local_frame1(conv::pose(&f1))
+                .local_frame2(conv::pose(&f2))
+                .limits(JointAxis::LinX, [0.0, FINGER_TRAVEL as f32])
+                .motor_model(JointAxis::LinX, MotorModel::ForceBased)
+                .motor_position(JointAxis::LinX, FINGER_TRAVEL as f32, params.finger_stiffness as f32, params.finger_damping as f32)
+                .motor_max_force(JointAxis::LinX, params.finger_force as f32)
+                .contacts_enabled(false)
+                .build();
+            if params.multibody && params.multibody_fingers {
+                mb_handles.push(pw.multibody_joints.insert(links[DOF - 1], fh, joint, true).expect("a fresh finger joins the arm"));
+            } else {
+                imp_handles.push(pw.impulse_joints.insert(links[DOF - 1], fh, joint, true));
+            }
             fingers.push(fh);
-            finger_joints.push(jh);
         }
+        let joints = match (params.multibody, params.multibody_fingers) {
+            (true, true) => ArmJoints::Multibody(mb_handles),
+            (true, false) => ArmJoints::Mixed(mb_handles, imp_handles),
+            _ => ArmJoints::Impulse(imp_handles),
+        };
         let mut arm = Arm {
             params,
             base_pose,
             base,
             links,
-            joints,
             fingers: [fingers[0], fingers[1]],
-            finger_joints: [finger_joints[0], finger_joints[1]],
+            joints,
+            frames,
             home,
             q_from: home,
             q_to: home,
             finger_target: FINGER_TRAVEL,
         };
-        arm.set_configuration(bodies, multibody_joints, &home);
+        arm.set_configuration(pw, &home);
         arm
     }
 
     /// Teleport the arm to joint configuration `q` (at rest), fingers open.
-    pub fn set_configuration(&mut self, bodies: &mut RigidBodySet, mbj: &mut MultibodyJointSet, q: &Joints) {
-        let Some((mb, _)) = mbj.get_mut(self.joints[0]) else { return };
-        // Fix the root's degrees of freedom first (a fixed root has none).
-        mb.forward_kinematics(bodies, true);
-        let current = self.read_joints_mb(mb);
-        let disp: Vec<f32> = (0..DOF).map(|i| (q[i] - current[i]) as f32).collect();
-        if mb.ndofs() == DOF {
-            mb.apply_displacements(&disp);
-            mb.generalized_velocity_mut().fill(0.0);
-            for a in mb.armature_mut().iter_mut() {
-                *a = self.params.armature as f32;
+    pub fn set_configuration(&mut self, pw: &mut PhysicsWorld, q: &Joints) {
+        match &self.joints {
+            ArmJoints::Multibody(h) | ArmJoints::Mixed(h, _) => {
+                let Some((mb, _)) = pw.multibody_joints.get_mut(h[0]) else { return };
+                mb.forward_kinematics(&pw.bodies, true);
+                let n = mb.ndofs();
+                let mut disp = vec![0f32; n];
+                for i in 0..DOF.min(n) {
+                    let cur = mb.link(i + 1).map(|l| l.joint().coords()[3] as f64).unwrap_or(0.0);
+                    disp[i] = (q[i] - cur) as f32;
+                }
+                for k in 0..2 {
+                    if DOF + k < n {
+                        let cur = mb.link(DOF + 1 + k).map(|l| l.joint().coords()[0] as f64).unwrap_or(0.0);
+                        disp[DOF + k] = (FINGER_TRAVEL - cur) as f32;
+                    }
+                }
+                mb.apply_displacements(&disp);
+                mb.generalized_velocity_mut().fill(0.0);
+                for (i, a) in mb.armature_mut().iter_mut().enumerate() {
+                    *a = if i < DOF { self.params.armature as f32 } else { 0.0 };
+                }
+                for (i, d) in mb.damping_mut().iter_mut().enumerate() {
+                    *d = if i < DOF { self.params.joint_damping as f32 } else { 0.0 };
+                }
+                mb.forward_kinematics(&pw.bodies, true);
+                mb.update_rigid_bodies(&mut pw.bodies, true);
             }
-            for d in mb.damping_mut().iter_mut() {
-                *d = self.params.joint_damping as f32;
+            ArmJoints::Impulse(_) => {}
+        }
+        match &self.joints {
+            ArmJoints::Multibody(_) => {}
+            ArmJoints::Mixed(..) => {
+                let link7 = conv::iso(pw.bodies[self.links[DOF - 1]].position());
+                for k in 0..2 {
+                    let rb = &mut pw.bodies[self.fingers[k]];
+                    rb.set_position(conv::pose(&finger_pose(&link7, k, FINGER_TRAVEL)), true);
+                    rb.set_linvel(rapier3d::math::Vector::ZERO, true);
+                    rb.set_angvel(rapier3d::math::Vector::ZERO, true);
+                }
+            }
+            ArmJoints::Impulse(_) => {
+                let poses = kinematics::link_poses(q);
+                for i in 0..DOF {
+                    let rb = &mut pw.bodies[self.links[i]];
+                    rb.set_position(conv::pose(&(self.base_pose * poses[i])), true);
+                    rb.set_linvel(rapier3d::math::Vector::ZERO, true);
+                    rb.set_angvel(rapier3d::math::Vector::ZERO, true);
+                }
+                let link7 = self.base_pose * poses[DOF - 1];
+                for k in 0..2 {
+                    let rb = &mut pw.bodies[self.fingers[k]];
+                    rb.set_position(conv::pose(&finger_pose(&link7, k, FINGER_TRAVEL)), true);
+                    rb.set_linvel(rapier3d::math::Vector::ZERO, true);
+                    rb.set_angvel(rapier3d::math::Vector::ZERO, true);
+                }
             }
         }
-        mb.forward_kinematics(bodies, true);
-        mb.update_rigid_bodies(bodies, true);
         self.q_from = *q;
         self.q_to = *q;
-        // Place the fingers on the hand, open.
-        let link7 = *bodies[self.links[DOF - 1]].position();
-        let hand = kinematics::hand_from_link7();
-        for (k, sign) in [1.0f64, -1.0].into_iter().enumerate() {
-            let origin = hand * Point3::new(0.0, sign * FINGER_TRAVEL, 0.0);
-            let world = conv::iso(&link7) * Iso::from_parts(Translation3::from(origin.coords), hand.rotation);
-            let rb = &mut bodies[self.fingers[k]];
-            rb.set_position(conv::pose(&world), true);
-            rb.set_linvel(rapier3d::math::Vector::ZERO, true);
-            rb.set_angvel(rapier3d::math::Vector::ZERO, true);
-        }
         self.finger_target = FINGER_TRAVEL;
     }
 
-    fn read_joints_mb(&self, mb: &Multibody) -> Joints {
-        let mut q = Joints::zeros();
-        for i in 0..DOF {
-            if let Some(link) = mb.link(i + 1) {
-                q[i] = link.joint().coords()[3] as f64;
-            }
-        }
-        q
+    fn body_pose(&self, pw: &PhysicsWorld, h: RigidBodyHandle) -> Iso {
+        conv::iso(pw.bodies[h].position())
     }
 
     /// Measured joint angles.
-    pub fn joints(&self, mbj: &MultibodyJointSet) -> Joints {
+    pub fn joints(&self, pw: &PhysicsWorld) -> Joints {
         let mut q = Joints::zeros();
-        for i in 0..DOF {
-            if let Some((mb, id)) = mbj.get(self.joints[i]) {
-                if let Some(link) = mb.link(id) {
-                    q[i] = link.joint().coords()[3] as f64;
+        match &self.joints {
+            ArmJoints::Multibody(h) | ArmJoints::Mixed(h, _) => {
+                for i in 0..DOF {
+                    if let Some((mb, id)) = pw.multibody_joints.get(h[i]) {
+                        if let Some(link) = mb.link(id) {
+                            q[i] = link.joint().coords()[3] as f64;
+                        }
+                    }
+                }
+            }
+            ArmJoints::Impulse(_) => {
+                let mut parent = self.base_pose;
+                for i in 0..DOF {
+                    let child = self.body_pose(pw, self.links[i]);
+                    let (f1, f2) = &self.frames[i];
+                    let rel = (parent * f1).inverse() * (child * f2);
+                    let v = rel.rotation.scaled_axis();
+                    // Unwrap toward the commanded angle (joint 6 ranges beyond pi).
+                    let mut a = v.x;
+                    let r = self.q_to[i];
+                    while a - r > std::f64::consts::PI {
+                        a -= std::f64::consts::TAU;
+                    }
+                    while r - a > std::f64::consts::PI {
+                        a += std::f64::consts::TAU;
+                    }
+                    q[i] = a;
+                    parent = child;
                 }
             }
         }
@@ -306,77 +377,83 @@ impl Arm {
     }
 
     /// World pose of link 7.
-    pub fn link7(&self, bodies: &RigidBodySet) -> Iso {
-        conv::iso(bodies[self.links[DOF - 1]].position())
+    pub fn link7(&self, pw: &PhysicsWorld) -> Iso {
+        self.body_pose(pw, self.links[DOF - 1])
     }
 
-    /// World pose of the tool centre point, from the simulated link 7.
-    pub fn tcp(&self, bodies: &RigidBodySet) -> Iso {
-        self.link7(bodies) * kinematics::tcp_from_link7()
+    /// World pose of the tool centre point.
+    pub fn tcp(&self, pw: &PhysicsWorld) -> Iso {
+        self.link7(pw) * kinematics::tcp_from_link7()
     }
 
     /// Opening of each finger (m), measured from the bodies.
-    pub fn finger_openings(&self, bodies: &RigidBodySet) -> [f64; 2] {
-        let hand = self.link7(bodies) * kinematics::hand_from_link7();
+    pub fn finger_openings(&self, pw: &PhysicsWorld) -> [f64; 2] {
+        let hand = self.link7(pw) * kinematics::hand_from_link7();
         let y = hand.rotation * Vector3::y();
         let o = hand.translation.vector;
         let mut out = [0.0; 2];
         for (k, sign) in [1.0f64, -1.0].into_iter().enumerate() {
-            let p = conv::v64(bodies[self.fingers[k]].translation());
+            let p = conv::v64(pw.bodies[self.fingers[k]].translation());
             out[k] = (p - o).dot(&y) * sign;
         }
         out
     }
 
     /// Distance between the finger pads (m).
-    pub fn gripper_opening(&self, bodies: &RigidBodySet) -> f64 {
-        let o = self.finger_openings(bodies);
+    pub fn gripper_opening(&self, pw: &PhysicsWorld) -> f64 {
+        let o = self.finger_openings(pw);
         (o[0] + o[1]).max(0.0)
     }
 
-    /// Command a new control step: joint targets `q_to` reached at the end of the step, and
-    /// a finger opening target.
-    pub fn command(&mut self, mbj: &MultibodyJointSet, q_to: Joints, finger_target: f64) {
-        self.q_from = self.joints(mbj);
+    /// Command a new control step: joint targets reached at its end, and a finger opening.
+    pub fn command(&mut self, pw: &PhysicsWorld, q_to: Joints, finger_target: f64) {
+        self.q_from = self.joints(pw);
         self.q_to = q_to;
-        self.finger_target = finger_target.clamp(0.0, FINGER_TRAVEL);
+        self.finger_target = finger_target.clamp(-0.01, FINGER_TRAVEL);
+    }
+
+    fn with_joint(&self, pw: &mut PhysicsWorld, j: usize, f: impl FnOnce(&mut GenericJoint)) {
+        let mb_handle = match &self.joints {
+            ArmJoints::Multibody(h) => Some(h[j]),
+            ArmJoints::Mixed(h, _) if j < DOF => Some(h[j]),
+            _ => None,
+        };
+        let imp_handle = match &self.joints {
+            ArmJoints::Impulse(h) => Some(h[j]),
+            ArmJoints::Mixed(_, f) if j >= DOF => Some(f[j - DOF]),
+            _ => None,
+        };
+        if let Some(h) = mb_handle {
+            if let Some((mb, id)) = pw.multibody_joints.get_mut(h) {
+                if let Some(link) = mb.link_mut(id) {
+                    f(&mut link.joint.data);
+                }
+            }
+        } else if let Some(h) = imp_handle {
+            if let Some(joint) = pw.impulse_joints.get_mut(h, true) {
+                f(&mut joint.data);
+            }
+        }
     }
 
     /// Update the motors for sub-step `k` of `n` of a control step lasting `period` seconds.
-    pub fn apply_motors(
-        &self,
-        mbj: &mut MultibodyJointSet,
-        impulse_joints: &mut ImpulseJointSet,
-        k: usize,
-        n: usize,
-        period: f64,
-    ) {
+    pub fn apply_motors(&self, pw: &mut PhysicsWorld, k: usize, n: usize, period: f64) {
         let t = (k + 1) as f64 / n as f64;
         for i in 0..DOF {
             let target = self.q_from[i] + (self.q_to[i] - self.q_from[i]) * t;
             let vel = (self.q_to[i] - self.q_from[i]) / period;
-            if let Some((mb, id)) = mbj.get_mut(self.joints[i]) {
-                if let Some(link) = mb.link_mut(id) {
-                    link.joint.data.set_motor(
-                        JointAxis::AngX,
-                        target as f32,
-                        vel as f32,
-                        self.params.stiffness[i] as f32,
-                        self.params.damping[i] as f32,
-                    );
-                }
-            }
+            let (kp, kd) = (self.params.stiffness[i] as f32, self.params.damping[i] as f32);
+            self.with_joint(pw, i, |j| {
+                j.set_motor(JointAxis::AngX, target as f32, vel as f32, kp, kd);
+            });
         }
         if k == 0 {
-            for h in self.finger_joints {
-                if let Some(j) = impulse_joints.get_mut(h, true) {
-                    j.data.set_motor_position(
-                        JointAxis::LinX,
-                        self.finger_target as f32,
-                        self.params.finger_stiffness as f32,
-                        self.params.finger_damping as f32,
-                    );
-                }
+            let (kf, df) = (self.params.finger_stiffness as f32, self.params.finger_damping as f32);
+            let target = self.finger_target as f32;
+            for f in 0..2 {
+                self.with_joint(pw, DOF + f, |j| {
+                    j.set_motor_position(JointAxis::LinX, target, kf, df);
+                });
             }
         }
     }

@@ -462,7 +462,10 @@ pub(super) fn build(scene: &Scene, seed: u64, cfg: SimConfig) -> Result<World, D
                         entities.iter().position(|x| x.name == *target).and_then(|t| plans[t].as_ref()).map(|p| p.pose).unwrap_or(ws_frame)
                     };
                     let (p, yaw) = sample_in_ranges(&mut rng, region, &frame);
-                    (p, yaw, arena_spec.surface_z + 0.35)
+                    // On the table: spawn resting on the surface (as LIBERO's simultaneous
+                    // drop ends); dropping from above would land on flared neighbours.
+                    let bottom = if *target == entities[arena].name { arena_spec.surface_z + DROP_CLEARANCE } else { arena_spec.surface_z + 0.35 };
+                    (p, yaw, bottom)
                 }
                 (Some(RegionRef::Site { target, site }), _) => {
                     let t = entities.iter().position(|x| x.name == *target);
@@ -515,7 +518,9 @@ pub(super) fn build(scene: &Scene, seed: u64, cfg: SimConfig) -> Result<World, D
             if !free {
                 continue;
             }
-            let Some(pose) = drop_pose(&shapes[i].root, &start, &placed) else { continue };
+            let on_table = matches!(&region_ref, Some(RegionRef::Ranges { target, .. }) if *target == entities[arena].name);
+            let pose = if on_table { Some(start) } else { drop_pose(&shapes[i].root, &start, &placed) };
+            let Some(pose) = pose else { continue };
             if intersects(&shapes[i].root, &pose, &placed, None) {
                 continue;
             }
@@ -536,8 +541,11 @@ pub(super) fn build(scene: &Scene, seed: u64, cfg: SimConfig) -> Result<World, D
     let ip = &mut pw.integration_parameters;
     ip.dt = cfg.dt() as f32;
     ip.num_solver_iterations = cfg.solver_iterations;
+    ip.num_internal_pgs_iterations = cfg.pgs_iterations;
     ip.normalized_allowed_linear_error = cfg.allowed_error as f32;
     ip.normalized_prediction_distance = cfg.prediction as f32;
+    ip.contact_softness = SpringCoefficients::new(cfg.contact_hz as f32, cfg.contact_damping as f32);
+    ip.static_contact_softness = SpringCoefficients::new(2.0 * cfg.contact_hz as f32, cfg.contact_damping as f32);
 
     let mut sims = Vec::with_capacity(entities.len());
     for (i, e) in entities.iter().enumerate() {
@@ -647,7 +655,7 @@ pub(super) fn build(scene: &Scene, seed: u64, cfg: SimConfig) -> Result<World, D
     opt.max_iters = 200;
     let seed_q = seed_posture();
     let home = kinematics::ik(&(base_pose.inverse() * home_tcp), &seed_q, &seed_q, &opt).q;
-    let arm = Arm::build(&mut pw.bodies, &mut pw.colliders, &mut pw.impulse_joints, &mut pw.multibody_joints, base_pose, home, cfg.arm);
+    let arm = Arm::build(&mut pw, base_pose, home, cfg.arm);
 
     let mut world = World {
         cfg,
@@ -661,6 +669,7 @@ pub(super) fn build(scene: &Scene, seed: u64, cfg: SimConfig) -> Result<World, D
         warnings,
         seed,
         ik: IkOptions { max_iters: 8, ..IkOptions::default() },
+        tcp_ref: None,
     };
     world.physics(cfg.settle_steps, false)?;
     Ok(world)

@@ -71,6 +71,8 @@ pub struct SimConfig {
     /// Physics steps per control step.
     pub substeps: usize,
     pub solver_iterations: usize,
+    /// PGS iterations inside each solver iteration.
+    pub pgs_iterations: usize,
     /// Physics steps run before the episode starts, with the arm holding its home pose.
     pub settle_steps: usize,
     pub arm: ArmParams,
@@ -78,22 +80,61 @@ pub struct SimConfig {
     pub allowed_error: f64,
     /// Speculative contact distance (m).
     pub prediction: f64,
+    /// Apply action deltas to a held reference pose instead of the measured one.
+    pub hold_reference: bool,
+    /// Contact stiffness: natural frequency (Hz) and damping ratio of rapier's soft
+    /// contacts. Rapier scales contact stiffness by the (tiny) masses of LIBERO objects, so
+    /// the default 30 Hz lets a 20 N finger squeeze a 10 g box by centimetres.
+    pub contact_hz: f64,
+    pub contact_damping: f64,
 }
 
 impl Default for SimConfig {
     fn default() -> Self {
         SimConfig {
             substeps: 10,
-            solver_iterations: 4,
+            solver_iterations: 1,
+            pgs_iterations: 4,
             settle_steps: 40,
             arm: ArmParams::default(),
             allowed_error: 0.0005,
             prediction: 0.004,
+            hold_reference: false,
+            contact_hz: 400.0,
+            contact_damping: 5.0,
         }
     }
 }
 
 impl SimConfig {
+    /// Apply `key=value` overrides (comma separated), e.g. `substeps=20,iters=8`; for
+    /// tuning experiments (`nsvlac bench sim --set ...`).
+    pub fn with_overrides(mut self, spec: &str) -> Result<SimConfig, String> {
+        for kv in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+            let (k, v) = kv.split_once('=').ok_or_else(|| format!("`{kv}`: expected key=value"))?;
+            let x: f64 = v.parse().map_err(|_| format!("`{kv}`: not a number"))?;
+            match k {
+                "substeps" => self.substeps = x as usize,
+                "iters" => self.solver_iterations = x as usize,
+                "pgs" => self.pgs_iterations = x as usize,
+                "settle" => self.settle_steps = x as usize,
+                "error" => self.allowed_error = x,
+                "prediction" => self.prediction = x,
+                "hz" => self.contact_hz = x,
+                "zeta" => self.contact_damping = x,
+                "finger_force" => self.arm.finger_force = x,
+                "finger_mass" => self.arm.finger_mass = x,
+                "finger_k" => self.arm.finger_stiffness = x,
+                "finger_d" => self.arm.finger_damping = x,
+                "friction" => self.arm.finger_friction = x,
+                "multibody" => self.arm.multibody = x != 0.0,
+                "hold" => self.hold_reference = x != 0.0,
+                "mbfingers" => self.arm.multibody_fingers = x != 0.0,
+                _ => return Err(format!("unknown setting `{k}`")),
+            }
+        }
+        Ok(self)
+    }
     pub fn dt(&self) -> f64 {
         1.0 / (CONTROL_HZ * self.substeps as f64)
     }
@@ -147,7 +188,14 @@ pub struct World {
     pub warnings: Vec<Diagnostic>,
     pub seed: u64,
     ik: IkOptions,
+    /// The commanded TCP pose: actions are deltas from it, and it is kept within a small
+    /// distance of the measured pose (so that contact cannot wind it up).
+    tcp_ref: Option<Iso>,
 }
+
+/// How far the commanded TCP pose may lead the measured one (m, rad).
+pub const REF_LEAD_POS: f64 = 0.015;
+pub const REF_LEAD_ROT: f64 = 0.15;
 
 impl World {
     /// Build the world for `scene`, sample its initial state with `seed`, and let it settle.
@@ -199,9 +247,26 @@ impl World {
             .collect()
     }
 
+    /// Opening of each finger (m).
+    pub fn finger_openings(&self) -> [f64; 2] {
+        self.arm.finger_openings(&self.pw)
+    }
+    /// Distance between the finger pads (m).
+    pub fn gripper_opening(&self) -> f64 {
+        self.arm.gripper_opening(&self.pw)
+    }
+    /// World pose of the hand frame (at the flange).
+    pub fn hand(&self) -> Iso {
+        self.arm.link7(&self.pw) * kinematics::hand_from_link7()
+    }
+    /// Measured arm joint angles.
+    pub fn arm_joints(&self) -> Joints {
+        self.arm.joints(&self.pw)
+    }
+
     /// The TCP pose.
     pub fn tcp(&self) -> Iso {
-        self.arm.tcp(&self.pw.bodies)
+        self.arm.tcp(&self.pw)
     }
 
     /// The frame of a table region's ranges: the arena's workspace offset, or the pose of
@@ -224,7 +289,7 @@ impl World {
     /// The observation of the current state.
     pub fn observe(&self) -> Observation {
         let tcp = self.tcp();
-        let q = self.arm.joints(&self.pw.multibody_joints);
+        let q = self.arm.joints(&self.pw);
         let tq = tcp.rotation.quaternion().coords;
         let mut joints = [0f32; 7];
         for i in 0..7 {
@@ -233,7 +298,7 @@ impl World {
         let proprio = Proprio {
             ee_pos: f3(&tcp.translation.vector),
             ee_quat: [tq.x as f32, tq.y as f32, tq.z as f32, tq.w as f32],
-            gripper: self.arm.gripper_opening(&self.pw.bodies) as f32,
+            gripper: self.arm.gripper_opening(&self.pw) as f32,
             joints,
         };
         let objects = (0..self.entities.len())
@@ -258,6 +323,21 @@ impl World {
         Observation { step: self.step_index, proprio, objects }
     }
 
+    /// The commanded pose the next delta applies to, kept within a small lead of the
+    /// measured pose `tcp` (so that contact cannot wind it up).
+    fn lead_reference(&self, tcp: &Iso) -> Iso {
+        let mut r = self.tcp_ref.unwrap_or(*tcp);
+        let gap = r.translation.vector - tcp.translation.vector;
+        if gap.norm() > REF_LEAD_POS {
+            r.translation.vector = tcp.translation.vector + gap * (REF_LEAD_POS / gap.norm());
+        }
+        let rgap = r.rotation * tcp.rotation.inverse();
+        if rgap.angle() > REF_LEAD_ROT {
+            r.rotation = tcp.rotation.slerp(&r.rotation, REF_LEAD_ROT / rgap.angle());
+        }
+        r
+    }
+
     /// Apply one 7-D action for one control step (1/20 s).
     pub fn step(&mut self, action: &Action) -> Result<(), Diagnostic> {
         if action.iter().any(|a| !a.is_finite()) {
@@ -266,20 +346,22 @@ impl World {
         }
         let a: Vec<f64> = action.iter().map(|v| (*v as f64).clamp(-1.0, 1.0)).collect();
         let tcp = self.tcp();
+        let r = if self.cfg.hold_reference { self.lead_reference(&tcp) } else { tcp };
         let dp = V3::new(a[0], a[1], a[2]) * MAX_DPOS;
         let dr = V3::new(a[3], a[4], a[5]) * MAX_DROT;
         let target = Iso::from_parts(
-            Translation3::from(tcp.translation.vector + dp),
-            UnitQuaternion::from_scaled_axis(dr) * tcp.rotation,
+            Translation3::from(r.translation.vector + dp),
+            UnitQuaternion::from_scaled_axis(dr) * r.rotation,
         );
+        self.tcp_ref = Some(target);
         let base_target = self.arm.base_pose.inverse() * target;
-        let q_now = self.arm.joints(&self.pw.multibody_joints);
+        let q_now = self.arm.joints(&self.pw);
         let sol = kinematics::ik(&base_target, &q_now, &self.arm.home, &self.ik);
         // Gripper: -1 opens fully, +1 closes (target slightly past closed, so the fingers
         // keep squeezing what they hold).
         let g = a[6];
         let finger = arm::FINGER_TRAVEL * (1.0 - g) / 2.0 - 0.004 * g.max(0.0);
-        self.arm.command(&self.pw.multibody_joints, sol.q, finger);
+        self.arm.command(&self.pw, sol.q, finger);
         self.physics(self.cfg.substeps, true)?;
         self.step_index += 1;
         Ok(())
@@ -288,9 +370,15 @@ impl World {
     /// Run `n` physics steps (motors interpolating the current command when `interpolate`).
     pub(crate) fn physics(&mut self, n: usize, interpolate: bool) -> Result<(), Diagnostic> {
         let period = 1.0 / CONTROL_HZ;
+        // A multibody at rest may fall asleep; its motors are about to get new targets.
+        for h in self.arm.links {
+            if let Some(rb) = self.pw.bodies.get_mut(h) {
+                rb.wake_up(true);
+            }
+        }
         for k in 0..n {
             let (kk, nn) = if interpolate { (k, n) } else { (n - 1, n) };
-            self.arm.apply_motors(&mut self.pw.multibody_joints, &mut self.pw.impulse_joints, kk, nn, period);
+            self.arm.apply_motors(&mut self.pw, kk, nn, period);
             let pw = &mut self.pw;
             let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| pw.step()));
             if r.is_err() {
@@ -328,18 +416,19 @@ impl World {
         Ok(())
     }
 
-    /// Contact points between two colliders' owners closer than `tol` (m).
-    fn touching_pair(&self, c1: ColliderHandle, c2: ColliderHandle, tol: f64) -> bool {
-        if let Some(pair) = self.pw.narrow_phase.contact_pair(c1, c2) {
-            for m in pair.manifolds() {
-                for p in &m.points {
-                    if (p.dist as f64) <= tol {
-                        return true;
-                    }
-                }
-            }
+    /// True if two colliders are within `tol` (m) of each other, by an exact parry query
+    /// at the current poses (rapier's cached manifolds lag the solver).
+    pub fn colliders_touch(&self, c1: ColliderHandle, c2: ColliderHandle, tol: f64) -> bool {
+        let (Some(a), Some(b)) = (self.pw.colliders.get(c1), self.pw.colliders.get(c2)) else { return false };
+        let (aa, bb) = (a.compute_aabb(), b.compute_aabb());
+        let t = tol as f32;
+        if aa.mins.x > bb.maxs.x + t || bb.mins.x > aa.maxs.x + t || aa.mins.y > bb.maxs.y + t || bb.mins.y > aa.maxs.y + t || aa.mins.z > bb.maxs.z + t || bb.mins.z > aa.maxs.z + t {
+            return false;
         }
-        false
+        matches!(
+            rapier3d::parry::query::contact(a.position(), a.shape(), b.position(), b.shape(), t),
+            Ok(Some(c)) if c.dist <= t
+        )
     }
 
     /// Colliders of entity `i` (root and parts).
@@ -352,57 +441,37 @@ impl World {
         out
     }
 
-    /// True if entities `a` and `b` touch (contact points within 2 mm).
+    /// Contact tolerance of the predicates (m).
+    pub const TOUCH: f64 = 0.002;
+
+    /// True if entities `a` and `b` touch (within 2 mm).
     pub fn in_contact(&self, a: usize, b: usize) -> bool {
         let cb = self.colliders_of(b);
-        for ca in self.colliders_of(a) {
-            for (c1, c2, pair) in self.pw.narrow_phase.contact_pairs_with(ca).map(|p| (p.collider1, p.collider2, p)) {
-                let other = if c1 == ca { c2 } else { c1 };
-                if cb.contains(&other) && pair.has_any_active_contact() && self.touching_pair(c1, c2, 0.002) {
-                    return true;
-                }
-            }
-        }
-        false
+        self.colliders_of(a).iter().any(|ca| cb.iter().any(|c| self.colliders_touch(*ca, *c, Self::TOUCH)))
     }
 
     /// Which fingers touch entity `i`.
     pub fn finger_contacts(&self, i: usize) -> [bool; 2] {
-        let mut out = [false; 2];
         let ce = self.colliders_of(i);
+        let mut out = [false; 2];
         for (k, fb) in self.arm.fingers.iter().enumerate() {
-            for fc in self.pw.bodies[*fb].colliders() {
-                for c in &ce {
-                    if self.touching_pair(*fc, *c, 0.002) {
-                        out[k] = true;
-                    }
-                }
-            }
+            out[k] = self.pw.bodies[*fb].colliders().iter().any(|fc| ce.iter().any(|c| self.colliders_touch(*fc, *c, Self::TOUCH)));
         }
         out
     }
 
+    /// True if any part of the arm other than the fingers touches entity `i`.
+    pub fn arm_touches(&self, i: usize) -> bool {
+        let ce = self.colliders_of(i);
+        std::iter::once(self.arm.base)
+            .chain(self.arm.links.iter().copied())
+            .flat_map(|b| self.pw.bodies[b].colliders().to_vec())
+            .any(|ac| ce.iter().any(|c| self.colliders_touch(ac, *c, Self::TOUCH)))
+    }
+
     /// Entities (other than `i` and the arm) touching entity `i`.
     pub fn contacts_of(&self, i: usize) -> Vec<usize> {
-        let mine = self.colliders_of(i);
-        let mut out = Vec::new();
-        for ca in &mine {
-            for pair in self.pw.narrow_phase.contact_pairs_with(*ca) {
-                let other = if pair.collider1 == *ca { pair.collider2 } else { pair.collider1 };
-                if !self.touching_pair(pair.collider1, pair.collider2, 0.002) {
-                    continue;
-                }
-                if let Some(c) = self.pw.colliders.get(other) {
-                    if let (Owner::Entity(j), _) = owner_of(c.user_data) {
-                        if j != i && !out.contains(&j) {
-                            out.push(j);
-                        }
-                    }
-                }
-            }
-        }
-        out.sort_unstable();
-        out
+        (0..self.entities.len()).filter(|&j| j != i && self.in_contact(i, j)).collect()
     }
 
     /// A hash of every dynamic body's pose and velocity, bit for bit (for determinism tests).
@@ -444,13 +513,14 @@ impl World {
 
     /// Set the arm to joint configuration `q` (at rest) — for tests and resets.
     pub fn set_arm_configuration(&mut self, q: &Joints) {
-        self.arm.set_configuration(&mut self.pw.bodies, &mut self.pw.multibody_joints, q);
+        self.arm.set_configuration(&mut self.pw, q);
+        self.tcp_ref = None;
     }
 
     /// Inverse kinematics for a world TCP pose from the current configuration.
     pub fn solve_ik(&self, target: &Iso) -> kinematics::IkSolution {
         let base_target = self.arm.base_pose.inverse() * target;
-        let q_now = self.arm.joints(&self.pw.multibody_joints);
+        let q_now = self.arm.joints(&self.pw);
         let mut opt = self.ik;
         opt.max_iters = 100;
         kinematics::ik(&base_target, &q_now, &self.arm.home, &opt)
