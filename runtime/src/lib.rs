@@ -16,3 +16,7 @@ pub mod kinematics;
 pub mod geometry;
 pub mod sim;
 pub mod render;
+pub mod episode;
+pub mod expert;
+pub mod predicates;
+pub mod goalplan;

@@ -1,0 +1,180 @@
+//! The episode loop: a controller acts on the world until the goal holds or the horizon is
+//! reached; goal atoms and every primitive's terminal condition are evaluated every step.
+//!
+//! A primitive's terminal condition is the conjunction of its positive IR effects that the
+//! simulator can evaluate (`Holding(x)` for pick, `HandEmpty() & On(x, y)` for place_on,
+//! `Open(x)` for open...). Primitive `k` counts as completed once its condition holds at a
+//! step where the controller's pointer is at or past `k`. PSCR (plan-stage completion rate)
+//! is the fraction of completed primitives.
+
+use crate::control::{Controller, Decision};
+use crate::obs::{Action, Observation};
+use crate::predicates::{self, PredContext};
+use crate::sim::World;
+use nsvla_compiler::diag::{Code, Diagnostic};
+use nsvla_compiler::ir::Plan;
+use nsvla_compiler::scene::model::Atom;
+
+/// LIBERO's episode limits (control steps) by suite name; 400 for anything else.
+pub fn horizon_for_suite(suite: &str) -> u32 {
+    match suite {
+        "libero_spatial" => 220,
+        "libero_object" => 280,
+        "libero_goal" => 300,
+        "libero_10" => 520,
+        _ => 400,
+    }
+}
+
+/// Hooks called every control step.
+pub trait Observer {
+    /// The action to execute for the controller's decision (default: as decided). Demo
+    /// recording injects noise here.
+    fn execute(&mut self, _obs: &Observation, decision: &Decision) -> Action {
+        decision.action
+    }
+    /// Called after the decision, before the world steps.
+    fn record(&mut self, _obs: &Observation, _decision: &Decision, _executed: &Action) {}
+}
+
+/// An observer that does nothing.
+pub struct NoObserver;
+impl Observer for NoObserver {}
+
+/// Status of one primitive of the plan.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct PrimitiveStatus {
+    pub index: usize,
+    pub op: String,
+    /// The atoms of its terminal condition that the simulator evaluates.
+    pub condition: Vec<String>,
+    /// Effects left out of the condition (negated or not evaluable).
+    pub unevaluated: Vec<String>,
+    pub completed: bool,
+    /// First control step at which the condition held with the pointer at or past it.
+    pub completed_at: Option<u32>,
+}
+
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct EpisodeResult {
+    pub success: bool,
+    pub steps: u32,
+    /// Plan-stage completion rate in [0, 1].
+    pub pscr: f64,
+    pub primitives: Vec<PrimitiveStatus>,
+    /// Goal atoms and whether they held at the end.
+    pub goal: Vec<(String, bool)>,
+    /// The simulator failure that stopped the episode early, if any.
+    #[serde(skip)]
+    pub error: Option<Diagnostic>,
+    /// Warnings: goal atoms or effects the simulator cannot evaluate.
+    #[serde(skip)]
+    pub warnings: Vec<Diagnostic>,
+    pub wall_seconds: f64,
+}
+
+fn positive_effects(step: &nsvla_compiler::ir::Step) -> Vec<String> {
+    step.effects.iter().filter(|e| !e.trim_start().starts_with('!')).map(|e| e.trim().to_string()).collect()
+}
+
+/// Run one episode of `plan` with `controller` for at most `horizon` control steps.
+pub fn run_episode(world: &mut World, plan: &Plan, controller: &mut dyn Controller, horizon: u32, observer: &mut dyn Observer) -> EpisodeResult {
+    let t0 = std::time::Instant::now();
+    let ctx = PredContext::new(world);
+    let mut warnings = Vec::new();
+    // Goal atoms.
+    let mut goal_atoms: Vec<(String, Option<Atom>)> = Vec::new();
+    for g in plan.goal.iter().chain(plan.goal_from_scene.iter()) {
+        if goal_atoms.iter().any(|(s, _)| s == g) {
+            continue;
+        }
+        match g.parse::<Atom>() {
+            Ok(a) => match predicates::eval(world, &a, &ctx) {
+                Ok(_) => goal_atoms.push((g.clone(), Some(a))),
+                Err(e) => {
+                    warnings.push(Diagnostic::new(Code::SimPredicate, format!("goal atom `{g}` cannot be evaluated: {}", e.0)).with_note("the episode cannot succeed"));
+                    goal_atoms.push((g.clone(), None));
+                }
+            },
+            Err(e) => {
+                warnings.push(Diagnostic::new(Code::SimPredicate, format!("goal atom `{g}` is malformed: {e}")));
+                goal_atoms.push((g.clone(), None));
+            }
+        }
+    }
+    // Terminal conditions.
+    let mut prims: Vec<(PrimitiveStatus, Vec<Atom>)> = plan
+        .steps
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let mut cond = Vec::new();
+            let mut atoms = Vec::new();
+            let mut unevaluated: Vec<String> = s.effects.iter().filter(|e| e.trim_start().starts_with('!')).cloned().collect();
+            for e in positive_effects(s) {
+                match e.parse::<Atom>() {
+                    Ok(a) if predicates::eval(world, &a, &ctx).is_ok() => {
+                        cond.push(e);
+                        atoms.push(a);
+                    }
+                    _ => unevaluated.push(e),
+                }
+            }
+            (PrimitiveStatus { index: k, op: s.op.clone(), condition: cond, unevaluated, completed: false, completed_at: None }, atoms)
+        })
+        .collect();
+
+    let holds_all = |world: &World, atoms: &[Atom]| atoms.iter().all(|a| predicates::eval(world, a, &ctx).unwrap_or(false));
+    let goal_holds = |world: &World| goal_atoms.iter().all(|(_, a)| a.as_ref().is_some_and(|a| predicates::eval(world, a, &ctx).unwrap_or(false)));
+
+    let mut obs = world.observe();
+    controller.reset(plan, &obs);
+    let mut success = !goal_atoms.is_empty() && goal_holds(world);
+    let mut error = None;
+    let mut pointer = 0usize;
+    let mut steps = 0u32;
+    while !success && steps < horizon {
+        let decision = controller.act(&obs);
+        pointer = pointer.max(decision.pointer);
+        let executed = observer.execute(&obs, &decision);
+        observer.record(&obs, &decision, &executed);
+        if let Err(d) = world.step(&executed) {
+            error = Some(d);
+            break;
+        }
+        steps += 1;
+        obs = world.observe();
+        for (status, atoms) in prims.iter_mut() {
+            if !status.completed && status.index <= pointer && !atoms.is_empty() && holds_all(world, atoms) {
+                status.completed = true;
+                status.completed_at = Some(steps);
+            }
+        }
+        success = !goal_atoms.is_empty() && goal_holds(world);
+    }
+    // On success, primitives whose conditions hold at the end count as completed too.
+    if success {
+        for (status, atoms) in prims.iter_mut() {
+            if !status.completed && !atoms.is_empty() && holds_all(world, atoms) {
+                status.completed = true;
+                status.completed_at = Some(steps);
+            }
+        }
+    }
+    let goal = goal_atoms
+        .iter()
+        .map(|(s, a)| (s.clone(), a.as_ref().is_some_and(|a| predicates::eval(world, a, &ctx).unwrap_or(false))))
+        .collect();
+    let n = prims.len();
+    let done = prims.iter().filter(|(s, _)| s.completed).count();
+    EpisodeResult {
+        success,
+        steps,
+        pscr: if n == 0 { if success { 1.0 } else { 0.0 } } else { done as f64 / n as f64 },
+        primitives: prims.into_iter().map(|(s, _)| s).collect(),
+        goal,
+        error,
+        warnings,
+        wall_seconds: t0.elapsed().as_secs_f64(),
+    }
+}

@@ -1,0 +1,165 @@
+//! The scripted expert: closed-loop phase machines, one per plan primitive, recomputed from
+//! the live observation every control step. It executes a compiled plan IR step by step
+//! and reports the active step as its plan pointer.
+//!
+//! Primitives and their skills:
+//! - `pick(object)`: plan a grasp from the collision geometry ([`grasp`]), pre-grasp above
+//!   it, descend, close until the fingers stop, lift and verify the object rose with the
+//!   hand (else retry);
+//! - `place_on`/`place_in`/`place_rel(object, support|container|target)`: transport at a
+//!   safe height, descend until the object is ~1 cm above the support (or, into a
+//!   container, as low as the gripper clears its walls), release, retreat; a container
+//!   closed from above (a microwave) is entered sideways;
+//! - `push_to(object, target)`: push along the table with closed fingers;
+//! - `open`/`close(drawer region | entity)`: drawers are pinched at the handle with a
+//!   horizontal hand and pulled / pushed along their axis; hinged doors are pushed along
+//!   the hinge arc; `turn_on`/`turn_off` push the knob's fin around its axis;
+//! - `rotate(object, direction)`: grasp, turn a quarter turn, put down.
+//!
+//! Every phase has a timeout; a failed pick is retried; an impossible step (nothing to
+//! grasp) leaves the arm idle so that the episode ends at its horizon.
+
+pub mod grasp;
+pub mod model;
+mod skills;
+
+use crate::control::{Controller, Decision};
+use crate::obs::{Action, Observation};
+use model::Model;
+use nsvla_compiler::diag::{Code, Diagnostic};
+use nsvla_compiler::ir::{Plan, Step};
+use nsvla_compiler::scene::model::Scene;
+use skills::Skill;
+
+/// What a plan step asks the expert to do, with resolved names.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Task {
+    Pick { object: String },
+    Place { object: String, target: String, inside: bool },
+    Push { object: String, target: String },
+    Open { target: String },
+    Close { target: String },
+    TurnOn { target: String },
+    TurnOff { target: String },
+    Rotate { object: String, left: bool },
+}
+
+/// Turn an IR step into a task, or say why not.
+pub fn task_of(step: &Step) -> Result<Task, Diagnostic> {
+    let arg = |k: &str| {
+        step.arg(k).map(str::to_string).ok_or_else(|| {
+            Diagnostic::new(Code::SimPlanStep, format!("step `{}` has no `{k}` argument", step.op)).with_help("the runtime executes plans emitted by `nsvlac compile`")
+        })
+    };
+    let target_arg = || arg("support").or_else(|_| arg("container")).or_else(|_| arg("target"));
+    Ok(match step.op.as_str() {
+        "pick" => Task::Pick { object: arg("object")? },
+        "place_on" | "place_rel" => Task::Place { object: arg("object")?, target: target_arg()?, inside: false },
+        "place_in" => Task::Place { object: arg("object")?, target: target_arg()?, inside: true },
+        "push_to" => Task::Push { object: arg("object")?, target: target_arg()? },
+        "open" => Task::Open { target: arg("object")? },
+        "close" => Task::Close { target: arg("object")? },
+        "turn_on" => Task::TurnOn { target: arg("object")? },
+        "turn_off" => Task::TurnOff { target: arg("object")? },
+        "rotate" => {
+            let d = arg("direction")?;
+            Task::Rotate { object: arg("object")?, left: d != "right" }
+        }
+        other => {
+            return Err(Diagnostic::new(Code::SimPlanStep, format!("the runtime has no skill for primitive `{other}`"))
+                .with_note("known primitives: pick, place_on, place_in, place_rel, push_to, open, close, turn_on, turn_off, rotate"))
+        }
+    })
+}
+
+/// Per-step status of the expert, for reports.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ExpertStatus {
+    /// The active skill's phase name.
+    pub phase: &'static str,
+    pub retries: u32,
+    /// The step the expert gave up on, if any.
+    pub gave_up: Option<usize>,
+}
+
+/// The scripted expert.
+pub struct ScriptedExpert {
+    scene: Scene,
+    tasks: Vec<Result<Task, Diagnostic>>,
+    pointer: usize,
+    skill: Option<Skill>,
+    /// The object the hand holds (set by picks, cleared by places).
+    held: Option<String>,
+    pub status: ExpertStatus,
+    last: Action,
+}
+
+impl ScriptedExpert {
+    pub fn new(scene: &Scene) -> ScriptedExpert {
+        ScriptedExpert { scene: scene.clone(), tasks: Vec::new(), pointer: 0, skill: None, held: None, status: ExpertStatus::default(), last: [0.0; 7] }
+    }
+
+    /// Diagnostics for plan steps the expert cannot execute.
+    pub fn plan_errors(&self) -> Vec<Diagnostic> {
+        self.tasks.iter().filter_map(|t| t.as_ref().err().cloned()).collect()
+    }
+}
+
+impl Controller for ScriptedExpert {
+    fn reset(&mut self, plan: &Plan, _obs: &Observation) {
+        self.tasks = plan.steps.iter().map(task_of).collect();
+        self.pointer = 0;
+        self.skill = None;
+        self.held = None;
+        self.status = ExpertStatus::default();
+        self.last = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0];
+    }
+
+    fn act(&mut self, obs: &Observation) -> Decision {
+        let model = Model::new(&self.scene, obs);
+        loop {
+            if self.pointer >= self.tasks.len() {
+                // Plan finished: hold still, keep the gripper as it is.
+                let mut a = [0.0; 7];
+                a[6] = self.last[6];
+                return Decision { action: a, pointer: self.tasks.len().saturating_sub(1) };
+            }
+            if self.skill.is_none() {
+                match &self.tasks[self.pointer] {
+                    Ok(task) => self.skill = Some(Skill::new(task.clone(), &self.scene, &model, self.held.clone())),
+                    Err(_) => {
+                        self.status.gave_up = Some(self.pointer);
+                        let mut a = [0.0; 7];
+                        a[6] = self.last[6];
+                        return Decision { action: a, pointer: self.pointer };
+                    }
+                }
+            }
+            let skill = self.skill.as_mut().expect("set above");
+            let out = skill.step(&self.scene, &model);
+            self.status.phase = skill.phase_name();
+            self.status.retries = skill.retries();
+            match out {
+                skills::Out::Act(a) => {
+                    self.last = a;
+                    return Decision { action: a, pointer: self.pointer };
+                }
+                skills::Out::Done { held } => {
+                    self.held = held;
+                    self.skill = None;
+                    self.pointer += 1;
+                }
+                skills::Out::GiveUp => {
+                    self.status.gave_up = Some(self.pointer);
+                    let mut a = [0.0; 7];
+                    a[6] = self.last[6];
+                    return Decision { action: a, pointer: self.pointer };
+                }
+            }
+        }
+    }
+
+    fn name(&self) -> &str {
+        "scripted"
+    }
+}

@@ -1,0 +1,270 @@
+//! The expert's picture of the world, rebuilt from each observation: the collision boxes of
+//! every entity in world coordinates (from the catalog, the observed poses and joint
+//! values), and queries on them (heights under a footprint, gripper clearance).
+//!
+//! Only the observation and static data (scene, catalog) are used, so the same model serves
+//! any controller that sees the same observation.
+
+use crate::catalog::{Catalog, Category, GeomShape};
+use crate::geometry::{self, quat_wxyz, Iso, Obb, Quat, V3};
+use crate::obs::{ObjectObs, Observation};
+use crate::sim::arm::{FINGER_HALF, FINGER_Z};
+use crate::kinematics::TCP_OFFSET;
+use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
+use nsvla_compiler::scene::model::Scene;
+
+/// A collision box of an entity, in world coordinates.
+#[derive(Clone, Debug)]
+pub struct WBox {
+    pub entity: usize,
+    /// 0 for the root body, k + 1 for the part on joint k.
+    pub part: usize,
+    pub obb: Obb,
+    pub lo: V3,
+    pub hi: V3,
+}
+
+/// Static information about one entity.
+#[derive(Clone, Debug)]
+pub struct EntityInfo {
+    pub name: String,
+    pub category: String,
+    pub fixture: bool,
+    pub cat: Option<&'static Category>,
+    pub arena: bool,
+}
+
+pub fn obs_pose(o: &ObjectObs) -> Iso {
+    let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(o.quat[3] as f64, o.quat[0] as f64, o.quat[1] as f64, o.quat[2] as f64));
+    Iso::from_parts(Translation3::new(o.pos[0] as f64, o.pos[1] as f64, o.pos[2] as f64), q)
+}
+
+pub fn tcp_pose(obs: &Observation) -> Iso {
+    let p = &obs.proprio;
+    let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(p.ee_quat[3] as f64, p.ee_quat[0] as f64, p.ee_quat[1] as f64, p.ee_quat[2] as f64));
+    Iso::from_parts(Translation3::new(p.ee_pos[0] as f64, p.ee_pos[1] as f64, p.ee_pos[2] as f64), q)
+}
+
+/// World boxes of one entity at `pose` with joint values `joints`.
+pub fn entity_boxes(cat: &Category, entity: usize, pose: &Iso, joints: &[f64]) -> Vec<WBox> {
+    let mut out = Vec::new();
+    for g in &cat.collision_geoms {
+        let part = cat.joints.iter().position(|j| j.body == g.body);
+        let body = match part {
+            Some(k) => geometry::joint_offset(&cat.joints[k], joints.get(k).copied().unwrap_or(0.0)),
+            None => Iso::identity(),
+        };
+        let local = Iso::from_parts(Translation3::new(g.pos[0], g.pos[1], g.pos[2]), quat_wxyz(g.quat_wxyz));
+        let half = match g.shape {
+            GeomShape::Box(h) => V3::new(h[0], h[1], h[2]),
+            GeomShape::Capsule { radius, half_length } => V3::new(radius, radius, half_length + radius),
+        };
+        let obb = Obb { pose: pose * body * local, half };
+        let a = obb.aabb_half();
+        let c = obb.center();
+        out.push(WBox { entity, part: part.map(|k| k + 1).unwrap_or(0), obb, lo: c - a, hi: c + a });
+    }
+    out
+}
+
+/// The expert's model of the scene at one observation.
+#[derive(Clone, Debug)]
+pub struct Model {
+    pub entities: Vec<EntityInfo>,
+    pub poses: Vec<Iso>,
+    pub joints: Vec<Vec<f64>>,
+    pub boxes: Vec<WBox>,
+    pub tcp: Iso,
+    pub gripper: f64,
+    /// Height of the arena surface.
+    pub surface_z: f64,
+    pub arena: usize,
+}
+
+impl Model {
+    pub fn new(scene: &Scene, obs: &Observation) -> Model {
+        let catalog = Catalog::get();
+        let entities: Vec<EntityInfo> = obs
+            .objects
+            .iter()
+            .map(|o| {
+                let cat = catalog.category(&o.category);
+                EntityInfo {
+                    name: o.name.clone(),
+                    category: o.category.clone(),
+                    fixture: o.fixture,
+                    cat,
+                    arena: cat.is_some_and(|c| c.is_arena()),
+                }
+            })
+            .collect();
+        let _ = scene;
+        let arena = entities.iter().position(|e| e.arena).unwrap_or(0);
+        let surface_z = entities[arena].cat.and_then(|c| c.surface_height).unwrap_or(0.0);
+        let poses: Vec<Iso> = obs.objects.iter().map(obs_pose).collect();
+        let joints: Vec<Vec<f64>> = obs.objects.iter().map(|o| o.joints.iter().map(|v| *v as f64).collect()).collect();
+        let mut boxes = Vec::new();
+        for (i, e) in entities.iter().enumerate() {
+            if e.arena {
+                continue;
+            }
+            match e.cat {
+                Some(cat) if !cat.collision_geoms.is_empty() => boxes.extend(entity_boxes(cat, i, &poses[i], &joints[i])),
+                _ => {
+                    // Unknown category: the simulator's generic box.
+                    let h = if e.fixture { V3::new(0.1, 0.1, 0.1) } else { V3::new(0.03, 0.03, 0.03) };
+                    let obb = Obb { pose: poses[i] * Translation3::new(0.0, 0.0, h.z), half: h };
+                    let a = obb.aabb_half();
+                    boxes.push(WBox { entity: i, part: 0, obb, lo: obb.center() - a, hi: obb.center() + a });
+                }
+            }
+        }
+        Model { entities, poses, joints, boxes, tcp: tcp_pose(obs), gripper: obs.proprio.gripper as f64, surface_z, arena }
+    }
+
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.entities.iter().position(|e| e.name == name)
+    }
+
+    /// World AABB of entity `i`.
+    pub fn aabb(&self, i: usize) -> (V3, V3) {
+        let mut lo = V3::repeat(f64::INFINITY);
+        let mut hi = V3::repeat(f64::NEG_INFINITY);
+        for b in self.boxes.iter().filter(|b| b.entity == i) {
+            lo = lo.inf(&b.lo);
+            hi = hi.sup(&b.hi);
+        }
+        if !lo.x.is_finite() {
+            let p = self.poses[i].translation.vector;
+            return (p, p);
+        }
+        (lo, hi)
+    }
+
+    pub fn boxes_of(&self, i: usize) -> impl Iterator<Item = &WBox> {
+        self.boxes.iter().filter(move |b| b.entity == i)
+    }
+
+    /// Highest box top among boxes whose footprint overlaps the rectangle `lo..hi` (xy),
+    /// skipping entities in `skip`; the arena surface if none.
+    pub fn height_under(&self, lo: [f64; 2], hi: [f64; 2], skip: &[usize]) -> f64 {
+        let mut z = self.surface_z;
+        for b in &self.boxes {
+            if skip.contains(&b.entity) {
+                continue;
+            }
+            if b.lo.x <= hi[0] && b.hi.x >= lo[0] && b.lo.y <= hi[1] && b.hi.y >= lo[1] {
+                z = z.max(b.hi.z);
+            }
+        }
+        z
+    }
+
+    /// Highest top of entity `i`'s boxes under a disc of radius `r` at `xy`, below `below`.
+    pub fn support_top(&self, i: usize, xy: [f64; 2], r: f64, below: f64) -> Option<f64> {
+        let mut z: Option<f64> = None;
+        for b in self.boxes_of(i) {
+            if b.lo.x <= xy[0] + r && b.hi.x >= xy[0] - r && b.lo.y <= xy[1] + r && b.hi.y >= xy[1] - r && b.hi.z <= below {
+                z = Some(z.map_or(b.hi.z, |v: f64| v.max(b.hi.z)));
+            }
+        }
+        z
+    }
+
+    /// The lowest TCP height at which the gripper (fingers at `opening`, hand above) at
+    /// horizontal position `xy` with closing axis `closing` (unit, horizontal) clears every
+    /// box by `margin`, skipping entities in `skip`. Conservative (axis-aligned footprints).
+    pub fn gripper_floor(&self, xy: [f64; 2], closing: [f64; 2], opening: f64, skip: &[usize], margin: f64) -> f64 {
+        let mut z = self.surface_z + margin;
+        for (lo, hi, dz) in gripper_boxes(xy, closing, opening) {
+            for b in &self.boxes {
+                if skip.contains(&b.entity) {
+                    continue;
+                }
+                if b.lo.x <= hi[0] && b.hi.x >= lo[0] && b.lo.y <= hi[1] && b.hi.y >= lo[1] {
+                    // The gripper box's bottom sits `dz` above the TCP.
+                    z = z.max(b.hi.z + margin - dz);
+                }
+            }
+        }
+        z
+    }
+
+    /// The held object's lowest point relative to the TCP height (negative), if `i` moves
+    /// with the hand.
+    pub fn hang_below_tcp(&self, i: usize) -> f64 {
+        let (lo, _) = self.aabb(i);
+        lo.z - self.tcp.translation.vector.z
+    }
+}
+
+/// Footprints (xy rectangles) and bottom heights relative to the TCP of the gripper's
+/// fingers and hand, for a top-down gripper.
+pub fn gripper_boxes(xy: [f64; 2], closing: [f64; 2], opening: f64) -> Vec<([f64; 2], [f64; 2], f64)> {
+    let c = V3::new(closing[0], closing[1], 0.0).normalize();
+    let n = V3::new(-c.y, c.x, 0.0);
+    let mut out = Vec::new();
+    let rect = |center: V3, half_c: f64, half_n: f64| {
+        let ex = (c.x * half_c).abs() + (n.x * half_n).abs();
+        let ey = (c.y * half_c).abs() + (n.y * half_n).abs();
+        ([center.x - ex, center.y - ey], [center.x + ex, center.y + ey])
+    };
+    let p = V3::new(xy[0], xy[1], 0.0);
+    let s = opening / 2.0;
+    let tip = FINGER_Z + FINGER_HALF[2] - TCP_OFFSET; // finger tip below the TCP (< 0 means below)
+    for sign in [1.0, -1.0] {
+        let center = p + c * (sign * (s + FINGER_HALF[1]));
+        let (lo, hi) = rect(center, FINGER_HALF[1], FINGER_HALF[0]);
+        out.push((lo, hi, -tip));
+    }
+    // The hand: 0.19 along the closing axis, 0.05 across, from the finger roots up.
+    let (lo, hi) = rect(p, 0.095, 0.025);
+    out.push((lo, hi, TCP_OFFSET - (FINGER_Z - FINGER_HALF[2])));
+    out
+}
+
+/// The top-down TCP orientation with the fingers closing along the horizontal direction at
+/// angle `phi` (rad, from world x).
+pub fn down_with_closing(phi: f64) -> Quat {
+    let y = Vector3::new(phi.cos(), phi.sin(), 0.0);
+    let z = Vector3::new(0.0, 0.0, -1.0);
+    let x = y.cross(&z);
+    let m = nalgebra::Matrix3::from_columns(&[x, y, z]);
+    UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(m))
+}
+
+/// A horizontal TCP orientation approaching along `approach` (unit, horizontal) with the
+/// fingers closing vertically.
+pub fn horizontal(approach: [f64; 2]) -> Quat {
+    let z = Vector3::new(approach[0], approach[1], 0.0).normalize();
+    let y = Vector3::new(0.0, 0.0, 1.0);
+    let x = y.cross(&z);
+    let m = nalgebra::Matrix3::from_columns(&[x, y, z]);
+    UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(m))
+}
+
+/// The closing-axis angle of a TCP orientation (angle of its y axis projected on xy).
+pub fn closing_angle(q: &Quat) -> f64 {
+    let y = q * Vector3::y();
+    y.y.atan2(y.x)
+}
+
+/// Of the two equivalent closing angles `phi` and `phi + pi`, the one nearer `current`.
+pub fn nearest_closing(phi: f64, current: f64) -> f64 {
+    let a = geometry::wrap(phi - current);
+    let b = geometry::wrap(phi + std::f64::consts::PI - current);
+    if a.abs() <= b.abs() {
+        current + a
+    } else {
+        current + b
+    }
+}
+
+/// Point helper.
+pub fn xy(p: &V3) -> [f64; 2] {
+    [p.x, p.y]
+}
+
+pub fn pt(p: &Iso, local: V3) -> V3 {
+    (p * Point3::from(local)).coords
+}

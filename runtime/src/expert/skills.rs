@@ -1,0 +1,1066 @@
+//! The expert's skills: one phase machine per primitive kind.
+
+use super::grasp::{self, Grasp};
+use super::model::{self, down_with_closing, horizontal, Model};
+use super::Task;
+use crate::catalog::Threshold;
+use crate::geometry::{self, Obb, Quat, RegionFrame, V3};
+use crate::obs::Action;
+use crate::sim::arm::{FINGER_HALF, FINGER_TRAVEL};
+use crate::sim::{MAX_DPOS, MAX_DROT};
+use nalgebra::{Point3, UnitQuaternion, Vector3};
+use nsvla_compiler::scene::model::Scene;
+
+/// What a skill does this step.
+pub enum Out {
+    Act(Action),
+    Done { held: Option<String> },
+    GiveUp,
+}
+
+/// Finger tip below the TCP (m).
+const TIP: f64 = 0.0086;
+/// Gripper command for a finger opening `s` (m per finger).
+fn grip_for(s: f64) -> f64 {
+    (1.0 - 2.0 * s / FINGER_TRAVEL).clamp(-1.0, 1.0)
+}
+const CLOSE: f64 = 1.0;
+const OPEN: f64 = -1.0;
+
+/// Servo the TCP toward `p` with orientation `q`, at most `vmax` m/s.
+fn servo(m: &Model, p: &V3, q: &Quat, grip: f64, vmax: f64) -> Action {
+    let tcp = m.tcp.translation.vector;
+    let e = p - tcp;
+    let step = (vmax / crate::sim::CONTROL_HZ).min(MAX_DPOS);
+    // Proportional near the goal, capped far from it.
+    let mut d = e * 0.7;
+    if d.norm() > step {
+        d *= step / d.norm();
+    }
+    let r = (q * m.tcp.rotation.inverse()).scaled_axis() * 0.6;
+    let rmax = MAX_DROT * 0.6;
+    let r = if r.norm() > rmax { r * (rmax / r.norm()) } else { r };
+    [
+        (d.x / MAX_DPOS) as f32,
+        (d.y / MAX_DPOS) as f32,
+        (d.z / MAX_DPOS) as f32,
+        (r.x / MAX_DROT) as f32,
+        (r.y / MAX_DROT) as f32,
+        (r.z / MAX_DROT) as f32,
+        grip as f32,
+    ]
+}
+
+fn dist(m: &Model, p: &V3) -> f64 {
+    (m.tcp.translation.vector - p).norm()
+}
+
+fn rot_err(m: &Model, q: &Quat) -> f64 {
+    (q * m.tcp.rotation.inverse()).angle()
+}
+
+/// Highest obstacle along the straight path from `a` to `b` (xy), inflated by `pad`,
+/// skipping `skip`.
+fn path_top(m: &Model, a: &V3, b: &V3, pad: f64, skip: &[usize]) -> f64 {
+    let lo = [a.x.min(b.x) - pad, a.y.min(b.y) - pad];
+    let hi = [a.x.max(b.x) + pad, a.y.max(b.y) + pad];
+    // Sample the segment in short pieces so a diagonal path is not inflated to its box.
+    let n = (((b - a).xy().norm()) / 0.05).ceil().max(1.0) as usize;
+    let mut z = m.surface_z;
+    for k in 0..=n {
+        let t = k as f64 / n as f64;
+        let p = a + (b - a) * t;
+        let l = [p.x - pad, p.y - pad];
+        let h = [p.x + pad, p.y + pad];
+        let l = [l[0].max(lo[0]), l[1].max(lo[1])];
+        let h = [h[0].min(hi[0]), h[1].min(hi[1])];
+        z = z.max(m.height_under(l, h, skip));
+    }
+    z
+}
+
+/// The next waypoint toward `goal` travelling at height `zt`: up, across, down.
+fn travel(m: &Model, goal: &V3, zt: f64) -> V3 {
+    let p = m.tcp.translation.vector;
+    let dxy = (goal - p).xy().norm();
+    if dxy > 0.015 {
+        if p.z < zt - 0.015 {
+            // Rise first (a little lateral motion is fine once clear).
+            return Vector3::new(p.x, p.y, zt);
+        }
+        return Vector3::new(goal.x, goal.y, zt.max(goal.z));
+    }
+    *goal
+}
+
+/// Where a name points for placing: a target point (xy), the box to be inside / on, and
+/// the entity that supports it.
+struct Target {
+    /// The reference point the object's origin should end over.
+    point: V3,
+    /// Region box (site or table region), if a region.
+    region: Option<Obb>,
+    /// The entity the region belongs to / the object to stack on.
+    parent: usize,
+    /// Object-on-object (LIBERO's 3 cm rule).
+    on_object: bool,
+}
+
+fn region_frame(scene: &Scene, m: &Model, target: &str) -> Option<RegionFrame> {
+    let i = m.index(target)?;
+    if m.entities[i].arena {
+        let ws = m.entities[i].cat.and_then(|c| c.workspace_offset).unwrap_or([0.0; 3]);
+        let _ = scene;
+        Some(RegionFrame { pose: geometry::Iso::translation(ws[0], ws[1], ws[2]) })
+    } else {
+        Some(RegionFrame { pose: m.poses[i] })
+    }
+}
+
+fn resolve_target(scene: &Scene, m: &Model, name: &str, inside: bool) -> Option<Target> {
+    if let Some(j) = m.index(name) {
+        let p = m.poses[j].translation.vector;
+        return Some(Target { point: p, region: None, parent: j, on_object: true });
+    }
+    match geometry::resolve_region(scene, name)? {
+        geometry::RegionRef::Ranges { region, target } => {
+            let frame = region_frame(scene, m, target)?;
+            let boxes = geometry::range_boxes(region, &frame);
+            let b = *boxes.first()?;
+            Some(Target { point: b.center(), region: Some(b), parent: m.index(target)?, on_object: false })
+        }
+        geometry::RegionRef::Site { target, site } => {
+            let j = m.index(target)?;
+            let cat = m.entities[j].cat?;
+            let b = if inside {
+                geometry::site_test_box(cat, site, &m.poses[j], &m.joints[j])?
+            } else {
+                geometry::site_box(cat, site, &m.poses[j], &m.joints[j])?
+            };
+            Some(Target { point: b.center(), region: Some(b), parent: j, on_object: false })
+        }
+    }
+}
+
+// ------------------------------------------------------------------------------------------
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum PickPhase {
+    Plan,
+    Approach,
+    Descend,
+    Close,
+    Lift,
+    Retry,
+}
+
+pub struct Pick {
+    obj: String,
+    phase: PickPhase,
+    t: u32,
+    grasp: Option<Grasp>,
+    pre: V3,
+    zt: f64,
+    tries: u32,
+    obj_z0: f64,
+    last_open: f64,
+    stable: u32,
+    /// Lift height above the grasp (m).
+    lift: f64,
+}
+
+impl Pick {
+    fn new(obj: String) -> Pick {
+        Pick { obj, phase: PickPhase::Plan, t: 0, grasp: None, pre: V3::zeros(), zt: 0.0, tries: 0, obj_z0: 0.0, last_open: 1.0, stable: 0, lift: 0.10 }
+    }
+
+    fn go(&mut self, p: PickPhase) {
+        self.phase = p;
+        self.t = 0;
+    }
+
+    fn step(&mut self, m: &Model) -> Out {
+        let Some(i) = m.index(&self.obj) else { return Out::GiveUp };
+        self.t += 1;
+        match self.phase {
+            PickPhase::Plan => {
+                let Some(g) = grasp::plan(m, i) else { return Out::GiveUp };
+                let (_, hi) = m.aabb(i);
+                let floor = m.gripper_floor([g.pos.x, g.pos.y], [g.phi.cos(), g.phi.sin()], 2.0 * g.open, &[i], 0.01);
+                let pre_z = (g.pos.z + 0.08).max(hi.z + TIP + 0.03).max(floor + 0.02);
+                self.pre = Vector3::new(g.pos.x, g.pos.y, pre_z);
+                let tcp = m.tcp.translation.vector;
+                self.zt = (path_top(m, &tcp, &self.pre, 0.06, &[]) + TIP + 0.04).max(pre_z).max(tcp.z.min(pre_z + 0.1));
+                self.grasp = Some(g);
+                self.go(PickPhase::Approach);
+                self.step(m)
+            }
+            PickPhase::Approach => {
+                let g = self.grasp.expect("planned");
+                let q = down_with_closing(g.phi);
+                let w = travel(m, &self.pre, self.zt);
+                if dist(m, &self.pre) < 0.012 && rot_err(m, &q) < 0.06 {
+                    self.go(PickPhase::Descend);
+                    return self.step(m);
+                }
+                if self.t > 120 {
+                    self.go(PickPhase::Retry);
+                }
+                Out::Act(servo(m, &w, &q, grip_for(g.open), 0.8))
+            }
+            PickPhase::Descend => {
+                let g = self.grasp.expect("planned");
+                let q = down_with_closing(g.phi);
+                if dist(m, &g.pos) < 0.004 || self.t > 40 {
+                    self.last_open = m.gripper;
+                    self.stable = 0;
+                    self.go(PickPhase::Close);
+                    return self.step(m);
+                }
+                let v = if m.tcp.translation.vector.z - g.pos.z > 0.03 { 0.4 } else { 0.15 };
+                Out::Act(servo(m, &g.pos, &q, grip_for(g.open), v))
+            }
+            PickPhase::Close => {
+                let g = self.grasp.expect("planned");
+                let q = down_with_closing(g.phi);
+                if (m.gripper - self.last_open).abs() < 0.0008 {
+                    self.stable += 1;
+                } else {
+                    self.stable = 0;
+                }
+                self.last_open = m.gripper;
+                if (self.t >= 4 && self.stable >= 2) || self.t > 16 {
+                    if m.gripper < 0.0015 {
+                        self.go(PickPhase::Retry);
+                        return self.step(m);
+                    }
+                    self.obj_z0 = m.poses[i].translation.vector.z;
+                    self.go(PickPhase::Lift);
+                    return self.step(m);
+                }
+                Out::Act(servo(m, &g.pos, &q, CLOSE, 0.1))
+            }
+            PickPhase::Lift => {
+                let g = self.grasp.expect("planned");
+                let q = down_with_closing(g.phi);
+                let top = g.pos + Vector3::new(0.0, 0.0, self.lift);
+                let risen = m.tcp.translation.vector.z - g.pos.z;
+                let obj_risen = m.poses[i].translation.vector.z - self.obj_z0;
+                if risen > 0.05 {
+                    if obj_risen > 0.6 * risen && m.gripper > 0.0012 {
+                        if risen > self.lift - 0.02 {
+                            return Out::Done { held: Some(self.obj.clone()) };
+                        }
+                    } else {
+                        self.go(PickPhase::Retry);
+                        return self.step(m);
+                    }
+                }
+                if self.t > 40 {
+                    self.go(PickPhase::Retry);
+                    return self.step(m);
+                }
+                Out::Act(servo(m, &top, &q, CLOSE, 0.3))
+            }
+            PickPhase::Retry => {
+                let up = Vector3::new(m.tcp.translation.vector.x, m.tcp.translation.vector.y, self.pre.z);
+                if self.t > 8 && (m.tcp.translation.vector.z > self.pre.z - 0.02 || self.t > 30) {
+                    self.tries += 1;
+                    if self.tries > 3 {
+                        return Out::GiveUp;
+                    }
+                    self.go(PickPhase::Plan);
+                    return self.step(m);
+                }
+                let q = m.tcp.rotation;
+                Out::Act(servo(m, &up, &q, OPEN, 0.3))
+            }
+        }
+    }
+}
+
+// ------------------------------------------------------------------------------------------
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum PlacePhase {
+    Plan,
+    Lift,
+    Carry,
+    Lower,
+    Release,
+    Retreat,
+}
+
+pub struct Place {
+    obj: String,
+    target: String,
+    inside: bool,
+    phase: PlacePhase,
+    t: u32,
+    /// TCP goal over the target and the release height.
+    goal: V3,
+    rot: Quat,
+    zt: f64,
+    last_z: f64,
+    stall: u32,
+    retreat_to: V3,
+    /// Put the object's origin over this point on whatever is below (instead of a target).
+    fixed: Option<V3>,
+}
+
+impl Place {
+    fn new(obj: String, target: String, inside: bool) -> Place {
+        Place {
+            obj,
+            target,
+            inside,
+            phase: PlacePhase::Plan,
+            t: 0,
+            goal: V3::zeros(),
+            rot: Quat::identity(),
+            zt: 0.0,
+            last_z: 0.0,
+            stall: 0,
+            retreat_to: V3::zeros(),
+            fixed: None,
+        }
+    }
+
+    fn go(&mut self, p: PlacePhase) {
+        self.phase = p;
+        self.t = 0;
+    }
+
+    fn plan(&mut self, scene: &Scene, m: &Model) -> Option<()> {
+        let i = m.index(&self.obj)?;
+        let tgt = match self.fixed {
+            Some(p) => Target { point: p, region: None, parent: m.arena, on_object: false },
+            None => resolve_target(scene, m, &self.target, self.inside)?,
+        };
+        let tcp = m.tcp;
+        let tp = tcp.translation.vector;
+        let obj_pose = m.poses[i];
+        let (olo, ohi) = m.aabb(i);
+        let hang = olo.z - tp.z; // negative: the object's bottom below the TCP
+
+        // Orientation: keep the grasp, but turn the object to fit a narrow region.
+        let mut rot = tcp.rotation;
+        if let Some(b) = &tgt.region {
+            if !tgt.on_object {
+                let oyaw = geometry::yaw_of(&obj_pose.rotation);
+                let (ex, ey) = footprint(m, i, oyaw);
+                let byaw = geometry::yaw_of(&b.pose.rotation);
+                let (bx, by) = (b.half.x, b.half.y);
+                let fits = |ox: f64, oy: f64| ox / 2.0 <= bx + 1e-3 && oy / 2.0 <= by + 1e-3;
+                // Candidate object yaws aligned with the box, the one nearest the current.
+                if !fits_rotated(ex, ey, oyaw, byaw, bx, by) {
+                    let mut best: Option<(f64, f64)> = None;
+                    for k in 0..4 {
+                        let want = byaw + k as f64 * std::f64::consts::FRAC_PI_2;
+                        let d = geometry::wrap(want - oyaw);
+                        let (wx, wy) = if k % 2 == 0 { (ex, ey) } else { (ey, ex) };
+                        if fits(wx, wy) && best.is_none_or(|(bd, _)| d.abs() < bd.abs()) {
+                            best = Some((d, want));
+                        }
+                    }
+                    if let Some((d, _)) = best {
+                        rot = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), d) * rot;
+                    }
+                }
+            }
+        }
+        // Where the TCP goes so the object's origin ends over the target point.
+        let d_rot = rot * tcp.rotation.inverse();
+        let off = d_rot * (obj_pose.translation.vector - tp); // object origin relative to TCP, after the turn
+        let xy = tgt.point - off;
+
+        // Support height under the object's footprint at the goal.
+        let foot = 0.5 * ((ohi.x - olo.x).min(ohi.y - olo.y)).max(0.02);
+        let r = (foot * 0.6).max(0.01);
+        let p = tgt.point;
+        let below = match &tgt.region {
+            Some(b) if self.inside => b.center().z + b.aabb_half().z,
+            _ => f64::INFINITY,
+        };
+        let support = if tgt.on_object {
+            m.support_top(tgt.parent, [p.x, p.y], r, f64::INFINITY).unwrap_or(m.surface_z)
+        } else if m.entities[tgt.parent].arena {
+            m.height_under([p.x - r, p.y - r], [p.x + r, p.y + r], &[i])
+        } else {
+            m.support_top(tgt.parent, [p.x, p.y], r, below).unwrap_or_else(|| tgt.region.map(|b| b.center().z - b.aabb_half().z).unwrap_or(m.surface_z))
+        };
+        let mut release = support + 0.012 - hang;
+        // The gripper must clear everything else at the goal (container walls, neighbours).
+        let phi = model::closing_angle(&rot);
+        let floor = m.gripper_floor([xy.x, xy.y], [phi.cos(), phi.sin()], m.gripper, &[i], 0.006);
+        // Only the hand and finger boxes above the support count, so take the floor only
+        // when it is above the support-based height.
+        release = release.max(floor);
+        self.goal = Vector3::new(xy.x, xy.y, release);
+        self.rot = rot;
+        self.zt = (path_top(m, &tp, &self.goal, 0.06, &[i]) - hang + 0.035).max(release + 0.04).max(tp.z);
+        self.retreat_to = self.goal + Vector3::new(0.0, 0.0, 0.09);
+        let _ = ohi;
+        Some(())
+    }
+
+    fn step(&mut self, scene: &Scene, m: &Model) -> Out {
+        self.t += 1;
+        match self.phase {
+            PlacePhase::Plan => {
+                if self.plan(scene, m).is_none() {
+                    return Out::GiveUp;
+                }
+                self.go(PlacePhase::Lift);
+                self.step(scene, m)
+            }
+            PlacePhase::Lift => {
+                let p = m.tcp.translation.vector;
+                let up = Vector3::new(p.x, p.y, self.zt);
+                if p.z > self.zt - 0.015 || self.t > 40 {
+                    self.go(PlacePhase::Carry);
+                    return self.step(scene, m);
+                }
+                Out::Act(servo(m, &up, &m.tcp.rotation.clone(), CLOSE, 0.5))
+            }
+            PlacePhase::Carry => {
+                let above = Vector3::new(self.goal.x, self.goal.y, self.zt);
+                if (dist(m, &above) < 0.01 && rot_err(m, &self.rot) < 0.05) || self.t > 120 {
+                    self.last_z = m.tcp.translation.vector.z;
+                    self.stall = 0;
+                    self.go(PlacePhase::Lower);
+                    return self.step(scene, m);
+                }
+                Out::Act(servo(m, &above, &self.rot, CLOSE, 0.7))
+            }
+            PlacePhase::Lower => {
+                let z = m.tcp.translation.vector.z;
+                if z < self.last_z - 0.001 {
+                    self.stall = 0;
+                } else {
+                    self.stall += 1;
+                }
+                self.last_z = z;
+                if dist(m, &self.goal) < 0.005 || (self.stall >= 3 && self.t > 5) || self.t > 60 {
+                    self.go(PlacePhase::Release);
+                    return self.step(scene, m);
+                }
+                let v = if z - self.goal.z > 0.04 { 0.35 } else { 0.12 };
+                Out::Act(servo(m, &self.goal, &self.rot, CLOSE, v))
+            }
+            PlacePhase::Release => {
+                let p = m.tcp.translation.vector;
+                if self.t > 5 {
+                    self.retreat_to = Vector3::new(p.x, p.y, p.z + 0.09);
+                    self.go(PlacePhase::Retreat);
+                    return self.step(scene, m);
+                }
+                Out::Act(servo(m, &p, &self.rot, OPEN, 0.05))
+            }
+            PlacePhase::Retreat => {
+                if dist(m, &self.retreat_to) < 0.015 || self.t > 30 {
+                    return Out::Done { held: None };
+                }
+                Out::Act(servo(m, &self.retreat_to, &self.rot, OPEN, 0.4))
+            }
+        }
+    }
+}
+
+/// Footprint extents of entity `i` along its own yaw axes.
+fn footprint(m: &Model, i: usize, yaw: f64) -> (f64, f64) {
+    let u = Vector3::new(yaw.cos(), yaw.sin(), 0.0);
+    let n = Vector3::new(-u.y, u.x, 0.0);
+    let o = m.poses[i].translation.vector;
+    let (mut a, mut b, mut c, mut d) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for bx in m.boxes_of(i) {
+        for k in 0..8 {
+            let s = V3::new(if k & 1 == 0 { -1.0 } else { 1.0 }, if k & 2 == 0 { -1.0 } else { 1.0 }, if k & 4 == 0 { -1.0 } else { 1.0 });
+            let corner = (bx.obb.pose * Point3::from(bx.obb.half.component_mul(&s))).coords - o;
+            a = a.min(corner.dot(&u));
+            b = b.max(corner.dot(&u));
+            c = c.min(corner.dot(&n));
+            d = d.max(corner.dot(&n));
+        }
+    }
+    (b - a, d - c)
+}
+
+fn fits_rotated(ex: f64, ey: f64, oyaw: f64, byaw: f64, bx: f64, by: f64) -> bool {
+    let d = geometry::wrap(oyaw - byaw);
+    let (c, s) = (d.cos().abs(), d.sin().abs());
+    let wx = c * ex + s * ey;
+    let wy = s * ex + c * ey;
+    wx / 2.0 <= bx + 1e-3 && wy / 2.0 <= by + 1e-3
+}
+
+// ------------------------------------------------------------------------------------------
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum PushPhase {
+    Approach,
+    Push,
+    Retreat,
+}
+
+pub struct Push {
+    obj: String,
+    target: String,
+    phase: PushPhase,
+    t: u32,
+    zt: f64,
+    retreat_to: V3,
+}
+
+impl Push {
+    fn new(obj: String, target: String) -> Push {
+        Push { obj, target, phase: PushPhase::Approach, t: 0, zt: 0.0, retreat_to: V3::zeros() }
+    }
+
+    /// The pusher's TCP position behind the object for pushing it toward `goal`, and the
+    /// push direction.
+    fn pusher(m: &Model, i: usize, goal: &V3, push_z: f64, press: f64) -> (V3, V3, Quat) {
+        let o = m.poses[i].translation.vector;
+        let mut d = (goal - o).xy();
+        if d.norm() < 1e-6 {
+            d = nalgebra::Vector2::new(1.0, 0.0);
+        }
+        let d = Vector3::new(d.x, d.y, 0.0).normalize();
+        // Object half extent along d at the push height.
+        let mut ext: f64 = 0.0;
+        for b in m.boxes_of(i) {
+            for k in 0..8 {
+                let s = V3::new(if k & 1 == 0 { -1.0 } else { 1.0 }, if k & 2 == 0 { -1.0 } else { 1.0 }, if k & 4 == 0 { -1.0 } else { 1.0 });
+                let c = (b.obb.pose * Point3::from(b.obb.half.component_mul(&s))).coords - o;
+                ext = ext.max(-c.dot(&d));
+            }
+        }
+        let phi = d.y.atan2(d.x) + std::f64::consts::FRAC_PI_2; // closing axis across the push
+        let q = down_with_closing(model::nearest_closing(phi, model::closing_angle(&m.tcp.rotation)));
+        let p = o - d * (ext + FINGER_HALF[0] + 0.004 - press);
+        (Vector3::new(p.x, p.y, push_z), d, q)
+    }
+
+    fn step(&mut self, scene: &Scene, m: &Model) -> Out {
+        let Some(i) = m.index(&self.obj) else { return Out::GiveUp };
+        let Some(tgt) = resolve_target(scene, m, &self.target, false) else { return Out::GiveUp };
+        self.t += 1;
+        let (lo, _) = m.aabb(i);
+        let push_z = lo.z.max(m.surface_z) + 0.0125;
+        let goal = tgt.point;
+        match self.phase {
+            PushPhase::Approach => {
+                let (p, _, q) = Self::pusher(m, i, &goal, push_z, 0.0);
+                if self.t == 1 {
+                    let tcp = m.tcp.translation.vector;
+                    self.zt = (path_top(m, &tcp, &p, 0.05, &[]) + TIP + 0.04).max(push_z + 0.06);
+                }
+                if dist(m, &p) < 0.006 || self.t > 120 {
+                    self.go(PushPhase::Push);
+                    return self.step(scene, m);
+                }
+                let w = travel(m, &p, self.zt);
+                Out::Act(servo(m, &w, &q, CLOSE, 0.6))
+            }
+            PushPhase::Push => {
+                let o = m.poses[i].translation.vector;
+                let inside = match &tgt.region {
+                    Some(b) => {
+                        let l = b.local(&o);
+                        l.x.abs() <= b.half.x - 0.012_f64.min(b.half.x * 0.4) && l.y.abs() <= b.half.y - 0.012_f64.min(b.half.y * 0.4)
+                    }
+                    None => (goal - o).xy().norm() < 0.015,
+                };
+                if inside || self.t > 200 {
+                    let p = m.tcp.translation.vector;
+                    self.retreat_to = Vector3::new(p.x, p.y, p.z + 0.08);
+                    self.go(PushPhase::Retreat);
+                    return self.step(scene, m);
+                }
+                let (p, d, q) = Self::pusher(m, i, &goal, push_z, 0.015);
+                // Re-position behind the object if it drifted sideways.
+                let tcp = m.tcp.translation.vector;
+                let lateral = (tcp - p) - d * (tcp - p).dot(&d);
+                let target = if lateral.norm() > 0.02 { Self::pusher(m, i, &goal, push_z, 0.0).0 - d * 0.02 } else { p };
+                Out::Act(servo(m, &target, &q, CLOSE, 0.12))
+            }
+            PushPhase::Retreat => {
+                if dist(m, &self.retreat_to) < 0.015 || self.t > 30 {
+                    return Out::Done { held: None };
+                }
+                Out::Act(servo(m, &self.retreat_to, &m.tcp.rotation.clone(), CLOSE, 0.3))
+            }
+        }
+    }
+
+    fn go(&mut self, p: PushPhase) {
+        self.phase = p;
+        self.t = 0;
+    }
+}
+
+// ------------------------------------------------------------------------------------------
+
+/// Which joint of which entity a target name denotes, and the thresholds.
+fn joint_target(scene: &Scene, m: &Model, name: &str) -> Option<(usize, usize)> {
+    if let Some(i) = m.index(name) {
+        let cat = m.entities[i].cat?;
+        return if cat.joints.is_empty() { None } else { Some((i, 0)) };
+    }
+    let r = scene.region(name)?;
+    let i = m.index(&r.target)?;
+    let cat = m.entities[i].cat?;
+    let j = cat.sites.get(&r.local)?.joint.as_deref()?;
+    Some((i, cat.joint_index(j)?))
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum ArtPhase {
+    Approach,
+    Engage,
+    Close,
+    Move,
+    Release,
+    Back,
+    Up,
+}
+
+/// Drawers (slide joints): pinch the handle with a horizontal hand and pull, or push the
+/// handle's front. Hinges (doors, knobs): push a lever point along its arc.
+pub struct Articulate {
+    target: String,
+    /// Move the joint toward its "open"/"on" side (true) or "closed"/"off" side.
+    open: bool,
+    /// Threshold names ("open"/"close" or "turnon"/"turnoff").
+    which: &'static str,
+    phase: ArtPhase,
+    t: u32,
+    zt: f64,
+    last_open: f64,
+    stable: u32,
+    back_to: V3,
+    rot: Quat,
+}
+
+impl Articulate {
+    fn new(target: String, open: bool, which: &'static str) -> Articulate {
+        Articulate { target, open, which, phase: ArtPhase::Approach, t: 0, zt: 0.0, last_open: 1.0, stable: 0, back_to: V3::zeros(), rot: Quat::identity() }
+    }
+
+    fn go(&mut self, p: ArtPhase) {
+        self.phase = p;
+        self.t = 0;
+    }
+
+    /// The goal joint value and whether the joint is already past it.
+    fn goal(&self, m: &Model, i: usize, k: usize) -> Option<(f64, bool)> {
+        let cat = m.entities[i].cat?;
+        let t: Threshold = cat.threshold(self.which)?;
+        let q = m.joints[i].get(k).copied()?;
+        let [lo, hi] = cat.joints[k].range;
+        // Aim a margin past the threshold, inside the joint range.
+        let goal = match t {
+            Threshold::Lt(v) | Threshold::Le(v) => (v - 0.1 * (v - lo).abs().max(0.01)).max(lo + 0.002),
+            Threshold::Gt(v) | Threshold::Ge(v) => (v + 0.1 * (hi - v).abs().max(0.01)).min(hi - 0.002),
+        };
+        let done = match t {
+            Threshold::Lt(_) | Threshold::Le(_) => q <= goal + 0.5 * (t.value() - goal),
+            Threshold::Gt(_) | Threshold::Ge(_) => q >= goal - 0.5 * (goal - t.value()),
+        };
+        Some((goal, done && t.holds(q)))
+    }
+
+    fn step(&mut self, scene: &Scene, m: &Model) -> Out {
+        let Some((i, k)) = joint_target(scene, m, &self.target) else { return Out::GiveUp };
+        let Some(cat) = m.entities[i].cat else { return Out::GiveUp };
+        let Some((goal, done)) = self.goal(m, i, k) else { return Out::GiveUp };
+        let spec = &cat.joints[k];
+        self.t += 1;
+        if spec.is_slide() {
+            self.drawer(m, i, k, goal, done)
+        } else {
+            self.hinge(m, i, k, goal, done)
+        }
+    }
+
+    fn drawer(&mut self, m: &Model, i: usize, k: usize, goal: f64, done: bool) -> Out {
+        let cat = m.entities[i].cat.expect("checked");
+        let spec = &cat.joints[k];
+        let axis_w = m.poses[i].rotation * V3::new(spec.axis[0], spec.axis[1], spec.axis[2]).normalize();
+        let a = Vector3::new(axis_w.x, axis_w.y, 0.0).normalize(); // into the cabinet
+        let q = m.joints[i][k];
+        // The handle: the part's box farthest out (against the axis).
+        let handle = m
+            .boxes
+            .iter()
+            .filter(|b| b.entity == i && b.part == k + 1)
+            .min_by(|x, y| x.obb.center().dot(&a).total_cmp(&y.obb.center().dot(&a)));
+        let Some(h) = handle else { return Out::GiveUp };
+        let hc = h.obb.center();
+        let depth = {
+            let r = h.obb.pose.rotation.to_rotation_matrix();
+            (0..3).map(|c| r.matrix().column(c).dot(&a).abs() * h.obb.half[c]).sum::<f64>()
+        };
+        let rot = horizontal([a.x, a.y]);
+        self.rot = rot;
+        // Pull: pinch the bar's middle. Push: touch the bar's front with the finger tips.
+        let engage = if self.open { hc } else { hc - a * (depth + TIP + 0.002) };
+        let pre = engage - a * 0.09;
+        match self.phase {
+            ArtPhase::Approach => {
+                if done && self.t == 1 {
+                    return Out::Done { held: None };
+                }
+                if self.t == 1 {
+                    let tcp = m.tcp.translation.vector;
+                    self.zt = (path_top(m, &tcp, &pre, 0.05, &[]) + 0.06).max(pre.z).max(tcp.z);
+                }
+                // Turn the hand while high, then come in level with the handle.
+                let w = if rot_err(m, &rot) > 0.2 { Vector3::new(m.tcp.translation.vector.x, m.tcp.translation.vector.y, self.zt) } else { travel(m, &pre, self.zt) };
+                if dist(m, &pre) < 0.01 && rot_err(m, &rot) < 0.05 {
+                    self.go(ArtPhase::Engage);
+                    return self.step_again(m, i, k, goal, done);
+                }
+                if self.t > 160 {
+                    return Out::GiveUp;
+                }
+                let g = if self.open { grip_for(0.02) } else { CLOSE };
+                Out::Act(servo(m, &w, &rot, g, 0.6))
+            }
+            ArtPhase::Engage => {
+                let g = if self.open { grip_for(0.02) } else { CLOSE };
+                if dist(m, &engage) < 0.004 || self.t > 40 {
+                    if self.open {
+                        self.last_open = m.gripper;
+                        self.stable = 0;
+                        self.go(ArtPhase::Close);
+                    } else {
+                        self.go(ArtPhase::Move);
+                    }
+                    return self.step_again(m, i, k, goal, done);
+                }
+                Out::Act(servo(m, &engage, &rot, g, 0.12))
+            }
+            ArtPhase::Close => {
+                if (m.gripper - self.last_open).abs() < 0.0008 {
+                    self.stable += 1;
+                } else {
+                    self.stable = 0;
+                }
+                self.last_open = m.gripper;
+                if (self.t >= 4 && self.stable >= 2) || self.t > 16 {
+                    self.go(ArtPhase::Move);
+                    return self.step_again(m, i, k, goal, done);
+                }
+                Out::Act(servo(m, &engage, &rot, CLOSE, 0.05))
+            }
+            ArtPhase::Move => {
+                if done || self.t > 120 {
+                    self.go(ArtPhase::Release);
+                    return self.step_again(m, i, k, goal, done);
+                }
+                // The engage point moves with the drawer: aim at where it will be at the goal,
+                // pressing a little further when pushing.
+                let dq = goal - q;
+                let press = if self.open { 0.0 } else { 0.01 };
+                let target = engage + axis_w * dq + a * press;
+                Out::Act(servo(m, &target, &rot, CLOSE, 0.1))
+            }
+            ArtPhase::Release => {
+                if self.t > 4 {
+                    self.back_to = m.tcp.translation.vector - a * 0.07;
+                    self.go(ArtPhase::Back);
+                    return self.step_again(m, i, k, goal, done);
+                }
+                Out::Act(servo(m, &m.tcp.translation.vector.clone(), &rot, OPEN, 0.05))
+            }
+            ArtPhase::Back => {
+                if dist(m, &self.back_to) < 0.01 || self.t > 25 {
+                    self.back_to.z += 0.08;
+                    self.go(ArtPhase::Up);
+                    return self.step_again(m, i, k, goal, done);
+                }
+                Out::Act(servo(m, &self.back_to, &rot, OPEN, 0.2))
+            }
+            ArtPhase::Up => {
+                if dist(m, &self.back_to) < 0.015 || self.t > 25 {
+                    return Out::Done { held: None };
+                }
+                Out::Act(servo(m, &self.back_to, &rot, OPEN, 0.3))
+            }
+        }
+    }
+
+    fn step_again(&mut self, m: &Model, i: usize, k: usize, goal: f64, done: bool) -> Out {
+        self.t += 1;
+        let cat = m.entities[i].cat.expect("checked");
+        if cat.joints[k].is_slide() {
+            self.drawer(m, i, k, goal, done)
+        } else {
+            self.hinge(m, i, k, goal, done)
+        }
+    }
+
+    /// Hinges: push the part's lever point around the hinge toward the goal angle.
+    fn hinge(&mut self, m: &Model, i: usize, k: usize, goal: f64, done: bool) -> Out {
+        let cat = m.entities[i].cat.expect("checked");
+        let spec = &cat.joints[k];
+        let pose = m.poses[i];
+        let axis_w = pose.rotation * V3::new(spec.axis[0], spec.axis[1], spec.axis[2]).normalize();
+        let pivot = (pose * Point3::new(spec.pos[0], spec.pos[1], spec.pos[2])).coords;
+        let q = m.joints[i][k];
+        let sign = if goal > q { 1.0 } else { -1.0 };
+        // Lever: for a door, the big panel; for a knob, its tallest box (the fin).
+        let parts: Vec<&model::WBox> = m.boxes.iter().filter(|b| b.entity == i && b.part == k + 1).collect();
+        let Some(lever) = parts.iter().max_by(|x, y| {
+            let kx = (x.hi.z - x.lo.z) * (x.hi - x.lo).xy().norm();
+            let ky = (y.hi.z - y.lo.z) * (y.hi - y.lo).xy().norm();
+            kx.total_cmp(&ky)
+        }) else {
+            return Out::GiveUp;
+        };
+        // The point of the lever farthest from the axis, 70% of the way out.
+        let c = lever.obb.center();
+        let mut far = c;
+        let mut fr = 0.0;
+        for s in 0..8 {
+            let sv = V3::new(if s & 1 == 0 { -1.0 } else { 1.0 }, if s & 2 == 0 { -1.0 } else { 1.0 }, 0.0);
+            let p = (lever.obb.pose * Point3::from(lever.obb.half.component_mul(&sv))).coords;
+            let r = (p - pivot).xy().norm();
+            if r > fr {
+                fr = r;
+                far = p;
+            }
+        }
+        let radial = (far - pivot).xy();
+        let rdir = Vector3::new(radial.x, radial.y, 0.0).normalize();
+        let reach = 0.7 * fr.max(0.02);
+        let contact = Vector3::new(pivot.x, pivot.y, 0.0) + rdir * reach;
+        // Direction the contact point moves for the joint moving toward the goal.
+        let v = axis_w.cross(&rdir) * sign;
+        let v = Vector3::new(v.x, v.y, 0.0).normalize();
+        // Lever half thickness along v.
+        let thick = {
+            let r = lever.obb.pose.rotation.to_rotation_matrix();
+            (0..3).map(|cc| r.matrix().column(cc).dot(&v).abs() * lever.obb.half[cc]).sum::<f64>()
+        };
+        let z = c.z.max(lever.lo.z + 0.01).max(m.surface_z + 0.015);
+        let standoff = thick + FINGER_HALF[0] + 0.004;
+        let phi = rdir.y.atan2(rdir.x);
+        let rot = down_with_closing(model::nearest_closing(phi, model::closing_angle(&m.tcp.rotation)));
+        self.rot = rot;
+        let behind = Vector3::new(contact.x, contact.y, z) - v * standoff;
+        let pre = behind - v * 0.04;
+        match self.phase {
+            ArtPhase::Approach | ArtPhase::Engage | ArtPhase::Close => {
+                if done && self.t <= 1 {
+                    return Out::Done { held: None };
+                }
+                if self.t == 1 {
+                    let tcp = m.tcp.translation.vector;
+                    self.zt = (path_top(m, &tcp, &pre, 0.05, &[]) + TIP + 0.04).max(z + 0.05);
+                }
+                if dist(m, &pre) < 0.008 && rot_err(m, &rot) < 0.06 {
+                    self.go(ArtPhase::Move);
+                    return self.step_again(m, i, k, goal, done);
+                }
+                if self.t > 160 {
+                    return Out::GiveUp;
+                }
+                let w = travel(m, &pre, self.zt);
+                Out::Act(servo(m, &w, &rot, CLOSE, 0.6))
+            }
+            ArtPhase::Move => {
+                if done || self.t > 160 {
+                    let p = m.tcp.translation.vector;
+                    self.back_to = p - v * 0.04;
+                    self.go(ArtPhase::Back);
+                    return self.step_again(m, i, k, goal, done);
+                }
+                // Press into the lever and along the arc.
+                let target = behind + v * 0.02;
+                Out::Act(servo(m, &target, &rot, CLOSE, 0.1))
+            }
+            ArtPhase::Back => {
+                if dist(m, &self.back_to) < 0.01 || self.t > 20 {
+                    self.back_to.z += 0.08;
+                    self.go(ArtPhase::Up);
+                    return self.step_again(m, i, k, goal, done);
+                }
+                Out::Act(servo(m, &self.back_to, &rot, CLOSE, 0.2))
+            }
+            ArtPhase::Up | ArtPhase::Release => {
+                if dist(m, &self.back_to) < 0.015 || self.t > 25 {
+                    return Out::Done { held: None };
+                }
+                Out::Act(servo(m, &self.back_to, &rot, CLOSE, 0.3))
+            }
+        }
+    }
+}
+
+// ------------------------------------------------------------------------------------------
+
+/// Pick then place (a place whose object is not in the hand).
+pub struct PickPlace {
+    pick: Option<Pick>,
+    place: Place,
+}
+
+impl PickPlace {
+    fn step(&mut self, scene: &Scene, m: &Model) -> Out {
+        if let Some(p) = &mut self.pick {
+            match p.step(m) {
+                Out::Done { .. } => self.pick = None,
+                other => return other,
+            }
+        }
+        self.place.step(scene, m)
+    }
+}
+
+/// Grasp, turn a quarter turn about the vertical, put back down where it was.
+pub struct Rotate {
+    object: String,
+    left: bool,
+    pick: Option<Pick>,
+    twist: Option<(u32, f64)>,
+    put: Option<Place>,
+    home: V3,
+}
+
+impl Rotate {
+    fn step(&mut self, scene: &Scene, m: &Model) -> Out {
+        if let Some(p) = &mut self.pick {
+            match p.step(m) {
+                Out::Done { .. } => {
+                    self.pick = None;
+                    self.twist = Some((0, geometry::yaw_of(&m.tcp.rotation)));
+                }
+                other => return other,
+            }
+        }
+        if let Some((t, start)) = &mut self.twist {
+            *t += 1;
+            let want = *start + if self.left { 1.0 } else { -1.0 } * std::f64::consts::FRAC_PI_2;
+            let now = geometry::yaw_of(&m.tcp.rotation);
+            let err = geometry::wrap(want - now);
+            if err.abs() > 0.05 && *t < 40 {
+                let q = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), err) * m.tcp.rotation;
+                return Out::Act(servo(m, &m.tcp.translation.vector.clone(), &q, CLOSE, 0.05));
+            }
+            self.twist = None;
+            let mut put = Place::new(self.object.clone(), String::new(), false);
+            put.fixed = Some(self.home);
+            self.put = Some(put);
+        }
+        match &mut self.put {
+            Some(p) => p.step(scene, m),
+            None => Out::GiveUp,
+        }
+    }
+}
+
+/// A skill executing one task.
+pub enum Skill {
+    Pick(Pick),
+    Place(Place),
+    PickPlace(Box<PickPlace>),
+    Push(Push),
+    Articulate(Articulate),
+    Rotate(Box<Rotate>),
+}
+
+impl Skill {
+    pub fn new(task: Task, _scene: &Scene, model: &Model, held: Option<String>) -> Skill {
+        match task {
+            Task::Pick { object } => Skill::Pick(Pick::new(object)),
+            Task::Place { object, target, inside } => {
+                if held.as_deref() == Some(object.as_str()) {
+                    Skill::Place(Place::new(object, target, inside))
+                } else {
+                    // Not in the hand (an earlier pick failed or the plan omits it): pick first.
+                    Skill::PickPlace(Box::new(PickPlace { pick: Some(Pick::new(object.clone())), place: Place::new(object, target, inside) }))
+                }
+            }
+            Task::Push { object, target } => Skill::Push(Push::new(object, target)),
+            Task::Open { target } => Skill::Articulate(Articulate::new(target, true, "open")),
+            Task::Close { target } => Skill::Articulate(Articulate::new(target, false, "close")),
+            Task::TurnOn { target } => Skill::Articulate(Articulate::new(target, true, "turnon")),
+            Task::TurnOff { target } => Skill::Articulate(Articulate::new(target, false, "turnoff")),
+            Task::Rotate { object, left } => {
+                let home = model.index(&object).map(|i| model.poses[i].translation.vector).unwrap_or_else(V3::zeros);
+                Skill::Rotate(Box::new(Rotate { object: object.clone(), left, pick: Some(Pick::new(object)), twist: None, put: None, home }))
+            }
+        }
+    }
+
+    pub fn phase_name(&self) -> &'static str {
+        fn pick(p: &Pick) -> &'static str {
+            match p.phase {
+                PickPhase::Plan => "pick:plan",
+                PickPhase::Approach => "pick:approach",
+                PickPhase::Descend => "pick:descend",
+                PickPhase::Close => "pick:close",
+                PickPhase::Lift => "pick:lift",
+                PickPhase::Retry => "pick:retry",
+            }
+        }
+        fn place(p: &Place) -> &'static str {
+            match p.phase {
+                PlacePhase::Plan => "place:plan",
+                PlacePhase::Lift => "place:lift",
+                PlacePhase::Carry => "place:carry",
+                PlacePhase::Lower => "place:lower",
+                PlacePhase::Release => "place:release",
+                PlacePhase::Retreat => "place:retreat",
+            }
+        }
+        match self {
+            Skill::Pick(p) => pick(p),
+            Skill::Place(p) => place(p),
+            Skill::PickPlace(pp) => match &pp.pick {
+                Some(p) => pick(p),
+                None => place(&pp.place),
+            },
+            Skill::Push(p) => match p.phase {
+                PushPhase::Approach => "push:approach",
+                PushPhase::Push => "push:push",
+                PushPhase::Retreat => "push:retreat",
+            },
+            Skill::Articulate(a) => match a.phase {
+                ArtPhase::Approach => "articulate:approach",
+                ArtPhase::Engage => "articulate:engage",
+                ArtPhase::Close => "articulate:grip",
+                ArtPhase::Move => "articulate:move",
+                ArtPhase::Release => "articulate:release",
+                ArtPhase::Back => "articulate:back",
+                ArtPhase::Up => "articulate:up",
+            },
+            Skill::Rotate(r) => match (&r.pick, &r.twist) {
+                (Some(p), _) => pick(p),
+                (None, Some(_)) => "rotate:twist",
+                _ => r.put.as_ref().map(place).unwrap_or("rotate:put"),
+            },
+        }
+    }
+
+    pub fn retries(&self) -> u32 {
+        match self {
+            Skill::Pick(p) => p.tries,
+            Skill::PickPlace(pp) => pp.pick.as_ref().map(|p| p.tries).unwrap_or(0),
+            _ => 0,
+        }
+    }
+
+    pub fn step(&mut self, scene: &Scene, m: &Model) -> Out {
+        match self {
+            Skill::Pick(p) => p.step(m),
+            Skill::Place(p) => p.step(scene, m),
+            Skill::PickPlace(pp) => pp.step(scene, m),
+            Skill::Push(p) => p.step(scene, m),
+            Skill::Articulate(a) => a.step(scene, m),
+            Skill::Rotate(r) => r.step(scene, m),
+        }
+    }
+}
