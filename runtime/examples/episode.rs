@@ -7,12 +7,13 @@ use nsvla_runtime::obs::{Action, Observation};
 use nsvla_runtime::render::{self, Camera};
 use nsvla_runtime::sim::{SimConfig, World};
 
-struct Log { every: u32, verbose: bool, last_ptr: usize }
+struct Log { every: u32, verbose: bool, last_ptr: usize, watch: Option<String> }
 impl Observer for Log {
     fn record(&mut self, obs: &Observation, d: &Decision, _e: &Action) {
         if self.verbose && (obs.step % self.every == 0 || d.pointer != self.last_ptr) {
             println!("step {:3} ptr {} tcp [{:.3} {:.3} {:.3}] grip {:.4} act {:?}", obs.step, d.pointer, obs.proprio.ee_pos[0], obs.proprio.ee_pos[1], obs.proprio.ee_pos[2], obs.proprio.gripper, d.action.iter().map(|a| (a * 100.0).round() / 100.0).collect::<Vec<_>>());
         }
+        if let Some(wn) = &self.watch { if let Some(o) = obs.object(wn) { if self.verbose { println!("      {wn} {:?}", o.pos); } } }
         self.last_ptr = d.pointer;
     }
 }
@@ -30,11 +31,15 @@ fn main() {
     let cfg = SimConfig::default().with_overrides(&std::env::var("SIM").unwrap_or_default()).unwrap();
     let mut w = match World::new(&scene, seed, cfg) { Ok(w) => w, Err(d) => { println!("ERR {} {}", d.code, d.message); return; } };
     let mut expert = ScriptedExpert::new(&scene);
-    let mut log = Log { every: 10, verbose: std::env::var("V").is_ok(), last_ptr: 0 };
+    let mut log = Log { every: std::env::var("EVERY").ok().map(|v| v.parse().unwrap()).unwrap_or(10), verbose: std::env::var("V").is_ok(), last_ptr: 0, watch: std::env::var("WATCH").ok() };
     let r = run_episode(&mut w, &plan, &mut expert, horizon, &mut log);
     println!("success {} steps {} pscr {:.2} wall {:.2}s phase {} retries {} gave_up {:?} err {:?}", r.success, r.steps, r.pscr, r.wall_seconds, expert.status.phase, expert.status.retries, expert.status.gave_up, r.error.as_ref().map(|d| d.message.clone()));
     for p in &r.primitives { println!("  {} {} {:?} done={} at {:?}", p.index, p.op, p.condition, p.completed, p.completed_at); }
     for (g, ok) in &r.goal { println!("  goal {g}: {ok}"); }
+    let o = w.observe();
+    for a in scene.goal.iter().flat_map(|a| a.args.iter()) {
+        if let Some(ob) = o.object(a) { println!("  final {}: pos {:?} quat {:?} joints {:?}", a, ob.pos, ob.quat, ob.joints); }
+    }
     if let Some(dir) = render_to {
         let a = render::render(&w, &Camera::agentview(&w), 256, 256);
         let b = render::render(&w, &Camera::topdown(&w), 256, 256);

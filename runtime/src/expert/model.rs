@@ -24,6 +24,37 @@ pub struct WBox {
     pub hi: V3,
 }
 
+impl WBox {
+    /// Height of the box's top surface above world point `(x, y)` (a vertical ray cast
+    /// down onto the oriented box), if the vertical line through it meets the box.
+    pub fn top_at(&self, x: f64, y: f64) -> Option<f64> {
+        if x < self.lo.x || x > self.hi.x || y < self.lo.y || y > self.hi.y {
+            return None;
+        }
+        let inv = self.obb.pose.inverse();
+        let o = inv * Point3::new(x, y, self.hi.z + 1.0);
+        let d = inv.rotation * Vector3::new(0.0, 0.0, -1.0);
+        let (mut t0, mut t1) = (f64::NEG_INFINITY, f64::INFINITY);
+        for k in 0..3 {
+            let h = self.obb.half[k];
+            if d[k].abs() < 1e-12 {
+                if o[k].abs() > h {
+                    return None;
+                }
+            } else {
+                let a = (-h - o[k]) / d[k];
+                let b = (h - o[k]) / d[k];
+                t0 = t0.max(a.min(b));
+                t1 = t1.min(a.max(b));
+            }
+        }
+        if t0 > t1 {
+            return None;
+        }
+        Some(self.hi.z + 1.0 - t0)
+    }
+}
+
 /// Static information about one entity.
 #[derive(Clone, Debug)]
 pub struct EntityInfo {
@@ -160,15 +191,25 @@ impl Model {
         z
     }
 
-    /// Highest top of entity `i`'s boxes under a disc of radius `r` at `xy`, below `below`.
-    pub fn support_top(&self, i: usize, xy: [f64; 2], r: f64, below: f64) -> Option<f64> {
+    /// Highest surface of the boxes selected by `keep` at any of `points` (exact for
+    /// oriented boxes), counting only surfaces below `below`.
+    pub fn height_at(&self, points: &[[f64; 2]], keep: impl Fn(&WBox) -> bool, below: f64) -> Option<f64> {
         let mut z: Option<f64> = None;
-        for b in self.boxes_of(i) {
-            if b.lo.x <= xy[0] + r && b.hi.x >= xy[0] - r && b.lo.y <= xy[1] + r && b.hi.y >= xy[1] - r && b.hi.z <= below {
-                z = Some(z.map_or(b.hi.z, |v: f64| v.max(b.hi.z)));
+        for b in self.boxes.iter().filter(|b| keep(b)) {
+            for p in points {
+                if let Some(t) = b.top_at(p[0], p[1]) {
+                    if t <= below {
+                        z = Some(z.map_or(t, |v: f64| v.max(t)));
+                    }
+                }
             }
         }
         z
+    }
+
+    /// Highest top of entity `i`'s boxes under a disc of radius `r` at `xy`, below `below`.
+    pub fn support_top(&self, i: usize, xy: [f64; 2], r: f64, below: f64) -> Option<f64> {
+        self.height_at(&disc(xy, r), |b| b.entity == i, below)
     }
 
     /// The lowest TCP height at which the gripper (fingers at `opening`, hand above) at
@@ -176,15 +217,10 @@ impl Model {
     /// box by `margin`, skipping entities in `skip`. Conservative (axis-aligned footprints).
     pub fn gripper_floor(&self, xy: [f64; 2], closing: [f64; 2], opening: f64, skip: &[usize], margin: f64) -> f64 {
         let mut z = self.surface_z + margin;
-        for (lo, hi, dz) in gripper_boxes(xy, closing, opening) {
-            for b in &self.boxes {
-                if skip.contains(&b.entity) {
-                    continue;
-                }
-                if b.lo.x <= hi[0] && b.hi.x >= lo[0] && b.lo.y <= hi[1] && b.hi.y >= lo[1] {
-                    // The gripper box's bottom sits `dz` above the TCP.
-                    z = z.max(b.hi.z + margin - dz);
-                }
+        for (corners, dz) in gripper_rects(xy, closing, opening) {
+            let pts = grid(&corners);
+            if let Some(h) = self.height_at(&pts, |b| !skip.contains(&b.entity), f64::INFINITY) {
+                z = z.max(h + margin - dz);
             }
         }
         z
@@ -198,28 +234,52 @@ impl Model {
     }
 }
 
-/// Footprints (xy rectangles) and bottom heights relative to the TCP of the gripper's
-/// fingers and hand, for a top-down gripper.
-pub fn gripper_boxes(xy: [f64; 2], closing: [f64; 2], opening: f64) -> Vec<([f64; 2], [f64; 2], f64)> {
+/// Sample points on a disc (centre and 8 points on the rim).
+pub fn disc(c: [f64; 2], r: f64) -> Vec<[f64; 2]> {
+    let mut v = vec![c];
+    for k in 0..8 {
+        let a = k as f64 * std::f64::consts::FRAC_PI_4;
+        v.push([c[0] + r * a.cos(), c[1] + r * a.sin()]);
+        v.push([c[0] + 0.5 * r * a.cos(), c[1] + 0.5 * r * a.sin()]);
+    }
+    v
+}
+
+/// A 4 x 4 grid of points over a quadrilateral given by its corners (in order).
+fn grid(c: &[[f64; 2]; 4]) -> Vec<[f64; 2]> {
+    let mut v = Vec::with_capacity(16);
+    for i in 0..4 {
+        for j in 0..4 {
+            let (u, w) = (i as f64 / 3.0, j as f64 / 3.0);
+            let a = [c[0][0] + (c[1][0] - c[0][0]) * u, c[0][1] + (c[1][1] - c[0][1]) * u];
+            let b = [c[3][0] + (c[2][0] - c[3][0]) * u, c[3][1] + (c[2][1] - c[3][1]) * u];
+            v.push([a[0] + (b[0] - a[0]) * w, a[1] + (b[1] - a[1]) * w]);
+        }
+    }
+    v
+}
+
+/// Footprints (corners of oriented rectangles) and bottom heights relative to the TCP of
+/// the gripper's fingers and hand, for a top-down gripper.
+pub fn gripper_rects(xy: [f64; 2], closing: [f64; 2], opening: f64) -> Vec<([[f64; 2]; 4], f64)> {
     let c = V3::new(closing[0], closing[1], 0.0).normalize();
     let n = V3::new(-c.y, c.x, 0.0);
-    let mut out = Vec::new();
-    let rect = |center: V3, half_c: f64, half_n: f64| {
-        let ex = (c.x * half_c).abs() + (n.x * half_n).abs();
-        let ey = (c.y * half_c).abs() + (n.y * half_n).abs();
-        ([center.x - ex, center.y - ey], [center.x + ex, center.y + ey])
+    let rect = |center: V3, hc: f64, hn: f64| {
+        let p = |a: f64, b: f64| {
+            let q = center + c * a + n * b;
+            [q.x, q.y]
+        };
+        [p(-hc, -hn), p(hc, -hn), p(hc, hn), p(-hc, hn)]
     };
     let p = V3::new(xy[0], xy[1], 0.0);
     let s = opening / 2.0;
-    let tip = FINGER_Z + FINGER_HALF[2] - TCP_OFFSET; // finger tip below the TCP (< 0 means below)
+    let tip = FINGER_Z + FINGER_HALF[2] - TCP_OFFSET; // finger tip below the TCP
+    let mut out = Vec::new();
     for sign in [1.0, -1.0] {
-        let center = p + c * (sign * (s + FINGER_HALF[1]));
-        let (lo, hi) = rect(center, FINGER_HALF[1], FINGER_HALF[0]);
-        out.push((lo, hi, -tip));
+        out.push((rect(p + c * (sign * (s + FINGER_HALF[1])), FINGER_HALF[1], FINGER_HALF[0]), -tip));
     }
     // The hand: 0.19 along the closing axis, 0.05 across, from the finger roots up.
-    let (lo, hi) = rect(p, 0.095, 0.025);
-    out.push((lo, hi, TCP_OFFSET - (FINGER_Z - FINGER_HALF[2])));
+    out.push((rect(p, 0.095, 0.025), TCP_OFFSET - (FINGER_Z - FINGER_HALF[2])));
     out
 }
 

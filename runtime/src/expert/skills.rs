@@ -306,6 +306,8 @@ pub struct Place {
     retreat_to: V3,
     /// Put the object's origin over this point on whatever is below (instead of a target).
     fixed: Option<V3>,
+    /// The point the object's origin should end over.
+    point: V3,
 }
 
 impl Place {
@@ -323,6 +325,7 @@ impl Place {
             stall: 0,
             retreat_to: V3::zeros(),
             fixed: None,
+            point: V3::zeros(),
         }
     }
 
@@ -374,9 +377,9 @@ impl Place {
         let off = d_rot * (obj_pose.translation.vector - tp); // object origin relative to TCP, after the turn
         let xy = tgt.point - off;
 
-        // Support height under the object's footprint at the goal.
-        let foot = 0.5 * ((ohi.x - olo.x).min(ohi.y - olo.y)).max(0.02);
-        let r = (foot * 0.6).max(0.01);
+        // Support height under the object's footprint (its bottom part) at the goal.
+        let foot = bottom_radius(m, i);
+        let r = foot.max(0.01);
         let p = tgt.point;
         let below = match &tgt.region {
             Some(b) if self.inside => b.center().z + b.aabb_half().z,
@@ -385,11 +388,11 @@ impl Place {
         let support = if tgt.on_object {
             m.support_top(tgt.parent, [p.x, p.y], r, f64::INFINITY).unwrap_or(m.surface_z)
         } else if m.entities[tgt.parent].arena {
-            m.height_under([p.x - r, p.y - r], [p.x + r, p.y + r], &[i])
+            m.height_at(&model::disc([p.x, p.y], r), |b| b.entity != i, f64::INFINITY).unwrap_or(m.surface_z).max(m.surface_z)
         } else {
             m.support_top(tgt.parent, [p.x, p.y], r, below).unwrap_or_else(|| tgt.region.map(|b| b.center().z - b.aabb_half().z).unwrap_or(m.surface_z))
         };
-        let mut release = support + 0.012 - hang;
+        let mut release = support + 0.008 - hang;
         // The gripper must clear everything else at the goal (container walls, neighbours).
         let phi = model::closing_angle(&rot);
         let floor = m.gripper_floor([xy.x, xy.y], [phi.cos(), phi.sin()], m.gripper, &[i], 0.006);
@@ -397,11 +400,24 @@ impl Place {
         // when it is above the support-based height.
         release = release.max(floor);
         self.goal = Vector3::new(xy.x, xy.y, release);
+        self.point = tgt.point;
         self.rot = rot;
         self.zt = (path_top(m, &tp, &self.goal, 0.06, &[i]) - hang + 0.035).max(release + 0.04).max(tp.z);
         self.retreat_to = self.goal + Vector3::new(0.0, 0.0, 0.09);
         let _ = ohi;
         Some(())
+    }
+
+    /// Keep the object's origin over the target point as it swings in the grasp (only once
+    /// the hand is turned as planned).
+    fn track(&mut self, m: &Model) {
+        let Some(i) = m.index(&self.obj) else { return };
+        if rot_err(m, &self.rot) > 0.1 {
+            return;
+        }
+        let off = m.poses[i].translation.vector - m.tcp.translation.vector;
+        self.goal.x = self.point.x - off.x;
+        self.goal.y = self.point.y - off.y;
     }
 
     fn step(&mut self, scene: &Scene, m: &Model) -> Out {
@@ -424,6 +440,7 @@ impl Place {
                 Out::Act(servo(m, &up, &m.tcp.rotation.clone(), CLOSE, 0.5))
             }
             PlacePhase::Carry => {
+                self.track(m);
                 let above = Vector3::new(self.goal.x, self.goal.y, self.zt);
                 if (dist(m, &above) < 0.01 && rot_err(m, &self.rot) < 0.05) || self.t > 120 {
                     self.last_z = m.tcp.translation.vector.z;
@@ -434,6 +451,7 @@ impl Place {
                 Out::Act(servo(m, &above, &self.rot, CLOSE, 0.7))
             }
             PlacePhase::Lower => {
+                self.track(m);
                 let z = m.tcp.translation.vector.z;
                 if z < self.last_z - 0.001 {
                     self.stall = 0;
@@ -450,12 +468,14 @@ impl Place {
             }
             PlacePhase::Release => {
                 let p = m.tcp.translation.vector;
-                if self.t > 5 {
+                if self.t > 6 {
                     self.retreat_to = Vector3::new(p.x, p.y, p.z + 0.09);
                     self.go(PlacePhase::Retreat);
                     return self.step(scene, m);
                 }
-                Out::Act(servo(m, &p, &self.rot, OPEN, 0.05))
+                // Open gently: a snap open kicks light objects.
+                let g = (CLOSE - 0.5 * self.t as f64).max(OPEN);
+                Out::Act(servo(m, &p, &self.rot, g, 0.05))
             }
             PlacePhase::Retreat => {
                 if dist(m, &self.retreat_to) < 0.015 || self.t > 30 {
@@ -465,6 +485,23 @@ impl Place {
             }
         }
     }
+}
+
+/// Radius of the part of entity `i` within 1 cm of its bottom (what it will stand on).
+fn bottom_radius(m: &Model, i: usize) -> f64 {
+    let (lo, _) = m.aabb(i);
+    let o = m.poses[i].translation.vector;
+    let mut r: f64 = 0.0;
+    for b in m.boxes_of(i).filter(|b| b.lo.z <= lo.z + 0.01) {
+        for k in 0..8 {
+            let s = V3::new(if k & 1 == 0 { -1.0 } else { 1.0 }, if k & 2 == 0 { -1.0 } else { 1.0 }, if k & 4 == 0 { -1.0 } else { 1.0 });
+            let c = (b.obb.pose * Point3::from(b.obb.half.component_mul(&s))).coords;
+            if c.z <= lo.z + 0.01 {
+                r = r.max((c - o).xy().norm());
+            }
+        }
+    }
+    r.max(0.01)
 }
 
 /// Footprint extents of entity `i` along its own yaw axes.

@@ -233,15 +233,22 @@ impl Arm {
             pw.colliders.insert_with_parent(c, fh, &mut pw.bodies);
             let (f1, f2) = finger_frames(k);
             frames.push((f1, f2));
-            let joint = GenericJointBuilder::new(JointAxesMask::LOCKED_PRISMATIC_AXES)
+            let coupled = params.multibody && params.multibody_fingers;
+            let mut jb = GenericJointBuilder::new(JointAxesMask::LOCKED_PRISMATIC_AXES)
                 .local_frame1(conv::pose(&f1))
                 .local_frame2(conv::pose(&f2))
                 .limits(JointAxis::LinX, [0.0, FINGER_TRAVEL as f32])
-                .motor_model(JointAxis::LinX, MotorModel::ForceBased)
-                .motor_position(JointAxis::LinX, FINGER_TRAVEL as f32, params.finger_stiffness as f32, params.finger_damping as f32)
-                .motor_max_force(JointAxis::LinX, params.finger_force as f32)
-                .contacts_enabled(false)
-                .build();
+                .contacts_enabled(false);
+            if !coupled || k == 0 {
+                // Coupled: one actuator on the left finger moves both, with twice the force
+                // (each pad then squeezes with `finger_force`).
+                let f = if coupled { 2.0 * params.finger_force } else { params.finger_force };
+                jb = jb
+                    .motor_model(JointAxis::LinX, MotorModel::ForceBased)
+                    .motor_position(JointAxis::LinX, FINGER_TRAVEL as f32, params.finger_stiffness as f32, params.finger_damping as f32)
+                    .motor_max_force(JointAxis::LinX, f as f32);
+            }
+            let joint = jb.build();
             if params.multibody && params.multibody_fingers {
                 mb_handles.push(pw.multibody_joints.insert(links[DOF - 1], fh, joint, true).expect("a fresh finger joins the arm"));
             } else {
@@ -254,6 +261,14 @@ impl Arm {
             (true, false) => ArmJoints::Mixed(mb_handles, imp_handles),
             _ => ArmJoints::Impulse(imp_handles),
         };
+        if let ArmJoints::Multibody(h) = &joints {
+            // One gripper actuator: the two fingers are coupled (q_right = q_left), so their
+            // squeeze is always balanced, as in a real parallel gripper.
+            let (l, r) = (pw.multibody_joints.get(h[DOF]).map(|x| x.1), pw.multibody_joints.get(h[DOF + 1]).map(|x| x.1));
+            if let (Some(l), Some(r), Some((mb, _))) = (l, r, pw.multibody_joints.get_mut(h[0])) {
+                mb.add_dof_coupling(rapier3d::dynamics::MultibodyDofCoupling { link1: l, dof1: 0, axis1: 0, link2: r, dof2: 0, axis2: 0, coeff: 1.0, offset: 0.0 });
+            }
+        }
         let mut arm = Arm {
             params,
             base_pose,
@@ -450,7 +465,8 @@ impl Arm {
         if k == 0 {
             let (kf, df) = (self.params.finger_stiffness as f32, self.params.finger_damping as f32);
             let target = self.finger_target as f32;
-            for f in 0..2 {
+            let coupled = matches!(self.joints, ArmJoints::Multibody(_));
+            for f in 0..(if coupled { 1 } else { 2 }) {
                 self.with_joint(pw, DOF + f, |j| {
                     j.set_motor_position(JointAxis::LinX, target, kf, df);
                 });
