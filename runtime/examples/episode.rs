@@ -37,6 +37,8 @@ fn main() {
     for p in &r.primitives { println!("  {} {} {:?} done={} at {:?}", p.index, p.op, p.condition, p.completed, p.completed_at); }
     for (g, ok) in &r.goal { println!("  goal {g}: {ok}"); }
     let o = w.observe();
+    println!("  joints {:?}", o.proprio.joints);
+    for i in 0..w.entities.len() { if w.arm_touches(i) { println!("  arm touches {}", w.entities[i].name); } let f = w.finger_contacts(i); if f[0] || f[1] { println!("  fingers {:?} touch {}", f, w.entities[i].name); } }
     for a in scene.goal.iter().flat_map(|a| a.args.iter()) {
         if let Some(ob) = o.object(a) { println!("  final {}: pos {:?} quat {:?} joints {:?}", a, ob.pos, ob.quat, ob.joints); }
     }

@@ -99,6 +99,34 @@ impl ScriptedExpert {
         ScriptedExpert { scene: scene.clone(), tasks: Vec::new(), pointer: 0, skill: None, held: None, status: ExpertStatus::default(), last: [0.0; 7] }
     }
 
+    /// Which of the plan's places onto the same target step `k` is, and how many there are.
+    fn slot_of(&self, k: usize) -> (usize, usize) {
+        let target = |t: &Result<Task, Diagnostic>| match t {
+            Ok(Task::Place { target, .. }) => Some(target.clone()),
+            _ => None,
+        };
+        let Some(mine) = target(&self.tasks[k]) else { return (0, 1) };
+        let same: Vec<usize> = (0..self.tasks.len()).filter(|&j| target(&self.tasks[j]).as_deref() == Some(mine.as_str())).collect();
+        (same.iter().position(|&j| j == k).unwrap_or(0), same.len().max(1))
+    }
+
+    /// Limit how fast the commanded motion changes (a smooth acceleration profile: light
+    /// objects held by friction do not like jerks).
+    fn smooth(&self, mut a: Action) -> Action {
+        // Only speeding up is limited; slowing down is immediate (no overshoot).
+        const MAX_DELTA: f32 = 0.2;
+        for k in 0..6 {
+            let prev = self.last[k];
+            let want = a[k];
+            let same_sign = prev * want > 0.0;
+            let base = if same_sign { prev } else { 0.0 };
+            if want.abs() > base.abs() + MAX_DELTA {
+                a[k] = base + MAX_DELTA * want.signum();
+            }
+        }
+        a
+    }
+
     /// Diagnostics for plan steps the expert cannot execute.
     pub fn plan_errors(&self) -> Vec<Diagnostic> {
         self.tasks.iter().filter_map(|t| t.as_ref().err().cloned()).collect()
@@ -126,7 +154,10 @@ impl Controller for ScriptedExpert {
             }
             if self.skill.is_none() {
                 match &self.tasks[self.pointer] {
-                    Ok(task) => self.skill = Some(Skill::new(task.clone(), &self.scene, &model, self.held.clone())),
+                    Ok(task) => {
+                        let slot = self.slot_of(self.pointer);
+                        self.skill = Some(Skill::new(task.clone(), &self.scene, &model, self.held.clone(), slot))
+                    }
                     Err(_) => {
                         self.status.gave_up = Some(self.pointer);
                         let mut a = [0.0; 7];
@@ -141,6 +172,7 @@ impl Controller for ScriptedExpert {
             self.status.retries = skill.retries();
             match out {
                 skills::Out::Act(a) => {
+                    let a = self.smooth(a);
                     self.last = a;
                     return Decision { action: a, pointer: self.pointer };
                 }
@@ -149,7 +181,7 @@ impl Controller for ScriptedExpert {
                     self.skill = None;
                     self.pointer += 1;
                 }
-                skills::Out::GiveUp => {
+                skills::Out::Dropped | skills::Out::GiveUp => {
                     self.status.gave_up = Some(self.pointer);
                     let mut a = [0.0; 7];
                     a[6] = self.last[6];

@@ -216,10 +216,15 @@ impl Model {
     /// horizontal position `xy` with closing axis `closing` (unit, horizontal) clears every
     /// box by `margin`, skipping entities in `skip`. Conservative (axis-aligned footprints).
     pub fn gripper_floor(&self, xy: [f64; 2], closing: [f64; 2], opening: f64, skip: &[usize], margin: f64) -> f64 {
+        self.gripper_floor_where(xy, closing, opening, |b| !skip.contains(&b.entity), margin)
+    }
+
+    /// [`Self::gripper_floor`] over the boxes selected by `keep`.
+    pub fn gripper_floor_where(&self, xy: [f64; 2], closing: [f64; 2], opening: f64, keep: impl Fn(&WBox) -> bool, margin: f64) -> f64 {
         let mut z = self.surface_z + margin;
         for (corners, dz) in gripper_rects(xy, closing, opening) {
             let pts = grid(&corners);
-            if let Some(h) = self.height_at(&pts, |b| !skip.contains(&b.entity), f64::INFINITY) {
+            if let Some(h) = self.height_at(&pts, &keep, f64::INFINITY) {
                 z = z.max(h + margin - dz);
             }
         }

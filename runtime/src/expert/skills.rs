@@ -15,6 +15,8 @@ use nsvla_compiler::scene::model::Scene;
 pub enum Out {
     Act(Action),
     Done { held: Option<String> },
+    /// The held object left the hand before it was released.
+    Dropped,
     GiveUp,
 }
 
@@ -308,6 +310,11 @@ pub struct Place {
     fixed: Option<V3>,
     /// The point the object's origin should end over.
     point: V3,
+    /// The object's offset from the TCP when the place started (to notice drops).
+    grip_offset: V3,
+    /// This is the `slot`-th of `slots` objects the plan puts on the same target.
+    pub slot: usize,
+    pub slots: usize,
 }
 
 impl Place {
@@ -326,6 +333,9 @@ impl Place {
             retreat_to: V3::zeros(),
             fixed: None,
             point: V3::zeros(),
+            grip_offset: V3::zeros(),
+            slot: 0,
+            slots: 1,
         }
     }
 
@@ -345,6 +355,11 @@ impl Place {
         let obj_pose = m.poses[i];
         let (olo, ohi) = m.aabb(i);
         let hang = olo.z - tp.z; // negative: the object's bottom below the TCP
+        self.grip_offset = obj_pose.translation.vector - tp;
+        let mut tgt = tgt;
+        if let (Some(b), false) = (&tgt.region, tgt.on_object) {
+            tgt.point = slot_point(m, i, b, self.slot, self.slots);
+        }
 
         // Orientation: keep the grasp, but turn the object to fit a narrow region.
         let mut rot = tcp.rotation;
@@ -420,8 +435,18 @@ impl Place {
         self.goal.y = self.point.y - off.y;
     }
 
+    /// True if the object no longer moves with the hand.
+    fn dropped(&self, m: &Model) -> bool {
+        let Some(i) = m.index(&self.obj) else { return true };
+        let off = m.poses[i].translation.vector - m.tcp.translation.vector;
+        m.gripper < 0.0008 || (off - self.grip_offset).norm() > 0.04
+    }
+
     fn step(&mut self, scene: &Scene, m: &Model) -> Out {
         self.t += 1;
+        if matches!(self.phase, PlacePhase::Lift | PlacePhase::Carry) && self.dropped(m) {
+            return Out::Dropped;
+        }
         match self.phase {
             PlacePhase::Plan => {
                 if self.plan(scene, m).is_none() {
@@ -485,6 +510,37 @@ impl Place {
             }
         }
     }
+}
+
+/// Where in region box `b` to put object `i` when it is the `slot`-th of `slots` objects
+/// going there: slots side by side along the box axis with the most room, each a free
+/// spot if one exists.
+fn slot_point(m: &Model, i: usize, b: &Obb, slot: usize, slots: usize) -> V3 {
+    let c = b.center();
+    let yaw_b = geometry::yaw_of(&b.pose.rotation);
+    let oyaw = geometry::yaw_of(&m.poses[i].rotation);
+    let (ex, ey) = footprint(m, i, oyaw);
+    let ax = b.pose.rotation * Vector3::x();
+    let ay = b.pose.rotation * Vector3::y();
+    let _ = yaw_b;
+    // Object extent along each box axis.
+    let along = |a: &V3| {
+        let u = Vector3::new(oyaw.cos(), oyaw.sin(), 0.0);
+        let n = Vector3::new(-u.y, u.x, 0.0);
+        (a.dot(&u)).abs() * ex + (a.dot(&n)).abs() * ey
+    };
+    let mut p = c;
+    if slots > 1 {
+        let (wx, wy) = (along(&ax), along(&ay));
+        let (hx, hy) = (b.half.x, b.half.y);
+        let slack_x = hx - (slots - 1) as f64 * (wx + 0.008) / 2.0;
+        let slack_y = hy - (slots - 1) as f64 * (wy + 0.008) / 2.0;
+        let (axis, w, h) = if slack_x >= slack_y { (ax, wx, hx) } else { (ay, wy, hy) };
+        let spacing = (w + 0.008).max(2.0 * h / slots as f64).min(2.0 * (h - 0.004) / (slots - 1) as f64);
+        let off = (slot as f64 - (slots - 1) as f64 / 2.0) * spacing;
+        p = c + axis * off;
+    }
+    p
 }
 
 /// Radius of the part of entity `i` within 1 cm of its bottom (what it will stand on).
@@ -861,7 +917,7 @@ impl Articulate {
         let mut far = c;
         let mut fr = 0.0;
         for s in 0..8 {
-            let sv = V3::new(if s & 1 == 0 { -1.0 } else { 1.0 }, if s & 2 == 0 { -1.0 } else { 1.0 }, 0.0);
+            let sv = V3::new(if s & 1 == 0 { -1.0 } else { 1.0 }, if s & 2 == 0 { -1.0 } else { 1.0 }, if s & 4 == 0 { -1.0 } else { 1.0 });
             let p = (lever.obb.pose * Point3::from(lever.obb.half.component_mul(&sv))).coords;
             let r = (p - pivot).xy().norm();
             if r > fr {
@@ -881,13 +937,21 @@ impl Articulate {
             let r = lever.obb.pose.rotation.to_rotation_matrix();
             (0..3).map(|cc| r.matrix().column(cc).dot(&v).abs() * lever.obb.half[cc]).sum::<f64>()
         };
-        let z = c.z.max(lever.lo.z + 0.01).max(m.surface_z + 0.015);
         let standoff = thick + FINGER_HALF[0] + 0.004;
-        let phi = rdir.y.atan2(rdir.x);
-        let rot = down_with_closing(model::nearest_closing(phi, model::closing_angle(&m.tcp.rotation)));
+        let phi = model::nearest_closing(rdir.y.atan2(rdir.x), model::closing_angle(&m.tcp.rotation));
+        let rot = down_with_closing(phi);
+        // Low enough to meet the lever, clear of everything else (other parts of the fixture,
+        // the table) under the closed fingers.
+        let spot = Vector3::new(contact.x, contact.y, 0.0) - v * standoff;
+        let lever_part = k + 1;
+        let floor = m.gripper_floor_where([spot.x, spot.y], [phi.cos(), phi.sin()], 0.0, |b| !(b.entity == i && b.part == lever_part), 0.004);
+        let z = c.z.max(lever.lo.z + 0.01).max(floor);
         self.rot = rot;
         let behind = Vector3::new(contact.x, contact.y, z) - v * standoff;
         let pre = behind - v * 0.04;
+        if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
+            eprintln!("hinge q {q:.3} goal {goal:.3} pivot {pivot:?} far {far:?} contact {contact:?} v {v:?} behind {behind:?} pre {pre:?} zt {:.3} phase {:?} t {}", self.zt, self.phase, self.t);
+        }
         match self.phase {
             ArtPhase::Approach | ArtPhase::Engage | ArtPhase::Close => {
                 if done && self.t <= 1 {
@@ -942,6 +1006,7 @@ impl Articulate {
 pub struct PickPlace {
     pick: Option<Pick>,
     place: Place,
+    drops: u32,
 }
 
 impl PickPlace {
@@ -1009,15 +1074,18 @@ pub enum Skill {
 }
 
 impl Skill {
-    pub fn new(task: Task, _scene: &Scene, model: &Model, held: Option<String>) -> Skill {
+    pub fn new(task: Task, _scene: &Scene, model: &Model, held: Option<String>, slot: (usize, usize)) -> Skill {
         match task {
             Task::Pick { object } => Skill::Pick(Pick::new(object)),
             Task::Place { object, target, inside } => {
+                let mut place = Place::new(object.clone(), target, inside);
+                place.slot = slot.0;
+                place.slots = slot.1;
                 if held.as_deref() == Some(object.as_str()) {
-                    Skill::Place(Place::new(object, target, inside))
+                    Skill::Place(place)
                 } else {
                     // Not in the hand (an earlier pick failed or the plan omits it): pick first.
-                    Skill::PickPlace(Box::new(PickPlace { pick: Some(Pick::new(object.clone())), place: Place::new(object, target, inside) }))
+                    Skill::PickPlace(Box::new(PickPlace { pick: Some(Pick::new(object)), place, drops: 0 }))
                 }
             }
             Task::Push { object, target } => Skill::Push(Push::new(object, target)),
@@ -1091,6 +1159,27 @@ impl Skill {
     }
 
     pub fn step(&mut self, scene: &Scene, m: &Model) -> Out {
+        // A dropped object is picked up again (a bounded number of times).
+        let out = self.step_inner(scene, m);
+        if let Out::Dropped = out {
+            let (obj, target, inside, slot, slots, drops) = match self {
+                Skill::Place(p) => (p.obj.clone(), p.target.clone(), p.inside, p.slot, p.slots, 0),
+                Skill::PickPlace(pp) => (pp.place.obj.clone(), pp.place.target.clone(), pp.place.inside, pp.place.slot, pp.place.slots, pp.drops),
+                _ => return Out::GiveUp,
+            };
+            if drops >= 2 {
+                return Out::GiveUp;
+            }
+            let mut place = Place::new(obj.clone(), target, inside);
+            place.slot = slot;
+            place.slots = slots;
+            *self = Skill::PickPlace(Box::new(PickPlace { pick: Some(Pick::new(obj)), place, drops: drops + 1 }));
+            return self.step_inner(scene, m);
+        }
+        out
+    }
+
+    fn step_inner(&mut self, scene: &Scene, m: &Model) -> Out {
         match self {
             Skill::Pick(p) => p.step(m),
             Skill::Place(p) => p.step(scene, m),
