@@ -110,6 +110,9 @@ pub struct Model {
     /// Height of the arena surface.
     pub surface_z: f64,
     pub arena: usize,
+    /// The arm's base pose (from the arena, as the simulator mounts it) and joint angles.
+    pub base: Iso,
+    pub q: crate::kinematics::Joints,
 }
 
 impl Model {
@@ -150,7 +153,15 @@ impl Model {
                 }
             }
         }
-        Model { entities, poses, joints, boxes, tcp: tcp_pose(obs), gripper: obs.proprio.gripper as f64, surface_z, arena }
+        let base = entities[arena]
+            .cat
+            .map(|c| {
+                let b = crate::sim::ArenaSpec::from_category(c).robot_base;
+                Iso::translation(b.x, b.y, b.z)
+            })
+            .unwrap_or_else(Iso::identity);
+        let q = crate::kinematics::Joints::from_iterator(obs.proprio.joints.iter().map(|v| *v as f64));
+        Model { entities, poses, joints, boxes, tcp: tcp_pose(obs), gripper: obs.proprio.gripper as f64, surface_z, arena, base, q }
     }
 
     pub fn index(&self, name: &str) -> Option<usize> {
@@ -231,6 +242,22 @@ impl Model {
         z
     }
 
+    /// How well the arm reaches TCP pose `target` from its current configuration: the
+    /// inverse-kinematics residual (m + rad/10) plus a penalty for joints near their limits.
+    pub fn reach_cost(&self, target: &Iso) -> f64 {
+        use crate::kinematics::{ik, IkOptions, LIMITS};
+        let opt = IkOptions { max_iters: 60, ..IkOptions::default() };
+        let s = ik(&(self.base.inverse() * target), &self.q, &self.q, &opt);
+        let mut cost = s.pos_err + 0.1 * s.rot_err;
+        for (k, (lo, hi)) in LIMITS.iter().enumerate() {
+            let m = (s.q[k] - lo).min(hi - s.q[k]);
+            if m < 0.15 {
+                cost += 0.05 * (0.15 - m);
+            }
+        }
+        cost
+    }
+
     /// The held object's lowest point relative to the TCP height (negative), if `i` moves
     /// with the hand.
     pub fn hang_below_tcp(&self, i: usize) -> f64 {
@@ -299,10 +326,10 @@ pub fn down_with_closing(phi: f64) -> Quat {
 }
 
 /// A horizontal TCP orientation approaching along `approach` (unit, horizontal) with the
-/// fingers closing vertically.
-pub fn horizontal(approach: [f64; 2]) -> Quat {
+/// fingers closing vertically (closing axis `up` = +1 or -1 along world z).
+pub fn horizontal_up(approach: [f64; 2], up: f64) -> Quat {
     let z = Vector3::new(approach[0], approach[1], 0.0).normalize();
-    let y = Vector3::new(0.0, 0.0, 1.0);
+    let y = Vector3::new(0.0, 0.0, up.signum());
     let x = y.cross(&z);
     let m = nalgebra::Matrix3::from_columns(&[x, y, z]);
     UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(m))

@@ -1,7 +1,7 @@
 //! The expert's skills: one phase machine per primitive kind.
 
 use super::grasp::{self, Grasp};
-use super::model::{self, down_with_closing, horizontal, Model};
+use super::model::{self, down_with_closing, horizontal_up, Model};
 use super::Task;
 use crate::catalog::Threshold;
 use crate::geometry::{self, Obb, Quat, RegionFrame, V3};
@@ -733,11 +733,13 @@ pub struct Articulate {
     stable: u32,
     back_to: V3,
     rot: Quat,
+    /// Which way the closing axis of a horizontal hand points (+1 up, -1 down).
+    up: f64,
 }
 
 impl Articulate {
     fn new(target: String, open: bool, which: &'static str) -> Articulate {
-        Articulate { target, open, which, phase: ArtPhase::Approach, t: 0, zt: 0.0, last_open: 1.0, stable: 0, back_to: V3::zeros(), rot: Quat::identity() }
+        Articulate { target, open, which, phase: ArtPhase::Approach, t: 0, zt: 0.0, last_open: 1.0, stable: 0, back_to: V3::zeros(), rot: Quat::identity(), up: 1.0 }
     }
 
     fn go(&mut self, p: ArtPhase) {
@@ -794,7 +796,14 @@ impl Articulate {
             let r = h.obb.pose.rotation.to_rotation_matrix();
             (0..3).map(|c| r.matrix().column(c).dot(&a).abs() * h.obb.half[c]).sum::<f64>()
         };
-        let rot = horizontal([a.x, a.y]);
+        // Of the two horizontal hands (closing axis up or down), the one the arm reaches.
+        if self.phase == ArtPhase::Approach && self.t <= 1 {
+            let p = hc - a * 0.09;
+            let c1 = m.reach_cost(&geometry::Iso::from_parts(nalgebra::Translation3::from(p), horizontal_up([a.x, a.y], 1.0)));
+            let c2 = m.reach_cost(&geometry::Iso::from_parts(nalgebra::Translation3::from(p), horizontal_up([a.x, a.y], -1.0)));
+            self.up = if c1 <= c2 { 1.0 } else { -1.0 };
+        }
+        let rot = horizontal_up([a.x, a.y], self.up);
         self.rot = rot;
         // Pull: pinch the bar's middle. Push: touch the bar's front with the finger tips.
         let engage = if self.open { hc } else { hc - a * (depth + TIP + 0.002) };

@@ -34,6 +34,8 @@ pub struct ArmParams {
     pub finger_force: f64,
     pub finger_mass: f64,
     pub finger_friction: f64,
+    /// Maximum finger speed (m/s): the motor target moves toward the command at this rate.
+    pub finger_speed: f64,
     /// Use a reduced-coordinate multibody instead of impulse joints.
     pub multibody: bool,
     /// With a multibody arm: fingers as multibody links too (else impulse joints).
@@ -52,6 +54,7 @@ impl Default for ArmParams {
             finger_force: 20.0,
             finger_mass: 0.05,
             finger_friction: 1.0,
+            finger_speed: 0.12,
             multibody: true,
             multibody_fingers: true,
         }
@@ -85,6 +88,8 @@ pub struct Arm {
     pub q_to: Joints,
     /// Target opening of each finger (m).
     pub finger_target: f64,
+    /// The finger motors' current set point, moving toward `finger_target`.
+    pub finger_setpoint: f64,
 }
 
 fn link_mass(i: usize) -> (f64, [f64; 3], [f64; 3]) {
@@ -281,6 +286,7 @@ impl Arm {
             q_from: home,
             q_to: home,
             finger_target: FINGER_TRAVEL,
+            finger_setpoint: FINGER_TRAVEL,
         };
         arm.set_configuration(pw, &home);
         arm
@@ -348,6 +354,7 @@ impl Arm {
         self.q_from = *q;
         self.q_to = *q;
         self.finger_target = FINGER_TRAVEL;
+        self.finger_setpoint = FINGER_TRAVEL;
     }
 
     fn body_pose(&self, pw: &PhysicsWorld, h: RigidBodyHandle) -> Iso {
@@ -452,7 +459,7 @@ impl Arm {
     }
 
     /// Update the motors for sub-step `k` of `n` of a control step lasting `period` seconds.
-    pub fn apply_motors(&self, pw: &mut PhysicsWorld, k: usize, n: usize, period: f64) {
+    pub fn apply_motors(&mut self, pw: &mut PhysicsWorld, k: usize, n: usize, period: f64) {
         let t = (k + 1) as f64 / n as f64;
         for i in 0..DOF {
             let target = self.q_from[i] + (self.q_to[i] - self.q_from[i]) * t;
@@ -462,9 +469,21 @@ impl Arm {
                 j.set_motor(JointAxis::AngX, target as f32, vel as f32, kp, kd);
             });
         }
-        if k == 0 {
+        {
+            let step = self.params.finger_speed * period / n as f64;
+            // Keep the set point near the fingers so that reversing (opening after a squeeze)
+            // acts at once: at most 2 mm behind them when opening, 2 cm past them when closing.
+            let o = self.finger_openings(pw);
+            let actual = (o[0] + o[1]) / 2.0;
+            if self.finger_target > self.finger_setpoint {
+                self.finger_setpoint = self.finger_setpoint.max(actual - 0.002);
+            } else {
+                self.finger_setpoint = self.finger_setpoint.min(actual + 0.002).max(actual - 0.02);
+            }
+            let d = (self.finger_target - self.finger_setpoint).clamp(-step, step);
+            self.finger_setpoint += d;
             let (kf, df) = (self.params.finger_stiffness as f32, self.params.finger_damping as f32);
-            let target = self.finger_target as f32;
+            let target = self.finger_setpoint as f32;
             let coupled = matches!(self.joints, ArmJoints::Multibody(_));
             for f in 0..(if coupled { 1 } else { 2 }) {
                 self.with_joint(pw, DOF + f, |j| {

@@ -298,10 +298,15 @@ pub(super) fn build(scene: &Scene, seed: u64, cfg: SimConfig) -> Result<World, D
             };
             let half = V3::new(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]) / 2.0;
             let c = V3::new(hi[0] + lo[0], hi[1] + lo[1], hi[2] + lo[2]) / 2.0;
-            let s = SharedShape::compound(vec![(
+            let mut parts = vec![(
                 conv::pose(&Iso::translation(c.x, c.y, c.z)),
                 SharedShape::cuboid(half.x as f32, half.y as f32, half.z as f32),
-            )]);
+            )];
+            if arena_spec.category != "floor" {
+                // The room's floor under the table, so that dropped things come to rest.
+                parts.push((conv::pose(&Iso::translation(0.0, 0.0, -0.05)), SharedShape::cuboid(3.0, 3.0, 0.05)));
+            }
+            let s = SharedShape::compound(parts);
             shapes.push(Shapes { root: s, root_volume: 1.0, parts: vec![], generic_half: None });
             continue;
         }

@@ -127,6 +127,7 @@ impl SimConfig {
                 "finger_k" => self.arm.finger_stiffness = x,
                 "finger_d" => self.arm.finger_damping = x,
                 "friction" => self.arm.finger_friction = x,
+                "finger_speed" => self.arm.finger_speed = x,
                 "multibody" => self.arm.multibody = x != 0.0,
                 "hold" => self.hold_reference = x != 0.0,
                 "mbfingers" => self.arm.multibody_fingers = x != 0.0,
