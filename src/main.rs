@@ -27,6 +27,8 @@ enum Command {
     Check(cmd::check::Args),
     /// Explain a diagnostic code, or list all codes
     Explain(cmd::explain::Args),
+    /// Format .nsv files in place (`--check`: only report the files that would change)
+    Fmt(cmd::fmt::Args),
 }
 
 fn main() -> ExitCode {
@@ -40,6 +42,7 @@ fn main() -> ExitCode {
         Command::Compile(a) => cmd::compile::run(a),
         Command::Check(a) => cmd::check::run(a),
         Command::Explain(a) => cmd::explain::run(a),
+        Command::Fmt(a) => cmd::fmt::run(a),
     });
     match result {
         Ok(code) => code.into(),

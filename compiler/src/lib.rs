@@ -8,6 +8,7 @@
 
 pub mod check;
 pub mod diag;
+pub mod driver;
 pub mod ground;
 pub mod instr;
 pub mod ir;

@@ -2,7 +2,7 @@
 //!
 //! Ranges (a phase adds its codes inside its own range, never reuses a retired one):
 //! - `E00xx` command line, files and I/O
-//! - `E01xx` instruction lexing and parsing          `W01xx` warnings of the same phase
+//! - `E01xx` instruction lexing and parsing          `W01xx` warnings, `N01xx` notes of the same phase
 //! - `E02xx` grounding noun phrases in a scene        `W02xx`, `N02xx` inference notes
 //! - `E03xx` typing and affordances of arguments      `N03xx` scene-template inferences
 //! - `E04xx` symbolic execution (VAL-style checking)  `N04xx` inserted steps
@@ -46,6 +46,53 @@ codes! {
     IoWrite = ("E0002", Error, "a file could not be written");
     Usage = ("E0003", Error, "the command line is inconsistent");
     Internal = ("E0099", Error, "internal compiler error (a bug in nsvla)");
+
+    // ---- E05xx: plan IR documents and external plans --------------------------------
+    /// A plan file is not valid JSON.
+    MalformedJson = ("E0501", Error, "the plan file is not valid JSON");
+    /// A plan file violates the plan IR's JSON Schema.
+    SchemaViolation = ("E0502", Error, "the plan violates the plan IR schema");
+    /// A plan document declares a version this compiler does not read.
+    UnsupportedVersion = ("E0503", Error, "unsupported plan IR version");
+    /// A plan document names a scene other than the one it is checked against.
+    SceneMismatch = ("W0501", Warning, "the plan was made for another scene");
+
+    // ---- E04xx: symbolic execution -------------------------------------------------------
+    /// A step's precondition does not hold in the state the previous steps leave.
+    UnmetPrecondition = ("E0401", Error, "a step's precondition does not hold when it is reached");
+    /// A step names a primitive the vocabulary does not declare.
+    UnknownPrimitive = ("E0402", Error, "unknown primitive");
+    /// A step leaves a parameter of its primitive unbound, or binds one it does not have.
+    BadStepArguments = ("E0403", Error, "a step's arguments do not match its primitive's parameters");
+    /// The plan runs, but the task's goal does not hold at its end (VAL: goal not satisfied).
+    GoalNotSatisfied = ("E0404", Error, "the plan does not achieve the task's goal");
+    /// The task file demands goal atoms the instruction does not mention.
+    SceneGoalNotInInstruction = ("W0401", Warning, "the task file's goal has atoms the instruction does not mention");
+    /// The plan's goal contradicts the task file's goal.
+    GoalDiffersFromScene = ("W0402", Warning, "the instruction's goal differs from the task file's goal");
+    /// A step's effects change nothing (e.g. putting an object where it already is).
+    StepWithoutEffect = ("W0403", Warning, "a step changes nothing");
+    /// Initial facts the scene leaves unstated were assumed (drawers closed, stove off).
+    AssumedInitialState = ("N0401", Note, "initial facts the scene does not state were assumed");
+    /// The compiler inserted a step (flagged `inserted` in the IR).
+    InsertedStep = ("N0402", Note, "the compiler inserted a step");
+    // ---- E01xx: instruction lexing, parsing and lowering (instr) ---------------------
+    UnknownVerb = ("E0101", Error, "a clause starts with a word that is not a verb of the lexicon");
+    NoVerb = ("E0102", Error, "a clause has no action verb");
+    EmptyInstruction = ("E0103", Error, "the instruction has no words that ask for an action");
+    UnexpectedWords = ("E0104", Error, "words the clause grammar cannot place");
+    DanglingPreposition = ("E0105", Error, "a preposition has no noun phrase after it");
+    IncompleteNounPhrase = ("E0106", Error, "a determiner, quantifier or number has no noun after it");
+    NegatedAction = ("E0107", Error, "negated actions ('do not ...') are not supported");
+    ConditionalAction = ("E0108", Error, "conditions ('if ...', 'when ...') are not supported");
+    DanglingConnective = ("E0109", Error, "a connective ('and', 'then', 'after') has no action after it");
+    NoFrame = ("E0110", Error, "no lexicon frame matches the verb and its complements");
+    Alternatives = ("E0111", Error, "alternatives ('or') are not supported");
+    InstructionTooLong = ("E0112", Error, "the instruction has too many words");
+    FrameUnknownPrimitive = ("E0113", Error, "a lexicon frame names a primitive or parameter the vocabulary does not declare");
+    IgnoredCharacter = ("W0101", Warning, "characters that carry no meaning were ignored");
+    IgnoredParticle = ("W0102", Warning, "a particle the verb does not use was ignored");
+    ContextSentence = ("N0101", Note, "a leading sentence without an action was read as context");
 
     // ---- E02xx: grounding noun phrases in a scene -------------------------------------
     /// A noun phrase fits more than one thing in the scene.
@@ -118,6 +165,7 @@ codes! {
     BddlIgnored = ("W0606", Warning, "part of a BDDL entry is not used and was ignored");
     /// A section appears twice; its entries are merged.
     BddlDuplicateSection = ("W0607", Warning, "a BDDL section appears twice (entries merged)");
+
     // ---- E07xx / W07xx: .nsv syntax ---------------------------------------------------
     NsvUnclosedDelimiter = ("E0701", Error, "a `(` or `{` is never closed");
     NsvUnmatchedDelimiter = ("E0702", Error, "a `)` or `}` has no matching opening bracket");
@@ -150,7 +198,6 @@ codes! {
     NsvUnknownScene = ("E0818", Error, "a scene that is not declared above");
     NsvBadKeyword = ("E0819", Error, "a keyword argument outside the parameter's closed class");
     NsvCategoryKind = ("E0820", Error, "a fixture declared with an object category, or an object with a fixture category");
-    NsvNoScene = ("E0821", Error, "a plan or test with no scene declared above it");
 
     // ---- E09xx: runtime (E0900-E0949: simulator, expert, episodes, demonstrations) ------
     /// A scene entity's category is not in stdlib/objects.json; it is simulated as a box.

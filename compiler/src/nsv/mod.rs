@@ -11,9 +11,9 @@
 //! [`fmt::format`] is the canonical formatter.
 
 pub mod decl;
+pub mod fmt;
 pub mod lexer;
 pub mod parser;
-pub mod suggest;
 pub mod syntax;
 
 pub use parser::parse;
