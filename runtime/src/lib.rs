@@ -3,7 +3,10 @@
 //! - [`obs`]: observations and actions (the interface between the world and controllers);
 //! - [`control`]: the [`control::Controller`] trait every policy implements (the scripted
 //!   expert, the learned neuro-symbolic policy, ablations);
-//! - [`demo`]: recorded demonstrations and their on-disk format.
+//! - [`demo`]: recorded demonstrations and their on-disk format;
+//! - [`policy`]: the learned neuro-symbolic policy (frozen encoder, pointer classifier,
+//!   chunked solver, checkpoints, the learned [`control::Controller`]);
+//! - [`train`]: behaviour cloning and classifier supervision from demonstrations.
 //!
 //! Dependency direction: the runtime depends on `nsvla-compiler` (scene model, plan IR),
 //! never the reverse.
@@ -11,3 +14,5 @@
 pub mod control;
 pub mod demo;
 pub mod obs;
+pub mod policy;
+pub mod train;

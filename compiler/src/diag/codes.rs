@@ -46,6 +46,17 @@ codes! {
     IoWrite = ("E0002", Error, "a file could not be written");
     Usage = ("E0003", Error, "the command line is inconsistent");
     Internal = ("E0099", Error, "internal compiler error (a bug in nsvla)");
+
+    // ---- E095x-E096x: learned policy, training and evaluation (runtime::policy, train, eval)
+    CheckpointRead = ("E0950", Error, "a policy checkpoint could not be read (missing directory or file)");
+    CheckpointCorrupt = ("E0951", Error, "a policy checkpoint is corrupt (unparsable config or weights)");
+    CheckpointMismatch = ("E0952", Error, "a policy checkpoint does not match its configuration, its data or this build");
+    DemosInvalid = ("E0953", Error, "a demonstration file is malformed");
+    DemosMissing = ("E0954", Error, "no usable demonstrations were found");
+    TrainConfig = ("E0955", Error, "the training or evaluation configuration is invalid");
+    TrainDiverged = ("E0956", Error, "training diverged (a loss became non-finite)");
+    UnseenPrimitive = ("W0957", Warning, "the plan uses a primitive the policy was not trained on");
+    EvalSuite = ("E0958", Error, "an evaluation suite could not be loaded or compiled");
 }
 
 impl std::fmt::Display for Code {

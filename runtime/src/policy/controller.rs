@@ -1,0 +1,241 @@
+//! The learned-policy [`Controller`]: interprets a plan IR with the pointer classifier and
+//! the chunked solver. Every `H` control steps it takes one decision: encode the
+//! observation, update the pointer under the monotone mask (Eq. 5), and emit a chunk of `H`
+//! actions (Eq. 7) that is then executed open-loop.
+
+use super::encode::Tokens;
+use super::features::{StepFeatures, Variant};
+use super::pointer::{PlanPointer, PointerStep};
+use super::Policy;
+use crate::control::{Controller, Decision};
+use crate::obs::{Action, Observation, ACTION_DIM};
+use nsvla_compiler::ir::Plan;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use std::collections::VecDeque;
+use std::sync::Arc;
+
+/// One decision, for traces and reward shaping.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DecisionRecord {
+    pub step: u32,
+    pub pointer: PointerStep,
+    /// The `[stay, advance]` logits, when the classifier ran.
+    pub logits: Option<[f32; 2]>,
+}
+
+pub struct NsController {
+    policy: Arc<Policy>,
+    plan: Option<Plan>,
+    pointer: PlanPointer,
+    queue: VecDeque<Action>,
+    /// Sample chunks from the Gaussian (for RL) instead of taking the mean.
+    sampler: Option<ChaCha8Rng>,
+    pub trace: Vec<DecisionRecord>,
+    name: String,
+}
+
+impl NsController {
+    pub fn new(policy: Arc<Policy>) -> Self {
+        let name = match policy.variant() {
+            Variant::NsVla => "nsvla",
+            Variant::Flat => "flat",
+            Variant::NoPrimCond => "no_prim_cond",
+        }
+        .to_string();
+        NsController { policy, plan: None, pointer: PlanPointer::new(0), queue: VecDeque::new(), sampler: None, trace: Vec::new(), name }
+    }
+    /// Sample chunks with this seed instead of executing the mean.
+    pub fn with_sampling(mut self, seed: u64) -> Self {
+        self.sampler = Some(ChaCha8Rng::seed_from_u64(seed));
+        self
+    }
+    pub fn pointer(&self) -> usize {
+        self.pointer.get()
+    }
+
+    fn decide(&mut self, obs: &Observation) -> Vec<Action> {
+        let policy = Arc::clone(&self.policy);
+        let plan = self.plan.as_ref();
+        let instruction = plan.map(|p| p.instruction.as_str()).unwrap_or("");
+        let tokens: Tokens = policy.encoder.encode(obs, instruction);
+        let f = policy.featurizer();
+        let steps: Vec<StepFeatures> = match plan {
+            Some(p) if policy.variant() != Variant::Flat => f.plan_steps(p, &tokens, obs),
+            _ => Vec::new(),
+        };
+        let mut logits = None;
+        let pstep = if policy.variant().uses_pointer() && self.pointer.can_advance() {
+            let m = self.pointer.get();
+            match policy.pointer_logits(&tokens, obs, &steps[m], steps.get(m + 1)) {
+                Ok(l) => {
+                    logits = Some(l);
+                    self.pointer.update(l)
+                }
+                Err(_) => self.pointer.update([1.0, 0.0]),
+            }
+        } else {
+            self.pointer.update([1.0, 0.0])
+        };
+        self.trace.push(DecisionRecord { step: obs.step, pointer: pstep, logits });
+        let m = self.pointer.get();
+        let chunk = policy.chunk_normalised(&tokens, obs, steps.get(m), m, self.pointer.len());
+        match chunk {
+            Ok((mut mean, log_std)) => {
+                if let Some(rng) = &mut self.sampler {
+                    sample_in_place(&mut mean, &log_std, rng);
+                }
+                policy.actions_from_normalised(&mean)
+            }
+            // A failed forward pass holds still (zero motion, gripper unchanged is not
+            // knowable here, so keep it open) for one chunk rather than panicking.
+            Err(_) => vec![[0.0; ACTION_DIM]; policy.config.arch.horizon.max(1)],
+        }
+    }
+}
+
+/// Adds Gaussian noise `exp(log_std) * z` (Box-Muller on the ChaCha stream).
+pub fn sample_in_place(mean: &mut [f32], log_std: &[f32], rng: &mut ChaCha8Rng) {
+    use rand::Rng;
+    for (i, v) in mean.iter_mut().enumerate() {
+        let u1: f32 = rng.random_range(f32::EPSILON..1.0);
+        let u2: f32 = rng.random_range(0.0..1.0);
+        let z = (-2.0 * u1.ln()).sqrt() * (2.0 * std::f32::consts::PI * u2).cos();
+        *v += log_std.get(i).copied().unwrap_or(0.0).exp() * z;
+    }
+}
+
+impl Controller for NsController {
+    fn reset(&mut self, plan: &Plan, _obs: &Observation) {
+        self.plan = Some(plan.clone());
+        let len = if self.policy.variant() == Variant::Flat { 0 } else { plan.steps.len() };
+        self.pointer = PlanPointer::new(len);
+        self.queue.clear();
+        self.trace.clear();
+    }
+    fn act(&mut self, obs: &Observation) -> Decision {
+        if self.queue.is_empty() {
+            let chunk = self.decide(obs);
+            self.queue.extend(chunk);
+        }
+        let action = self.queue.pop_front().unwrap_or([0.0; ACTION_DIM]);
+        Decision { action, pointer: self.pointer.get() }
+    }
+    fn name(&self) -> &str {
+        &self.name
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::obs::{ObjectObs, Proprio};
+    use crate::policy::features::{ArchConfig, OpVocab};
+    use crate::policy::toy;
+    use proptest::prelude::*;
+
+    fn policy(seed: u64) -> Arc<Policy> {
+        let arch = ArchConfig { horizon: 3, d_embed: 32, solver_hidden: 32, solver_blocks: 1, cls_hidden: 16, ..Default::default() };
+        Arc::new(Policy::untrained(arch, OpVocab::new(["pick", "place_on", "open"]), seed))
+    }
+
+    fn obs_from(vals: &[f32], step: u32) -> Observation {
+        let v = |i: usize| vals[i % vals.len()];
+        let o = |name: &str, cat: &str, k: usize| ObjectObs {
+            name: name.into(),
+            category: cat.into(),
+            pos: [v(k), v(k + 1), v(k + 2)],
+            rel_pos: [v(k + 3), v(k + 4), v(k + 5)],
+            quat: [0.0, 0.0, 0.0, 1.0],
+            ..Default::default()
+        };
+        Observation {
+            step,
+            proprio: Proprio { ee_pos: [v(0), v(1), v(2)], gripper: v(3), ..Default::default() },
+            objects: vec![o("cube_1", "cube", 1), o("plate_1", "plate", 7), o("bowl_1", "bowl", 13)],
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+        /// Proposition 1 through the real classifier and controller: on any observation
+        /// stream the pointer is monotone, moves at most one slot per decision, only at
+        /// decision steps, and yields at most M segments.
+        #[test]
+        fn prop1_learned_pointer_is_monotone(seed in 0u64..1000, vals in prop::collection::vec(-3.0f32..3.0, 19..40), steps in 1usize..60) {
+            let mut plan = toy::plan();
+            plan.steps.push(plan.steps[0].clone());
+            plan.steps.push(plan.steps[1].clone());
+            let mut c = NsController::new(policy(seed));
+            c.reset(&plan, &obs_from(&vals, 0));
+            let mut prev = 0;
+            let mut segments = 1;
+            for t in 0..steps {
+                let mut shifted = vals.clone();
+                shifted.rotate_left(t % vals.len());
+                let d = c.act(&obs_from(&shifted, t as u32));
+                prop_assert!(d.pointer >= prev && d.pointer - prev <= 1);
+                if d.pointer != prev {
+                    prop_assert_eq!(t % 3, 0, "moves only at a decision");
+                    segments += 1;
+                }
+                prev = d.pointer;
+            }
+            prop_assert!(segments <= plan.steps.len());
+            prop_assert!(c.trace.iter().all(|r| r.pointer.boundary == (r.pointer.m != r.pointer.prev)));
+        }
+
+        /// Proposition 2: with M = 1 the pointer never moves, the symbolic stream is
+        /// constant, and the actions are exactly those of the bare solver conditioned on
+        /// that one primitive (the controller's trajectory distribution is recovered).
+        #[test]
+        fn prop2_single_step_plan_is_the_bare_solver(seed in 0u64..1000, vals in prop::collection::vec(-3.0f32..3.0, 19..40), steps in 1usize..30) {
+            let mut plan = toy::plan();
+            plan.steps.truncate(1);
+            let p = policy(seed);
+            let mut c = NsController::new(p.clone());
+            c.reset(&plan, &obs_from(&vals, 0));
+            let f = p.featurizer();
+            let mut expected: VecDeque<Action> = VecDeque::new();
+            let mut symbolic = None;
+            for t in 0..steps {
+                let mut shifted = vals.clone();
+                shifted.rotate_left(t % vals.len());
+                let obs = obs_from(&shifted, t as u32);
+                if expected.is_empty() {
+                    let tokens = p.encoder.encode(&obs, &plan.instruction);
+                    let step = f.step(&plan.steps[0], &tokens, &obs);
+                    let sym = (step.op, step.arg_symbols.clone());
+                    if let Some(s) = &symbolic { prop_assert_eq!(s, &sym); }
+                    symbolic = Some(sym);
+                    let (mean, _) = p.chunk_normalised(&tokens, &obs, Some(&step), 0, 1).unwrap();
+                    expected.extend(p.actions_from_normalised(&mean));
+                }
+                let d = c.act(&obs);
+                prop_assert_eq!(d.pointer, 0);
+                prop_assert_eq!(d.action, expected.pop_front().unwrap());
+            }
+            prop_assert!(c.trace.iter().all(|r| !r.pointer.boundary && r.logits.is_none()));
+        }
+    }
+
+    #[test]
+    fn sampling_is_seeded() {
+        let p = policy(1);
+        let run = |seed| {
+            let mut c = NsController::new(p.clone()).with_sampling(seed);
+            toy::rollout(&mut c, 5, 12).2;
+            let mut c = NsController::new(p.clone()).with_sampling(seed);
+            let obs = toy::ToyWorld::new(5).observe();
+            c.reset(&toy::plan(), &obs);
+            c.act(&obs).action
+        };
+        assert_eq!(run(3), run(3));
+        assert_ne!(run(3), run(4));
+        let mut mean = NsController::new(p.clone());
+        let obs = toy::ToyWorld::new(5).observe();
+        mean.reset(&toy::plan(), &obs);
+        assert_ne!(mean.act(&obs).action, run(3));
+    }
+}
