@@ -26,6 +26,14 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    // candle's CPU kernels stay single-threaded (on 2 cores, threads made small ops ~100x
+    // slower); the learned policy parallelises across environments instead. Set before any
+    // thread exists, and only where the user has not chosen.
+    for var in ["RAYON_NUM_THREADS", "CANDLE_NUM_THREADS"] {
+        if std::env::var_os(var).is_none() {
+            std::env::set_var(var, "1");
+        }
+    }
     // A panic is a bug in nsvla: report it as an internal error with exit code 101.
     std::panic::set_hook(Box::new(|info| {
         eprintln!("error[E0099]: internal error: {info}");

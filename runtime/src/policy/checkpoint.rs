@@ -20,19 +20,30 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Diagnostic> {
     let res = std::fs::write(&tmp, bytes).and_then(|_| std::fs::rename(&tmp, path));
     res.map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
-        Diagnostic::new(Code::IoWrite, format!("cannot write `{}`: {e}", path.display()))
+        Diagnostic::new(
+            Code::IoWrite,
+            format!("cannot write `{}`: {e}", path.display()),
+        )
     })
 }
 
 fn tmp_path(path: &Path) -> PathBuf {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     path.with_file_name(format!(".{name}.tmp{}", std::process::id()))
 }
 
 /// Saves tensors as safetensors atomically; returns the FNV-1a hash of the bytes written.
 pub fn save_tensors(path: &Path, tensors: &HashMap<String, Tensor>) -> Result<String, Diagnostic> {
     let tmp = tmp_path(path);
-    let io = |e: String| Diagnostic::new(Code::IoWrite, format!("cannot write `{}`: {e}", path.display()));
+    let io = |e: String| {
+        Diagnostic::new(
+            Code::IoWrite,
+            format!("cannot write `{}`: {e}", path.display()),
+        )
+    };
     candle_core::safetensors::save(tensors, &tmp).map_err(|e| io(e.to_string()))?;
     let bytes = std::fs::read(&tmp).map_err(|e| io(e.to_string()))?;
     std::fs::rename(&tmp, path).map_err(|e| io(e.to_string()))?;
@@ -42,22 +53,37 @@ pub fn save_tensors(path: &Path, tensors: &HashMap<String, Tensor>) -> Result<St
 /// Reads safetensors, mapping failures to E0950 / E0951. Returns the tensors and the hash.
 pub fn load_tensors(path: &Path) -> Result<(HashMap<String, Tensor>, String), Diagnostic> {
     let bytes = std::fs::read(path).map_err(|e| {
-        Diagnostic::new(Code::CheckpointRead, format!("cannot read `{}`: {e}", path.display()))
-            .with_help("train a policy with `nsvlac train --demos DIR --out DIR`")
+        Diagnostic::new(
+            Code::CheckpointRead,
+            format!("cannot read `{}`: {e}", path.display()),
+        )
+        .with_help("train a policy with `nsvlac train --demos DIR --out DIR`")
     })?;
     let hash = format!("{:016x}", fnv1a(&bytes));
     let tensors = candle_core::safetensors::load_buffer(&bytes, &Device::Cpu).map_err(|e| {
-        Diagnostic::new(Code::CheckpointCorrupt, format!("`{}` is not a valid safetensors file", path.display()))
-            .with_note(e.to_string())
-            .with_help("the file may be truncated; retrain, or resume from another checkpoint")
+        Diagnostic::new(
+            Code::CheckpointCorrupt,
+            format!("`{}` is not a valid safetensors file", path.display()),
+        )
+        .with_note(e.to_string())
+        .with_help("the file may be truncated; retrain, or resume from another checkpoint")
     })?;
     Ok((tensors, hash))
 }
 
 /// Saves `policy` into `dir` (created if needed): weights, then `config.json`.
 pub fn save(policy: &Policy, dir: &Path, weights_name: &str) -> Result<(), Diagnostic> {
-    std::fs::create_dir_all(dir).map_err(|e| Diagnostic::new(Code::IoWrite, format!("cannot create `{}`: {e}", dir.display())))?;
-    let tensors: HashMap<String, Tensor> = policy.vars.iter().map(|(k, v)| (k.clone(), v.as_tensor().clone())).collect();
+    std::fs::create_dir_all(dir).map_err(|e| {
+        Diagnostic::new(
+            Code::IoWrite,
+            format!("cannot create `{}`: {e}", dir.display()),
+        )
+    })?;
+    let tensors: HashMap<String, Tensor> = policy
+        .vars
+        .iter()
+        .map(|(k, v)| (k.clone(), v.as_tensor().clone()))
+        .collect();
     let hash = save_tensors(&dir.join(weights_name), &tensors)?;
     let mut config = policy.config.clone();
     config.weights = weights_name.to_string();
@@ -66,22 +92,33 @@ pub fn save(policy: &Policy, dir: &Path, weights_name: &str) -> Result<(), Diagn
 }
 
 pub fn write_config(dir: &Path, name: &str, config: &PolicyConfig) -> Result<(), Diagnostic> {
-    let text = serde_json::to_string_pretty(config).map_err(|e| Diagnostic::new(Code::Internal, e.to_string()))?;
+    let text = serde_json::to_string_pretty(config)
+        .map_err(|e| Diagnostic::new(Code::Internal, e.to_string()))?;
     write_atomic(&dir.join(name), text.as_bytes())
 }
 
 /// Reads and checks a `config.json`.
 pub fn read_config(path: &Path) -> Result<PolicyConfig, Diagnostic> {
     let text = std::fs::read_to_string(path).map_err(|e| {
-        Diagnostic::new(Code::CheckpointRead, format!("cannot read the policy config `{}`: {e}", path.display()))
-            .with_help("`--policy` takes the directory written by `nsvlac train --out DIR`")
+        Diagnostic::new(
+            Code::CheckpointRead,
+            format!("cannot read the policy config `{}`: {e}", path.display()),
+        )
+        .with_help("`--policy` takes the directory written by `nsvlac train --out DIR`")
     })?;
     let config: PolicyConfig = serde_json::from_str(&text).map_err(|e| {
-        Diagnostic::new(Code::CheckpointCorrupt, format!("`{}` is not a valid policy config", path.display())).with_note(e.to_string())
+        Diagnostic::new(
+            Code::CheckpointCorrupt,
+            format!("`{}` is not a valid policy config", path.display()),
+        )
+        .with_note(e.to_string())
     })?;
     if config.format != FORMAT {
-        return Err(Diagnostic::new(Code::CheckpointMismatch, format!("checkpoint format `{}` is not `{FORMAT}`", config.format))
-            .with_help("retrain the policy with this version of nsvlac"));
+        return Err(Diagnostic::new(
+            Code::CheckpointMismatch,
+            format!("checkpoint format `{}` is not `{FORMAT}`", config.format),
+        )
+        .with_help("retrain the policy with this version of nsvlac"));
     }
     Ok(config)
 }
@@ -90,7 +127,13 @@ pub fn read_config(path: &Path) -> Result<PolicyConfig, Diagnostic> {
 pub fn load(dir: &Path) -> Result<Policy, Diagnostic> {
     let config = read_config(&dir.join(CONFIG_FILE))?;
     if config.weights.contains('/') || config.weights.contains('\\') || config.weights.is_empty() {
-        return Err(Diagnostic::new(Code::CheckpointCorrupt, format!("weights file name `{}` is not a plain file name", config.weights)));
+        return Err(Diagnostic::new(
+            Code::CheckpointCorrupt,
+            format!(
+                "weights file name `{}` is not a plain file name",
+                config.weights
+            ),
+        ));
     }
     let (tensors, hash) = load_tensors(&dir.join(&config.weights))?;
     if hash != config.weights_fnv1a {
@@ -105,18 +148,34 @@ pub fn load(dir: &Path) -> Result<Policy, Diagnostic> {
 }
 
 /// Builds a policy from a config and tensors, reporting every mismatch (E0952).
-pub fn from_parts(config: PolicyConfig, tensors: HashMap<String, Tensor>, dir: &Path) -> Result<Policy, Diagnostic> {
-    let (policy, errors) = Policy::build(config, Builder::from_tensors(tensors))
-        .map_err(|e| Diagnostic::new(Code::CheckpointMismatch, format!("checkpoint `{}`: {e}", dir.display())))?;
+pub fn from_parts(
+    config: PolicyConfig,
+    tensors: HashMap<String, Tensor>,
+    dir: &Path,
+) -> Result<Policy, Diagnostic> {
+    let (policy, errors) = Policy::build(config, Builder::from_tensors(tensors)).map_err(|e| {
+        Diagnostic::new(
+            Code::CheckpointMismatch,
+            format!("checkpoint `{}`: {e}", dir.display()),
+        )
+    })?;
     if !errors.is_empty() {
-        let mut d = Diagnostic::new(Code::CheckpointMismatch, format!("the weights in `{}` do not fit the architecture in its config", dir.display()));
+        let mut d = Diagnostic::new(
+            Code::CheckpointMismatch,
+            format!(
+                "the weights in `{}` do not fit the architecture in its config",
+                dir.display()
+            ),
+        );
         for e in errors.iter().take(8) {
             d = d.with_note(e.clone());
         }
         if errors.len() > 8 {
             d = d.with_note(format!("... and {} more", errors.len() - 8));
         }
-        return Err(d.with_help("retrain the policy; the config and weights must come from the same run"));
+        return Err(
+            d.with_help("retrain the policy; the config and weights must come from the same run")
+        );
     }
     Ok(policy)
 }

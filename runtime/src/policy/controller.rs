@@ -43,7 +43,15 @@ impl NsController {
             Variant::NoPrimCond => "no_prim_cond",
         }
         .to_string();
-        NsController { policy, plan: None, pointer: PlanPointer::new(0), queue: VecDeque::new(), sampler: None, trace: Vec::new(), name }
+        NsController {
+            policy,
+            plan: None,
+            pointer: PlanPointer::new(0),
+            queue: VecDeque::new(),
+            sampler: None,
+            trace: Vec::new(),
+            name,
+        }
     }
     /// Sample chunks with this seed instead of executing the mean.
     pub fn with_sampling(mut self, seed: u64) -> Self {
@@ -77,7 +85,11 @@ impl NsController {
         } else {
             self.pointer.update([1.0, 0.0])
         };
-        self.trace.push(DecisionRecord { step: obs.step, pointer: pstep, logits });
+        self.trace.push(DecisionRecord {
+            step: obs.step,
+            pointer: pstep,
+            logits,
+        });
         let m = self.pointer.get();
         let chunk = policy.chunk_normalised(&tokens, obs, steps.get(m), m, self.pointer.len());
         match chunk {
@@ -108,7 +120,11 @@ pub fn sample_in_place(mean: &mut [f32], log_std: &[f32], rng: &mut ChaCha8Rng) 
 impl Controller for NsController {
     fn reset(&mut self, plan: &Plan, _obs: &Observation) {
         self.plan = Some(plan.clone());
-        let len = if self.policy.variant() == Variant::Flat { 0 } else { plan.steps.len() };
+        let len = if self.policy.variant() == Variant::Flat {
+            0
+        } else {
+            plan.steps.len()
+        };
         self.pointer = PlanPointer::new(len);
         self.queue.clear();
         self.trace.clear();
@@ -119,7 +135,10 @@ impl Controller for NsController {
             self.queue.extend(chunk);
         }
         let action = self.queue.pop_front().unwrap_or([0.0; ACTION_DIM]);
-        Decision { action, pointer: self.pointer.get() }
+        Decision {
+            action,
+            pointer: self.pointer.get(),
+        }
     }
     fn name(&self) -> &str {
         &self.name
@@ -135,8 +154,19 @@ mod tests {
     use proptest::prelude::*;
 
     fn policy(seed: u64) -> Arc<Policy> {
-        let arch = ArchConfig { horizon: 3, d_embed: 32, solver_hidden: 32, solver_blocks: 1, cls_hidden: 16, ..Default::default() };
-        Arc::new(Policy::untrained(arch, OpVocab::new(["pick", "place_on", "open"]), seed))
+        let arch = ArchConfig {
+            horizon: 3,
+            d_embed: 32,
+            solver_hidden: 32,
+            solver_blocks: 1,
+            cls_hidden: 16,
+            ..Default::default()
+        };
+        Arc::new(Policy::untrained(
+            arch,
+            OpVocab::new(["pick", "place_on", "open"]),
+            seed,
+        ))
     }
 
     fn obs_from(vals: &[f32], step: u32) -> Observation {
@@ -151,8 +181,16 @@ mod tests {
         };
         Observation {
             step,
-            proprio: Proprio { ee_pos: [v(0), v(1), v(2)], gripper: v(3), ..Default::default() },
-            objects: vec![o("cube_1", "cube", 1), o("plate_1", "plate", 7), o("bowl_1", "bowl", 13)],
+            proprio: Proprio {
+                ee_pos: [v(0), v(1), v(2)],
+                gripper: v(3),
+                ..Default::default()
+            },
+            objects: vec![
+                o("cube_1", "cube", 1),
+                o("plate_1", "plate", 7),
+                o("bowl_1", "bowl", 13),
+            ],
         }
     }
 

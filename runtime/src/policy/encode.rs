@@ -55,7 +55,10 @@ impl Tokens {
                 TokenKind::Word => 1,
             };
             counts[half] += 1;
-            for (o, v) in out[half * self.dim..(half + 1) * self.dim].iter_mut().zip(self.row(i)) {
+            for (o, v) in out[half * self.dim..(half + 1) * self.dim]
+                .iter_mut()
+                .zip(self.row(i))
+            {
                 *o += v;
             }
         }
@@ -127,7 +130,9 @@ pub struct ObjectCentricEncoder {
 
 impl Default for ObjectCentricEncoder {
     fn default() -> Self {
-        ObjectCentricEncoder { seed: 0x6e73_766c_6121 }
+        ObjectCentricEncoder {
+            seed: 0x6e73_766c_6121,
+        }
     }
 }
 
@@ -160,7 +165,12 @@ pub(crate) fn canonical_quat(q: [f32; 4]) -> [f32; 4] {
 impl ObjectCentricEncoder {
     fn entity_token(&self, o: &ObjectObs, out: &mut Vec<f32>) {
         let start = out.len();
-        out.extend_from_slice(&[if o.fixture { 0.0 } else { 1.0 }, if o.fixture { 1.0 } else { 0.0 }, 0.0, 1.0]);
+        out.extend_from_slice(&[
+            if o.fixture { 0.0 } else { 1.0 },
+            if o.fixture { 1.0 } else { 0.0 },
+            0.0,
+            1.0,
+        ]);
         out.extend(self.symbol(&o.category));
         out.extend_from_slice(&o.pos);
         out.extend_from_slice(&canonical_quat(o.quat));
@@ -213,11 +223,19 @@ impl Encoder for ObjectCentricEncoder {
                 *v = 0.0;
             }
         }
-        Tokens { dim: TOKEN_DIM, data, kinds, names, positions }
+        Tokens {
+            dim: TOKEN_DIM,
+            data,
+            kinds,
+            names,
+            positions,
+        }
     }
     fn symbol(&self, symbol: &str) -> Vec<f32> {
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed ^ fnv1a(symbol.as_bytes()));
-        (0..SYMBOL_DIM).map(|_| rng.random_range(-1.0f32..1.0)).collect()
+        (0..SYMBOL_DIM)
+            .map(|_| rng.random_range(-1.0f32..1.0))
+            .collect()
     }
 }
 
@@ -229,8 +247,21 @@ mod tests {
     fn obs() -> Observation {
         Observation {
             objects: vec![
-                ObjectObs { name: "wooden_cabinet_1".into(), category: "wooden_cabinet".into(), fixture: true, joints: vec![0.0, -0.1, 0.0], ..Default::default() },
-                ObjectObs { name: "akita_black_bowl_1".into(), category: "akita_black_bowl".into(), pos: [0.1, 0.2, 0.9], rel_pos: [0.3, 0.0, -0.4], quat: [0.0, 0.0, 0.0, -1.0], ..Default::default() },
+                ObjectObs {
+                    name: "wooden_cabinet_1".into(),
+                    category: "wooden_cabinet".into(),
+                    fixture: true,
+                    joints: vec![0.0, -0.1, 0.0],
+                    ..Default::default()
+                },
+                ObjectObs {
+                    name: "akita_black_bowl_1".into(),
+                    category: "akita_black_bowl".into(),
+                    pos: [0.1, 0.2, 0.9],
+                    rel_pos: [0.3, 0.0, -0.4],
+                    quat: [0.0, 0.0, 0.0, -1.0],
+                    ..Default::default()
+                },
             ],
             ..Default::default()
         }
@@ -246,8 +277,15 @@ mod tests {
         assert_eq!(&bowl[..4], &[1.0, 0.0, 0.0, 1.0]);
         assert_eq!(&bowl[4..20], e.symbol("akita_black_bowl").as_slice());
         assert_eq!(&bowl[20..23], &[0.1, 0.2, 0.9]);
-        assert_eq!(&bowl[23..27], &[0.0, 0.0, 0.0, 1.0], "quaternion made w >= 0");
-        assert!((bowl[TOKEN_DIM - 1] - 0.5).abs() < 1e-6, "distance to the hand");
+        assert_eq!(
+            &bowl[23..27],
+            &[0.0, 0.0, 0.0, 1.0],
+            "quaternion made w >= 0"
+        );
+        assert!(
+            (bowl[TOKEN_DIM - 1] - 0.5).abs() < 1e-6,
+            "distance to the hand"
+        );
         let cab = t.row(0);
         assert_eq!(&cab[34..38], &[0.0, -0.1, 0.0, 1.0]);
         assert_eq!(&t.row(2)[..4], &[0.0, 0.0, 1.0, 1.0]);
@@ -259,7 +297,10 @@ mod tests {
         let e = ObjectCentricEncoder::default();
         assert_eq!(e.symbol("plate"), e.symbol("plate"));
         assert_ne!(e.symbol("plate"), e.symbol("plates"));
-        assert_ne!(ObjectCentricEncoder { seed: 1 }.symbol("plate"), e.symbol("plate"));
+        assert_ne!(
+            ObjectCentricEncoder { seed: 1 }.symbol("plate"),
+            e.symbol("plate")
+        );
     }
 
     #[test]
@@ -269,14 +310,20 @@ mod tests {
         let p = t.pooled();
         assert_eq!(p.len(), 2 * TOKEN_DIM);
         assert!((p[20] - 0.05).abs() < 1e-6, "mean x of the two entities");
-        assert_eq!(&p[TOKEN_DIM + 4..TOKEN_DIM + 20], e.symbol("bowl").as_slice());
+        assert_eq!(
+            &p[TOKEN_DIM + 4..TOKEN_DIM + 20],
+            e.symbol("bowl").as_slice()
+        );
     }
 
     #[test]
     fn regions_resolve_to_their_entity() {
         let t = ObjectCentricEncoder::default().encode(&obs(), "");
         assert_eq!(t.resolve("akita_black_bowl_1"), Some((1, None)));
-        assert_eq!(t.resolve("wooden_cabinet_1_top_region"), Some((0, Some("top_region".into()))));
+        assert_eq!(
+            t.resolve("wooden_cabinet_1_top_region"),
+            Some((0, Some("top_region".into())))
+        );
         assert_eq!(t.resolve("wooden_cabinet_10"), None);
         assert_eq!(t.resolve("plate_1"), None);
     }

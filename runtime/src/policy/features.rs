@@ -12,7 +12,7 @@
 //!
 //! `V` counts the primitive vocabulary plus `<unk>` (index 0).
 
-use super::encode::{canonical_quat, Encoder, Tokens, TokenKind};
+use super::encode::{canonical_quat, Encoder, TokenKind, Tokens};
 use crate::obs::{Observation, Proprio};
 use nsvla_compiler::ir::{Plan, Step};
 use serde::{Deserialize, Serialize};
@@ -80,6 +80,9 @@ pub struct ArchConfig {
     pub solver_blocks: usize,
     /// Hidden width of the classifier's 2-layer MLP.
     pub cls_hidden: usize,
+    /// Whether the solver's context includes ψ̄ (the pooled scene and instruction) next to
+    /// the selected tokens c_t.
+    pub solver_pooled: bool,
 }
 
 impl Default for ArchConfig {
@@ -95,6 +98,7 @@ impl Default for ArchConfig {
             solver_hidden: 512,
             solver_blocks: 2,
             cls_hidden: 256,
+            solver_pooled: true,
         }
     }
 }
@@ -141,7 +145,10 @@ pub const NORM_CLAMP: f32 = 10.0;
 
 impl Stats {
     pub fn identity(n: usize) -> Self {
-        Stats { mean: vec![0.0; n], std: vec![1.0; n] }
+        Stats {
+            mean: vec![0.0; n],
+            std: vec![1.0; n],
+        }
     }
     /// Statistics of `rows` (row-major, `width` columns) for the columns where
     /// `standardise[c]` holds; other columns are left as they are. Columns with a standard
@@ -271,14 +278,27 @@ impl<'a> Featurizer<'a> {
 
     pub fn solver_layout(&self) -> SolverLayout {
         let (d, e, a, v) = (self.d(), self.e(), self.arch.max_args, self.vocab.len());
-        let sym_w = if self.arch.variant == Variant::NsVla { v + a * 2 * e } else { 0 };
-        let ctx_w = self.k() * d + 2 * d;
-        let ptr_w = if self.arch.variant == Variant::NoPrimCond { self.arch.max_plan + 1 } else { 0 };
+        let sym_w = if self.arch.variant == Variant::NsVla {
+            v + a * 2 * e
+        } else {
+            0
+        };
+        let ctx_w = self.k() * d + if self.arch.solver_pooled { 2 * d } else { 0 };
+        let ptr_w = if self.arch.variant == Variant::NoPrimCond {
+            self.arch.max_plan + 1
+        } else {
+            0
+        };
         let sym = (0, sym_w);
         let ctx = (sym.1, sym.1 + ctx_w);
         let proprio = (ctx.1, ctx.1 + PROPRIO_DIM);
         let ptr = (proprio.1, proprio.1 + ptr_w);
-        SolverLayout { sym, ctx, proprio, ptr }
+        SolverLayout {
+            sym,
+            ctx,
+            proprio,
+            ptr,
+        }
     }
 
     pub fn solver_standardise(&self) -> Vec<bool> {
@@ -296,7 +316,9 @@ impl<'a> Featurizer<'a> {
         let mut arg_symbols = vec![0f32; self.arch.max_args * 2 * e];
         let mut arg_tokens = Vec::new();
         for (slot, (_param, value)) in step.args.iter().enumerate() {
-            let Some(value) = value.as_str() else { continue };
+            let Some(value) = value.as_str() else {
+                continue;
+            };
             let resolved = tokens.resolve(value);
             if let Some((ti, _)) = resolved {
                 if !arg_tokens.contains(&ti) {
@@ -310,27 +332,47 @@ impl<'a> Featurizer<'a> {
             match resolved {
                 Some((ti, region)) => {
                     let category = match tokens.kinds[ti] {
-                        TokenKind::Entity(i) => obs.objects.get(i).map(|o| o.category.as_str()).unwrap_or(""),
+                        TokenKind::Entity(i) => obs
+                            .objects
+                            .get(i)
+                            .map(|o| o.category.as_str())
+                            .unwrap_or(""),
                         TokenKind::Word => "",
                     };
                     arg_symbols[base..base + e].copy_from_slice(&self.encoder.symbol(category));
                     if let Some(r) = region {
-                        arg_symbols[base + e..base + 2 * e].copy_from_slice(&self.encoder.symbol(&r));
+                        arg_symbols[base + e..base + 2 * e]
+                            .copy_from_slice(&self.encoder.symbol(&r));
                     }
                 }
                 // A keyword (`right`, `left`) or a name perception cannot locate.
                 None => arg_symbols[base..base + e].copy_from_slice(&self.encoder.symbol(value)),
             }
         }
-        StepFeatures { op: self.vocab.index(&step.op), arg_symbols, arg_tokens }
+        StepFeatures {
+            op: self.vocab.index(&step.op),
+            arg_symbols,
+            arg_tokens,
+        }
     }
 
     /// The primitive-conditioned Top-K selection: the argument tokens in slot order, then
     /// the entity tokens nearest the first argument (its neighbourhood: obstacles, the
     /// support), then zero padding. Without a resolvable argument, the nearest to the hand.
-    pub fn select_for_primitive(&self, step: Option<&StepFeatures>, tokens: &Tokens, obs: &Observation, k: usize) -> Vec<usize> {
-        let mut chosen: Vec<usize> = step.map(|s| s.arg_tokens.iter().copied().take(k).collect()).unwrap_or_default();
-        let anchor = chosen.first().and_then(|&i| tokens.positions[i]).unwrap_or(obs.proprio.ee_pos);
+    pub fn select_for_primitive(
+        &self,
+        step: Option<&StepFeatures>,
+        tokens: &Tokens,
+        obs: &Observation,
+        k: usize,
+    ) -> Vec<usize> {
+        let mut chosen: Vec<usize> = step
+            .map(|s| s.arg_tokens.iter().copied().take(k).collect())
+            .unwrap_or_default();
+        let anchor = chosen
+            .first()
+            .and_then(|&i| tokens.positions[i])
+            .unwrap_or(obs.proprio.ee_pos);
         for i in nearest(tokens, anchor, &chosen) {
             if chosen.len() >= k {
                 break;
@@ -342,7 +384,10 @@ impl<'a> Featurizer<'a> {
 
     /// The ablations' selection: the entity tokens nearest the hand.
     pub fn select_by_proximity(&self, tokens: &Tokens, obs: &Observation, k: usize) -> Vec<usize> {
-        nearest(tokens, obs.proprio.ee_pos, &[]).into_iter().take(k).collect()
+        nearest(tokens, obs.proprio.ee_pos, &[])
+            .into_iter()
+            .take(k)
+            .collect()
     }
 
     fn push_tokens(&self, out: &mut Vec<f32>, tokens: &Tokens, idx: &[usize], slots: usize) {
@@ -365,7 +410,13 @@ impl<'a> Featurizer<'a> {
 
     /// The classifier row for pointer context `m` (the step being executed) and the next
     /// step, if any.
-    pub fn classifier_row(&self, tokens: &Tokens, obs: &Observation, cur: &StepFeatures, next: Option<&StepFeatures>) -> Vec<f32> {
+    pub fn classifier_row(
+        &self,
+        tokens: &Tokens,
+        obs: &Observation,
+        cur: &StepFeatures,
+        next: Option<&StepFeatures>,
+    ) -> Vec<f32> {
         let mut row = Vec::with_capacity(self.classifier_width());
         row.extend(tokens.pooled());
         row.extend_from_slice(&proprio_vec(&obs.proprio));
@@ -379,7 +430,14 @@ impl<'a> Featurizer<'a> {
 
     /// The solver row with the pointer at `m` of a plan of `plan_len` steps (`step` is the
     /// active step's features; `None` for an empty plan or the flat policy).
-    pub fn solver_row(&self, tokens: &Tokens, obs: &Observation, step: Option<&StepFeatures>, m: usize, plan_len: usize) -> Vec<f32> {
+    pub fn solver_row(
+        &self,
+        tokens: &Tokens,
+        obs: &Observation,
+        step: Option<&StepFeatures>,
+        m: usize,
+        plan_len: usize,
+    ) -> Vec<f32> {
         let l = self.solver_layout();
         let mut row = Vec::with_capacity(l.width());
         if self.arch.variant == Variant::NsVla {
@@ -395,14 +453,20 @@ impl<'a> Featurizer<'a> {
             _ => self.select_by_proximity(tokens, obs, k),
         };
         self.push_tokens(&mut row, tokens, &sel, k);
-        row.extend(tokens.pooled());
+        if self.arch.solver_pooled {
+            row.extend(tokens.pooled());
+        }
         row.extend_from_slice(&proprio_vec(&obs.proprio));
         if self.arch.variant == Variant::NoPrimCond {
             let slots = self.arch.max_plan;
             let start = row.len();
             row.extend(std::iter::repeat_n(0.0, slots + 1));
             row[start + m.min(slots - 1)] = 1.0;
-            row[start + slots] = if plan_len > 0 { m as f32 / plan_len as f32 } else { 0.0 };
+            row[start + slots] = if plan_len > 0 {
+                m as f32 / plan_len as f32
+            } else {
+                0.0
+            };
         }
         debug_assert_eq!(row.len(), l.width());
         row
@@ -410,7 +474,10 @@ impl<'a> Featurizer<'a> {
 
     /// Step features of every step of `plan` in the scene of `obs`.
     pub fn plan_steps(&self, plan: &Plan, tokens: &Tokens, obs: &Observation) -> Vec<StepFeatures> {
-        plan.steps.iter().map(|s| self.step(s, tokens, obs)).collect()
+        plan.steps
+            .iter()
+            .map(|s| self.step(s, tokens, obs))
+            .collect()
     }
 }
 
@@ -436,9 +503,19 @@ mod tests {
     use crate::policy::encode::{ObjectCentricEncoder, TOKEN_DIM};
 
     fn scene() -> Observation {
-        let o = |name: &str, cat: &str, x: f32| ObjectObs { name: name.into(), category: cat.into(), pos: [x, 0.0, 0.0], ..Default::default() };
+        let o = |name: &str, cat: &str, x: f32| ObjectObs {
+            name: name.into(),
+            category: cat.into(),
+            pos: [x, 0.0, 0.0],
+            ..Default::default()
+        };
         Observation {
-            objects: vec![o("basket_1", "basket", 0.5), o("milk_1", "milk", 0.0), o("butter_1", "butter", 0.45), o("ketchup_1", "ketchup", 0.9)],
+            objects: vec![
+                o("basket_1", "basket", 0.5),
+                o("milk_1", "milk", 0.0),
+                o("butter_1", "butter", 0.45),
+                o("ketchup_1", "ketchup", 0.9),
+            ],
             ..Default::default()
         }
     }
@@ -447,18 +524,42 @@ mod tests {
         for (k, v) in args {
             m.insert(k.to_string(), serde_json::Value::String(v.to_string()));
         }
-        Step { op: op.into(), args: m, span: None, pre: vec![], effects: vec![], inserted: None }
+        Step {
+            op: op.into(),
+            args: m,
+            span: None,
+            pre: vec![],
+            effects: vec![],
+            inserted: None,
+        }
     }
 
     #[test]
     fn selection_puts_arguments_first_then_their_neighbours() {
         let enc = ObjectCentricEncoder::default();
-        let arch = ArchConfig { top_k: 3, ..Default::default() };
+        let arch = ArchConfig {
+            top_k: 3,
+            ..Default::default()
+        };
         let vocab = OpVocab::new(["pick", "place_in"]);
-        let f = Featurizer { encoder: &enc, arch: &arch, vocab: &vocab };
+        let f = Featurizer {
+            encoder: &enc,
+            arch: &arch,
+            vocab: &vocab,
+        };
         let obs = scene();
         let t = enc.encode(&obs, "put the milk in the basket");
-        let s = f.step(&step("place_in", &[("object", "milk_1"), ("container", "basket_1_contain_region")]), &t, &obs);
+        let s = f.step(
+            &step(
+                "place_in",
+                &[
+                    ("object", "milk_1"),
+                    ("container", "basket_1_contain_region"),
+                ],
+            ),
+            &t,
+            &obs,
+        );
         assert_eq!(s.op, 2);
         assert_eq!(s.arg_tokens, vec![1, 0]);
         // milk at x=0 is the anchor; butter (0.45) is nearer to it than ketchup (0.9).
@@ -466,7 +567,10 @@ mod tests {
         assert_eq!(&s.arg_symbols[..16], enc.symbol("milk").as_slice());
         assert_eq!(&s.arg_symbols[16..32], &[0.0; 16]);
         assert_eq!(&s.arg_symbols[32..48], enc.symbol("basket").as_slice());
-        assert_eq!(&s.arg_symbols[48..64], enc.symbol("contain_region").as_slice());
+        assert_eq!(
+            &s.arg_symbols[48..64],
+            enc.symbol("contain_region").as_slice()
+        );
         // Proximity to the hand (at the origin) for the ablations.
         assert_eq!(f.select_by_proximity(&t, &obs, 2), vec![1, 2]);
     }
@@ -478,17 +582,37 @@ mod tests {
         let obs = scene();
         let t = enc.encode(&obs, "put the milk in the basket");
         for variant in [Variant::NsVla, Variant::Flat, Variant::NoPrimCond] {
-            let arch = ArchConfig { variant, ..Default::default() };
-            let f = Featurizer { encoder: &enc, arch: &arch, vocab: &vocab };
+            let arch = ArchConfig {
+                variant,
+                ..Default::default()
+            };
+            let f = Featurizer {
+                encoder: &enc,
+                arch: &arch,
+                vocab: &vocab,
+            };
             let s = f.step(&step("pick", &[("object", "milk_1")]), &t, &obs);
-            assert_eq!(f.solver_row(&t, &obs, Some(&s), 1, 2).len(), f.solver_layout().width());
+            assert_eq!(
+                f.solver_row(&t, &obs, Some(&s), 1, 2).len(),
+                f.solver_layout().width()
+            );
             assert_eq!(f.solver_standardise().len(), f.solver_layout().width());
-            assert_eq!(f.classifier_row(&t, &obs, &s, None).len(), f.classifier_width());
+            assert_eq!(
+                f.classifier_row(&t, &obs, &s, None).len(),
+                f.classifier_width()
+            );
             assert_eq!(f.classifier_standardise().len(), f.classifier_width());
         }
         let arch = ArchConfig::default();
-        let f = Featurizer { encoder: &enc, arch: &arch, vocab: &vocab };
-        assert_eq!(f.solver_layout().ctx.1 - f.solver_layout().ctx.0, (4 + 2) * TOKEN_DIM);
+        let f = Featurizer {
+            encoder: &enc,
+            arch: &arch,
+            vocab: &vocab,
+        };
+        assert_eq!(
+            f.solver_layout().ctx.1 - f.solver_layout().ctx.0,
+            (4 + 2) * TOKEN_DIM
+        );
     }
 
     #[test]

@@ -76,7 +76,10 @@ impl EncoderConfig {
 
 impl Default for EncoderConfig {
     fn default() -> Self {
-        EncoderConfig { kind: OBJECT_CENTRIC.into(), seed: ObjectCentricEncoder::default().seed }
+        EncoderConfig {
+            kind: OBJECT_CENTRIC.into(),
+            seed: ObjectCentricEncoder::default().seed,
+        }
     }
 }
 
@@ -100,30 +103,73 @@ pub struct DecisionTiming {
 impl Policy {
     /// Builds the networks; returns them with any load problems found by the builder.
     pub fn build(config: PolicyConfig, mut b: Builder) -> Result<(Policy, Vec<String>), String> {
-        let encoder = config.encoder.build().ok_or_else(|| format!("unknown encoder `{}`", config.encoder.kind))?;
+        let encoder = config
+            .encoder
+            .build()
+            .ok_or_else(|| format!("unknown encoder `{}`", config.encoder.kind))?;
         let (cls_w, layout) = {
-            let f = Featurizer { encoder: encoder.as_ref(), arch: &config.arch, vocab: &config.vocab };
+            let f = Featurizer {
+                encoder: encoder.as_ref(),
+                arch: &config.arch,
+                vocab: &config.vocab,
+            };
             (f.classifier_width(), f.solver_layout())
         };
         let a = &config.arch;
         let err = |e: candle_core::Error| e.to_string();
-        let classifier = if a.variant.uses_pointer() { Some(Classifier::new(&mut b, cls_w, a.cls_hidden).map_err(err)?) } else { None };
-        let solver = MlpChunkSolver::new(&mut b, layout, a.horizon, a.d_embed, a.solver_hidden, a.solver_blocks).map_err(err)?;
+        let classifier = if a.variant.uses_pointer() {
+            Some(Classifier::new(&mut b, cls_w, a.cls_hidden).map_err(err)?)
+        } else {
+            None
+        };
+        let solver = MlpChunkSolver::new(
+            &mut b,
+            layout,
+            a.horizon,
+            a.d_embed,
+            a.solver_hidden,
+            a.solver_blocks,
+        )
+        .map_err(err)?;
         let (vars, mut errors) = b.finish();
         if config.solver_stats.mean.len() != layout.width() {
-            errors.push(format!("solver statistics have {} columns, the solver reads {}", config.solver_stats.mean.len(), layout.width()));
+            errors.push(format!(
+                "solver statistics have {} columns, the solver reads {}",
+                config.solver_stats.mean.len(),
+                layout.width()
+            ));
         }
         if a.variant.uses_pointer() && config.classifier_stats.mean.len() != cls_w {
-            errors.push(format!("classifier statistics have {} columns, the classifier reads {}", config.classifier_stats.mean.len(), cls_w));
+            errors.push(format!(
+                "classifier statistics have {} columns, the classifier reads {}",
+                config.classifier_stats.mean.len(),
+                cls_w
+            ));
         }
         if config.action_stats.mean.len() != ACTION_DIM {
-            errors.push(format!("action statistics have {} columns, actions have {ACTION_DIM}", config.action_stats.mean.len()));
+            errors.push(format!(
+                "action statistics have {} columns, actions have {ACTION_DIM}",
+                config.action_stats.mean.len()
+            ));
         }
-        Ok((Policy { config, encoder, classifier, solver: Box::new(solver), vars }, errors))
+        Ok((
+            Policy {
+                config,
+                encoder,
+                classifier,
+                solver: Box::new(solver),
+                vars,
+            },
+            errors,
+        ))
     }
 
     pub fn featurizer(&self) -> Featurizer<'_> {
-        Featurizer { encoder: self.encoder.as_ref(), arch: &self.config.arch, vocab: &self.config.vocab }
+        Featurizer {
+            encoder: self.encoder.as_ref(),
+            arch: &self.config.arch,
+            vocab: &self.config.vocab,
+        }
     }
 
     pub fn variant(&self) -> Variant {
@@ -131,8 +177,16 @@ impl Policy {
     }
 
     /// `[stay, advance]` logits for the pointer at the step `cur` (next step `next`).
-    pub fn pointer_logits(&self, tokens: &Tokens, obs: &Observation, cur: &StepFeatures, next: Option<&StepFeatures>) -> candle_core::Result<[f32; 2]> {
-        let Some(cls) = &self.classifier else { return Ok([1.0, 0.0]) };
+    pub fn pointer_logits(
+        &self,
+        tokens: &Tokens,
+        obs: &Observation,
+        cur: &StepFeatures,
+        next: Option<&StepFeatures>,
+    ) -> candle_core::Result<[f32; 2]> {
+        let Some(cls) = &self.classifier else {
+            return Ok([1.0, 0.0]);
+        };
         let mut row = self.featurizer().classifier_row(tokens, obs, cur, next);
         self.config.classifier_stats.apply(&mut row);
         let n = row.len();
@@ -142,13 +196,23 @@ impl Policy {
     }
 
     /// The mean chunk (and the log-std), in normalised action space, for one solver row.
-    pub fn chunk_normalised(&self, tokens: &Tokens, obs: &Observation, step: Option<&StepFeatures>, m: usize, plan_len: usize) -> candle_core::Result<(Vec<f32>, Vec<f32>)> {
+    pub fn chunk_normalised(
+        &self,
+        tokens: &Tokens,
+        obs: &Observation,
+        step: Option<&StepFeatures>,
+        m: usize,
+        plan_len: usize,
+    ) -> candle_core::Result<(Vec<f32>, Vec<f32>)> {
         let mut row = self.featurizer().solver_row(tokens, obs, step, m, plan_len);
         self.config.solver_stats.apply(&mut row);
         let n = row.len();
         let x = Tensor::from_vec(row, (1, n), &Device::Cpu)?;
         let d = self.solver.forward(&x)?;
-        Ok((d.mean.flatten_all()?.to_vec1::<f32>()?, d.log_std.to_vec1::<f32>()?))
+        Ok((
+            d.mean.flatten_all()?.to_vec1::<f32>()?,
+            d.log_std.to_vec1::<f32>()?,
+        ))
     }
 
     /// Denormalises a chunk and clips it to the action box.
@@ -160,7 +224,11 @@ impl Policy {
                 v.copy_from_slice(a);
                 self.config.action_stats.invert(&mut v);
                 for x in &mut v {
-                    *x = if x.is_finite() { x.clamp(-1.0, 1.0) } else { 0.0 };
+                    *x = if x.is_finite() {
+                        x.clamp(-1.0, 1.0)
+                    } else {
+                        0.0
+                    };
                 }
                 v
             })
@@ -175,7 +243,11 @@ impl Policy {
         let encoder = EncoderConfig::default();
         let enc = encoder.build().expect("default encoder");
         let (cw, sw) = {
-            let f = Featurizer { encoder: enc.as_ref(), arch: &arch, vocab: &vocab };
+            let f = Featurizer {
+                encoder: enc.as_ref(),
+                arch: &arch,
+                vocab: &vocab,
+            };
             (f.classifier_width(), f.solver_layout().width())
         };
         let config = PolicyConfig {
@@ -191,7 +263,8 @@ impl Policy {
             weights_fnv1a: String::new(),
             training: serde_json::Value::Null,
         };
-        let (p, errors) = Policy::build(config, Builder::init(seed)).expect("default encoder exists");
+        let (p, errors) =
+            Policy::build(config, Builder::init(seed)).expect("default encoder exists");
         debug_assert!(errors.is_empty(), "{errors:?}");
         p
     }

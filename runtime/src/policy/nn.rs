@@ -72,7 +72,11 @@ impl Builder {
             None => fresh,
             Some(Some(t)) => {
                 if t.dims() != shape || t.dtype() != DType::F32 {
-                    self.errors.push(format!("`{full}` has shape {:?} ({:?}), expected {shape:?} (F32)", t.dims(), t.dtype()));
+                    self.errors.push(format!(
+                        "`{full}` has shape {:?} ({:?}), expected {shape:?} (F32)",
+                        t.dims(),
+                        t.dtype()
+                    ));
                     fresh
                 } else {
                     t
@@ -115,11 +119,21 @@ pub enum Init {
 pub struct Lin(candle_nn::Linear);
 
 impl Lin {
-    pub fn new(b: &mut Builder, name: &str, fan_in: usize, fan_out: usize, bias: bool) -> Result<Self> {
+    pub fn new(
+        b: &mut Builder,
+        name: &str,
+        fan_in: usize,
+        fan_out: usize,
+        bias: bool,
+    ) -> Result<Self> {
         let bound = 1.0 / (fan_in.max(1) as f32).sqrt();
         b.push(name);
         let w = b.param("weight", &[fan_out, fan_in], Init::Uniform(bound))?;
-        let bias = if bias { Some(b.param("bias", &[fan_out], Init::Uniform(bound))?) } else { None };
+        let bias = if bias {
+            Some(b.param("bias", &[fan_out], Init::Uniform(bound))?)
+        } else {
+            None
+        };
         b.pop();
         Ok(Lin(candle_nn::Linear::new(w, bias)))
     }
@@ -136,26 +150,47 @@ impl Lin {
     }
 }
 
+/// LayerNorm over the last dimension, written with differentiable primitives: candle-nn's
+/// `LayerNorm::forward` dispatches contiguous inputs to a fused op that has no backward
+/// pass, which silently stops every gradient below it.
 #[derive(Clone, Debug)]
-pub struct Ln(candle_nn::LayerNorm);
+pub struct Ln {
+    weight: Tensor,
+    bias: Tensor,
+    eps: f64,
+}
 
 impl Ln {
     pub fn new(b: &mut Builder, name: &str, dim: usize) -> Result<Self> {
         b.push(name);
-        let w = b.param("weight", &[dim], Init::Const(1.0))?;
+        let weight = b.param("weight", &[dim], Init::Const(1.0))?;
         let bias = b.param("bias", &[dim], Init::Const(0.0))?;
         b.pop();
-        Ok(Ln(candle_nn::LayerNorm::new(w, bias, 1e-5)))
+        Ok(Ln {
+            weight,
+            bias,
+            eps: 1e-5,
+        })
     }
     pub fn forward(&self, x: &Tensor) -> Result<Tensor> {
-        self.0.forward(x)
+        let n = x.dim(D::Minus1)? as f64;
+        let centred = x.broadcast_sub(&(x.sum_keepdim(D::Minus1)? / n)?)?;
+        let var = (centred.sqr()?.sum_keepdim(D::Minus1)? / n)?;
+        let normed = centred.broadcast_div(&(var + self.eps)?.sqrt()?)?;
+        normed
+            .broadcast_mul(&self.weight)?
+            .broadcast_add(&self.bias)
     }
 }
 
 /// Global L2 norm of the gradients of `vars`; scales them in place so that the norm is at
 /// most `max_norm`. Returns the norm before clipping. Vars are visited in name order, so
 /// the floating-point sum is reproducible.
-pub fn clip_grad_norm(grads: &mut GradStore, vars: &BTreeMap<String, Var>, max_norm: f64) -> Result<f64> {
+pub fn clip_grad_norm(
+    grads: &mut GradStore,
+    vars: &BTreeMap<String, Var>,
+    max_norm: f64,
+) -> Result<f64> {
     let mut sq = 0f64;
     for v in vars.values() {
         if let Some(g) = grads.get(v.as_tensor()) {
@@ -196,7 +231,17 @@ impl AdamW {
             m.insert(k.clone(), var.as_tensor().zeros_like()?);
             v.insert(k.clone(), var.as_tensor().zeros_like()?);
         }
-        Ok(AdamW { lr, beta1: 0.9, beta2: 0.999, eps: 1e-8, weight_decay, step_t: 0, vars, m, v })
+        Ok(AdamW {
+            lr,
+            beta1: 0.9,
+            beta2: 0.999,
+            eps: 1e-8,
+            weight_decay,
+            step_t: 0,
+            vars,
+            m,
+            v,
+        })
     }
     pub fn vars(&self) -> &BTreeMap<String, Var> {
         &self.vars
@@ -207,7 +252,9 @@ impl AdamW {
         let scale_m = 1.0 / (1.0 - self.beta1.powi(t));
         let scale_v = 1.0 / (1.0 - self.beta2.powi(t));
         for (k, var) in &self.vars {
-            let Some(g) = grads.get(var.as_tensor()) else { continue };
+            let Some(g) = grads.get(var.as_tensor()) else {
+                continue;
+            };
             let m = self.m.get_mut(k).expect("moment exists for every var");
             let v = self.v.get_mut(k).expect("moment exists for every var");
             let next_m = ((&*m * self.beta1)? + (g * (1.0 - self.beta1))?)?;
@@ -234,14 +281,23 @@ impl AdamW {
         out
     }
     /// Restores moments saved by [`AdamW::state_tensors`]; returns what did not match.
-    pub fn load_state(&mut self, prefix: &str, tensors: &HashMap<String, Tensor>, step_t: u64) -> Vec<String> {
+    pub fn load_state(
+        &mut self,
+        prefix: &str,
+        tensors: &HashMap<String, Tensor>,
+        step_t: u64,
+    ) -> Vec<String> {
         let mut errors = Vec::new();
         for (which, map) in [("m", &mut self.m), ("v", &mut self.v)] {
             for (k, slot) in map.iter_mut() {
                 let key = format!("{prefix}{which}.{k}");
                 match tensors.get(&key) {
                     Some(t) if t.dims() == slot.dims() => *slot = t.clone(),
-                    Some(t) => errors.push(format!("optimizer state `{key}` has shape {:?}, expected {:?}", t.dims(), slot.dims())),
+                    Some(t) => errors.push(format!(
+                        "optimizer state `{key}` has shape {:?}, expected {:?}",
+                        t.dims(),
+                        slot.dims()
+                    )),
                     None => errors.push(format!("optimizer state `{key}` is missing")),
                 }
             }
@@ -263,7 +319,11 @@ pub fn gaussian_log_prob(x: &Tensor, mean: &Tensor, log_std: &Tensor) -> Result<
 
 /// Weighted cross-entropy: `-Σ_i w_i log softmax(logits_i)[y_i] / Σ_i w_i`.
 /// `targets` is one-hot `(B, C)`, `weights` `(B)`.
-pub fn weighted_cross_entropy(logits: &Tensor, targets: &Tensor, weights: &Tensor) -> Result<Tensor> {
+pub fn weighted_cross_entropy(
+    logits: &Tensor,
+    targets: &Tensor,
+    weights: &Tensor,
+) -> Result<Tensor> {
     let lsm = candle_nn::ops::log_softmax(logits, D::Minus1)?;
     let nll = (lsm * targets)?.sum(D::Minus1)?.neg()?;
     (nll * weights)?.sum_all()? / weights.sum_all()?.to_scalar::<f32>()?.max(1e-12) as f64
@@ -274,12 +334,49 @@ mod tests {
     use super::*;
 
     #[test]
+    fn layer_norm_normalises_and_passes_gradients() {
+        let mut b = Builder::init(0);
+        let ln = Ln::new(&mut b, "ln", 4).unwrap();
+        let w = b.param("w", &[2, 4], Init::Uniform(1.0)).unwrap();
+        let (vars, _) = b.finish();
+        let y = ln.forward(&w).unwrap();
+        for row in y.to_vec2::<f32>().unwrap() {
+            let m = row.iter().sum::<f32>() / 4.0;
+            let v = row.iter().map(|x| (x - m).powi(2)).sum::<f32>() / 4.0;
+            assert!(m.abs() < 1e-5 && (v - 1.0).abs() < 1e-3, "{row:?}");
+        }
+        let loss = y
+            .broadcast_mul(&Tensor::new(&[1.0f32, 2.0, 3.0, 4.0], &Device::Cpu).unwrap())
+            .unwrap()
+            .sum_all()
+            .unwrap();
+        let g = loss.backward().unwrap();
+        for k in ["ln.weight", "ln.bias", "w"] {
+            let n = g
+                .get(vars[k].as_tensor())
+                .expect(k)
+                .sqr()
+                .unwrap()
+                .sum_all()
+                .unwrap()
+                .to_scalar::<f32>()
+                .unwrap();
+            assert!(n > 0.0, "{k} gets no gradient");
+        }
+    }
+
+    #[test]
     fn builder_is_deterministic_per_seed() {
         let mk = |seed| {
             let mut b = Builder::init(seed);
             Lin::new(&mut b, "a", 4, 3, true).unwrap();
             let (vars, _) = b.finish();
-            vars["a.weight"].as_tensor().flatten_all().unwrap().to_vec1::<f32>().unwrap()
+            vars["a.weight"]
+                .as_tensor()
+                .flatten_all()
+                .unwrap()
+                .to_vec1::<f32>()
+                .unwrap()
         };
         assert_eq!(mk(1), mk(1));
         assert_ne!(mk(1), mk(2));
@@ -288,8 +385,14 @@ mod tests {
     #[test]
     fn loading_reports_missing_and_misshapen_tensors() {
         let mut t = HashMap::new();
-        t.insert("a.weight".to_string(), Tensor::zeros((2, 4), DType::F32, &Device::Cpu).unwrap());
-        t.insert("zzz".to_string(), Tensor::zeros(1, DType::F32, &Device::Cpu).unwrap());
+        t.insert(
+            "a.weight".to_string(),
+            Tensor::zeros((2, 4), DType::F32, &Device::Cpu).unwrap(),
+        );
+        t.insert(
+            "zzz".to_string(),
+            Tensor::zeros(1, DType::F32, &Device::Cpu).unwrap(),
+        );
         let mut b = Builder::from_tensors(t);
         Lin::new(&mut b, "a", 4, 3, true).unwrap();
         let (_, errors) = b.finish();
@@ -339,8 +442,12 @@ mod tests {
         let x = Tensor::new(&[[1.0f32, 0.0]], &dev).unwrap();
         let mu = Tensor::new(&[[0.0f32, 0.0]], &dev).unwrap();
         let ls = Tensor::new(&[0.0f32, (2.0f32).ln()], &dev).unwrap();
-        let lp = gaussian_log_prob(&x, &mu, &ls).unwrap().to_vec1::<f32>().unwrap()[0];
-        let expect = -0.5 * (1.0 + 0.0) - 0.5 * 2.0 * (2.0 * std::f32::consts::PI).ln() - (2.0f32).ln();
+        let lp = gaussian_log_prob(&x, &mu, &ls)
+            .unwrap()
+            .to_vec1::<f32>()
+            .unwrap()[0];
+        let expect =
+            -0.5 * (1.0 + 0.0) - 0.5 * 2.0 * (2.0 * std::f32::consts::PI).ln() - (2.0f32).ln();
         assert!((lp - expect).abs() < 1e-5, "{lp} vs {expect}");
     }
 
@@ -350,7 +457,10 @@ mod tests {
         let logits = Tensor::new(&[[0.0f32, 0.0], [10.0, 0.0]], &dev).unwrap();
         let y = Tensor::new(&[[1.0f32, 0.0], [1.0, 0.0]], &dev).unwrap();
         let only_first = Tensor::new(&[1.0f32, 0.0], &dev).unwrap();
-        let l = weighted_cross_entropy(&logits, &y, &only_first).unwrap().to_scalar::<f32>().unwrap();
+        let l = weighted_cross_entropy(&logits, &y, &only_first)
+            .unwrap()
+            .to_scalar::<f32>()
+            .unwrap();
         assert!((l - std::f32::consts::LN_2).abs() < 1e-5);
     }
 }

@@ -59,11 +59,17 @@ impl PlanPointer {
     /// Non-finite scores never advance.
     pub fn update(&mut self, scores: [f32; 2]) -> PointerStep {
         let prev = self.m;
-        let advance = self.can_advance() && scores[1].is_finite() && (!scores[0].is_finite() || scores[1] > scores[0]);
+        let advance = self.can_advance()
+            && scores[1].is_finite()
+            && (!scores[0].is_finite() || scores[1] > scores[0]);
         if advance {
             self.m += 1;
         }
-        PointerStep { prev, m: self.m, boundary: self.m != prev }
+        PointerStep {
+            prev,
+            m: self.m,
+            boundary: self.m != prev,
+        }
     }
 }
 

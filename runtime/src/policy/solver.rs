@@ -57,30 +57,61 @@ pub struct MlpChunkSolver {
 }
 
 impl MlpChunkSolver {
-    pub fn new(b: &mut Builder, layout: SolverLayout, horizon: usize, d_embed: usize, hidden: usize, blocks: usize) -> Result<Self> {
+    pub fn new(
+        b: &mut Builder,
+        layout: SolverLayout,
+        horizon: usize,
+        d_embed: usize,
+        hidden: usize,
+        blocks: usize,
+    ) -> Result<Self> {
         b.push("solver");
         let width = |r: (usize, usize)| r.1 - r.0;
-        let w_u = if width(layout.sym) > 0 { Some(Lin::new(b, "w_u", width(layout.sym), d_embed, false)?) } else { None };
+        let w_u = if width(layout.sym) > 0 {
+            Some(Lin::new(b, "w_u", width(layout.sym), d_embed, false)?)
+        } else {
+            None
+        };
         let w_psi = Lin::new(b, "w_psi", width(layout.ctx), d_embed, true)?;
         let w_s = Lin::new(b, "w_s", width(layout.proprio), d_embed, false)?;
-        let w_m = if width(layout.ptr) > 0 { Some(Lin::new(b, "w_m", width(layout.ptr), d_embed, false)?) } else { None };
+        let w_m = if width(layout.ptr) > 0 {
+            Some(Lin::new(b, "w_m", width(layout.ptr), d_embed, false)?)
+        } else {
+            None
+        };
         let mut bs = Vec::new();
         for i in 0..blocks {
             b.push(&format!("block{i}"));
-            bs.push(Block { ln: Ln::new(b, "ln", d_embed)?, fc1: Lin::new(b, "fc1", d_embed, hidden, true)?, fc2: Lin::new(b, "fc2", hidden, d_embed, true)? });
+            bs.push(Block {
+                ln: Ln::new(b, "ln", d_embed)?,
+                fc1: Lin::new(b, "fc1", d_embed, hidden, true)?,
+                fc2: Lin::new(b, "fc2", hidden, d_embed, true)?,
+            });
             b.pop();
         }
         let ln_out = Ln::new(b, "ln_out", d_embed)?;
         let head = Lin::new(b, "head", d_embed, horizon * ACTION_DIM, true)?;
         let log_std = b.param("log_std", &[horizon * ACTION_DIM], Init::Const(0.0))?;
         b.pop();
-        Ok(MlpChunkSolver { layout, horizon, w_u, w_psi, w_s, w_m, blocks: bs, ln_out, head, log_std })
+        Ok(MlpChunkSolver {
+            layout,
+            horizon,
+            w_u,
+            w_psi,
+            w_s,
+            w_m,
+            blocks: bs,
+            ln_out,
+            head,
+            log_std,
+        })
     }
 
     /// The bridge e_t.
     pub fn bridge(&self, x: &Tensor) -> Result<Tensor> {
         let cols = |r: (usize, usize)| x.narrow(1, r.0, r.1 - r.0);
-        let mut e = (self.w_psi.forward(&cols(self.layout.ctx)?)? + self.w_s.forward(&cols(self.layout.proprio)?)?)?;
+        let mut e = (self.w_psi.forward(&cols(self.layout.ctx)?)?
+            + self.w_s.forward(&cols(self.layout.proprio)?)?)?;
         if let Some(w) = &self.w_u {
             e = (e + w.forward(&cols(self.layout.sym)?)?)?;
         }
@@ -101,11 +132,16 @@ impl Solver for MlpChunkSolver {
     fn forward(&self, x: &Tensor) -> Result<ChunkDist> {
         let mut h = self.bridge(x)?;
         for blk in &self.blocks {
-            let y = blk.fc2.forward(&blk.fc1.forward(&blk.ln.forward(&h)?)?.gelu()?)?;
+            let y = blk
+                .fc2
+                .forward(&blk.fc1.forward(&blk.ln.forward(&h)?)?.gelu()?)?;
             h = (h + y)?;
         }
         let mean = self.head.forward(&self.ln_out.forward(&h)?)?;
-        Ok(ChunkDist { mean, log_std: self.log_std.clone() })
+        Ok(ChunkDist {
+            mean,
+            log_std: self.log_std.clone(),
+        })
     }
 }
 
@@ -115,7 +151,12 @@ mod tests {
     use candle_core::{DType, Device};
 
     fn layout() -> SolverLayout {
-        SolverLayout { sym: (0, 3), ctx: (3, 8), proprio: (8, 10), ptr: (10, 10) }
+        SolverLayout {
+            sym: (0, 3),
+            ctx: (3, 8),
+            proprio: (8, 10),
+            ptr: (10, 10),
+        }
     }
 
     #[test]
