@@ -14,5 +14,14 @@
 pub mod control;
 pub mod demo;
 pub mod obs;
+pub mod catalog;
+pub mod kinematics;
+pub mod geometry;
+pub mod sim;
+pub mod render;
+pub mod episode;
+pub mod expert;
+pub mod predicates;
+pub mod goalplan;
 pub mod policy;
 pub mod train;

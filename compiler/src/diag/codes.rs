@@ -47,6 +47,129 @@ codes! {
     Usage = ("E0003", Error, "the command line is inconsistent");
     Internal = ("E0099", Error, "internal compiler error (a bug in nsvla)");
 
+    // ---- E02xx: grounding noun phrases in a scene -------------------------------------
+    /// A noun phrase fits more than one thing in the scene.
+    GroundAmbiguous = ("E0201", Error, "a noun phrase could mean more than one thing in the scene");
+    /// Nothing in the scene fits a noun phrase.
+    GroundNoMatch = ("E0202", Error, "nothing in the scene fits the noun phrase");
+    /// A pronoun or ellipsis has nothing earlier in the instruction to refer to.
+    GroundNoAntecedent = ("E0203", Error, "a pronoun has nothing to refer to");
+    /// "both", "two", "all": the scene holds a different number of fitting things.
+    GroundCount = ("E0204", Error, "the number of things a noun phrase asks for does not match the scene");
+    /// A relative description uses a relation grounding cannot evaluate.
+    GroundRelation = ("E0205", Error, "a relation in a description cannot be evaluated in this scene");
+    /// Two arguments of one step are plural: it is not clear how to distribute the step.
+    GroundTwoPlurals = ("E0206", Error, "more than one argument of a step refers to several things");
+    /// A word of a noun phrase describes none of the candidates and was ignored.
+    GroundIgnoredWord = ("W0201", Warning, "a word of a noun phrase does not describe the thing it grounds to");
+    /// A category unknown to stdlib was grounded by the words of its own name.
+    GroundUnknownCategory = ("N0201", Note, "a category stdlib does not know was grounded by the words of its name");
+    /// A preference decided between candidates that all fit the words.
+    GroundPreferred = ("N0202", Note, "grounding preferred one of several fitting candidates");
+
+    // ---- E03xx: typing and affordances ------------------------------------------------
+    /// An argument lacks the affordance its parameter needs.
+    TypeMismatch = ("E0301", Error, "an argument lacks the affordance type its parameter needs");
+    /// A slot the sentence left empty cannot be filled from the scene: nothing fits.
+    TemplateNone = ("E0302", Error, "a slot the instruction left empty cannot be filled: nothing in the scene fits");
+    /// A slot the sentence left empty cannot be filled from the scene: several things fit.
+    TemplateAmbiguous = ("E0303", Error, "a slot the instruction left empty could be filled by several things");
+    /// A draft step names a primitive or a parameter the vocabulary does not have.
+    TypeUnknownSlot = ("E0304", Error, "a step uses a primitive or parameter the vocabulary does not declare");
+    /// A keyword parameter got a noun phrase, or an object parameter a keyword.
+    TypeKeyword = ("E0305", Error, "a keyword parameter got a noun phrase, or the other way round");
+    /// No scene region realises "<relation> <reference>".
+    TemplateNoRegion = ("E0306", Error, "no region of the scene realises the spatial relation");
+    /// A slot the sentence left empty was filled from the scene.
+    TemplateFilled = ("N0301", Note, "a slot the instruction left empty was filled from the scene");
+
+    // ---- E06xx: scene import (BDDL) ---------------------------------------------------
+    /// A `(` is never closed.
+    BddlUnclosedParen = ("E0601", Error, "unbalanced parentheses: a `(` is never closed");
+    /// A `)` closes nothing.
+    BddlUnexpectedParen = ("E0602", Error, "unbalanced parentheses: a `)` closes nothing");
+    /// The file is not a `(define (problem ...) ...)`.
+    BddlNotProblem = ("E0603", Error, "the file is not a BDDL problem `(define (problem NAME) ...)`");
+    /// A section every task file needs is missing.
+    BddlMissingSection = ("E0604", Error, "a required BDDL section is missing");
+    /// A goal atom names an object or region that is not declared.
+    BddlUndeclaredInGoal = ("E0605", Error, "a goal atom names an object or region that is not declared");
+    /// An atom uses a predicate BDDL (LIBERO) does not define.
+    BddlUnknownPredicate = ("E0606", Error, "unknown predicate");
+    /// A number in `:ranges` or `:yaw_rotation` is not a finite decimal number.
+    BddlBadNumber = ("E0607", Error, "a number is malformed or not finite");
+    /// Two declarations share a name.
+    BddlDuplicate = ("E0608", Error, "a name is declared twice");
+    /// An entry of a section does not have the shape BDDL requires.
+    BddlMalformed = ("E0609", Error, "an entry of a BDDL section is malformed");
+    /// An atom has the wrong number of arguments for its predicate.
+    BddlArity = ("E0610", Error, "an atom has the wrong number of arguments");
+    /// A section BDDL (LIBERO) does not define; it is skipped.
+    BddlUnknownSection = ("W0601", Warning, "unknown BDDL section (skipped)");
+    /// An init atom names an undeclared object or region; it is dropped, as LIBERO does.
+    BddlUndeclaredInInit = ("W0602", Warning, "an init atom names an undeclared object or region (dropped)");
+    /// A region's `:target` is not declared; the region is dropped.
+    BddlUndeclaredTarget = ("W0603", Warning, "a region targets an undeclared object or fixture (dropped)");
+    /// An `:obj_of_interest` entry is not declared.
+    BddlUndeclaredInterest = ("W0604", Warning, "an object of interest is not declared");
+    /// The task has no `(:language ...)`.
+    BddlNoLanguage = ("W0605", Warning, "the task file has no `(:language ...)` instruction");
+    /// Content the importer does not use was ignored (extra yaw ranges, unknown region keys).
+    BddlIgnored = ("W0606", Warning, "part of a BDDL entry is not used and was ignored");
+    /// A section appears twice; its entries are merged.
+    BddlDuplicateSection = ("W0607", Warning, "a BDDL section appears twice (entries merged)");
+    // ---- E07xx / W07xx: .nsv syntax ---------------------------------------------------
+    NsvUnclosedDelimiter = ("E0701", Error, "a `(` or `{` is never closed");
+    NsvUnmatchedDelimiter = ("E0702", Error, "a `)` or `}` has no matching opening bracket");
+    NsvUnexpectedChar = ("E0703", Error, "characters that are not part of the .nsv language");
+    NsvUnterminatedString = ("E0704", Error, "a string has no closing quote on its line");
+    NsvUnknownEscape = ("E0705", Error, "a string contains an unknown escape sequence");
+    NsvExpectedStatement = ("E0706", Error, "a statement must start with a name, on its own line");
+    NsvExpectedStatementEnd = ("E0707", Error, "a statement with a block must end after its `}`");
+    NsvNestingTooDeep = ("E0708", Error, "brackets are nested too deeply");
+    NsvDanglingDoc = ("W0701", Warning, "a doc comment is not followed by a declaration");
+
+    // ---- E08xx: .nsv declarations -----------------------------------------------------
+    NsvUnknownKeyword = ("E0801", Error, "a statement starts with a keyword that is not valid here");
+    NsvDuplicate = ("E0802", Error, "a name is declared twice");
+    NsvUnknownType = ("E0803", Error, "an affordance type that is not declared");
+    NsvUnknownPredicate = ("E0804", Error, "a predicate that is not declared");
+    NsvArity = ("E0805", Error, "a predicate or primitive is given the wrong number of arguments");
+    NsvUnknownTerm = ("E0806", Error, "a term of a literal is neither a parameter, `_` nor a constant");
+    NsvWhenUnknownParam = ("E0807", Error, "`when` names a parameter the primitive does not have");
+    NsvFrameItem = ("E0808", Error, "a frame item is neither a parameter of the primitive nor a word class");
+    NsvMalformed = ("E0809", Error, "a statement does not have the structure its keyword requires");
+    NsvUnknownPrimitive = ("E0810", Error, "a primitive that is not declared");
+    NsvUnknownCategory = ("E0811", Error, "an object category that is not declared");
+    NsvUnknownSceneName = ("E0812", Error, "a name that is not an entity or region of the scene");
+    NsvUnknownPlan = ("E0813", Error, "a plan that is not declared in the file");
+    NsvUnknownParam = ("E0814", Error, "an argument names a parameter the primitive does not have");
+    NsvUnknownCode = ("E0815", Error, "a test expects a diagnostic code that does not exist");
+    NsvTestAction = ("E0816", Error, "a test needs exactly one `compile` or `check` action");
+    NsvUnknownWordClass = ("E0817", Error, "a word class that is not declared in the lexicon");
+    NsvUnknownScene = ("E0818", Error, "a scene that is not declared above");
+    NsvBadKeyword = ("E0819", Error, "a keyword argument outside the parameter's closed class");
+    NsvCategoryKind = ("E0820", Error, "a fixture declared with an object category, or an object with a fixture category");
+    NsvNoScene = ("E0821", Error, "a plan or test with no scene declared above it");
+
+    // ---- E09xx: runtime (E0900-E0949: simulator, expert, episodes, demonstrations) ------
+    /// A scene entity's category is not in stdlib/objects.json; it is simulated as a box.
+    SimUnknownCategory = ("W0901", Warning, "unknown object category: simulated as a generic box");
+    /// NaN, infinite or runaway state in the physics: the episode is stopped.
+    SimUnstable = ("E0902", Error, "the simulation became numerically unstable");
+    /// Rejection sampling could not place an entity without interpenetration.
+    SimPlacement = ("E0903", Error, "an entity could not be placed without interpenetration");
+    /// The scene lacks what the simulator needs (a table or floor, a region's target...).
+    SimScene = ("E0904", Error, "the scene cannot be simulated");
+    /// A plan step names an operation or argument the runtime cannot execute.
+    SimPlanStep = ("E0905", Error, "a plan step cannot be executed by the runtime");
+    /// A demonstration file or directory is malformed.
+    DemoFormat = ("E0906", Error, "a demonstration file is malformed");
+    /// An init atom of the scene cannot be realised (e.g. an unknown region); it is ignored.
+    SimInitAtom = ("W0907", Warning, "an initial atom of the scene could not be realised");
+    /// A goal atom the simulator cannot evaluate geometrically.
+    SimPredicate = ("W0908", Warning, "a goal atom cannot be evaluated by the simulator");
+
     // ---- E095x-E096x: learned policy, training and evaluation (runtime::policy, train, eval)
     CheckpointRead = ("E0950", Error, "a policy checkpoint could not be read (missing directory or file)");
     CheckpointCorrupt = ("E0951", Error, "a policy checkpoint is corrupt (unparsable config or weights)");
