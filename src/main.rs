@@ -27,6 +27,14 @@ enum Command {
     Check(cmd::check::Args),
     /// Explain a diagnostic code, or list all codes
     Explain(cmd::explain::Args),
+    /// Format .nsv files in place (`--check`: only report the files that would change)
+    Fmt(cmd::fmt::Args),
+    /// Train the learned policy (pointer classifier + chunked solver) from demonstrations
+    Train(cmd::train::Args),
+    /// Evaluate a policy (or the scripted expert) on a suite of task files: SR, PSCR, length
+    Eval(cmd::eval::Args),
+    /// Measure timings (`bench policy`: decision latency of the learned policy)
+    Bench(cmd::bench::Args),
 }
 
 fn main() -> ExitCode {
@@ -48,6 +56,10 @@ fn main() -> ExitCode {
         Command::Compile(a) => cmd::compile::run(a),
         Command::Check(a) => cmd::check::run(a),
         Command::Explain(a) => cmd::explain::run(a),
+        Command::Fmt(a) => cmd::fmt::run(a),
+        Command::Train(a) => cmd::train::run(a),
+        Command::Eval(a) => cmd::eval::run(a),
+        Command::Bench(a) => cmd::bench::run(a),
     });
     match result {
         Ok(code) => code.into(),

@@ -23,5 +23,6 @@ pub mod episode;
 pub mod expert;
 pub mod predicates;
 pub mod goalplan;
+pub mod eval;
 pub mod policy;
 pub mod train;

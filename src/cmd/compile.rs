@@ -1,11 +1,15 @@
-use super::{Exit, Format};
+use super::{eprint_diagnostics, exit_for, load_scene, Exit, Format};
+use nsvla_compiler::diag::render;
+use nsvla_compiler::driver::Session;
+use nsvla_compiler::ir::{InsertReason, Plan};
+use std::io::Read;
 
 #[derive(clap::Args)]
 pub struct Args {
     /// The instruction to compile; `-` reads it from standard input. With a BDDL scene and
     /// no instruction, the file's own `(:language ...)` is compiled.
     pub instruction: Option<String>,
-    /// Scene to ground in: a LIBERO .bddl task file or a .nsv scene (default: stdlib's kitchen)
+    /// Scene to ground in: a LIBERO .bddl task file or a .nsv file (default: stdlib's kitchen)
     #[arg(long)]
     pub scene: Option<std::path::PathBuf>,
     /// Output format: readable text, or the plan IR as JSON
@@ -13,7 +17,85 @@ pub struct Args {
     pub format: Format,
 }
 
-pub fn run(_args: Args) -> Exit {
-    eprintln!("error[E0003]: `compile` is being built");
-    Exit::Usage
+pub fn run(args: Args) -> Exit {
+    let mut session = Session::new();
+    let scene = match load_scene(&mut session, args.scene.as_deref(), args.format) {
+        Ok(s) => s,
+        Err(e) => return e,
+    };
+    let instruction = match args.instruction.as_deref() {
+        Some("-") => {
+            let mut s = String::new();
+            if let Err(e) = std::io::stdin().read_to_string(&mut s) {
+                eprintln!("error[E0001]: cannot read the instruction from standard input: {e}");
+                return Exit::Usage;
+            }
+            s.trim_end_matches(['\n', '\r']).to_string()
+        }
+        Some(s) => s.to_string(),
+        None => match &scene.language {
+            Some(l) => l.clone(),
+            None => {
+                eprintln!("error[E0003]: no instruction given, and the scene has no `(:language ...)` of its own");
+                eprintln!("  help: nsvlac compile \"put the mug on the plate\"");
+                return Exit::Usage;
+            }
+        },
+    };
+    let out = session.compile(&instruction, &scene);
+    match args.format {
+        Format::Json => {
+            let value = match &out.plan {
+                Some(plan) => serde_json::to_value(plan).unwrap_or_default(),
+                None => {
+                    serde_json::json!({"plan": null, "diagnostics": render::to_json(&out.diagnostics, &session.sources)})
+                }
+            };
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&value).unwrap_or_default()
+            );
+        }
+        Format::Text => {
+            if let Some(plan) = &out.plan {
+                print!("{}", plan_text(plan));
+            }
+            eprint_diagnostics(&out.diagnostics, &session.sources);
+        }
+    }
+    exit_for(&out.diagnostics)
+}
+
+/// One readable line per step, then the goal.
+pub fn plan_text(plan: &Plan) -> String {
+    let mut s = format!("plan for {:?} in scene {}\n", plan.instruction, plan.scene);
+    let width = plan.steps.iter().map(|st| st.op.len()).max().unwrap_or(0);
+    for (i, st) in plan.steps.iter().enumerate() {
+        let args: Vec<String> = st
+            .args
+            .iter()
+            .map(|(k, v)| format!("{k}={}", v.as_str().unwrap_or_default()))
+            .collect();
+        let why = match (&st.inserted, st.span) {
+            (Some(InsertReason::ImplicitPick), _) => {
+                "  (inserted: the object must be held first)".to_string()
+            }
+            (Some(InsertReason::SceneGoal), _) => {
+                "  (inserted: the task file's goal demands it)".to_string()
+            }
+            (None, Some([a, b])) => {
+                format!("  {:?}", plan.instruction.get(a..b).unwrap_or_default())
+            }
+            (None, None) => String::new(),
+        };
+        s.push_str(&format!(
+            "  {:>2}. {:<width$}  {}{}\n",
+            i + 1,
+            st.op,
+            args.join(" "),
+            why
+        ));
+    }
+    s.push_str(&format!("goal: {}\n", plan.goal.join(", ")));
+    s
 }
