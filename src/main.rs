@@ -29,9 +29,23 @@ enum Command {
     Explain(cmd::explain::Args),
     /// Format .nsv files in place (`--check`: only report the files that would change)
     Fmt(cmd::fmt::Args),
+    /// Train the learned policy (pointer classifier + chunked solver) from demonstrations
+    Train(cmd::train::Args),
+    /// Evaluate a policy (or the scripted expert) on a suite of task files: SR, PSCR, length
+    Eval(cmd::eval::Args),
+    /// Measure timings (`bench policy`: decision latency of the learned policy)
+    Bench(cmd::bench::Args),
 }
 
 fn main() -> ExitCode {
+    // candle's CPU kernels stay single-threaded (on 2 cores, threads made small ops ~100x
+    // slower); the learned policy parallelises across environments instead. Set before any
+    // thread exists, and only where the user has not chosen.
+    for var in ["RAYON_NUM_THREADS", "CANDLE_NUM_THREADS"] {
+        if std::env::var_os(var).is_none() {
+            std::env::set_var(var, "1");
+        }
+    }
     // A panic is a bug in nsvla: report it as an internal error with exit code 101.
     std::panic::set_hook(Box::new(|info| {
         eprintln!("error[E0099]: internal error: {info}");
@@ -43,6 +57,9 @@ fn main() -> ExitCode {
         Command::Check(a) => cmd::check::run(a),
         Command::Explain(a) => cmd::explain::run(a),
         Command::Fmt(a) => cmd::fmt::run(a),
+        Command::Train(a) => cmd::train::run(a),
+        Command::Eval(a) => cmd::eval::run(a),
+        Command::Bench(a) => cmd::bench::run(a),
     });
     match result {
         Ok(code) => code.into(),

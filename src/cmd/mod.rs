@@ -1,10 +1,13 @@
 //! One module per sub-command. Each parses nothing itself (clap does) and returns an
 //! [`Exit`] code; printing goes through the renderers of `nsvla_compiler::diag`.
 
+pub mod bench;
 pub mod check;
 pub mod compile;
+pub mod eval;
 pub mod explain;
 pub mod fmt;
+pub mod train;
 
 use std::process::ExitCode;
 
