@@ -33,7 +33,12 @@ enum Command {
     Train(cmd::train::Args),
     /// Evaluate a policy (or the scripted expert) on a suite of task files: SR, PSCR, length
     Eval(cmd::eval::Args),
-    /// Measure timings (`bench policy`: decision latency of the learned policy)
+    /// Execute an instruction or a plan with the scripted expert in the simulator
+    Run(cmd::run::Args),
+    /// Record demonstrations of the scripted expert on a directory of task files
+    Demos(cmd::demos::Args),
+    /// Measure timings (`bench policy`: decision latency; `bench sim`: simulator throughput;
+    /// `bench expert`: the scripted expert's success table)
     Bench(cmd::bench::Args),
 }
 
@@ -59,6 +64,8 @@ fn main() -> ExitCode {
         Command::Fmt(a) => cmd::fmt::run(a),
         Command::Train(a) => cmd::train::run(a),
         Command::Eval(a) => cmd::eval::run(a),
+        Command::Run(a) => cmd::run::run(a),
+        Command::Demos(a) => cmd::demos::run(a),
         Command::Bench(a) => cmd::bench::run(a),
     });
     match result {

@@ -105,7 +105,7 @@ pub fn encode(ep: &Episode) -> Result<Vec<u8>, String> {
         .unwrap_or_default();
     let record_len = FIXED + entities.iter().map(|e| 14 + e.joints).sum::<usize>();
     let mut payload = Vec::with_capacity(ep.steps.len() * (record_len * 4 + 4));
-    let mut put = |v: f32, payload: &mut Vec<u8>| payload.extend_from_slice(&v.to_le_bytes());
+    let put = |v: f32, payload: &mut Vec<u8>| payload.extend_from_slice(&v.to_le_bytes());
     for (k, s) in ep.steps.iter().enumerate() {
         let o = &s.obs;
         if o.objects.len() != entities.len() {

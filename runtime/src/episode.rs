@@ -35,6 +35,8 @@ pub trait Observer {
     }
     /// Called after the decision, before the world steps.
     fn record(&mut self, _obs: &Observation, _decision: &Decision, _executed: &Action) {}
+    /// Called with the world after every control step (and once before the first).
+    fn after_step(&mut self, _world: &World) {}
 }
 
 /// An observer that does nothing.
@@ -129,6 +131,7 @@ pub fn run_episode(world: &mut World, plan: &Plan, controller: &mut dyn Controll
 
     let mut obs = world.observe();
     controller.reset(plan, &obs);
+    observer.after_step(world);
     let mut success = !goal_atoms.is_empty() && goal_holds(world);
     let mut error = None;
     let mut pointer = 0usize;
@@ -143,6 +146,7 @@ pub fn run_episode(world: &mut World, plan: &Plan, controller: &mut dyn Controll
             break;
         }
         steps += 1;
+        observer.after_step(world);
         obs = world.observe();
         for (status, atoms) in prims.iter_mut() {
             if !status.completed && status.index <= pointer && !atoms.is_empty() && holds_all(world, atoms) {

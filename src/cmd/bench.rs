@@ -1,5 +1,12 @@
 //! `nsvlac bench`: timings measured in-process (release builds give the real figures).
 //!
+//! `nsvlac bench sim`: control steps and physics steps per second on one core for a
+//! LIBERO-sized scene (arm + wooden cabinet + 8 objects), driven by the scripted expert and
+//! by smooth random actions.
+//!
+//! `nsvlac bench expert --suite DIR --seeds N`: the scripted expert's success table over a
+//! directory of task files (compiled plans), per task and in total.
+//!
 //! `nsvlac bench policy`: latency of one decision of the learned policy, split into the
 //! frozen encoder, the pointer classifier (row building, normalisation, forward) and the
 //! solver (row building, normalisation, forward of the H-step chunk), at batch size 1 on
@@ -18,6 +25,46 @@ use std::time::Instant;
 pub enum What {
     /// Decision latency of the learned policy (classifier + solver forward)
     Policy(PolicyArgs),
+    /// Simulator throughput: control and physics steps per second on one core
+    Sim(SimArgs),
+    /// Scripted expert success table over a directory of task files
+    Expert(ExpertArgs),
+}
+
+#[derive(clap::Args)]
+pub struct SimArgs {
+    /// Control steps timed per driver (expert, random actions)
+    #[arg(long, default_value_t = 2000)]
+    pub steps: u32,
+    /// Simulator settings `key=value,...` (substeps, iters, pgs, ...)
+    #[arg(long)]
+    pub set: Option<String>,
+    #[arg(long, value_enum, default_value_t)]
+    pub format: Format,
+}
+
+#[derive(clap::Args)]
+pub struct ExpertArgs {
+    /// Directory of .bddl task files (searched recursively)
+    #[arg(long, default_value = "tests/libero")]
+    pub suite: PathBuf,
+    /// Seeds per task (0..N)
+    #[arg(long, default_value_t = 10)]
+    pub seeds: u64,
+    /// First seed
+    #[arg(long, default_value_t = 0)]
+    pub first_seed: u64,
+    /// Worker threads
+    #[arg(long, default_value_t = 2)]
+    pub jobs: usize,
+    /// Only task files whose path contains this text
+    #[arg(long)]
+    pub filter: Option<String>,
+    /// Simulator settings `key=value,...`
+    #[arg(long)]
+    pub set: Option<String>,
+    #[arg(long, value_enum, default_value_t)]
+    pub format: Format,
 }
 
 #[derive(clap::Args)]
@@ -57,6 +104,8 @@ fn stats(mut v: Vec<f64>) -> serde_json::Value {
 pub fn run(args: Args) -> Exit {
     match args.what {
         What::Policy(a) => policy(a),
+        What::Sim(a) => sim(a),
+        What::Expert(a) => expert(a),
     }
 }
 
@@ -138,6 +187,233 @@ fn policy(a: PolicyArgs) -> Exit {
                 println!("{:<12} {:>10.1} {:>10.1} {:>10.1}", k, g(k, "median_us"), g(k, "mean_us"), g(k, "p90_us"));
             }
             println!("per control step (one decision per H = {} steps): {:.1} µs", policy.config.arch.horizon, g("decision", "mean_us") / policy.config.arch.horizon.max(1) as f64);
+        }
+    }
+    Exit::Ok
+}
+
+fn sim_config(set: Option<&str>) -> Result<SimConfig, Exit> {
+    match set.map(|s| SimConfig::default().with_overrides(s)).transpose() {
+        Ok(c) => Ok(c.unwrap_or_default()),
+        Err(e) => {
+            eprintln!("error[E0003]: --set: {e}");
+            Err(Exit::Usage)
+        }
+    }
+}
+
+fn sim(a: SimArgs) -> Exit {
+    use nsvla_runtime::episode::{run_episode, NoObserver};
+    use nsvla_runtime::expert::ScriptedExpert;
+    let cfg = match sim_config(a.set.as_deref()) {
+        Ok(c) => c,
+        Err(e) => return e,
+    };
+    let scene = nsvla_runtime::tasks::bench_scene();
+    let mut session = Session::new();
+    let Some(plan) = session.compile(scene.language.as_deref().unwrap_or_default(), &scene).plan else {
+        return fail(Diagnostic::new(Code::EvalSuite, "the bench scene's instruction does not compile"));
+    };
+    // Expert-driven: repeated episodes until the step budget is used.
+    let mut expert_steps = 0u32;
+    let mut expert_secs = 0.0;
+    let mut seed = 0;
+    while expert_steps < a.steps {
+        let mut world = match World::new(&scene, seed, cfg) {
+            Ok(w) => w,
+            Err(d) => return fail(d),
+        };
+        let mut ex = ScriptedExpert::new(&scene);
+        let t0 = Instant::now();
+        let r = run_episode(&mut world, &plan, &mut ex, (a.steps - expert_steps).min(300), &mut NoObserver);
+        expert_secs += t0.elapsed().as_secs_f64();
+        expert_steps += r.steps.max(1);
+        seed += 1;
+    }
+    // Smooth random actions (an Ornstein-Uhlenbeck-like walk), the gripper toggling.
+    let mut world = match World::new(&scene, 0, cfg) {
+        Ok(w) => w,
+        Err(d) => return fail(d),
+    };
+    let mut state = [0f32; 6];
+    let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut uniform = || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 11) as f32 / (1u64 << 53) as f32 * 2.0 - 1.0
+    };
+    let t0 = Instant::now();
+    let mut random_steps = 0u32;
+    let mut random_error = None;
+    for k in 0..a.steps {
+        for v in state.iter_mut() {
+            *v = (0.9 * *v + 0.3 * uniform()).clamp(-1.0, 1.0);
+        }
+        let mut act = [state[0], state[1], state[2], 0.3 * state[3], 0.3 * state[4], 0.3 * state[5], if (k / 25) % 2 == 0 { 1.0 } else { -1.0 }];
+        // Keep the hand above the table and within reach.
+        let tcp = world.tcp().translation.vector;
+        let home = nalgebra::Vector3::new(world.arena_spec.robot_base.x + 0.5, 0.0, world.arena_spec.surface_z + 0.2);
+        for i in 0..3 {
+            act[i] = (act[i] + ((home[i] - tcp[i]) * 4.0) as f32).clamp(-1.0, 1.0);
+        }
+        if let Err(d) = world.step(&act) {
+            random_error = Some(d);
+            break;
+        }
+        random_steps += 1;
+    }
+    let random_secs = t0.elapsed().as_secs_f64();
+    let report = serde_json::json!({
+        "scene": "arm + wooden_cabinet + 8 objects (kitchen table)",
+        "substeps": cfg.substeps,
+        "dt": cfg.dt(),
+        "solver_iterations": cfg.solver_iterations,
+        "pgs_iterations": cfg.pgs_iterations,
+        "debug_build": cfg!(debug_assertions),
+        "expert": {"control_steps": expert_steps, "seconds": expert_secs, "control_steps_per_s": expert_steps as f64 / expert_secs, "physics_steps_per_s": (expert_steps as f64 * cfg.substeps as f64) / expert_secs},
+        "random": {"control_steps": random_steps, "seconds": random_secs, "control_steps_per_s": random_steps as f64 / random_secs, "physics_steps_per_s": (random_steps as f64 * cfg.substeps as f64) / random_secs, "error": random_error.as_ref().map(|d| d.message.clone())},
+    });
+    match a.format {
+        Format::Json => println!("{}", serde_json::to_string_pretty(&report).unwrap_or_default()),
+        Format::Text => {
+            println!(
+                "scene: arm + wooden_cabinet + 8 objects; dt {:.4} s ({} physics steps per control step), {} solver x {} PGS iterations{}",
+                cfg.dt(),
+                cfg.substeps,
+                cfg.solver_iterations,
+                cfg.pgs_iterations,
+                if cfg!(debug_assertions) { " [debug build: use --release]" } else { "" }
+            );
+            for k in ["expert", "random"] {
+                println!(
+                    "{:<7} {:>6} control steps in {:>6.2} s: {:>7.0} control steps/s, {:>8.0} physics steps/s (one core)",
+                    k,
+                    report[k]["control_steps"],
+                    report[k]["seconds"].as_f64().unwrap_or(0.0),
+                    report[k]["control_steps_per_s"].as_f64().unwrap_or(0.0),
+                    report[k]["physics_steps_per_s"].as_f64().unwrap_or(0.0)
+                );
+            }
+            if let Some(d) = &random_error {
+                println!("random actions stopped early: {}", d.message);
+            }
+        }
+    }
+    Exit::Ok
+}
+
+fn expert(a: ExpertArgs) -> Exit {
+    use nsvla_runtime::episode::{run_episode, NoObserver};
+    use nsvla_runtime::expert::ScriptedExpert;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::Mutex;
+    let cfg = match sim_config(a.set.as_deref()) {
+        Ok(c) => c,
+        Err(e) => return e,
+    };
+    let files = match nsvla_runtime::tasks::list(&a.suite) {
+        Ok(f) => f,
+        Err(e) => return fail(Diagnostic::new(Code::IoRead, format!("cannot read `{}`: {e}", a.suite.display()))),
+    };
+    let files: Vec<PathBuf> = files.into_iter().filter(|f| a.filter.as_deref().is_none_or(|t| f.display().to_string().contains(t))).collect();
+    let mut tasks = Vec::new();
+    let mut not_compiled = Vec::new();
+    for f in &files {
+        match nsvla_runtime::tasks::load(f, None) {
+            Ok(t) => tasks.push(t),
+            Err((d, sources)) => {
+                eprint_diagnostics(&d, &sources);
+                not_compiled.push(f.display().to_string());
+            }
+        }
+    }
+    #[derive(serde::Serialize)]
+    struct Row {
+        suite: String,
+        task: String,
+        episodes: u64,
+        successes: u64,
+        pscr: f64,
+        mean_steps: f64,
+        failures: Vec<String>,
+    }
+    let bar = indicatif::ProgressBar::new(tasks.len() as u64 * a.seeds);
+    let next = AtomicUsize::new(0);
+    let rows: Mutex<Vec<(usize, Row)>> = Mutex::new(Vec::new());
+    let steps_total = std::sync::atomic::AtomicU64::new(0);
+    let t0 = Instant::now();
+    std::thread::scope(|s| {
+        for _ in 0..a.jobs.max(1) {
+            s.spawn(|| loop {
+                let k = next.fetch_add(1, Ordering::SeqCst);
+                let Some(t) = tasks.get(k) else { break };
+                let mut row = Row { suite: t.suite.clone(), task: t.scene.id.clone(), episodes: a.seeds, successes: 0, pscr: 0.0, mean_steps: 0.0, failures: vec![] };
+                for seed in a.first_seed..a.first_seed + a.seeds {
+                    match World::new(&t.scene, seed, cfg) {
+                        Err(d) => row.failures.push(format!("seed {seed}: {}", d.message)),
+                        Ok(mut w) => {
+                            let mut ex = ScriptedExpert::new(&t.scene);
+                            let r = run_episode(&mut w, &t.plan, &mut ex, t.horizon, &mut NoObserver);
+                            steps_total.fetch_add(r.steps as u64, Ordering::Relaxed);
+                            row.pscr += r.pscr;
+                            row.mean_steps += r.steps as f64;
+                            if r.success {
+                                row.successes += 1;
+                            } else {
+                                let why = match (&r.error, ex.status.gave_up) {
+                                    (Some(e), _) => format!("error: {}", e.message),
+                                    (None, Some(k)) => format!("gave up on step {} ({})", k + 1, ex.status.phase),
+                                    (None, None) => format!("horizon, last phase {}", ex.status.phase),
+                                };
+                                row.failures.push(format!("seed {seed}: {why}"));
+                            }
+                        }
+                    }
+                    bar.inc(1);
+                }
+                row.pscr /= a.seeds.max(1) as f64;
+                row.mean_steps /= a.seeds.max(1) as f64;
+                rows.lock().unwrap_or_else(|e| e.into_inner()).push((k, row));
+            });
+        }
+    });
+    bar.finish_and_clear();
+    let secs = t0.elapsed().as_secs_f64();
+    let mut rows = rows.into_inner().unwrap_or_else(|e| e.into_inner());
+    rows.sort_by_key(|(k, _)| *k);
+    let rows: Vec<Row> = rows.into_iter().map(|(_, r)| r).collect();
+    let eps: u64 = rows.iter().map(|r| r.episodes).sum();
+    let ok: u64 = rows.iter().map(|r| r.successes).sum();
+    let good = rows.iter().filter(|r| r.successes as f64 >= 0.9 * r.episodes as f64).count();
+    let steps = steps_total.load(Ordering::Relaxed);
+    match a.format {
+        Format::Json => println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({"tasks": rows, "episodes": eps, "successes": ok, "tasks_at_90": good, "not_compiled": not_compiled, "seconds": secs, "control_steps": steps}))
+                .unwrap_or_default()
+        ),
+        Format::Text => {
+            println!("| suite | task | success | PSCR | steps |");
+            println!("|---|---|---|---|---|");
+            for r in &rows {
+                println!("| {} | {} | {}/{} | {:.2} | {:.0} |", r.suite, r.task, r.successes, r.episodes, r.pscr, r.mean_steps);
+            }
+            println!();
+            println!(
+                "total {ok}/{eps} episodes ({:.1}%), {good}/{} tasks at >= 90%; {} control steps in {:.1} s on {} threads",
+                100.0 * ok as f64 / eps.max(1) as f64,
+                rows.len(),
+                steps,
+                secs,
+                a.jobs.max(1)
+            );
+            for r in rows.iter().filter(|r| !r.failures.is_empty()) {
+                println!("  {}/{}: {}", r.suite, r.task, r.failures.join("; "));
+            }
+            for f in &not_compiled {
+                println!("  did not compile: {f}");
+            }
         }
     }
     Exit::Ok

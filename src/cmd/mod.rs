@@ -4,9 +4,11 @@
 pub mod bench;
 pub mod check;
 pub mod compile;
+pub mod demos;
 pub mod eval;
 pub mod explain;
 pub mod fmt;
+pub mod run;
 pub mod train;
 
 use std::process::ExitCode;

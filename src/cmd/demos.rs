@@ -1,0 +1,164 @@
+//! `nsvlac demos`: record demonstrations of the scripted expert on every task file of a
+//! directory; only successful episodes are kept (format: `nsvla_runtime::demo`), with a
+//! manifest `index.json`.
+
+use super::{eprint_diagnostics, Exit, Format};
+use nsvla_compiler::diag::{Code, Diagnostic, Sources};
+use nsvla_runtime::demo;
+use nsvla_runtime::record::record_episode;
+use nsvla_runtime::sim::SimConfig;
+use nsvla_runtime::tasks;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Directory of .bddl task files (searched recursively)
+    #[arg(long)]
+    pub scenes: PathBuf,
+    /// Successful episodes to keep per task
+    #[arg(long, default_value_t = 10)]
+    pub per_task: usize,
+    /// First seed; seeds seed, seed+1, ... are tried
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Output directory
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Standard deviation of the Gaussian noise added to executed motion actions (DART)
+    #[arg(long, default_value_t = 0.0)]
+    pub noise: f64,
+    /// Give up on a task after this many episodes per kept one
+    #[arg(long, default_value_t = 3)]
+    pub tries_per_demo: usize,
+    /// Worker threads (episodes are independent and deterministic per seed)
+    #[arg(long, default_value_t = 2)]
+    pub jobs: usize,
+    /// Only task files whose path contains this text
+    #[arg(long)]
+    pub filter: Option<String>,
+    #[arg(long, value_enum, default_value_t)]
+    pub format: Format,
+}
+
+#[derive(serde::Serialize, Clone)]
+struct TaskReport {
+    suite: String,
+    task: String,
+    kept: usize,
+    tried: usize,
+    files: Vec<String>,
+    failures: Vec<u64>,
+}
+
+pub fn run(args: Args) -> Exit {
+    if !(args.noise >= 0.0 && args.noise.is_finite()) || args.per_task == 0 {
+        eprintln!("error[E0003]: --noise must be a finite number >= 0 and --per-task at least 1");
+        return Exit::Usage;
+    }
+    let files = match tasks::list(&args.scenes) {
+        Ok(f) => f,
+        Err(e) => {
+            let d = Diagnostic::new(Code::IoRead, format!("cannot read `{}`: {e}", args.scenes.display()));
+            eprint_diagnostics(std::slice::from_ref(&d), &Sources::new());
+            return Exit::Usage;
+        }
+    };
+    let files: Vec<PathBuf> = files.into_iter().filter(|f| args.filter.as_deref().is_none_or(|t| f.display().to_string().contains(t))).collect();
+    if files.is_empty() {
+        eprintln!("error[E0001]: no .bddl task files under `{}`", args.scenes.display());
+        return Exit::Usage;
+    }
+    if let Err(e) = std::fs::create_dir_all(&args.out) {
+        eprintln!("error[E0002]: cannot create `{}`: {e}", args.out.display());
+        return Exit::Usage;
+    }
+    // Compile every task first (errors are reported, those tasks skipped).
+    let mut compiled = Vec::new();
+    let mut failed = 0;
+    for f in &files {
+        match tasks::load(f, None) {
+            Ok(t) => compiled.push(t),
+            Err((d, sources)) => {
+                failed += 1;
+                eprint_diagnostics(&d, &sources);
+            }
+        }
+    }
+    let bar = indicatif::ProgressBar::new((compiled.len() * args.per_task) as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} kept {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let next = AtomicUsize::new(0);
+    let reports: Mutex<Vec<(usize, TaskReport)>> = Mutex::new(Vec::new());
+    let errors: Mutex<Vec<Diagnostic>> = Mutex::new(Vec::new());
+    let cfg = SimConfig::default();
+    std::thread::scope(|s| {
+        for _ in 0..args.jobs.max(1) {
+            s.spawn(|| loop {
+                let k = next.fetch_add(1, Ordering::SeqCst);
+                let Some(task) = compiled.get(k) else { break };
+                let mut rep = TaskReport { suite: task.suite.clone(), task: task.scene.id.clone(), kept: 0, tried: 0, files: vec![], failures: vec![] };
+                let mut seed = args.seed;
+                while rep.kept < args.per_task && rep.tried < args.per_task * args.tries_per_demo.max(1) {
+                    rep.tried += 1;
+                    match record_episode(task, seed, args.noise, cfg) {
+                        Ok((ep, _)) if ep.success => match demo::write(&args.out, &ep) {
+                            Ok(p) => {
+                                rep.kept += 1;
+                                rep.files.push(p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default());
+                                bar.inc(1);
+                            }
+                            Err(d) => errors.lock().unwrap_or_else(|e| e.into_inner()).push(d),
+                        },
+                        Ok(_) => rep.failures.push(seed),
+                        Err(d) => {
+                            rep.failures.push(seed);
+                            errors.lock().unwrap_or_else(|e| e.into_inner()).push(d.with_note(format!("task {} seed {seed}", task.scene.id)));
+                        }
+                    }
+                    seed += 1;
+                }
+                bar.set_message(task.scene.id.chars().take(40).collect::<String>());
+                reports.lock().unwrap_or_else(|e| e.into_inner()).push((k, rep));
+            });
+        }
+    });
+    bar.finish_and_clear();
+    let mut reports = reports.into_inner().unwrap_or_else(|e| e.into_inner());
+    reports.sort_by_key(|(k, _)| *k);
+    let reports: Vec<TaskReport> = reports.into_iter().map(|(_, r)| r).collect();
+    let kept: usize = reports.iter().map(|r| r.kept).sum();
+    let tried: usize = reports.iter().map(|r| r.tried).sum();
+    let manifest = serde_json::json!({
+        "format": "nsvla.demo/1",
+        "seed": args.seed,
+        "noise": args.noise,
+        "per_task": args.per_task,
+        "kept": kept,
+        "tried": tried,
+        "tasks": reports,
+    });
+    let idx = args.out.join("index.json");
+    let errs = errors.into_inner().unwrap_or_else(|e| e.into_inner());
+    if let Err(d) = nsvla_runtime::render::write_atomic(&idx, serde_json::to_string_pretty(&manifest).unwrap_or_default().as_bytes()) {
+        eprint_diagnostics(std::slice::from_ref(&d), &Sources::new());
+        return Exit::Usage;
+    }
+    match args.format {
+        Format::Json => println!("{}", serde_json::to_string_pretty(&manifest).unwrap_or_default()),
+        Format::Text => {
+            for r in &reports {
+                println!("{:3}/{:<3} {}/{}", r.kept, r.tried, r.suite, r.task);
+            }
+            println!("kept {kept} successful episodes of {tried} tried ({} tasks, {failed} did not compile) in {}", reports.len(), args.out.display());
+        }
+    }
+    eprint_diagnostics(&errs, &Sources::new());
+    if failed > 0 || reports.iter().any(|r| r.kept < args.per_task) {
+        Exit::InputErrors
+    } else {
+        Exit::Ok
+    }
+}
