@@ -27,6 +27,8 @@ enum Command {
     Check(cmd::check::Args),
     /// Explain a diagnostic code, or list all codes
     Explain(cmd::explain::Args),
+    /// Compile every task file of a directory from its own instruction and print the score
+    Devset(cmd::devset::Args),
     /// Format .nsv files in place (`--check`: only report the files that would change)
     Fmt(cmd::fmt::Args),
     /// Train the learned policy (pointer classifier + chunked solver) from demonstrations
@@ -40,6 +42,8 @@ enum Command {
     /// Measure timings (`bench policy`: decision latency; `bench sim`: simulator throughput;
     /// `bench expert`: the scripted expert's success table)
     Bench(cmd::bench::Args),
+    /// Run the language server for .nsv files (LSP over standard input and output)
+    Lsp(cmd::lsp::Args),
 }
 
 fn main() -> ExitCode {
@@ -61,12 +65,14 @@ fn main() -> ExitCode {
         Command::Compile(a) => cmd::compile::run(a),
         Command::Check(a) => cmd::check::run(a),
         Command::Explain(a) => cmd::explain::run(a),
+        Command::Devset(a) => cmd::devset::run(a),
         Command::Fmt(a) => cmd::fmt::run(a),
         Command::Train(a) => cmd::train::run(a),
         Command::Eval(a) => cmd::eval::run(a),
         Command::Run(a) => cmd::run::run(a),
         Command::Demos(a) => cmd::demos::run(a),
         Command::Bench(a) => cmd::bench::run(a),
+        Command::Lsp(a) => cmd::lsp::run(a),
     });
     match result {
         Ok(code) => code.into(),

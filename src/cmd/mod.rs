@@ -9,6 +9,8 @@ pub mod eval;
 pub mod explain;
 pub mod fmt;
 pub mod run;
+pub mod devset;
+pub mod lsp;
 pub mod train;
 
 use std::process::ExitCode;

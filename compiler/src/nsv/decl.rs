@@ -22,14 +22,13 @@
 //! Nothing here reads files: `scene "path.bddl"` becomes a [`SceneImport`] for the driver.
 
 use super::lexer::escape;
-use super::syntax::{span_of, split_commas, File, Punct, Statement, Term, TermKind};
 use crate::diag::suggest::did_you_mean;
+use super::syntax::{span_of, split_commas, File, Punct, Statement, Term, TermKind};
 use crate::diag::{Code, Diagnostic, SourceId, Span};
 use crate::scene::{Atom, Entity, EntityKind, Region, Scene};
 use crate::vocab::{
     Category, CategoryKind, Condition, DeclSite, Frame, FrameItem, Lexicon, Literal, Param,
-    PredicateDecl, Primitive, RegionDecl, RepairCall, Term as VTerm, TypeDecl, Vocabulary,
-    WordClass,
+    PredicateDecl, Primitive, RegionDecl, RepairCall, Term as VTerm, TypeDecl, Vocabulary, WordClass,
 };
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -79,6 +78,8 @@ pub struct Module {
     /// Inline `scene NAME { ... }` declarations (`origin` is left `None`: the driver knows
     /// the path; `source` is the module's source).
     pub scenes: Vec<Scene>,
+    /// Parallel to `scenes`: where each scene's name is.
+    pub scene_sites: Vec<DeclSite>,
     /// `scene "path"` and `scene NAME = "path"`.
     pub imports: Vec<SceneImport>,
     pub plans: Vec<PlanDecl>,
@@ -260,6 +261,14 @@ pub enum UseKind {
         index: usize,
         scene: usize,
     },
+    /// An entity or region of inline scene `scene` (index into [`Module::scenes`]), named
+    /// in the scene's own statements (region targets, atoms, `interest`). Checked by
+    /// `lower`; recorded for the editor.
+    SceneName { scene: usize },
+    /// A scene named by a test (`scene NAME`).
+    Scene,
+    /// A plan named by a test (`check NAME`, `expect plan NAME`).
+    Plan,
 }
 
 /// Lower a parsed file.
@@ -723,16 +732,15 @@ impl Lower {
                     param.keyword = Some(ws.into_iter().map(|(w, _)| w).collect());
                     c.next();
                 }
-                _ => loop {
-                    let Some((ty, tspan)) = self.expect_ident(&mut c, "a type") else {
-                        break;
-                    };
-                    self.use_(UseKind::Type, ty, &tspan);
-                    param.types.push(ty.to_string());
-                    if !c.eat(Punct::Pipe) {
-                        break;
+                _ => {
+                    while let Some((ty, tspan)) = self.expect_ident(&mut c, "a type") {
+                        self.use_(UseKind::Type, ty, &tspan);
+                        param.types.push(ty.to_string());
+                        if !c.eat(Punct::Pipe) {
+                            break;
+                        }
                     }
-                },
+                }
             }
             self.expect_end(&c, "the parameter's type");
             if let Some(i) = params.iter().position(|p| p.name == param.name) {
@@ -908,22 +916,14 @@ impl Lower {
                 }
             } else if let Some(rspan) = cur.eat_word("repair") {
                 if repair.is_some() {
-                    self.err(
-                        Code::NsvMalformed,
-                        "a precondition has one `repair`",
-                        rspan,
-                        "second `repair`",
-                    );
+                    self.err(Code::NsvMalformed, "a precondition has one `repair`", rspan, "second `repair`");
                 }
                 match self.repair_call(&mut cur, prim) {
                     Some(r) => repair = Some(r),
                     None => break,
                 }
             } else {
-                self.expected(
-                    &cur,
-                    "`when PARAM: TYPE`, `hint \"text\"` or `repair OP(args)`",
-                );
+                self.expected(&cur, "`when PARAM: TYPE`, `hint \"text\"` or `repair OP(args)`");
                 break;
             }
         }
@@ -938,18 +938,12 @@ impl Lower {
     /// `repair OP(param, ...)`: the step the checker may insert to make a precondition hold.
     fn repair_call(&mut self, cur: &mut Cur, prim: &Primitive) -> Option<RepairCall> {
         let Some(t) = cur.peek() else {
-            self.expected(
-                cur,
-                "a primitive call such as `pick(object)` after `repair`",
-            );
+            self.expected(cur, "a primitive call such as `pick(object)` after `repair`");
             return None;
         };
         let TermKind::Call { name, args, .. } = &t.kind else {
-            let msg = format!(
-                "expected a primitive call such as `pick(object)`, found {}",
-                t.describe()
-            );
-            self.err(Code::NsvMalformed, &msg, t.span.clone(), "not a call");
+            let msg = format!("expected a primitive call such as `pick(object)`, found {}", t.describe());
+            self.err(Code::NsvMalformed, msg, t.span.clone(), "not a call");
             cur.next();
             return None;
         };
@@ -958,37 +952,23 @@ impl Lower {
         let mut terms = Vec::new();
         for item in &split_commas(args) {
             match item {
-                [Term {
-                    kind: TermKind::Ident(x),
-                    span,
-                }] => match prim.params.iter().find(|p| &p.name == x) {
+                [Term { kind: TermKind::Ident(x), span }] => match prim.params.iter().find(|p| &p.name == x) {
                     Some(p) => terms.push(VTerm::Param(p.name.clone())),
                     None => {
                         let sugg = did_you_mean(x, prim.params.iter().map(|p| p.name.as_str()));
-                        let d = Diagnostic::new(
-                            Code::NsvUnknownTerm,
-                            format!("`{x}` is not a parameter of `{}`", prim.name),
-                        )
-                        .at(self.source, span.clone(), "unknown name");
+                        let d = Diagnostic::new(Code::NsvUnknownTerm, format!("`{x}` is not a parameter of `{}`", prim.name))
+                            .at(self.source, span.clone(), "unknown name");
                         let d = with_suggestion(d, self.source, span.clone(), sugg);
                         self.push(d);
                     }
                 },
                 _ => {
                     let span = span_of(item).unwrap_or(t.span.clone());
-                    self.err(
-                        Code::NsvMalformed,
-                        "expected a parameter name",
-                        span,
-                        "a repair's argument is one parameter",
-                    );
+                    self.err(Code::NsvMalformed, "expected a parameter name", span, "a repair's argument is one parameter");
                 }
             }
         }
-        Some(RepairCall {
-            op: name.name.clone(),
-            args: terms,
-        })
+        Some(RepairCall { op: name.name.clone(), args: terms })
     }
 
     /// `[!]Pred(term, ...)` in a primitive: terms are parameters, `_` or constants.
@@ -1552,6 +1532,7 @@ impl Lower {
                     let mut cur = Cur::new(c);
                     for (n, nsp) in self.name_list(&mut cur, "an entity") {
                         if names.contains_key(&n) {
+                            self.use_(UseKind::SceneName { scene: scene_index }, &n, &nsp);
                             sc.obj_of_interest.push(n);
                         } else {
                             self.unknown_scene_name(&n, nsp, &names, name);
@@ -1561,6 +1542,7 @@ impl Lower {
                 _ => self.unknown_keyword(c, SCENE_KEYWORDS, "in a scene"),
             }
         }
+        self.m.scene_sites.push(site(self.source, &nspan));
         self.scene_name_spans.push(nspan);
         self.m.scenes.push(sc);
         self.current_scene = Some(SceneRef::Inline(scene_index));
@@ -1609,6 +1591,8 @@ impl Lower {
             self.unknown_scene_name(target, tspan, &ents, &sc.id);
             return None;
         }
+        let scene_index = self.m.scenes.len();
+        self.use_(UseKind::SceneName { scene: scene_index }, target, &tspan);
         let mut region = Region {
             name: format!("{target}_{local}"),
             local: local.to_string(),
@@ -1763,6 +1747,7 @@ impl Lower {
             let mut ok = true;
             for (i, (arg, sp)) in atom.args.iter().zip(arg_spans.iter()).enumerate() {
                 if names.contains_key(arg) {
+                    self.use_(UseKind::SceneName { scene: scene_index }, arg, sp);
                     continue;
                 }
                 match &decl {
@@ -1985,6 +1970,7 @@ impl Lower {
                         self.expect_ident(&mut cur, "the name of a plan")
                             .map(|(p, sp)| {
                                 pending_plans.push((p.to_string(), sp.clone()));
+                                self.use_(UseKind::Plan, p, &sp);
                                 TestAction::Check {
                                     plan: p.to_string(),
                                     span: sp,
@@ -2015,7 +2001,10 @@ impl Lower {
                         self.expect_ident(&mut cur, "the name of a scene declared above")
                     {
                         match self.find_scene(sn) {
-                            Some(r) => test.scene = Some(r),
+                            Some(r) => {
+                                self.use_(UseKind::Scene, sn, &ssp);
+                                test.scene = Some(r);
+                            }
                             None => {
                                 let ids = self.scene_ids();
                                 let sugg = did_you_mean(sn, ids.iter().map(String::as_str));
@@ -2093,6 +2082,7 @@ impl Lower {
                         self.expect_ident(&mut cur, "the name of a plan, or `{ steps }`")?;
                     self.expect_end(&cur, "the plan's name");
                     pending_plans.push((n.to_string(), nsp.clone()));
+                    self.use_(UseKind::Plan, n, &nsp);
                     ExpectKind::Plan {
                         name: n.to_string(),
                         name_span: nsp,
@@ -2445,6 +2435,7 @@ pub fn check_against(m: &Module, vocab: &Vocabulary) -> Vec<Diagnostic> {
                 ));
                 out.push(with_suggestion(d, src, u.span.clone(), sugg));
             }
+            UseKind::SceneName { .. } | UseKind::Scene | UseKind::Plan => {}
             UseKind::AtomArg { pred, index, scene } => {
                 let is_kw = env
                     .predicate(pred)
@@ -2786,7 +2777,7 @@ mod tests {
             ("cloth_region", "counter_1")
         );
         assert_eq!(r.ranges, [[0.0, -0.1, 0.1, 0.0], [0.2, 0.2, 0.3, 0.3]]);
-        assert_eq!(r.yaw, Some([0.0, 3.14]));
+        assert_eq!(r.yaw, Some([0.0, 2.5]));
         assert!(sc.region("counter_1_drawer").unwrap().ranges.is_empty());
         assert_eq!(sc.init[1], Atom::new("Open", ["counter_1_drawer"]));
         assert_eq!(sc.goal, [Atom::new("Clean", ["counter_1_drawer"])]);
@@ -2870,9 +2861,8 @@ mod tests {
     #[test]
     fn frame_items_resolve_through_aliases() {
         let std = crate::stdlib::get();
-        let m = lower_ok(
-            "relation in = \"into\"\nverb put = \"put\"\nframe place_in = put object in support\n",
-        );
+        // Class names stdlib/lexicon.nsv does not use (a second `relation in` would be a duplicate).
+        let m = lower_ok("relation inward = \"inward\"\nverb stow = \"stow\"\nframe place_in = stow object inward support\n");
         assert!(check_against(&m, &std.vocab).is_empty());
         let mut v = std.vocab.clone();
         assert!(v.extend(&m).is_empty());

@@ -1,6 +1,6 @@
 //! Readable renderings of parse and lowering results, for snapshots and comparisons.
 
-use nsvla_compiler::diag::{render, Diagnostic, SourceId, Sources};
+use nsvla_compiler::diag::{render, Diagnostic, Sources};
 use nsvla_compiler::instr::{self, ast::*};
 use nsvla_compiler::vocab::Vocabulary;
 
@@ -68,7 +68,6 @@ pub struct Run {
     pub steps: Vec<DraftStep>,
     pub diags: Vec<Diagnostic>,
     pub sources: Sources,
-    pub id: SourceId,
 }
 
 pub fn run(text: &str) -> Run {
@@ -82,7 +81,6 @@ pub fn run(text: &str) -> Run {
         steps,
         diags,
         sources,
-        id,
     }
 }
 
