@@ -180,12 +180,22 @@ impl<'de> Deserialize<'de> for Geom {
             .unwrap_or_default();
         let shape = match (kind.as_str(), nums.len()) {
             ("box", 3) => GeomShape::Box([nums[0], nums[1], nums[2]]),
-            ("capsule", 2) | ("cylinder", 2) => {
-                GeomShape::Capsule { radius: nums[0], half_length: nums[1] }
+            ("capsule", 2) | ("cylinder", 2) => GeomShape::Capsule {
+                radius: nums[0],
+                half_length: nums[1],
+            },
+            _ => {
+                return Err(D::Error::custom(format!(
+                    "unsupported collision geom `{kind}` {size}"
+                )))
             }
-            _ => return Err(D::Error::custom(format!("unsupported collision geom `{kind}` {size}"))),
         };
-        Ok(Geom { shape, body, pos, quat_wxyz: quat })
+        Ok(Geom {
+            shape,
+            body,
+            pos,
+            quat_wxyz: quat,
+        })
     }
 }
 
@@ -329,7 +339,10 @@ mod tests {
         let stove = c.category("flat_stove").unwrap();
         assert_eq!(stove.threshold("turnon"), Some(Threshold::Ge(0.5)));
         let mw = c.category("microwave").unwrap();
-        assert!(mw.collision_geoms.iter().any(|g| matches!(g.shape, GeomShape::Capsule { .. })));
+        assert!(mw
+            .collision_geoms
+            .iter()
+            .any(|g| matches!(g.shape, GeomShape::Capsule { .. })));
         let bowl = c.category("akita_black_bowl").unwrap();
         assert_eq!(bowl.kind, CategoryKind::Object);
         assert!(bowl.collision_geoms.len() > 10);

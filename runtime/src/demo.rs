@@ -93,15 +93,32 @@ fn fnv(bytes: &[u8]) -> u64 {
 }
 
 fn bad(path: &Path, why: impl Into<String>) -> Diagnostic {
-    Diagnostic::new(Code::DemoFormat, format!("`{}` is not a valid demonstration: {}", path.display(), why.into()))
-        .with_help("demonstrations are written by `nsvlac demos`; re-record the file")
+    Diagnostic::new(
+        Code::DemoFormat,
+        format!(
+            "`{}` is not a valid demonstration: {}",
+            path.display(),
+            why.into()
+        ),
+    )
+    .with_help("demonstrations are written by `nsvlac demos`; re-record the file")
 }
 
 /// Encode an episode.
 pub fn encode(ep: &Episode) -> Result<Vec<u8>, String> {
     let first = ep.steps.first().map(|s| &s.obs);
     let entities: Vec<EntityHeader> = first
-        .map(|o| o.objects.iter().map(|x| EntityHeader { name: x.name.clone(), category: x.category.clone(), fixture: x.fixture, joints: x.joints.len() }).collect())
+        .map(|o| {
+            o.objects
+                .iter()
+                .map(|x| EntityHeader {
+                    name: x.name.clone(),
+                    category: x.category.clone(),
+                    fixture: x.fixture,
+                    joints: x.joints.len(),
+                })
+                .collect()
+        })
         .unwrap_or_default();
     let record_len = FIXED + entities.iter().map(|e| 14 + e.joints).sum::<usize>();
     let mut payload = Vec::with_capacity(ep.steps.len() * (record_len * 4 + 4));
@@ -109,17 +126,34 @@ pub fn encode(ep: &Episode) -> Result<Vec<u8>, String> {
     for (k, s) in ep.steps.iter().enumerate() {
         let o = &s.obs;
         if o.objects.len() != entities.len() {
-            return Err(format!("step {k} has {} entities, the first step {}", o.objects.len(), entities.len()));
+            return Err(format!(
+                "step {k} has {} entities, the first step {}",
+                o.objects.len(),
+                entities.len()
+            ));
         }
         let p = &o.proprio;
-        for v in p.ee_pos.iter().chain(p.ee_quat.iter()).chain(std::iter::once(&p.gripper)).chain(p.joints.iter()) {
+        for v in p
+            .ee_pos
+            .iter()
+            .chain(p.ee_quat.iter())
+            .chain(std::iter::once(&p.gripper))
+            .chain(p.joints.iter())
+        {
             put(*v, &mut payload);
         }
         for (x, e) in o.objects.iter().zip(&entities) {
             if x.joints.len() != e.joints || x.name != e.name {
                 return Err(format!("step {k}: entity `{}` changed its layout", x.name));
             }
-            for v in x.pos.iter().chain(x.quat.iter()).chain(x.rel_pos.iter()).chain(x.rel_quat.iter()).chain(x.joints.iter()) {
+            for v in x
+                .pos
+                .iter()
+                .chain(x.quat.iter())
+                .chain(x.rel_pos.iter())
+                .chain(x.rel_quat.iter())
+                .chain(x.joints.iter())
+            {
                 put(*v, &mut payload);
             }
         }
@@ -158,21 +192,47 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<Episode, Diagnostic> {
         return Err(bad(path, "wrong magic number (expected NSVDEMO1)"));
     }
     let hlen = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize;
-    let hend = 12usize.checked_add(hlen).filter(|e| *e <= bytes.len()).ok_or_else(|| bad(path, "the header is truncated"))?;
-    let header: DemoHeader = serde_json::from_slice(&bytes[12..hend]).map_err(|e| bad(path, format!("malformed header: {e}")))?;
+    let hend = 12usize
+        .checked_add(hlen)
+        .filter(|e| *e <= bytes.len())
+        .ok_or_else(|| bad(path, "the header is truncated"))?;
+    let header: DemoHeader = serde_json::from_slice(&bytes[12..hend])
+        .map_err(|e| bad(path, format!("malformed header: {e}")))?;
     let want_len = FIXED + header.entities.iter().map(|e| 14 + e.joints).sum::<usize>();
     if header.record_len != want_len {
-        return Err(bad(path, format!("record length {} does not match the entity layout ({want_len})", header.record_len)));
+        return Err(bad(
+            path,
+            format!(
+                "record length {} does not match the entity layout ({want_len})",
+                header.record_len
+            ),
+        ));
     }
     let payload = &bytes[hend..];
-    let expect = header.steps.checked_mul(header.record_len * 4 + 4).ok_or_else(|| bad(path, "absurd step count"))?;
+    let expect = header
+        .steps
+        .checked_mul(header.record_len * 4 + 4)
+        .ok_or_else(|| bad(path, "absurd step count"))?;
     if payload.len() != expect {
-        return Err(bad(path, format!("payload is {} bytes, the header announces {expect}", payload.len())));
+        return Err(bad(
+            path,
+            format!(
+                "payload is {} bytes, the header announces {expect}",
+                payload.len()
+            ),
+        ));
     }
     if format!("{:016x}", fnv(payload)) != header.checksum {
         return Err(bad(path, "checksum mismatch (corrupt file)"));
     }
-    let f = |i: usize| f32::from_le_bytes([payload[4 * i], payload[4 * i + 1], payload[4 * i + 2], payload[4 * i + 3]]);
+    let f = |i: usize| {
+        f32::from_le_bytes([
+            payload[4 * i],
+            payload[4 * i + 1],
+            payload[4 * i + 2],
+            payload[4 * i + 3],
+        ])
+    };
     let mut steps = Vec::with_capacity(header.steps);
     let prim_base = header.steps * header.record_len * 4;
     for k in 0..header.steps {
@@ -209,12 +269,24 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<Episode, Diagnostic> {
         let a = take(ACTION_DIM);
         let x = take(ACTION_DIM);
         let o = prim_base + 4 * k;
-        let primitive = u32::from_le_bytes([payload[o], payload[o + 1], payload[o + 2], payload[o + 3]]) as usize;
+        let primitive =
+            u32::from_le_bytes([payload[o], payload[o + 1], payload[o + 2], payload[o + 3]])
+                as usize;
         if primitive >= header.plan.steps.len().max(1) {
-            return Err(bad(path, format!("step {k} points at primitive {primitive}, the plan has {}", header.plan.steps.len())));
+            return Err(bad(
+                path,
+                format!(
+                    "step {k} points at primitive {primitive}, the plan has {}",
+                    header.plan.steps.len()
+                ),
+            ));
         }
         steps.push(DemoStep {
-            obs: Observation { step: k as u32, proprio, objects },
+            obs: Observation {
+                step: k as u32,
+                proprio,
+                objects,
+            },
             action: a.try_into().map_err(|_| bad(path, "action size"))?,
             executed: x.try_into().map_err(|_| bad(path, "action size"))?,
             primitive,
@@ -233,14 +305,39 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<Episode, Diagnostic> {
 
 /// The file name of an episode: `<suite>__<task>__s<seed>.nsvdemo`.
 pub fn file_name(ep: &Episode) -> String {
-    let clean = |s: &str| s.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' || c == '-' { c } else { '_' }).collect::<String>();
-    format!("{}__{}__s{}.{EXTENSION}", clean(&ep.suite), clean(&ep.task), ep.seed)
+    let clean = |s: &str| {
+        s.chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect::<String>()
+    };
+    format!(
+        "{}__{}__s{}.{EXTENSION}",
+        clean(&ep.suite),
+        clean(&ep.task),
+        ep.seed
+    )
 }
 
 /// Write an episode into `dir` atomically; returns the file's path.
 pub fn write(dir: &Path, ep: &Episode) -> Result<PathBuf, Diagnostic> {
-    let bytes = encode(ep).map_err(|e| Diagnostic::new(Code::DemoFormat, format!("cannot encode episode {} seed {}: {e}", ep.task, ep.seed)))?;
-    std::fs::create_dir_all(dir).map_err(|e| Diagnostic::new(Code::IoWrite, format!("cannot create `{}`: {e}", dir.display())))?;
+    let bytes = encode(ep).map_err(|e| {
+        Diagnostic::new(
+            Code::DemoFormat,
+            format!("cannot encode episode {} seed {}: {e}", ep.task, ep.seed),
+        )
+    })?;
+    std::fs::create_dir_all(dir).map_err(|e| {
+        Diagnostic::new(
+            Code::IoWrite,
+            format!("cannot create `{}`: {e}", dir.display()),
+        )
+    })?;
     let path = dir.join(file_name(ep));
     crate::render::write_atomic(&path, &bytes)?;
     Ok(path)
@@ -248,13 +345,23 @@ pub fn write(dir: &Path, ep: &Episode) -> Result<PathBuf, Diagnostic> {
 
 /// Read one demonstration file.
 pub fn read(path: &Path) -> Result<Episode, Diagnostic> {
-    let bytes = std::fs::read(path).map_err(|e| Diagnostic::new(Code::IoRead, format!("cannot read `{}`: {e}", path.display())))?;
+    let bytes = std::fs::read(path).map_err(|e| {
+        Diagnostic::new(
+            Code::IoRead,
+            format!("cannot read `{}`: {e}", path.display()),
+        )
+    })?;
     decode(&bytes, path)
 }
 
 /// Read every `*.nsvdemo` file of `dir` (sorted by name). Other files are ignored.
 pub fn read_dir(dir: &Path) -> Result<Vec<Episode>, Diagnostic> {
-    let entries = std::fs::read_dir(dir).map_err(|e| Diagnostic::new(Code::IoRead, format!("cannot read the directory `{}`: {e}", dir.display())))?;
+    let entries = std::fs::read_dir(dir).map_err(|e| {
+        Diagnostic::new(
+            Code::IoRead,
+            format!("cannot read the directory `{}`: {e}", dir.display()),
+        )
+    })?;
     let mut paths: Vec<PathBuf> = entries
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == EXTENSION))
@@ -273,7 +380,14 @@ mod tests {
             version: VERSION.into(),
             instruction: "pick the bowl".into(),
             scene: "s".into(),
-            steps: vec![Step { op: "pick".into(), args: Default::default(), span: None, pre: vec![], effects: vec![], inserted: None }],
+            steps: vec![Step {
+                op: "pick".into(),
+                args: Default::default(),
+                span: None,
+                pre: vec![],
+                effects: vec![],
+                inserted: None,
+            }],
             goal: vec![],
             goal_from_scene: vec![],
             diagnostics: vec![],
@@ -297,7 +411,16 @@ mod tests {
             success: true,
             steps: (0..steps)
                 .map(|k| DemoStep {
-                    obs: Observation { step: k as u32, proprio: Proprio { ee_pos: [0.5, 0.0, 1.0], ee_quat: [1.0, 0.0, 0.0, 0.0], gripper: 0.04, joints: [0.1; 7] }, objects: vec![obj(k)] },
+                    obs: Observation {
+                        step: k as u32,
+                        proprio: Proprio {
+                            ee_pos: [0.5, 0.0, 1.0],
+                            ee_quat: [1.0, 0.0, 0.0, 0.0],
+                            gripper: 0.04,
+                            joints: [0.1; 7],
+                        },
+                        objects: vec![obj(k)],
+                    },
                     action: [0.1, -0.2, 0.3, 0.0, 0.0, 0.5, 1.0],
                     executed: [0.11, -0.2, 0.3, 0.0, 0.0, 0.5, 1.0],
                     primitive: 0,
@@ -319,11 +442,22 @@ mod tests {
         let ep = episode(3);
         let bytes = encode(&ep).unwrap();
         let truncated = &bytes[..bytes.len() - 3];
-        assert_eq!(decode(truncated, Path::new("x")).unwrap_err().code, Code::DemoFormat);
+        assert_eq!(
+            decode(truncated, Path::new("x")).unwrap_err().code,
+            Code::DemoFormat
+        );
         let mut flipped = bytes.clone();
         let n = flipped.len();
         flipped[n - 20] ^= 0x40;
-        assert_eq!(decode(&flipped, Path::new("x")).unwrap_err().code, Code::DemoFormat);
-        assert_eq!(decode(b"garbage!garbage!", Path::new("x")).unwrap_err().code, Code::DemoFormat);
+        assert_eq!(
+            decode(&flipped, Path::new("x")).unwrap_err().code,
+            Code::DemoFormat
+        );
+        assert_eq!(
+            decode(b"garbage!garbage!", Path::new("x"))
+                .unwrap_err()
+                .code,
+            Code::DemoFormat
+        );
     }
 }

@@ -76,11 +76,21 @@ pub struct EpisodeResult {
 }
 
 fn positive_effects(step: &nsvla_compiler::ir::Step) -> Vec<String> {
-    step.effects.iter().filter(|e| !e.trim_start().starts_with('!')).map(|e| e.trim().to_string()).collect()
+    step.effects
+        .iter()
+        .filter(|e| !e.trim_start().starts_with('!'))
+        .map(|e| e.trim().to_string())
+        .collect()
 }
 
 /// Run one episode of `plan` with `controller` for at most `horizon` control steps.
-pub fn run_episode(world: &mut World, plan: &Plan, controller: &mut dyn Controller, horizon: u32, observer: &mut dyn Observer) -> EpisodeResult {
+pub fn run_episode(
+    world: &mut World,
+    plan: &Plan,
+    controller: &mut dyn Controller,
+    horizon: u32,
+    observer: &mut dyn Observer,
+) -> EpisodeResult {
     let t0 = std::time::Instant::now();
     let ctx = PredContext::new(world);
     let mut warnings = Vec::new();
@@ -94,12 +104,21 @@ pub fn run_episode(world: &mut World, plan: &Plan, controller: &mut dyn Controll
             Ok(a) => match predicates::eval(world, &a, &ctx) {
                 Ok(_) => goal_atoms.push((g.clone(), Some(a))),
                 Err(e) => {
-                    warnings.push(Diagnostic::new(Code::SimPredicate, format!("goal atom `{g}` cannot be evaluated: {}", e.0)).with_note("the episode cannot succeed"));
+                    warnings.push(
+                        Diagnostic::new(
+                            Code::SimPredicate,
+                            format!("goal atom `{g}` cannot be evaluated: {}", e.0),
+                        )
+                        .with_note("the episode cannot succeed"),
+                    );
                     goal_atoms.push((g.clone(), None));
                 }
             },
             Err(e) => {
-                warnings.push(Diagnostic::new(Code::SimPredicate, format!("goal atom `{g}` is malformed: {e}")));
+                warnings.push(Diagnostic::new(
+                    Code::SimPredicate,
+                    format!("goal atom `{g}` is malformed: {e}"),
+                ));
                 goal_atoms.push((g.clone(), None));
             }
         }
@@ -112,7 +131,12 @@ pub fn run_episode(world: &mut World, plan: &Plan, controller: &mut dyn Controll
         .map(|(k, s)| {
             let mut cond = Vec::new();
             let mut atoms = Vec::new();
-            let mut unevaluated: Vec<String> = s.effects.iter().filter(|e| e.trim_start().starts_with('!')).cloned().collect();
+            let mut unevaluated: Vec<String> = s
+                .effects
+                .iter()
+                .filter(|e| e.trim_start().starts_with('!'))
+                .cloned()
+                .collect();
             for e in positive_effects(s) {
                 match e.parse::<Atom>() {
                     Ok(a) if predicates::eval(world, &a, &ctx).is_ok() => {
@@ -122,12 +146,31 @@ pub fn run_episode(world: &mut World, plan: &Plan, controller: &mut dyn Controll
                     _ => unevaluated.push(e),
                 }
             }
-            (PrimitiveStatus { index: k, op: s.op.clone(), condition: cond, unevaluated, completed: false, completed_at: None }, atoms)
+            (
+                PrimitiveStatus {
+                    index: k,
+                    op: s.op.clone(),
+                    condition: cond,
+                    unevaluated,
+                    completed: false,
+                    completed_at: None,
+                },
+                atoms,
+            )
         })
         .collect();
 
-    let holds_all = |world: &World, atoms: &[Atom]| atoms.iter().all(|a| predicates::eval(world, a, &ctx).unwrap_or(false));
-    let goal_holds = |world: &World| goal_atoms.iter().all(|(_, a)| a.as_ref().is_some_and(|a| predicates::eval(world, a, &ctx).unwrap_or(false)));
+    let holds_all = |world: &World, atoms: &[Atom]| {
+        atoms
+            .iter()
+            .all(|a| predicates::eval(world, a, &ctx).unwrap_or(false))
+    };
+    let goal_holds = |world: &World| {
+        goal_atoms.iter().all(|(_, a)| {
+            a.as_ref()
+                .is_some_and(|a| predicates::eval(world, a, &ctx).unwrap_or(false))
+        })
+    };
 
     let mut obs = world.observe();
     controller.reset(plan, &obs);
@@ -149,7 +192,11 @@ pub fn run_episode(world: &mut World, plan: &Plan, controller: &mut dyn Controll
         observer.after_step(world);
         obs = world.observe();
         for (status, atoms) in prims.iter_mut() {
-            if !status.completed && status.index <= pointer && !atoms.is_empty() && holds_all(world, atoms) {
+            if !status.completed
+                && status.index <= pointer
+                && !atoms.is_empty()
+                && holds_all(world, atoms)
+            {
                 status.completed = true;
                 status.completed_at = Some(steps);
             }
@@ -167,14 +214,28 @@ pub fn run_episode(world: &mut World, plan: &Plan, controller: &mut dyn Controll
     }
     let goal = goal_atoms
         .iter()
-        .map(|(s, a)| (s.clone(), a.as_ref().is_some_and(|a| predicates::eval(world, a, &ctx).unwrap_or(false))))
+        .map(|(s, a)| {
+            (
+                s.clone(),
+                a.as_ref()
+                    .is_some_and(|a| predicates::eval(world, a, &ctx).unwrap_or(false)),
+            )
+        })
         .collect();
     let n = prims.len();
     let done = prims.iter().filter(|(s, _)| s.completed).count();
     EpisodeResult {
         success,
         steps,
-        pscr: if n == 0 { if success { 1.0 } else { 0.0 } } else { done as f64 / n as f64 },
+        pscr: if n == 0 {
+            if success {
+                1.0
+            } else {
+                0.0
+            }
+        } else {
+            done as f64 / n as f64
+        },
         primitives: prims.into_iter().map(|(s, _)| s).collect(),
         goal,
         error,

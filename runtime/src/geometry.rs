@@ -104,20 +104,35 @@ pub fn site_box(cat: &Category, site_name: &str, entity_pose: &Iso, joints: &[f6
         }
     }
     let h = &site.half_size;
-    let half = V3::new(h.first().copied().unwrap_or(0.0), h.get(1).copied().unwrap_or(0.0), h.get(2).copied().unwrap_or(0.0));
-    Some(Obb { pose: entity_pose * body * local, half })
+    let half = V3::new(
+        h.first().copied().unwrap_or(0.0),
+        h.get(1).copied().unwrap_or(0.0),
+        h.get(2).copied().unwrap_or(0.0),
+    );
+    Some(Obb {
+        pose: entity_pose * body * local,
+        half,
+    })
 }
 
 /// The box LIBERO's `In`/`On` tests use for a site: centred on the site, with the body
 /// frame's axes and the site's axis-aligned half extents (LIBERO's own extent formula).
-pub fn site_test_box(cat: &Category, site_name: &str, entity_pose: &Iso, joints: &[f64]) -> Option<Obb> {
+pub fn site_test_box(
+    cat: &Category,
+    site_name: &str,
+    entity_pose: &Iso,
+    joints: &[f64],
+) -> Option<Obb> {
     let site = cat.sites.get(site_name)?;
     let b = site_box(cat, site_name, entity_pose, joints)?;
     let h = site.aabb_half();
     let local_rot = site.quat_wxyz.map(quat_wxyz).unwrap_or_else(Quat::identity);
     // Undo the site's own rotation: body axes.
     let rot = b.pose.rotation * local_rot.inverse();
-    Some(Obb { pose: Isometry3::from_parts(b.pose.translation, rot), half: V3::new(h[0], h[1], h[2]) })
+    Some(Obb {
+        pose: Isometry3::from_parts(b.pose.translation, rot),
+        half: V3::new(h[0], h[1], h[2]),
+    })
 }
 
 /// Half height of the thin box LIBERO builds for a table region.
@@ -141,7 +156,10 @@ pub fn range_boxes(region: &Region, frame: &RegionFrame) -> Vec<Obb> {
             let (y0, y1) = (r[1].min(r[3]), r[1].max(r[3]));
             let c = V3::new((x0 + x1) / 2.0, (y0 + y1) / 2.0, 0.0);
             let pose = frame.pose * Translation3::from(c);
-            Obb { pose, half: V3::new((x1 - x0) / 2.0, (y1 - y0) / 2.0, REGION_HALF_HEIGHT) }
+            Obb {
+                pose,
+                half: V3::new((x1 - x0) / 2.0, (y1 - y0) / 2.0, REGION_HALF_HEIGHT),
+            }
         })
         .collect()
 }
@@ -159,9 +177,15 @@ pub enum RegionRef<'a> {
 pub fn resolve_region<'a>(scene: &'a Scene, name: &str) -> Option<RegionRef<'a>> {
     let region = scene.region(name)?;
     if !region.ranges.is_empty() {
-        Some(RegionRef::Ranges { region, target: region.target.as_str() })
+        Some(RegionRef::Ranges {
+            region,
+            target: region.target.as_str(),
+        })
     } else {
-        Some(RegionRef::Site { target: region.target.as_str(), site: region.local.as_str() })
+        Some(RegionRef::Site {
+            target: region.target.as_str(),
+            site: region.local.as_str(),
+        })
     }
 }
 

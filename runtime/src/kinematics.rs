@@ -6,7 +6,9 @@
 //! link 7's z; the hand is turned -45 deg about it, and the tool centre point (TCP, between
 //! the fingertips) is 0.1034 m further along z. All values are in the arm's base frame.
 
-use nalgebra::{Isometry3, Matrix6, Matrix6xX, SMatrix, SVector, Translation3, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{
+    Isometry3, Matrix6, Matrix6xX, SMatrix, SVector, Translation3, UnitQuaternion, Vector3, Vector6,
+};
 
 pub const DOF: usize = 7;
 pub type Joints = SVector<f64, DOF>;
@@ -127,7 +129,14 @@ pub struct IkOptions {
 
 impl Default for IkOptions {
     fn default() -> Self {
-        IkOptions { damping: 0.02, max_iters: 12, tol_pos: 2e-4, tol_rot: 2e-3, posture_gain: 0.2, rot_weight: 0.5 }
+        IkOptions {
+            damping: 0.02,
+            max_iters: 12,
+            tol_pos: 2e-4,
+            tol_rot: 2e-3,
+            posture_gain: 0.2,
+            rot_weight: 0.5,
+        }
     }
 }
 
@@ -144,7 +153,14 @@ pub struct IkSolution {
 /// Joint limits are enforced by clamping; `rest` biases the redundant degree of freedom.
 pub fn ik(target: &Isometry3<f64>, q0: &Joints, rest: &Joints, opt: &IkOptions) -> IkSolution {
     let mut q = *q0;
-    let w = Matrix6::from_diagonal(&Vector6::new(1.0, 1.0, 1.0, opt.rot_weight, opt.rot_weight, opt.rot_weight));
+    let w = Matrix6::from_diagonal(&Vector6::new(
+        1.0,
+        1.0,
+        1.0,
+        opt.rot_weight,
+        opt.rot_weight,
+        opt.rot_weight,
+    ));
     let mut iters = 0;
     let (mut pos_err, mut rot_err);
     loop {
@@ -178,7 +194,12 @@ pub fn ik(target: &Isometry3<f64>, q0: &Joints, rest: &Joints, opt: &IkOptions) 
             q[i] = q[i].clamp(LIMITS[i].0 + 1e-3, LIMITS[i].1 - 1e-3);
         }
     }
-    IkSolution { q, pos_err, rot_err, iters }
+    IkSolution {
+        q,
+        pos_err,
+        rot_err,
+        iters,
+    }
 }
 
 /// A dynamic-size Jacobian copy (for callers that want nalgebra's dynamic API).
@@ -200,7 +221,10 @@ mod tests {
         let p = flange.translation.vector;
         assert!((p.x - 0.088).abs() < 1e-9, "{p:?}");
         assert!(p.y.abs() < 1e-9);
-        assert!((p.z - (0.333 + 0.316 + 0.384 - 0.107)).abs() < 1e-9, "{p:?}");
+        assert!(
+            (p.z - (0.333 + 0.316 + 0.384 - 0.107)).abs() < 1e-9,
+            "{p:?}"
+        );
     }
 
     #[test]
@@ -213,7 +237,12 @@ mod tests {
             q2[i] += h;
             let e = pose_error(&tcp, &fk(&q2)) / h;
             for r in 0..6 {
-                assert!((e[r] - j[(r, i)]).abs() < 1e-4, "joint {i} row {r}: {} vs {}", e[r], j[(r, i)]);
+                assert!(
+                    (e[r] - j[(r, i)]).abs() < 1e-4,
+                    "joint {i} row {r}: {} vs {}",
+                    e[r],
+                    j[(r, i)]
+                );
             }
         }
     }

@@ -32,7 +32,11 @@ pub struct PredContext {
 
 impl PredContext {
     pub fn new(world: &World) -> PredContext {
-        PredContext { initial_yaw: (0..world.entities.len()).map(|i| geometry::yaw_of(&world.pose(i).rotation)).collect() }
+        PredContext {
+            initial_yaw: (0..world.entities.len())
+                .map(|i| geometry::yaw_of(&world.pose(i).rotation))
+                .collect(),
+        }
     }
 }
 
@@ -63,7 +67,10 @@ pub fn region(world: &World, name: &str) -> Option<WorldRegion> {
         geometry::RegionRef::Ranges { region, target } => {
             let parent = world.entity_index(target)?;
             let frame = world.region_frame(target)?;
-            Some(WorldRegion::Ranges { boxes: geometry::range_boxes(region, &frame), parent })
+            Some(WorldRegion::Ranges {
+                boxes: geometry::range_boxes(region, &frame),
+                parent,
+            })
         }
         geometry::RegionRef::Site { target, site } => {
             let parent = world.entity_index(target)?;
@@ -72,18 +79,27 @@ pub fn region(world: &World, name: &str) -> Option<WorldRegion> {
             let pose = world.pose(parent);
             let s = geometry::site_box(cat, site, &pose, &q)?;
             let t = geometry::site_test_box(cat, site, &pose, &q)?;
-            Some(WorldRegion::Site { site: s, test: t, parent })
+            Some(WorldRegion::Site {
+                site: s,
+                test: t,
+                parent,
+            })
         }
     }
 }
 
 fn on_box(b: &Obb, p: &V3) -> bool {
     let l = b.local(p);
-    l.x.abs() <= b.half.x && l.y.abs() <= b.half.y && l.z >= b.half.z - 0.005 && l.z <= b.half.z + 0.10
+    l.x.abs() <= b.half.x
+        && l.y.abs() <= b.half.y
+        && l.z >= b.half.z - 0.005
+        && l.z <= b.half.z + 0.10
 }
 
 fn entity(world: &World, name: &str) -> Result<usize, Unsupported> {
-    world.entity_index(name).ok_or_else(|| Unsupported(format!("`{name}` is not an entity of the scene")))
+    world
+        .entity_index(name)
+        .ok_or_else(|| Unsupported(format!("`{name}` is not an entity of the scene")))
 }
 
 /// Joint indices an `Open`/`Close`/... atom on `name` tests, with the owning entity.
@@ -95,9 +111,14 @@ fn joints_of(world: &World, name: &str) -> Result<(usize, Vec<usize>), Unsupport
         }
         return Ok((i, (0..n).collect()));
     }
-    let r = world.scene.region(name).ok_or_else(|| Unsupported(format!("`{name}` is neither an entity nor a region")))?;
+    let r = world
+        .scene
+        .region(name)
+        .ok_or_else(|| Unsupported(format!("`{name}` is neither an entity nor a region")))?;
     let i = entity(world, &r.target)?;
-    let cat = world.entities[i].cat.ok_or_else(|| Unsupported(format!("`{}` has an unknown category", r.target)))?;
+    let cat = world.entities[i]
+        .cat
+        .ok_or_else(|| Unsupported(format!("`{}` has an unknown category", r.target)))?;
     let j = cat
         .sites
         .get(&r.local)
@@ -109,10 +130,15 @@ fn joints_of(world: &World, name: &str) -> Result<(usize, Vec<usize>), Unsupport
 
 fn threshold_atom(world: &World, name: &str, which: &str) -> Result<bool, Unsupported> {
     let (i, js) = joints_of(world, name)?;
-    let cat = world.entities[i].cat.ok_or_else(|| Unsupported(format!("`{name}` has an unknown category")))?;
-    let t = cat
-        .threshold(which)
-        .ok_or_else(|| Unsupported(format!("category `{}` has no `{which}` threshold", cat.name)))?;
+    let cat = world.entities[i]
+        .cat
+        .ok_or_else(|| Unsupported(format!("`{name}` has an unknown category")))?;
+    let t = cat.threshold(which).ok_or_else(|| {
+        Unsupported(format!(
+            "category `{}` has no `{which}` threshold",
+            cat.name
+        ))
+    })?;
     let q = world.joint_values(i);
     Ok(js.iter().all(|&j| t.holds(q[j])))
 }
@@ -130,7 +156,10 @@ pub fn eval(world: &World, atom: &Atom, ctx: &PredContext) -> Result<bool, Unsup
         if atom.args.len() == n {
             Ok(())
         } else {
-            Err(Unsupported(format!("`{atom}`: {} takes {n} argument(s)", atom.pred)))
+            Err(Unsupported(format!(
+                "`{atom}`: {} takes {n} argument(s)",
+                atom.pred
+            )))
         }
     };
     match pred.as_str() {
@@ -143,7 +172,9 @@ pub fn eval(world: &World, atom: &Atom, ctx: &PredContext) -> Result<bool, Unsup
                 let dxy = ((pa.x - pb.x).powi(2) + (pa.y - pb.y).powi(2)).sqrt();
                 return Ok(pb.z <= pa.z && dxy < ON_OBJECT_XY && world.in_contact(a, b));
             }
-            let r = region(world, &atom.args[1]).ok_or_else(|| Unsupported(format!("`{}` is not an entity or region", atom.args[1])))?;
+            let r = region(world, &atom.args[1]).ok_or_else(|| {
+                Unsupported(format!("`{}` is not an entity or region", atom.args[1]))
+            })?;
             let inside = match &r {
                 WorldRegion::Ranges { boxes, .. } => boxes.iter().any(|b| on_box(b, &pa)),
                 WorldRegion::Site { site, .. } => on_box(site, &pa),
@@ -157,9 +188,16 @@ pub fn eval(world: &World, atom: &Atom, ctx: &PredContext) -> Result<bool, Unsup
             if let Some(b) = world.entity_index(&atom.args[1]) {
                 // An object as a container: its collision bounding box in its own frame.
                 let (lo, hi) = world.aabb(b);
-                return Ok(pa.x >= lo.x && pa.x <= hi.x && pa.y >= lo.y && pa.y <= hi.y && pa.z >= lo.z - 0.01 && pa.z <= hi.z);
+                return Ok(pa.x >= lo.x
+                    && pa.x <= hi.x
+                    && pa.y >= lo.y
+                    && pa.y <= hi.y
+                    && pa.z >= lo.z - 0.01
+                    && pa.z <= hi.z);
             }
-            let r = region(world, &atom.args[1]).ok_or_else(|| Unsupported(format!("`{}` is not an entity or region", atom.args[1])))?;
+            let r = region(world, &atom.args[1]).ok_or_else(|| {
+                Unsupported(format!("`{}` is not an entity or region", atom.args[1]))
+            })?;
             Ok(match &r {
                 WorldRegion::Ranges { boxes, .. } => boxes.iter().any(|b| b.contains(&pa, 0.01)),
                 WorldRegion::Site { test, .. } => test.contains(&pa, 0.01),
@@ -185,10 +223,15 @@ pub fn eval(world: &World, atom: &Atom, ctx: &PredContext) -> Result<bool, Unsup
             match atom.args[1].as_str() {
                 "left" => Ok(d > ROTATED_MIN),
                 "right" => Ok(d < -ROTATED_MIN),
-                other => Err(Unsupported(format!("`{other}` is not a direction (left or right)"))),
+                other => Err(Unsupported(format!(
+                    "`{other}` is not a direction (left or right)"
+                ))),
             }
         }
-        _ => Err(Unsupported(format!("the simulator does not evaluate `{}`", atom.pred))),
+        _ => Err(Unsupported(format!(
+            "the simulator does not evaluate `{}`",
+            atom.pred
+        ))),
     }
 }
 

@@ -27,7 +27,11 @@ pub struct Recorder {
 
 impl Recorder {
     pub fn new(sigma: f64, seed: u64) -> Recorder {
-        Recorder { sigma, rng: ChaCha8Rng::seed_from_u64(seed), steps: Vec::new() }
+        Recorder {
+            sigma,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            steps: Vec::new(),
+        }
     }
 }
 
@@ -50,7 +54,12 @@ impl Observer for Recorder {
         a
     }
     fn record(&mut self, obs: &Observation, d: &Decision, executed: &Action) {
-        self.steps.push(DemoStep { obs: obs.clone(), action: d.action, executed: *executed, primitive: d.pointer });
+        self.steps.push(DemoStep {
+            obs: obs.clone(),
+            action: d.action,
+            executed: *executed,
+            primitive: d.pointer,
+        });
     }
 }
 
@@ -65,7 +74,12 @@ pub fn noise_seed(task: &str, seed: u64) -> u64 {
 }
 
 /// Record one episode of `task` with `seed`.
-pub fn record_episode(task: &Task, seed: u64, sigma: f64, cfg: SimConfig) -> Result<(Episode, EpisodeResult), Diagnostic> {
+pub fn record_episode(
+    task: &Task,
+    seed: u64,
+    sigma: f64,
+    cfg: SimConfig,
+) -> Result<(Episode, EpisodeResult), Diagnostic> {
     let mut world = World::new(&task.scene, seed, cfg)?;
     let mut expert = ScriptedExpert::new(&task.scene);
     let mut rec = Recorder::new(sigma, noise_seed(&task.scene.id, seed));

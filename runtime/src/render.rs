@@ -20,7 +20,11 @@ pub struct Image {
 
 impl Image {
     pub fn new(width: u32, height: u32) -> Image {
-        Image { width, height, data: vec![0; (width * height * 3) as usize] }
+        Image {
+            width,
+            height,
+            data: vec![0; (width * height * 3) as usize],
+        }
     }
     pub fn put(&mut self, x: u32, y: u32, rgb: [u8; 3]) {
         if x < self.width && y < self.height {
@@ -46,17 +50,33 @@ impl Image {
     }
     /// Write as PNG, atomically (temporary file, then rename).
     pub fn save(&self, path: &Path) -> Result<(), Diagnostic> {
-        let bytes = self.png().map_err(|e| Diagnostic::new(Code::IoWrite, format!("cannot encode `{}`: {e}", path.display())))?;
+        let bytes = self.png().map_err(|e| {
+            Diagnostic::new(
+                Code::IoWrite,
+                format!("cannot encode `{}`: {e}", path.display()),
+            )
+        })?;
         write_atomic(path, &bytes)
     }
 }
 
 /// Write a file atomically: a temporary file in the same directory, then a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Diagnostic> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into());
     let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
-    let err = |e: std::io::Error| Diagnostic::new(Code::IoWrite, format!("cannot write `{}`: {e}", path.display()));
+    let err = |e: std::io::Error| {
+        Diagnostic::new(
+            Code::IoWrite,
+            format!("cannot write `{}`: {e}", path.display()),
+        )
+    };
     std::fs::write(&tmp, bytes).map_err(err)?;
     std::fs::rename(&tmp, path).map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
@@ -79,20 +99,34 @@ impl Camera {
     pub fn agentview(world: &World) -> Camera {
         let s = &world.arena_spec;
         let c = V3::new(s.workspace[0], s.workspace[1], s.surface_z);
-        Camera { eye: c + V3::new(0.95, 0.0, 0.75), target: c + V3::new(-0.15, 0.0, 0.02), up: V3::z(), fovy: 50f64.to_radians() }
+        Camera {
+            eye: c + V3::new(0.95, 0.0, 0.75),
+            target: c + V3::new(-0.15, 0.0, 0.02),
+            up: V3::z(),
+            fovy: 50f64.to_radians(),
+        }
     }
     /// Straight down onto the workspace (image up = world -x, toward the arm... the arm is at
     /// the top of the image).
     pub fn topdown(world: &World) -> Camera {
         let s = &world.arena_spec;
         let c = V3::new(s.workspace[0] - 0.1, s.workspace[1], s.surface_z);
-        Camera { eye: c + V3::new(0.0, 0.0, 1.4), target: c, up: -V3::x(), fovy: 40f64.to_radians() }
+        Camera {
+            eye: c + V3::new(0.0, 0.0, 1.4),
+            target: c,
+            up: -V3::x(),
+            fovy: 40f64.to_radians(),
+        }
     }
 }
 
 fn shade(color: [f32; 3], normal: &V3, dir: &V3) -> [u8; 3] {
     let light = V3::new(0.4, 0.25, 1.0).normalize();
-    let n = if normal.dot(dir) > 0.0 { -normal } else { *normal };
+    let n = if normal.dot(dir) > 0.0 {
+        -normal
+    } else {
+        *normal
+    };
     let lambert = n.dot(&light).max(0.0);
     let k = 0.35 + 0.65 * lambert;
     let to8 = |c: f32| ((c as f64 * k).clamp(0.0, 1.0).powf(1.0 / 2.2) * 255.0) as u8;
@@ -136,7 +170,11 @@ pub fn render(world: &World, camera: &Camera, width: u32, height: u32) -> Image 
                 }
                 None => {
                     let t = (0.5 + 0.5 * dir.z).clamp(0.0, 1.0);
-                    [(200.0 + 40.0 * t) as u8, (205.0 + 40.0 * t) as u8, (215.0 + 35.0 * t) as u8]
+                    [
+                        (200.0 + 40.0 * t) as u8,
+                        (205.0 + 40.0 * t) as u8,
+                        (215.0 + 35.0 * t) as u8,
+                    ]
                 }
             };
             img.put(x, y, rgb);

@@ -21,7 +21,10 @@ pub struct Task {
 
 /// The suite of a task file: the name of its directory.
 pub fn suite_of(path: &Path) -> String {
-    path.parent().and_then(|p| p.file_name()).map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
+    path.parent()
+        .and_then(|p| p.file_name())
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default()
 }
 
 /// All `*.bddl` files under `dir` (recursively), sorted.
@@ -47,17 +50,28 @@ pub fn list(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
 pub fn load(path: &Path, instruction: Option<&str>) -> Result<Task, (Vec<Diagnostic>, Sources)> {
     let mut session = Session::new();
     let (scene, mut diags) = session.load_scene(path);
-    let Some(scene) = scene else { return Err((diags, session.sources)) };
+    let Some(scene) = scene else {
+        return Err((diags, session.sources));
+    };
     if nsvla_compiler::diag::has_errors(&diags) {
         return Err((diags, session.sources));
     }
-    let text = instruction.map(str::to_string).or_else(|| scene.language.clone()).unwrap_or_default();
+    let text = instruction
+        .map(str::to_string)
+        .or_else(|| scene.language.clone())
+        .unwrap_or_default();
     let out = session.compile(&text, &scene);
     diags.extend(out.diagnostics.iter().cloned());
     match out.plan {
         Some(plan) => {
             let suite = suite_of(path);
-            Ok(Task { path: path.to_path_buf(), horizon: horizon_for_suite(&suite), suite, scene, plan })
+            Ok(Task {
+                path: path.to_path_buf(),
+                horizon: horizon_for_suite(&suite),
+                suite,
+                scene,
+                plan,
+            })
         }
         None => Err((diags, session.sources)),
     }
@@ -67,7 +81,12 @@ pub fn load(path: &Path, instruction: Option<&str>) -> Result<Task, (Vec<Diagnos
 /// with the arm, a wooden cabinet and eight objects (bowls, plate, boxes, cans, a bottle).
 pub fn bench_scene() -> Scene {
     use nsvla_compiler::scene::model::{Atom, Entity, EntityKind, Region};
-    let ent = |name: &str, cat: &str, kind| Entity { name: name.into(), category: cat.into(), kind, span: None };
+    let ent = |name: &str, cat: &str, kind| Entity {
+        name: name.into(),
+        category: cat.into(),
+        kind,
+        span: None,
+    };
     let region = |local: &str, r: [f64; 4], yaw: Option<[f64; 2]>| Region {
         name: format!("kitchen_table_{local}"),
         local: local.into(),
@@ -77,29 +96,59 @@ pub fn bench_scene() -> Scene {
         span: None,
     };
     let objects = [
-        ("akita_black_bowl_1", "akita_black_bowl", [-0.10, -0.02, -0.08, 0.00]),
-        ("akita_black_bowl_2", "akita_black_bowl", [-0.22, 0.20, -0.20, 0.22]),
+        (
+            "akita_black_bowl_1",
+            "akita_black_bowl",
+            [-0.10, -0.02, -0.08, 0.00],
+        ),
+        (
+            "akita_black_bowl_2",
+            "akita_black_bowl",
+            [-0.22, 0.20, -0.20, 0.22],
+        ),
         ("plate_1", "plate", [0.04, 0.18, 0.06, 0.20]),
         ("cream_cheese_1", "cream_cheese", [-0.06, 0.12, -0.04, 0.14]),
         ("butter_1", "butter", [0.10, -0.05, 0.12, -0.03]),
-        ("alphabet_soup_1", "alphabet_soup", [-0.25, -0.10, -0.23, -0.08]),
+        (
+            "alphabet_soup_1",
+            "alphabet_soup",
+            [-0.25, -0.10, -0.23, -0.08],
+        ),
         ("ketchup_1", "ketchup", [0.12, 0.05, 0.14, 0.07]),
         ("wine_bottle_1", "wine_bottle", [-0.30, 0.05, -0.28, 0.07]),
     ];
     let mut scene = Scene {
         id: "bench_kitchen".into(),
-        fixtures: vec![ent("kitchen_table", "kitchen_table", EntityKind::Fixture), ent("wooden_cabinet_1", "wooden_cabinet", EntityKind::Fixture)],
-        objects: objects.iter().map(|(n, c, _)| ent(n, c, EntityKind::Object)).collect(),
+        fixtures: vec![
+            ent("kitchen_table", "kitchen_table", EntityKind::Fixture),
+            ent("wooden_cabinet_1", "wooden_cabinet", EntityKind::Fixture),
+        ],
+        objects: objects
+            .iter()
+            .map(|(n, c, _)| ent(n, c, EntityKind::Object))
+            .collect(),
         ..Scene::default()
     };
-    scene.regions.push(region("cabinet_region", [0.02, -0.28, 0.04, -0.26], Some([std::f64::consts::PI, std::f64::consts::PI])));
-    scene.init.push(Atom::new("On", ["wooden_cabinet_1", "kitchen_table_cabinet_region"]));
+    scene.regions.push(region(
+        "cabinet_region",
+        [0.02, -0.28, 0.04, -0.26],
+        Some([std::f64::consts::PI, std::f64::consts::PI]),
+    ));
+    scene.init.push(Atom::new(
+        "On",
+        ["wooden_cabinet_1", "kitchen_table_cabinet_region"],
+    ));
     for (n, _, r) in &objects {
         let local = format!("{n}_region");
         scene.regions.push(region(&local, *r, None));
-        scene.init.push(Atom::new("On", [n.to_string(), format!("kitchen_table_{local}")]));
+        scene.init.push(Atom::new(
+            "On",
+            [n.to_string(), format!("kitchen_table_{local}")],
+        ));
     }
-    scene.goal.push(Atom::new("On", ["akita_black_bowl_1", "plate_1"]));
-    scene.language = Some("put the black bowl on the plate".into());
+    scene
+        .goal
+        .push(Atom::new("On", ["cream_cheese_1", "plate_1"]));
+    scene.language = Some("put the cream cheese on the plate".into());
     scene
 }

@@ -211,7 +211,9 @@ fn sim(a: SimArgs) -> Exit {
     };
     let scene = nsvla_runtime::tasks::bench_scene();
     let mut session = Session::new();
-    let Some(plan) = session.compile(scene.language.as_deref().unwrap_or_default(), &scene).plan else {
+    let out = session.compile(scene.language.as_deref().unwrap_or_default(), &scene);
+    let Some(plan) = out.plan else {
+        eprint_diagnostics(&out.diagnostics, &session.sources);
         return fail(Diagnostic::new(Code::EvalSuite, "the bench scene's instruction does not compile"));
     };
     // Expert-driven: repeated episodes until the step budget is used.

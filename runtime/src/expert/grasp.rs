@@ -37,12 +37,21 @@ pub struct Grasp {
 
 /// Extents of boxes along the unit directions `u` (closing) and `n`, relative to `origin`.
 fn extents(boxes: &[&WBox], origin: &V3, u: &V3, n: &V3) -> (f64, f64, f64, f64) {
-    let (mut ulo, mut uhi, mut nlo, mut nhi) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let (mut ulo, mut uhi, mut nlo, mut nhi) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
     for b in boxes {
         let r = b.obb.pose.rotation.to_rotation_matrix();
         let c = b.obb.center() - origin;
-        let hu = (0..3).map(|k| (r.matrix().column(k).dot(u)).abs() * b.obb.half[k]).sum::<f64>();
-        let hn = (0..3).map(|k| (r.matrix().column(k).dot(n)).abs() * b.obb.half[k]).sum::<f64>();
+        let hu = (0..3)
+            .map(|k| (r.matrix().column(k).dot(u)).abs() * b.obb.half[k])
+            .sum::<f64>();
+        let hn = (0..3)
+            .map(|k| (r.matrix().column(k).dot(n)).abs() * b.obb.half[k])
+            .sum::<f64>();
         ulo = ulo.min(c.dot(u) - hu);
         uhi = uhi.max(c.dot(u) + hu);
         nlo = nlo.min(c.dot(n) - hn);
@@ -73,9 +82,17 @@ pub fn plan(model: &Model, i: usize) -> Option<Grasp> {
 
     // ---- Across ----------------------------------------------------------------------
     // Grasp height: the middle of flat things, near the top of tall ones.
-    let zg = if height < 0.05 { lo.z + height * 0.5 } else { hi.z - 0.025_f64.min(height * 0.3) };
+    let zg = if height < 0.05 {
+        lo.z + height * 0.5
+    } else {
+        hi.z - 0.025_f64.min(height * 0.3)
+    };
     let zg = zg.max(support + TIP_CLEARANCE).min(hi.z - 0.004);
-    let band: Vec<&WBox> = boxes.iter().copied().filter(|b| b.lo.z <= zg + 0.015 && b.hi.z >= zg - 0.015).collect();
+    let band: Vec<&WBox> = boxes
+        .iter()
+        .copied()
+        .filter(|b| b.lo.z <= zg + 0.015 && b.hi.z >= zg - 0.015)
+        .collect();
     let mut best: Option<(f64, Grasp)> = None;
     for axis in [yaw, yaw + std::f64::consts::FRAC_PI_2] {
         let u = dir(axis);
@@ -110,7 +127,11 @@ pub fn plan(model: &Model, i: usize) -> Option<Grasp> {
     }
 
     // ---- Knob --------------------------------------------------------------------------
-    let top: Vec<&WBox> = boxes.iter().copied().filter(|b| b.hi.z >= hi.z - 0.012).collect();
+    let top: Vec<&WBox> = boxes
+        .iter()
+        .copied()
+        .filter(|b| b.hi.z >= hi.z - 0.012)
+        .collect();
     if !top.is_empty() {
         for axis in [yaw, yaw + std::f64::consts::FRAC_PI_2] {
             let u = dir(axis);
@@ -118,7 +139,11 @@ pub fn plan(model: &Model, i: usize) -> Option<Grasp> {
             let (ulo, uhi, nlo, nhi) = extents(&top, &origin, &u, &n);
             if uhi - ulo <= 0.04 && nhi - nlo <= 0.05 {
                 // The knob's own bottom: the tips must stay above what it sits on.
-                let below: Vec<&WBox> = boxes.iter().copied().filter(|b| b.hi.z < hi.z - 0.012).collect();
+                let below: Vec<&WBox> = boxes
+                    .iter()
+                    .copied()
+                    .filter(|b| b.hi.z < hi.z - 0.012)
+                    .collect();
                 let under = below.iter().map(|b| b.hi.z).fold(lo.z, f64::max);
                 let zk = (hi.z - 0.008).max(under + TIP_CLEARANCE);
                 let center = origin + u * ((ulo + uhi) / 2.0) + n * ((nlo + nhi) / 2.0);
@@ -134,7 +159,11 @@ pub fn plan(model: &Model, i: usize) -> Option<Grasp> {
     }
 
     // ---- Rim ---------------------------------------------------------------------------
-    let ring: Vec<&WBox> = boxes.iter().copied().filter(|b| b.hi.z >= hi.z - 0.02).collect();
+    let ring: Vec<&WBox> = boxes
+        .iter()
+        .copied()
+        .filter(|b| b.hi.z >= hi.z - 0.02)
+        .collect();
     if ring.len() < 3 {
         return None;
     }
@@ -143,11 +172,18 @@ pub fn plan(model: &Model, i: usize) -> Option<Grasp> {
     xs.sort_by(f64::total_cmp);
     ys.sort_by(f64::total_cmp);
     let c = Vector3::new(xs[xs.len() / 2], ys[ys.len() / 2], 0.0);
-    let mut rs: Vec<f64> = ring.iter().map(|b| (b.obb.center() - c).xy().norm()).collect();
+    let mut rs: Vec<f64> = ring
+        .iter()
+        .map(|b| (b.obb.center() - c).xy().norm())
+        .collect();
     rs.sort_by(f64::total_cmp);
     let r = rs[rs.len() / 2];
     // Handle: boxes clearly outside the ring radius.
-    let outliers: Vec<V3> = boxes.iter().map(|b| b.obb.center() - c).filter(|d| d.xy().norm() > r + 0.012).collect();
+    let outliers: Vec<V3> = boxes
+        .iter()
+        .map(|b| b.obb.center() - c)
+        .filter(|d| d.xy().norm() > r + 0.012)
+        .collect();
     let handle_dir = if outliers.is_empty() {
         None
     } else {
@@ -162,7 +198,10 @@ pub fn plan(model: &Model, i: usize) -> Option<Grasp> {
         let d = dir(theta);
         // A wall box near this direction.
         let w = c + d * r;
-        let near = ring.iter().map(|b| (b.obb.center() - w).xy().norm()).fold(f64::INFINITY, f64::min);
+        let near = ring
+            .iter()
+            .map(|b| (b.obb.center() - w).xy().norm())
+            .fold(f64::INFINITY, f64::min);
         if near > 0.015 {
             continue;
         }
@@ -179,11 +218,23 @@ pub fn plan(model: &Model, i: usize) -> Option<Grasp> {
             continue;
         }
         // The inner finger must clear the object's own interior.
-        let own = model.gripper_floor([w.x, w.y], [d.x, d.y], 2.0 * open, &other_than(model, i), 0.003);
+        let own = model.gripper_floor(
+            [w.x, w.y],
+            [d.x, d.y],
+            2.0 * open,
+            &other_than(model, i),
+            0.003,
+        );
         let _ = own;
         let to_tcp = (base_xy - w).xy().norm();
         let score = to_tcp + 0.02 * geometry::wrap(phi - tcp_phi).abs();
-        let g = Grasp { kind: GraspKind::Rim, pos: Vector3::new(w.x, w.y, zr), phi, open, width: 0.006 };
+        let g = Grasp {
+            kind: GraspKind::Rim,
+            pos: Vector3::new(w.x, w.y, zr),
+            phi,
+            open,
+            width: 0.006,
+        };
         if best.as_ref().is_none_or(|(s, _)| score < *s) {
             best = Some((score, g));
         }

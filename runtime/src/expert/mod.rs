@@ -34,24 +34,52 @@ use skills::Skill;
 /// What a plan step asks the expert to do, with resolved names.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Task {
-    Pick { object: String },
-    Place { object: String, target: String, inside: bool },
-    Push { object: String, target: String },
-    Open { target: String },
-    Close { target: String },
-    TurnOn { target: String },
-    TurnOff { target: String },
-    Rotate { object: String, left: bool },
+    Pick {
+        object: String,
+    },
+    Place {
+        object: String,
+        target: String,
+        inside: bool,
+    },
+    Push {
+        object: String,
+        target: String,
+    },
+    Open {
+        target: String,
+    },
+    Close {
+        target: String,
+    },
+    TurnOn {
+        target: String,
+    },
+    TurnOff {
+        target: String,
+    },
+    Rotate {
+        object: String,
+        left: bool,
+    },
 }
 
 /// Turn an IR step into a task, or say why not.
 pub fn task_of(step: &Step) -> Result<Task, Diagnostic> {
     let arg = |k: &str| {
         step.arg(k).map(str::to_string).ok_or_else(|| {
-            Diagnostic::new(Code::SimPlanStep, format!("step `{}` has no `{k}` argument", step.op)).with_help("the runtime executes plans emitted by `nsvlac compile`")
+            Diagnostic::new(
+                Code::SimPlanStep,
+                format!("step `{}` has no `{k}` argument", step.op),
+            )
+            .with_help("the runtime executes plans emitted by `nsvlac compile`")
         })
     };
-    let target_arg = || arg("support").or_else(|_| arg("container")).or_else(|_| arg("target"));
+    let target_arg = || {
+        arg("support")
+            .or_else(|_| arg("container"))
+            .or_else(|_| arg("target"))
+    };
     Ok(match step.op.as_str() {
         "pick" => Task::Pick { object: arg("object")? },
         "place_on" | "place_rel" => Task::Place { object: arg("object")?, target: target_arg()?, inside: false },
@@ -96,7 +124,15 @@ pub struct ScriptedExpert {
 
 impl ScriptedExpert {
     pub fn new(scene: &Scene) -> ScriptedExpert {
-        ScriptedExpert { scene: scene.clone(), tasks: Vec::new(), pointer: 0, skill: None, held: None, status: ExpertStatus::default(), last: [0.0; 7] }
+        ScriptedExpert {
+            scene: scene.clone(),
+            tasks: Vec::new(),
+            pointer: 0,
+            skill: None,
+            held: None,
+            status: ExpertStatus::default(),
+            last: [0.0; 7],
+        }
     }
 
     /// Which of the plan's places onto the same target step `k` is, and how many there are.
@@ -105,9 +141,16 @@ impl ScriptedExpert {
             Ok(Task::Place { target, .. }) => Some(target.clone()),
             _ => None,
         };
-        let Some(mine) = target(&self.tasks[k]) else { return (0, 1) };
-        let same: Vec<usize> = (0..self.tasks.len()).filter(|&j| target(&self.tasks[j]).as_deref() == Some(mine.as_str())).collect();
-        (same.iter().position(|&j| j == k).unwrap_or(0), same.len().max(1))
+        let Some(mine) = target(&self.tasks[k]) else {
+            return (0, 1);
+        };
+        let same: Vec<usize> = (0..self.tasks.len())
+            .filter(|&j| target(&self.tasks[j]).as_deref() == Some(mine.as_str()))
+            .collect();
+        (
+            same.iter().position(|&j| j == k).unwrap_or(0),
+            same.len().max(1),
+        )
     }
 
     /// Limit how fast the commanded motion changes (a smooth acceleration profile: light
@@ -129,7 +172,10 @@ impl ScriptedExpert {
 
     /// Diagnostics for plan steps the expert cannot execute.
     pub fn plan_errors(&self) -> Vec<Diagnostic> {
-        self.tasks.iter().filter_map(|t| t.as_ref().err().cloned()).collect()
+        self.tasks
+            .iter()
+            .filter_map(|t| t.as_ref().err().cloned())
+            .collect()
     }
 }
 
@@ -150,19 +196,31 @@ impl Controller for ScriptedExpert {
                 // Plan finished: hold still, keep the gripper as it is.
                 let mut a = [0.0; 7];
                 a[6] = self.last[6];
-                return Decision { action: a, pointer: self.tasks.len().saturating_sub(1) };
+                return Decision {
+                    action: a,
+                    pointer: self.tasks.len().saturating_sub(1),
+                };
             }
             if self.skill.is_none() {
                 match &self.tasks[self.pointer] {
                     Ok(task) => {
                         let slot = self.slot_of(self.pointer);
-                        self.skill = Some(Skill::new(task.clone(), &self.scene, &model, self.held.clone(), slot))
+                        self.skill = Some(Skill::new(
+                            task.clone(),
+                            &self.scene,
+                            &model,
+                            self.held.clone(),
+                            slot,
+                        ))
                     }
                     Err(_) => {
                         self.status.gave_up = Some(self.pointer);
                         let mut a = [0.0; 7];
                         a[6] = self.last[6];
-                        return Decision { action: a, pointer: self.pointer };
+                        return Decision {
+                            action: a,
+                            pointer: self.pointer,
+                        };
                     }
                 }
             }
@@ -174,7 +232,10 @@ impl Controller for ScriptedExpert {
                 skills::Out::Act(a) => {
                     let a = self.smooth(a);
                     self.last = a;
-                    return Decision { action: a, pointer: self.pointer };
+                    return Decision {
+                        action: a,
+                        pointer: self.pointer,
+                    };
                 }
                 skills::Out::Done { held } => {
                     self.held = held;
@@ -185,7 +246,10 @@ impl Controller for ScriptedExpert {
                     self.status.gave_up = Some(self.pointer);
                     let mut a = [0.0; 7];
                     a[6] = self.last[6];
-                    return Decision { action: a, pointer: self.pointer };
+                    return Decision {
+                        action: a,
+                        pointer: self.pointer,
+                    };
                 }
             }
         }

@@ -7,9 +7,9 @@
 
 use crate::catalog::{Catalog, Category, GeomShape};
 use crate::geometry::{self, quat_wxyz, Iso, Obb, Quat, V3};
+use crate::kinematics::TCP_OFFSET;
 use crate::obs::{ObjectObs, Observation};
 use crate::sim::arm::{FINGER_HALF, FINGER_Z};
-use crate::kinematics::TCP_OFFSET;
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
 use nsvla_compiler::scene::model::Scene;
 
@@ -66,14 +66,30 @@ pub struct EntityInfo {
 }
 
 pub fn obs_pose(o: &ObjectObs) -> Iso {
-    let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(o.quat[3] as f64, o.quat[0] as f64, o.quat[1] as f64, o.quat[2] as f64));
-    Iso::from_parts(Translation3::new(o.pos[0] as f64, o.pos[1] as f64, o.pos[2] as f64), q)
+    let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+        o.quat[3] as f64,
+        o.quat[0] as f64,
+        o.quat[1] as f64,
+        o.quat[2] as f64,
+    ));
+    Iso::from_parts(
+        Translation3::new(o.pos[0] as f64, o.pos[1] as f64, o.pos[2] as f64),
+        q,
+    )
 }
 
 pub fn tcp_pose(obs: &Observation) -> Iso {
     let p = &obs.proprio;
-    let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(p.ee_quat[3] as f64, p.ee_quat[0] as f64, p.ee_quat[1] as f64, p.ee_quat[2] as f64));
-    Iso::from_parts(Translation3::new(p.ee_pos[0] as f64, p.ee_pos[1] as f64, p.ee_pos[2] as f64), q)
+    let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+        p.ee_quat[3] as f64,
+        p.ee_quat[0] as f64,
+        p.ee_quat[1] as f64,
+        p.ee_quat[2] as f64,
+    ));
+    Iso::from_parts(
+        Translation3::new(p.ee_pos[0] as f64, p.ee_pos[1] as f64, p.ee_pos[2] as f64),
+        q,
+    )
 }
 
 /// World boxes of one entity at `pose` with joint values `joints`.
@@ -82,18 +98,35 @@ pub fn entity_boxes(cat: &Category, entity: usize, pose: &Iso, joints: &[f64]) -
     for g in &cat.collision_geoms {
         let part = cat.joints.iter().position(|j| j.body == g.body);
         let body = match part {
-            Some(k) => geometry::joint_offset(&cat.joints[k], joints.get(k).copied().unwrap_or(0.0)),
+            Some(k) => {
+                geometry::joint_offset(&cat.joints[k], joints.get(k).copied().unwrap_or(0.0))
+            }
             None => Iso::identity(),
         };
-        let local = Iso::from_parts(Translation3::new(g.pos[0], g.pos[1], g.pos[2]), quat_wxyz(g.quat_wxyz));
+        let local = Iso::from_parts(
+            Translation3::new(g.pos[0], g.pos[1], g.pos[2]),
+            quat_wxyz(g.quat_wxyz),
+        );
         let half = match g.shape {
             GeomShape::Box(h) => V3::new(h[0], h[1], h[2]),
-            GeomShape::Capsule { radius, half_length } => V3::new(radius, radius, half_length + radius),
+            GeomShape::Capsule {
+                radius,
+                half_length,
+            } => V3::new(radius, radius, half_length + radius),
         };
-        let obb = Obb { pose: pose * body * local, half };
+        let obb = Obb {
+            pose: pose * body * local,
+            half,
+        };
         let a = obb.aabb_half();
         let c = obb.center();
-        out.push(WBox { entity, part: part.map(|k| k + 1).unwrap_or(0), obb, lo: c - a, hi: c + a });
+        out.push(WBox {
+            entity,
+            part: part.map(|k| k + 1).unwrap_or(0),
+            obb,
+            lo: c - a,
+            hi: c + a,
+        });
     }
     out
 }
@@ -134,22 +167,44 @@ impl Model {
             .collect();
         let _ = scene;
         let arena = entities.iter().position(|e| e.arena).unwrap_or(0);
-        let surface_z = entities[arena].cat.and_then(|c| c.surface_height).unwrap_or(0.0);
+        let surface_z = entities[arena]
+            .cat
+            .and_then(|c| c.surface_height)
+            .unwrap_or(0.0);
         let poses: Vec<Iso> = obs.objects.iter().map(obs_pose).collect();
-        let joints: Vec<Vec<f64>> = obs.objects.iter().map(|o| o.joints.iter().map(|v| *v as f64).collect()).collect();
+        let joints: Vec<Vec<f64>> = obs
+            .objects
+            .iter()
+            .map(|o| o.joints.iter().map(|v| *v as f64).collect())
+            .collect();
         let mut boxes = Vec::new();
         for (i, e) in entities.iter().enumerate() {
             if e.arena {
                 continue;
             }
             match e.cat {
-                Some(cat) if !cat.collision_geoms.is_empty() => boxes.extend(entity_boxes(cat, i, &poses[i], &joints[i])),
+                Some(cat) if !cat.collision_geoms.is_empty() => {
+                    boxes.extend(entity_boxes(cat, i, &poses[i], &joints[i]))
+                }
                 _ => {
                     // Unknown category: the simulator's generic box.
-                    let h = if e.fixture { V3::new(0.1, 0.1, 0.1) } else { V3::new(0.03, 0.03, 0.03) };
-                    let obb = Obb { pose: poses[i] * Translation3::new(0.0, 0.0, h.z), half: h };
+                    let h = if e.fixture {
+                        V3::new(0.1, 0.1, 0.1)
+                    } else {
+                        V3::new(0.03, 0.03, 0.03)
+                    };
+                    let obb = Obb {
+                        pose: poses[i] * Translation3::new(0.0, 0.0, h.z),
+                        half: h,
+                    };
                     let a = obb.aabb_half();
-                    boxes.push(WBox { entity: i, part: 0, obb, lo: obb.center() - a, hi: obb.center() + a });
+                    boxes.push(WBox {
+                        entity: i,
+                        part: 0,
+                        obb,
+                        lo: obb.center() - a,
+                        hi: obb.center() + a,
+                    });
                 }
             }
         }
@@ -160,8 +215,20 @@ impl Model {
                 Iso::translation(b.x, b.y, b.z)
             })
             .unwrap_or_else(Iso::identity);
-        let q = crate::kinematics::Joints::from_iterator(obs.proprio.joints.iter().map(|v| *v as f64));
-        Model { entities, poses, joints, boxes, tcp: tcp_pose(obs), gripper: obs.proprio.gripper as f64, surface_z, arena, base, q }
+        let q =
+            crate::kinematics::Joints::from_iterator(obs.proprio.joints.iter().map(|v| *v as f64));
+        Model {
+            entities,
+            poses,
+            joints,
+            boxes,
+            tcp: tcp_pose(obs),
+            gripper: obs.proprio.gripper as f64,
+            surface_z,
+            arena,
+            base,
+            q,
+        }
     }
 
     pub fn index(&self, name: &str) -> Option<usize> {
@@ -204,7 +271,12 @@ impl Model {
 
     /// Highest surface of the boxes selected by `keep` at any of `points` (exact for
     /// oriented boxes), counting only surfaces below `below`.
-    pub fn height_at(&self, points: &[[f64; 2]], keep: impl Fn(&WBox) -> bool, below: f64) -> Option<f64> {
+    pub fn height_at(
+        &self,
+        points: &[[f64; 2]],
+        keep: impl Fn(&WBox) -> bool,
+        below: f64,
+    ) -> Option<f64> {
         let mut z: Option<f64> = None;
         for b in self.boxes.iter().filter(|b| keep(b)) {
             for p in points {
@@ -226,12 +298,26 @@ impl Model {
     /// The lowest TCP height at which the gripper (fingers at `opening`, hand above) at
     /// horizontal position `xy` with closing axis `closing` (unit, horizontal) clears every
     /// box by `margin`, skipping entities in `skip`. Conservative (axis-aligned footprints).
-    pub fn gripper_floor(&self, xy: [f64; 2], closing: [f64; 2], opening: f64, skip: &[usize], margin: f64) -> f64 {
+    pub fn gripper_floor(
+        &self,
+        xy: [f64; 2],
+        closing: [f64; 2],
+        opening: f64,
+        skip: &[usize],
+        margin: f64,
+    ) -> f64 {
         self.gripper_floor_where(xy, closing, opening, |b| !skip.contains(&b.entity), margin)
     }
 
     /// [`Self::gripper_floor`] over the boxes selected by `keep`.
-    pub fn gripper_floor_where(&self, xy: [f64; 2], closing: [f64; 2], opening: f64, keep: impl Fn(&WBox) -> bool, margin: f64) -> f64 {
+    pub fn gripper_floor_where(
+        &self,
+        xy: [f64; 2],
+        closing: [f64; 2],
+        opening: f64,
+        keep: impl Fn(&WBox) -> bool,
+        margin: f64,
+    ) -> f64 {
         let mut z = self.surface_z + margin;
         for (corners, dz) in gripper_rects(xy, closing, opening) {
             let pts = grid(&corners);
@@ -246,7 +332,10 @@ impl Model {
     /// inverse-kinematics residual (m + rad/10) plus a penalty for joints near their limits.
     pub fn reach_cost(&self, target: &Iso) -> f64 {
         use crate::kinematics::{ik, IkOptions, LIMITS};
-        let opt = IkOptions { max_iters: 60, ..IkOptions::default() };
+        let opt = IkOptions {
+            max_iters: 60,
+            ..IkOptions::default()
+        };
         let s = ik(&(self.base.inverse() * target), &self.q, &self.q, &opt);
         let mut cost = s.pos_err + 0.1 * s.rot_err;
         for (k, (lo, hi)) in LIMITS.iter().enumerate() {
@@ -283,8 +372,14 @@ fn grid(c: &[[f64; 2]; 4]) -> Vec<[f64; 2]> {
     for i in 0..4 {
         for j in 0..4 {
             let (u, w) = (i as f64 / 3.0, j as f64 / 3.0);
-            let a = [c[0][0] + (c[1][0] - c[0][0]) * u, c[0][1] + (c[1][1] - c[0][1]) * u];
-            let b = [c[3][0] + (c[2][0] - c[3][0]) * u, c[3][1] + (c[2][1] - c[3][1]) * u];
+            let a = [
+                c[0][0] + (c[1][0] - c[0][0]) * u,
+                c[0][1] + (c[1][1] - c[0][1]) * u,
+            ];
+            let b = [
+                c[3][0] + (c[2][0] - c[3][0]) * u,
+                c[3][1] + (c[2][1] - c[3][1]) * u,
+            ];
             v.push([a[0] + (b[0] - a[0]) * w, a[1] + (b[1] - a[1]) * w]);
         }
     }
@@ -308,10 +403,20 @@ pub fn gripper_rects(xy: [f64; 2], closing: [f64; 2], opening: f64) -> Vec<([[f6
     let tip = FINGER_Z + FINGER_HALF[2] - TCP_OFFSET; // finger tip below the TCP
     let mut out = Vec::new();
     for sign in [1.0, -1.0] {
-        out.push((rect(p + c * (sign * (s + FINGER_HALF[1])), FINGER_HALF[1], FINGER_HALF[0]), -tip));
+        out.push((
+            rect(
+                p + c * (sign * (s + FINGER_HALF[1])),
+                FINGER_HALF[1],
+                FINGER_HALF[0],
+            ),
+            -tip,
+        ));
     }
     // The hand: 0.19 along the closing axis, 0.05 across, from the finger roots up.
-    out.push((rect(p, 0.095, 0.025), TCP_OFFSET - (FINGER_Z - FINGER_HALF[2])));
+    out.push((
+        rect(p, 0.095, 0.025),
+        TCP_OFFSET - (FINGER_Z - FINGER_HALF[2]),
+    ));
     out
 }
 

@@ -14,7 +14,9 @@ use nsvla_compiler::scene::model::Scene;
 /// What a skill does this step.
 pub enum Out {
     Act(Action),
-    Done { held: Option<String> },
+    Done {
+        held: Option<String>,
+    },
     /// The held object left the hand before it was released.
     Dropped,
     GiveUp,
@@ -41,7 +43,11 @@ fn servo(m: &Model, p: &V3, q: &Quat, grip: f64, vmax: f64) -> Action {
     }
     let r = (q * m.tcp.rotation.inverse()).scaled_axis() * 0.6;
     let rmax = MAX_DROT * 0.6;
-    let r = if r.norm() > rmax { r * (rmax / r.norm()) } else { r };
+    let r = if r.norm() > rmax {
+        r * (rmax / r.norm())
+    } else {
+        r
+    };
     [
         (d.x / MAX_DPOS) as f32,
         (d.y / MAX_DPOS) as f32,
@@ -111,9 +117,14 @@ struct Target {
 fn region_frame(scene: &Scene, m: &Model, target: &str) -> Option<RegionFrame> {
     let i = m.index(target)?;
     if m.entities[i].arena {
-        let ws = m.entities[i].cat.and_then(|c| c.workspace_offset).unwrap_or([0.0; 3]);
+        let ws = m.entities[i]
+            .cat
+            .and_then(|c| c.workspace_offset)
+            .unwrap_or([0.0; 3]);
         let _ = scene;
-        Some(RegionFrame { pose: geometry::Iso::translation(ws[0], ws[1], ws[2]) })
+        Some(RegionFrame {
+            pose: geometry::Iso::translation(ws[0], ws[1], ws[2]),
+        })
     } else {
         Some(RegionFrame { pose: m.poses[i] })
     }
@@ -122,14 +133,24 @@ fn region_frame(scene: &Scene, m: &Model, target: &str) -> Option<RegionFrame> {
 fn resolve_target(scene: &Scene, m: &Model, name: &str, inside: bool) -> Option<Target> {
     if let Some(j) = m.index(name) {
         let p = m.poses[j].translation.vector;
-        return Some(Target { point: p, region: None, parent: j, on_object: true });
+        return Some(Target {
+            point: p,
+            region: None,
+            parent: j,
+            on_object: true,
+        });
     }
     match geometry::resolve_region(scene, name)? {
         geometry::RegionRef::Ranges { region, target } => {
             let frame = region_frame(scene, m, target)?;
             let boxes = geometry::range_boxes(region, &frame);
             let b = *boxes.first()?;
-            Some(Target { point: b.center(), region: Some(b), parent: m.index(target)?, on_object: false })
+            Some(Target {
+                point: b.center(),
+                region: Some(b),
+                parent: m.index(target)?,
+                on_object: false,
+            })
         }
         geometry::RegionRef::Site { target, site } => {
             let j = m.index(target)?;
@@ -139,7 +160,12 @@ fn resolve_target(scene: &Scene, m: &Model, name: &str, inside: bool) -> Option<
             } else {
                 geometry::site_box(cat, site, &m.poses[j], &m.joints[j])?
             };
-            Some(Target { point: b.center(), region: Some(b), parent: j, on_object: false })
+            Some(Target {
+                point: b.center(),
+                region: Some(b),
+                parent: j,
+                on_object: false,
+            })
         }
     }
 }
@@ -173,7 +199,19 @@ pub struct Pick {
 
 impl Pick {
     fn new(obj: String) -> Pick {
-        Pick { obj, phase: PickPhase::Plan, t: 0, grasp: None, pre: V3::zeros(), zt: 0.0, tries: 0, obj_z0: 0.0, last_open: 1.0, stable: 0, lift: 0.10 }
+        Pick {
+            obj,
+            phase: PickPhase::Plan,
+            t: 0,
+            grasp: None,
+            pre: V3::zeros(),
+            zt: 0.0,
+            tries: 0,
+            obj_z0: 0.0,
+            last_open: 1.0,
+            stable: 0,
+            lift: 0.10,
+        }
     }
 
     fn go(&mut self, p: PickPhase) {
@@ -182,17 +220,29 @@ impl Pick {
     }
 
     fn step(&mut self, m: &Model) -> Out {
-        let Some(i) = m.index(&self.obj) else { return Out::GiveUp };
+        let Some(i) = m.index(&self.obj) else {
+            return Out::GiveUp;
+        };
         self.t += 1;
         match self.phase {
             PickPhase::Plan => {
-                let Some(g) = grasp::plan(m, i) else { return Out::GiveUp };
+                let Some(g) = grasp::plan(m, i) else {
+                    return Out::GiveUp;
+                };
                 let (_, hi) = m.aabb(i);
-                let floor = m.gripper_floor([g.pos.x, g.pos.y], [g.phi.cos(), g.phi.sin()], 2.0 * g.open, &[i], 0.01);
+                let floor = m.gripper_floor(
+                    [g.pos.x, g.pos.y],
+                    [g.phi.cos(), g.phi.sin()],
+                    2.0 * g.open,
+                    &[i],
+                    0.01,
+                );
                 let pre_z = (g.pos.z + 0.08).max(hi.z + TIP + 0.03).max(floor + 0.02);
                 self.pre = Vector3::new(g.pos.x, g.pos.y, pre_z);
                 let tcp = m.tcp.translation.vector;
-                self.zt = (path_top(m, &tcp, &self.pre, 0.06, &[]) + TIP + 0.04).max(pre_z).max(tcp.z.min(pre_z + 0.1));
+                self.zt = (path_top(m, &tcp, &self.pre, 0.06, &[]) + TIP + 0.04)
+                    .max(pre_z)
+                    .max(tcp.z.min(pre_z + 0.1));
                 self.grasp = Some(g);
                 self.go(PickPhase::Approach);
                 self.step(m)
@@ -219,7 +269,11 @@ impl Pick {
                     self.go(PickPhase::Close);
                     return self.step(m);
                 }
-                let v = if m.tcp.translation.vector.z - g.pos.z > 0.03 { 0.4 } else { 0.15 };
+                let v = if m.tcp.translation.vector.z - g.pos.z > 0.03 {
+                    0.4
+                } else {
+                    0.15
+                };
                 Out::Act(servo(m, &g.pos, &q, grip_for(g.open), v))
             }
             PickPhase::Close => {
@@ -251,7 +305,9 @@ impl Pick {
                 if risen > 0.05 {
                     if obj_risen > 0.6 * risen && m.gripper > 0.0012 {
                         if risen > self.lift - 0.02 {
-                            return Out::Done { held: Some(self.obj.clone()) };
+                            return Out::Done {
+                                held: Some(self.obj.clone()),
+                            };
                         }
                     } else {
                         self.go(PickPhase::Retry);
@@ -265,7 +321,11 @@ impl Pick {
                 Out::Act(servo(m, &top, &q, CLOSE, 0.3))
             }
             PickPhase::Retry => {
-                let up = Vector3::new(m.tcp.translation.vector.x, m.tcp.translation.vector.y, self.pre.z);
+                let up = Vector3::new(
+                    m.tcp.translation.vector.x,
+                    m.tcp.translation.vector.y,
+                    self.pre.z,
+                );
                 if self.t > 8 && (m.tcp.translation.vector.z > self.pre.z - 0.02 || self.t > 30) {
                     self.tries += 1;
                     if self.tries > 3 {
@@ -347,7 +407,12 @@ impl Place {
     fn plan(&mut self, scene: &Scene, m: &Model) -> Option<()> {
         let i = m.index(&self.obj)?;
         let tgt = match self.fixed {
-            Some(p) => Target { point: p, region: None, parent: m.arena, on_object: false },
+            Some(p) => Target {
+                point: p,
+                region: None,
+                parent: m.arena,
+                on_object: false,
+            },
             None => resolve_target(scene, m, &self.target, self.inside)?,
         };
         let tcp = m.tcp;
@@ -401,11 +466,23 @@ impl Place {
             _ => f64::INFINITY,
         };
         let support = if tgt.on_object {
-            m.support_top(tgt.parent, [p.x, p.y], r, f64::INFINITY).unwrap_or(m.surface_z)
+            m.support_top(tgt.parent, [p.x, p.y], r, f64::INFINITY)
+                .unwrap_or(m.surface_z)
         } else if m.entities[tgt.parent].arena {
-            m.height_at(&model::disc([p.x, p.y], r), |b| b.entity != i, f64::INFINITY).unwrap_or(m.surface_z).max(m.surface_z)
+            m.height_at(
+                &model::disc([p.x, p.y], r),
+                |b| b.entity != i,
+                f64::INFINITY,
+            )
+            .unwrap_or(m.surface_z)
+            .max(m.surface_z)
         } else {
-            m.support_top(tgt.parent, [p.x, p.y], r, below).unwrap_or_else(|| tgt.region.map(|b| b.center().z - b.aabb_half().z).unwrap_or(m.surface_z))
+            m.support_top(tgt.parent, [p.x, p.y], r, below)
+                .unwrap_or_else(|| {
+                    tgt.region
+                        .map(|b| b.center().z - b.aabb_half().z)
+                        .unwrap_or(m.surface_z)
+                })
         };
         let mut release = support + 0.008 - hang;
         // The gripper must clear everything else at the goal (container walls, neighbours).
@@ -417,7 +494,9 @@ impl Place {
         self.goal = Vector3::new(xy.x, xy.y, release);
         self.point = tgt.point;
         self.rot = rot;
-        self.zt = (path_top(m, &tp, &self.goal, 0.06, &[i]) - hang + 0.035).max(release + 0.04).max(tp.z);
+        self.zt = (path_top(m, &tp, &self.goal, 0.06, &[i]) - hang + 0.035)
+            .max(release + 0.04)
+            .max(tp.z);
         self.retreat_to = self.goal + Vector3::new(0.0, 0.0, 0.09);
         let _ = ohi;
         Some(())
@@ -437,7 +516,9 @@ impl Place {
 
     /// True if the object no longer moves with the hand.
     fn dropped(&self, m: &Model) -> bool {
-        let Some(i) = m.index(&self.obj) else { return true };
+        let Some(i) = m.index(&self.obj) else {
+            return true;
+        };
         let off = m.poses[i].translation.vector - m.tcp.translation.vector;
         m.gripper < 0.0008 || (off - self.grip_offset).norm() > 0.04
     }
@@ -535,8 +616,14 @@ fn slot_point(m: &Model, i: usize, b: &Obb, slot: usize, slots: usize) -> V3 {
         let (hx, hy) = (b.half.x, b.half.y);
         let slack_x = hx - (slots - 1) as f64 * (wx + 0.008) / 2.0;
         let slack_y = hy - (slots - 1) as f64 * (wy + 0.008) / 2.0;
-        let (axis, w, h) = if slack_x >= slack_y { (ax, wx, hx) } else { (ay, wy, hy) };
-        let spacing = (w + 0.008).max(2.0 * h / slots as f64).min(2.0 * (h - 0.004) / (slots - 1) as f64);
+        let (axis, w, h) = if slack_x >= slack_y {
+            (ax, wx, hx)
+        } else {
+            (ay, wy, hy)
+        };
+        let spacing = (w + 0.008)
+            .max(2.0 * h / slots as f64)
+            .min(2.0 * (h - 0.004) / (slots - 1) as f64);
         let off = (slot as f64 - (slots - 1) as f64 / 2.0) * spacing;
         p = c + axis * off;
     }
@@ -550,7 +637,11 @@ fn bottom_radius(m: &Model, i: usize) -> f64 {
     let mut r: f64 = 0.0;
     for b in m.boxes_of(i).filter(|b| b.lo.z <= lo.z + 0.01) {
         for k in 0..8 {
-            let s = V3::new(if k & 1 == 0 { -1.0 } else { 1.0 }, if k & 2 == 0 { -1.0 } else { 1.0 }, if k & 4 == 0 { -1.0 } else { 1.0 });
+            let s = V3::new(
+                if k & 1 == 0 { -1.0 } else { 1.0 },
+                if k & 2 == 0 { -1.0 } else { 1.0 },
+                if k & 4 == 0 { -1.0 } else { 1.0 },
+            );
             let c = (b.obb.pose * Point3::from(b.obb.half.component_mul(&s))).coords;
             if c.z <= lo.z + 0.01 {
                 r = r.max((c - o).xy().norm());
@@ -565,10 +656,19 @@ fn footprint(m: &Model, i: usize, yaw: f64) -> (f64, f64) {
     let u = Vector3::new(yaw.cos(), yaw.sin(), 0.0);
     let n = Vector3::new(-u.y, u.x, 0.0);
     let o = m.poses[i].translation.vector;
-    let (mut a, mut b, mut c, mut d) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let (mut a, mut b, mut c, mut d) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
     for bx in m.boxes_of(i) {
         for k in 0..8 {
-            let s = V3::new(if k & 1 == 0 { -1.0 } else { 1.0 }, if k & 2 == 0 { -1.0 } else { 1.0 }, if k & 4 == 0 { -1.0 } else { 1.0 });
+            let s = V3::new(
+                if k & 1 == 0 { -1.0 } else { 1.0 },
+                if k & 2 == 0 { -1.0 } else { 1.0 },
+                if k & 4 == 0 { -1.0 } else { 1.0 },
+            );
             let corner = (bx.obb.pose * Point3::from(bx.obb.half.component_mul(&s))).coords - o;
             a = a.min(corner.dot(&u));
             b = b.max(corner.dot(&u));
@@ -607,7 +707,14 @@ pub struct Push {
 
 impl Push {
     fn new(obj: String, target: String) -> Push {
-        Push { obj, target, phase: PushPhase::Approach, t: 0, zt: 0.0, retreat_to: V3::zeros() }
+        Push {
+            obj,
+            target,
+            phase: PushPhase::Approach,
+            t: 0,
+            zt: 0.0,
+            retreat_to: V3::zeros(),
+        }
     }
 
     /// The pusher's TCP position behind the object for pushing it toward `goal`, and the
@@ -623,20 +730,31 @@ impl Push {
         let mut ext: f64 = 0.0;
         for b in m.boxes_of(i) {
             for k in 0..8 {
-                let s = V3::new(if k & 1 == 0 { -1.0 } else { 1.0 }, if k & 2 == 0 { -1.0 } else { 1.0 }, if k & 4 == 0 { -1.0 } else { 1.0 });
+                let s = V3::new(
+                    if k & 1 == 0 { -1.0 } else { 1.0 },
+                    if k & 2 == 0 { -1.0 } else { 1.0 },
+                    if k & 4 == 0 { -1.0 } else { 1.0 },
+                );
                 let c = (b.obb.pose * Point3::from(b.obb.half.component_mul(&s))).coords - o;
                 ext = ext.max(-c.dot(&d));
             }
         }
         let phi = d.y.atan2(d.x) + std::f64::consts::FRAC_PI_2; // closing axis across the push
-        let q = down_with_closing(model::nearest_closing(phi, model::closing_angle(&m.tcp.rotation)));
+        let q = down_with_closing(model::nearest_closing(
+            phi,
+            model::closing_angle(&m.tcp.rotation),
+        ));
         let p = o - d * (ext + FINGER_HALF[0] + 0.004 - press);
         (Vector3::new(p.x, p.y, push_z), d, q)
     }
 
     fn step(&mut self, scene: &Scene, m: &Model) -> Out {
-        let Some(i) = m.index(&self.obj) else { return Out::GiveUp };
-        let Some(tgt) = resolve_target(scene, m, &self.target, false) else { return Out::GiveUp };
+        let Some(i) = m.index(&self.obj) else {
+            return Out::GiveUp;
+        };
+        let Some(tgt) = resolve_target(scene, m, &self.target, false) else {
+            return Out::GiveUp;
+        };
         self.t += 1;
         let (lo, _) = m.aabb(i);
         let push_z = lo.z.max(m.surface_z) + 0.0125;
@@ -660,7 +778,8 @@ impl Push {
                 let inside = match &tgt.region {
                     Some(b) => {
                         let l = b.local(&o);
-                        l.x.abs() <= b.half.x - 0.012_f64.min(b.half.x * 0.4) && l.y.abs() <= b.half.y - 0.012_f64.min(b.half.y * 0.4)
+                        l.x.abs() <= b.half.x - 0.012_f64.min(b.half.x * 0.4)
+                            && l.y.abs() <= b.half.y - 0.012_f64.min(b.half.y * 0.4)
                     }
                     None => (goal - o).xy().norm() < 0.015,
                 };
@@ -674,14 +793,24 @@ impl Push {
                 // Re-position behind the object if it drifted sideways.
                 let tcp = m.tcp.translation.vector;
                 let lateral = (tcp - p) - d * (tcp - p).dot(&d);
-                let target = if lateral.norm() > 0.02 { Self::pusher(m, i, &goal, push_z, 0.0).0 - d * 0.02 } else { p };
+                let target = if lateral.norm() > 0.02 {
+                    Self::pusher(m, i, &goal, push_z, 0.0).0 - d * 0.02
+                } else {
+                    p
+                };
                 Out::Act(servo(m, &target, &q, CLOSE, 0.12))
             }
             PushPhase::Retreat => {
                 if dist(m, &self.retreat_to) < 0.015 || self.t > 30 {
                     return Out::Done { held: None };
                 }
-                Out::Act(servo(m, &self.retreat_to, &m.tcp.rotation.clone(), CLOSE, 0.3))
+                Out::Act(servo(
+                    m,
+                    &self.retreat_to,
+                    &m.tcp.rotation.clone(),
+                    CLOSE,
+                    0.3,
+                ))
             }
         }
     }
@@ -698,7 +827,11 @@ impl Push {
 fn joint_target(scene: &Scene, m: &Model, name: &str) -> Option<(usize, usize)> {
     if let Some(i) = m.index(name) {
         let cat = m.entities[i].cat?;
-        return if cat.joints.is_empty() { None } else { Some((i, 0)) };
+        return if cat.joints.is_empty() {
+            None
+        } else {
+            Some((i, 0))
+        };
     }
     let r = scene.region(name)?;
     let i = m.index(&r.target)?;
@@ -739,7 +872,19 @@ pub struct Articulate {
 
 impl Articulate {
     fn new(target: String, open: bool, which: &'static str) -> Articulate {
-        Articulate { target, open, which, phase: ArtPhase::Approach, t: 0, zt: 0.0, last_open: 1.0, stable: 0, back_to: V3::zeros(), rot: Quat::identity(), up: 1.0 }
+        Articulate {
+            target,
+            open,
+            which,
+            phase: ArtPhase::Approach,
+            t: 0,
+            zt: 0.0,
+            last_open: 1.0,
+            stable: 0,
+            back_to: V3::zeros(),
+            rot: Quat::identity(),
+            up: 1.0,
+        }
     }
 
     fn go(&mut self, p: ArtPhase) {
@@ -755,8 +900,12 @@ impl Articulate {
         let [lo, hi] = cat.joints[k].range;
         // Aim a margin past the threshold, inside the joint range.
         let goal = match t {
-            Threshold::Lt(v) | Threshold::Le(v) => (v - 0.1 * (v - lo).abs().max(0.01)).max(lo + 0.002),
-            Threshold::Gt(v) | Threshold::Ge(v) => (v + 0.1 * (hi - v).abs().max(0.01)).min(hi - 0.002),
+            Threshold::Lt(v) | Threshold::Le(v) => {
+                (v - 0.1 * (v - lo).abs().max(0.01)).max(lo + 0.002)
+            }
+            Threshold::Gt(v) | Threshold::Ge(v) => {
+                (v + 0.1 * (hi - v).abs().max(0.01)).min(hi - 0.002)
+            }
         };
         let done = match t {
             Threshold::Lt(_) | Threshold::Le(_) => q <= goal + 0.5 * (t.value() - goal),
@@ -766,9 +915,15 @@ impl Articulate {
     }
 
     fn step(&mut self, scene: &Scene, m: &Model) -> Out {
-        let Some((i, k)) = joint_target(scene, m, &self.target) else { return Out::GiveUp };
-        let Some(cat) = m.entities[i].cat else { return Out::GiveUp };
-        let Some((goal, done)) = self.goal(m, i, k) else { return Out::GiveUp };
+        let Some((i, k)) = joint_target(scene, m, &self.target) else {
+            return Out::GiveUp;
+        };
+        let Some(cat) = m.entities[i].cat else {
+            return Out::GiveUp;
+        };
+        let Some((goal, done)) = self.goal(m, i, k) else {
+            return Out::GiveUp;
+        };
         let spec = &cat.joints[k];
         self.t += 1;
         if spec.is_slide() {
@@ -781,7 +936,8 @@ impl Articulate {
     fn drawer(&mut self, m: &Model, i: usize, k: usize, goal: f64, done: bool) -> Out {
         let cat = m.entities[i].cat.expect("checked");
         let spec = &cat.joints[k];
-        let axis_w = m.poses[i].rotation * V3::new(spec.axis[0], spec.axis[1], spec.axis[2]).normalize();
+        let axis_w =
+            m.poses[i].rotation * V3::new(spec.axis[0], spec.axis[1], spec.axis[2]).normalize();
         let a = Vector3::new(axis_w.x, axis_w.y, 0.0).normalize(); // into the cabinet
         let q = m.joints[i][k];
         // The handle: the part's box farthest out (against the axis).
@@ -794,19 +950,31 @@ impl Articulate {
         let hc = h.obb.center();
         let depth = {
             let r = h.obb.pose.rotation.to_rotation_matrix();
-            (0..3).map(|c| r.matrix().column(c).dot(&a).abs() * h.obb.half[c]).sum::<f64>()
+            (0..3)
+                .map(|c| r.matrix().column(c).dot(&a).abs() * h.obb.half[c])
+                .sum::<f64>()
         };
         // Of the two horizontal hands (closing axis up or down), the one the arm reaches.
         if self.phase == ArtPhase::Approach && self.t <= 1 {
             let p = hc - a * 0.09;
-            let c1 = m.reach_cost(&geometry::Iso::from_parts(nalgebra::Translation3::from(p), horizontal_up([a.x, a.y], 1.0)));
-            let c2 = m.reach_cost(&geometry::Iso::from_parts(nalgebra::Translation3::from(p), horizontal_up([a.x, a.y], -1.0)));
+            let c1 = m.reach_cost(&geometry::Iso::from_parts(
+                nalgebra::Translation3::from(p),
+                horizontal_up([a.x, a.y], 1.0),
+            ));
+            let c2 = m.reach_cost(&geometry::Iso::from_parts(
+                nalgebra::Translation3::from(p),
+                horizontal_up([a.x, a.y], -1.0),
+            ));
             self.up = if c1 <= c2 { 1.0 } else { -1.0 };
         }
         let rot = horizontal_up([a.x, a.y], self.up);
         self.rot = rot;
         // Pull: pinch the bar's middle. Push: touch the bar's front with the finger tips.
-        let engage = if self.open { hc } else { hc - a * (depth + TIP + 0.002) };
+        let engage = if self.open {
+            hc
+        } else {
+            hc - a * (depth + TIP + 0.002)
+        };
         let pre = engage - a * 0.09;
         match self.phase {
             ArtPhase::Approach => {
@@ -815,10 +983,20 @@ impl Articulate {
                 }
                 if self.t == 1 {
                     let tcp = m.tcp.translation.vector;
-                    self.zt = (path_top(m, &tcp, &pre, 0.05, &[]) + 0.06).max(pre.z).max(tcp.z);
+                    self.zt = (path_top(m, &tcp, &pre, 0.05, &[]) + 0.06)
+                        .max(pre.z)
+                        .max(tcp.z);
                 }
                 // Turn the hand while high, then come in level with the handle.
-                let w = if rot_err(m, &rot) > 0.2 { Vector3::new(m.tcp.translation.vector.x, m.tcp.translation.vector.y, self.zt) } else { travel(m, &pre, self.zt) };
+                let w = if rot_err(m, &rot) > 0.2 {
+                    Vector3::new(
+                        m.tcp.translation.vector.x,
+                        m.tcp.translation.vector.y,
+                        self.zt,
+                    )
+                } else {
+                    travel(m, &pre, self.zt)
+                };
                 if dist(m, &pre) < 0.01 && rot_err(m, &rot) < 0.05 {
                     self.go(ArtPhase::Engage);
                     return self.step_again(m, i, k, goal, done);
@@ -874,7 +1052,13 @@ impl Articulate {
                     self.go(ArtPhase::Back);
                     return self.step_again(m, i, k, goal, done);
                 }
-                Out::Act(servo(m, &m.tcp.translation.vector.clone(), &rot, OPEN, 0.05))
+                Out::Act(servo(
+                    m,
+                    &m.tcp.translation.vector.clone(),
+                    &rot,
+                    OPEN,
+                    0.05,
+                ))
             }
             ArtPhase::Back => {
                 if dist(m, &self.back_to) < 0.01 || self.t > 25 {
@@ -913,7 +1097,11 @@ impl Articulate {
         let q = m.joints[i][k];
         let sign = if goal > q { 1.0 } else { -1.0 };
         // Lever: for a door, the big panel; for a knob, its tallest box (the fin).
-        let parts: Vec<&model::WBox> = m.boxes.iter().filter(|b| b.entity == i && b.part == k + 1).collect();
+        let parts: Vec<&model::WBox> = m
+            .boxes
+            .iter()
+            .filter(|b| b.entity == i && b.part == k + 1)
+            .collect();
         let Some(lever) = parts.iter().max_by(|x, y| {
             let kx = (x.hi.z - x.lo.z) * (x.hi - x.lo).xy().norm();
             let ky = (y.hi.z - y.lo.z) * (y.hi - y.lo).xy().norm();
@@ -926,7 +1114,11 @@ impl Articulate {
         let mut far = c;
         let mut fr = 0.0;
         for s in 0..8 {
-            let sv = V3::new(if s & 1 == 0 { -1.0 } else { 1.0 }, if s & 2 == 0 { -1.0 } else { 1.0 }, if s & 4 == 0 { -1.0 } else { 1.0 });
+            let sv = V3::new(
+                if s & 1 == 0 { -1.0 } else { 1.0 },
+                if s & 2 == 0 { -1.0 } else { 1.0 },
+                if s & 4 == 0 { -1.0 } else { 1.0 },
+            );
             let p = (lever.obb.pose * Point3::from(lever.obb.half.component_mul(&sv))).coords;
             let r = (p - pivot).xy().norm();
             if r > fr {
@@ -944,16 +1136,25 @@ impl Articulate {
         // Lever half thickness along v.
         let thick = {
             let r = lever.obb.pose.rotation.to_rotation_matrix();
-            (0..3).map(|cc| r.matrix().column(cc).dot(&v).abs() * lever.obb.half[cc]).sum::<f64>()
+            (0..3)
+                .map(|cc| r.matrix().column(cc).dot(&v).abs() * lever.obb.half[cc])
+                .sum::<f64>()
         };
         let standoff = thick + FINGER_HALF[0] + 0.004;
-        let phi = model::nearest_closing(rdir.y.atan2(rdir.x), model::closing_angle(&m.tcp.rotation));
+        let phi =
+            model::nearest_closing(rdir.y.atan2(rdir.x), model::closing_angle(&m.tcp.rotation));
         let rot = down_with_closing(phi);
         // Low enough to meet the lever, clear of everything else (other parts of the fixture,
         // the table) under the closed fingers.
         let spot = Vector3::new(contact.x, contact.y, 0.0) - v * standoff;
         let lever_part = k + 1;
-        let floor = m.gripper_floor_where([spot.x, spot.y], [phi.cos(), phi.sin()], 0.0, |b| !(b.entity == i && b.part == lever_part), 0.004);
+        let floor = m.gripper_floor_where(
+            [spot.x, spot.y],
+            [phi.cos(), phi.sin()],
+            0.0,
+            |b| !(b.entity == i && b.part == lever_part),
+            0.004,
+        );
         let z = c.z.max(lever.lo.z + 0.01).max(floor);
         self.rot = rot;
         let behind = Vector3::new(contact.x, contact.y, z) - v * standoff;
@@ -1083,10 +1284,20 @@ pub enum Skill {
 }
 
 impl Skill {
-    pub fn new(task: Task, _scene: &Scene, model: &Model, held: Option<String>, slot: (usize, usize)) -> Skill {
+    pub fn new(
+        task: Task,
+        _scene: &Scene,
+        model: &Model,
+        held: Option<String>,
+        slot: (usize, usize),
+    ) -> Skill {
         match task {
             Task::Pick { object } => Skill::Pick(Pick::new(object)),
-            Task::Place { object, target, inside } => {
+            Task::Place {
+                object,
+                target,
+                inside,
+            } => {
                 let mut place = Place::new(object.clone(), target, inside);
                 place.slot = slot.0;
                 place.slots = slot.1;
@@ -1094,17 +1305,33 @@ impl Skill {
                     Skill::Place(place)
                 } else {
                     // Not in the hand (an earlier pick failed or the plan omits it): pick first.
-                    Skill::PickPlace(Box::new(PickPlace { pick: Some(Pick::new(object)), place, drops: 0 }))
+                    Skill::PickPlace(Box::new(PickPlace {
+                        pick: Some(Pick::new(object)),
+                        place,
+                        drops: 0,
+                    }))
                 }
             }
             Task::Push { object, target } => Skill::Push(Push::new(object, target)),
             Task::Open { target } => Skill::Articulate(Articulate::new(target, true, "open")),
             Task::Close { target } => Skill::Articulate(Articulate::new(target, false, "close")),
             Task::TurnOn { target } => Skill::Articulate(Articulate::new(target, true, "turnon")),
-            Task::TurnOff { target } => Skill::Articulate(Articulate::new(target, false, "turnoff")),
+            Task::TurnOff { target } => {
+                Skill::Articulate(Articulate::new(target, false, "turnoff"))
+            }
             Task::Rotate { object, left } => {
-                let home = model.index(&object).map(|i| model.poses[i].translation.vector).unwrap_or_else(V3::zeros);
-                Skill::Rotate(Box::new(Rotate { object: object.clone(), left, pick: Some(Pick::new(object)), twist: None, put: None, home }))
+                let home = model
+                    .index(&object)
+                    .map(|i| model.poses[i].translation.vector)
+                    .unwrap_or_else(V3::zeros);
+                Skill::Rotate(Box::new(Rotate {
+                    object: object.clone(),
+                    left,
+                    pick: Some(Pick::new(object)),
+                    twist: None,
+                    put: None,
+                    home,
+                }))
             }
         }
     }
@@ -1172,8 +1399,22 @@ impl Skill {
         let out = self.step_inner(scene, m);
         if let Out::Dropped = out {
             let (obj, target, inside, slot, slots, drops) = match self {
-                Skill::Place(p) => (p.obj.clone(), p.target.clone(), p.inside, p.slot, p.slots, 0),
-                Skill::PickPlace(pp) => (pp.place.obj.clone(), pp.place.target.clone(), pp.place.inside, pp.place.slot, pp.place.slots, pp.drops),
+                Skill::Place(p) => (
+                    p.obj.clone(),
+                    p.target.clone(),
+                    p.inside,
+                    p.slot,
+                    p.slots,
+                    0,
+                ),
+                Skill::PickPlace(pp) => (
+                    pp.place.obj.clone(),
+                    pp.place.target.clone(),
+                    pp.place.inside,
+                    pp.place.slot,
+                    pp.place.slots,
+                    pp.drops,
+                ),
                 _ => return Out::GiveUp,
             };
             if drops >= 2 {
@@ -1182,7 +1423,11 @@ impl Skill {
             let mut place = Place::new(obj.clone(), target, inside);
             place.slot = slot;
             place.slots = slots;
-            *self = Skill::PickPlace(Box::new(PickPlace { pick: Some(Pick::new(obj)), place, drops: drops + 1 }));
+            *self = Skill::PickPlace(Box::new(PickPlace {
+                pick: Some(Pick::new(obj)),
+                place,
+                drops: drops + 1,
+            }));
             return self.step_inner(scene, m);
         }
         out

@@ -122,12 +122,23 @@ fn joint_frames(i: usize) -> (Iso, Iso) {
 fn finger_frames(k: usize) -> (Iso, Iso) {
     let sign = if k == 0 { 1.0 } else { -1.0 };
     let hand = kinematics::hand_from_link7();
-    let rs = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), sign * std::f64::consts::FRAC_PI_2);
-    (Iso::from_parts(Translation3::from(hand.translation.vector), hand.rotation * rs), Iso::from_parts(Translation3::identity(), rs))
+    let rs =
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), sign * std::f64::consts::FRAC_PI_2);
+    (
+        Iso::from_parts(
+            Translation3::from(hand.translation.vector),
+            hand.rotation * rs,
+        ),
+        Iso::from_parts(Translation3::identity(), rs),
+    )
 }
 
 fn arm_groups() -> InteractionGroups {
-    InteractionGroups::new(groups::ARM, Group::ALL ^ groups::ARM, InteractionTestMode::And)
+    InteractionGroups::new(
+        groups::ARM,
+        Group::ALL ^ groups::ARM,
+        InteractionTestMode::And,
+    )
 }
 
 fn capsule_between(a: &V3, b: &V3, r: f64) -> SharedShape {
@@ -150,12 +161,18 @@ impl Arm {
     /// Build the arm at `base_pose` in joint configuration `home`, fingers open.
     pub fn build(pw: &mut PhysicsWorld, base_pose: Iso, home: Joints, params: ArmParams) -> Arm {
         let user = |id: usize| super::user_data(super::Owner::Arm, id);
-        let base = pw.bodies.insert(RigidBodyBuilder::fixed().pose(conv::pose(&base_pose)));
-        let c = ColliderBuilder::new(capsule_between(&V3::new(0.0, 0.0, 0.05), &V3::new(0.0, 0.0, 0.2), 0.07))
-            .density(0.0)
-            .collision_groups(arm_groups())
-            .user_data(user(0))
-            .build();
+        let base = pw
+            .bodies
+            .insert(RigidBodyBuilder::fixed().pose(conv::pose(&base_pose)));
+        let c = ColliderBuilder::new(capsule_between(
+            &V3::new(0.0, 0.0, 0.05),
+            &V3::new(0.0, 0.0, 0.2),
+            0.07,
+        ))
+        .density(0.0)
+        .collision_groups(arm_groups())
+        .user_data(user(0))
+        .build();
         pw.colliders.insert_with_parent(c, base, &mut pw.bodies);
 
         let poses = kinematics::link_poses(&home);
@@ -170,7 +187,11 @@ impl Arm {
             let rb = RigidBodyBuilder::dynamic()
                 .pose(conv::pose(&world))
                 .gravity_scale(0.0)
-                .additional_mass_properties(MassProperties::new(conv::v(&V3::from(com)), m as f32, conv::v(&V3::from(inertia))))
+                .additional_mass_properties(MassProperties::new(
+                    conv::v(&V3::from(com)),
+                    m as f32,
+                    conv::v(&V3::from(inertia)),
+                ))
                 .build();
             let h = pw.bodies.insert(rb);
             let shape = if i + 1 < DOF {
@@ -180,8 +201,14 @@ impl Arm {
                 // Link 7: the flange and the hand.
                 let hand_box = kinematics::hand_from_link7() * Translation3::new(0.0, 0.0, 0.03);
                 SharedShape::compound(vec![
-                    (conv::pose(&Iso::identity()), capsule_between(&V3::zeros(), &V3::new(0.0, 0.0, 0.09), 0.045)),
-                    (conv::pose(&hand_box), SharedShape::cuboid(0.025, 0.095, 0.03)),
+                    (
+                        conv::pose(&Iso::identity()),
+                        capsule_between(&V3::zeros(), &V3::new(0.0, 0.0, 0.09), 0.045),
+                    ),
+                    (
+                        conv::pose(&hand_box),
+                        SharedShape::cuboid(0.025, 0.095, 0.03),
+                    ),
                 ])
             };
             let c = ColliderBuilder::new(shape)
@@ -201,12 +228,21 @@ impl Arm {
                 .local_frame2(conv::pose(&f2))
                 .limits(JointAxis::AngX, [lo as f32, hi as f32])
                 .motor_model(JointAxis::AngX, MotorModel::ForceBased)
-                .motor_position(JointAxis::AngX, home[i] as f32, params.stiffness[i] as f32, params.damping[i] as f32)
+                .motor_position(
+                    JointAxis::AngX,
+                    home[i] as f32,
+                    params.stiffness[i] as f32,
+                    params.damping[i] as f32,
+                )
                 .motor_max_force(JointAxis::AngX, kinematics::MAX_TORQUE[i] as f32)
                 .contacts_enabled(false)
                 .build();
             if params.multibody {
-                mb_handles.push(pw.multibody_joints.insert(parent, h, joint, true).expect("a fresh arm link joins the chain"));
+                mb_handles.push(
+                    pw.multibody_joints
+                        .insert(parent, h, joint, true)
+                        .expect("a fresh arm link joins the chain"),
+                );
             } else {
                 imp_handles.push(pw.impulse_joints.insert(parent, h, joint, true));
             }
@@ -247,15 +283,28 @@ impl Arm {
             if !coupled || k == 0 {
                 // Coupled: one actuator on the left finger moves both, with twice the force
                 // (each pad then squeezes with `finger_force`).
-                let f = if coupled { 2.0 * params.finger_force } else { params.finger_force };
+                let f = if coupled {
+                    2.0 * params.finger_force
+                } else {
+                    params.finger_force
+                };
                 jb = jb
                     .motor_model(JointAxis::LinX, MotorModel::ForceBased)
-                    .motor_position(JointAxis::LinX, FINGER_TRAVEL as f32, params.finger_stiffness as f32, params.finger_damping as f32)
+                    .motor_position(
+                        JointAxis::LinX,
+                        FINGER_TRAVEL as f32,
+                        params.finger_stiffness as f32,
+                        params.finger_damping as f32,
+                    )
                     .motor_max_force(JointAxis::LinX, f as f32);
             }
             let joint = jb.build();
             if params.multibody && params.multibody_fingers {
-                mb_handles.push(pw.multibody_joints.insert(links[DOF - 1], fh, joint, true).expect("a fresh finger joins the arm"));
+                mb_handles.push(
+                    pw.multibody_joints
+                        .insert(links[DOF - 1], fh, joint, true)
+                        .expect("a fresh finger joins the arm"),
+                );
             } else {
                 imp_handles.push(pw.impulse_joints.insert(links[DOF - 1], fh, joint, true));
             }
@@ -269,9 +318,21 @@ impl Arm {
         if let ArmJoints::Multibody(h) = &joints {
             // One gripper actuator: the two fingers are coupled (q_right = q_left), so their
             // squeeze is always balanced, as in a real parallel gripper.
-            let (l, r) = (pw.multibody_joints.get(h[DOF]).map(|x| x.1), pw.multibody_joints.get(h[DOF + 1]).map(|x| x.1));
+            let (l, r) = (
+                pw.multibody_joints.get(h[DOF]).map(|x| x.1),
+                pw.multibody_joints.get(h[DOF + 1]).map(|x| x.1),
+            );
             if let (Some(l), Some(r), Some((mb, _))) = (l, r, pw.multibody_joints.get_mut(h[0])) {
-                mb.add_dof_coupling(rapier3d::dynamics::MultibodyDofCoupling { link1: l, dof1: 0, axis1: 0, link2: r, dof2: 0, axis2: 0, coeff: 1.0, offset: 0.0 });
+                mb.add_dof_coupling(rapier3d::dynamics::MultibodyDofCoupling {
+                    link1: l,
+                    dof1: 0,
+                    axis1: 0,
+                    link2: r,
+                    dof2: 0,
+                    axis2: 0,
+                    coeff: 1.0,
+                    offset: 0.0,
+                });
             }
         }
         let mut arm = Arm {
@@ -296,27 +357,43 @@ impl Arm {
     pub fn set_configuration(&mut self, pw: &mut PhysicsWorld, q: &Joints) {
         match &self.joints {
             ArmJoints::Multibody(h) | ArmJoints::Mixed(h, _) => {
-                let Some((mb, _)) = pw.multibody_joints.get_mut(h[0]) else { return };
+                let Some((mb, _)) = pw.multibody_joints.get_mut(h[0]) else {
+                    return;
+                };
                 mb.forward_kinematics(&pw.bodies, true);
                 let n = mb.ndofs();
                 let mut disp = vec![0f32; n];
                 for i in 0..DOF.min(n) {
-                    let cur = mb.link(i + 1).map(|l| l.joint().coords()[3] as f64).unwrap_or(0.0);
+                    let cur = mb
+                        .link(i + 1)
+                        .map(|l| l.joint().coords()[3] as f64)
+                        .unwrap_or(0.0);
                     disp[i] = (q[i] - cur) as f32;
                 }
                 for k in 0..2 {
                     if DOF + k < n {
-                        let cur = mb.link(DOF + 1 + k).map(|l| l.joint().coords()[0] as f64).unwrap_or(0.0);
+                        let cur = mb
+                            .link(DOF + 1 + k)
+                            .map(|l| l.joint().coords()[0] as f64)
+                            .unwrap_or(0.0);
                         disp[DOF + k] = (FINGER_TRAVEL - cur) as f32;
                     }
                 }
                 mb.apply_displacements(&disp);
                 mb.generalized_velocity_mut().fill(0.0);
                 for (i, a) in mb.armature_mut().iter_mut().enumerate() {
-                    *a = if i < DOF { self.params.armature as f32 } else { 0.0 };
+                    *a = if i < DOF {
+                        self.params.armature as f32
+                    } else {
+                        0.0
+                    };
                 }
                 for (i, d) in mb.damping_mut().iter_mut().enumerate() {
-                    *d = if i < DOF { self.params.joint_damping as f32 } else { 0.0 };
+                    *d = if i < DOF {
+                        self.params.joint_damping as f32
+                    } else {
+                        0.0
+                    };
                 }
                 mb.forward_kinematics(&pw.bodies, true);
                 mb.update_rigid_bodies(&mut pw.bodies, true);
@@ -464,7 +541,10 @@ impl Arm {
         for i in 0..DOF {
             let target = self.q_from[i] + (self.q_to[i] - self.q_from[i]) * t;
             let vel = (self.q_to[i] - self.q_from[i]) / period;
-            let (kp, kd) = (self.params.stiffness[i] as f32, self.params.damping[i] as f32);
+            let (kp, kd) = (
+                self.params.stiffness[i] as f32,
+                self.params.damping[i] as f32,
+            );
             self.with_joint(pw, i, |j| {
                 j.set_motor(JointAxis::AngX, target as f32, vel as f32, kp, kd);
             });
@@ -482,7 +562,10 @@ impl Arm {
             }
             let d = (self.finger_target - self.finger_setpoint).clamp(-step, step);
             self.finger_setpoint += d;
-            let (kf, df) = (self.params.finger_stiffness as f32, self.params.finger_damping as f32);
+            let (kf, df) = (
+                self.params.finger_stiffness as f32,
+                self.params.finger_damping as f32,
+            );
             let target = self.finger_setpoint as f32;
             let coupled = matches!(self.joints, ArmJoints::Multibody(_));
             for f in 0..(if coupled { 1 } else { 2 }) {
@@ -495,6 +578,8 @@ impl Arm {
 
     /// All rigid bodies of the arm (base, links, fingers).
     pub fn bodies(&self) -> impl Iterator<Item = RigidBodyHandle> + '_ {
-        std::iter::once(self.base).chain(self.links.iter().copied()).chain(self.fingers.iter().copied())
+        std::iter::once(self.base)
+            .chain(self.links.iter().copied())
+            .chain(self.fingers.iter().copied())
     }
 }

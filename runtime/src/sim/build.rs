@@ -47,7 +47,10 @@ impl ArenaSpec {
         let x = if floor {
             ws[0] - 0.6
         } else {
-            let length = cat.nominal_size_in_code.map(|n| n[0]).unwrap_or(cat.bbox[0]);
+            let length = cat
+                .nominal_size_in_code
+                .map(|n| n[0])
+                .unwrap_or(cat.bbox[0]);
             ws[0] - 0.16 - length / 2.0
         };
         ArenaSpec {
@@ -82,7 +85,9 @@ fn color_of(category: &str) -> [f32; 3] {
         "akita_black_bowl" => [0.08, 0.08, 0.09],
         "white_bowl" | "plate" | "porcelain_mug" => [0.92, 0.92, 0.90],
         "glazed_rim_porcelain_ramekin" => [0.85, 0.80, 0.70],
-        "wooden_cabinet" | "wooden_tray" | "wooden_two_layer_shelf" | "wine_rack" => [0.62, 0.40, 0.20],
+        "wooden_cabinet" | "wooden_tray" | "wooden_two_layer_shelf" | "wine_rack" => {
+            [0.62, 0.40, 0.20]
+        }
         "white_cabinet" => [0.90, 0.90, 0.86],
         "flat_stove" => [0.25, 0.25, 0.28],
         "microwave" => [0.75, 0.75, 0.78],
@@ -107,23 +112,40 @@ fn color_of(category: &str) -> [f32; 3] {
         "yellow_book" => [0.95, 0.80, 0.20],
         "desk_caddy" => [0.35, 0.35, 0.40],
         _ => {
-            let h = category.bytes().fold(7u32, |h, b| h.wrapping_mul(31).wrapping_add(b as u32));
-            [((h & 0xff) as f32) / 255.0, (((h >> 8) & 0xff) as f32) / 255.0, (((h >> 16) & 0xff) as f32) / 255.0]
+            let h = category
+                .bytes()
+                .fold(7u32, |h, b| h.wrapping_mul(31).wrapping_add(b as u32));
+            [
+                ((h & 0xff) as f32) / 255.0,
+                (((h >> 8) & 0xff) as f32) / 255.0,
+                (((h >> 16) & 0xff) as f32) / 255.0,
+            ]
         }
     }
 }
 
 fn geom_part(g: &Geom, min_half: f64) -> (Iso, SharedShape, f64) {
-    let pose = Iso::from_parts(Translation3::new(g.pos[0], g.pos[1], g.pos[2]), quat_wxyz(g.quat_wxyz));
+    let pose = Iso::from_parts(
+        Translation3::new(g.pos[0], g.pos[1], g.pos[2]),
+        quat_wxyz(g.quat_wxyz),
+    );
     match g.shape {
         GeomShape::Box(h) => {
             let h = [h[0].max(min_half), h[1].max(min_half), h[2].max(min_half)];
-            (pose, SharedShape::cuboid(h[0] as f32, h[1] as f32, h[2] as f32), 8.0 * h[0] * h[1] * h[2])
+            (
+                pose,
+                SharedShape::cuboid(h[0] as f32, h[1] as f32, h[2] as f32),
+                8.0 * h[0] * h[1] * h[2],
+            )
         }
-        GeomShape::Capsule { radius, half_length } => {
+        GeomShape::Capsule {
+            radius,
+            half_length,
+        } => {
             let a = rapier3d::math::Vector::new(0.0, 0.0, -half_length as f32);
             let b = rapier3d::math::Vector::new(0.0, 0.0, half_length as f32);
-            let vol = std::f64::consts::PI * radius * radius * (2.0 * half_length + 4.0 / 3.0 * radius);
+            let vol =
+                std::f64::consts::PI * radius * radius * (2.0 * half_length + 4.0 / 3.0 * radius);
             (pose, SharedShape::capsule(a, b, radius as f32), vol)
         }
     }
@@ -169,12 +191,23 @@ fn sample(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
 }
 
 /// Sample a point (world xy) and a yaw in a region with ranges.
-fn sample_in_ranges(rng: &mut ChaCha8Rng, region: &nsvla_compiler::scene::model::Region, frame: &Iso) -> (V3, f64) {
-    let k = if region.ranges.len() > 1 { rng.random_range(0..region.ranges.len()) } else { 0 };
+fn sample_in_ranges(
+    rng: &mut ChaCha8Rng,
+    region: &nsvla_compiler::scene::model::Region,
+    frame: &Iso,
+) -> (V3, f64) {
+    let k = if region.ranges.len() > 1 {
+        rng.random_range(0..region.ranges.len())
+    } else {
+        0
+    };
     let r = region.ranges[k];
     let x = sample(rng, r[0].min(r[2]), r[0].max(r[2]));
     let y = sample(rng, r[1].min(r[3]), r[1].max(r[3]));
-    let yaw = region.yaw.map(|[a, b]| sample(rng, a.min(b), a.max(b))).unwrap_or(0.0);
+    let yaw = region
+        .yaw
+        .map(|[a, b]| sample(rng, a.min(b), a.max(b)))
+        .unwrap_or(0.0);
     let p = frame * Point3::new(x, y, 0.0);
     (p.coords, yaw)
 }
@@ -182,7 +215,9 @@ fn sample_in_ranges(rng: &mut ChaCha8Rng, region: &nsvla_compiler::scene::model:
 fn intersects(shape: &SharedShape, pose: &Iso, placed: &[Placed], skip: Option<usize>) -> bool {
     let p = conv::pose(pose);
     placed.iter().filter(|o| Some(o.entity) != skip).any(|o| {
-        pq::intersection_test(&p, shape.as_ref(), &conv::pose(&o.pose), o.shape.as_ref()).map(|r| r.intersecting).unwrap_or(false)
+        pq::intersection_test(&p, shape.as_ref(), &conv::pose(&o.pose), o.shape.as_ref())
+            .map(|r| r.intersecting)
+            .unwrap_or(false)
     })
 }
 
@@ -194,9 +229,15 @@ fn drop_pose(shape: &SharedShape, start: &Iso, placed: &[Placed]) -> Option<Iso>
     let mut best: Option<f64> = None;
     let opts = ShapeCastOptions::with_max_time_of_impact(3.0);
     for o in placed {
-        if let Ok(Some(hit)) =
-            pq::cast_shapes(&p, vel, shape.as_ref(), &conv::pose(&o.pose), rapier3d::math::Vector::ZERO, o.shape.as_ref(), opts)
-        {
+        if let Ok(Some(hit)) = pq::cast_shapes(
+            &p,
+            vel,
+            shape.as_ref(),
+            &conv::pose(&o.pose),
+            rapier3d::math::Vector::ZERO,
+            o.shape.as_ref(),
+            opts,
+        ) {
             let t = hit.time_of_impact as f64;
             if best.is_none_or(|b| t < b) {
                 best = Some(t);
@@ -221,7 +262,9 @@ fn initial_joints(scene: &Scene, name: &str, cat: &Category, rng: &mut ChaCha8Rn
         .joints
         .iter()
         .map(|_| {
-            let r = art.init_close_sample_range.or(art.init_turnoff_sample_range);
+            let r = art
+                .init_close_sample_range
+                .or(art.init_turnoff_sample_range);
             r.map(|[a, b]| sample(rng, a, b)).unwrap_or(0.0)
         })
         .collect();
@@ -230,7 +273,12 @@ fn initial_joints(scene: &Scene, name: &str, cat: &Category, rng: &mut ChaCha8Rn
         let joints: Vec<usize> = if arg == name {
             (0..cat.joints.len()).collect()
         } else if let Some(r) = scene.region(arg).filter(|r| r.target == name) {
-            cat.sites.get(&r.local).and_then(|s| s.joint.as_deref()).and_then(|j| cat.joint_index(j)).into_iter().collect()
+            cat.sites
+                .get(&r.local)
+                .and_then(|s| s.joint.as_deref())
+                .and_then(|j| cat.joint_index(j))
+                .into_iter()
+                .collect()
         } else {
             continue;
         };
@@ -276,7 +324,9 @@ pub(super) fn build(scene: &Scene, seed: u64, cfg: SimConfig) -> Result<World, D
             Diagnostic::new(Code::SimScene, format!("scene `{}` has no table or floor to stand on", scene.id))
                 .with_help("declare one of kitchen_table, table, living_room_table, study_table or floor as a fixture")
         })?;
-    let arena_cat = catalog.category(&entities[arena].category).expect("checked above");
+    let arena_cat = catalog
+        .category(&entities[arena].category)
+        .expect("checked above");
     let arena_spec = ArenaSpec::from_category(arena_cat);
     let ws_frame = arena_spec.workspace_frame();
 
@@ -304,30 +354,54 @@ pub(super) fn build(scene: &Scene, seed: u64, cfg: SimConfig) -> Result<World, D
             )];
             if arena_spec.category != "floor" {
                 // The room's floor under the table, so that dropped things come to rest.
-                parts.push((conv::pose(&Iso::translation(0.0, 0.0, -0.05)), SharedShape::cuboid(3.0, 3.0, 0.05)));
+                parts.push((
+                    conv::pose(&Iso::translation(0.0, 0.0, -0.05)),
+                    SharedShape::cuboid(3.0, 3.0, 0.05),
+                ));
             }
             let s = SharedShape::compound(parts);
-            shapes.push(Shapes { root: s, root_volume: 1.0, parts: vec![], generic_half: None });
+            shapes.push(Shapes {
+                root: s,
+                root_volume: 1.0,
+                parts: vec![],
+                generic_half: None,
+            });
             continue;
         }
         match cat {
             Some(cat) if !cat.collision_geoms.is_empty() => {
                 let part_bodies: Vec<&str> = cat.joints.iter().map(|j| j.body.as_str()).collect();
-                let (root, root_volume) = compound(cat, |g| !part_bodies.contains(&g.body.as_str()))
-                    .unwrap_or_else(|| (SharedShape::cuboid(0.01, 0.01, 0.01), 8e-6));
+                let (root, root_volume) =
+                    compound(cat, |g| !part_bodies.contains(&g.body.as_str()))
+                        .unwrap_or_else(|| (SharedShape::cuboid(0.01, 0.01, 0.01), 8e-6));
                 let parts = cat
                     .joints
                     .iter()
-                    .map(|j| compound(cat, |g| g.body == j.body).unwrap_or_else(|| (SharedShape::cuboid(0.01, 0.01, 0.01), 8e-6)))
+                    .map(|j| {
+                        compound(cat, |g| g.body == j.body)
+                            .unwrap_or_else(|| (SharedShape::cuboid(0.01, 0.01, 0.01), 8e-6))
+                    })
                     .collect();
-                shapes.push(Shapes { root, root_volume, parts, generic_half: None });
+                shapes.push(Shapes {
+                    root,
+                    root_volume,
+                    parts,
+                    generic_half: None,
+                });
             }
             _ => {
-                let half = if e.kind == EntityKind::Fixture { V3::new(0.1, 0.1, 0.1) } else { V3::new(0.03, 0.03, 0.03) };
+                let half = if e.kind == EntityKind::Fixture {
+                    V3::new(0.1, 0.1, 0.1)
+                } else {
+                    V3::new(0.03, 0.03, 0.03)
+                };
                 warnings.push(
                     Diagnostic::new(
                         Code::SimUnknownCategory,
-                        format!("`{}` has category `{}`, which the simulator does not know", e.name, e.category),
+                        format!(
+                            "`{}` has category `{}`, which the simulator does not know",
+                            e.name, e.category
+                        ),
                     )
                     .with_note(format!("it is simulated as a {:.2} m box", half.x * 2.0))
                     .with_help("the known categories are listed in stdlib/OBJECTS.md"),
@@ -336,23 +410,43 @@ pub(super) fn build(scene: &Scene, seed: u64, cfg: SimConfig) -> Result<World, D
                     conv::pose(&Iso::translation(0.0, 0.0, half.z)),
                     SharedShape::cuboid(half.x as f32, half.y as f32, half.z as f32),
                 )]);
-                shapes.push(Shapes { root: s, root_volume: 8.0 * half.x * half.y * half.z, parts: vec![], generic_half: Some(half) });
+                shapes.push(Shapes {
+                    root: s,
+                    root_volume: 8.0 * half.x * half.y * half.z,
+                    parts: vec![],
+                    generic_half: Some(half),
+                });
             }
         }
     }
 
     // ---- placement ---------------------------------------------------------------------
     let mut plans: Vec<Option<Plan>> = (0..entities.len()).map(|_| None).collect();
-    let mut placed: Vec<Placed> = vec![Placed { entity: arena, pose: Iso::identity(), shape: shapes[arena].root.clone() }];
-    plans[arena] = Some(Plan { pose: Iso::identity(), joints: vec![] });
+    let mut placed: Vec<Placed> = vec![Placed {
+        entity: arena,
+        pose: Iso::identity(),
+        shape: shapes[arena].root.clone(),
+    }];
+    plans[arena] = Some(Plan {
+        pose: Iso::identity(),
+        joints: vec![],
+    });
 
     let add_placed = |placed: &mut Vec<Placed>, i: usize, plan: &Plan, shapes: &[Shapes]| {
-        placed.push(Placed { entity: i, pose: plan.pose, shape: shapes[i].root.clone() });
+        placed.push(Placed {
+            entity: i,
+            pose: plan.pose,
+            shape: shapes[i].root.clone(),
+        });
         if let Some(cat) = catalog.category(&entities[i].category) {
             for (k, j) in cat.joints.iter().enumerate() {
                 if let Some((s, _)) = shapes[i].parts.get(k) {
                     let q = plan.joints.get(k).copied().unwrap_or(0.0);
-                    placed.push(Placed { entity: i, pose: plan.pose * geometry::joint_offset(j, q), shape: s.clone() });
+                    placed.push(Placed {
+                        entity: i,
+                        pose: plan.pose * geometry::joint_offset(j, q),
+                        shape: s.clone(),
+                    });
                 }
             }
         }
@@ -364,9 +458,13 @@ pub(super) fn build(scene: &Scene, seed: u64, cfg: SimConfig) -> Result<World, D
             continue;
         }
         let cat = catalog.category(&e.category);
-        let joints = cat.map(|c| initial_joints(scene, &e.name, c, &mut rng)).unwrap_or_default();
+        let joints = cat
+            .map(|c| initial_joints(scene, &e.name, c, &mut rng))
+            .unwrap_or_default();
         let bottom = cat.and_then(|c| c.placement_sites).map(|p| p.bottom_site_z);
-        let region = placing_atom(scene, &e.name).and_then(|a| scene.region(&a.args[1])).filter(|r| !r.ranges.is_empty());
+        let region = placing_atom(scene, &e.name)
+            .and_then(|a| scene.region(&a.args[1]))
+            .filter(|r| !r.ranges.is_empty());
         let mut done = None;
         for _ in 0..PLACEMENT_TRIES {
             let (p, yaw) = match region {
@@ -374,7 +472,12 @@ pub(super) fn build(scene: &Scene, seed: u64, cfg: SimConfig) -> Result<World, D
                     let frame = if r.target == entities[arena].name {
                         ws_frame
                     } else {
-                        entities.iter().position(|x| x.name == r.target).and_then(|t| plans[t].as_ref()).map(|p| p.pose).unwrap_or(ws_frame)
+                        entities
+                            .iter()
+                            .position(|x| x.name == r.target)
+                            .and_then(|t| plans[t].as_ref())
+                            .map(|p| p.pose)
+                            .unwrap_or(ws_frame)
                     };
                     sample_in_ranges(&mut rng, r, &frame)
                 }
@@ -388,12 +491,19 @@ pub(super) fn build(scene: &Scene, seed: u64, cfg: SimConfig) -> Result<World, D
                 }
             };
             let pose = Iso::from_parts(Translation3::new(p.x, p.y, z), geometry::yaw(yaw));
-            let plan = Plan { pose, joints: joints.clone() };
+            let plan = Plan {
+                pose,
+                joints: joints.clone(),
+            };
             // Fixtures may overlap the arena (LIBERO sinks some into the table); not each other.
             let others: Vec<Placed> = placed
                 .iter()
                 .filter(|o| o.entity != arena)
-                .map(|o| Placed { entity: o.entity, pose: o.pose, shape: o.shape.clone() })
+                .map(|o| Placed {
+                    entity: o.entity,
+                    pose: o.pose,
+                    shape: o.shape.clone(),
+                })
                 .collect();
             if !intersects(&shapes[i].root, &pose, &others, None) {
                 done = Some(plan);
@@ -404,18 +514,34 @@ pub(super) fn build(scene: &Scene, seed: u64, cfg: SimConfig) -> Result<World, D
             }
         }
         let plan = done.ok_or_else(|| {
-            Diagnostic::new(Code::SimPlacement, format!("fixture `{}` could not be placed without overlapping another fixture", e.name))
-                .with_note(format!("{PLACEMENT_TRIES} samples of its init region were tried (seed {seed})"))
+            Diagnostic::new(
+                Code::SimPlacement,
+                format!(
+                    "fixture `{}` could not be placed without overlapping another fixture",
+                    e.name
+                ),
+            )
+            .with_note(format!(
+                "{PLACEMENT_TRIES} samples of its init region were tried (seed {seed})"
+            ))
         })?;
         if region.is_none() {
-            warnings.push(Diagnostic::new(Code::SimInitAtom, format!("fixture `{}` has no init region with ranges; placed at the workspace centre", e.name)));
+            warnings.push(Diagnostic::new(
+                Code::SimInitAtom,
+                format!(
+                    "fixture `{}` has no init region with ranges; placed at the workspace centre",
+                    e.name
+                ),
+            ));
         }
         add_placed(&mut placed, i, &plan, &shapes);
         plans[i] = Some(plan);
     }
 
     // Objects, supports before what they carry.
-    let objects: Vec<usize> = (0..entities.len()).filter(|&i| entities[i].kind == EntityKind::Object && i != arena).collect();
+    let objects: Vec<usize> = (0..entities.len())
+        .filter(|&i| entities[i].kind == EntityKind::Object && i != arena)
+        .collect();
     let support_of = |i: usize| -> Option<usize> {
         let a = placing_atom(scene, &entities[i].name)?;
         let owner = scene.owner_of(&a.args[1])?;
@@ -444,7 +570,10 @@ pub(super) fn build(scene: &Scene, seed: u64, cfg: SimConfig) -> Result<World, D
     for &i in &order {
         let e = &entities[i];
         let cat = catalog.category(&e.category);
-        let spawn = cat.and_then(|c| c.spawn_quat_wxyz).map(quat_wxyz).unwrap_or_else(Quat::identity);
+        let spawn = cat
+            .and_then(|c| c.spawn_quat_wxyz)
+            .map(quat_wxyz)
+            .unwrap_or_else(Quat::identity);
         let atom = placing_atom(scene, &e.name);
         let target = atom.map(|a| a.args[1].as_str());
         let inside = atom.is_some_and(|a| pred_is(a, "In"));
@@ -464,12 +593,21 @@ pub(super) fn build(scene: &Scene, seed: u64, cfg: SimConfig) -> Result<World, D
                     let frame = if *target == entities[arena].name {
                         ws_frame
                     } else {
-                        entities.iter().position(|x| x.name == *target).and_then(|t| plans[t].as_ref()).map(|p| p.pose).unwrap_or(ws_frame)
+                        entities
+                            .iter()
+                            .position(|x| x.name == *target)
+                            .and_then(|t| plans[t].as_ref())
+                            .map(|p| p.pose)
+                            .unwrap_or(ws_frame)
                     };
                     let (p, yaw) = sample_in_ranges(&mut rng, region, &frame);
                     // On the table: spawn resting on the surface (as LIBERO's simultaneous
                     // drop ends); dropping from above would land on flared neighbours.
-                    let bottom = if *target == entities[arena].name { arena_spec.surface_z + DROP_CLEARANCE } else { arena_spec.surface_z + 0.35 };
+                    let bottom = if *target == entities[arena].name {
+                        arena_spec.surface_z + DROP_CLEARANCE
+                    } else {
+                        arena_spec.surface_z + 0.35
+                    };
                     (p, yaw, bottom)
                 }
                 (Some(RegionRef::Site { target, site }), _) => {
@@ -477,24 +615,49 @@ pub(super) fn build(scene: &Scene, seed: u64, cfg: SimConfig) -> Result<World, D
                     let tcat = t.and_then(|t| catalog.category(&entities[t].category));
                     let tplan = t.and_then(|t| plans[t].as_ref());
                     match (tcat, tplan) {
-                        (Some(tcat), Some(tplan)) => match geometry::site_test_box(tcat, site, &tplan.pose, &tplan.joints) {
-                            Some(b) => {
-                                let jitter = |rng: &mut ChaCha8Rng, h: f64| sample(rng, -h.min(0.01), h.min(0.01));
-                                let local = V3::new(jitter(&mut rng, b.half.x * 0.5), jitter(&mut rng, b.half.y * 0.5), 0.0);
-                                let c = b.pose * Point3::from(local);
-                                let yaw = geometry::yaw_of(&b.pose.rotation);
-                                let start = if inside { b.center().z - b.aabb_half().z + 0.012 } else { b.top_z() + 0.25 };
-                                // LIBERO keeps an object's fixed spawn orientation in sites.
-                                let _ = yaw;
-                                (c.coords, 0.0, start)
+                        (Some(tcat), Some(tplan)) => {
+                            match geometry::site_test_box(tcat, site, &tplan.pose, &tplan.joints) {
+                                Some(b) => {
+                                    let jitter = |rng: &mut ChaCha8Rng, h: f64| {
+                                        sample(rng, -h.min(0.01), h.min(0.01))
+                                    };
+                                    let local = V3::new(
+                                        jitter(&mut rng, b.half.x * 0.5),
+                                        jitter(&mut rng, b.half.y * 0.5),
+                                        0.0,
+                                    );
+                                    let c = b.pose * Point3::from(local);
+                                    let yaw = geometry::yaw_of(&b.pose.rotation);
+                                    let start = if inside {
+                                        b.center().z - b.aabb_half().z + 0.012
+                                    } else {
+                                        b.top_z() + 0.25
+                                    };
+                                    // LIBERO keeps an object's fixed spawn orientation in sites.
+                                    let _ = yaw;
+                                    (c.coords, 0.0, start)
+                                }
+                                None => (
+                                    ws_frame.translation.vector,
+                                    0.0,
+                                    arena_spec.surface_z + 0.35,
+                                ),
                             }
-                            None => (ws_frame.translation.vector, 0.0, arena_spec.surface_z + 0.35),
-                        },
-                        _ => (ws_frame.translation.vector, 0.0, arena_spec.surface_z + 0.35),
+                        }
+                        _ => (
+                            ws_frame.translation.vector,
+                            0.0,
+                            arena_spec.surface_z + 0.35,
+                        ),
                     }
                 }
                 (None, Some(t)) => {
-                    let tp = placed.iter().filter(|o| o.entity == t).map(|o| o.pose).next().unwrap_or(ws_frame);
+                    let tp = placed
+                        .iter()
+                        .filter(|o| o.entity == t)
+                        .map(|o| o.pose)
+                        .next()
+                        .unwrap_or(ws_frame);
                     let dx = sample(&mut rng, -0.003, 0.003);
                     let dy = sample(&mut rng, -0.003, 0.003);
                     let top = placed
@@ -502,9 +665,17 @@ pub(super) fn build(scene: &Scene, seed: u64, cfg: SimConfig) -> Result<World, D
                         .filter(|o| o.entity == t)
                         .map(|o| aabb_z(&o.shape, &o.pose).1)
                         .fold(arena_spec.surface_z, f64::max);
-                    (tp.translation.vector + V3::new(dx, dy, 0.0), 0.0, top + 0.05)
+                    (
+                        tp.translation.vector + V3::new(dx, dy, 0.0),
+                        0.0,
+                        top + 0.05,
+                    )
                 }
-                (None, None) => (ws_frame.translation.vector, 0.0, arena_spec.surface_z + 0.35),
+                (None, None) => (
+                    ws_frame.translation.vector,
+                    0.0,
+                    arena_spec.surface_z + 0.35,
+                ),
             };
             let rot = geometry::yaw(yaw) * spawn;
             let probe = Iso::from_parts(Translation3::new(xy.x, xy.y, 0.0), rot);
@@ -524,17 +695,33 @@ pub(super) fn build(scene: &Scene, seed: u64, cfg: SimConfig) -> Result<World, D
                 continue;
             }
             let on_table = matches!(&region_ref, Some(RegionRef::Ranges { target, .. }) if *target == entities[arena].name);
-            let pose = if on_table { Some(start) } else { drop_pose(&shapes[i].root, &start, &placed) };
+            let pose = if on_table {
+                Some(start)
+            } else {
+                drop_pose(&shapes[i].root, &start, &placed)
+            };
             let Some(pose) = pose else { continue };
             if intersects(&shapes[i].root, &pose, &placed, None) {
                 continue;
             }
-            done = Some(Plan { pose, joints: vec![] });
+            done = Some(Plan {
+                pose,
+                joints: vec![],
+            });
             break;
         }
         let plan = done.ok_or_else(|| {
-            Diagnostic::new(Code::SimPlacement, format!("object `{}` could not be placed without interpenetration", e.name))
-                .with_note(format!("{PLACEMENT_TRIES} samples were tried (seed {seed}); its init atom: {}", atom.map(|a| a.to_string()).unwrap_or_default()))
+            Diagnostic::new(
+                Code::SimPlacement,
+                format!(
+                    "object `{}` could not be placed without interpenetration",
+                    e.name
+                ),
+            )
+            .with_note(format!(
+                "{PLACEMENT_TRIES} samples were tried (seed {seed}); its init atom: {}",
+                atom.map(|a| a.to_string()).unwrap_or_default()
+            ))
         })?;
         add_placed(&mut placed, i, &plan, &shapes);
         plans[i] = Some(plan);
@@ -549,20 +736,31 @@ pub(super) fn build(scene: &Scene, seed: u64, cfg: SimConfig) -> Result<World, D
     ip.num_internal_pgs_iterations = cfg.pgs_iterations;
     ip.normalized_allowed_linear_error = cfg.allowed_error as f32;
     ip.normalized_prediction_distance = cfg.prediction as f32;
-    ip.contact_softness = SpringCoefficients::new(cfg.contact_hz as f32, cfg.contact_damping as f32);
-    ip.static_contact_softness = SpringCoefficients::new(2.0 * cfg.contact_hz as f32, cfg.contact_damping as f32);
+    ip.contact_softness =
+        SpringCoefficients::new(cfg.contact_hz as f32, cfg.contact_damping as f32);
+    ip.static_contact_softness =
+        SpringCoefficients::new(2.0 * cfg.contact_hz as f32, cfg.contact_damping as f32);
 
     let mut sims = Vec::with_capacity(entities.len());
     for (i, e) in entities.iter().enumerate() {
         let cat = catalog.category(&e.category);
-        let plan = plans[i].take().unwrap_or(Plan { pose: ws_frame, joints: vec![] });
+        let plan = plans[i].take().unwrap_or(Plan {
+            pose: ws_frame,
+            joints: vec![],
+        });
         let is_arena = i == arena;
         let fixture = e.kind == EntityKind::Fixture;
         let friction = cat.map(|c| c.sliding_friction()).unwrap_or(1.0) as f32;
         let body = if fixture {
-            RigidBodyBuilder::fixed().pose(conv::pose(&plan.pose)).build()
+            RigidBodyBuilder::fixed()
+                .pose(conv::pose(&plan.pose))
+                .build()
         } else {
-            RigidBodyBuilder::dynamic().pose(conv::pose(&plan.pose)).linear_damping(0.05).angular_damping(0.1).build()
+            RigidBodyBuilder::dynamic()
+                .pose(conv::pose(&plan.pose))
+                .linear_damping(0.05)
+                .angular_damping(0.1)
+                .build()
         };
         let bh = pw.bodies.insert(body);
         let sh = &shapes[i];
@@ -573,14 +771,25 @@ pub(super) fn build(scene: &Scene, seed: u64, cfg: SimConfig) -> Result<World, D
         } else {
             (groups::OBJECT, Group::ALL)
         };
-        let mass = cat.and_then(|c| c.mass).filter(|m| *m > 0.0).unwrap_or(0.05);
-        let density = if fixture { 0.0 } else { (mass / sh.root_volume.max(1e-9)) as f32 };
+        let mass = cat
+            .and_then(|c| c.mass)
+            .filter(|m| *m > 0.0)
+            .unwrap_or(0.05);
+        let density = if fixture {
+            0.0
+        } else {
+            (mass / sh.root_volume.max(1e-9)) as f32
+        };
         let col = ColliderBuilder::new(sh.root.clone())
             .density(density)
             .friction(friction)
             .friction_combine_rule(CoefficientCombineRule::Max)
             .restitution(0.0)
-            .collision_groups(InteractionGroups::new(membership, filter, InteractionTestMode::And))
+            .collision_groups(InteractionGroups::new(
+                membership,
+                filter,
+                InteractionTestMode::And,
+            ))
             .user_data(user_data(Owner::Entity(i), 0))
             .build();
         pw.colliders.insert_with_parent(col, bh, &mut pw.bodies);
@@ -591,14 +800,20 @@ pub(super) fn build(scene: &Scene, seed: u64, cfg: SimConfig) -> Result<World, D
             for (k, j) in cat.joints.iter().enumerate() {
                 let q = plan.joints.get(k).copied().unwrap_or(0.0);
                 let pose = plan.pose * geometry::joint_offset(j, q);
-                let pb = pw.bodies.insert(RigidBodyBuilder::dynamic().pose(conv::pose(&pose)).build());
+                let pb = pw
+                    .bodies
+                    .insert(RigidBodyBuilder::dynamic().pose(conv::pose(&pose)).build());
                 let (s, vol) = sh.parts[k].clone();
                 let pmass = cat.explicit_body_mass(&j.body).unwrap_or(0.5);
                 let col = ColliderBuilder::new(s.clone())
                     .density((pmass / vol.max(1e-9)) as f32)
                     .friction(friction)
                     .friction_combine_rule(CoefficientCombineRule::Max)
-                    .collision_groups(InteractionGroups::new(groups::PART, groups::ARM | groups::OBJECT, InteractionTestMode::And))
+                    .collision_groups(InteractionGroups::new(
+                        groups::PART,
+                        groups::ARM | groups::OBJECT,
+                        InteractionTestMode::And,
+                    ))
                     .user_data(user_data(Owner::Entity(i), k + 1))
                     .build();
                 pw.colliders.insert_with_parent(col, pb, &mut pw.bodies);
@@ -631,7 +846,11 @@ pub(super) fn build(scene: &Scene, seed: u64, cfg: SimConfig) -> Result<World, D
                         .into()
                 };
                 let jh = pw.impulse_joints.insert(bh, pb, data, true);
-                parts.push(Part { spec: j.clone(), body: pb, joint: jh });
+                parts.push(Part {
+                    spec: j.clone(),
+                    body: pb,
+                    joint: jh,
+                });
                 part_shapes.push(s);
             }
         }
@@ -651,9 +870,17 @@ pub(super) fn build(scene: &Scene, seed: u64, cfg: SimConfig) -> Result<World, D
     }
 
     // ---- the arm ---------------------------------------------------------------------------
-    let base_pose = Iso::translation(arena_spec.robot_base.x, arena_spec.robot_base.y, arena_spec.robot_base.z);
+    let base_pose = Iso::translation(
+        arena_spec.robot_base.x,
+        arena_spec.robot_base.y,
+        arena_spec.robot_base.z,
+    );
     let home_tcp = Iso::from_parts(
-        Translation3::new(arena_spec.robot_base.x + 0.45, arena_spec.robot_base.y, arena_spec.surface_z + 0.30),
+        Translation3::new(
+            arena_spec.robot_base.x + 0.45,
+            arena_spec.robot_base.y,
+            arena_spec.surface_z + 0.30,
+        ),
         tcp_down(),
     );
     let mut opt = IkOptions::default();
@@ -673,7 +900,10 @@ pub(super) fn build(scene: &Scene, seed: u64, cfg: SimConfig) -> Result<World, D
         step_index: 0,
         warnings,
         seed,
-        ik: IkOptions { max_iters: 8, ..IkOptions::default() },
+        ik: IkOptions {
+            max_iters: 8,
+            ..IkOptions::default()
+        },
         tcp_ref: None,
     };
     world.physics(cfg.settle_steps, false)?;

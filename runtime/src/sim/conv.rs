@@ -18,7 +18,9 @@ pub fn q(r: &Quat) -> Rotation {
 }
 
 pub fn q64(r: Rotation) -> Quat {
-    UnitQuaternion::from_quaternion(Quaternion::new(r.w as f64, r.x as f64, r.y as f64, r.z as f64))
+    UnitQuaternion::from_quaternion(Quaternion::new(
+        r.w as f64, r.x as f64, r.y as f64, r.z as f64,
+    ))
 }
 
 pub fn pose(p: &Iso) -> Pose {

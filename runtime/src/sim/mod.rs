@@ -59,7 +59,14 @@ pub(crate) fn user_data(owner: Owner, sub: usize) -> u128 {
 pub(crate) fn owner_of(data: u128) -> (Owner, usize) {
     let e = (data & 0xffff_ffff) as usize;
     let sub = ((data >> 32) & 0xffff) as usize;
-    (if e == 0 { Owner::Arm } else { Owner::Entity(e - 1) }, sub)
+    (
+        if e == 0 {
+            Owner::Arm
+        } else {
+            Owner::Entity(e - 1)
+        },
+        sub,
+    )
 }
 
 /// Arm collider sub-ids: 0 base, 1..=7 links, 8 and 9 the fingers.
@@ -92,8 +99,8 @@ pub struct SimConfig {
 impl Default for SimConfig {
     fn default() -> Self {
         SimConfig {
-            substeps: 10,
-            solver_iterations: 1,
+            substeps: 20,
+            solver_iterations: 2,
             pgs_iterations: 4,
             settle_steps: 40,
             arm: ArmParams::default(),
@@ -111,7 +118,9 @@ impl SimConfig {
     /// tuning experiments (`nsvlac bench sim --set ...`).
     pub fn with_overrides(mut self, spec: &str) -> Result<SimConfig, String> {
         for kv in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-            let (k, v) = kv.split_once('=').ok_or_else(|| format!("`{kv}`: expected key=value"))?;
+            let (k, v) = kv
+                .split_once('=')
+                .ok_or_else(|| format!("`{kv}`: expected key=value"))?;
             let x: f64 = v.parse().map_err(|_| format!("`{kv}`: not a number"))?;
             match k {
                 "substeps" => self.substeps = x as usize,
@@ -241,7 +250,11 @@ impl World {
                 if p.spec.is_slide() {
                     rel.translation.vector.dot(&axis)
                 } else {
-                    let (ax, ang) = rel.rotation.axis_angle().map(|(a, t)| (a.into_inner(), t)).unwrap_or((axis, 0.0));
+                    let (ax, ang) = rel
+                        .rotation
+                        .axis_angle()
+                        .map(|(a, t)| (a.into_inner(), t))
+                        .unwrap_or((axis, 0.0));
                     geometry::wrap(ang * ax.dot(&axis).signum())
                 }
             })
@@ -275,7 +288,9 @@ impl World {
     pub fn region_frame(&self, target: &str) -> Option<RegionFrame> {
         let i = self.entity_index(target)?;
         if i == self.arena {
-            Some(RegionFrame { pose: self.arena_spec.workspace_frame() })
+            Some(RegionFrame {
+                pose: self.arena_spec.workspace_frame(),
+            })
         } else {
             Some(RegionFrame { pose: self.pose(i) })
         }
@@ -321,7 +336,11 @@ impl World {
                 }
             })
             .collect();
-        Observation { step: self.step_index, proprio, objects }
+        Observation {
+            step: self.step_index,
+            proprio,
+            objects,
+        }
     }
 
     /// The commanded pose the next delta applies to, kept within a small lead of the
@@ -342,12 +361,22 @@ impl World {
     /// Apply one 7-D action for one control step (1/20 s).
     pub fn step(&mut self, action: &Action) -> Result<(), Diagnostic> {
         if action.iter().any(|a| !a.is_finite()) {
-            return Err(Diagnostic::new(Code::SimUnstable, format!("action {action:?} is not finite"))
-                .with_help("policies must emit finite actions in [-1, 1]"));
+            return Err(Diagnostic::new(
+                Code::SimUnstable,
+                format!("action {action:?} is not finite"),
+            )
+            .with_help("policies must emit finite actions in [-1, 1]"));
         }
-        let a: Vec<f64> = action.iter().map(|v| (*v as f64).clamp(-1.0, 1.0)).collect();
+        let a: Vec<f64> = action
+            .iter()
+            .map(|v| (*v as f64).clamp(-1.0, 1.0))
+            .collect();
         let tcp = self.tcp();
-        let r = if self.cfg.hold_reference { self.lead_reference(&tcp) } else { tcp };
+        let r = if self.cfg.hold_reference {
+            self.lead_reference(&tcp)
+        } else {
+            tcp
+        };
         let dp = V3::new(a[0], a[1], a[2]) * MAX_DPOS;
         let dr = V3::new(a[3], a[4], a[5]) * MAX_DROT;
         let target = Iso::from_parts(
@@ -370,6 +399,9 @@ impl World {
 
     /// Run `n` physics steps (motors interpolating the current command when `interpolate`).
     pub(crate) fn physics(&mut self, n: usize, interpolate: bool) -> Result<(), Diagnostic> {
+        // A state made invalid from outside (a setter, a corrupt reset) is refused before
+        // the engine sees it: rapier does not promise to survive NaN input.
+        self.check_stable()?;
         let period = 1.0 / CONTROL_HZ;
         // A multibody at rest may fall asleep; its motors are about to get new targets.
         for h in self.arm.links {
@@ -383,8 +415,14 @@ impl World {
             let pw = &mut self.pw;
             let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| pw.step()));
             if r.is_err() {
-                return Err(Diagnostic::new(Code::SimUnstable, "the physics engine failed during a step")
-                    .with_note(format!("control step {}, physics sub-step {k}", self.step_index)));
+                return Err(Diagnostic::new(
+                    Code::SimUnstable,
+                    "the physics engine failed during a step",
+                )
+                .with_note(format!(
+                    "control step {}, physics sub-step {k}",
+                    self.step_index
+                )));
             }
         }
         self.check_stable()
@@ -398,7 +436,12 @@ impl World {
             let p = rb.translation();
             let v = rb.linvel();
             let w = rb.angvel();
-            let bad = !p.is_finite() || !v.is_finite() || !w.is_finite() || p.length() > 20.0 || v.length() > 30.0 || w.length() > 400.0;
+            let bad = !p.is_finite()
+                || !v.is_finite()
+                || !w.is_finite()
+                || p.length() > 20.0
+                || v.length() > 30.0
+                || w.length() > 400.0;
             if bad {
                 let who = rb
                     .colliders()
@@ -420,10 +463,18 @@ impl World {
     /// True if two colliders are within `tol` (m) of each other, by an exact parry query
     /// at the current poses (rapier's cached manifolds lag the solver).
     pub fn colliders_touch(&self, c1: ColliderHandle, c2: ColliderHandle, tol: f64) -> bool {
-        let (Some(a), Some(b)) = (self.pw.colliders.get(c1), self.pw.colliders.get(c2)) else { return false };
+        let (Some(a), Some(b)) = (self.pw.colliders.get(c1), self.pw.colliders.get(c2)) else {
+            return false;
+        };
         let (aa, bb) = (a.compute_aabb(), b.compute_aabb());
         let t = tol as f32;
-        if aa.mins.x > bb.maxs.x + t || bb.mins.x > aa.maxs.x + t || aa.mins.y > bb.maxs.y + t || bb.mins.y > aa.maxs.y + t || aa.mins.z > bb.maxs.z + t || bb.mins.z > aa.maxs.z + t {
+        if aa.mins.x > bb.maxs.x + t
+            || bb.mins.x > aa.maxs.x + t
+            || aa.mins.y > bb.maxs.y + t
+            || bb.mins.y > aa.maxs.y + t
+            || aa.mins.z > bb.maxs.z + t
+            || bb.mins.z > aa.maxs.z + t
+        {
             return false;
         }
         matches!(
@@ -448,7 +499,10 @@ impl World {
     /// True if entities `a` and `b` touch (within 2 mm).
     pub fn in_contact(&self, a: usize, b: usize) -> bool {
         let cb = self.colliders_of(b);
-        self.colliders_of(a).iter().any(|ca| cb.iter().any(|c| self.colliders_touch(*ca, *c, Self::TOUCH)))
+        self.colliders_of(a).iter().any(|ca| {
+            cb.iter()
+                .any(|c| self.colliders_touch(*ca, *c, Self::TOUCH))
+        })
     }
 
     /// Which fingers touch entity `i`.
@@ -456,7 +510,10 @@ impl World {
         let ce = self.colliders_of(i);
         let mut out = [false; 2];
         for (k, fb) in self.arm.fingers.iter().enumerate() {
-            out[k] = self.pw.bodies[*fb].colliders().iter().any(|fc| ce.iter().any(|c| self.colliders_touch(*fc, *c, Self::TOUCH)));
+            out[k] = self.pw.bodies[*fb].colliders().iter().any(|fc| {
+                ce.iter()
+                    .any(|c| self.colliders_touch(*fc, *c, Self::TOUCH))
+            });
         }
         out
     }
@@ -472,7 +529,9 @@ impl World {
 
     /// Entities (other than `i` and the arm) touching entity `i`.
     pub fn contacts_of(&self, i: usize) -> Vec<usize> {
-        (0..self.entities.len()).filter(|&j| j != i && self.in_contact(i, j)).collect()
+        (0..self.entities.len())
+            .filter(|&j| j != i && self.in_contact(i, j))
+            .collect()
     }
 
     /// A hash of every dynamic body's pose and velocity, bit for bit (for determinism tests).
@@ -487,7 +546,15 @@ impl World {
         };
         for (_, rb) in self.pw.bodies.iter() {
             let p = rb.position();
-            for x in [p.translation.x, p.translation.y, p.translation.z, p.rotation.x, p.rotation.y, p.rotation.z, p.rotation.w] {
+            for x in [
+                p.translation.x,
+                p.translation.y,
+                p.translation.z,
+                p.rotation.x,
+                p.rotation.y,
+                p.rotation.z,
+                p.rotation.w,
+            ] {
                 eat(x);
             }
             let v = rb.linvel();
@@ -525,6 +592,59 @@ impl World {
         let mut opt = self.ik;
         opt.max_iters = 100;
         kinematics::ik(&base_target, &q_now, &self.arm.home, &opt)
+    }
+
+    /// Run `n` physics steps with the arm holding its current command (lets a state set by
+    /// [`World::set_entity_pose`] or [`World::set_joint_value`] come to rest).
+    pub fn settle(&mut self, n: usize) -> Result<(), Diagnostic> {
+        self.physics(n, false)
+    }
+
+    /// Move entity `i`'s root body to `pose`, at rest (for resets and test setups). The
+    /// moving parts of a fixture keep their joint values and move with it.
+    pub fn set_entity_pose(&mut self, i: usize, pose: &Iso) {
+        let q = self.joint_values(i);
+        let e = &self.entities[i];
+        if let Some(rb) = self.pw.bodies.get_mut(e.body) {
+            rb.set_position(conv::pose(pose), true);
+            rb.set_linvel(Default::default(), true);
+            rb.set_angvel(Default::default(), true);
+        }
+        self.pw
+            .bodies
+            .propagate_modified_body_positions_to_colliders(&mut self.pw.colliders);
+        for (k, v) in q.into_iter().enumerate() {
+            self.set_joint_value(i, k, v);
+        }
+    }
+
+    /// Set joint `k` of entity `i` to `q` (the category's convention: metres along a slide,
+    /// radians about a hinge, 0 at the asset pose), clamped to the joint's limits, at rest.
+    pub fn set_joint_value(&mut self, i: usize, k: usize, q: f64) {
+        let root = self.pose(i);
+        let Some(part) = self.entities[i].parts.get(k) else {
+            return;
+        };
+        let [lo, hi] = part.spec.range;
+        let q = q.clamp(lo.min(hi), lo.max(hi));
+        let pose = root * geometry::joint_offset(&part.spec, q);
+        if let Some(rb) = self.pw.bodies.get_mut(part.body) {
+            rb.set_position(conv::pose(&pose), true);
+            rb.set_linvel(Default::default(), true);
+            rb.set_angvel(Default::default(), true);
+        }
+        self.pw
+            .bodies
+            .propagate_modified_body_positions_to_colliders(&mut self.pw.colliders);
+    }
+
+    /// Set the velocity of entity `i`'s root body. Values are taken as given (a NaN or a
+    /// runaway velocity makes the next step fail with `E0902`): for fault-injection tests.
+    pub fn set_entity_velocity(&mut self, i: usize, linvel: V3, angvel: V3) {
+        if let Some(rb) = self.pw.bodies.get_mut(self.entities[i].body) {
+            rb.set_linvel(conv::v(&linvel), true);
+            rb.set_angvel(conv::v(&angvel), true);
+        }
     }
 
     /// Linear velocity of entity `i`'s root body.

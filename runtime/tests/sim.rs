@@ -1,0 +1,655 @@
+//! Simulator tests: determinism, physics sanity (grasp, drawer, long random episodes,
+//! injected instability) and the goal predicates with LIBERO's semantics.
+//!
+//! Scenes are the LIBERO task files in the repository's `tests/libero/` (compiled through
+//! the real driver), so the geometry is the one the benchmark uses.
+
+use nalgebra::Vector3;
+use nsvla_compiler::diag::Code;
+use nsvla_compiler::ir::Plan;
+use nsvla_runtime::control::{Controller, Decision};
+use nsvla_runtime::episode::{run_episode, NoObserver};
+use nsvla_runtime::expert::ScriptedExpert;
+use nsvla_runtime::geometry::{Iso, V3};
+use nsvla_runtime::obs::{Action, Observation};
+use nsvla_runtime::predicates::{self, PredContext, WorldRegion};
+use nsvla_runtime::sim::{SimConfig, World};
+use nsvla_runtime::tasks::{self, Task};
+use rand::{Rng, SeedableRng};
+use std::path::PathBuf;
+
+fn libero(rel: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../tests/libero")
+        .join(rel)
+}
+
+/// The libero_goal kitchen: table, wooden cabinet (3 drawers), flat stove (knob), wine
+/// rack, a bowl, a plate, cream cheese, a wine bottle.
+const KITCHEN: &str = "libero_goal/put_the_bowl_on_the_plate.bddl";
+
+fn task(rel: &str, instruction: Option<&str>) -> Task {
+    match tasks::load(&libero(rel), instruction) {
+        Ok(t) => t,
+        Err((d, _)) => panic!(
+            "{rel} does not compile: {:?}",
+            d.iter().map(|d| d.message.clone()).collect::<Vec<_>>()
+        ),
+    }
+}
+
+fn world(t: &Task, seed: u64) -> World {
+    World::new(&t.scene, seed, SimConfig::default())
+        .unwrap_or_else(|d| panic!("world: {}", d.message))
+}
+
+fn idx(w: &World, name: &str) -> usize {
+    w.entity_index(name)
+        .unwrap_or_else(|| panic!("no entity `{name}`"))
+}
+
+fn holds(w: &World, atom: &str) -> bool {
+    let ctx = PredContext::new(w);
+    predicates::eval_str(w, atom, &ctx).unwrap_or_else(|e| panic!("`{atom}`: {}", e.0))
+}
+
+/// Seeded smooth random actions that keep the hand inside the workspace.
+struct RandomActions {
+    rng: rand_chacha::ChaCha8Rng,
+    state: [f32; 6],
+    k: u32,
+}
+
+impl RandomActions {
+    fn new(seed: u64) -> RandomActions {
+        RandomActions {
+            rng: rand_chacha::ChaCha8Rng::seed_from_u64(seed),
+            state: [0.0; 6],
+            k: 0,
+        }
+    }
+    fn next(&mut self, w: &World) -> Action {
+        for v in self.state.iter_mut() {
+            *v = (0.85 * *v + 0.4 * self.rng.random_range(-1.0f32..1.0)).clamp(-1.0, 1.0);
+        }
+        self.k += 1;
+        let s = self.state;
+        let mut a = [
+            s[0],
+            s[1],
+            s[2],
+            0.5 * s[3],
+            0.5 * s[4],
+            0.5 * s[5],
+            if (self.k / 20) % 2 == 0 { 1.0 } else { -1.0 },
+        ];
+        // A weak pull toward a point over the table keeps the walk within reach; random
+        // pushes into the table, the cabinet and the objects still happen.
+        let tcp = w.tcp().translation.vector;
+        let home = Vector3::new(
+            w.arena_spec.robot_base.x + 0.5,
+            0.0,
+            w.arena_spec.surface_z + 0.12,
+        );
+        for i in 0..3 {
+            a[i] = (a[i] + ((home[i] - tcp[i]) * 3.0) as f32).clamp(-1.0, 1.0);
+        }
+        a
+    }
+}
+
+// ---- determinism -------------------------------------------------------------------------
+
+fn hash_after(t: &Task, seed: u64, steps: u32) -> (u64, u64) {
+    let mut w = world(t, seed);
+    let h0 = w.state_hash();
+    let mut r = RandomActions::new(7);
+    for _ in 0..steps {
+        let a = r.next(&w);
+        w.step(&a).unwrap_or_else(|d| panic!("step: {}", d.message));
+    }
+    (h0, w.state_hash())
+}
+
+#[test]
+fn same_seed_gives_the_same_pose_hash() {
+    let t = task(KITCHEN, None);
+    let a = hash_after(&t, 3, 40);
+    let b = hash_after(&t, 3, 40);
+    assert_eq!(a, b, "two runs with seed 3 diverged");
+    // The hash covers the motion: it changes over the episode.
+    assert_ne!(a.0, a.1, "40 random steps left the state hash unchanged");
+}
+
+#[test]
+fn different_seeds_give_different_states() {
+    let t = task(KITCHEN, None);
+    let a = hash_after(&t, 3, 10);
+    let b = hash_after(&t, 4, 10);
+    assert_ne!(a.0, b.0, "seeds 3 and 4 sampled the same initial state");
+    assert_ne!(a.1, b.1, "seeds 3 and 4 reached the same state");
+    // And the difference is physical: the sampled object positions differ.
+    let (w3, w4) = (world(&t, 3), world(&t, 4));
+    let i = idx(&w3, "akita_black_bowl_1");
+    let d = (w3.pose(i).translation.vector - w4.pose(i).translation.vector).norm();
+    assert!(
+        d > 1e-4,
+        "the bowl is at the same place for seeds 3 and 4 ({d} m apart)"
+    );
+}
+
+#[test]
+fn the_expert_episode_is_reproducible() {
+    let t = task(KITCHEN, None);
+    let run = || {
+        let mut w = world(&t, 1);
+        let mut ex = ScriptedExpert::new(&t.scene);
+        let r = run_episode(&mut w, &t.plan, &mut ex, t.horizon, &mut NoObserver);
+        (r.success, r.steps, w.state_hash())
+    };
+    let (a, b) = (run(), run());
+    assert_eq!(a, b);
+    assert!(a.0, "the expert failed put_the_bowl_on_the_plate seed 1");
+}
+
+// ---- physics sanity ----------------------------------------------------------------------
+
+/// Let the expert pick up `name` (a one-step `pick` plan) until it holds it 8 cm above where
+/// it lay; returns the world and the object's index.
+fn picked(file: &str, instruction: &str, name: &str) -> (World, usize) {
+    let t = task(file, Some(instruction));
+    assert_eq!(
+        t.plan.steps[0].op,
+        "pick",
+        "{instruction}: {:?}",
+        t.plan.steps.iter().map(|s| &s.op).collect::<Vec<_>>()
+    );
+    let mut w = world(&t, 0);
+    let i = idx(&w, name);
+    let z0 = w.pose(i).translation.vector.z;
+    let mut ex = ScriptedExpert::new(&t.scene);
+    ex.reset(&t.plan, &w.observe());
+    for _ in 0..150 {
+        if predicates::holding(&w, i) && w.pose(i).translation.vector.z > z0 + 0.08 {
+            return (w, i);
+        }
+        let d = ex.act(&w.observe());
+        w.step(&d.action)
+            .unwrap_or_else(|d| panic!("{}", d.message));
+    }
+    panic!(
+        "the expert did not pick up {name} (phase {})",
+        ex.status.phase
+    );
+}
+
+const OBJECT_SCENE: &str = "libero_object/pick_up_the_ketchup_and_place_it_in_the_basket.bddl";
+
+#[test]
+fn grasped_objects_do_not_slip_over_a_20cm_lift() {
+    // Boxes, a bottle, a can: held by friction only.
+    for (file, ins, name) in [
+        (KITCHEN, "pick up the cream cheese", "cream_cheese_1"),
+        (KITCHEN, "pick up the wine bottle", "wine_bottle_1"),
+        (OBJECT_SCENE, "pick up the ketchup", "ketchup_1"),
+        (OBJECT_SCENE, "pick up the milk", "milk_1"),
+        (OBJECT_SCENE, "pick up the alphabet soup", "alphabet_soup_1"),
+        (
+            "libero_object/pick_up_the_butter_and_place_it_in_the_basket.bddl",
+            "pick up the butter",
+            "butter_1",
+        ),
+    ] {
+        let (mut w, i) = picked(file, ins, name);
+        let rel0 = w.pose(i).translation.vector - w.tcp().translation.vector;
+        let (z_obj0, z_tcp0) = (w.pose(i).translation.vector.z, w.tcp().translation.vector.z);
+        // 20 cm up at 2 cm per step with the gripper closed, then hold for 2 s. (Measured:
+        // 1-3 mm with 2 solver iterations at dt 1/400; with 1 iteration the cream cheese
+        // creeps out of the hand during the hold.)
+        let mut slip: f64 = 0.0;
+        for _ in 0..60 {
+            let up = if w.tcp().translation.vector.z < z_tcp0 + 0.20 {
+                0.4
+            } else {
+                0.0
+            };
+            w.step(&[0.0, 0.0, up, 0.0, 0.0, 0.0, 1.0])
+                .unwrap_or_else(|d| panic!("{}", d.message));
+            slip =
+                slip.max((w.pose(i).translation.vector - w.tcp().translation.vector - rel0).norm());
+        }
+        let lifted = w.tcp().translation.vector.z - z_tcp0;
+        assert!(lifted > 0.19, "{name}: the hand rose only {lifted:.3} m");
+        assert!(slip < 0.015, "{name}: slipped {slip:.4} m in the hand");
+        assert!(
+            w.pose(i).translation.vector.z - z_obj0 > 0.18,
+            "{name}: did not rise with the hand"
+        );
+        assert!(
+            predicates::holding(&w, i),
+            "{name}: no longer held after the lift"
+        );
+    }
+}
+
+#[test]
+fn an_open_gripper_drops_the_object() {
+    // The counterpart of the grasp test: nothing holds the object but friction.
+    let (mut w, i) = picked(KITCHEN, "pick up the cream cheese", "cream_cheese_1");
+    let z_tcp0 = w.tcp().translation.vector.z;
+    for _ in 0..30 {
+        let up = if w.tcp().translation.vector.z < z_tcp0 + 0.15 {
+            0.8
+        } else {
+            0.0
+        };
+        w.step(&[0.0, 0.0, up, 0.0, 0.0, 0.0, -1.0])
+            .unwrap_or_else(|d| panic!("{}", d.message));
+    }
+    assert!(!predicates::holding(&w, i));
+    let gap = w.tcp().translation.vector.z - w.pose(i).translation.vector.z;
+    assert!(
+        gap > 0.10,
+        "the object followed an open hand ({gap:.3} m below it)"
+    );
+}
+
+#[test]
+fn a_pulled_drawer_opens_past_its_threshold() {
+    let t = task(
+        "libero_goal/open_the_middle_drawer_of_the_cabinet.bddl",
+        None,
+    );
+    let mut w = world(&t, 0);
+    let c = idx(&w, "wooden_cabinet_1");
+    let q0 = w.joint_values(c);
+    assert!(q0[1] > -0.01, "the middle drawer starts open ({})", q0[1]);
+    assert!(!holds(&w, "Open(wooden_cabinet_1_middle_region)"));
+    let mut ex = ScriptedExpert::new(&t.scene);
+    let r = run_episode(&mut w, &t.plan, &mut ex, t.horizon, &mut NoObserver);
+    let q = w.joint_values(c);
+    assert!(r.success, "the expert did not open the drawer (q = {q:?})");
+    assert!(
+        q[1] < -0.14,
+        "the middle drawer is at {} m, threshold -0.14",
+        q[1]
+    );
+    // Its joint limit holds, and the other drawers did not move along.
+    assert!(
+        q[1] >= -0.16 - 0.005,
+        "the drawer went past its limit: {}",
+        q[1]
+    );
+    assert!(
+        (q[0] - q0[0]).abs() < 0.02 && (q[2] - q0[2]).abs() < 0.02,
+        "other drawers moved: {q0:?} -> {q:?}"
+    );
+}
+
+#[test]
+fn a_drawer_resists_and_stays_where_it_is_left() {
+    let t = task(KITCHEN, None);
+    let mut w = world(&t, 0);
+    let c = idx(&w, "wooden_cabinet_1");
+    w.set_joint_value(c, 0, -0.08);
+    w.settle(200).unwrap();
+    let q = w.joint_values(c)[0];
+    assert!(
+        (q + 0.08).abs() < 0.005,
+        "a half-open drawer drifted to {q}"
+    );
+    // Values past the limits are clamped to them.
+    w.set_joint_value(c, 0, -1.0);
+    assert!((w.joint_values(c)[0] + 0.16).abs() < 1e-3);
+}
+
+#[test]
+fn a_long_random_episode_stays_finite() {
+    let t = task(KITCHEN, None);
+    let mut w = world(&t, 2);
+    let mut r = RandomActions::new(11);
+    let (lo, hi) = (w.arena_spec.surface_z - 0.5, w.arena_spec.surface_z + 1.5);
+    for k in 0..600 {
+        let a = r.next(&w);
+        if let Err(d) = w.step(&a) {
+            panic!("random step {k}: {}", d.message);
+        }
+        if k % 50 == 0 {
+            for (i, e) in w.entities.iter().enumerate().filter(|(_, e)| !e.fixture) {
+                let p = w.pose(i).translation.vector;
+                assert!(p.iter().all(|x| x.is_finite()), "{} at {p:?}", e.name);
+                assert!(p.z > lo && p.z < hi, "{} left the scene: {p:?}", e.name);
+            }
+            let o = w.observe();
+            assert!(o
+                .proprio
+                .joints
+                .iter()
+                .chain(o.proprio.ee_pos.iter())
+                .all(|x| x.is_finite()));
+        }
+    }
+    // No object fell through the table.
+    for (i, e) in w.entities.iter().enumerate().filter(|(_, e)| !e.fixture) {
+        let z = w.aabb(i).0.z;
+        assert!(
+            z > w.arena_spec.surface_z - 0.01,
+            "{} sank into the table (bottom at {z:.3})",
+            e.name
+        );
+    }
+}
+
+#[test]
+fn a_non_finite_action_is_an_error_not_a_panic() {
+    let t = task(KITCHEN, None);
+    let mut w = world(&t, 0);
+    let e = w
+        .step(&[f32::NAN, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+        .expect_err("a NaN action was accepted");
+    assert_eq!(e.code, Code::SimUnstable);
+    let e = w
+        .step(&[0.0, 0.0, 0.0, f32::INFINITY, 0.0, 0.0, 0.0])
+        .expect_err("an infinite action was accepted");
+    assert_eq!(e.code, Code::SimUnstable);
+    // The world is untouched and steps on.
+    w.step(&[0.0; 7])
+        .expect("a valid action after a rejected one");
+}
+
+#[test]
+fn injected_nan_state_ends_the_step_with_a_diagnostic() {
+    let t = task(KITCHEN, None);
+    let mut w = world(&t, 0);
+    let i = idx(&w, "plate_1");
+    w.set_entity_velocity(i, V3::new(f64::NAN, 0.0, 0.0), V3::zeros());
+    let e = w
+        .step(&[0.0; 7])
+        .expect_err("a NaN velocity went unnoticed");
+    assert_eq!(e.code, Code::SimUnstable);
+    assert!(
+        e.message.contains("plate_1") || e.message.contains("physics engine"),
+        "unclear message: {}",
+        e.message
+    );
+}
+
+#[test]
+fn a_runaway_body_ends_the_step_with_a_diagnostic() {
+    let t = task(KITCHEN, None);
+    let mut w = world(&t, 0);
+    let i = idx(&w, "wine_bottle_1");
+    w.set_entity_velocity(i, V3::new(0.0, 0.0, 500.0), V3::zeros());
+    let e = w
+        .step(&[0.0; 7])
+        .expect_err("a body at 500 m/s went unnoticed");
+    assert_eq!(e.code, Code::SimUnstable);
+    assert!(
+        e.message.contains("wine_bottle_1"),
+        "the message does not name the body: {}",
+        e.message
+    );
+}
+
+/// A controller that emits a NaN action at step 5.
+struct Faulty(u32);
+impl Controller for Faulty {
+    fn reset(&mut self, _plan: &Plan, _obs: &Observation) {
+        self.0 = 0;
+    }
+    fn act(&mut self, _obs: &Observation) -> Decision {
+        self.0 += 1;
+        let x = if self.0 == 5 { f32::NAN } else { 0.0 };
+        Decision {
+            action: [x, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            pointer: 0,
+        }
+    }
+    fn name(&self) -> &str {
+        "faulty"
+    }
+}
+
+#[test]
+fn an_episode_with_a_fault_stops_with_the_error() {
+    let t = task(KITCHEN, None);
+    let mut w = world(&t, 0);
+    let r = run_episode(&mut w, &t.plan, &mut Faulty(0), t.horizon, &mut NoObserver);
+    assert!(!r.success);
+    assert_eq!(r.steps, 4, "the episode went on past the fault");
+    assert_eq!(r.error.as_ref().map(|d| d.code), Some(Code::SimUnstable));
+}
+
+// ---- predicates --------------------------------------------------------------------------
+
+/// Put object `i` with its bottom `lift` above `z` at (x, y), upright, and let it settle.
+fn drop_at(w: &mut World, i: usize, x: f64, y: f64, z: f64, settle: bool) {
+    let (lo, _) = w.aabb(i);
+    let p = w.pose(i);
+    let dz = p.translation.vector.z - lo.z;
+    let pose = Iso::translation(x, y, z + dz + 0.002);
+    w.set_entity_pose(i, &pose);
+    if settle {
+        w.settle(150).unwrap_or_else(|d| panic!("{}", d.message));
+    }
+}
+
+#[test]
+fn on_object_needs_contact_support_and_3cm() {
+    let t = task(KITCHEN, None);
+    let mut w = world(&t, 0);
+    let (bowl, plate) = (idx(&w, "akita_black_bowl_1"), idx(&w, "plate_1"));
+    assert!(
+        !holds(&w, "On(akita_black_bowl_1, plate_1)"),
+        "the bowl starts on the plate"
+    );
+    let pp = w.pose(plate).translation.vector;
+    let top = w.aabb(plate).1.z;
+    drop_at(&mut w, bowl, pp.x + 0.01, pp.y, top, true);
+    assert!(
+        holds(&w, "On(akita_black_bowl_1, plate_1)"),
+        "a bowl resting 1 cm off the plate's centre is not on it"
+    );
+    // Reverse roles: the plate is not on the bowl (support must be below).
+    assert!(!holds(&w, "On(plate_1, akita_black_bowl_1)"));
+    // Lifted 3 cm: no contact.
+    let b = w.pose(bowl).translation.vector;
+    w.set_entity_pose(bowl, &Iso::translation(b.x, b.y, b.z + 0.03));
+    assert!(
+        !holds(&w, "On(akita_black_bowl_1, plate_1)"),
+        "a bowl floating 3 cm above the plate is on it"
+    );
+    // Touching the plate's rim but 4+ cm off centre: not on it.
+    let (plo, phi) = w.aabb(plate);
+    let half = (phi.x - plo.x) / 2.0;
+    let sz = w.arena_spec.surface_z;
+    drop_at(&mut w, bowl, pp.x + half.max(0.045), pp.y, sz, true);
+    assert!(
+        !holds(&w, "On(akita_black_bowl_1, plate_1)"),
+        "a bowl beside the plate is on it"
+    );
+}
+
+#[test]
+fn on_region_is_inside_the_box_and_touching_its_parent() {
+    let t = task(KITCHEN, None);
+    let mut w = world(&t, 0);
+    // Initial placements hold after settling.
+    assert!(holds(&w, "On(plate_1, main_table_plate_region)"));
+    assert!(holds(
+        &w,
+        "On(cream_cheese_1, main_table_cream_cheese_region)"
+    ));
+    assert!(!holds(
+        &w,
+        "On(akita_black_bowl_1, main_table_plate_region)"
+    ));
+    // On the stove's cook region.
+    let bowl = idx(&w, "akita_black_bowl_1");
+    let Some(WorldRegion::Site { site, .. }) = predicates::region(&w, "flat_stove_1_cook_region")
+    else {
+        panic!("no cook region")
+    };
+    assert!(!holds(
+        &w,
+        "On(akita_black_bowl_1, flat_stove_1_cook_region)"
+    ));
+    let c = site.center();
+    drop_at(&mut w, bowl, c.x, c.y, site.top_z(), true);
+    assert!(
+        holds(&w, "On(akita_black_bowl_1, flat_stove_1_cook_region)"),
+        "a bowl on the burner is not on the cook region"
+    );
+    // Raised 12 cm: above the region's 10 cm band, and out of contact.
+    let b = w.pose(bowl).translation.vector;
+    w.set_entity_pose(bowl, &Iso::translation(b.x, b.y, b.z + 0.12));
+    assert!(!holds(
+        &w,
+        "On(akita_black_bowl_1, flat_stove_1_cook_region)"
+    ));
+}
+
+#[test]
+fn in_region_is_the_origin_inside_the_moving_drawer_box() {
+    let t = task(KITCHEN, None);
+    let mut w = world(&t, 0);
+    let cheese = idx(&w, "cream_cheese_1");
+    let c = idx(&w, "wooden_cabinet_1");
+    assert!(!holds(
+        &w,
+        "In(cream_cheese_1, wooden_cabinet_1_top_region)"
+    ));
+    w.set_joint_value(c, 0, -0.15);
+    let Some(WorldRegion::Site { test, .. }) =
+        predicates::region(&w, "wooden_cabinet_1_top_region")
+    else {
+        panic!("no top region")
+    };
+    let p = test.center();
+    w.set_entity_pose(cheese, &Iso::translation(p.x, p.y, p.z));
+    assert!(holds(&w, "In(cream_cheese_1, wooden_cabinet_1_top_region)"));
+    assert!(!holds(
+        &w,
+        "In(cream_cheese_1, wooden_cabinet_1_middle_region)"
+    ));
+    // The region moves with its drawer: closing the drawer takes the box away.
+    w.set_joint_value(c, 0, 0.0);
+    assert!(
+        !holds(&w, "In(cream_cheese_1, wooden_cabinet_1_top_region)"),
+        "the region did not move with the drawer"
+    );
+    // Above the box: not in it.
+    w.set_joint_value(c, 0, -0.15);
+    let top = test.center().z + test.aabb_half().z;
+    w.set_entity_pose(cheese, &Iso::translation(p.x, p.y, top + 0.02));
+    assert!(!holds(
+        &w,
+        "In(cream_cheese_1, wooden_cabinet_1_top_region)"
+    ));
+}
+
+#[test]
+fn in_a_basket_after_the_expert_puts_it_there() {
+    let t = task(
+        "libero_object/pick_up_the_ketchup_and_place_it_in_the_basket.bddl",
+        None,
+    );
+    let mut w = world(&t, 0);
+    assert!(!holds(&w, "In(ketchup_1, basket_1_contain_region)"));
+    let mut ex = ScriptedExpert::new(&t.scene);
+    let r = run_episode(&mut w, &t.plan, &mut ex, t.horizon, &mut NoObserver);
+    assert!(r.success, "{:?}", r.goal);
+    assert!(holds(&w, "In(ketchup_1, basket_1_contain_region)"));
+    // Taken out and put on the table next to the basket, it is no longer in.
+    let k = idx(&w, "ketchup_1");
+    let b = w.pose(idx(&w, "basket_1")).translation.vector;
+    let sz = w.arena_spec.surface_z;
+    drop_at(&mut w, k, b.x, b.y + 0.2, sz, false);
+    assert!(!holds(&w, "In(ketchup_1, basket_1_contain_region)"));
+}
+
+#[test]
+fn open_and_close_follow_the_drawer_thresholds() {
+    let t = task(KITCHEN, None);
+    let mut w = world(&t, 0);
+    let c = idx(&w, "wooden_cabinet_1");
+    let r = "wooden_cabinet_1_bottom_region";
+    // LIBERO: open below -0.14 m, closed above 0.0 m; in between neither.
+    for (q, open, close) in [
+        (0.004, false, true),
+        (-0.07, false, false),
+        (-0.139, false, false),
+        (-0.15, true, false),
+    ] {
+        w.set_joint_value(c, 2, q);
+        assert_eq!(holds(&w, &format!("Open({r})")), open, "Open at q = {q}");
+        assert_eq!(holds(&w, &format!("Close({r})")), close, "Close at q = {q}");
+        assert_eq!(holds(&w, &format!("!Open({r})")), !open);
+    }
+    // Only the named drawer's joint counts.
+    w.set_joint_value(c, 2, -0.15);
+    w.set_joint_value(c, 0, 0.002);
+    assert!(holds(&w, "Close(wooden_cabinet_1_top_region)"));
+    assert!(holds(&w, "Open(wooden_cabinet_1_bottom_region)"));
+}
+
+#[test]
+fn turnon_and_turnoff_follow_the_knob_angle() {
+    let t = task(KITCHEN, None);
+    let mut w = world(&t, 0);
+    let s = idx(&w, "flat_stove_1");
+    assert!(holds(&w, "Turnoff(flat_stove_1)"), "the stove starts on");
+    // LIBERO: on at >= 0.5 rad, off below 0.
+    for (q, on, off) in [
+        (-0.003, false, true),
+        (0.2, false, false),
+        (0.49, false, false),
+        (0.6, true, false),
+        (1.5, true, false),
+    ] {
+        w.set_joint_value(s, 0, q);
+        assert_eq!(holds(&w, "Turnon(flat_stove_1)"), on, "Turnon at {q}");
+        assert_eq!(holds(&w, "Turnoff(flat_stove_1)"), off, "Turnoff at {q}");
+    }
+}
+
+#[test]
+fn the_microwave_door_thresholds() {
+    let t = task(
+        "libero_10/KITCHEN_SCENE6_put_the_yellow_and_white_mug_in_the_microwave_and_close_it.bddl",
+        None,
+    );
+    let mut w = world(&t, 0);
+    let m = w
+        .entities
+        .iter()
+        .position(|e| e.category == "microwave")
+        .expect("a microwave");
+    let name = w.entities[m].name.clone();
+    for (q, open, close) in [
+        (0.0, false, true),
+        (-0.5, false, false),
+        (-1.4, true, false),
+    ] {
+        w.set_joint_value(m, 0, q);
+        assert_eq!(holds(&w, &format!("Open({name})")), open, "Open at {q}");
+        assert_eq!(holds(&w, &format!("Close({name})")), close, "Close at {q}");
+    }
+}
+
+#[test]
+fn unknown_predicates_and_names_are_reported() {
+    let t = task(KITCHEN, None);
+    let w = world(&t, 0);
+    let ctx = PredContext::new(&w);
+    assert!(predicates::eval_str(&w, "Levitating(plate_1)", &ctx).is_err());
+    assert!(predicates::eval_str(&w, "On(unicorn_1, plate_1)", &ctx).is_err());
+    assert!(
+        predicates::eval_str(&w, "Open(plate_1)", &ctx).is_err(),
+        "a plate has no joint to open"
+    );
+    assert!(
+        predicates::eval_str(&w, "On(plate_1)", &ctx).is_err(),
+        "wrong arity accepted"
+    );
+}
