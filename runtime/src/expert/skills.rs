@@ -703,6 +703,13 @@ pub struct Push {
     t: u32,
     zt: f64,
     retreat_to: V3,
+    /// The push direction's turn from the straight line to the goal (rad): where the
+    /// straight push would put the hand into a fixture, the object is pushed at an angle
+    /// (re-chosen as it moves, so the path bends toward the goal).
+    turn: f64,
+    /// Control steps since `turn` was chosen, and where the object was then.
+    since_turn: u32,
+    turn_from: V3,
 }
 
 impl Push {
@@ -714,17 +721,54 @@ impl Push {
             t: 0,
             zt: 0.0,
             retreat_to: V3::zeros(),
+            turn: 0.0,
+            since_turn: 0,
+            turn_from: V3::zeros(),
         }
     }
 
-    /// The pusher's TCP position behind the object for pushing it toward `goal`, and the
-    /// push direction.
-    fn pusher(m: &Model, i: usize, goal: &V3, push_z: f64, press: f64) -> (V3, V3, Quat) {
+    /// The smallest turn of the push direction (0, ±20°, ... ±80°) whose pusher spot the
+    /// closed gripper can reach at the push height without meeting anything but the object,
+    /// and along which the object's next 5 cm are clear of other things on the table.
+    /// `avoid`: a turn that just stalled (skipped).
+    fn choose_turn(m: &Model, i: usize, goal: &V3, push_z: f64, avoid: Option<f64>) -> f64 {
+        let (lo, hi) = m.aabb(i);
+        let r = 0.8 * ((hi.x - lo.x).min(hi.y - lo.y) / 2.0);
+        let o = m.poses[i].translation.vector;
+        let mut spot_only = None;
+        for k in 0..9 {
+            let mag = ((k + 1) / 2) as f64 * 20f64.to_radians();
+            let turn = if k % 2 == 1 { mag } else { -mag };
+            if avoid.is_some_and(|a| (a - turn).abs() < 1e-6) {
+                continue;
+            }
+            let (p, d, q) = Self::pusher(m, i, goal, push_z, 0.0, turn);
+            let phi = model::closing_angle(&q);
+            let floor = m.gripper_floor([p.x, p.y], [phi.cos(), phi.sin()], 0.0, &[i], 0.003);
+            if floor > push_z + 0.004 {
+                continue;
+            }
+            spot_only.get_or_insert(turn);
+            let ahead = o + d * 0.05;
+            let blocked = m
+                .height_at(&model::disc([ahead.x, ahead.y], r), |b| b.entity != i && !m.entities[b.entity].arena, f64::INFINITY)
+                .is_some_and(|z| z > lo.z.max(m.surface_z) + 0.004);
+            if !blocked {
+                return turn;
+            }
+        }
+        spot_only.unwrap_or(0.0)
+    }
+
+    /// The pusher's TCP position behind the object for pushing it toward `goal` (the
+    /// direction turned by `turn`), and the push direction.
+    fn pusher(m: &Model, i: usize, goal: &V3, push_z: f64, press: f64, turn: f64) -> (V3, V3, Quat) {
         let o = m.poses[i].translation.vector;
         let mut d = (goal - o).xy();
         if d.norm() < 1e-6 {
             d = nalgebra::Vector2::new(1.0, 0.0);
         }
+        let d = nalgebra::Rotation2::new(turn) * d;
         let d = Vector3::new(d.x, d.y, 0.0).normalize();
         // Object half extent along d at the push height.
         let mut ext: f64 = 0.0;
@@ -759,9 +803,15 @@ impl Push {
         let (lo, _) = m.aabb(i);
         let push_z = lo.z.max(m.surface_z) + 0.0125;
         let goal = tgt.point;
+        if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
+            eprintln!("push {:?} t {} obj {:.3?} goal {:.3?} tcp {:.3?} region {:?}", self.phase, self.t, m.poses[i].translation.vector.as_slice(), goal.as_slice(), m.tcp.translation.vector.as_slice(), tgt.region.map(|b| (b.center(), b.half)));
+        }
         match self.phase {
             PushPhase::Approach => {
-                let (p, _, q) = Self::pusher(m, i, &goal, push_z, 0.0);
+                if self.t == 1 {
+                    self.turn = Self::choose_turn(m, i, &goal, push_z, None);
+                }
+                let (p, _, q) = Self::pusher(m, i, &goal, push_z, 0.0, self.turn);
                 if self.t == 1 {
                     let tcp = m.tcp.translation.vector;
                     self.zt = (path_top(m, &tcp, &p, 0.05, &[]) + TIP + 0.04).max(push_z + 0.06);
@@ -789,12 +839,29 @@ impl Push {
                     self.go(PushPhase::Retreat);
                     return self.step(scene, m);
                 }
-                let (p, d, q) = Self::pusher(m, i, &goal, push_z, 0.015);
-                // Re-position behind the object if it drifted sideways.
+                // A turned push bends back toward the straight line once that is free; a
+                // push that stalls (the object blocked) tries another direction.
+                self.since_turn += 1;
+                if self.since_turn == 1 {
+                    self.turn_from = o;
+                }
+                if self.since_turn > 25 && (o - self.turn_from).xy().norm() < 0.005 {
+                    self.turn = Self::choose_turn(m, i, &goal, push_z, Some(self.turn));
+                    self.since_turn = 0;
+                } else if self.turn != 0.0 && self.since_turn > 15 && self.since_turn % 5 == 0 {
+                    let t = Self::choose_turn(m, i, &goal, push_z, None);
+                    if t.abs() < self.turn.abs() {
+                        self.turn = t;
+                        self.since_turn = 0;
+                    }
+                }
+                let (p, d, q) = Self::pusher(m, i, &goal, push_z, 0.015, self.turn);
+                // Re-position behind the object if it drifted sideways (from above when
+                // far off, so as not to drag it along).
                 let tcp = m.tcp.translation.vector;
                 let lateral = (tcp - p) - d * (tcp - p).dot(&d);
                 let target = if lateral.norm() > 0.02 {
-                    Self::pusher(m, i, &goal, push_z, 0.0).0 - d * 0.02
+                    Self::pusher(m, i, &goal, push_z, 0.0, self.turn).0 - d * 0.02
                 } else {
                     p
                 };
