@@ -249,6 +249,9 @@ impl Pick {
             }
             PickPhase::Approach => {
                 let g = self.grasp.expect("planned");
+                if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
+                    eprintln!("pick approach t {} pre {:.3?} grasp {:.3?} phi {:.2} tcp {:.3?} zt {:.3}", self.t, self.pre.as_slice(), g.pos.as_slice(), g.phi, m.tcp.translation.vector.as_slice(), self.zt);
+                }
                 let q = down_with_closing(g.phi);
                 let w = travel(m, &self.pre, self.zt);
                 if dist(m, &self.pre) < 0.012 && rot_err(m, &q) < 0.06 {
@@ -1034,15 +1037,23 @@ impl Articulate {
             ));
             self.up = if c1 <= c2 { 1.0 } else { -1.0 };
         }
-        let rot = horizontal_up([a.x, a.y], self.up);
-        self.rot = rot;
-        // Pull: pinch the bar's middle. Push: touch the bar's front with the finger tips.
-        let engage = if self.open {
-            hc
+        // Pull: pinch the bar's middle with a horizontal hand. Push: press the bar's front
+        // with the side of the closed fingers, the hand pointing down (a horizontal hand is
+        // ~19 cm tall across its fingers and cannot get down to a bottom drawer).
+        let (rot, engage, pre) = if self.open {
+            let rot = horizontal_up([a.x, a.y], self.up);
+            (rot, hc, hc - a * 0.09)
         } else {
-            hc - a * (depth + TIP + 0.002)
+            let phi = model::nearest_closing(a.y.atan2(a.x) + std::f64::consts::FRAC_PI_2, model::closing_angle(&m.tcp.rotation));
+            let rot = down_with_closing(phi);
+            let mut e = hc - a * (depth + FINGER_HALF[0] + 0.004);
+            // Finger tips clear of the table and of the cabinet's other parts.
+            let part = k + 1;
+            let floor = m.gripper_floor_where([e.x, e.y], [phi.cos(), phi.sin()], 0.0, |b| !(b.entity == i && b.part == part), 0.004);
+            e.z = e.z.max(floor);
+            (rot, e, e - a * 0.04)
         };
-        let pre = engage - a * 0.09;
+        self.rot = rot;
         match self.phase {
             ArtPhase::Approach => {
                 if done && self.t == 1 {
