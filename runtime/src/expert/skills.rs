@@ -265,6 +265,9 @@ impl Pick {
             }
             PickPhase::Descend => {
                 let g = self.grasp.expect("planned");
+                if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
+                    eprintln!("pick descend t {} grasp {:.3?} tcp {:.3?} obj {:.3?} grip {:.4}", self.t, g.pos.as_slice(), m.tcp.translation.vector.as_slice(), m.poses[i].translation.vector.as_slice(), m.gripper);
+                }
                 let q = down_with_closing(g.phi);
                 if dist(m, &g.pos) < 0.004 || self.t > 40 {
                     self.last_open = m.gripper;
@@ -427,6 +430,9 @@ impl Place {
         let mut tgt = tgt;
         if let (Some(b), false) = (&tgt.region, tgt.on_object) {
             tgt.point = slot_point(m, i, b, self.slot, self.slots);
+            if self.inside {
+                tgt.point = open_point(m, i, b, tgt.point);
+            }
         }
 
         // Orientation: keep the grasp, but turn the object to fit a narrow region.
@@ -455,10 +461,35 @@ impl Place {
                 }
             }
         }
-        // Where the TCP goes so the object's origin ends over the target point.
-        let d_rot = rot * tcp.rotation.inverse();
-        let off = d_rot * (obj_pose.translation.vector - tp); // object origin relative to TCP, after the turn
-        let xy = tgt.point - off;
+        // Where the TCP goes so the object's origin ends over the target point, for a hand
+        // orientation `rot`; and the lowest the gripper gets there.
+        let goal_for = |rot: &Quat| {
+            let d_rot = rot * tcp.rotation.inverse();
+            let off = d_rot * (obj_pose.translation.vector - tp); // object origin relative to TCP, after the turn
+            let xy = tgt.point - off;
+            let phi = model::closing_angle(rot);
+            (xy, m.gripper_floor([xy.x, xy.y], [phi.cos(), phi.sin()], m.gripper, &[i], 0.006))
+        };
+        // Into a container, a quarter turn of the hand may let it go lower (the hand is long
+        // across its fingers: parallel to a cabinet's front it clears it, across it not).
+        if self.inside && tgt.region.is_some() {
+            let oyaw = geometry::yaw_of(&obj_pose.rotation);
+            let (ex, ey) = footprint(m, i, oyaw);
+            let round = (ex - ey).abs() < 0.01;
+            let (_, f0) = goal_for(&rot);
+            let mut best = (f0, rot);
+            for turn in [std::f64::consts::FRAC_PI_2, -std::f64::consts::FRAC_PI_2] {
+                let b = tgt.region.as_ref().expect("checked");
+                let fits = round || fits_rotated(ex, ey, oyaw + turn, geometry::yaw_of(&b.pose.rotation), b.half.x, b.half.y);
+                let cand = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), turn) * rot;
+                let (_, f) = goal_for(&cand);
+                if fits && f < best.0 - 0.01 {
+                    best = (f, cand);
+                }
+            }
+            rot = best.1;
+        }
+        let (xy, _) = goal_for(&rot);
 
         // Support height under the object's footprint (its bottom part) at the goal.
         let foot = bottom_radius(m, i);
@@ -489,12 +520,14 @@ impl Place {
         };
         let mut release = support + 0.008 - hang;
         // The gripper must clear everything else at the goal (container walls, neighbours).
-        let phi = model::closing_angle(&rot);
-        let floor = m.gripper_floor([xy.x, xy.y], [phi.cos(), phi.sin()], m.gripper, &[i], 0.006);
+        let (_, floor) = goal_for(&rot);
         // Only the hand and finger boxes above the support count, so take the floor only
         // when it is above the support-based height.
         release = release.max(floor);
         self.goal = Vector3::new(xy.x, xy.y, release);
+        if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
+            eprintln!("place plan point {:.3?} goal {:.3?} support {support:.3} floor {floor:.3} hang {hang:.3} phi {:.2}", tgt.point.as_slice(), self.goal.as_slice(), model::closing_angle(&rot));
+        }
         self.point = tgt.point;
         self.rot = rot;
         self.zt = (path_top(m, &tp, &self.goal, 0.06, &[i]) - hang + 0.035)
@@ -631,6 +664,56 @@ fn slot_point(m: &Model, i: usize, b: &Obb, slot: usize, slots: usize) -> V3 {
         p = c + axis * off;
     }
     p
+}
+
+/// The point of region box `b` nearest `start` where object `i` can be lowered in from
+/// above: nothing overhead (a cabinet's body over the back of a pulled-out drawer) within
+/// the object's footprint, and the most room from the walls when room is short. `start`
+/// if it is free, or if every point is covered (a container entered sideways).
+fn open_point(m: &Model, i: usize, b: &Obb, start: V3) -> V3 {
+    let (lo, hi) = m.aabb(i);
+    let r = ((hi.x - lo.x).max(hi.y - lo.y)) / 2.0;
+    let height = hi.z - lo.z;
+    let floor = b.center().z - b.aabb_half().z;
+    let overhead = |w: &model::WBox| w.lo.z > floor + 0.02 && w.lo.z < floor + height + 0.10;
+    let wall = |w: &model::WBox| w.lo.z < floor + 0.02 && w.hi.z > floor + 0.02;
+    // Horizontal room around `c`: distance to the nearest overhead box or wall.
+    let room = |c: &V3, walls: bool| {
+        m.boxes
+            .iter()
+            .filter(|w| w.entity != i && (overhead(w) || (walls && wall(w))))
+            .map(|w| {
+                let dx = (w.lo.x - c.x).max(c.x - w.hi.x).max(0.0);
+                let dy = (w.lo.y - c.y).max(c.y - w.hi.y).max(0.0);
+                (dx * dx + dy * dy).sqrt()
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    if room(&start, false) > r + 0.01 {
+        return start;
+    }
+    let mut best_free: Option<(f64, V3)> = None;
+    let mut best_room: Option<(f64, V3)> = None;
+    let n = 12;
+    for u in 0..=n {
+        for v in 0..=n {
+            let l = V3::new(b.half.x * (2.0 * u as f64 / n as f64 - 1.0), b.half.y * (2.0 * v as f64 / n as f64 - 1.0), 0.0);
+            let c = (b.pose * Point3::from(l)).coords;
+            let c = V3::new(c.x, c.y, start.z);
+            if room(&c, false) < 0.003 {
+                continue; // under the cabinet
+            }
+            let rm = room(&c, true);
+            let d = (c - start).norm();
+            if rm > r + 0.008 && best_free.is_none_or(|(bd, _)| d < bd) {
+                best_free = Some((d, c));
+            }
+            if best_room.is_none_or(|(br, _)| rm > br) {
+                best_room = Some((rm, c));
+            }
+        }
+    }
+    best_free.or(best_room).map(|(_, c)| c).unwrap_or(start)
 }
 
 /// Radius of the part of entity `i` within 1 cm of its bottom (what it will stand on).
@@ -1054,6 +1137,9 @@ impl Articulate {
             (rot, e, e - a * 0.04)
         };
         self.rot = rot;
+        if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
+            eprintln!("drawer {:?} t {} q {q:.3} goal {goal:.3} hc {:.3?} engage {:.3?} tcp {:.3?}", self.phase, self.t, hc.as_slice(), engage.as_slice(), m.tcp.translation.vector.as_slice());
+        }
         match self.phase {
             ArtPhase::Approach => {
                 if done && self.t == 1 {
