@@ -653,3 +653,35 @@ fn unknown_predicates_and_names_are_reported() {
         "wrong arity accepted"
     );
 }
+
+// ---- demonstrations ----------------------------------------------------------------------
+
+#[test]
+fn a_recorded_demo_reads_back_and_replays_to_success() {
+    let t = task(KITCHEN, None);
+    // DART noise makes some episodes fail; the first successful one of a few seeds.
+    let (seed, ep, r) = (0..6)
+        .map(|s| {
+            let (ep, r) = nsvla_runtime::record::record_episode(&t, s, 0.05, SimConfig::default()).expect("record");
+            (s, ep, r)
+        })
+        .find(|(_, ep, r)| ep.success && r.success)
+        .expect("no noisy episode succeeded in 6 seeds");
+    assert_eq!(ep.steps.len() as u32, r.steps);
+    let dir = std::env::temp_dir().join(format!("nsvla_demo_test_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = nsvla_runtime::demo::write(&dir, &ep).expect("write");
+    let back = nsvla_runtime::demo::read(&path).expect("read");
+    std::fs::remove_dir_all(&dir).ok();
+    assert_eq!(back.steps.len(), ep.steps.len());
+    assert_eq!(back.steps[5].obs.proprio, ep.steps[5].obs.proprio);
+    assert_eq!(back.steps.last().unwrap().primitive, ep.steps.last().unwrap().primitive);
+    // Noise was injected into the executed actions, not the recorded targets.
+    assert!(back.steps.iter().any(|s| s.action != s.executed));
+    // Replaying the executed actions in a fresh world of the same seed reaches the goal.
+    let mut w = world(&t, seed);
+    for s in &back.steps {
+        w.step(&s.executed).unwrap();
+    }
+    assert!(holds(&w, "On(akita_black_bowl_1, plate_1)"), "the replayed demo does not reach the goal");
+}
