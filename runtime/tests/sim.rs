@@ -81,7 +81,7 @@ impl RandomActions {
             0.5 * s[3],
             0.5 * s[4],
             0.5 * s[5],
-            if (self.k / 20) % 2 == 0 { 1.0 } else { -1.0 },
+            if (self.k / 20).is_multiple_of(2) { 1.0 } else { -1.0 },
         ];
         // A weak pull toward a point over the table keeps the walk within reach; random
         // pushes into the table, the cabinet and the objects still happen.
@@ -662,7 +662,8 @@ fn a_recorded_demo_reads_back_and_replays_to_success() {
     // DART noise makes some episodes fail; the first successful one of a few seeds.
     let (seed, ep, r) = (0..6)
         .map(|s| {
-            let (ep, r) = nsvla_runtime::record::record_episode(&t, s, 0.05, SimConfig::default()).expect("record");
+            let (ep, r) = nsvla_runtime::record::record_episode(&t, s, 0.05, SimConfig::default())
+                .expect("record");
             (s, ep, r)
         })
         .find(|(_, ep, r)| ep.success && r.success)
@@ -675,7 +676,10 @@ fn a_recorded_demo_reads_back_and_replays_to_success() {
     std::fs::remove_dir_all(&dir).ok();
     assert_eq!(back.steps.len(), ep.steps.len());
     assert_eq!(back.steps[5].obs.proprio, ep.steps[5].obs.proprio);
-    assert_eq!(back.steps.last().unwrap().primitive, ep.steps.last().unwrap().primitive);
+    assert_eq!(
+        back.steps.last().unwrap().primitive,
+        ep.steps.last().unwrap().primitive
+    );
     // Noise was injected into the executed actions, not the recorded targets.
     assert!(back.steps.iter().any(|s| s.action != s.executed));
     // Replaying the executed actions in a fresh world of the same seed reaches the goal.
@@ -683,5 +687,8 @@ fn a_recorded_demo_reads_back_and_replays_to_success() {
     for s in &back.steps {
         w.step(&s.executed).unwrap();
     }
-    assert!(holds(&w, "On(akita_black_bowl_1, plate_1)"), "the replayed demo does not reach the goal");
+    assert!(
+        holds(&w, "On(akita_black_bowl_1, plate_1)"),
+        "the replayed demo does not reach the goal"
+    );
 }

@@ -250,7 +250,15 @@ impl Pick {
             PickPhase::Approach => {
                 let g = self.grasp.expect("planned");
                 if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
-                    eprintln!("pick approach t {} pre {:.3?} grasp {:.3?} phi {:.2} tcp {:.3?} zt {:.3}", self.t, self.pre.as_slice(), g.pos.as_slice(), g.phi, m.tcp.translation.vector.as_slice(), self.zt);
+                    eprintln!(
+                        "pick approach t {} pre {:.3?} grasp {:.3?} phi {:.2} tcp {:.3?} zt {:.3}",
+                        self.t,
+                        self.pre.as_slice(),
+                        g.pos.as_slice(),
+                        g.phi,
+                        m.tcp.translation.vector.as_slice(),
+                        self.zt
+                    );
                 }
                 let q = down_with_closing(g.phi);
                 let w = travel(m, &self.pre, self.zt);
@@ -266,7 +274,14 @@ impl Pick {
             PickPhase::Descend => {
                 let g = self.grasp.expect("planned");
                 if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
-                    eprintln!("pick descend t {} grasp {:.3?} tcp {:.3?} obj {:.3?} grip {:.4}", self.t, g.pos.as_slice(), m.tcp.translation.vector.as_slice(), m.poses[i].translation.vector.as_slice(), m.gripper);
+                    eprintln!(
+                        "pick descend t {} grasp {:.3?} tcp {:.3?} obj {:.3?} grip {:.4}",
+                        self.t,
+                        g.pos.as_slice(),
+                        m.tcp.translation.vector.as_slice(),
+                        m.poses[i].translation.vector.as_slice(),
+                        m.gripper
+                    );
                 }
                 let q = down_with_closing(g.phi);
                 if dist(m, &g.pos) < 0.004 || self.t > 40 {
@@ -468,19 +483,29 @@ impl Place {
             let off = d_rot * (obj_pose.translation.vector - tp); // object origin relative to TCP, after the turn
             let xy = tgt.point - off;
             let phi = model::closing_angle(rot);
-            (xy, m.gripper_floor([xy.x, xy.y], [phi.cos(), phi.sin()], m.gripper, &[i], 0.006))
+            (
+                xy,
+                m.gripper_floor([xy.x, xy.y], [phi.cos(), phi.sin()], m.gripper, &[i], 0.006),
+            )
         };
         // Into a container, a quarter turn of the hand may let it go lower (the hand is long
         // across its fingers: parallel to a cabinet's front it clears it, across it not).
-        if self.inside && tgt.region.is_some() {
+        if let (true, Some(b)) = (self.inside, tgt.region.as_ref()) {
             let oyaw = geometry::yaw_of(&obj_pose.rotation);
             let (ex, ey) = footprint(m, i, oyaw);
             let round = (ex - ey).abs() < 0.01;
             let (_, f0) = goal_for(&rot);
             let mut best = (f0, rot);
             for turn in [std::f64::consts::FRAC_PI_2, -std::f64::consts::FRAC_PI_2] {
-                let b = tgt.region.as_ref().expect("checked");
-                let fits = round || fits_rotated(ex, ey, oyaw + turn, geometry::yaw_of(&b.pose.rotation), b.half.x, b.half.y);
+                let fits = round
+                    || fits_rotated(
+                        ex,
+                        ey,
+                        oyaw + turn,
+                        geometry::yaw_of(&b.pose.rotation),
+                        b.half.x,
+                        b.half.y,
+                    );
                 let cand = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), turn) * rot;
                 let (_, f) = goal_for(&cand);
                 if fits && f < best.0 - 0.01 {
@@ -697,7 +722,11 @@ fn open_point(m: &Model, i: usize, b: &Obb, start: V3) -> V3 {
     let n = 12;
     for u in 0..=n {
         for v in 0..=n {
-            let l = V3::new(b.half.x * (2.0 * u as f64 / n as f64 - 1.0), b.half.y * (2.0 * v as f64 / n as f64 - 1.0), 0.0);
+            let l = V3::new(
+                b.half.x * (2.0 * u as f64 / n as f64 - 1.0),
+                b.half.y * (2.0 * v as f64 / n as f64 - 1.0),
+                0.0,
+            );
             let c = (b.pose * Point3::from(l)).coords;
             let c = V3::new(c.x, c.y, start.z);
             if room(&c, false) < 0.003 {
@@ -837,7 +866,11 @@ impl Push {
             spot_only.get_or_insert(turn);
             let ahead = o + d * 0.05;
             let blocked = m
-                .height_at(&model::disc([ahead.x, ahead.y], r), |b| b.entity != i && !m.entities[b.entity].arena, f64::INFINITY)
+                .height_at(
+                    &model::disc([ahead.x, ahead.y], r),
+                    |b| b.entity != i && !m.entities[b.entity].arena,
+                    f64::INFINITY,
+                )
                 .is_some_and(|z| z > lo.z.max(m.surface_z) + 0.004);
             if !blocked {
                 return turn;
@@ -848,7 +881,14 @@ impl Push {
 
     /// The pusher's TCP position behind the object for pushing it toward `goal` (the
     /// direction turned by `turn`), and the push direction.
-    fn pusher(m: &Model, i: usize, goal: &V3, push_z: f64, press: f64, turn: f64) -> (V3, V3, Quat) {
+    fn pusher(
+        m: &Model,
+        i: usize,
+        goal: &V3,
+        push_z: f64,
+        press: f64,
+        turn: f64,
+    ) -> (V3, V3, Quat) {
         let o = m.poses[i].translation.vector;
         let mut d = (goal - o).xy();
         if d.norm() < 1e-6 {
@@ -890,7 +930,15 @@ impl Push {
         let push_z = lo.z.max(m.surface_z) + 0.0125;
         let goal = tgt.point;
         if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
-            eprintln!("push {:?} t {} obj {:.3?} goal {:.3?} tcp {:.3?} region {:?}", self.phase, self.t, m.poses[i].translation.vector.as_slice(), goal.as_slice(), m.tcp.translation.vector.as_slice(), tgt.region.map(|b| (b.center(), b.half)));
+            eprintln!(
+                "push {:?} t {} obj {:.3?} goal {:.3?} tcp {:.3?} region {:?}",
+                self.phase,
+                self.t,
+                m.poses[i].translation.vector.as_slice(),
+                goal.as_slice(),
+                m.tcp.translation.vector.as_slice(),
+                tgt.region.map(|b| (b.center(), b.half))
+            );
         }
         match self.phase {
             PushPhase::Approach => {
@@ -934,7 +982,7 @@ impl Push {
                 if self.since_turn > 25 && (o - self.turn_from).xy().norm() < 0.005 {
                     self.turn = Self::choose_turn(m, i, &goal, push_z, Some(self.turn));
                     self.since_turn = 0;
-                } else if self.turn != 0.0 && self.since_turn > 15 && self.since_turn % 5 == 0 {
+                } else if self.turn != 0.0 && self.since_turn > 15 && self.since_turn.is_multiple_of(5) {
                     let t = Self::choose_turn(m, i, &goal, push_z, None);
                     if t.abs() < self.turn.abs() {
                         self.turn = t;
@@ -1127,18 +1175,34 @@ impl Articulate {
             let rot = horizontal_up([a.x, a.y], self.up);
             (rot, hc, hc - a * 0.09)
         } else {
-            let phi = model::nearest_closing(a.y.atan2(a.x) + std::f64::consts::FRAC_PI_2, model::closing_angle(&m.tcp.rotation));
+            let phi = model::nearest_closing(
+                a.y.atan2(a.x) + std::f64::consts::FRAC_PI_2,
+                model::closing_angle(&m.tcp.rotation),
+            );
             let rot = down_with_closing(phi);
             let mut e = hc - a * (depth + FINGER_HALF[0] + 0.004);
             // Finger tips clear of the table and of the cabinet's other parts.
             let part = k + 1;
-            let floor = m.gripper_floor_where([e.x, e.y], [phi.cos(), phi.sin()], 0.0, |b| !(b.entity == i && b.part == part), 0.004);
+            let floor = m.gripper_floor_where(
+                [e.x, e.y],
+                [phi.cos(), phi.sin()],
+                0.0,
+                |b| !(b.entity == i && b.part == part),
+                0.004,
+            );
             e.z = e.z.max(floor);
             (rot, e, e - a * 0.04)
         };
         self.rot = rot;
         if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
-            eprintln!("drawer {:?} t {} q {q:.3} goal {goal:.3} hc {:.3?} engage {:.3?} tcp {:.3?}", self.phase, self.t, hc.as_slice(), engage.as_slice(), m.tcp.translation.vector.as_slice());
+            eprintln!(
+                "drawer {:?} t {} q {q:.3} goal {goal:.3} hc {:.3?} engage {:.3?} tcp {:.3?}",
+                self.phase,
+                self.t,
+                hc.as_slice(),
+                engage.as_slice(),
+                m.tcp.translation.vector.as_slice()
+            );
         }
         match self.phase {
             ArtPhase::Approach => {
