@@ -195,6 +195,8 @@ pub struct Pick {
     stable: u32,
     /// Lift height above the grasp (m).
     lift: f64,
+    /// Control steps spent at the pre-grasp point without the hand's turn converging.
+    stuck: u32,
 }
 
 impl Pick {
@@ -211,6 +213,7 @@ impl Pick {
             last_open: 1.0,
             stable: 0,
             lift: 0.10,
+            stuck: 0,
         }
     }
 
@@ -226,6 +229,7 @@ impl Pick {
         self.t += 1;
         match self.phase {
             PickPhase::Plan => {
+                self.stuck = 0;
                 let Some(g) = grasp::plan(m, i) else {
                     return Out::GiveUp;
                 };
@@ -265,6 +269,16 @@ impl Pick {
                 if dist(m, &self.pre) < 0.012 && rot_err(m, &q) < 0.06 {
                     self.go(PickPhase::Descend);
                     return self.step(m);
+                }
+                // In place but the wrist cannot turn there (joint 7 at its limit): the same
+                // grasp with the fingers swapped is half a turn away the other way.
+                if dist(m, &self.pre) < 0.012 {
+                    self.stuck += 1;
+                    if self.stuck == 20 {
+                        if let Some(g) = self.grasp.as_mut() {
+                            g.phi = geometry::wrap(g.phi + std::f64::consts::PI);
+                        }
+                    }
                 }
                 if self.t > 120 {
                     self.go(PickPhase::Retry);
@@ -982,7 +996,10 @@ impl Push {
                 if self.since_turn > 25 && (o - self.turn_from).xy().norm() < 0.005 {
                     self.turn = Self::choose_turn(m, i, &goal, push_z, Some(self.turn));
                     self.since_turn = 0;
-                } else if self.turn != 0.0 && self.since_turn > 15 && self.since_turn.is_multiple_of(5) {
+                } else if self.turn != 0.0
+                    && self.since_turn > 15
+                    && self.since_turn.is_multiple_of(5)
+                {
                     let t = Self::choose_turn(m, i, &goal, push_z, None);
                     if t.abs() < self.turn.abs() {
                         self.turn = t;
