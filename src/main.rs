@@ -33,11 +33,30 @@ enum Command {
     Fmt(cmd::fmt::Args),
     /// Run the plan unit tests of .nsv files (default: examples/)
     Test(cmd::test::Args),
+    /// Train the learned policy (pointer classifier + chunked solver) from demonstrations
+    Train(cmd::train::Args),
+    /// Evaluate a policy (or the scripted expert) on a suite of task files: SR, PSCR, length
+    Eval(cmd::eval::Args),
+    /// Execute an instruction or a plan with the scripted expert in the simulator
+    Run(cmd::run::Args),
+    /// Record demonstrations of the scripted expert on a directory of task files
+    Demos(cmd::demos::Args),
+    /// Measure timings (`bench policy`: decision latency; `bench sim`: simulator throughput;
+    /// `bench expert`: the scripted expert's success table)
+    Bench(cmd::bench::Args),
     /// Run the language server for .nsv files (LSP over standard input and output)
     Lsp(cmd::lsp::Args),
 }
 
 fn main() -> ExitCode {
+    // candle's CPU kernels stay single-threaded (on 2 cores, threads made small ops ~100x
+    // slower); the learned policy parallelises across environments instead. Set before any
+    // thread exists, and only where the user has not chosen.
+    for var in ["RAYON_NUM_THREADS", "CANDLE_NUM_THREADS"] {
+        if std::env::var_os(var).is_none() {
+            std::env::set_var(var, "1");
+        }
+    }
     // A panic is a bug in nsvla: report it as an internal error with exit code 101.
     std::panic::set_hook(Box::new(|info| {
         eprintln!("error[E0099]: internal error: {info}");
@@ -50,6 +69,11 @@ fn main() -> ExitCode {
         Command::Explain(a) => cmd::explain::run(a),
         Command::Devset(a) => cmd::devset::run(a),
         Command::Fmt(a) => cmd::fmt::run(a),
+        Command::Train(a) => cmd::train::run(a),
+        Command::Eval(a) => cmd::eval::run(a),
+        Command::Run(a) => cmd::run::run(a),
+        Command::Demos(a) => cmd::demos::run(a),
+        Command::Bench(a) => cmd::bench::run(a),
         Command::Lsp(a) => cmd::lsp::run(a),
         Command::Test(a) => cmd::test::run(a),
     });

@@ -1,14 +1,19 @@
 //! One module per sub-command. Each parses nothing itself (clap does) and returns an
 //! [`Exit`] code; printing goes through the renderers of `nsvla_compiler::diag`.
 
+pub mod bench;
 pub mod check;
 pub mod check_nsv;
 pub mod compile;
-pub mod devset;
+pub mod demos;
+pub mod eval;
 pub mod explain;
 pub mod fmt;
+pub mod run;
+pub mod devset;
 pub mod lsp;
 pub mod test;
+pub mod train;
 
 use std::process::ExitCode;
 

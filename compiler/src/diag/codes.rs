@@ -200,6 +200,35 @@ codes! {
     NsvCategoryKind = ("E0820", Error, "a fixture declared with an object category, or an object with a fixture category");
     /// A plan unit test (`test "..." { ... }`) failed: an expectation does not hold.
     NsvTestFailed = ("E0821", Error, "a plan test's expectation does not hold");
+
+    // ---- E09xx: runtime (E0900-E0949: simulator, expert, episodes, demonstrations) ------
+    /// A scene entity's category is not in stdlib/objects.json; it is simulated as a box.
+    SimUnknownCategory = ("W0901", Warning, "unknown object category: simulated as a generic box");
+    /// NaN, infinite or runaway state in the physics: the episode is stopped.
+    SimUnstable = ("E0902", Error, "the simulation became numerically unstable");
+    /// Rejection sampling could not place an entity without interpenetration.
+    SimPlacement = ("E0903", Error, "an entity could not be placed without interpenetration");
+    /// The scene lacks what the simulator needs (a table or floor, a region's target...).
+    SimScene = ("E0904", Error, "the scene cannot be simulated");
+    /// A plan step names an operation or argument the runtime cannot execute.
+    SimPlanStep = ("E0905", Error, "a plan step cannot be executed by the runtime");
+    /// A demonstration file or directory is malformed.
+    DemoFormat = ("E0906", Error, "a demonstration file is malformed");
+    /// An init atom of the scene cannot be realised (e.g. an unknown region); it is ignored.
+    SimInitAtom = ("W0907", Warning, "an initial atom of the scene could not be realised");
+    /// A goal atom the simulator cannot evaluate geometrically.
+    SimPredicate = ("W0908", Warning, "a goal atom cannot be evaluated by the simulator");
+
+    // ---- E095x-E096x: learned policy, training and evaluation (runtime::policy, train, eval)
+    CheckpointRead = ("E0950", Error, "a policy checkpoint could not be read (missing directory or file)");
+    CheckpointCorrupt = ("E0951", Error, "a policy checkpoint is corrupt (unparsable config or weights)");
+    CheckpointMismatch = ("E0952", Error, "a policy checkpoint does not match its configuration, its data or this build");
+    DemosInvalid = ("E0953", Error, "a demonstration file is malformed");
+    DemosMissing = ("E0954", Error, "no usable demonstrations were found");
+    TrainConfig = ("E0955", Error, "the training or evaluation configuration is invalid");
+    TrainDiverged = ("E0956", Error, "training diverged (a loss became non-finite)");
+    UnseenPrimitive = ("W0957", Warning, "the plan uses a primitive the policy was not trained on");
+    EvalSuite = ("E0958", Error, "an evaluation suite could not be loaded or compiled");
 }
 
 impl std::fmt::Display for Code {

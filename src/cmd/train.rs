@@ -1,0 +1,113 @@
+//! `nsvlac train`: behaviour cloning of the solver and supervision of the pointer
+//! classifier from recorded demonstrations (`nsvla_runtime::train`).
+
+use super::{eprint_diagnostics, exit_for, Exit, Format};
+use nsvla_compiler::diag::{Code, Diagnostic, Sources};
+use nsvla_runtime::policy::features::Variant;
+use nsvla_runtime::train::{self, TrainConfig, TrainOptions};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub struct Args {
+    /// Directory of demonstrations (written by `nsvlac demos`)
+    #[arg(long)]
+    pub demos: PathBuf,
+    /// Output directory of the checkpoint
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Training epochs (default: the config's, 200)
+    #[arg(long)]
+    pub epochs: Option<usize>,
+    /// Random seed (weights, batches)
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Demonstrations per task used for training (1 = the paper's 1-shot setting)
+    #[arg(long)]
+    pub shots: Option<usize>,
+    /// Training configuration as JSON (fields of `TrainConfig`; absent fields default)
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Policy variant: the full model or one of the ablations
+    #[arg(long, value_parser = ["nsvla", "flat", "no_prim_cond"])]
+    pub variant: Option<String>,
+    /// Continue the run in --out from its last checkpoint
+    #[arg(long)]
+    pub resume: bool,
+    /// Worker threads for feature extraction and for training the two networks (max 2)
+    #[arg(long, default_value_t = 2)]
+    pub threads: usize,
+    #[arg(long, value_enum, default_value_t)]
+    pub format: Format,
+}
+
+fn fail(d: Diagnostic) -> Exit {
+    eprint_diagnostics(std::slice::from_ref(&d), &Sources::new());
+    exit_for(&[d])
+}
+
+pub fn run(args: Args) -> Exit {
+    let mut cfg = match &args.config {
+        Some(path) => {
+            let text = match std::fs::read_to_string(path) {
+                Ok(t) => t,
+                Err(e) => return fail(Diagnostic::new(Code::IoRead, format!("cannot read `{}`: {e}", path.display()))),
+            };
+            match serde_json::from_str::<TrainConfig>(&text) {
+                Ok(c) => c,
+                Err(e) => return fail(Diagnostic::new(Code::TrainConfig, format!("`{}` is not a valid training configuration", path.display())).with_note(e.to_string())),
+            }
+        }
+        None => TrainConfig::default(),
+    };
+    if let Some(e) = args.epochs {
+        cfg.epochs = e;
+    }
+    if let Some(s) = args.seed {
+        cfg.seed = s;
+    }
+    if let Some(k) = args.shots {
+        cfg.shots = k;
+    }
+    if let Some(v) = &args.variant {
+        cfg.arch.variant = Variant::parse(v).unwrap_or_default();
+    }
+    let (episodes, warnings) = match train::load_demos(&args.demos) {
+        Ok(x) => x,
+        Err(d) => return fail(d),
+    };
+    eprint_diagnostics(&warnings, &Sources::new());
+    let opts = TrainOptions { out: args.out.clone(), resume: args.resume, progress: std::io::stderr().is_terminal(), threads: args.threads.clamp(1, 2), stop_after: None };
+    match train::train(&episodes, &cfg, &opts) {
+        Ok(report) => {
+            match args.format {
+                Format::Json => println!("{}", serde_json::to_string_pretty(&report).unwrap_or_default()),
+                Format::Text => {
+                    println!(
+                        "trained {} on {} demonstration(s) of {} task(s) ({} held out): {} solver rows, {} classifier rows, {} parameters",
+                        report.variant.as_str(),
+                        report.train_episodes,
+                        report.tasks,
+                        report.heldout_episodes,
+                        report.solver_rows,
+                        report.classifier_rows,
+                        report.parameters
+                    );
+                    if let Some(l) = &report.last {
+                        println!(
+                            "epoch {}: train L2 {:.4}{}{}{}",
+                            l.epoch,
+                            l.train_solver_l2,
+                            l.heldout_solver_l2.map(|v| format!(", held-out L2 {v:.4}")).unwrap_or_default(),
+                            l.heldout_classifier_acc.map(|v| format!(", held-out classifier accuracy {:.1}%", 100.0 * v)).unwrap_or_default(),
+                            l.heldout_pointer_acc.map(|v| format!(", held-out pointer accuracy {:.1}%", 100.0 * v)).unwrap_or_default(),
+                        );
+                    }
+                    println!("best epoch {} -> {}/model.safetensors; {:.1}s", report.best_epoch, report.out.display(), report.wall_s);
+                }
+            }
+            Exit::Ok
+        }
+        Err(d) => fail(d),
+    }
+}
