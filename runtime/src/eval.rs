@@ -317,26 +317,26 @@ pub fn plot(r: &EvalReport, path: &Path) -> Result<(), Diagnostic> {
         .margin(12)
         .x_label_area_size(60)
         .y_label_area_size(44)
-        .build_cartesian_2d(0f64..n as f64, 0f64..100f64)
+        .build_cartesian_2d(-0.5f64..n as f64 - 0.5, 0f64..100f64)
         .map_err(|e| err(e.to_string()))?;
     let labels: Vec<String> = suites.iter().map(|s| s.suite.replace("libero_", "")).collect();
     chart
         .configure_mesh()
         .disable_x_mesh()
         .x_labels(n)
-        .x_label_formatter(&|x| labels.get(x.floor() as usize).filter(|_| (x.fract() - 0.5).abs() < 1e-6).cloned().unwrap_or_default())
+        .x_label_formatter(&|x| if x.fract().abs() < 1e-6 && *x >= 0.0 { labels.get(x.round() as usize).cloned().unwrap_or_default() } else { String::new() })
         .y_desc("%")
         .draw()
         .map_err(|e| err(e.to_string()))?;
     let sr_color = RGBColor(52, 101, 164);
     let pscr_color = RGBColor(237, 142, 45);
     chart
-        .draw_series(suites.iter().enumerate().map(|(i, s)| Rectangle::new([(i as f64 + 0.12, 0.0), (i as f64 + 0.5, 100.0 * s.success_rate)], sr_color.filled())))
+        .draw_series(suites.iter().enumerate().map(|(i, s)| Rectangle::new([(i as f64 - 0.38, 0.0), (i as f64, 100.0 * s.success_rate)], sr_color.filled())))
         .map_err(|e| err(e.to_string()))?
         .label("SR")
         .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], sr_color.filled()));
     chart
-        .draw_series(suites.iter().enumerate().map(|(i, s)| Rectangle::new([(i as f64 + 0.5, 0.0), (i as f64 + 0.88, 100.0 * s.pscr)], pscr_color.filled())))
+        .draw_series(suites.iter().enumerate().map(|(i, s)| Rectangle::new([(i as f64, 0.0), (i as f64 + 0.38, 100.0 * s.pscr)], pscr_color.filled())))
         .map_err(|e| err(e.to_string()))?
         .label("PSCR")
         .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], pscr_color.filled()));

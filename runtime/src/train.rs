@@ -141,8 +141,11 @@ impl TrainConfig {
     }
 }
 
-/// Reads every `*.json` (one [`Episode`]) and `*.jsonl` (one per line) under `dir`, in
-/// path order. Malformed files are errors (E0953); unsuccessful episodes are dropped.
+/// Reads every demonstration under `dir` (recursively, in path order): `*.nsvdemo` files
+/// (the binary format `nsvlac demos` writes, [`crate::demo`]), and for hand-made data also
+/// `*.json` (one [`Episode`]) and `*.jsonl` (one per line); other JSON files (such as the
+/// manifest `index.json`) are skipped. Malformed files are errors (E0906 for `.nsvdemo`,
+/// E0953 for JSON); unsuccessful episodes are dropped.
 pub fn load_demos(dir: &Path) -> Result<(Vec<Episode>, Vec<Diagnostic>), Diagnostic> {
     let mut files = Vec::new();
     collect_files(dir, &mut files).map_err(|e| {
@@ -159,6 +162,11 @@ pub fn load_demos(dir: &Path) -> Result<(Vec<Episode>, Vec<Diagnostic>), Diagnos
     let mut warnings = Vec::new();
     let mut failed = 0usize;
     for f in &files {
+        if f.extension().is_some_and(|e| e == crate::demo::EXTENSION) {
+            let ep = crate::demo::read(f)?;
+            accept(ep, f, &mut episodes, &mut warnings, &mut failed);
+            continue;
+        }
         let text = std::fs::read_to_string(f).map_err(|e| {
             Diagnostic::new(Code::IoRead, format!("cannot read `{}`: {e}", f.display()))
         })?;
@@ -201,27 +209,7 @@ pub fn load_demos(dir: &Path) -> Result<(Vec<Episode>, Vec<Diagnostic>), Diagnos
             eps.push(parse(&text, 1)?);
         }
         for ep in eps {
-            if !ep.success {
-                failed += 1;
-                continue;
-            }
-            if let Err(why) = check_episode(&ep) {
-                warnings.push(
-                    Diagnostic::new(
-                        Code::DemosInvalid,
-                        format!(
-                            "skipping episode {} / {} (seed {}) of `{}`: {why}",
-                            ep.suite,
-                            ep.task,
-                            ep.seed,
-                            f.display()
-                        ),
-                    )
-                    .with_severity(Severity::Warning),
-                );
-                continue;
-            }
-            episodes.push(ep);
+            accept(ep, f, &mut episodes, &mut warnings, &mut failed);
         }
     }
     if failed > 0 {
@@ -246,12 +234,46 @@ pub fn load_demos(dir: &Path) -> Result<(Vec<Episode>, Vec<Diagnostic>), Diagnos
     Ok((episodes, warnings))
 }
 
+/// Keeps a successful, well-formed episode; counts or warns about the others.
+fn accept(
+    ep: Episode,
+    f: &Path,
+    episodes: &mut Vec<Episode>,
+    warnings: &mut Vec<Diagnostic>,
+    failed: &mut usize,
+) {
+    if !ep.success {
+        *failed += 1;
+        return;
+    }
+    if let Err(why) = check_episode(&ep) {
+        warnings.push(
+            Diagnostic::new(
+                Code::DemosInvalid,
+                format!(
+                    "skipping episode {} / {} (seed {}) of `{}`: {why}",
+                    ep.suite,
+                    ep.task,
+                    ep.seed,
+                    f.display()
+                ),
+            )
+            .with_severity(Severity::Warning),
+        );
+        return;
+    }
+    episodes.push(ep);
+}
+
 fn collect_files(dir: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
     for e in std::fs::read_dir(dir)? {
         let p = e?.path();
         if p.is_dir() {
             collect_files(&p, out)?;
-        } else if p.extension().is_some_and(|e| e == "json" || e == "jsonl") {
+        } else if p
+            .extension()
+            .is_some_and(|e| e == "json" || e == "jsonl" || e == crate::demo::EXTENSION)
+        {
             out.push(p);
         }
     }

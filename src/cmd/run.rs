@@ -1,10 +1,11 @@
 //! `nsvlac run`: compile an instruction (or load a plan), execute it with the scripted
-//! expert in the simulator, report success, PSCR, steps and wall time; optionally render
+//! expert (or, with `--policy DIR`, the learned policy) in the simulator, report success, PSCR, steps and wall time; optionally render
 //! frames and a contact sheet of the episode.
 
 use super::{eprint_diagnostics, exit_for, load_scene, Exit, Format};
 use nsvla_compiler::diag::{render, Diagnostic, Sources};
 use nsvla_compiler::driver::Session;
+use nsvla_runtime::control::Controller;
 use nsvla_runtime::episode::{horizon_for_suite, run_episode, EpisodeResult, Observer};
 use nsvla_runtime::expert::ScriptedExpert;
 use nsvla_runtime::render::{self as img, Camera, Image};
@@ -33,6 +34,10 @@ pub struct Args {
     /// Frame size in pixels (square)
     #[arg(long, default_value_t = 128)]
     pub size: u32,
+    /// Execute with the learned policy of this checkpoint (written by `nsvlac train`)
+    /// instead of the scripted expert
+    #[arg(long)]
+    pub policy: Option<PathBuf>,
     /// Simulator settings `key=value,...` (substeps, iters, pgs, hz, ...), for experiments
     #[arg(long)]
     pub set: Option<String>,
@@ -126,17 +131,33 @@ pub fn run(args: Args) -> Exit {
         }
     };
     let mut expert = ScriptedExpert::new(&scene);
+    let mut learned = match &args.policy {
+        Some(dir) => match nsvla_runtime::policy::checkpoint::load(dir) {
+            Ok(p) => Some(nsvla_runtime::policy::controller::NsController::new(std::sync::Arc::new(p))),
+            Err(d) => {
+                report_diags(std::slice::from_ref(&d), &session.sources, args.format);
+                return exit_for(&[d]);
+            }
+        },
+        None => None,
+    };
+    let ctrl: &mut dyn Controller = match &mut learned {
+        Some(c) => c,
+        None => &mut expert,
+    };
     let mut frames = Frames { every: 4, size: args.size.clamp(16, 1024), step: 0, frames: Vec::new() };
     let result = if args.render.is_some() {
-        run_episode(&mut world, &plan, &mut expert, horizon, &mut frames)
+        run_episode(&mut world, &plan, ctrl, horizon, &mut frames)
     } else {
-        run_episode(&mut world, &plan, &mut expert, horizon, &mut nsvla_runtime::episode::NoObserver)
+        run_episode(&mut world, &plan, ctrl, horizon, &mut nsvla_runtime::episode::NoObserver)
     };
     let wall = t0.elapsed().as_secs_f64();
     let mut diags: Vec<Diagnostic> = compiled.diagnostics.iter().filter(|d| !d.is_error()).cloned().collect();
     diags.extend(world.warnings.iter().cloned());
     diags.extend(result.warnings.iter().cloned());
-    diags.extend(expert.plan_errors());
+    if learned.is_none() {
+        diags.extend(expert.plan_errors());
+    }
     if let Some(e) = &result.error {
         diags.push(e.clone());
     }
@@ -149,7 +170,8 @@ pub fn run(args: Args) -> Exit {
             Err(d) => diags.push(d),
         }
     }
-    print_result(&args, &plan, &result, wall, &written, &expert, args.seed);
+    let controller = learned.as_ref().map(|c| c.name().to_string()).unwrap_or_else(|| "scripted".into());
+    print_result(&args, &plan, &result, wall, &written, learned.is_none().then_some(&expert), &controller, args.seed);
     report_diags(&diags, &session.sources, args.format);
     exit_for(&diags)
 }
@@ -165,7 +187,8 @@ fn report_diags(diags: &[Diagnostic], sources: &Sources, format: Format) {
     }
 }
 
-fn print_result(args: &Args, plan: &nsvla_compiler::ir::Plan, r: &EpisodeResult, wall: f64, written: &[PathBuf], expert: &ScriptedExpert, seed: u64) {
+#[allow(clippy::too_many_arguments)]
+fn print_result(args: &Args, plan: &nsvla_compiler::ir::Plan, r: &EpisodeResult, wall: f64, written: &[PathBuf], expert: Option<&ScriptedExpert>, controller: &str, seed: u64) {
     let done = r.primitives.iter().filter(|p| p.completed).count();
     match args.format {
         Format::Json => {
@@ -173,6 +196,7 @@ fn print_result(args: &Args, plan: &nsvla_compiler::ir::Plan, r: &EpisodeResult,
                 "scene": plan.scene,
                 "instruction": plan.instruction,
                 "seed": seed,
+                "controller": controller,
                 "success": r.success,
                 "pscr": r.pscr,
                 "steps": r.steps,
@@ -186,7 +210,7 @@ fn print_result(args: &Args, plan: &nsvla_compiler::ir::Plan, r: &EpisodeResult,
             println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
         }
         Format::Text => {
-            println!("scene {} seed {}: {:?}", plan.scene, seed, plan.instruction);
+            println!("scene {} seed {} ({controller}): {:?}", plan.scene, seed, plan.instruction);
             for p in &r.primitives {
                 let args: Vec<String> = plan.steps[p.index].args.iter().map(|(k, v)| format!("{k}={}", v.as_str().unwrap_or_default())).collect();
                 let status = match p.completed_at {
@@ -208,7 +232,7 @@ fn print_result(args: &Args, plan: &nsvla_compiler::ir::Plan, r: &EpisodeResult,
                 wall
             );
             if !r.success {
-                if let Some(k) = expert.status.gave_up {
+                if let Some(k) = expert.and_then(|e| e.status.gave_up) {
                     println!("  the expert gave up on step {}", k + 1);
                 }
             }
