@@ -43,28 +43,67 @@ pub struct TaskSpec {
 /// Loads and compiles every `.bddl` task under `dir`.
 pub fn load_suite(dir: &Path) -> Result<Vec<TaskSpec>, Diagnostic> {
     let mut files = Vec::new();
-    collect_bddl(dir, &mut files).map_err(|e| Diagnostic::new(Code::EvalSuite, format!("cannot read the suite directory `{}`: {e}", dir.display())))?;
+    collect_bddl(dir, &mut files).map_err(|e| {
+        Diagnostic::new(
+            Code::EvalSuite,
+            format!("cannot read the suite directory `{}`: {e}", dir.display()),
+        )
+    })?;
     files.sort();
     if files.is_empty() {
-        return Err(Diagnostic::new(Code::EvalSuite, format!("no `.bddl` task files under `{}`", dir.display())).with_help("`--suite` takes a directory such as tests/libero or tests/libero/libero_goal"));
+        return Err(Diagnostic::new(
+            Code::EvalSuite,
+            format!("no `.bddl` task files under `{}`", dir.display()),
+        )
+        .with_help(
+            "`--suite` takes a directory such as tests/libero or tests/libero/libero_goal",
+        ));
     }
     let mut session = Session::new();
     let mut tasks = Vec::new();
     for path in files {
         let (scene, diags) = session.load_scene(&path);
         let Some(scene) = scene else {
-            let first = diags.iter().find(|d| d.is_error()).map(|d| format!("{}: {}", d.code, d.message)).unwrap_or_default();
-            return Err(Diagnostic::new(Code::EvalSuite, format!("task file `{}` cannot be loaded", path.display())).with_note(first));
+            let first = diags
+                .iter()
+                .find(|d| d.is_error())
+                .map(|d| format!("{}: {}", d.code, d.message))
+                .unwrap_or_default();
+            return Err(Diagnostic::new(
+                Code::EvalSuite,
+                format!("task file `{}` cannot be loaded", path.display()),
+            )
+            .with_note(first));
         };
-        let suite = path.parent().and_then(|p| p.file_name()).map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let task = path.file_stem().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let suite = path
+            .parent()
+            .and_then(|p| p.file_name())
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let task = path
+            .file_stem()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
         let instruction = scene.language.clone().unwrap_or_default();
         let c = session.compile(&instruction, &scene);
         let plan = match c.plan {
             Some(p) => Ok(p),
-            None => Err(c.diagnostics.iter().filter(|d| d.severity == Severity::Error).map(|d| format!("{}: {}", d.code, d.message)).collect::<Vec<_>>().join("; ")),
+            None => Err(c
+                .diagnostics
+                .iter()
+                .filter(|d| d.severity == Severity::Error)
+                .map(|d| format!("{}: {}", d.code, d.message))
+                .collect::<Vec<_>>()
+                .join("; ")),
         };
-        tasks.push(TaskSpec { suite, task, path, instruction, scene, plan });
+        tasks.push(TaskSpec {
+            suite,
+            task,
+            path,
+            instruction,
+            scene,
+            plan,
+        });
     }
     Ok(tasks)
 }
@@ -174,7 +213,16 @@ pub fn episode_seed(seed: u64, task: &str, j: usize) -> u64 {
 fn run_one(agent: &Agent, spec: &TaskSpec, plan: &Plan, seed: u64, horizon: u32) -> EpisodeOutcome {
     let mut world = match World::new(&spec.scene, seed, SimConfig::default()) {
         Ok(w) => w,
-        Err(d) => return EpisodeOutcome { seed, success: false, steps: 0, pscr: 0.0, completed: vec![false; plan.steps.len()], error: Some(format!("{}: {}", d.code, d.message)) },
+        Err(d) => {
+            return EpisodeOutcome {
+                seed,
+                success: false,
+                steps: 0,
+                pscr: 0.0,
+                completed: vec![false; plan.steps.len()],
+                error: Some(format!("{}: {}", d.code, d.message)),
+            }
+        }
     };
     let mut ctrl = agent.controller(&spec.scene);
     let r = run_episode(&mut world, plan, ctrl.as_mut(), horizon, &mut NoObserver);
@@ -204,14 +252,22 @@ fn summarise(name: &str, tasks: &[&TaskResult]) -> SuiteResult {
 /// Evaluates `agent` on `tasks`.
 pub fn evaluate(agent: &Agent, tasks: &[TaskSpec], cfg: &EvalConfig, progress: bool) -> EvalReport {
     let started = std::time::Instant::now();
-    let jobs: Vec<(usize, usize)> = (0..tasks.len()).flat_map(|t| (0..cfg.episodes).map(move |j| (t, j))).collect();
+    let jobs: Vec<(usize, usize)> = (0..tasks.len())
+        .flat_map(|t| (0..cfg.episodes).map(move |j| (t, j)))
+        .collect();
     let results: Mutex<Vec<Option<EpisodeOutcome>>> = Mutex::new(vec![None; jobs.len()]);
     let next = AtomicUsize::new(0);
-    let bar = if progress { indicatif::ProgressBar::new(jobs.len() as u64) } else { indicatif::ProgressBar::hidden() };
+    let bar = if progress {
+        indicatif::ProgressBar::new(jobs.len() as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
     bar.set_style(
-        indicatif::ProgressStyle::with_template("{spinner} eval [{bar:30}] {pos}/{len} episodes {elapsed_precise} eta {eta} {msg}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-            .progress_chars("=> "),
+        indicatif::ProgressStyle::with_template(
+            "{spinner} eval [{bar:30}] {pos}/{len} episodes {elapsed_precise} eta {eta} {msg}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> "),
     );
     let successes = AtomicUsize::new(0);
     std::thread::scope(|sc| {
@@ -222,8 +278,22 @@ pub fn evaluate(agent: &Agent, tasks: &[TaskSpec], cfg: &EvalConfig, progress: b
                 let spec = &tasks[t];
                 let seed = episode_seed(cfg.seed, &format!("{}/{}", spec.suite, spec.task), j);
                 let out = match &spec.plan {
-                    Ok(plan) => run_one(agent, spec, plan, seed, cfg.horizon.unwrap_or_else(|| horizon_for_suite(&spec.suite))),
-                    Err(e) => EpisodeOutcome { seed, success: false, steps: 0, pscr: 0.0, completed: vec![], error: Some(format!("the instruction does not compile: {e}")) },
+                    Ok(plan) => run_one(
+                        agent,
+                        spec,
+                        plan,
+                        seed,
+                        cfg.horizon
+                            .unwrap_or_else(|| horizon_for_suite(&spec.suite)),
+                    ),
+                    Err(e) => EpisodeOutcome {
+                        seed,
+                        success: false,
+                        steps: 0,
+                        pscr: 0.0,
+                        completed: vec![],
+                        error: Some(format!("the instruction does not compile: {e}")),
+                    },
                 };
                 if out.success {
                     successes.fetch_add(1, Ordering::SeqCst);
@@ -231,7 +301,10 @@ pub fn evaluate(agent: &Agent, tasks: &[TaskSpec], cfg: &EvalConfig, progress: b
                 results.lock().expect("results lock")[k] = Some(out);
                 bar.inc(1);
                 let done = bar.position().max(1);
-                bar.set_message(format!("SR {:.1}%", 100.0 * successes.load(Ordering::SeqCst) as f64 / done as f64));
+                bar.set_message(format!(
+                    "SR {:.1}%",
+                    100.0 * successes.load(Ordering::SeqCst) as f64 / done as f64
+                ));
             });
         }
     });
@@ -239,13 +312,34 @@ pub fn evaluate(agent: &Agent, tasks: &[TaskSpec], cfg: &EvalConfig, progress: b
     let mut results = results.into_inner().expect("results lock").into_iter();
     let mut task_results = Vec::new();
     for spec in tasks {
-        let episodes: Vec<EpisodeOutcome> = (0..cfg.episodes).map(|_| results.next().flatten().expect("every job ran")).collect();
+        let episodes: Vec<EpisodeOutcome> = (0..cfg.episodes)
+            .map(|_| results.next().flatten().expect("every job ran"))
+            .collect();
         let n = episodes.len().max(1) as f64;
         task_results.push(TaskResult {
             suite: spec.suite.clone(),
             task: spec.task.clone(),
             instruction: spec.instruction.clone(),
-            plan: spec.plan.as_ref().map(|p| p.steps.iter().map(|s| format!("{}({})", s.op, s.args.values().filter_map(|v| v.as_str()).collect::<Vec<_>>().join(", "))).collect()).unwrap_or_default(),
+            plan: spec
+                .plan
+                .as_ref()
+                .map(|p| {
+                    p.steps
+                        .iter()
+                        .map(|s| {
+                            format!(
+                                "{}({})",
+                                s.op,
+                                s.args
+                                    .values()
+                                    .filter_map(|v| v.as_str())
+                                    .collect::<Vec<_>>()
+                                    .join(", ")
+                            )
+                        })
+                        .collect()
+                })
+                .unwrap_or_default(),
             compile_error: spec.plan.as_ref().err().cloned(),
             success_rate: episodes.iter().filter(|e| e.success).count() as f64 / n,
             pscr: episodes.iter().map(|e| e.pscr).sum::<f64>() / n,
@@ -257,7 +351,18 @@ pub fn evaluate(agent: &Agent, tasks: &[TaskSpec], cfg: &EvalConfig, progress: b
     suite_names.dedup();
     suite_names.sort();
     suite_names.dedup();
-    let suites = suite_names.iter().map(|s| summarise(s, &task_results.iter().filter(|t| &t.suite == s).collect::<Vec<_>>())).collect();
+    let suites = suite_names
+        .iter()
+        .map(|s| {
+            summarise(
+                s,
+                &task_results
+                    .iter()
+                    .filter(|t| &t.suite == s)
+                    .collect::<Vec<_>>(),
+            )
+        })
+        .collect();
     let overall = summarise("all", &task_results.iter().collect::<Vec<_>>());
     let unseen_primitives = match agent {
         Agent::Learned(p) => unseen_ops(&p.config.vocab, tasks),
@@ -278,7 +383,12 @@ pub fn evaluate(agent: &Agent, tasks: &[TaskSpec], cfg: &EvalConfig, progress: b
 }
 
 fn unseen_ops(vocab: &OpVocab, tasks: &[TaskSpec]) -> Vec<String> {
-    let mut out: Vec<String> = tasks.iter().filter_map(|t| t.plan.as_ref().ok()).flat_map(|p| p.steps.iter().map(|s| s.op.clone())).filter(|op| vocab.index(op) == 0).collect();
+    let mut out: Vec<String> = tasks
+        .iter()
+        .filter_map(|t| t.plan.as_ref().ok())
+        .flat_map(|p| p.steps.iter().map(|s| s.op.clone()))
+        .filter(|op| vocab.index(op) == 0)
+        .collect();
     out.sort();
     out.dedup();
     out
@@ -286,19 +396,50 @@ fn unseen_ops(vocab: &OpVocab, tasks: &[TaskSpec]) -> Vec<String> {
 
 /// The report as a text table.
 pub fn table(r: &EvalReport) -> String {
-    let mut s = format!("agent {}  episodes/task {}  seed {}  wall {:.1}s\n\n", r.agent, r.episodes_per_task, r.seed, r.wall_s);
-    s.push_str(&format!("{:<14} {:<72} {:>6} {:>6} {:>7}\n", "suite", "task", "SR%", "PSCR%", "steps"));
+    let mut s = format!(
+        "agent {}  episodes/task {}  seed {}  wall {:.1}s\n\n",
+        r.agent, r.episodes_per_task, r.seed, r.wall_s
+    );
+    s.push_str(&format!(
+        "{:<14} {:<72} {:>6} {:>6} {:>7}\n",
+        "suite", "task", "SR%", "PSCR%", "steps"
+    ));
     for t in &r.tasks {
         let name: String = t.task.chars().take(72).collect();
-        s.push_str(&format!("{:<14} {:<72} {:>6.1} {:>6.1} {:>7.1}{}\n", t.suite, name, 100.0 * t.success_rate, 100.0 * t.pscr, t.mean_steps, t.compile_error.as_ref().map(|_| "  (does not compile)").unwrap_or("")));
+        s.push_str(&format!(
+            "{:<14} {:<72} {:>6.1} {:>6.1} {:>7.1}{}\n",
+            t.suite,
+            name,
+            100.0 * t.success_rate,
+            100.0 * t.pscr,
+            t.mean_steps,
+            t.compile_error
+                .as_ref()
+                .map(|_| "  (does not compile)")
+                .unwrap_or("")
+        ));
     }
     s.push('\n');
-    s.push_str(&format!("{:<14} {:>6} {:>9} {:>6} {:>6} {:>7}\n", "suite", "tasks", "episodes", "SR%", "PSCR%", "steps"));
+    s.push_str(&format!(
+        "{:<14} {:>6} {:>9} {:>6} {:>6} {:>7}\n",
+        "suite", "tasks", "episodes", "SR%", "PSCR%", "steps"
+    ));
     for x in r.suites.iter().chain(std::iter::once(&r.overall)) {
-        s.push_str(&format!("{:<14} {:>6} {:>9} {:>6.1} {:>6.1} {:>7.1}\n", x.suite, x.tasks, x.episodes, 100.0 * x.success_rate, 100.0 * x.pscr, x.mean_steps));
+        s.push_str(&format!(
+            "{:<14} {:>6} {:>9} {:>6.1} {:>6.1} {:>7.1}\n",
+            x.suite,
+            x.tasks,
+            x.episodes,
+            100.0 * x.success_rate,
+            100.0 * x.pscr,
+            x.mean_steps
+        ));
     }
     if !r.unseen_primitives.is_empty() {
-        s.push_str(&format!("\nwarning[W0957]: primitives never seen in training: {}\n", r.unseen_primitives.join(", ")));
+        s.push_str(&format!(
+            "\nwarning[W0957]: primitives never seen in training: {}\n",
+            r.unseen_primitives.join(", ")
+        ));
     }
     s
 }
@@ -306,57 +447,111 @@ pub fn table(r: &EvalReport) -> String {
 /// A PNG with SR and PSCR per suite (left) and SR per task (right).
 pub fn plot(r: &EvalReport, path: &Path) -> Result<(), Diagnostic> {
     use plotters::prelude::*;
-    let err = |e: String| Diagnostic::new(Code::IoWrite, format!("cannot draw the plot `{}`: {e}", path.display()));
+    let err = |e: String| {
+        Diagnostic::new(
+            Code::IoWrite,
+            format!("cannot draw the plot `{}`: {e}", path.display()),
+        )
+    };
     let root = BitMapBackend::new(path, (1400, 560)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
     let (left, right) = root.split_horizontally(520);
     let suites: Vec<&SuiteResult> = r.suites.iter().chain(std::iter::once(&r.overall)).collect();
     let n = suites.len();
     let mut chart = ChartBuilder::on(&left)
-        .caption(format!("{}: SR and PSCR per suite", r.agent), ("sans-serif", 20))
+        .caption(
+            format!("{}: SR and PSCR per suite", r.agent),
+            ("sans-serif", 20),
+        )
         .margin(12)
         .x_label_area_size(60)
         .y_label_area_size(44)
         .build_cartesian_2d(-0.5f64..n as f64 - 0.5, 0f64..100f64)
         .map_err(|e| err(e.to_string()))?;
-    let labels: Vec<String> = suites.iter().map(|s| s.suite.replace("libero_", "")).collect();
+    let labels: Vec<String> = suites
+        .iter()
+        .map(|s| s.suite.replace("libero_", ""))
+        .collect();
     chart
         .configure_mesh()
         .disable_x_mesh()
         .x_labels(n)
-        .x_label_formatter(&|x| if x.fract().abs() < 1e-6 && *x >= 0.0 { labels.get(x.round() as usize).cloned().unwrap_or_default() } else { String::new() })
+        .x_label_formatter(&|x| {
+            if x.fract().abs() < 1e-6 && *x >= 0.0 {
+                labels.get(x.round() as usize).cloned().unwrap_or_default()
+            } else {
+                String::new()
+            }
+        })
         .y_desc("%")
         .draw()
         .map_err(|e| err(e.to_string()))?;
     let sr_color = RGBColor(52, 101, 164);
     let pscr_color = RGBColor(237, 142, 45);
     chart
-        .draw_series(suites.iter().enumerate().map(|(i, s)| Rectangle::new([(i as f64 - 0.38, 0.0), (i as f64, 100.0 * s.success_rate)], sr_color.filled())))
+        .draw_series(suites.iter().enumerate().map(|(i, s)| {
+            Rectangle::new(
+                [(i as f64 - 0.38, 0.0), (i as f64, 100.0 * s.success_rate)],
+                sr_color.filled(),
+            )
+        }))
         .map_err(|e| err(e.to_string()))?
         .label("SR")
         .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], sr_color.filled()));
     chart
-        .draw_series(suites.iter().enumerate().map(|(i, s)| Rectangle::new([(i as f64, 0.0), (i as f64 + 0.38, 100.0 * s.pscr)], pscr_color.filled())))
+        .draw_series(suites.iter().enumerate().map(|(i, s)| {
+            Rectangle::new(
+                [(i as f64, 0.0), (i as f64 + 0.38, 100.0 * s.pscr)],
+                pscr_color.filled(),
+            )
+        }))
         .map_err(|e| err(e.to_string()))?
         .label("PSCR")
         .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], pscr_color.filled()));
-    chart.configure_series_labels().border_style(BLACK).background_style(WHITE.mix(0.8)).draw().map_err(|e| err(e.to_string()))?;
+    chart
+        .configure_series_labels()
+        .border_style(BLACK)
+        .background_style(WHITE.mix(0.8))
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
 
     let m = r.tasks.len().max(1);
     let mut tchart = ChartBuilder::on(&right)
-        .caption(format!("SR per task ({} episodes each)", r.episodes_per_task), ("sans-serif", 20))
+        .caption(
+            format!("SR per task ({} episodes each)", r.episodes_per_task),
+            ("sans-serif", 20),
+        )
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(44)
         .build_cartesian_2d(0f64..m as f64, 0f64..100f64)
         .map_err(|e| err(e.to_string()))?;
-    tchart.configure_mesh().disable_x_mesh().x_desc("task (sorted by suite, then name)").y_desc("%").x_labels(0).draw().map_err(|e| err(e.to_string()))?;
-    let palette = [RGBColor(52, 101, 164), RGBColor(78, 154, 6), RGBColor(204, 0, 0), RGBColor(117, 80, 123), RGBColor(193, 125, 17)];
+    tchart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_desc("task (sorted by suite, then name)")
+        .y_desc("%")
+        .x_labels(0)
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
+    let palette = [
+        RGBColor(52, 101, 164),
+        RGBColor(78, 154, 6),
+        RGBColor(204, 0, 0),
+        RGBColor(117, 80, 123),
+        RGBColor(193, 125, 17),
+    ];
     let suite_index = |s: &str| r.suites.iter().position(|x| x.suite == s).unwrap_or(0);
     tchart
         .draw_series(r.tasks.iter().enumerate().map(|(i, t)| {
             let c = palette[suite_index(&t.suite) % palette.len()];
-            Rectangle::new([(i as f64 + 0.1, 0.0), (i as f64 + 0.9, (100.0 * t.success_rate).max(0.6))], c.filled())
+            Rectangle::new(
+                [
+                    (i as f64 + 0.1, 0.0),
+                    (i as f64 + 0.9, (100.0 * t.success_rate).max(0.6)),
+                ],
+                c.filled(),
+            )
         }))
         .map_err(|e| err(e.to_string()))?;
     for (k, s) in r.suites.iter().enumerate() {
@@ -367,7 +562,12 @@ pub fn plot(r: &EvalReport, path: &Path) -> Result<(), Diagnostic> {
             .label(s.suite.clone())
             .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], c.filled()));
     }
-    tchart.configure_series_labels().border_style(BLACK).background_style(WHITE.mix(0.8)).draw().map_err(|e| err(e.to_string()))?;
+    tchart
+        .configure_series_labels()
+        .border_style(BLACK)
+        .background_style(WHITE.mix(0.8))
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
     root.present().map_err(|e| err(e.to_string()))?;
     Ok(())
 }

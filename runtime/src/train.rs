@@ -10,7 +10,7 @@
 //!   `negatives = "window"`). Class weights are inversely proportional to the frequency
 //!   of each (primitive, label) pair.
 //! - **Splits**: `shots` demonstrations per task train; the next recorded demonstration of
-//!   each task (if any) is held out. Without one, every tenth 32-step block of each
+//!   each task (if any) is held out. Without one, every tenth one-chunk (H-step) block of each
 //!   training episode is held out instead (`heldout_fraction`).
 //! - **Optimisation**: AdamW, global-norm gradient clipping through the `GradStore`, cosine
 //!   learning-rate decay; L2 on normalised chunks for the solver (plus a Gaussian NLL that
@@ -308,11 +308,12 @@ fn check_episode(ep: &Episode) -> Result<(), String> {
 pub struct Split<'a> {
     pub train: Vec<&'a Episode>,
     pub heldout: Vec<&'a Episode>,
-    /// With no held-out episode: every tenth 32-step block of training episodes is held out.
+    /// With no held-out episode: every tenth H-step block of training episodes is held out.
     pub block_heldout: bool,
 }
 
-pub const HELDOUT_BLOCK: usize = 32;
+/// Length of a held-out block in control steps, in chunks of H (see [`block_is_heldout`]).
+pub const HELDOUT_BLOCK_CHUNKS: usize = 1;
 
 pub fn split(episodes: &[Episode], shots: usize, heldout_fraction: f64) -> Split<'_> {
     let mut by_task: BTreeMap<(&str, &str), Vec<&Episode>> = BTreeMap::new();
@@ -337,9 +338,14 @@ pub fn split(episodes: &[Episode], shots: usize, heldout_fraction: f64) -> Split
     }
 }
 
-fn block_is_heldout(t: usize, fraction: f64) -> bool {
+/// Whether control step `t` of an episode lies in a held-out block: blocks are one chunk
+/// (`h` steps) long, every `round(1 / fraction)`-th block is held out, and the phase is
+/// shifted per episode (by `key`, a hash of its task and seed) so that short episodes
+/// (LIBERO demonstrations are 40-120 steps here) still contribute held-out rows.
+fn block_is_heldout(t: usize, h: usize, key: u64, fraction: f64) -> bool {
     let period = (1.0 / fraction).round().max(2.0) as usize;
-    (t / HELDOUT_BLOCK) % period == period - 1
+    let block = t / (h.max(1) * HELDOUT_BLOCK_CHUNKS);
+    (block + (key % period as u64) as usize) % period == period - 1
 }
 
 /// Raw (unnormalised) rows.
@@ -402,10 +408,11 @@ pub fn episode_rows(f: &Featurizer, cfg: &TrainConfig, ep: &Episode, take: Take)
     let win = cfg.window * h;
     let variant = cfg.arch.variant;
     let mut rows = Rows::default();
+    let key = fnv1a(format!("{}|{}|{}", ep.suite, ep.task, ep.seed).as_bytes());
     for (t, s) in ep.steps.iter().enumerate() {
         let keep = match take {
             Take::All => true,
-            Take::Blocks { heldout, fraction } => block_is_heldout(t, fraction) == heldout,
+            Take::Blocks { heldout, fraction } => block_is_heldout(t, h, key, fraction) == heldout,
         };
         if !keep {
             continue;
@@ -525,6 +532,10 @@ pub struct LogLine {
     /// Fraction of held-out decisions where the pointer, run by the classifier every H
     /// steps, equals the demonstration's primitive index.
     pub heldout_pointer_acc: Option<f64>,
+    /// The same on the training episodes (reported instead when no episode is held out:
+    /// the pointer rollout needs whole episodes).
+    #[serde(default)]
+    pub train_pointer_acc: Option<f64>,
     pub best: bool,
     pub elapsed_s: f64,
 }
@@ -1087,6 +1098,11 @@ pub fn train(
             _ => None,
         };
         let ptr_acc = pointer_rollout_accuracy(&policy, &held_eps).map_err(ce)?;
+        let (held_ptr, train_ptr) = if sp.block_heldout {
+            (None, ptr_acc)
+        } else {
+            (ptr_acc, None)
+        };
         let score = held_s.unwrap_or(train_s);
         let best = state.best_heldout.is_none_or(|b| score < b) || held_s.is_none();
         if best {
@@ -1104,7 +1120,8 @@ pub fn train(
             heldout_solver_l2: held_s,
             heldout_classifier_ce: held_c.map(|c| c.0),
             heldout_classifier_acc: held_c.map(|c| c.1),
-            heldout_pointer_acc: ptr_acc,
+            heldout_pointer_acc: held_ptr,
+            train_pointer_acc: train_ptr,
             best,
             elapsed_s: started.elapsed().as_secs_f64(),
         };
@@ -1115,8 +1132,9 @@ pub fn train(
             "l2 {:.4}{}{}",
             train_s,
             held_s.map(|v| format!(" held {v:.4}")).unwrap_or_default(),
-            ptr_acc
-                .map(|v| format!(" ptr {:.2}", v))
+            held_ptr
+                .map(|v| format!(" held ptr {:.2}", v))
+                .or_else(|| train_ptr.map(|v| format!(" train ptr {:.2}", v)))
                 .unwrap_or_default()
         ));
         last_line = Some(line);

@@ -57,12 +57,24 @@ pub fn run(args: Args) -> Exit {
         Err(d) => return fail(d),
     };
     for t in tasks.iter().filter(|t| t.plan.is_err()) {
-        eprintln!("warning: `{}` does not compile; its episodes count as failures: {}", t.path.display(), t.plan.as_ref().err().cloned().unwrap_or_default());
+        eprintln!(
+            "warning: `{}` does not compile; its episodes count as failures: {}",
+            t.path.display(),
+            t.plan.as_ref().err().cloned().unwrap_or_default()
+        );
     }
-    let cfg = EvalConfig { episodes: args.episodes.max(1), seed: args.seed, threads: args.threads.max(1), horizon: args.horizon };
+    let cfg = EvalConfig {
+        episodes: args.episodes.max(1),
+        seed: args.seed,
+        threads: args.threads.max(1),
+        horizon: args.horizon,
+    };
     let report = eval::evaluate(&agent, &tasks, &cfg, std::io::stderr().is_terminal());
     match args.format {
-        Format::Json => println!("{}", serde_json::to_string_pretty(&report).unwrap_or_default()),
+        Format::Json => println!(
+            "{}",
+            serde_json::to_string_pretty(&report).unwrap_or_default()
+        ),
         Format::Text => print!("{}", eval::table(&report)),
     }
     if let Some(p) = &args.plot {

@@ -51,11 +51,24 @@ pub fn run(args: Args) -> Exit {
         Some(path) => {
             let text = match std::fs::read_to_string(path) {
                 Ok(t) => t,
-                Err(e) => return fail(Diagnostic::new(Code::IoRead, format!("cannot read `{}`: {e}", path.display()))),
+                Err(e) => {
+                    return fail(Diagnostic::new(
+                        Code::IoRead,
+                        format!("cannot read `{}`: {e}", path.display()),
+                    ))
+                }
             };
             match serde_json::from_str::<TrainConfig>(&text) {
                 Ok(c) => c,
-                Err(e) => return fail(Diagnostic::new(Code::TrainConfig, format!("`{}` is not a valid training configuration", path.display())).with_note(e.to_string())),
+                Err(e) => {
+                    return fail(
+                        Diagnostic::new(
+                            Code::TrainConfig,
+                            format!("`{}` is not a valid training configuration", path.display()),
+                        )
+                        .with_note(e.to_string()),
+                    )
+                }
             }
         }
         None => TrainConfig::default(),
@@ -77,11 +90,20 @@ pub fn run(args: Args) -> Exit {
         Err(d) => return fail(d),
     };
     eprint_diagnostics(&warnings, &Sources::new());
-    let opts = TrainOptions { out: args.out.clone(), resume: args.resume, progress: std::io::stderr().is_terminal(), threads: args.threads.clamp(1, 2), stop_after: None };
+    let opts = TrainOptions {
+        out: args.out.clone(),
+        resume: args.resume,
+        progress: std::io::stderr().is_terminal(),
+        threads: args.threads.clamp(1, 2),
+        stop_after: None,
+    };
     match train::train(&episodes, &cfg, &opts) {
         Ok(report) => {
             match args.format {
-                Format::Json => println!("{}", serde_json::to_string_pretty(&report).unwrap_or_default()),
+                Format::Json => println!(
+                    "{}",
+                    serde_json::to_string_pretty(&report).unwrap_or_default()
+                ),
                 Format::Text => {
                     println!(
                         "trained {} on {} demonstration(s) of {} task(s) ({} held out): {} solver rows, {} classifier rows, {} parameters",
@@ -95,15 +117,36 @@ pub fn run(args: Args) -> Exit {
                     );
                     if let Some(l) = &report.last {
                         println!(
-                            "epoch {}: train L2 {:.4}{}{}{}",
+                            "epoch {}: train L2 {:.4}{}{}{}{}",
                             l.epoch,
                             l.train_solver_l2,
-                            l.heldout_solver_l2.map(|v| format!(", held-out L2 {v:.4}")).unwrap_or_default(),
-                            l.heldout_classifier_acc.map(|v| format!(", held-out classifier accuracy {:.1}%", 100.0 * v)).unwrap_or_default(),
-                            l.heldout_pointer_acc.map(|v| format!(", held-out pointer accuracy {:.1}%", 100.0 * v)).unwrap_or_default(),
+                            l.heldout_solver_l2
+                                .map(|v| format!(", held-out L2 {v:.4}"))
+                                .unwrap_or_default(),
+                            l.train_classifier_ce
+                                .map(|v| format!(", classifier CE {v:.4}"))
+                                .unwrap_or_default(),
+                            l.heldout_classifier_acc
+                                .map(|v| format!(
+                                    ", held-out classifier accuracy {:.1}%",
+                                    100.0 * v
+                                ))
+                                .unwrap_or_default(),
+                            l.heldout_pointer_acc
+                                .map(|v| format!(", held-out pointer accuracy {:.1}%", 100.0 * v))
+                                .or_else(|| l.train_pointer_acc.map(|v| format!(
+                                    ", training-episode pointer accuracy {:.1}%",
+                                    100.0 * v
+                                )))
+                                .unwrap_or_default(),
                         );
                     }
-                    println!("best epoch {} -> {}/model.safetensors; {:.1}s", report.best_epoch, report.out.display(), report.wall_s);
+                    println!(
+                        "best epoch {} -> {}/model.safetensors; {:.1}s",
+                        report.best_epoch,
+                        report.out.display(),
+                        report.wall_s
+                    );
                 }
             }
             Exit::Ok
