@@ -122,7 +122,7 @@ impl TrainConfig {
         if self.batch_size == 0 || self.shots == 0 || self.eval_every == 0 {
             return bad("`batch_size`, `shots` and `eval_every` must be positive");
         }
-        if !(self.lr > 0.0 && self.lr.is_finite()) || !(0.0..=1.0).contains(&self.lr_final) {
+        if self.lr <= 0.0 || !self.lr.is_finite() || !(0.0..=1.0).contains(&self.lr_final) {
             return bad("`lr` must be positive and `lr_final` in [0, 1]");
         }
         if !(0.0..0.5).contains(&self.heldout_fraction) {
@@ -587,7 +587,7 @@ struct Data {
 }
 
 fn tensor2(v: Vec<f32>, cols: usize) -> candle_core::Result<Tensor> {
-    let n = if cols == 0 { 0 } else { v.len() / cols };
+    let n = v.len().checked_div(cols).unwrap_or(0);
     Tensor::from_vec(v, (n, cols), &Device::Cpu)
 }
 

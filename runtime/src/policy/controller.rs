@@ -263,7 +263,7 @@ mod tests {
         let p = policy(1);
         let run = |seed| {
             let mut c = NsController::new(p.clone()).with_sampling(seed);
-            toy::rollout(&mut c, 5, 12).2;
+            let _ = toy::rollout(&mut c, 5, 12);
             let mut c = NsController::new(p.clone()).with_sampling(seed);
             let obs = toy::ToyWorld::new(5).observe();
             c.reset(&toy::plan(), &obs);

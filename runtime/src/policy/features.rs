@@ -154,7 +154,7 @@ impl Stats {
     /// `standardise[c]` holds; other columns are left as they are. Columns with a standard
     /// deviation below 1e-4 are only centred.
     pub fn fit(rows: &[f32], width: usize, standardise: &[bool]) -> Self {
-        let n = if width == 0 { 0 } else { rows.len() / width };
+        let n = rows.len().checked_div(width).unwrap_or(0);
         let mut mean = vec![0f64; width];
         let mut sq = vec![0f64; width];
         for r in rows.chunks_exact(width) {
@@ -304,8 +304,8 @@ impl<'a> Featurizer<'a> {
     pub fn solver_standardise(&self) -> Vec<bool> {
         let l = self.solver_layout();
         let mut m = vec![false; l.width()];
-        for c in l.ctx.0..l.proprio.1 {
-            m[c] = true;
+        for v in &mut m[l.ctx.0..l.proprio.1] {
+            *v = true;
         }
         m
     }
