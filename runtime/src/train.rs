@@ -1572,4 +1572,40 @@ mod tests {
         assert!(e.notes[0].starts_with("line 1"), "{e:?}");
         let _ = std::fs::remove_dir_all(&dir);
     }
+
+    #[test]
+    fn recorded_nsvdemo_files_are_read_and_corrupt_ones_diagnosed() {
+        let dir = tmp("nsvdemo");
+        let ep = ToyWorld::demo(3, 200);
+        let path = crate::demo::write(&dir, &ep).unwrap();
+        std::fs::write(dir.join("index.json"), "{\"format\": \"nsvla.demo/1\"}").unwrap();
+        let (eps, _) = load_demos(&dir).unwrap();
+        assert_eq!(eps, vec![ep]);
+        let mut bytes = std::fs::read(&path).unwrap();
+        let n = bytes.len();
+        bytes[n - 5] ^= 0x10;
+        std::fs::write(&path, bytes).unwrap();
+        assert_eq!(load_demos(&dir).err().unwrap().code, Code::DemoFormat);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn held_out_blocks_reach_short_episodes_at_the_requested_rate() {
+        // 48-step episodes (6 chunks of 8): about 60 % hold a block out, 10 % of all blocks.
+        let (mut with, mut held, mut total) = (0, 0, 0);
+        for key in 0..1000u64 {
+            let k = fnv1a(&key.to_le_bytes());
+            let n = (0..48).filter(|&t| block_is_heldout(t, 8, k, 0.1)).count();
+            assert_eq!(n % 8, 0, "blocks are whole chunks");
+            with += (n > 0) as usize;
+            held += n;
+            total += 48;
+        }
+        assert!(
+            (500..700).contains(&with),
+            "{with} of 1000 episodes hold a block out"
+        );
+        let rate = held as f64 / total as f64;
+        assert!((0.08..0.12).contains(&rate), "held-out rate {rate}");
+    }
 }
