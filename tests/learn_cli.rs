@@ -222,5 +222,31 @@ fn train_without_demonstrations_is_a_diagnostic() {
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("no successful demonstration"), "{err}");
+    // A bad hyper-parameter is a diagnostic before any work is done.
+    let demos = dir.join("demos");
+    let o = nsvlac(&[
+        "demos",
+        "--scenes",
+        "tests/libero/libero_spatial",
+        "--filter",
+        "from_table_center",
+        "--per-task",
+        "1",
+        "--out",
+        s(&demos),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = nsvlac(&[
+        "train",
+        "--demos",
+        s(&demos),
+        "--out",
+        s(&dir.join("p")),
+        "--input-noise=-1",
+    ]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("input_noise"), "{err}");
+    assert!(!dir.join("p").join("model.safetensors").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }

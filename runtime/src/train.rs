@@ -125,6 +125,11 @@ impl TrainConfig {
         if self.lr <= 0.0 || !self.lr.is_finite() || !(0.0..=1.0).contains(&self.lr_final) {
             return bad("`lr` must be positive and `lr_final` in [0, 1]");
         }
+        if !(self.input_noise >= 0.0 && self.input_noise.is_finite())
+            || !(self.std_loss >= 0.0 && self.std_loss.is_finite())
+        {
+            return bad("`input_noise` and `std_loss` must be finite and non-negative");
+        }
         if !(0.0..0.5).contains(&self.heldout_fraction) {
             return bad("`heldout_fraction` must be in [0, 0.5)");
         }

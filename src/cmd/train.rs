@@ -31,6 +31,10 @@ pub struct Args {
     /// Policy variant: the full model or one of the ablations
     #[arg(long, value_parser = ["nsvla", "flat", "no_prim_cond"])]
     pub variant: Option<String>,
+    /// Standard deviation of Gaussian noise on the standardised network inputs during
+    /// training (a regulariser; default: the config's, 0)
+    #[arg(long)]
+    pub input_noise: Option<f64>,
     /// Continue the run in --out from its last checkpoint
     #[arg(long)]
     pub resume: bool,
@@ -81,6 +85,9 @@ pub fn run(args: Args) -> Exit {
     }
     if let Some(k) = args.shots {
         cfg.shots = k;
+    }
+    if let Some(n) = args.input_noise {
+        cfg.input_noise = n;
     }
     if let Some(v) = &args.variant {
         cfg.arch.variant = Variant::parse(v).unwrap_or_default();
