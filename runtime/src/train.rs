@@ -10,7 +10,7 @@
 //!   `negatives = "window"`). Class weights are inversely proportional to the frequency
 //!   of each (primitive, label) pair.
 //! - **Splits**: `shots` demonstrations per task train; the next recorded demonstration of
-//!   each task (if any) is held out. Without one, every tenth 32-step block of each
+//!   each task (if any) is held out. Without one, every tenth one-chunk (H-step) block of each
 //!   training episode is held out instead (`heldout_fraction`).
 //! - **Optimisation**: AdamW, global-norm gradient clipping through the `GradStore`, cosine
 //!   learning-rate decay; L2 on normalised chunks for the solver (plus a Gaussian NLL that
@@ -122,8 +122,13 @@ impl TrainConfig {
         if self.batch_size == 0 || self.shots == 0 || self.eval_every == 0 {
             return bad("`batch_size`, `shots` and `eval_every` must be positive");
         }
-        if !(self.lr > 0.0 && self.lr.is_finite()) || !(0.0..=1.0).contains(&self.lr_final) {
+        if self.lr <= 0.0 || !self.lr.is_finite() || !(0.0..=1.0).contains(&self.lr_final) {
             return bad("`lr` must be positive and `lr_final` in [0, 1]");
+        }
+        if !(self.input_noise >= 0.0 && self.input_noise.is_finite())
+            || !(self.std_loss >= 0.0 && self.std_loss.is_finite())
+        {
+            return bad("`input_noise` and `std_loss` must be finite and non-negative");
         }
         if !(0.0..0.5).contains(&self.heldout_fraction) {
             return bad("`heldout_fraction` must be in [0, 0.5)");
@@ -141,8 +146,11 @@ impl TrainConfig {
     }
 }
 
-/// Reads every `*.json` (one [`Episode`]) and `*.jsonl` (one per line) under `dir`, in
-/// path order. Malformed files are errors (E0953); unsuccessful episodes are dropped.
+/// Reads every demonstration under `dir` (recursively, in path order): `*.nsvdemo` files
+/// (the binary format `nsvlac demos` writes, [`crate::demo`]), and for hand-made data also
+/// `*.json` (one [`Episode`]) and `*.jsonl` (one per line); other JSON files (such as the
+/// manifest `index.json`) are skipped. Malformed files are errors (E0906 for `.nsvdemo`,
+/// E0953 for JSON); unsuccessful episodes are dropped.
 pub fn load_demos(dir: &Path) -> Result<(Vec<Episode>, Vec<Diagnostic>), Diagnostic> {
     let mut files = Vec::new();
     collect_files(dir, &mut files).map_err(|e| {
@@ -159,6 +167,11 @@ pub fn load_demos(dir: &Path) -> Result<(Vec<Episode>, Vec<Diagnostic>), Diagnos
     let mut warnings = Vec::new();
     let mut failed = 0usize;
     for f in &files {
+        if f.extension().is_some_and(|e| e == crate::demo::EXTENSION) {
+            let ep = crate::demo::read(f)?;
+            accept(ep, f, &mut episodes, &mut warnings, &mut failed);
+            continue;
+        }
         let text = std::fs::read_to_string(f).map_err(|e| {
             Diagnostic::new(Code::IoRead, format!("cannot read `{}`: {e}", f.display()))
         })?;
@@ -201,27 +214,7 @@ pub fn load_demos(dir: &Path) -> Result<(Vec<Episode>, Vec<Diagnostic>), Diagnos
             eps.push(parse(&text, 1)?);
         }
         for ep in eps {
-            if !ep.success {
-                failed += 1;
-                continue;
-            }
-            if let Err(why) = check_episode(&ep) {
-                warnings.push(
-                    Diagnostic::new(
-                        Code::DemosInvalid,
-                        format!(
-                            "skipping episode {} / {} (seed {}) of `{}`: {why}",
-                            ep.suite,
-                            ep.task,
-                            ep.seed,
-                            f.display()
-                        ),
-                    )
-                    .with_severity(Severity::Warning),
-                );
-                continue;
-            }
-            episodes.push(ep);
+            accept(ep, f, &mut episodes, &mut warnings, &mut failed);
         }
     }
     if failed > 0 {
@@ -246,12 +239,46 @@ pub fn load_demos(dir: &Path) -> Result<(Vec<Episode>, Vec<Diagnostic>), Diagnos
     Ok((episodes, warnings))
 }
 
+/// Keeps a successful, well-formed episode; counts or warns about the others.
+fn accept(
+    ep: Episode,
+    f: &Path,
+    episodes: &mut Vec<Episode>,
+    warnings: &mut Vec<Diagnostic>,
+    failed: &mut usize,
+) {
+    if !ep.success {
+        *failed += 1;
+        return;
+    }
+    if let Err(why) = check_episode(&ep) {
+        warnings.push(
+            Diagnostic::new(
+                Code::DemosInvalid,
+                format!(
+                    "skipping episode {} / {} (seed {}) of `{}`: {why}",
+                    ep.suite,
+                    ep.task,
+                    ep.seed,
+                    f.display()
+                ),
+            )
+            .with_severity(Severity::Warning),
+        );
+        return;
+    }
+    episodes.push(ep);
+}
+
 fn collect_files(dir: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
     for e in std::fs::read_dir(dir)? {
         let p = e?.path();
         if p.is_dir() {
             collect_files(&p, out)?;
-        } else if p.extension().is_some_and(|e| e == "json" || e == "jsonl") {
+        } else if p
+            .extension()
+            .is_some_and(|e| e == "json" || e == "jsonl" || e == crate::demo::EXTENSION)
+        {
             out.push(p);
         }
     }
@@ -286,11 +313,12 @@ fn check_episode(ep: &Episode) -> Result<(), String> {
 pub struct Split<'a> {
     pub train: Vec<&'a Episode>,
     pub heldout: Vec<&'a Episode>,
-    /// With no held-out episode: every tenth 32-step block of training episodes is held out.
+    /// With no held-out episode: every tenth H-step block of training episodes is held out.
     pub block_heldout: bool,
 }
 
-pub const HELDOUT_BLOCK: usize = 32;
+/// Length of a held-out block in control steps, in chunks of H (see [`block_is_heldout`]).
+pub const HELDOUT_BLOCK_CHUNKS: usize = 1;
 
 pub fn split(episodes: &[Episode], shots: usize, heldout_fraction: f64) -> Split<'_> {
     let mut by_task: BTreeMap<(&str, &str), Vec<&Episode>> = BTreeMap::new();
@@ -315,9 +343,14 @@ pub fn split(episodes: &[Episode], shots: usize, heldout_fraction: f64) -> Split
     }
 }
 
-fn block_is_heldout(t: usize, fraction: f64) -> bool {
+/// Whether control step `t` of an episode lies in a held-out block: blocks are one chunk
+/// (`h` steps) long, every `round(1 / fraction)`-th block is held out, and the phase is
+/// shifted per episode (by `key`, a hash of its task and seed) so that short episodes
+/// (LIBERO demonstrations are 40-120 steps here) still contribute held-out rows.
+fn block_is_heldout(t: usize, h: usize, key: u64, fraction: f64) -> bool {
     let period = (1.0 / fraction).round().max(2.0) as usize;
-    (t / HELDOUT_BLOCK) % period == period - 1
+    let block = t / (h.max(1) * HELDOUT_BLOCK_CHUNKS);
+    (block + (key % period as u64) as usize) % period == period - 1
 }
 
 /// Raw (unnormalised) rows.
@@ -380,10 +413,11 @@ pub fn episode_rows(f: &Featurizer, cfg: &TrainConfig, ep: &Episode, take: Take)
     let win = cfg.window * h;
     let variant = cfg.arch.variant;
     let mut rows = Rows::default();
+    let key = fnv1a(format!("{}|{}|{}", ep.suite, ep.task, ep.seed).as_bytes());
     for (t, s) in ep.steps.iter().enumerate() {
         let keep = match take {
             Take::All => true,
-            Take::Blocks { heldout, fraction } => block_is_heldout(t, fraction) == heldout,
+            Take::Blocks { heldout, fraction } => block_is_heldout(t, h, key, fraction) == heldout,
         };
         if !keep {
             continue;
@@ -503,6 +537,10 @@ pub struct LogLine {
     /// Fraction of held-out decisions where the pointer, run by the classifier every H
     /// steps, equals the demonstration's primitive index.
     pub heldout_pointer_acc: Option<f64>,
+    /// The same on the training episodes (reported instead when no episode is held out:
+    /// the pointer rollout needs whole episodes).
+    #[serde(default)]
+    pub train_pointer_acc: Option<f64>,
     pub best: bool,
     pub elapsed_s: f64,
 }
@@ -554,7 +592,7 @@ struct Data {
 }
 
 fn tensor2(v: Vec<f32>, cols: usize) -> candle_core::Result<Tensor> {
-    let n = if cols == 0 { 0 } else { v.len() / cols };
+    let n = v.len().checked_div(cols).unwrap_or(0);
     Tensor::from_vec(v, (n, cols), &Device::Cpu)
 }
 
@@ -1065,6 +1103,11 @@ pub fn train(
             _ => None,
         };
         let ptr_acc = pointer_rollout_accuracy(&policy, &held_eps).map_err(ce)?;
+        let (held_ptr, train_ptr) = if sp.block_heldout {
+            (None, ptr_acc)
+        } else {
+            (ptr_acc, None)
+        };
         let score = held_s.unwrap_or(train_s);
         let best = state.best_heldout.is_none_or(|b| score < b) || held_s.is_none();
         if best {
@@ -1082,7 +1125,8 @@ pub fn train(
             heldout_solver_l2: held_s,
             heldout_classifier_ce: held_c.map(|c| c.0),
             heldout_classifier_acc: held_c.map(|c| c.1),
-            heldout_pointer_acc: ptr_acc,
+            heldout_pointer_acc: held_ptr,
+            train_pointer_acc: train_ptr,
             best,
             elapsed_s: started.elapsed().as_secs_f64(),
         };
@@ -1093,8 +1137,9 @@ pub fn train(
             "l2 {:.4}{}{}",
             train_s,
             held_s.map(|v| format!(" held {v:.4}")).unwrap_or_default(),
-            ptr_acc
-                .map(|v| format!(" ptr {:.2}", v))
+            held_ptr
+                .map(|v| format!(" held ptr {:.2}", v))
+                .or_else(|| train_ptr.map(|v| format!(" train ptr {:.2}", v)))
                 .unwrap_or_default()
         ));
         last_line = Some(line);
@@ -1531,5 +1576,41 @@ mod tests {
         assert_eq!(e.code, Code::DemosInvalid);
         assert!(e.notes[0].starts_with("line 1"), "{e:?}");
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn recorded_nsvdemo_files_are_read_and_corrupt_ones_diagnosed() {
+        let dir = tmp("nsvdemo");
+        let ep = ToyWorld::demo(3, 200);
+        let path = crate::demo::write(&dir, &ep).unwrap();
+        std::fs::write(dir.join("index.json"), "{\"format\": \"nsvla.demo/1\"}").unwrap();
+        let (eps, _) = load_demos(&dir).unwrap();
+        assert_eq!(eps, vec![ep]);
+        let mut bytes = std::fs::read(&path).unwrap();
+        let n = bytes.len();
+        bytes[n - 5] ^= 0x10;
+        std::fs::write(&path, bytes).unwrap();
+        assert_eq!(load_demos(&dir).err().unwrap().code, Code::DemoFormat);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn held_out_blocks_reach_short_episodes_at_the_requested_rate() {
+        // 48-step episodes (6 chunks of 8): about 60 % hold a block out, 10 % of all blocks.
+        let (mut with, mut held, mut total) = (0, 0, 0);
+        for key in 0..1000u64 {
+            let k = fnv1a(&key.to_le_bytes());
+            let n = (0..48).filter(|&t| block_is_heldout(t, 8, k, 0.1)).count();
+            assert_eq!(n % 8, 0, "blocks are whole chunks");
+            with += (n > 0) as usize;
+            held += n;
+            total += 48;
+        }
+        assert!(
+            (500..700).contains(&with),
+            "{with} of 1000 episodes hold a block out"
+        );
+        let rate = held as f64 / total as f64;
+        assert!((0.08..0.12).contains(&rate), "held-out rate {rate}");
     }
 }
