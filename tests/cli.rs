@@ -220,3 +220,34 @@ fn check_a_plan_in_json_mode_on_success_prints_the_document() {
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     assert_eq!(json(&o)["steps"][0]["args"]["object"], "microwave_1");
 }
+
+#[test]
+fn run_the_readme_instruction_with_the_scripted_expert() {
+    let o = nsvlac(
+        &[
+            "run",
+            "--solver",
+            "scripted",
+            "--seed",
+            "1",
+            "put the mug on the plate",
+        ],
+        None,
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stdout).contains("success: true"),
+        "{}",
+        text(&o.stdout)
+    );
+}
+
+#[test]
+fn run_with_a_learned_solver_needs_a_policy() {
+    let o = nsvlac(
+        &["run", "--solver", "learned", "put the mug on the plate"],
+        None,
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("E0003"), "{}", text(&o.stderr));
+}

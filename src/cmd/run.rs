@@ -3,7 +3,7 @@
 //! frames and a contact sheet of the episode.
 
 use super::{eprint_diagnostics, exit_for, load_scene, Exit, Format};
-use nsvla_compiler::diag::{render, Diagnostic, Sources};
+use nsvla_compiler::diag::{render, Code, Diagnostic, Sources};
 use nsvla_compiler::driver::Session;
 use nsvla_runtime::control::Controller;
 use nsvla_runtime::episode::{horizon_for_suite, run_episode, EpisodeResult, Observer};
@@ -11,6 +11,14 @@ use nsvla_runtime::expert::ScriptedExpert;
 use nsvla_runtime::render::{self as img, Camera, Image};
 use nsvla_runtime::sim::{SimConfig, World};
 use std::path::{Path, PathBuf};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum SolverKind {
+    /// The scripted expert (closed-loop phase machines on the simulator's state)
+    Scripted,
+    /// The learned classifier and chunked solver loaded from `--policy`
+    Learned,
+}
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -38,6 +46,10 @@ pub struct Args {
     /// instead of the scripted expert
     #[arg(long)]
     pub policy: Option<PathBuf>,
+    /// Who acts: the scripted expert, or the learned pointer + solver of `--policy`
+    /// (default: learned when `--policy` is given, else scripted)
+    #[arg(long, value_enum)]
+    pub solver: Option<SolverKind>,
     /// Simulator settings `key=value,...` (substeps, iters, pgs, hz, ...), for experiments
     #[arg(long)]
     pub set: Option<String>,
@@ -64,8 +76,17 @@ impl Observer for Frames {
     }
 }
 
-fn write_frames(dir: &Path, frames: &Frames, last: (Image, Image)) -> Result<Vec<PathBuf>, Diagnostic> {
-    std::fs::create_dir_all(dir).map_err(|e| Diagnostic::new(nsvla_compiler::diag::Code::IoWrite, format!("cannot create `{}`: {e}", dir.display())))?;
+fn write_frames(
+    dir: &Path,
+    frames: &Frames,
+    last: (Image, Image),
+) -> Result<Vec<PathBuf>, Diagnostic> {
+    std::fs::create_dir_all(dir).map_err(|e| {
+        Diagnostic::new(
+            nsvla_compiler::diag::Code::IoWrite,
+            format!("cannot create `{}`: {e}", dir.display()),
+        )
+    })?;
     let mut written = Vec::new();
     for (k, a, b) in &frames.frames {
         let p = dir.join(format!("frame_{k:04}.png"));
@@ -78,7 +99,9 @@ fn write_frames(dir: &Path, frames: &Frames, last: (Image, Image)) -> Result<Vec
     // Contact sheet: up to 16 agentview frames evenly spaced, the final frame last.
     let n = frames.frames.len();
     let pick = 15.min(n);
-    let mut sheet: Vec<Image> = (0..pick).map(|i| frames.frames[i * n / pick.max(1)].1.clone()).collect();
+    let mut sheet: Vec<Image> = (0..pick)
+        .map(|i| frames.frames[i * n / pick.max(1)].1.clone())
+        .collect();
     sheet.push(last.0);
     let p = dir.join("sheet.png");
     img::contact_sheet(&sheet, 4).save(&p)?;
@@ -96,13 +119,20 @@ pub fn run(args: Args) -> Exit {
         Some(path) => match std::fs::read_to_string(path) {
             Ok(text) => session.check_plan(&path.display().to_string(), &text, Some(&scene)),
             Err(e) => {
-                let d = Diagnostic::new(nsvla_compiler::diag::Code::IoRead, format!("cannot read `{}`: {e}", path.display()));
+                let d = Diagnostic::new(
+                    nsvla_compiler::diag::Code::IoRead,
+                    format!("cannot read `{}`: {e}", path.display()),
+                );
                 eprint_diagnostics(std::slice::from_ref(&d), &Sources::new());
                 return Exit::Usage;
             }
         },
         None => {
-            let text = args.instruction.clone().or_else(|| scene.language.clone()).unwrap_or_default();
+            let text = args
+                .instruction
+                .clone()
+                .or_else(|| scene.language.clone())
+                .unwrap_or_default();
             session.compile(&text, &scene)
         }
     };
@@ -113,14 +143,23 @@ pub fn run(args: Args) -> Exit {
             e => e,
         };
     };
-    let cfg = match args.set.as_deref().map(|s| SimConfig::default().with_overrides(s)).transpose() {
+    let cfg = match args
+        .set
+        .as_deref()
+        .map(|s| SimConfig::default().with_overrides(s))
+        .transpose()
+    {
         Ok(c) => c.unwrap_or_default(),
         Err(e) => {
             eprintln!("error[E0003]: --set: {e}");
             return Exit::Usage;
         }
     };
-    let suite = args.scene.as_deref().map(nsvla_runtime::tasks::suite_of).unwrap_or_default();
+    let suite = args
+        .scene
+        .as_deref()
+        .map(nsvla_runtime::tasks::suite_of)
+        .unwrap_or_default();
     let horizon = args.horizon.unwrap_or_else(|| horizon_for_suite(&suite));
     let t0 = std::time::Instant::now();
     let mut world = match World::new(&scene, args.seed, cfg) {
@@ -131,9 +170,29 @@ pub fn run(args: Args) -> Exit {
         }
     };
     let mut expert = ScriptedExpert::new(&scene);
-    let mut learned = match &args.policy {
+    let solver = args.solver.unwrap_or(if args.policy.is_some() {
+        SolverKind::Learned
+    } else {
+        SolverKind::Scripted
+    });
+    if solver == SolverKind::Learned && args.policy.is_none() {
+        let d = Diagnostic::new(
+            Code::Usage,
+            "`--solver learned` needs a checkpoint: `--policy DIR`",
+        )
+        .with_help("train one with `nsvlac train --demos DIR --out DIR`");
+        report_diags(std::slice::from_ref(&d), &session.sources, args.format);
+        return exit_for(&[d]);
+    }
+    let mut learned = match args
+        .policy
+        .as_ref()
+        .filter(|_| solver == SolverKind::Learned)
+    {
         Some(dir) => match nsvla_runtime::policy::checkpoint::load(dir) {
-            Ok(p) => Some(nsvla_runtime::policy::controller::NsController::new(std::sync::Arc::new(p))),
+            Ok(p) => Some(nsvla_runtime::policy::controller::NsController::new(
+                std::sync::Arc::new(p),
+            )),
             Err(d) => {
                 report_diags(std::slice::from_ref(&d), &session.sources, args.format);
                 return exit_for(&[d]);
@@ -145,14 +204,30 @@ pub fn run(args: Args) -> Exit {
         Some(c) => c,
         None => &mut expert,
     };
-    let mut frames = Frames { every: 4, size: args.size.clamp(16, 1024), step: 0, frames: Vec::new() };
+    let mut frames = Frames {
+        every: 4,
+        size: args.size.clamp(16, 1024),
+        step: 0,
+        frames: Vec::new(),
+    };
     let result = if args.render.is_some() {
         run_episode(&mut world, &plan, ctrl, horizon, &mut frames)
     } else {
-        run_episode(&mut world, &plan, ctrl, horizon, &mut nsvla_runtime::episode::NoObserver)
+        run_episode(
+            &mut world,
+            &plan,
+            ctrl,
+            horizon,
+            &mut nsvla_runtime::episode::NoObserver,
+        )
     };
     let wall = t0.elapsed().as_secs_f64();
-    let mut diags: Vec<Diagnostic> = compiled.diagnostics.iter().filter(|d| !d.is_error()).cloned().collect();
+    let mut diags: Vec<Diagnostic> = compiled
+        .diagnostics
+        .iter()
+        .filter(|d| !d.is_error())
+        .cloned()
+        .collect();
     diags.extend(world.warnings.iter().cloned());
     diags.extend(result.warnings.iter().cloned());
     if learned.is_none() {
@@ -170,8 +245,20 @@ pub fn run(args: Args) -> Exit {
             Err(d) => diags.push(d),
         }
     }
-    let controller = learned.as_ref().map(|c| c.name().to_string()).unwrap_or_else(|| "scripted".into());
-    print_result(&args, &plan, &result, wall, &written, learned.is_none().then_some(&expert), &controller, args.seed);
+    let controller = learned
+        .as_ref()
+        .map(|c| c.name().to_string())
+        .unwrap_or_else(|| "scripted".into());
+    print_result(
+        &args,
+        &plan,
+        &result,
+        wall,
+        &written,
+        learned.is_none().then_some(&expert),
+        &controller,
+        args.seed,
+    );
     report_diags(&diags, &session.sources, args.format);
     exit_for(&diags)
 }
@@ -181,14 +268,26 @@ fn report_diags(diags: &[Diagnostic], sources: &Sources, format: Format) {
         Format::Text => eprint_diagnostics(diags, sources),
         Format::Json => {
             if !diags.is_empty() {
-                eprintln!("{}", serde_json::to_string(&render::to_json(diags, sources)).unwrap_or_default());
+                eprintln!(
+                    "{}",
+                    serde_json::to_string(&render::to_json(diags, sources)).unwrap_or_default()
+                );
             }
         }
     }
 }
 
 #[allow(clippy::too_many_arguments)]
-fn print_result(args: &Args, plan: &nsvla_compiler::ir::Plan, r: &EpisodeResult, wall: f64, written: &[PathBuf], expert: Option<&ScriptedExpert>, controller: &str, seed: u64) {
+fn print_result(
+    args: &Args,
+    plan: &nsvla_compiler::ir::Plan,
+    r: &EpisodeResult,
+    wall: f64,
+    written: &[PathBuf],
+    expert: Option<&ScriptedExpert>,
+    controller: &str,
+    seed: u64,
+) {
     let done = r.primitives.iter().filter(|p| p.completed).count();
     match args.format {
         Format::Json => {
@@ -210,17 +309,34 @@ fn print_result(args: &Args, plan: &nsvla_compiler::ir::Plan, r: &EpisodeResult,
             println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
         }
         Format::Text => {
-            println!("scene {} seed {} ({controller}): {:?}", plan.scene, seed, plan.instruction);
+            println!(
+                "scene {} seed {} ({controller}): {:?}",
+                plan.scene, seed, plan.instruction
+            );
             for p in &r.primitives {
-                let args: Vec<String> = plan.steps[p.index].args.iter().map(|(k, v)| format!("{k}={}", v.as_str().unwrap_or_default())).collect();
+                let args: Vec<String> = plan.steps[p.index]
+                    .args
+                    .iter()
+                    .map(|(k, v)| format!("{k}={}", v.as_str().unwrap_or_default()))
+                    .collect();
                 let status = match p.completed_at {
                     Some(t) => format!("done at step {t}"),
                     None => "not done".to_string(),
                 };
-                println!("  {}. {}({}) [{}]: {}", p.index + 1, p.op, args.join(", "), p.condition.join(" & "), status);
+                println!(
+                    "  {}. {}({}) [{}]: {}",
+                    p.index + 1,
+                    p.op,
+                    args.join(", "),
+                    p.condition.join(" & "),
+                    status
+                );
             }
             for (g, ok) in &r.goal {
-                println!("  goal {g}: {}", if *ok { "holds" } else { "does not hold" });
+                println!(
+                    "  goal {g}: {}",
+                    if *ok { "holds" } else { "does not hold" }
+                );
             }
             println!(
                 "success: {}  PSCR: {:.2} ({}/{})  steps: {}  wall: {:.2} s",
@@ -237,7 +353,11 @@ fn print_result(args: &Args, plan: &nsvla_compiler::ir::Plan, r: &EpisodeResult,
                 }
             }
             if let Some(p) = written.last() {
-                println!("  frames: {} files, contact sheet {}", written.len(), p.display());
+                println!(
+                    "  frames: {} files, contact sheet {}",
+                    written.len(),
+                    p.display()
+                );
             }
         }
     }
