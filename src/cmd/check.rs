@@ -5,8 +5,8 @@
 //! scene and runs the same VAL-style symbolic execution as `compile`: schema violations,
 //! unknown names and unmet preconditions come back as diagnostics with spans into the JSON.
 
-use super::{emit_compilation, eprint_diagnostics, load_scene, read_input, Exit, Format};
-use nsvla_compiler::diag::{render, Code, Diagnostic};
+use super::{emit_compilation, load_scene, print_failure, read_input, Exit, Format};
+use nsvla_compiler::diag::{Code, Diagnostic};
 use nsvla_compiler::driver::Session;
 
 #[derive(clap::Args)]
@@ -42,7 +42,7 @@ pub fn run(args: Args) -> Exit {
                     args.format,
                 );
             }
-            check_nsv_files(&args.files, args.format)
+            super::check_nsv::run(&args.files, args.format)
         }
     }
 }
@@ -56,17 +56,7 @@ fn usage(message: &str, format: Format) -> Exit {
 
 /// Diagnostics that are not about any plan (usage, unreadable files).
 fn report_alone(diags: &[Diagnostic], format: Format) {
-    let sources = nsvla_compiler::diag::Sources::new();
-    match format {
-        Format::Text => eprint_diagnostics(diags, &sources),
-        Format::Json => println!(
-            "{}",
-            serde_json::to_string_pretty(
-                &serde_json::json!({"plan": null, "diagnostics": render::to_json(diags, &sources)})
-            )
-            .unwrap_or_default()
-        ),
-    }
+    print_failure(diags, &nsvla_compiler::diag::Sources::new(), format);
 }
 
 fn check_plan(path: &std::path::Path, scene: Option<&std::path::Path>, format: Format) -> Exit {
@@ -92,8 +82,4 @@ fn check_plan(path: &std::path::Path, scene: Option<&std::path::Path>, format: F
     };
     let out = session.check_plan(&name, &text, scene.as_ref());
     emit_compilation(&out, &session.sources, format)
-}
-
-fn check_nsv_files(files: &[std::path::PathBuf], format: Format) -> Exit {
-    super::check_nsv::run(files, format)
 }

@@ -86,24 +86,18 @@ pub fn emit_compilation(
 ) -> Exit {
     match format {
         Format::Json => {
-            let diagnostics = render::to_json(&out.diagnostics, sources);
             match &out.plan {
                 Some(plan) => {
                     println!("{}", serde_json::to_string_pretty(plan).unwrap_or_default());
                     if !out.diagnostics.is_empty() {
+                        let diagnostics = render::to_json(&out.diagnostics, sources);
                         eprintln!(
                             "{}",
                             serde_json::to_string_pretty(&diagnostics).unwrap_or_default()
                         );
                     }
                 }
-                None => println!(
-                    "{}",
-                    serde_json::to_string_pretty(
-                        &serde_json::json!({"plan": null, "diagnostics": diagnostics})
-                    )
-                    .unwrap_or_default()
-                ),
+                None => print_failure(&out.diagnostics, sources, format),
             }
         }
         Format::Text => {
@@ -117,6 +111,21 @@ pub fn emit_compilation(
     match exit_for(&out.diagnostics) {
         Exit::Ok if out.plan.is_none() => Exit::InputErrors,
         e => e,
+    }
+}
+
+/// Report a run that produced no plan: text diagnostics on stderr, or
+/// `{"plan": null, "diagnostics": [...]}` on stdout.
+pub fn print_failure(diags: &[Diagnostic], sources: &Sources, format: Format) {
+    match format {
+        Format::Text => eprint_diagnostics(diags, sources),
+        Format::Json => println!(
+            "{}",
+            serde_json::to_string_pretty(
+                &serde_json::json!({"plan": null, "diagnostics": render::to_json(diags, sources)})
+            )
+            .unwrap_or_default()
+        ),
     }
 }
 
@@ -155,14 +164,7 @@ pub fn load_scene(
             Ok(s)
         }
         _ => {
-            match format {
-                Format::Text => eprint_diagnostics(&diags, &session.sources),
-                Format::Json => println!(
-                    "{}",
-                    serde_json::to_string_pretty(&serde_json::json!({"plan": null, "diagnostics": render::to_json(&diags, &session.sources)}))
-                        .unwrap_or_default()
-                ),
-            }
+            print_failure(&diags, &session.sources, format);
             Err(exit_for(&diags).max_severity())
         }
     }
