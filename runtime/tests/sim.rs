@@ -81,7 +81,11 @@ impl RandomActions {
             0.5 * s[3],
             0.5 * s[4],
             0.5 * s[5],
-            if (self.k / 20).is_multiple_of(2) { 1.0 } else { -1.0 },
+            if (self.k / 20).is_multiple_of(2) {
+                1.0
+            } else {
+                -1.0
+            },
         ];
         // A weak pull toward a point over the table keeps the walk within reach; random
         // pushes into the table, the cabinet and the objects still happen.

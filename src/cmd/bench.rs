@@ -79,7 +79,10 @@ pub struct PolicyArgs {
     #[arg(long)]
     pub policy: Option<PathBuf>,
     /// Task file whose simulated observations are used
-    #[arg(long, default_value = "tests/libero/libero_10/LIVING_ROOM_SCENE2_put_both_the_alphabet_soup_and_the_tomato_sauce_in_the_basket.bddl")]
+    #[arg(
+        long,
+        default_value = "tests/libero/libero_10/LIVING_ROOM_SCENE2_put_both_the_alphabet_soup_and_the_tomato_sauce_in_the_basket.bddl"
+    )]
     pub task: PathBuf,
     /// Timed decisions
     #[arg(long, default_value_t = 2000)]
@@ -97,7 +100,11 @@ fn stats(mut v: Vec<f64>) -> serde_json::Value {
     v.sort_by(|a, b| a.total_cmp(b));
     let n = v.len().max(1);
     let mean = v.iter().sum::<f64>() / n as f64;
-    let q = |p: f64| v.get(((n as f64 - 1.0) * p).round() as usize).copied().unwrap_or(0.0);
+    let q = |p: f64| {
+        v.get(((n as f64 - 1.0) * p).round() as usize)
+            .copied()
+            .unwrap_or(0.0)
+    };
     serde_json::json!({"mean_us": mean, "median_us": q(0.5), "p90_us": q(0.9), "min_us": q(0.0)})
 }
 
@@ -118,14 +125,21 @@ fn policy(a: PolicyArgs) -> Exit {
     };
     let instruction = scene.language.clone().unwrap_or_default();
     let Some(plan) = session.compile(&instruction, &scene).plan else {
-        return fail(Diagnostic::new(Code::EvalSuite, format!("the instruction of `{}` does not compile", a.task.display())));
+        return fail(Diagnostic::new(
+            Code::EvalSuite,
+            format!("the instruction of `{}` does not compile", a.task.display()),
+        ));
     };
     let policy = match &a.policy {
         Some(dir) => match checkpoint::load(dir) {
             Ok(p) => p,
             Err(d) => return fail(d),
         },
-        None => Policy::untrained(ArchConfig::default(), OpVocab::new(plan.steps.iter().map(|s| s.op.as_str())), 0),
+        None => Policy::untrained(
+            ArchConfig::default(),
+            OpVocab::new(plan.steps.iter().map(|s| s.op.as_str())),
+            0,
+        ),
     };
     let mut world = match World::new(&scene, 0, SimConfig::default()) {
         Ok(w) => w,
@@ -149,10 +163,21 @@ fn policy(a: PolicyArgs) -> Exit {
         let t1 = Instant::now();
         let m = (i / 7) % plan.steps.len().max(1);
         if policy.classifier.is_some() && !steps.is_empty() {
-            let _ = std::hint::black_box(policy.pointer_logits(&tokens, obs, &steps[m], steps.get(m + 1)));
+            let _ = std::hint::black_box(policy.pointer_logits(
+                &tokens,
+                obs,
+                &steps[m],
+                steps.get(m + 1),
+            ));
         }
         let t2 = Instant::now();
-        let _ = std::hint::black_box(policy.chunk_normalised(&tokens, obs, steps.get(m), m, plan.steps.len()));
+        let _ = std::hint::black_box(policy.chunk_normalised(
+            &tokens,
+            obs,
+            steps.get(m),
+            m,
+            plan.steps.len(),
+        ));
         let t3 = Instant::now();
         if i >= 50 {
             enc.push((t1 - t0).as_secs_f64() * 1e6);
@@ -178,22 +203,54 @@ fn policy(a: PolicyArgs) -> Exit {
         "decision": stats(total),
     });
     match a.format {
-        Format::Json => println!("{}", serde_json::to_string_pretty(&report).unwrap_or_default()),
+        Format::Json => println!(
+            "{}",
+            serde_json::to_string_pretty(&report).unwrap_or_default()
+        ),
         Format::Text => {
             let g = |k: &str, f: &str| report[k][f].as_f64().unwrap_or(0.0);
-            println!("policy {} ({}, {} parameters, H = {}), {} tokens, {} decisions{}", report["policy"].as_str().unwrap_or(""), report["variant"].as_str().unwrap_or(""), params, policy.config.arch.horizon, report["tokens"], a.iters, if cfg!(debug_assertions) { " [debug build: use --release]" } else { "" });
-            println!("{:<12} {:>10} {:>10} {:>10}", "part", "median µs", "mean µs", "p90 µs");
+            println!(
+                "policy {} ({}, {} parameters, H = {}), {} tokens, {} decisions{}",
+                report["policy"].as_str().unwrap_or(""),
+                report["variant"].as_str().unwrap_or(""),
+                params,
+                policy.config.arch.horizon,
+                report["tokens"],
+                a.iters,
+                if cfg!(debug_assertions) {
+                    " [debug build: use --release]"
+                } else {
+                    ""
+                }
+            );
+            println!(
+                "{:<12} {:>10} {:>10} {:>10}",
+                "part", "median µs", "mean µs", "p90 µs"
+            );
             for k in ["encoder", "classifier", "solver", "decision"] {
-                println!("{:<12} {:>10.1} {:>10.1} {:>10.1}", k, g(k, "median_us"), g(k, "mean_us"), g(k, "p90_us"));
+                println!(
+                    "{:<12} {:>10.1} {:>10.1} {:>10.1}",
+                    k,
+                    g(k, "median_us"),
+                    g(k, "mean_us"),
+                    g(k, "p90_us")
+                );
             }
-            println!("per control step (one decision per H = {} steps): {:.1} µs", policy.config.arch.horizon, g("decision", "mean_us") / policy.config.arch.horizon.max(1) as f64);
+            println!(
+                "per control step (one decision per H = {} steps): {:.1} µs",
+                policy.config.arch.horizon,
+                g("decision", "mean_us") / policy.config.arch.horizon.max(1) as f64
+            );
         }
     }
     Exit::Ok
 }
 
 fn sim_config(set: Option<&str>) -> Result<SimConfig, Exit> {
-    match set.map(|s| SimConfig::default().with_overrides(s)).transpose() {
+    match set
+        .map(|s| SimConfig::default().with_overrides(s))
+        .transpose()
+    {
         Ok(c) => Ok(c.unwrap_or_default()),
         Err(e) => {
             eprintln!("error[E0003]: --set: {e}");
@@ -214,7 +271,10 @@ fn sim(a: SimArgs) -> Exit {
     let out = session.compile(scene.language.as_deref().unwrap_or_default(), &scene);
     let Some(plan) = out.plan else {
         eprint_diagnostics(&out.diagnostics, &session.sources);
-        return fail(Diagnostic::new(Code::EvalSuite, "the bench scene's instruction does not compile"));
+        return fail(Diagnostic::new(
+            Code::EvalSuite,
+            "the bench scene's instruction does not compile",
+        ));
     };
     // Expert-driven: repeated episodes until the step budget is used.
     let mut expert_steps = 0u32;
@@ -227,7 +287,13 @@ fn sim(a: SimArgs) -> Exit {
         };
         let mut ex = ScriptedExpert::new(&scene);
         let t0 = Instant::now();
-        let r = run_episode(&mut world, &plan, &mut ex, (a.steps - expert_steps).min(300), &mut NoObserver);
+        let r = run_episode(
+            &mut world,
+            &plan,
+            &mut ex,
+            (a.steps - expert_steps).min(300),
+            &mut NoObserver,
+        );
         expert_secs += t0.elapsed().as_secs_f64();
         expert_steps += r.steps.max(1);
         seed += 1;
@@ -252,10 +318,22 @@ fn sim(a: SimArgs) -> Exit {
         for v in state.iter_mut() {
             *v = (0.9 * *v + 0.3 * uniform()).clamp(-1.0, 1.0);
         }
-        let mut act = [state[0], state[1], state[2], 0.3 * state[3], 0.3 * state[4], 0.3 * state[5], if (k / 25) % 2 == 0 { 1.0 } else { -1.0 }];
+        let mut act = [
+            state[0],
+            state[1],
+            state[2],
+            0.3 * state[3],
+            0.3 * state[4],
+            0.3 * state[5],
+            if (k / 25) % 2 == 0 { 1.0 } else { -1.0 },
+        ];
         // Keep the hand above the table and within reach.
         let tcp = world.tcp().translation.vector;
-        let home = nalgebra::Vector3::new(world.arena_spec.robot_base.x + 0.5, 0.0, world.arena_spec.surface_z + 0.2);
+        let home = nalgebra::Vector3::new(
+            world.arena_spec.robot_base.x + 0.5,
+            0.0,
+            world.arena_spec.surface_z + 0.2,
+        );
         for i in 0..3 {
             act[i] = (act[i] + ((home[i] - tcp[i]) * 4.0) as f32).clamp(-1.0, 1.0);
         }
@@ -277,7 +355,10 @@ fn sim(a: SimArgs) -> Exit {
         "random": {"control_steps": random_steps, "seconds": random_secs, "control_steps_per_s": random_steps as f64 / random_secs, "physics_steps_per_s": (random_steps as f64 * cfg.substeps as f64) / random_secs, "error": random_error.as_ref().map(|d| d.message.clone())},
     });
     match a.format {
-        Format::Json => println!("{}", serde_json::to_string_pretty(&report).unwrap_or_default()),
+        Format::Json => println!(
+            "{}",
+            serde_json::to_string_pretty(&report).unwrap_or_default()
+        ),
         Format::Text => {
             println!(
                 "scene: arm + wooden_cabinet + 8 objects; dt {:.4} s ({} physics steps per control step), {} solver x {} PGS iterations{}",
@@ -316,9 +397,21 @@ fn expert(a: ExpertArgs) -> Exit {
     };
     let files = match nsvla_runtime::tasks::list(&a.suite) {
         Ok(f) => f,
-        Err(e) => return fail(Diagnostic::new(Code::IoRead, format!("cannot read `{}`: {e}", a.suite.display()))),
+        Err(e) => {
+            return fail(Diagnostic::new(
+                Code::IoRead,
+                format!("cannot read `{}`: {e}", a.suite.display()),
+            ))
+        }
     };
-    let files: Vec<PathBuf> = files.into_iter().filter(|f| a.filter.as_deref().is_none_or(|t| f.display().to_string().contains(t))).collect();
+    let files: Vec<PathBuf> = files
+        .into_iter()
+        .filter(|f| {
+            a.filter
+                .as_deref()
+                .is_none_or(|t| f.display().to_string().contains(t))
+        })
+        .collect();
     let mut tasks = Vec::new();
     let mut not_compiled = Vec::new();
     for f in &files {
@@ -350,13 +443,22 @@ fn expert(a: ExpertArgs) -> Exit {
             s.spawn(|| loop {
                 let k = next.fetch_add(1, Ordering::SeqCst);
                 let Some(t) = tasks.get(k) else { break };
-                let mut row = Row { suite: t.suite.clone(), task: t.scene.id.clone(), episodes: a.seeds, successes: 0, pscr: 0.0, mean_steps: 0.0, failures: vec![] };
+                let mut row = Row {
+                    suite: t.suite.clone(),
+                    task: t.scene.id.clone(),
+                    episodes: a.seeds,
+                    successes: 0,
+                    pscr: 0.0,
+                    mean_steps: 0.0,
+                    failures: vec![],
+                };
                 for seed in a.first_seed..a.first_seed + a.seeds {
                     match World::new(&t.scene, seed, cfg) {
                         Err(d) => row.failures.push(format!("seed {seed}: {}", d.message)),
                         Ok(mut w) => {
                             let mut ex = ScriptedExpert::new(&t.scene);
-                            let r = run_episode(&mut w, &t.plan, &mut ex, t.horizon, &mut NoObserver);
+                            let r =
+                                run_episode(&mut w, &t.plan, &mut ex, t.horizon, &mut NoObserver);
                             steps_total.fetch_add(r.steps as u64, Ordering::Relaxed);
                             row.pscr += r.pscr;
                             row.mean_steps += r.steps as f64;
@@ -365,8 +467,12 @@ fn expert(a: ExpertArgs) -> Exit {
                             } else {
                                 let why = match (&r.error, ex.status.gave_up) {
                                     (Some(e), _) => format!("error: {}", e.message),
-                                    (None, Some(k)) => format!("gave up on step {} ({})", k + 1, ex.status.phase),
-                                    (None, None) => format!("horizon, last phase {}", ex.status.phase),
+                                    (None, Some(k)) => {
+                                        format!("gave up on step {} ({})", k + 1, ex.status.phase)
+                                    }
+                                    (None, None) => {
+                                        format!("horizon, last phase {}", ex.status.phase)
+                                    }
                                 };
                                 row.failures.push(format!("seed {seed}: {why}"));
                             }
@@ -376,7 +482,9 @@ fn expert(a: ExpertArgs) -> Exit {
                 }
                 row.pscr /= a.seeds.max(1) as f64;
                 row.mean_steps /= a.seeds.max(1) as f64;
-                rows.lock().unwrap_or_else(|e| e.into_inner()).push((k, row));
+                rows.lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .push((k, row));
             });
         }
     });
@@ -387,7 +495,10 @@ fn expert(a: ExpertArgs) -> Exit {
     let rows: Vec<Row> = rows.into_iter().map(|(_, r)| r).collect();
     let eps: u64 = rows.iter().map(|r| r.episodes).sum();
     let ok: u64 = rows.iter().map(|r| r.successes).sum();
-    let good = rows.iter().filter(|r| r.successes as f64 >= 0.9 * r.episodes as f64).count();
+    let good = rows
+        .iter()
+        .filter(|r| r.successes as f64 >= 0.9 * r.episodes as f64)
+        .count();
     let steps = steps_total.load(Ordering::Relaxed);
     match a.format {
         Format::Json => println!(

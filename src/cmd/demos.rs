@@ -60,14 +60,27 @@ pub fn run(args: Args) -> Exit {
     let files = match tasks::list(&args.scenes) {
         Ok(f) => f,
         Err(e) => {
-            let d = Diagnostic::new(Code::IoRead, format!("cannot read `{}`: {e}", args.scenes.display()));
+            let d = Diagnostic::new(
+                Code::IoRead,
+                format!("cannot read `{}`: {e}", args.scenes.display()),
+            );
             eprint_diagnostics(std::slice::from_ref(&d), &Sources::new());
             return Exit::Usage;
         }
     };
-    let files: Vec<PathBuf> = files.into_iter().filter(|f| args.filter.as_deref().is_none_or(|t| f.display().to_string().contains(t))).collect();
+    let files: Vec<PathBuf> = files
+        .into_iter()
+        .filter(|f| {
+            args.filter
+                .as_deref()
+                .is_none_or(|t| f.display().to_string().contains(t))
+        })
+        .collect();
     if files.is_empty() {
-        eprintln!("error[E0001]: no .bddl task files under `{}`", args.scenes.display());
+        eprintln!(
+            "error[E0001]: no .bddl task files under `{}`",
+            args.scenes.display()
+        );
         return Exit::Usage;
     }
     if let Err(e) = std::fs::create_dir_all(&args.out) {
@@ -88,7 +101,10 @@ pub fn run(args: Args) -> Exit {
     }
     let bar = indicatif::ProgressBar::new((compiled.len() * args.per_task) as u64);
     bar.set_style(
-        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} kept {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] {pos}/{len} kept {msg}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     let next = AtomicUsize::new(0);
     let reports: Mutex<Vec<(usize, TaskReport)>> = Mutex::new(Vec::new());
@@ -99,15 +115,28 @@ pub fn run(args: Args) -> Exit {
             s.spawn(|| loop {
                 let k = next.fetch_add(1, Ordering::SeqCst);
                 let Some(task) = compiled.get(k) else { break };
-                let mut rep = TaskReport { suite: task.suite.clone(), task: task.scene.id.clone(), kept: 0, tried: 0, files: vec![], failures: vec![] };
+                let mut rep = TaskReport {
+                    suite: task.suite.clone(),
+                    task: task.scene.id.clone(),
+                    kept: 0,
+                    tried: 0,
+                    files: vec![],
+                    failures: vec![],
+                };
                 let mut seed = args.seed;
-                while rep.kept < args.per_task && rep.tried < args.per_task * args.tries_per_demo.max(1) {
+                while rep.kept < args.per_task
+                    && rep.tried < args.per_task * args.tries_per_demo.max(1)
+                {
                     rep.tried += 1;
                     match record_episode(task, seed, args.noise, cfg) {
                         Ok((ep, _)) if ep.success => match demo::write(&args.out, &ep) {
                             Ok(p) => {
                                 rep.kept += 1;
-                                rep.files.push(p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default());
+                                rep.files.push(
+                                    p.file_name()
+                                        .map(|n| n.to_string_lossy().into_owned())
+                                        .unwrap_or_default(),
+                                );
                                 bar.inc(1);
                             }
                             Err(d) => errors.lock().unwrap_or_else(|e| e.into_inner()).push(d),
@@ -115,13 +144,19 @@ pub fn run(args: Args) -> Exit {
                         Ok(_) => rep.failures.push(seed),
                         Err(d) => {
                             rep.failures.push(seed);
-                            errors.lock().unwrap_or_else(|e| e.into_inner()).push(d.with_note(format!("task {} seed {seed}", task.scene.id)));
+                            errors
+                                .lock()
+                                .unwrap_or_else(|e| e.into_inner())
+                                .push(d.with_note(format!("task {} seed {seed}", task.scene.id)));
                         }
                     }
                     seed += 1;
                 }
                 bar.set_message(task.scene.id.chars().take(40).collect::<String>());
-                reports.lock().unwrap_or_else(|e| e.into_inner()).push((k, rep));
+                reports
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .push((k, rep));
             });
         }
     });
@@ -142,12 +177,20 @@ pub fn run(args: Args) -> Exit {
     });
     let idx = args.out.join("index.json");
     let errs = errors.into_inner().unwrap_or_else(|e| e.into_inner());
-    if let Err(d) = nsvla_runtime::render::write_atomic(&idx, serde_json::to_string_pretty(&manifest).unwrap_or_default().as_bytes()) {
+    if let Err(d) = nsvla_runtime::render::write_atomic(
+        &idx,
+        serde_json::to_string_pretty(&manifest)
+            .unwrap_or_default()
+            .as_bytes(),
+    ) {
         eprint_diagnostics(std::slice::from_ref(&d), &Sources::new());
         return Exit::Usage;
     }
     match args.format {
-        Format::Json => println!("{}", serde_json::to_string_pretty(&manifest).unwrap_or_default()),
+        Format::Json => println!(
+            "{}",
+            serde_json::to_string_pretty(&manifest).unwrap_or_default()
+        ),
         Format::Text => {
             for r in &reports {
                 println!("{:3}/{:<3} {}/{}", r.kept, r.tried, r.suite, r.task);

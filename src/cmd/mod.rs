@@ -6,12 +6,12 @@ pub mod check;
 pub mod check_nsv;
 pub mod compile;
 pub mod demos;
+pub mod devset;
 pub mod eval;
 pub mod explain;
 pub mod fmt;
-pub mod run;
-pub mod devset;
 pub mod lsp;
+pub mod run;
 pub mod test;
 pub mod train;
 
@@ -85,21 +85,19 @@ pub fn emit_compilation(
     format: Format,
 ) -> Exit {
     match format {
-        Format::Json => {
-            match &out.plan {
-                Some(plan) => {
-                    println!("{}", serde_json::to_string_pretty(plan).unwrap_or_default());
-                    if !out.diagnostics.is_empty() {
-                        let diagnostics = render::to_json(&out.diagnostics, sources);
-                        eprintln!(
-                            "{}",
-                            serde_json::to_string_pretty(&diagnostics).unwrap_or_default()
-                        );
-                    }
+        Format::Json => match &out.plan {
+            Some(plan) => {
+                println!("{}", serde_json::to_string_pretty(plan).unwrap_or_default());
+                if !out.diagnostics.is_empty() {
+                    let diagnostics = render::to_json(&out.diagnostics, sources);
+                    eprintln!(
+                        "{}",
+                        serde_json::to_string_pretty(&diagnostics).unwrap_or_default()
+                    );
                 }
-                None => print_failure(&out.diagnostics, sources, format),
             }
-        }
+            None => print_failure(&out.diagnostics, sources, format),
+        },
         Format::Text => {
             if let Some(plan) = &out.plan {
                 print!("{}", nsvla_compiler::ir::text::plan_text(plan));

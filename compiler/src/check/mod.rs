@@ -767,7 +767,11 @@ fn reaching_step<'a>(
 
 /// A repair call bound to the enclosing step's arguments; `None` if the repair names an
 /// unknown primitive or leaves one of its parameters unbound.
-fn bind_repair<'a>(ck: &Checker<'a>, repair: &RepairCall, env: &Env) -> Option<(&'a Primitive, Env)> {
+fn bind_repair<'a>(
+    ck: &Checker<'a>,
+    repair: &RepairCall,
+    env: &Env,
+) -> Option<(&'a Primitive, Env)> {
     let rprim = ck.vocab.primitive(&repair.op)?;
     let renv: Env = rprim
         .params
@@ -798,7 +802,9 @@ fn repair_for<'a>(
     let mut after = state.clone();
     let mut hist = History::default();
     apply(ck, rprim, &renv, &mut after, &mut hist, 0);
-    ck.unmet(prim, env, &after).is_none().then_some((rprim, renv))
+    ck.unmet(prim, env, &after)
+        .is_none()
+        .then_some((rprim, renv))
 }
 
 #[cfg(test)]
