@@ -8,6 +8,12 @@ mod cmd;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+/// mimalloc instead of the system allocator: the compiler's phases allocate many small,
+/// short-lived strings and vectors (`cargo bench -p nsvla-compiler --bench compile`
+/// measures it the same way).
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 #[derive(Parser)]
 #[command(
     name = "nsvlac",

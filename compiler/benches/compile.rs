@@ -2,11 +2,20 @@
 //! instructions, each against its own scene, on one thread.
 //!
 //! `cargo bench -p nsvla-compiler --bench compile` prints time per 40 instructions;
-//! instructions per second = 40 / time. Scenes are imported once, outside the timed loop.
+//! instructions per second = 40 / time. Scenes are imported once, outside the timed loop;
+//! `compile_in_40_libero_prepared` also prepares them once (see `driver::PreparedScene`).
 
+use criterion::measurement::Measurement;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use nsvla_compiler::driver::Session;
 use std::path::Path;
+use support::ThreadCpu;
+
+mod support;
+
+/// The allocator `nsvlac` uses (src/main.rs), so that the figure is the tool's.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 fn tasks() -> (Session, Vec<(String, nsvla_compiler::scene::Scene)>) {
     let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/libero"));
@@ -23,12 +32,14 @@ fn tasks() -> (Session, Vec<(String, nsvla_compiler::scene::Scene)>) {
     (session, out)
 }
 
-fn bench(c: &mut Criterion) {
+fn bench<M: Measurement + 'static>(c: &mut Criterion<M>, group: &str) {
     let (mut session, tasks) = tasks();
     assert_eq!(tasks.len(), 40);
     let base = session.sources.len();
-    let mut g = c.benchmark_group("pipeline");
+    let mut g = c.benchmark_group(group);
     g.throughput(Throughput::Elements(tasks.len() as u64));
+    // Cold: every compilation also prepares its scene (grounding's index of referents,
+    // the names' types, the checker's initial state), as `nsvlac compile` does once.
     g.bench_function("compile_40_libero", |b| {
         b.iter(|| {
             for (text, scene) in &tasks {
@@ -38,8 +49,43 @@ fn bench(c: &mut Criterion) {
             }
         })
     });
+    // Prepared: scenes are prepared once, outside the timed loop (a server compiling many
+    // instructions in one scene); each iteration parses, lowers, grounds, checks and
+    // emits the IR of all 40 instructions.
+    let prepared: Vec<_> = tasks.iter().map(|(_, s)| session.prepare(s)).collect();
+    g.bench_function("compile_in_40_libero_prepared", |b| {
+        b.iter(|| {
+            for ((text, _), p) in tasks.iter().zip(&prepared) {
+                let out = session.compile_in(text, p);
+                assert!(out.plan.is_some());
+                session.sources.truncate(base);
+            }
+        })
+    });
+    g.bench_function("prepare_40_libero_scenes", |b| {
+        b.iter(|| {
+            for (_, scene) in &tasks {
+                criterion::black_box(session.prepare(scene));
+            }
+        })
+    });
     g.finish();
 }
 
-criterion_group!(benches, bench);
-criterion_main!(benches);
+fn wall(c: &mut Criterion) {
+    bench(c, "pipeline");
+}
+
+/// The same in the benchmark thread's CPU time, which other processes on a shared machine
+/// disturb less.
+fn cpu(c: &mut Criterion<ThreadCpu>) {
+    bench(c, "pipeline-cpu");
+}
+
+criterion_group!(wall_time, wall);
+criterion_group! {
+    name = cpu_time;
+    config = Criterion::default().with_measurement(ThreadCpu::default());
+    targets = cpu
+}
+criterion_main!(wall_time, cpu_time);

@@ -6,11 +6,13 @@
 //! processes on a shared machine disturb less. The lead extends this file to the full
 //! pipeline.
 
-use criterion::measurement::{Measurement, ValueFormatter, WallTime};
+use criterion::measurement::Measurement;
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use nsvla_compiler::diag::SourceId;
 use nsvla_compiler::instr;
-use std::time::Duration;
+use support::ThreadCpu;
+
+mod support;
 
 /// The `(:language ...)` of every tests/libero/*/*.bddl, sorted by path.
 fn libero_instructions() -> Vec<String> {
@@ -44,45 +46,6 @@ fn libero_instructions() -> Vec<String> {
                 .to_string()
         })
         .collect()
-}
-
-/// CPU time of the calling thread.
-pub struct ThreadCpu {
-    wall: WallTime,
-}
-
-fn thread_cpu_now() -> Duration {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: `ts` is a valid, writable timespec; the clock id is a constant the kernel knows.
-    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID)");
-    Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32)
-}
-
-impl Measurement for ThreadCpu {
-    type Intermediate = Duration;
-    type Value = Duration;
-    fn start(&self) -> Duration {
-        thread_cpu_now()
-    }
-    fn end(&self, start: Duration) -> Duration {
-        thread_cpu_now().saturating_sub(start)
-    }
-    fn add(&self, a: &Duration, b: &Duration) -> Duration {
-        *a + *b
-    }
-    fn zero(&self) -> Duration {
-        Duration::ZERO
-    }
-    fn to_f64(&self, v: &Duration) -> f64 {
-        v.as_nanos() as f64
-    }
-    fn formatter(&self) -> &dyn ValueFormatter {
-        self.wall.formatter()
-    }
 }
 
 fn bench<M: Measurement + 'static>(c: &mut Criterion<M>, group: &str) {
@@ -140,7 +103,7 @@ fn cpu(c: &mut Criterion<ThreadCpu>) {
 criterion_group!(wall_time, wall);
 criterion_group! {
     name = cpu_time;
-    config = Criterion::default().with_measurement(ThreadCpu { wall: WallTime });
+    config = Criterion::default().with_measurement(ThreadCpu::default());
     targets = cpu
 }
 criterion_main!(wall_time, cpu_time);

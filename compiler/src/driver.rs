@@ -20,7 +20,9 @@ use crate::nsv;
 use crate::scene::{bddl, Scene, SceneOrigin};
 use crate::stdlib;
 use crate::vocab::Vocabulary;
+use std::collections::BTreeMap;
 use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, OnceLock};
 
 /// The scene `compile` uses when none is given.
@@ -34,6 +36,36 @@ pub struct Session {
     /// The instruction parser compiled from `vocab.lexicon`; rebuilt when a loaded `.nsv`
     /// file extends the vocabulary.
     parser: Arc<instr::Parser>,
+    /// Identifies the vocabulary's contents: 0 for stdlib's, a fresh number after every
+    /// extension. A [`PreparedScene`] remembers the one it was built for.
+    vocab_id: u64,
+}
+
+/// Vocabulary identities handed out by [`Session::extend`] (0 is stdlib's).
+static NEXT_VOCAB_ID: AtomicU64 = AtomicU64::new(1);
+
+/// A scene made ready for compiling and checking many plans in it: grounding's index of
+/// referents, the affordance types of every name and the checker's initial state, each
+/// computed once ([`Session::prepare`]). Every compilation against it does the same work
+/// as against the bare scene and gives the same result; the per-scene part is not
+/// repeated. Invariant: it belongs to the vocabulary it was built with; a session whose
+/// vocabulary has changed since prepares the scene again rather than use it.
+pub struct PreparedScene<'s> {
+    pub scene: &'s Scene,
+    vocab_id: u64,
+    index: ground::SceneIndex,
+    types: BTreeMap<String, Vec<String>>,
+    initial: (check::State, Vec<crate::scene::Atom>),
+}
+
+impl PreparedScene<'_> {
+    /// The affordance types of a scene name (with supertypes), as `ground::types_of`.
+    fn types_of(&self, name: &str, vocab: &Vocabulary) -> Vec<String> {
+        match self.types.get(name) {
+            Some(t) => t.clone(),
+            None => ground::types_of(name, self.scene, vocab),
+        }
+    }
 }
 
 impl std::fmt::Debug for Session {
@@ -86,6 +118,32 @@ impl Session {
             sources: std.sources.clone(),
             vocab: std.vocab.clone(),
             parser: stdlib_parser(),
+            vocab_id: 0,
+        }
+    }
+
+    /// Make `scene` ready for compiling many instructions in it (see [`PreparedScene`]).
+    pub fn prepare<'s>(&self, scene: &'s Scene) -> PreparedScene<'s> {
+        let vocab = &self.vocab;
+        let types: BTreeMap<String, Vec<String>> = scene
+            .entities()
+            .map(|e| e.name.as_str())
+            .chain(scene.regions.iter().map(|r| r.name.as_str()))
+            .map(|n| (n.to_string(), ground::types_of(n, scene, vocab)))
+            .collect();
+        let lookup = |n: &str| {
+            types
+                .get(n)
+                .cloned()
+                .unwrap_or_else(|| ground::types_of(n, scene, vocab))
+        };
+        let initial = check::initial_state(scene, &lookup);
+        PreparedScene {
+            scene,
+            vocab_id: self.vocab_id,
+            index: ground::SceneIndex::new(scene, vocab),
+            types,
+            initial,
         }
     }
 
@@ -176,6 +234,7 @@ impl Session {
     pub fn extend(&mut self, module: &nsv::decl::Module) -> Vec<Diagnostic> {
         let before = self.vocab.lexicon.clone();
         let diags = self.vocab.extend(module);
+        self.vocab_id = NEXT_VOCAB_ID.fetch_add(1, Ordering::Relaxed);
         if self.vocab.lexicon != before {
             self.parser = Arc::new(instr::Parser::new(&self.vocab.lexicon));
         }
@@ -198,12 +257,25 @@ impl Session {
             source,
             ..Default::default()
         };
-        self.finish(&mut out, instruction, scene, steps, goal, false);
+        let prepared = self.prepare(scene);
+        self.finish(&mut out, instruction, &prepared, steps, goal, false);
         out
     }
 
     /// Compile an instruction against a scene.
     pub fn compile(&mut self, instruction: &str, scene: &Scene) -> Compilation {
+        let prepared = self.prepare(scene);
+        self.compile_in(instruction, &prepared)
+    }
+
+    /// Compile an instruction against a prepared scene: the same result as
+    /// [`Session::compile`] with the scene, without redoing the per-scene work.
+    pub fn compile_in(&mut self, instruction: &str, prepared: &PreparedScene) -> Compilation {
+        if prepared.vocab_id != self.vocab_id {
+            let fresh = self.prepare(prepared.scene);
+            return self.compile_in(instruction, &fresh);
+        }
+        let scene = prepared.scene;
         let source = self.sources.add("<instruction>", instruction);
         let mut out = Compilation {
             source,
@@ -214,7 +286,8 @@ impl Session {
         let (draft, d) = self.parser.lower(&syntax, &self.vocab, source);
         out.diagnostics.extend(d);
         // Ground what was understood even if some clause failed: every error is reported.
-        let (grounded, d) = ground::ground(&draft, scene, &self.vocab, source);
+        let (grounded, d) =
+            ground::ground_indexed(&draft, scene, &self.vocab, &prepared.index, source);
         out.diagnostics.extend(d);
         out.draft = draft;
         out.grounded = grounded;
@@ -240,7 +313,7 @@ impl Session {
         } else {
             SceneGoal::Complete
         };
-        self.finish(&mut out, instruction, scene, &steps, goal_mode, true);
+        self.finish(&mut out, instruction, prepared, &steps, goal_mode, true);
         out
     }
 
@@ -329,7 +402,8 @@ impl Session {
             SceneGoal::Require
         };
         let instruction = ext.instruction.clone().unwrap_or_default();
-        self.finish(&mut out, &instruction, &scene, &steps, goal_mode, false);
+        let prepared = self.prepare(&scene);
+        self.finish(&mut out, &instruction, &prepared, &steps, goal_mode, false);
         out
     }
 
@@ -338,28 +412,20 @@ impl Session {
         &mut self,
         out: &mut Compilation,
         instruction: &str,
-        scene: &Scene,
+        prepared: &PreparedScene,
         steps: &[PlanStep],
         goal: SceneGoal,
         spans: bool,
     ) {
         let vocab = &self.vocab;
-        // The checker asks for the same few names over and over: memoise per compilation.
-        let memo =
-            std::cell::RefCell::new(std::collections::BTreeMap::<String, Vec<String>>::new());
-        let types_of = |name: &str| {
-            if let Some(t) = memo.borrow().get(name) {
-                return t.clone();
-            }
-            let t = ground::types_of(name, scene, vocab);
-            memo.borrow_mut().insert(name.to_string(), t.clone());
-            t
-        };
+        let scene = prepared.scene;
+        let types_of = |name: &str| prepared.types_of(name, vocab);
         let opts = CheckOptions {
             source: out.source,
             scene_goal: goal,
         };
-        let (checked, d) = check::check(steps, scene, vocab, &types_of, &opts);
+        let (checked, d) =
+            check::check_from(steps, scene, vocab, &types_of, &opts, &prepared.initial);
         out.diagnostics.extend(d);
         if !out.has_errors() {
             let notes = out

@@ -418,6 +418,20 @@ pub fn check(
     types_of: TypesOf,
     opts: &CheckOptions,
 ) -> (CheckedPlan, Vec<Diagnostic>) {
+    let initial = initial_state(scene, types_of);
+    check_from(steps, scene, vocab, types_of, opts, &initial)
+}
+
+/// [`check`] from an initial state computed beforehand: `initial` must be
+/// `initial_state(scene, types_of)` (a caller checking many plans in one scene keeps it).
+pub fn check_from(
+    steps: &[PlanStep],
+    scene: &Scene,
+    vocab: &Vocabulary,
+    types_of: TypesOf,
+    opts: &CheckOptions,
+    initial: &(State, Vec<Atom>),
+) -> (CheckedPlan, Vec<Diagnostic>) {
     let mut ck = Checker {
         vocab,
         scene,
@@ -425,7 +439,7 @@ pub fn check(
         opts,
         diags: Vec::new(),
     };
-    let (initial, assumed) = initial_state(scene, types_of);
+    let (initial, assumed) = (initial.0.clone(), &initial.1);
     if !assumed.is_empty() {
         let list: Vec<String> = assumed.iter().map(Atom::to_string).collect();
         ck.diags.push(

@@ -673,8 +673,8 @@ impl<'a> World<'a> {
 }
 
 pub fn describe_cat(r: &Referent) -> String {
-    match (&r.kind, r.category) {
-        (RefKind::Entity, Some(c)) => format!("category `{}`", c.name),
+    match (&r.kind, &r.category) {
+        (RefKind::Entity, Some(c)) => format!("category `{c}`"),
         (RefKind::Entity, None) => "its category's own name".to_string(),
         (_, _) => format!("region `{}`", r.name),
     }

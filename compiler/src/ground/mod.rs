@@ -35,6 +35,7 @@ use crate::instr::ast::{ArgValue, Description, DraftStep, NounPhrase, Quantifier
 use crate::scene::Scene;
 use crate::vocab::{Param, Primitive, Vocabulary};
 use describe::{phrase_of, Cand, Reporter};
+pub use referents::SceneIndex;
 use referents::{RefKind, World};
 use serde::Serialize;
 use std::collections::BTreeSet;
@@ -95,7 +96,19 @@ pub fn ground(
     vocab: &Vocabulary,
     source: SourceId,
 ) -> (Vec<GroundStep>, Vec<Diagnostic>) {
-    let mut g = Grounder::new(scene, vocab, source, true);
+    ground_indexed(steps, scene, vocab, &SceneIndex::new(scene, vocab), source)
+}
+
+/// [`ground`] with the scene's index built beforehand (`index` must come from `scene` and
+/// `vocab`): what a caller grounding many instructions in one scene uses.
+pub fn ground_indexed(
+    steps: &[DraftStep],
+    scene: &Scene,
+    vocab: &Vocabulary,
+    index: &SceneIndex,
+    source: SourceId,
+) -> (Vec<GroundStep>, Vec<Diagnostic>) {
+    let mut g = Grounder::new(scene, vocab, index, source, true);
     let mut out = Vec::new();
     for (i, s) in steps.iter().enumerate() {
         out.extend(g.step(i, s));
@@ -118,7 +131,8 @@ pub fn resolve_name(
     if scene.has_name(text) {
         return Ok(text.to_string());
     }
-    let mut g = Grounder::new(scene, vocab, SourceId::default(), false);
+    let index = SceneIndex::new(scene, vocab);
+    let mut g = Grounder::new(scene, vocab, &index, SourceId::default(), false);
     let words: Vec<Word> = words::split_words(text)
         .into_iter()
         .map(|t| Word {
@@ -205,9 +219,15 @@ fn slot_types(p: &Param) -> &[String] {
 }
 
 impl<'a> Grounder<'a> {
-    fn new(scene: &'a Scene, vocab: &'a Vocabulary, source: SourceId, spans: bool) -> Self {
+    fn new(
+        scene: &'a Scene,
+        vocab: &'a Vocabulary,
+        index: &'a SceneIndex,
+        source: SourceId,
+        spans: bool,
+    ) -> Self {
         Grounder {
-            world: World::new(scene, vocab),
+            world: World::new(scene, vocab, index),
             rep: Reporter {
                 source,
                 spans,

@@ -3,8 +3,8 @@
 //! table.
 
 use super::words::{name_words, noun_words, split_words, WordClasses, REGION_NAME_FILLER};
-use crate::scene::{Atom, EntityKind, Scene};
-use crate::vocab::{Category, Vocabulary};
+use crate::scene::{Atom, Scene};
+use crate::vocab::Vocabulary;
 use std::collections::BTreeSet;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -43,11 +43,12 @@ impl Noun {
 }
 
 #[derive(Clone, Debug)]
-pub struct Referent<'a> {
+pub struct Referent {
     pub name: String,
     pub kind: RefKind,
-    /// The entity's category, or (for sub-regions) the owner's.
-    pub category: Option<&'a Category>,
+    /// The name of the entity's category, or (for sub-regions) the owner's, when the
+    /// vocabulary has it.
+    pub category: Option<String>,
     /// The region's target entity.
     pub owner: Option<String>,
     pub nouns: Vec<Noun>,
@@ -60,7 +61,7 @@ pub struct Referent<'a> {
     pub unknown_category: bool,
 }
 
-impl Referent<'_> {
+impl Referent {
     /// A short human description: "the white mug `porcelain_mug_1`".
     pub fn label(&self) -> String {
         match self.nouns.first() {
@@ -77,16 +78,39 @@ impl Referent<'_> {
     }
 }
 
-/// Everything grounding knows about a scene, built once per call.
+/// What grounding knows about a scene for one vocabulary, independent of any
+/// instruction: the word classes and every referent with its nouns and attributes. Built
+/// once per scene ([`SceneIndex::new`]) and shared by every instruction grounded in it.
+/// Invariant: valid only for the scene and vocabulary it was built from (the driver's
+/// `PreparedScene` keeps the three together).
+#[derive(Clone, Debug)]
+pub struct SceneIndex {
+    pub words: WordClasses,
+    pub refs: Vec<Referent>,
+}
+
+/// Everything grounding knows about a scene, for one grounding call: the scene, the
+/// vocabulary and the scene's index, borrowed.
 pub struct World<'a> {
     pub scene: &'a Scene,
     pub vocab: &'a Vocabulary,
-    pub words: WordClasses,
-    pub refs: Vec<Referent<'a>>,
+    pub words: &'a WordClasses,
+    pub refs: &'a [Referent],
 }
 
 impl<'a> World<'a> {
-    pub fn new(scene: &'a Scene, vocab: &'a Vocabulary) -> Self {
+    pub fn new(scene: &'a Scene, vocab: &'a Vocabulary, index: &'a SceneIndex) -> Self {
+        World {
+            scene,
+            vocab,
+            words: &index.words,
+            refs: &index.refs,
+        }
+    }
+}
+
+impl SceneIndex {
+    pub fn new(scene: &Scene, vocab: &Vocabulary) -> Self {
         let words = WordClasses::from_vocab(vocab);
         let mut refs = Vec::new();
         for e in scene.entities() {
@@ -117,7 +141,7 @@ impl<'a> World<'a> {
             refs.push(Referent {
                 name: e.name.clone(),
                 kind: RefKind::Entity,
-                category: cat,
+                category: cat.map(|c| c.name.clone()),
                 owner: None,
                 nouns,
                 attrs,
@@ -125,7 +149,6 @@ impl<'a> World<'a> {
                 place_words: BTreeSet::new(),
                 unknown_category: cat.is_none(),
             });
-            let _ = EntityKind::Object;
         }
         for r in &scene.regions {
             let owner_cat = scene
@@ -170,7 +193,7 @@ impl<'a> World<'a> {
             refs.push(Referent {
                 name: r.name.clone(),
                 kind,
-                category: owner_cat,
+                category: owner_cat.map(|c| c.name.clone()),
                 owner: Some(r.target.clone()),
                 nouns,
                 attrs,
@@ -183,15 +206,12 @@ impl<'a> World<'a> {
                 unknown_category: false,
             });
         }
-        World {
-            scene,
-            vocab,
-            words,
-            refs,
-        }
+        SceneIndex { words, refs }
     }
+}
 
-    pub fn get(&self, name: &str) -> Option<&Referent<'a>> {
+impl<'a> World<'a> {
+    pub fn get(&self, name: &str) -> Option<&'a Referent> {
         self.refs.iter().find(|r| r.name == name)
     }
 

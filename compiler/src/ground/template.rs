@@ -177,7 +177,7 @@ pub(super) fn fill(
     }
     // 3. The one thing of the scene that fits.
     let mut fits: Vec<String> = Vec::new();
-    for r in &g.world.refs {
+    for r in g.world.refs {
         if r.kind == RefKind::TableRegion && !p.types.iter().any(|t| t == "Region") {
             continue;
         }

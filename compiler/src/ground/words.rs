@@ -160,6 +160,11 @@ pub fn same_word(a: &str, b: &str) -> bool {
     if a == b {
         return true;
     }
+    // Every singular form keeps the word's first byte and drops at most two bytes
+    // (`boxes` -> `box`, `knives` -> `knife`): most pairs are told apart here.
+    if a.len().abs_diff(b.len()) > 2 || a.as_bytes().first() != b.as_bytes().first() {
+        return false;
+    }
     let (va, na) = variants(a);
     let (vb, nb) = variants(b);
     va[..na]
