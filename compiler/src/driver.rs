@@ -20,7 +20,7 @@ use crate::nsv;
 use crate::scene::{bddl, Scene, SceneOrigin};
 use crate::stdlib;
 use crate::vocab::Vocabulary;
-use std::collections::BTreeMap;
+use std::borrow::Cow;
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, OnceLock};
@@ -45,7 +45,7 @@ pub struct Session {
 static NEXT_VOCAB_ID: AtomicU64 = AtomicU64::new(1);
 
 /// A scene made ready for compiling and checking many plans in it: grounding's index of
-/// referents, the affordance types of every name and the checker's initial state, each
+/// referents and of every name's affordance types, and the checker's initial state, each
 /// computed once ([`Session::prepare`]). Every compilation against it does the same work
 /// as against the bare scene and gives the same result; the per-scene part is not
 /// repeated. Invariant: it belongs to the vocabulary it was built with; a session whose
@@ -54,17 +54,13 @@ pub struct PreparedScene<'s> {
     pub scene: &'s Scene,
     vocab_id: u64,
     index: ground::SceneIndex,
-    types: BTreeMap<String, Vec<String>>,
-    initial: (check::State, Vec<crate::scene::Atom>),
+    initial: check::Initial,
 }
 
 impl PreparedScene<'_> {
     /// The affordance types of a scene name (with supertypes), as `ground::types_of`.
-    fn types_of(&self, name: &str, vocab: &Vocabulary) -> Vec<String> {
-        match self.types.get(name) {
-            Some(t) => t.clone(),
-            None => ground::types_of(name, self.scene, vocab),
-        }
+    fn types_of(&self, name: &str, vocab: &Vocabulary) -> Cow<'_, [String]> {
+        self.index.types_of(name, self.scene, vocab)
     }
 }
 
@@ -125,24 +121,13 @@ impl Session {
     /// Make `scene` ready for compiling many instructions in it (see [`PreparedScene`]).
     pub fn prepare<'s>(&self, scene: &'s Scene) -> PreparedScene<'s> {
         let vocab = &self.vocab;
-        let types: BTreeMap<String, Vec<String>> = scene
-            .entities()
-            .map(|e| e.name.as_str())
-            .chain(scene.regions.iter().map(|r| r.name.as_str()))
-            .map(|n| (n.to_string(), ground::types_of(n, scene, vocab)))
-            .collect();
-        let lookup = |n: &str| {
-            types
-                .get(n)
-                .cloned()
-                .unwrap_or_else(|| ground::types_of(n, scene, vocab))
-        };
-        let initial = check::initial_state(scene, &lookup);
+        let index = ground::SceneIndex::new(scene, vocab);
+        let lookup = |n: &str| index.types_of(n, scene, vocab);
+        let initial = check::Initial::of(scene, &lookup);
         PreparedScene {
             scene,
             vocab_id: self.vocab_id,
-            index: ground::SceneIndex::new(scene, vocab),
-            types,
+            index,
             initial,
         }
     }

@@ -26,6 +26,7 @@ use crate::diag::{Code, Diagnostic, SourceId, Span};
 use crate::ir::InsertReason;
 use crate::scene::{Atom, Scene};
 use crate::vocab::{Literal, Primitive, RepairCall, Term, Vocabulary};
+use std::borrow::Cow;
 use std::collections::{BTreeMap, BTreeSet};
 
 /// The symbolic state: the set of true ground atoms.
@@ -73,7 +74,8 @@ pub struct CheckedPlan {
     pub goal: Vec<Atom>,
     /// Goal atoms demanded by the task file and not by the instruction.
     pub goal_from_scene: Vec<Atom>,
-    pub initial: State,
+    /// The state the plan starts from (shared with the caller's prepared scene).
+    pub initial: std::sync::Arc<State>,
     pub final_state: State,
 }
 
@@ -94,8 +96,26 @@ pub struct CheckOptions {
     pub scene_goal: SceneGoal,
 }
 
-/// Typing of scene names (an entity's or region's affordance types, with supertypes).
-pub type TypesOf<'a> = &'a dyn Fn(&str) -> Vec<String>;
+/// Typing of scene names (an entity's or region's affordance types, with supertypes),
+/// borrowed from a table when the caller has one.
+pub type TypesOf<'a> = &'a dyn Fn(&str) -> Cow<'a, [String]>;
+
+/// A scene's initial symbolic state and the atoms assumed in it, computed once per scene.
+#[derive(Clone, Debug, Default)]
+pub struct Initial {
+    pub state: std::sync::Arc<State>,
+    pub assumed: Vec<Atom>,
+}
+
+impl Initial {
+    pub fn of(scene: &Scene, types_of: TypesOf) -> Initial {
+        let (state, assumed) = initial_state(scene, types_of);
+        Initial {
+            state: std::sync::Arc::new(state),
+            assumed,
+        }
+    }
+}
 
 /// The initial symbolic state of a scene, and the atoms that were assumed.
 pub fn initial_state(scene: &Scene, types_of: TypesOf) -> (State, Vec<Atom>) {
@@ -411,26 +431,26 @@ fn describe(step: &CheckedStep, index: usize) -> String {
 }
 
 /// Check `steps` from the scene's initial state.
-pub fn check(
+pub fn check<'a>(
     steps: &[PlanStep],
-    scene: &Scene,
-    vocab: &Vocabulary,
-    types_of: TypesOf,
-    opts: &CheckOptions,
+    scene: &'a Scene,
+    vocab: &'a Vocabulary,
+    types_of: TypesOf<'a>,
+    opts: &'a CheckOptions,
 ) -> (CheckedPlan, Vec<Diagnostic>) {
-    let initial = initial_state(scene, types_of);
+    let initial = Initial::of(scene, types_of);
     check_from(steps, scene, vocab, types_of, opts, &initial)
 }
 
 /// [`check`] from an initial state computed beforehand: `initial` must be
-/// `initial_state(scene, types_of)` (a caller checking many plans in one scene keeps it).
-pub fn check_from(
+/// `Initial::of(scene, types_of)` (a caller checking many plans in one scene keeps it).
+pub fn check_from<'a>(
     steps: &[PlanStep],
-    scene: &Scene,
-    vocab: &Vocabulary,
-    types_of: TypesOf,
-    opts: &CheckOptions,
-    initial: &(State, Vec<Atom>),
+    scene: &'a Scene,
+    vocab: &'a Vocabulary,
+    types_of: TypesOf<'a>,
+    opts: &'a CheckOptions,
+    initial: &Initial,
 ) -> (CheckedPlan, Vec<Diagnostic>) {
     let mut ck = Checker {
         vocab,
@@ -439,7 +459,7 @@ pub fn check_from(
         opts,
         diags: Vec::new(),
     };
-    let (initial, assumed) = (initial.0.clone(), &initial.1);
+    let assumed = &initial.assumed;
     if !assumed.is_empty() {
         let list: Vec<String> = assumed.iter().map(Atom::to_string).collect();
         ck.diags.push(
@@ -447,10 +467,10 @@ pub fn check_from(
                 .with_note("LIBERO's articulated fixtures start closed and switched off unless the task file's init says otherwise"),
         );
     }
-    let mut state = initial.clone();
+    let mut state = (*initial.state).clone();
     let mut hist = History::default();
     let mut plan = CheckedPlan {
-        initial,
+        initial: initial.state.clone(),
         ..Default::default()
     };
     let mut goal: Vec<Atom> = Vec::new();

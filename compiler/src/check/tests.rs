@@ -209,7 +209,7 @@ fn scene() -> Scene {
     }
 }
 
-fn types_of(name: &str) -> Vec<String> {
+fn types_of<'a>(name: &str) -> Cow<'a, [String]> {
     let t: &[&str] = match name {
         "mug_1" | "plate_1" => &["Graspable", "Surface"],
         "microwave_1" => &["Openable", "Fixture"],
@@ -288,9 +288,9 @@ fn closed_microwave_is_reported_at_the_failing_step_with_a_hint() {
         .expect("the closed microwave is reported");
     assert!(err.message.contains("Open(microwave_1)"), "{}", err.message);
     // An entity typed Openable and Container must be open too.
-    let types = |n: &str| -> Vec<String> {
+    let types = |n: &str| -> Cow<'static, [String]> {
         if n == "microwave_1" {
-            vec!["Openable".into(), "Container".into()]
+            Cow::Owned(vec!["Openable".into(), "Container".into()])
         } else {
             types_of(n)
         }

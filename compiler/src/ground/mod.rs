@@ -164,7 +164,7 @@ pub fn resolve_name(
             format!("`{text}` names {} things in the scene", found.len()),
         ));
     };
-    match typing::fit(&one.name, types, scene, vocab) {
+    match typing::fit(&one.name, types, &g.world) {
         Fit::Direct | Fit::No => Ok(one.name.clone()),
         Fit::Refined(r) | Fit::Lifted(r) => Ok(r),
         Fit::RefineAmbiguous(rs) => Err(Diagnostic::new(
@@ -531,8 +531,6 @@ impl<'a> Grounder<'a> {
         want: &[String],
         exclude: &[String],
     ) -> Result<Vec<Bound>, ()> {
-        let scene = self.scene();
-        let vocab = self.vocab();
         if plural {
             if let Some(group) = self.disc.last_plural.clone() {
                 return Ok(group
@@ -565,7 +563,7 @@ impl<'a> Grounder<'a> {
             return Err(());
         }
         let fits = |n: &str| {
-            !exclude.iter().any(|e| e == n) && typing::fit(n, want, scene, vocab) != Fit::No
+            !exclude.iter().any(|e| e == n) && typing::fit(n, want, &self.world) != Fit::No
         };
         let pick = self
             .disc
@@ -651,14 +649,13 @@ impl<'a> Grounder<'a> {
             None => Some(1),
         };
         let scene = self.scene();
-        let vocab = self.vocab();
         if let Some(k) = asked {
             if cands.len() > k {
                 // Let the slot's types decide ("open the drawer": only drawers are Openable).
                 let typed: Vec<Cand> = cands
                     .iter()
                     .filter(|c| {
-                        typing::fit(&self.world.refs[c.idx].name, want, scene, vocab) != Fit::No
+                        typing::fit(&self.world.refs[c.idx].name, want, &self.world) != Fit::No
                     })
                     .cloned()
                     .collect();
@@ -865,12 +862,10 @@ impl<'a> Grounder<'a> {
         bs: Vec<Bound>,
         np: &NounPhrase,
     ) -> Option<Vec<Bound>> {
-        let scene = self.scene();
-        let vocab = self.vocab();
         let mut out = Vec::new();
         let mut ok = true;
         for mut b in bs {
-            match typing::fit(&b.name, &p.types, scene, vocab) {
+            match typing::fit(&b.name, &p.types, &self.world) {
                 Fit::Direct => out.push(b),
                 Fit::Refined(r) => {
                     b.evidence.push(format!(
@@ -945,7 +940,7 @@ impl<'a> Grounder<'a> {
     fn report_type(&mut self, prim: &Primitive, p: &Param, name: &str, span: &Span) {
         let scene = self.scene();
         let vocab = self.vocab();
-        let have = types_of(name, scene, vocab);
+        let have = self.world.types_of(name);
         let want = p.types.join(" or ");
         let what = self
             .world
@@ -981,7 +976,7 @@ impl<'a> Grounder<'a> {
             .refs
             .iter()
             .filter(|r| r.kind != RefKind::TableRegion)
-            .filter(|r| typing::satisfies(&types_of(&r.name, scene, vocab), &p.types, vocab))
+            .filter(|r| typing::satisfies(&self.world.types_of(&r.name), &p.types, vocab))
             .map(|r| r.label())
             .collect();
         if fitting.is_empty() {

@@ -5,7 +5,9 @@
 use super::words::{name_words, noun_words, split_words, WordClasses, REGION_NAME_FILLER};
 use crate::scene::{Atom, Scene};
 use crate::vocab::Vocabulary;
-use std::collections::BTreeSet;
+use super::typing::types_of;
+use std::borrow::Cow;
+use std::collections::{BTreeMap, BTreeSet};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum RefKind {
@@ -87,6 +89,8 @@ impl Referent {
 pub struct SceneIndex {
     pub words: WordClasses,
     pub refs: Vec<Referent>,
+    /// The affordance types (with supertypes) of every entity and region.
+    pub types: BTreeMap<String, Vec<String>>,
 }
 
 /// Everything grounding knows about a scene, for one grounding call: the scene, the
@@ -96,6 +100,7 @@ pub struct World<'a> {
     pub vocab: &'a Vocabulary,
     pub words: &'a WordClasses,
     pub refs: &'a [Referent],
+    pub types: &'a BTreeMap<String, Vec<String>>,
 }
 
 impl<'a> World<'a> {
@@ -105,6 +110,16 @@ impl<'a> World<'a> {
             vocab,
             words: &index.words,
             refs: &index.refs,
+            types: &index.types,
+        }
+    }
+
+    /// The affordance types of a name, as [`types_of`]: from the index for the scene's
+    /// names, computed for any other.
+    pub fn types_of(&self, name: &str) -> Cow<'a, [String]> {
+        match self.types.get(name) {
+            Some(t) => Cow::Borrowed(t),
+            None => Cow::Owned(types_of(name, self.scene, self.vocab)),
         }
     }
 }
@@ -206,7 +221,21 @@ impl SceneIndex {
                 unknown_category: false,
             });
         }
-        SceneIndex { words, refs }
+        let types = scene
+            .entities()
+            .map(|e| e.name.as_str())
+            .chain(scene.regions.iter().map(|r| r.name.as_str()))
+            .map(|n| (n.to_string(), types_of(n, scene, vocab)))
+            .collect();
+        SceneIndex { words, refs, types }
+    }
+
+    /// The affordance types of a name of `scene` (the scene it was built from).
+    pub fn types_of<'s>(&'s self, name: &str, scene: &Scene, vocab: &Vocabulary) -> Cow<'s, [String]> {
+        match self.types.get(name) {
+            Some(t) => Cow::Borrowed(t),
+            None => Cow::Owned(types_of(name, scene, vocab)),
+        }
     }
 }
 

@@ -138,7 +138,7 @@ pub(super) fn fill(
         .flat_map(|b| std::iter::once(b.clone()).chain(scene.regions_of(b).map(|r| r.name.clone())))
         .collect();
     let fitted = |n: &str| -> Option<String> {
-        match typing::fit(n, &p.types, scene, vocab) {
+        match typing::fit(n, &p.types, &g.world) {
             Fit::Direct => Some(n.to_string()),
             Fit::Refined(r) => Some(r),
             _ => None,

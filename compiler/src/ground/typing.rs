@@ -3,6 +3,7 @@
 //! `contain_region`), or by lifting a region to its owner ("close it" after putting a mug
 //! in the microwave's `heating_region` closes the microwave).
 
+use super::referents::World;
 use crate::scene::{EntityKind, Scene};
 use crate::vocab::Vocabulary;
 
@@ -95,14 +96,15 @@ pub enum Fit {
 }
 
 /// Fit `name` to a slot accepting `want`.
-pub fn fit(name: &str, want: &[String], scene: &Scene, vocab: &Vocabulary) -> Fit {
-    if satisfies(&types_of(name, scene, vocab), want, vocab) {
+pub fn fit(name: &str, want: &[String], w: &World) -> Fit {
+    let (scene, vocab) = (w.scene, w.vocab);
+    if satisfies(&w.types_of(name), want, vocab) {
         return Fit::Direct;
     }
     if let Some(e) = scene.entity(name) {
         let fitting: Vec<&crate::scene::Region> = scene
             .regions_of(&e.name)
-            .filter(|r| satisfies(&types_of(&r.name, scene, vocab), want, vocab))
+            .filter(|r| satisfies(&w.types_of(&r.name), want, vocab))
             .collect();
         let cat = vocab.category(&e.category);
         let default: Vec<&&crate::scene::Region> = fitting
@@ -124,7 +126,7 @@ pub fn fit(name: &str, want: &[String], scene: &Scene, vocab: &Vocabulary) -> Fi
     }
     if let Some(r) = scene.region(name) {
         if scene.entity(&r.target).is_some()
-            && satisfies(&types_of(&r.target, scene, vocab), want, vocab)
+            && satisfies(&w.types_of(&r.target), want, vocab)
         {
             return Fit::Lifted(r.target.clone());
         }
