@@ -7,6 +7,8 @@
 //! `nsvlac bench expert --suite DIR --seeds N`: the scripted expert's success table over a
 //! directory of task files (compiled plans), per task and in total.
 //!
+//! `nsvlac bench compile`: compiler throughput (see `bench_compile.rs`).
+//!
 //! `nsvlac bench policy`: latency of one decision of the learned policy, split into the
 //! frozen encoder, the pointer classifier (row building, normalisation, forward) and the
 //! solver (row building, normalisation, forward of the H-step chunk), at batch size 1 on
@@ -29,6 +31,8 @@ pub enum What {
     Sim(SimArgs),
     /// Scripted expert success table over a directory of task files
     Expert(ExpertArgs),
+    /// Compiler throughput: instructions per second on one thread
+    Compile(super::bench_compile::CompileArgs),
 }
 
 #[derive(clap::Args)]
@@ -113,6 +117,7 @@ pub fn run(args: Args) -> Exit {
         What::Policy(a) => policy(a),
         What::Sim(a) => sim(a),
         What::Expert(a) => expert(a),
+        What::Compile(a) => super::bench_compile::compile(a),
     }
 }
 

@@ -2,6 +2,7 @@
 //! [`Exit`] code; printing goes through the renderers of `nsvla_compiler::diag`.
 
 pub mod bench;
+pub mod bench_compile;
 pub mod check;
 pub mod check_nsv;
 pub mod compile;

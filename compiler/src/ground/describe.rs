@@ -86,21 +86,27 @@ impl<'a> World<'a> {
     /// How `r` fits the words, or `None` if it does not (no noun, or a colour it lacks).
     pub fn fit_words(&self, r: &Referent, words: &[&Word]) -> Option<WordFit> {
         let hay: Vec<&str> = words.iter().map(|w| w.text.as_str()).collect();
-        let mut best: Option<(usize, usize, String)> = None; // (start, len, text)
-        for n in &r.nouns {
-            if let Some(start) = find_run(&hay, &n.head) {
+        self.fit_hay(r, &hay)
+    }
+
+    /// [`World::fit_words`] over the words' texts (a description's, split once for all
+    /// referents).
+    pub fn fit_hay(&self, r: &Referent, hay: &[&str]) -> Option<WordFit> {
+        let mut best: Option<(usize, usize, usize)> = None; // (start, len, noun)
+        for (k, n) in r.nouns.iter().enumerate() {
+            if let Some(start) = find_run(hay, &n.head) {
                 let len = n.head.len();
                 let better = match &best {
                     None => true,
                     Some((bs, bl, _)) => len > *bl || (len == *bl && start > *bs),
                 };
                 if better {
-                    best = Some((start, len, n.head.join(" ")));
+                    best = Some((start, len, k));
                 }
             }
         }
         let (noun, noun_text) = match best {
-            Some((s, l, t)) => ((s..s + l).collect::<Vec<_>>(), t),
+            Some((s, l, k)) => ((s..s + l).collect::<Vec<_>>(), r.nouns[k].head.join(" ")),
             None => match hay.iter().rposition(|w| self.words.generic.contains(*w)) {
                 Some(i) => (vec![i], hay[i].to_string()),
                 None => return None,
@@ -114,17 +120,18 @@ impl<'a> World<'a> {
             unexplained: vec![],
             colour_extra: 0,
         };
-        let mut mentioned = BTreeSet::new();
+        let mut mentioned: Vec<&str> = Vec::new();
         for (i, w) in hay.iter().enumerate() {
             if fit.noun.contains(&i) {
                 continue;
             }
-            if self.words.is_colour(w) {
-                mentioned.insert(w.to_string());
+            let colour = self.words.is_colour(w);
+            if colour {
+                mentioned.push(w);
             }
             if contains_word(&r.attrs, w) {
                 fit.attrs.push(i);
-            } else if self.words.is_colour(w) {
+            } else if colour {
                 return None;
             } else if self.words.is_position(w) {
                 fit.spatial.push(i);
@@ -133,7 +140,11 @@ impl<'a> World<'a> {
             }
         }
         if !mentioned.is_empty() {
-            fit.colour_extra = r.colours.iter().filter(|c| !mentioned.contains(*c)).count();
+            fit.colour_extra = r
+                .colours
+                .iter()
+                .filter(|c| !mentioned.contains(&c.as_str()))
+                .count();
         }
         Some(fit)
     }
@@ -258,11 +269,12 @@ impl<'a> World<'a> {
 
         // 1. Words, tier 1 (objects, fixtures, sub-regions).
         let mut cands: Vec<Cand> = Vec::new();
+        let hay: Vec<&str> = ws.words.iter().map(|w| w.text.as_str()).collect();
         for (i, r) in self.refs.iter().enumerate() {
             if r.kind == RefKind::TableRegion {
                 continue;
             }
-            if let Some(fit) = self.fit_words(r, &ws.words) {
+            if let Some(fit) = self.fit_hay(r, &hay) {
                 let mut ev = if self.words.generic.contains(&fit.noun_text) {
                     vec![format!("`{}` fits anything", fit.noun_text)]
                 } else {
