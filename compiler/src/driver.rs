@@ -39,6 +39,8 @@ pub struct Session {
     /// Identifies the vocabulary's contents: 0 for stdlib's, a fresh number after every
     /// extension. A [`PreparedScene`] remembers the one it was built for.
     vocab_id: u64,
+    /// Grounding's word classes of `vocab` (colours, position words, generic nouns).
+    words: Arc<ground::WordClasses>,
 }
 
 /// Vocabulary identities handed out by [`Session::extend`] (0 is stdlib's).
@@ -80,6 +82,14 @@ fn stdlib_parser() -> Arc<instr::Parser> {
         .clone()
 }
 
+/// Grounding's word classes of stdlib's vocabulary, computed once per process.
+fn stdlib_words() -> Arc<ground::WordClasses> {
+    static WORDS: OnceLock<Arc<ground::WordClasses>> = OnceLock::new();
+    WORDS
+        .get_or_init(|| Arc::new(ground::WordClasses::from_vocab(&stdlib::get().vocab)))
+        .clone()
+}
+
 /// The outcome of compiling an instruction or checking a plan.
 #[derive(Clone, Debug, Default)]
 pub struct Compilation {
@@ -115,13 +125,14 @@ impl Session {
             vocab: std.vocab.clone(),
             parser: stdlib_parser(),
             vocab_id: 0,
+            words: stdlib_words(),
         }
     }
 
     /// Make `scene` ready for compiling many instructions in it (see [`PreparedScene`]).
     pub fn prepare<'s>(&self, scene: &'s Scene) -> PreparedScene<'s> {
         let vocab = &self.vocab;
-        let index = ground::SceneIndex::new(scene, vocab);
+        let index = ground::SceneIndex::with_words(scene, vocab, self.words.clone());
         let lookup = |n: &str| index.types_of(n, scene, vocab);
         let initial = check::Initial::of(scene, &lookup);
         PreparedScene {
@@ -220,6 +231,7 @@ impl Session {
         let before = self.vocab.lexicon.clone();
         let diags = self.vocab.extend(module);
         self.vocab_id = NEXT_VOCAB_ID.fetch_add(1, Ordering::Relaxed);
+        self.words = Arc::new(ground::WordClasses::from_vocab(&self.vocab));
         if self.vocab.lexicon != before {
             self.parser = Arc::new(instr::Parser::new(&self.vocab.lexicon));
         }

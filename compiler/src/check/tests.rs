@@ -288,13 +288,13 @@ fn closed_microwave_is_reported_at_the_failing_step_with_a_hint() {
         .expect("the closed microwave is reported");
     assert!(err.message.contains("Open(microwave_1)"), "{}", err.message);
     // An entity typed Openable and Container must be open too.
-    let types = |n: &str| -> Cow<'static, [String]> {
+    fn types<'a>(n: &str) -> Cow<'a, [String]> {
         if n == "microwave_1" {
             Cow::Owned(vec!["Openable".into(), "Container".into()])
         } else {
             types_of(n)
         }
-    };
+    }
     let steps = [
         step("pick", &[("object", "mug_1")]),
         step(

@@ -36,6 +36,7 @@ use crate::scene::Scene;
 use crate::vocab::{Param, Primitive, Vocabulary};
 use describe::{phrase_of, Cand, Reporter};
 pub use referents::SceneIndex;
+pub use words::WordClasses;
 use referents::{RefKind, World};
 use serde::Serialize;
 use std::collections::BTreeSet;

@@ -8,6 +8,7 @@ use crate::vocab::Vocabulary;
 use super::typing::types_of;
 use std::borrow::Cow;
 use std::collections::{BTreeMap, BTreeSet};
+use std::sync::Arc;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum RefKind {
@@ -87,7 +88,8 @@ impl Referent {
 /// `PreparedScene` keeps the three together).
 #[derive(Clone, Debug)]
 pub struct SceneIndex {
-    pub words: WordClasses,
+    /// The vocabulary's word classes (shared: they depend on the vocabulary only).
+    pub words: Arc<WordClasses>,
     pub refs: Vec<Referent>,
     /// The affordance types (with supertypes) of every entity and region.
     pub types: BTreeMap<String, Vec<String>>,
@@ -126,7 +128,12 @@ impl<'a> World<'a> {
 
 impl SceneIndex {
     pub fn new(scene: &Scene, vocab: &Vocabulary) -> Self {
-        let words = WordClasses::from_vocab(vocab);
+        Self::with_words(scene, vocab, Arc::new(WordClasses::from_vocab(vocab)))
+    }
+
+    /// [`SceneIndex::new`] with the vocabulary's word classes computed beforehand (`words`
+    /// must be `WordClasses::from_vocab(vocab)`).
+    pub fn with_words(scene: &Scene, vocab: &Vocabulary, words: Arc<WordClasses>) -> Self {
         let mut refs = Vec::new();
         for e in scene.entities() {
             let cat = vocab.category(&e.category);
