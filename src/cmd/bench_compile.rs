@@ -68,7 +68,10 @@ pub fn compile(a: CompileArgs) -> Exit {
     if tasks.is_empty() {
         let d = Diagnostic::new(
             Code::Usage,
-            format!("no task file with an instruction under `{}`", a.suite.display()),
+            format!(
+                "no task file with an instruction under `{}`",
+                a.suite.display()
+            ),
         );
         eprint_diagnostics(std::slice::from_ref(&d), &Sources::new());
         return exit_for(&[d]);

@@ -47,4 +47,3 @@ impl Measurement for ThreadCpu {
         self.wall.formatter()
     }
 }
-

@@ -36,11 +36,11 @@ use crate::scene::Scene;
 use crate::vocab::{Param, Primitive, Vocabulary};
 use describe::{phrase_of, Cand, Reporter};
 pub use referents::SceneIndex;
-pub use words::WordClasses;
 use referents::{RefKind, World};
 use serde::Serialize;
 use std::collections::BTreeSet;
 use typing::Fit;
+pub use words::WordClasses;
 
 /// How an argument was resolved (shown in notes, hovers and `--explain` output).
 #[derive(Clone, Debug, PartialEq, Serialize)]

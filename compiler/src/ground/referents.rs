@@ -2,10 +2,10 @@
 //! that name it, its attributes and colours, where it starts, and its position on the
 //! table.
 
+use super::typing::types_of;
 use super::words::{name_words, noun_words, split_words, WordClasses, REGION_NAME_FILLER};
 use crate::scene::{Atom, Scene};
 use crate::vocab::Vocabulary;
-use super::typing::types_of;
 use std::borrow::Cow;
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::Arc;
@@ -238,7 +238,12 @@ impl SceneIndex {
     }
 
     /// The affordance types of a name of `scene` (the scene it was built from).
-    pub fn types_of<'s>(&'s self, name: &str, scene: &Scene, vocab: &Vocabulary) -> Cow<'s, [String]> {
+    pub fn types_of<'s>(
+        &'s self,
+        name: &str,
+        scene: &Scene,
+        vocab: &Vocabulary,
+    ) -> Cow<'s, [String]> {
         match self.types.get(name) {
             Some(t) => Cow::Borrowed(t),
             None => Cow::Owned(types_of(name, scene, vocab)),

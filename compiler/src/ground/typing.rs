@@ -125,9 +125,7 @@ pub fn fit(name: &str, want: &[String], w: &World) -> Fit {
         };
     }
     if let Some(r) = scene.region(name) {
-        if scene.entity(&r.target).is_some()
-            && satisfies(&w.types_of(&r.target), want, vocab)
-        {
+        if scene.entity(&r.target).is_some() && satisfies(&w.types_of(&r.target), want, vocab) {
             return Fit::Lifted(r.target.clone());
         }
     }
