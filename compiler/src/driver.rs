@@ -57,6 +57,8 @@ pub struct PreparedScene<'s> {
     vocab_id: u64,
     index: ground::SceneIndex,
     initial: check::Initial,
+    /// `initial.note` rendered for the IR (it has no spans, so no source is needed).
+    initial_note_json: Option<serde_json::Value>,
 }
 
 impl PreparedScene<'_> {
@@ -135,11 +137,16 @@ impl Session {
         let index = ground::SceneIndex::with_words(scene, vocab, self.words.clone());
         let lookup = |n: &str| index.types_of(n, scene, vocab);
         let initial = check::Initial::of(scene, &lookup);
+        let initial_note_json = initial
+            .note
+            .as_ref()
+            .map(|d| render::to_json_value(d, &self.sources));
         PreparedScene {
             scene,
             vocab_id: self.vocab_id,
             index,
             initial,
+            initial_note_json,
         }
     }
 
@@ -428,7 +435,11 @@ impl Session {
             let notes = out
                 .diagnostics
                 .iter()
-                .map(|d| render::to_json_value(d, &self.sources))
+                .map(|d| match &prepared.initial_note_json {
+                    // The scene's own note is the same in every compilation: rendered once.
+                    Some(v) if prepared.initial.note.as_ref() == Some(d) => v.clone(),
+                    _ => render::to_json_value(d, &self.sources),
+                })
                 .collect();
             out.plan = Some(emit::to_ir(instruction, &scene.id, &checked, spans, notes));
         }

@@ -105,14 +105,22 @@ pub type TypesOf<'a> = &'a dyn Fn(&str) -> Cow<'a, [String]>;
 pub struct Initial {
     pub state: std::sync::Arc<State>,
     pub assumed: Vec<Atom>,
+    /// The `N0401` note that says what was assumed (none when nothing was).
+    pub note: Option<Diagnostic>,
 }
 
 impl Initial {
     pub fn of(scene: &Scene, types_of: TypesOf) -> Initial {
         let (state, assumed) = initial_state(scene, types_of);
+        let note = (!assumed.is_empty()).then(|| {
+            let list: Vec<String> = assumed.iter().map(Atom::to_string).collect();
+            Diagnostic::new(Code::AssumedInitialState, format!("assuming {} (the scene does not say)", list.join(", ")))
+                .with_note("LIBERO's articulated fixtures start closed and switched off unless the task file's init says otherwise")
+        });
         Initial {
             state: std::sync::Arc::new(state),
             assumed,
+            note,
         }
     }
 }
@@ -459,14 +467,7 @@ pub fn check_from<'a>(
         opts,
         diags: Vec::new(),
     };
-    let assumed = &initial.assumed;
-    if !assumed.is_empty() {
-        let list: Vec<String> = assumed.iter().map(Atom::to_string).collect();
-        ck.diags.push(
-            Diagnostic::new(Code::AssumedInitialState, format!("assuming {} (the scene does not say)", list.join(", ")))
-                .with_note("LIBERO's articulated fixtures start closed and switched off unless the task file's init says otherwise"),
-        );
-    }
+    ck.diags.extend(initial.note.iter().cloned());
     let mut state = (*initial.state).clone();
     let mut hist = History::default();
     let mut plan = CheckedPlan {
