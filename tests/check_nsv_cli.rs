@@ -59,3 +59,32 @@ fn a_plan_that_breaks_a_precondition_is_an_error_at_its_step() {
     assert_eq!(out.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn stdlib_files_check_against_the_files_they_build_on() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    // Not against a session that already holds them: no E0802 duplicates.
+    for f in [
+        "types.nsv",
+        "primitives.nsv",
+        "lexicon.nsv",
+        "categories.nsv",
+        "scenes.nsv",
+    ] {
+        let out = check(&[&format!("stdlib/{f}")], &root);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{f}: {err}");
+        assert!(!err.contains("E0802"), "{f}: {err}");
+    }
+    // An edited copy is still checked: a primitive over a type that does not exist.
+    let dir = tmp("stdlib").join("stdlib");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(root.join("stdlib/primitives.nsv")).unwrap();
+    let broken = text.replacen("pick(object: Graspable)", "pick(object: Grasable)", 1);
+    assert_ne!(text, broken);
+    std::fs::write(dir.join("primitives.nsv"), broken).unwrap();
+    let out = check(&["stdlib/primitives.nsv"], dir.parent().unwrap());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("Grasable") && !err.contains("E0802"), "{err}");
+}

@@ -131,6 +131,26 @@ impl Session {
         }
     }
 
+    /// A session for checking one of stdlib's own files (`stdlib/lexicon.nsv`): it holds
+    /// only the stdlib files loaded before that one, so that the file is checked against
+    /// what it builds on and not against itself (every declaration a duplicate, `E0802`).
+    /// `None` when `path` is not a file of a `stdlib` directory that stdlib embeds.
+    pub fn for_stdlib_file(path: &Path) -> Option<Session> {
+        let name = path.file_name()?.to_str()?;
+        if path.parent()?.file_name()? != "stdlib" {
+            return None;
+        }
+        let i = stdlib::FILES.iter().position(|(f, _)| *f == name)?;
+        let std = stdlib::load_files(&stdlib::FILES[..i]).ok()?;
+        Some(Session {
+            parser: Arc::new(instr::Parser::new(&std.vocab.lexicon)),
+            words: Arc::new(ground::WordClasses::from_vocab(&std.vocab)),
+            vocab_id: NEXT_VOCAB_ID.fetch_add(1, Ordering::Relaxed),
+            sources: std.sources,
+            vocab: std.vocab,
+        })
+    }
+
     /// Make `scene` ready for compiling many instructions in it (see [`PreparedScene`]).
     pub fn prepare<'s>(&self, scene: &'s Scene) -> PreparedScene<'s> {
         let vocab = &self.vocab;

@@ -1,6 +1,7 @@
 //! `nsvlac check FILE.nsv ...`: check `.nsv` files (`nsvla_compiler::nsvtest`).
 //!
-//! Each file is loaded in a fresh session over stdlib: syntax and declaration checks, its
+//! Each file is loaded in a fresh session over stdlib (a file of stdlib itself, such as
+//! `stdlib/lexicon.nsv`, over the stdlib files loaded before it): syntax and declaration checks, its
 //! vocabulary added, its imports read; then every plan is checked against its scene by
 //! the driver's checker (`E0812`/`E0301` for arguments, `E0401` with the failing step, the
 //! unmet precondition and the repair hint, `E0404` for a scene goal not reached). Plans a
@@ -39,7 +40,8 @@ pub fn run(files: &[std::path::PathBuf], format: Format) -> Exit {
     let mut all: Vec<Diagnostic> = Vec::new();
     let mut docs = Vec::new();
     for f in &files {
-        let mut session = Session::new();
+        // One of stdlib's own files is checked against the stdlib files before it.
+        let mut session = Session::for_stdlib_file(f).unwrap_or_default();
         let loaded = if f.as_os_str() == "-" {
             match read_input(f) {
                 Ok(text) => nsvtest::load_text(&mut session, "<stdin>", &text, Some(".".into())),
