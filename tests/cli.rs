@@ -195,6 +195,19 @@ fn check_malformed_json_points_at_it() {
 }
 
 #[test]
+fn compile_without_an_instruction_is_a_usage_error_in_either_format() {
+    let scene = "examples/09_new_vocabulary.nsv"; // its scene has no (:language ...)
+    let o = nsvlac(&["compile", "--scene", scene], None);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("[E0003]"), "{}", text(&o.stderr));
+    let o = nsvlac(&["compile", "--scene", scene, "--format", "json"], None);
+    assert_eq!(o.status.code(), Some(2));
+    let v = json(&o);
+    assert!(v["plan"].is_null());
+    assert_eq!(codes(&v), ["E0003"]);
+}
+
+#[test]
 fn check_usage_errors() {
     let o = nsvlac(&["check"], None);
     assert_eq!(o.status.code(), Some(2));

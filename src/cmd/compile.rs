@@ -1,6 +1,6 @@
-use super::{emit_compilation, load_scene, Exit, Format};
+use super::{emit_compilation, exit_for, load_scene, print_failure, read_input, Exit, Format};
+use nsvla_compiler::diag::{Code, Diagnostic};
 use nsvla_compiler::driver::Session;
-use std::io::Read;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -22,24 +22,29 @@ pub fn run(args: Args) -> Exit {
         Err(e) => return e,
     };
     let instruction = match args.instruction.as_deref() {
-        Some("-") => {
-            let mut s = String::new();
-            if let Err(e) = std::io::stdin().read_to_string(&mut s) {
-                eprintln!("error[E0001]: cannot read the instruction from standard input: {e}");
-                return Exit::Usage;
-            }
-            s.trim_end_matches(['\n', '\r']).to_string()
-        }
+        Some("-") => match read_input(std::path::Path::new("-")) {
+            Ok(s) => s.trim_end_matches(['\n', '\r']).to_string(),
+            Err(d) => return fail(d, &session, args.format),
+        },
         Some(s) => s.to_string(),
         None => match &scene.language {
             Some(l) => l.clone(),
             None => {
-                eprintln!("error[E0003]: no instruction given, and the scene has no `(:language ...)` of its own");
-                eprintln!("  help: nsvlac compile \"put the mug on the plate\"");
-                return Exit::Usage;
+                let d = Diagnostic::new(
+                    Code::Usage,
+                    "no instruction given, and the scene has no `(:language ...)` of its own",
+                )
+                .with_help("nsvlac compile \"put the mug on the plate\"");
+                return fail(d, &session, args.format);
             }
         },
     };
     let out = session.compile(&instruction, &scene);
     emit_compilation(&out, &session.sources, args.format)
+}
+
+/// Report a usage or input error in the output format and return its exit code.
+fn fail(d: Diagnostic, session: &Session, format: Format) -> Exit {
+    print_failure(std::slice::from_ref(&d), &session.sources, format);
+    exit_for(&[d])
 }
