@@ -20,6 +20,9 @@ use pest::Parser as _;
 #[grammar = "../grammar/instruction.pest"]
 struct Tags;
 
+/// Forms of "be": a verb right after one is read as an adjective ("the drawer is open").
+const COPULAS: [&str; 6] = ["is", "are", "was", "were", "be", "been"];
+
 /// A classified token: one symbol of the tag string.
 #[derive(Clone, Copy, Debug)]
 struct CTok {
@@ -194,6 +197,16 @@ impl<'a> Ctx<'a> {
                         0,
                     ),
                 },
+            };
+            // After a copula a verb is an adjective: "if the drawer is open", "are closed".
+            let tag = if matches!(tag, tag::VERB | tag::GERUND)
+                && self.toks.last().is_some_and(|p| {
+                    p.tag == tag::WORD
+                        && COPULAS.contains(&self.lexed.text(&toks[p.first as usize]))
+                }) {
+                tag::WORD
+            } else {
+                tag
             };
             let last = toks[i + len - 1];
             if tag != tag::FILLER {
