@@ -1029,40 +1029,47 @@ impl<'a> Ctx<'a> {
         let tags = self.tags.as_bytes()[a..b].to_vec();
         let quoted = format!("`{}`", &self.text[span.clone()]);
         let find = |t: u8| tags.iter().position(|&x| x == t).map(|i| a + i);
-        if let Some(i) = find(tag::NEGATION) {
-            let w = self.text_of(i);
-            self.diags.push(
-                Diagnostic::new(Code::NegatedAction, format!("`{w}` asks the robot not to do something"))
-                    .at(self.source, self.span(i), "negation")
-                    .with_help("say what the robot should do instead; a plan cannot contain an action not to take"),
-            );
-            return;
-        }
-        if let Some(i) = find(tag::CONDITION) {
-            let w = self.text_of(i);
-            self.diags.push(
-                Diagnostic::new(
-                    Code::ConditionalAction,
-                    format!("conditions (`{w} ...`) are not supported"),
-                )
-                .at(self.source, self.span(i), "condition")
-                .with_label(self.source, span, "this part is left out")
-                .with_help("a plan is fixed before it runs: say what to do, without a condition"),
-            );
-            return;
-        }
-        if let Some(i) = find(tag::OR) {
-            let w = self.text_of(i);
-            self.diags.push(
-                Diagnostic::new(
-                    Code::Alternatives,
-                    format!("alternatives (`{w}`) are not supported"),
-                )
-                .at(self.source, self.span(i), "choose one")
-                .with_label(self.source, span, "this part is left out")
-                .with_help("name one object or one action"),
-            );
-            return;
+        // Constructs the language does not have: the first marker word explains the run.
+        // (marker, code, message with `{w}` for the word, label, help, whether the rest of
+        // the run is labelled as left out)
+        const UNSUPPORTED: [(u8, Code, &str, &str, &str, bool); 3] = [
+            (
+                tag::NEGATION,
+                Code::NegatedAction,
+                "`{w}` asks the robot not to do something",
+                "negation",
+                "say what the robot should do instead; a plan cannot contain an action not to take",
+                false,
+            ),
+            (
+                tag::CONDITION,
+                Code::ConditionalAction,
+                "conditions (`{w} ...`) are not supported",
+                "condition",
+                "a plan is fixed before it runs: say what to do, without a condition",
+                true,
+            ),
+            (
+                tag::OR,
+                Code::Alternatives,
+                "alternatives (`{w}`) are not supported",
+                "choose one",
+                "name one object or one action",
+                true,
+            ),
+        ];
+        for (marker, code, message, label, help, rest) in UNSUPPORTED {
+            if let Some(i) = find(marker) {
+                let w = self.text_of(i);
+                let mut d = Diagnostic::new(code, message.replace("{w}", &w))
+                    .at(self.source, self.span(i), label)
+                    .with_help(help);
+                if rest {
+                    d = d.with_label(self.source, span, "this part is left out");
+                }
+                self.diags.push(d);
+                return;
+            }
         }
         let first = tags[0];
         if matches!(first, tag::BEFORE | tag::AFTER) {
