@@ -120,6 +120,10 @@ pub struct ScriptedExpert {
     held: Option<String>,
     pub status: ExpertStatus,
     last: Action,
+    /// The step for which a drawer was last considered for widening.
+    widened: Option<usize>,
+    /// The active skill is such a preparation (not the step itself).
+    prep: bool,
 }
 
 impl ScriptedExpert {
@@ -132,6 +136,8 @@ impl ScriptedExpert {
             held: None,
             status: ExpertStatus::default(),
             last: [0.0; 7],
+            widened: None,
+            prep: false,
         }
     }
 
@@ -170,6 +176,30 @@ impl ScriptedExpert {
         a
     }
 
+    /// The container of an inside-place that the step at the pointer starts with the hand
+    /// empty: a pick whose next step puts the object in, or such a place of an object
+    /// not in the hand.
+    fn drawer_target_ahead(&self) -> Option<String> {
+        let place_in = |k: usize| match self.tasks.get(k) {
+            Some(Ok(Task::Place {
+                object,
+                target,
+                inside: true,
+            })) => Some((object.clone(), target.clone())),
+            _ => None,
+        };
+        match self.tasks.get(self.pointer) {
+            Some(Ok(Task::Pick { object })) => match place_in(self.pointer + 1) {
+                Some((o, t)) if &o == object && self.held.is_none() => Some(t),
+                _ => None,
+            },
+            Some(Ok(Task::Place { object, .. })) if self.held.as_deref() != Some(object) => {
+                place_in(self.pointer).map(|(_, t)| t)
+            }
+            _ => None,
+        }
+    }
+
     /// Diagnostics for plan steps the expert cannot execute.
     pub fn plan_errors(&self) -> Vec<Diagnostic> {
         self.tasks
@@ -187,10 +217,28 @@ impl Controller for ScriptedExpert {
         self.held = None;
         self.status = ExpertStatus::default();
         self.last = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0];
+        self.widened = None;
+        self.prep = false;
     }
 
     fn act(&mut self, obs: &Observation) -> Decision {
         let model = Model::new(&self.scene, obs);
+        if std::env::var_os("NSVLA_EXPERT_DEBUG_OBJS").is_some() {
+            for (k, e) in model.entities.iter().enumerate() {
+                if !e.fixture {
+                    let p = model.poses[k].translation.vector;
+                    let (lo, hi) = model.aabb(k);
+                    eprintln!(
+                        "obj {} pos {:.3?} lo {:.3?} hi {:.3?} tilt {:.3}",
+                        e.name,
+                        p.as_slice(),
+                        lo.as_slice(),
+                        hi.as_slice(),
+                        (model.poses[k].rotation * nalgebra::Vector3::z()).z.acos()
+                    );
+                }
+            }
+        }
         loop {
             if self.pointer >= self.tasks.len() {
                 // Plan finished: hold still, keep the gripper as it is.
@@ -200,6 +248,19 @@ impl Controller for ScriptedExpert {
                     action: a,
                     pointer: self.tasks.len().saturating_sub(1),
                 };
+            }
+            if self.skill.is_none() && self.widened != Some(self.pointer) {
+                // An object about to be put into a drawer that is only partly pulled out:
+                // pull it out fully first (with the hand still free).
+                self.widened = Some(self.pointer);
+                if let Some(target) = self.drawer_target_ahead() {
+                    if let Some(art) =
+                        skills::Articulate::widen_drawer(&self.scene, &model, &target)
+                    {
+                        self.skill = Some(Skill::Articulate(art));
+                        self.prep = true;
+                    }
+                }
             }
             if self.skill.is_none() {
                 match &self.tasks[self.pointer] {
@@ -237,10 +298,19 @@ impl Controller for ScriptedExpert {
                         pointer: self.pointer,
                     };
                 }
+                skills::Out::Done { .. } if self.prep => {
+                    self.prep = false;
+                    self.skill = None;
+                }
                 skills::Out::Done { held } => {
                     self.held = held;
                     self.skill = None;
                     self.pointer += 1;
+                }
+                skills::Out::GiveUp if self.prep => {
+                    // Could not widen it: go on with what room there is.
+                    self.prep = false;
+                    self.skill = None;
                 }
                 skills::Out::Dropped | skills::Out::GiveUp => {
                     self.status.gave_up = Some(self.pointer);

@@ -328,6 +328,29 @@ impl Model {
         z
     }
 
+    /// Like [`Self::gripper_floor_where`], but exact in the horizontal: every box whose
+    /// footprint (the projection of the oriented box) overlaps a finger or hand rectangle
+    /// counts with its top (separating axes, so a corner of the hand reaching under a
+    /// cabinet's front is not missed between sample points). Conservative in height.
+    pub fn gripper_floor_exact(
+        &self,
+        xy: [f64; 2],
+        closing: [f64; 2],
+        opening: f64,
+        skip: &[usize],
+        margin: f64,
+    ) -> f64 {
+        let mut z = self.surface_z + margin;
+        for (corners, dz) in gripper_rects(xy, closing, opening) {
+            for b in self.boxes.iter().filter(|b| !skip.contains(&b.entity)) {
+                if b.hi.z + margin - dz > z && rect_overlaps_box(&corners, b) {
+                    z = b.hi.z + margin - dz;
+                }
+            }
+        }
+        z
+    }
+
     /// How well the arm reaches TCP pose `target` from its current configuration: the
     /// inverse-kinematics residual (m + rad/10) plus a penalty for joints near their limits.
     pub fn reach_cost(&self, target: &Iso) -> f64 {
@@ -353,6 +376,55 @@ impl Model {
         let (lo, _) = self.aabb(i);
         lo.z - self.tcp.translation.vector.z
     }
+}
+
+/// Whether the horizontal rectangle `rect` (corners in order) overlaps the vertical
+/// projection of box `b` (separating axis test: the projection of a box is a convex polygon
+/// whose edges run along the projections of the box's axes).
+pub fn rect_overlaps_box(rect: &[[f64; 2]; 4], b: &WBox) -> bool {
+    if rect.iter().all(|p| p[0] < b.lo.x)
+        || rect.iter().all(|p| p[0] > b.hi.x)
+        || rect.iter().all(|p| p[1] < b.lo.y)
+        || rect.iter().all(|p| p[1] > b.hi.y)
+    {
+        return false;
+    }
+    let mut corners = [[0.0; 2]; 8];
+    for (k, c) in corners.iter_mut().enumerate() {
+        let s = V3::new(
+            if k & 1 == 0 { -1.0 } else { 1.0 },
+            if k & 2 == 0 { -1.0 } else { 1.0 },
+            if k & 4 == 0 { -1.0 } else { 1.0 },
+        );
+        let p = (b.obb.pose * Point3::from(b.obb.half.component_mul(&s))).coords;
+        *c = [p.x, p.y];
+    }
+    let mut axes: Vec<[f64; 2]> = Vec::with_capacity(5);
+    for k in 0..2 {
+        let e = [rect[k + 1][0] - rect[k][0], rect[k + 1][1] - rect[k][1]];
+        axes.push([-e[1], e[0]]);
+    }
+    let r = b.obb.pose.rotation.to_rotation_matrix();
+    for k in 0..3 {
+        let a = r.matrix().column(k);
+        if a.x.hypot(a.y) > 1e-6 {
+            axes.push([-a.y, a.x]);
+        }
+    }
+    axes.iter().all(|n| {
+        let proj = |p: &[f64; 2]| p[0] * n[0] + p[1] * n[1];
+        let (mut a0, mut a1) = (f64::INFINITY, f64::NEG_INFINITY);
+        for p in rect {
+            a0 = a0.min(proj(p));
+            a1 = a1.max(proj(p));
+        }
+        let (mut b0, mut b1) = (f64::INFINITY, f64::NEG_INFINITY);
+        for p in &corners {
+            b0 = b0.min(proj(p));
+            b1 = b1.max(proj(p));
+        }
+        a0 <= b1 && b0 <= a1
+    })
 }
 
 /// Sample points on a disc (centre and 8 points on the rim).
@@ -425,6 +497,21 @@ pub fn gripper_rects(xy: [f64; 2], closing: [f64; 2], opening: f64) -> Vec<([[f6
 pub fn down_with_closing(phi: f64) -> Quat {
     let y = Vector3::new(phi.cos(), phi.sin(), 0.0);
     let z = Vector3::new(0.0, 0.0, -1.0);
+    let x = y.cross(&z);
+    let m = nalgebra::Matrix3::from_columns(&[x, y, z]);
+    UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(m))
+}
+
+/// A TCP orientation pointing down with the fingers closing along angle `phi`, pitched by
+/// `theta` about the closing axis so that the fingers point forward toward `toward`
+/// (horizontal, across the closing axis): the hand and wrist then stay behind the finger
+/// tips (a drawer between two others is pushed shut without the wrist meeting the handle
+/// above it).
+pub fn down_pitched(phi: f64, toward: [f64; 2], theta: f64) -> Quat {
+    let y = Vector3::new(phi.cos(), phi.sin(), 0.0);
+    let t = Vector3::new(toward[0], toward[1], 0.0);
+    let t = (t - y * t.dot(&y)).normalize();
+    let z = (Vector3::new(0.0, 0.0, -theta.cos()) + t * theta.sin()).normalize();
     let x = y.cross(&z);
     let m = nalgebra::Matrix3::from_columns(&[x, y, z]);
     UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(m))

@@ -24,6 +24,8 @@ pub enum Out {
 
 /// Finger tip below the TCP (m).
 const TIP: f64 = 0.0086;
+/// Forward pitch of the hand when pushing a drawer shut (rad).
+const PUSH_PITCH: f64 = 0.6;
 /// Gripper command for a finger opening `s` (m per finger).
 fn grip_for(s: f64) -> f64 {
     (1.0 - 2.0 * s / FINGER_TRAVEL).clamp(-1.0, 1.0)
@@ -497,10 +499,14 @@ impl Place {
             let off = d_rot * (obj_pose.translation.vector - tp); // object origin relative to TCP, after the turn
             let xy = tgt.point - off;
             let phi = model::closing_angle(rot);
-            (
-                xy,
-                m.gripper_floor([xy.x, xy.y], [phi.cos(), phi.sin()], m.gripper, &[i], 0.006),
-            )
+            let closing = [phi.cos(), phi.sin()];
+            let floor = if self.inside {
+                // Into a container the hand goes down between fixtures: exact footprints.
+                m.gripper_floor_exact([xy.x, xy.y], closing, m.gripper, &[i], 0.006)
+            } else {
+                m.gripper_floor([xy.x, xy.y], closing, m.gripper, &[i], 0.006)
+            };
+            (xy, floor)
         };
         // Into a container, a quarter turn of the hand may let it go lower (the hand is long
         // across its fingers: parallel to a cabinet's front it clears it, across it not).
@@ -510,7 +516,15 @@ impl Place {
             let round = (ex - ey).abs() < 0.01;
             let (_, f0) = goal_for(&rot);
             let mut best = (f0, rot);
-            for turn in [std::f64::consts::FRAC_PI_2, -std::f64::consts::FRAC_PI_2] {
+            // Turns of the hand in 15 degree steps up to a quarter turn either way, the
+            // smallest first (a turn must buy at least 5 mm).
+            let turns: Vec<f64> = (1..=6)
+                .flat_map(|k| {
+                    let a = k as f64 * std::f64::consts::FRAC_PI_2 / 6.0;
+                    [a, -a]
+                })
+                .collect();
+            for turn in turns {
                 let fits = round
                     || fits_rotated(
                         ex,
@@ -522,7 +536,7 @@ impl Place {
                     );
                 let cand = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), turn) * rot;
                 let (_, f) = goal_for(&cand);
-                if fits && f < best.0 - 0.01 {
+                if fits && f < best.0 - 0.005 {
                     best = (f, cand);
                 }
             }
@@ -706,34 +720,46 @@ fn slot_point(m: &Model, i: usize, b: &Obb, slot: usize, slots: usize) -> V3 {
 }
 
 /// The point of region box `b` nearest `start` where object `i` can be lowered in from
-/// above: nothing overhead (a cabinet's body over the back of a pulled-out drawer) within
-/// the object's footprint, and the most room from the walls when room is short. `start`
-/// if it is free, or if every point is covered (a container entered sideways).
+/// above: the object's footprint as it hangs now (a bowl held at its rim hangs tilted and
+/// covers more than when it stands) clear of everything over the region's floor (a
+/// cabinet's body over the back of a pulled-out drawer, the handle of the drawer above) and
+/// of the walls. `start` if it is free; the point with the most clearance if none is; `start`
+/// if every point is covered (a container entered sideways).
 fn open_point(m: &Model, i: usize, b: &Obb, start: V3) -> V3 {
     let (lo, hi) = m.aabb(i);
-    let r = ((hi.x - lo.x).max(hi.y - lo.y)) / 2.0;
-    let height = hi.z - lo.z;
+    let o = m.poses[i].translation.vector;
+    let (dlo, dhi) = (lo - o, hi - o);
     let floor = b.center().z - b.aabb_half().z;
-    let overhead = |w: &model::WBox| w.lo.z > floor + 0.02 && w.lo.z < floor + height + 0.10;
-    let wall = |w: &model::WBox| w.lo.z < floor + 0.02 && w.hi.z > floor + 0.02;
-    // Horizontal room around `c`: distance to the nearest overhead box or wall.
-    let room = |c: &V3, walls: bool| {
+    let overhead = |w: &model::WBox| w.lo.z > floor + 0.02;
+    let wall = |w: &model::WBox| w.lo.z <= floor + 0.02 && w.hi.z > floor + 0.02;
+    // Signed horizontal gap between the object's footprint with its origin at `c` and the
+    // nearest box selected by `sel` (negative: the overlap, along the axis where it is
+    // least), so that where nothing is free the point of least overlap is found.
+    let gap = |c: &V3, sel: &dyn Fn(&model::WBox) -> bool| {
+        let (fl, fh) = (c + dlo, c + dhi);
         m.boxes
             .iter()
-            .filter(|w| w.entity != i && (overhead(w) || (walls && wall(w))))
+            .filter(|w| w.entity != i && sel(w))
             .map(|w| {
-                let dx = (w.lo.x - c.x).max(c.x - w.hi.x).max(0.0);
-                let dy = (w.lo.y - c.y).max(c.y - w.hi.y).max(0.0);
-                (dx * dx + dy * dy).sqrt()
+                let sx = (w.lo.x - fh.x).max(fl.x - w.hi.x);
+                let sy = (w.lo.y - fh.y).max(fl.y - w.hi.y);
+                if sx <= 0.0 && sy <= 0.0 {
+                    sx.max(sy)
+                } else {
+                    (sx.max(0.0).powi(2) + sy.max(0.0).powi(2)).sqrt()
+                }
             })
             .fold(f64::INFINITY, f64::min)
     };
-    if room(&start, false) > r + 0.01 {
+    const SPARE: f64 = 0.006;
+    let both = |w: &model::WBox| overhead(w) || wall(w);
+    if gap(&start, &both) >= SPARE {
         return start;
     }
     let mut best_free: Option<(f64, V3)> = None;
-    let mut best_room: Option<(f64, V3)> = None;
-    let n = 12;
+    let mut best_room: Option<(f64, f64, V3)> = None;
+    let mut any_open = false;
+    let n = 24;
     for u in 0..=n {
         for v in 0..=n {
             let l = V3::new(
@@ -743,20 +769,46 @@ fn open_point(m: &Model, i: usize, b: &Obb, start: V3) -> V3 {
             );
             let c = (b.pose * Point3::from(l)).coords;
             let c = V3::new(c.x, c.y, start.z);
-            if room(&c, false) < 0.003 {
-                continue; // under the cabinet
+            // Under a cover at the point itself: no way in from above here.
+            let covered = m.boxes.iter().any(|w| {
+                w.entity != i
+                    && overhead(w)
+                    && c.x >= w.lo.x
+                    && c.x <= w.hi.x
+                    && c.y >= w.lo.y
+                    && c.y <= w.hi.y
+            });
+            if covered {
+                continue;
             }
-            let rm = room(&c, true);
+            any_open = true;
+            let rm = gap(&c, &both);
             let d = (c - start).norm();
-            if rm > r + 0.008 && best_free.is_none_or(|(bd, _)| d < bd) {
+            if rm >= SPARE && best_free.is_none_or(|(bd, _)| d < bd) {
                 best_free = Some((d, c));
             }
-            if best_room.is_none_or(|(br, _)| rm > br) {
-                best_room = Some((rm, c));
+            if best_room.is_none_or(|(br, bd, _)| rm > br + 1e-4 || (rm > br - 1e-4 && d < bd)) {
+                best_room = Some((rm, d, c));
             }
         }
     }
-    best_free.or(best_room).map(|(_, c)| c).unwrap_or(start)
+    if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
+        eprintln!(
+            "open_point start {:.3?} foot {:.3?}..{:.3?} free {:?} room {:?}",
+            start.as_slice(),
+            dlo.xy().as_slice(),
+            dhi.xy().as_slice(),
+            best_free.map(|(d, c)| (d, c.x, c.y)),
+            best_room.map(|(r, d, c)| (r, d, c.x, c.y))
+        );
+    }
+    if !any_open {
+        return start;
+    }
+    best_free
+        .map(|(_, c)| c)
+        .or(best_room.map(|(_, _, c)| c))
+        .unwrap_or(start)
 }
 
 /// Radius of the part of entity `i` within 1 cm of its bottom (what it will stand on).
@@ -1089,7 +1141,7 @@ pub struct Articulate {
 }
 
 impl Articulate {
-    fn new(target: String, open: bool, which: &'static str) -> Articulate {
+    pub fn new(target: String, open: bool, which: &'static str) -> Articulate {
         Articulate {
             target,
             open,
@@ -1116,8 +1168,13 @@ impl Articulate {
         let t: Threshold = cat.threshold(self.which)?;
         let q = m.joints[i].get(k).copied()?;
         let [lo, hi] = cat.joints[k].range;
-        // Aim a margin past the threshold, inside the joint range.
+        // Drawers are opened as far as they go (the room a bowl needs to be lowered in
+        // past the drawer above); everything else a margin past the threshold, inside the
+        // joint range.
+        let full = self.open && self.which == "open" && cat.joints[k].is_slide();
         let goal = match t {
+            Threshold::Lt(_) | Threshold::Le(_) if full => lo + 0.004,
+            Threshold::Gt(_) | Threshold::Ge(_) if full => hi - 0.004,
             Threshold::Lt(v) | Threshold::Le(v) => {
                 (v - 0.1 * (v - lo).abs().max(0.01)).max(lo + 0.002)
             }
@@ -1126,10 +1183,25 @@ impl Articulate {
             }
         };
         let done = match t {
+            Threshold::Lt(_) | Threshold::Le(_) if full => q <= goal + 0.003,
+            Threshold::Gt(_) | Threshold::Ge(_) if full => q >= goal - 0.003,
             Threshold::Lt(_) | Threshold::Le(_) => q <= goal + 0.5 * (t.value() - goal),
             Threshold::Gt(_) | Threshold::Ge(_) => q >= goal - 0.5 * (goal - t.value()),
         };
         Some((goal, done && t.holds(q)))
+    }
+
+    /// If `target` names a drawer (a region on a slide joint) that is not pulled out as
+    /// far as it goes, the skill that pulls it out (run before an object is put in it).
+    pub fn widen_drawer(scene: &Scene, m: &Model, target: &str) -> Option<Articulate> {
+        let (i, k) = joint_target(scene, m, target)?;
+        let cat = m.entities[i].cat?;
+        if !cat.joints[k].is_slide() || m.index(target).is_some() {
+            return None;
+        }
+        let art = Articulate::new(target.to_string(), true, "open");
+        let (_, done) = art.goal(m, i, k)?;
+        (!done).then_some(art)
     }
 
     fn step(&mut self, scene: &Scene, m: &Model) -> Out {
@@ -1196,8 +1268,12 @@ impl Articulate {
                 a.y.atan2(a.x) + std::f64::consts::FRAC_PI_2,
                 model::closing_angle(&m.tcp.rotation),
             );
-            let rot = down_with_closing(phi);
-            let mut e = hc - a * (depth + FINGER_HALF[0] + 0.004);
+            // Pitched forward: the fingers' lower front edge leads the hand by `lead`, and
+            // the wrist (a 4.5 cm capsule above the hand) stays clear of the handle of the
+            // drawer above.
+            let rot = model::down_pitched(phi, [a.x, a.y], PUSH_PITCH);
+            let lead = TIP * PUSH_PITCH.sin() + FINGER_HALF[0] * PUSH_PITCH.cos();
+            let mut e = hc - a * (depth + lead + 0.004);
             // Finger tips clear of the table and of the cabinet's other parts.
             let part = k + 1;
             let floor = m.gripper_floor_where(
