@@ -229,7 +229,8 @@ impl Controller for ScriptedExpert {
                     let p = model.poses[k].translation.vector;
                     let (lo, hi) = model.aabb(k);
                     eprintln!(
-                        "obj {} pos {:.3?} lo {:.3?} hi {:.3?} tilt {:.3}",
+                        "obj {} {} pos {:.3?} lo {:.3?} hi {:.3?} tilt {:.3}",
+                        self.status.phase,
                         e.name,
                         p.as_slice(),
                         lo.as_slice(),

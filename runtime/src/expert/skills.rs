@@ -409,6 +409,8 @@ pub struct Place {
     point: V3,
     /// The object's offset from the TCP when the place started (to notice drops).
     grip_offset: V3,
+    /// Height of the surface the object is put down on.
+    support: f64,
     /// This is the `slot`-th of `slots` objects the plan puts on the same target.
     pub slot: usize,
     pub slots: usize,
@@ -431,6 +433,7 @@ impl Place {
             fixed: None,
             point: V3::zeros(),
             grip_offset: V3::zeros(),
+            support: f64::NEG_INFINITY,
             slot: 0,
             slots: 1,
         }
@@ -455,14 +458,15 @@ impl Place {
         let tcp = m.tcp;
         let tp = tcp.translation.vector;
         let obj_pose = m.poses[i];
-        let (olo, ohi) = m.aabb(i);
-        let hang = olo.z - tp.z; // negative: the object's bottom below the TCP
+        let (_, ohi) = m.aabb(i);
         self.grip_offset = obj_pose.translation.vector - tp;
+        let (hlo, hhi) = m.aabb(i);
+        let o_after = obj_pose.translation.vector;
         let mut tgt = tgt;
         if let (Some(b), false) = (&tgt.region, tgt.on_object) {
             tgt.point = slot_point(m, i, b, self.slot, self.slots);
             if self.inside {
-                tgt.point = open_point(m, i, b, tgt.point);
+                tgt.point = open_point(m, i, b, tgt.point, (hlo - o_after, hhi - o_after));
             }
         }
 
@@ -543,6 +547,11 @@ impl Place {
             rot = best.1;
         }
         let (xy, _) = goal_for(&rot);
+        // The object's lowest point below the TCP once the hand is turned as planned.
+        let hang = turned_extent(m, i, &tp, &(rot * tcp.rotation.inverse()))
+            .0
+            .z
+            - tp.z;
 
         // Support height under the object's footprint (its bottom part) at the goal.
         let foot = bottom_radius(m, i);
@@ -571,6 +580,7 @@ impl Place {
                         .unwrap_or(m.surface_z)
                 })
         };
+        self.support = support;
         let mut release = support + 0.008 - hang;
         // The gripper must clear everything else at the goal (container walls, neighbours).
         let (_, floor) = goal_for(&rot);
@@ -654,7 +664,16 @@ impl Place {
                     self.stall += 1;
                 }
                 self.last_z = z;
-                if dist(m, &self.goal) < 0.005 || (self.stall >= 3 && self.t > 5) || self.t > 60 {
+                // The object down on its support (sooner than planned: it slipped in the
+                // grasp): pressing on would push thin walls through a thin floor.
+                let landed = m
+                    .index(&self.obj)
+                    .is_some_and(|i| m.aabb(i).0.z <= self.support + 0.002);
+                if dist(m, &self.goal) < 0.005
+                    || landed
+                    || (self.stall >= 3 && self.t > 5)
+                    || self.t > 60
+                {
                     self.go(PlacePhase::Release);
                     return self.step(scene, m);
                 }
@@ -725,10 +744,8 @@ fn slot_point(m: &Model, i: usize, b: &Obb, slot: usize, slots: usize) -> V3 {
 /// cabinet's body over the back of a pulled-out drawer, the handle of the drawer above) and
 /// of the walls. `start` if it is free; the point with the most clearance if none is; `start`
 /// if every point is covered (a container entered sideways).
-fn open_point(m: &Model, i: usize, b: &Obb, start: V3) -> V3 {
-    let (lo, hi) = m.aabb(i);
-    let o = m.poses[i].translation.vector;
-    let (dlo, dhi) = (lo - o, hi - o);
+fn open_point(m: &Model, i: usize, b: &Obb, start: V3, foot: (V3, V3)) -> V3 {
+    let (dlo, dhi) = foot;
     let floor = b.center().z - b.aabb_half().z;
     let overhead = |w: &model::WBox| w.lo.z > floor + 0.02;
     let wall = |w: &model::WBox| w.lo.z <= floor + 0.02 && w.hi.z > floor + 0.02;
@@ -809,6 +826,30 @@ fn open_point(m: &Model, i: usize, b: &Obb, start: V3) -> V3 {
         .map(|(_, c)| c)
         .or(best_room.map(|(_, _, c)| c))
         .unwrap_or(start)
+}
+
+/// World box of entity `i` after turning it by `q` about the point `about`.
+fn turned_extent(m: &Model, i: usize, about: &V3, q: &Quat) -> (V3, V3) {
+    let mut lo = V3::repeat(f64::INFINITY);
+    let mut hi = V3::repeat(f64::NEG_INFINITY);
+    for b in m.boxes_of(i) {
+        for k in 0..8 {
+            let s = V3::new(
+                if k & 1 == 0 { -1.0 } else { 1.0 },
+                if k & 2 == 0 { -1.0 } else { 1.0 },
+                if k & 4 == 0 { -1.0 } else { 1.0 },
+            );
+            let c = (b.obb.pose * Point3::from(b.obb.half.component_mul(&s))).coords;
+            let c = about + q * (c - about);
+            lo = lo.inf(&c);
+            hi = hi.sup(&c);
+        }
+    }
+    if !lo.x.is_finite() {
+        let p = m.poses[i].translation.vector;
+        return (p, p);
+    }
+    (lo, hi)
 }
 
 /// Radius of the part of entity `i` within 1 cm of its bottom (what it will stand on).
