@@ -668,7 +668,7 @@ impl Place {
                 // grasp): pressing on would push thin walls through a thin floor.
                 let landed = m
                     .index(&self.obj)
-                    .is_some_and(|i| m.aabb(i).0.z <= self.support + 0.002);
+                    .is_some_and(|i| m.aabb(i).0.z <= self.support + 0.003);
                 if dist(m, &self.goal) < 0.005
                     || landed
                     || (self.stall >= 3 && self.t > 5)
@@ -677,7 +677,15 @@ impl Place {
                     self.go(PlacePhase::Release);
                     return self.step(scene, m);
                 }
-                let v = if z - self.goal.z > 0.04 { 0.35 } else { 0.12 };
+                // The last centimetres into a container slowly: a thin-walled object pressed
+                // onto a thin floor by the moving hand can be pushed through it.
+                let v = if z - self.goal.z > 0.04 {
+                    0.35
+                } else if self.inside && z - self.goal.z < 0.02 {
+                    0.05
+                } else {
+                    0.12
+                };
                 Out::Act(servo(m, &self.goal, &self.rot, CLOSE, v))
             }
             PlacePhase::Release => {
