@@ -179,7 +179,7 @@ impl ScriptedExpert {
     /// The container of an inside-place that the step at the pointer starts with the hand
     /// empty: a pick whose next step puts the object in, or such a place of an object
     /// not in the hand.
-    fn drawer_target_ahead(&self) -> Option<String> {
+    fn drawer_target_ahead(&self) -> Option<(String, String)> {
         let place_in = |k: usize| match self.tasks.get(k) {
             Some(Ok(Task::Place {
                 object,
@@ -190,11 +190,11 @@ impl ScriptedExpert {
         };
         match self.tasks.get(self.pointer) {
             Some(Ok(Task::Pick { object })) => match place_in(self.pointer + 1) {
-                Some((o, t)) if &o == object && self.held.is_none() => Some(t),
+                Some((o, t)) if &o == object && self.held.is_none() => Some((o, t)),
                 _ => None,
             },
             Some(Ok(Task::Place { object, .. })) if self.held.as_deref() != Some(object) => {
-                place_in(self.pointer).map(|(_, t)| t)
+                place_in(self.pointer)
             }
             _ => None,
         }
@@ -254,9 +254,9 @@ impl Controller for ScriptedExpert {
                 // An object about to be put into a drawer that is only partly pulled out:
                 // pull it out fully first (with the hand still free).
                 self.widened = Some(self.pointer);
-                if let Some(target) = self.drawer_target_ahead() {
+                if let Some((object, target)) = self.drawer_target_ahead() {
                     if let Some(art) =
-                        skills::Articulate::widen_drawer(&self.scene, &model, &target)
+                        skills::Articulate::widen_drawer(&self.scene, &model, &target, &object)
                     {
                         self.skill = Some(Skill::Articulate(art));
                         self.prep = true;

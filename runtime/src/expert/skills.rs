@@ -776,14 +776,13 @@ fn open_point(m: &Model, i: usize, b: &Obb, start: V3, foot: (V3, V3)) -> V3 {
             })
             .fold(f64::INFINITY, f64::min)
     };
-    const SPARE: f64 = 0.006;
+    // Room wanted around the footprint: a swinging object needs some.
+    const SPARE: f64 = 0.015;
     let both = |w: &model::WBox| overhead(w) || wall(w);
     if gap(&start, &both) >= SPARE {
         return start;
     }
-    let mut best_free: Option<(f64, V3)> = None;
-    let mut best_room: Option<(f64, f64, V3)> = None;
-    let mut any_open = false;
+    let mut cands: Vec<(f64, f64, V3)> = Vec::new();
     let n = 24;
     for u in 0..=n {
         for v in 0..=n {
@@ -803,37 +802,47 @@ fn open_point(m: &Model, i: usize, b: &Obb, start: V3, foot: (V3, V3)) -> V3 {
                     && c.y >= w.lo.y
                     && c.y <= w.hi.y
             });
-            if covered {
-                continue;
-            }
-            any_open = true;
-            let rm = gap(&c, &both);
-            let d = (c - start).norm();
-            if rm >= SPARE && best_free.is_none_or(|(bd, _)| d < bd) {
-                best_free = Some((d, c));
-            }
-            if best_room.is_none_or(|(br, bd, _)| rm > br + 1e-4 || (rm > br - 1e-4 && d < bd)) {
-                best_room = Some((rm, d, c));
+            if !covered {
+                cands.push((gap(&c, &both), (c - start).norm(), c));
             }
         }
     }
+    // The nearest point with the room wanted, or as much room as there is anywhere.
+    let most = cands.iter().map(|c| c.0).fold(f64::NEG_INFINITY, f64::max);
+    let want = most.min(SPARE) - 1e-4;
+    let best = cands
+        .iter()
+        .filter(|c| c.0 >= want)
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|c| c.2);
     if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
         eprintln!(
-            "open_point start {:.3?} foot {:.3?}..{:.3?} free {:?} room {:?}",
+            "open_point start {:.3?} foot {:.3?}..{:.3?} most room {most:.4} -> {:?}",
             start.as_slice(),
             dlo.xy().as_slice(),
             dhi.xy().as_slice(),
-            best_free.map(|(d, c)| (d, c.x, c.y)),
-            best_room.map(|(r, d, c)| (r, d, c.x, c.y))
+            best.map(|c| (c.x, c.y))
         );
     }
-    if !any_open {
-        return start;
+    if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
+        if let Some(c) = best {
+            let (fl, fh) = (c + dlo, c + dhi);
+            for w in m.boxes.iter().filter(|w| w.entity != i && both(w)) {
+                let sx = (w.lo.x - fh.x).max(fl.x - w.hi.x);
+                let sy = (w.lo.y - fh.y).max(fl.y - w.hi.y);
+                if sx < 0.02 && sy < 0.02 {
+                    eprintln!(
+                        "  near {} part {} lo {:.3?} hi {:.3?} sx {sx:.3} sy {sy:.3}",
+                        m.entities[w.entity].name,
+                        w.part,
+                        w.lo.as_slice(),
+                        w.hi.as_slice()
+                    );
+                }
+            }
+        }
     }
-    best_free
-        .map(|(_, c)| c)
-        .or(best_room.map(|(_, _, c)| c))
-        .unwrap_or(start)
+    best.unwrap_or(start)
 }
 
 /// World box of entity `i` after turning it by `q` about the point `about`.
@@ -1187,6 +1196,8 @@ pub struct Articulate {
     rot: Quat,
     /// Which way the closing axis of a horizontal hand points (+1 up, -1 down).
     up: f64,
+    /// Open a drawer as far as it goes, not just past the threshold.
+    full: bool,
 }
 
 impl Articulate {
@@ -1203,6 +1214,7 @@ impl Articulate {
             back_to: V3::zeros(),
             rot: Quat::identity(),
             up: 1.0,
+            full: false,
         }
     }
 
@@ -1217,10 +1229,10 @@ impl Articulate {
         let t: Threshold = cat.threshold(self.which)?;
         let q = m.joints[i].get(k).copied()?;
         let [lo, hi] = cat.joints[k].range;
-        // Drawers are opened as far as they go (the room a bowl needs to be lowered in
-        // past the drawer above); everything else a margin past the threshold, inside the
-        // joint range.
-        let full = self.open && self.which == "open" && cat.joints[k].is_slide();
+        // A drawer to be widened is opened as far as it goes (the room a bowl needs to be
+        // lowered in past the drawer above); everything else a margin past the threshold,
+        // inside the joint range.
+        let full = self.full && self.open && cat.joints[k].is_slide();
         let goal = match t {
             Threshold::Lt(_) | Threshold::Le(_) if full => lo + 0.004,
             Threshold::Gt(_) | Threshold::Ge(_) if full => hi - 0.004,
@@ -1242,15 +1254,48 @@ impl Articulate {
 
     /// If `target` names a drawer (a region on a slide joint) that is not pulled out as
     /// far as it goes, the skill that pulls it out (run before an object is put in it).
-    pub fn widen_drawer(scene: &Scene, m: &Model, target: &str) -> Option<Articulate> {
+    pub fn widen_drawer(
+        scene: &Scene,
+        m: &Model,
+        target: &str,
+        object: &str,
+    ) -> Option<Articulate> {
         let (i, k) = joint_target(scene, m, target)?;
         let cat = m.entities[i].cat?;
         if !cat.joints[k].is_slide() || m.index(target).is_some() {
             return None;
         }
-        let art = Articulate::new(target.to_string(), true, "open");
-        let (_, done) = art.goal(m, i, k)?;
-        (!done).then_some(art)
+        let mut art = Articulate::new(target.to_string(), true, "open");
+        art.full = true;
+        let (goal, done) = art.goal(m, i, k)?;
+        if done {
+            return None;
+        }
+        // Not if the drawer pulled out further would come over the object to be picked
+        // (the wrist could no longer get down to it).
+        if let Some(j) = m.index(object) {
+            let spec = &cat.joints[k];
+            let axis = m.poses[i].rotation * V3::new(spec.axis[0], spec.axis[1], spec.axis[2]);
+            let shift = axis * (goal - m.joints[i][k]);
+            let (olo, ohi) = m.aabb(j);
+            let margin = 0.0;
+            let over = m
+                .boxes
+                .iter()
+                .filter(|b| b.entity == i && b.part == k + 1)
+                .any(|b| {
+                    let (lo, hi) = (b.lo + shift, b.hi + shift);
+                    lo.x < ohi.x + margin
+                        && hi.x > olo.x - margin
+                        && lo.y < ohi.y + margin
+                        && hi.y > olo.y - margin
+                        && lo.z > olo.z
+                });
+            if over {
+                return None;
+            }
+        }
+        Some(art)
     }
 
     fn step(&mut self, scene: &Scene, m: &Model) -> Out {
