@@ -4,8 +4,10 @@
 //! A primitive's terminal condition is the conjunction of its positive IR effects that the
 //! simulator can evaluate (`Holding(x)` for pick, `HandEmpty() & On(x, y)` for place_on,
 //! `Open(x)` for open...). Primitive `k` counts as completed once its condition holds at a
-//! step where the controller's pointer is at or past `k`. PSCR (plan-stage completion rate)
-//! is the fraction of completed primitives.
+//! step where the controller's pointer is at or past `k`; when the episode ends in success,
+//! also if its condition's scene atoms hold at the end (`HandEmpty()` is not waited for: the
+//! episode stops the moment the goal holds, before the last release). PSCR (plan-stage
+//! completion rate) is the fraction of completed primitives.
 
 use crate::control::{Controller, Decision};
 use crate::obs::{Action, Observation};
@@ -203,10 +205,18 @@ pub fn run_episode(
         }
         success = !goal_atoms.is_empty() && goal_holds(world);
     }
-    // On success, primitives whose conditions hold at the end count as completed too.
+    // On success, primitives whose conditions hold at the end count as completed too. The
+    // episode stops the moment the goal holds (LIBERO), so the release that ends the last
+    // place has no time to happen: the hand's state is not required then, only the
+    // conditions on the scene (the same predicates as the goal's).
     if success {
         for (status, atoms) in prims.iter_mut() {
-            if !status.completed && !atoms.is_empty() && holds_all(world, atoms) {
+            let scene_atoms: Vec<Atom> = atoms
+                .iter()
+                .filter(|a| !a.pred.eq_ignore_ascii_case("HandEmpty"))
+                .cloned()
+                .collect();
+            if !status.completed && !scene_atoms.is_empty() && holds_all(world, &scene_atoms) {
                 status.completed = true;
                 status.completed_at = Some(steps);
             }

@@ -563,6 +563,8 @@ fn in_a_basket_after_the_expert_puts_it_there() {
     let mut ex = ScriptedExpert::new(&t.scene);
     let r = run_episode(&mut w, &t.plan, &mut ex, t.horizon, &mut NoObserver);
     assert!(r.success, "{:?}", r.goal);
+    // The episode stops when the goal holds, before the release: the place still counts.
+    assert_eq!(r.pscr, 1.0, "{:?}", r.primitives);
     assert!(holds(&w, "In(ketchup_1, basket_1_contain_region)"));
     // Taken out and put on the table next to the basket, it is no longer in.
     let k = idx(&w, "ketchup_1");
@@ -570,6 +572,25 @@ fn in_a_basket_after_the_expert_puts_it_there() {
     let sz = w.arena_spec.surface_z;
     drop_at(&mut w, k, b.x, b.y + 0.2, sz, false);
     assert!(!holds(&w, "In(ketchup_1, basket_1_contain_region)"));
+}
+
+#[test]
+fn a_bowl_goes_into_a_partly_open_bottom_drawer_which_is_then_pushed_shut() {
+    // Seed 5 starts the drawer barely past its open threshold: too little room for the bowl
+    // under the drawer above, so the expert pulls it out fully first, and pushes it shut
+    // with a pitched hand (a vertical wrist meets the middle drawer's handle).
+    let t = task(
+        "libero_10/KITCHEN_SCENE4_put_the_black_bowl_in_the_bottom_drawer_of_the_cabinet_and_close_it.bddl",
+        None,
+    );
+    let mut w = world(&t, 5);
+    let cab = idx(&w, "white_cabinet_1");
+    let q0 = w.joint_values(cab)[2];
+    assert!(q0 > -0.15, "seed 5 starts the drawer at {q0}");
+    let mut ex = ScriptedExpert::new(&t.scene);
+    let r = run_episode(&mut w, &t.plan, &mut ex, t.horizon, &mut NoObserver);
+    assert!(r.success, "{:?} {:?}", r.goal, r.primitives);
+    assert_eq!(r.pscr, 1.0);
 }
 
 #[test]
