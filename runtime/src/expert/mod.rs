@@ -8,12 +8,15 @@
 //!   hand (else retry);
 //! - `place_on`/`place_in`/`place_rel(object, support|container|target)`: transport at a
 //!   safe height, descend until the object is ~1 cm above the support (or, into a
-//!   container, as low as the gripper clears its walls), release, retreat; a container
-//!   closed from above (a microwave) is entered sideways;
+//!   container, as low as the gripper clears its walls, at a spot where the object as it
+//!   hangs clears what is over the container's floor), release, retreat. A drawer that is
+//!   to take an object is first pulled out as far as it goes. There is no sideways entry:
+//!   a container closed from above (a microwave) gets the object on top, not in;
 //! - `push_to(object, target)`: push along the table with closed fingers;
 //! - `open`/`close(drawer region | entity)`: drawers are pinched at the handle with a
-//!   horizontal hand and pulled / pushed along their axis; hinged doors are pushed along
-//!   the hinge arc; `turn_on`/`turn_off` push the knob's fin around its axis;
+//!   horizontal hand and pulled, or pushed shut with a forward-pitched hand; hinged doors
+//!   are pushed along the hinge arc; `turn_on`/`turn_off` push the knob's fin around its
+//!   axis;
 //! - `rotate(object, direction)`: grasp, turn a quarter turn, put down.
 //!
 //! Every phase has a timeout; a failed pick is retried; an impossible step (nothing to
