@@ -291,6 +291,59 @@ fn a_pulled_drawer_opens_past_its_threshold() {
 }
 
 #[test]
+fn a_drawer_knocked_shut_after_the_plan_is_opened_again() {
+    let t = task(
+        "libero_goal/open_the_middle_drawer_of_the_cabinet.bddl",
+        None,
+    );
+    let mut w = world(&t, 0);
+    let c = idx(&w, "wooden_cabinet_1");
+    let mut ex = ScriptedExpert::new(&t.scene);
+    let mut obs = w.observe();
+    ex.reset(&t.plan, &obs);
+    let open = "Open(wooden_cabinet_1_middle_region)";
+    let mut step = |w: &mut World, obs: &mut Observation, ex: &mut ScriptedExpert| {
+        let d = ex.act(obs);
+        w.step(&d.action).unwrap();
+        *obs = w.observe();
+    };
+    let mut n = 0;
+    while !holds(&w, open) && n < 200 {
+        step(&mut w, &mut obs, &mut ex);
+        n += 1;
+    }
+    assert!(holds(&w, open), "not opened in {n} steps");
+    // Let the skill finish (back off, up), then shut the drawer behind the expert's back.
+    for _ in 0..40 {
+        step(&mut w, &mut obs, &mut ex);
+    }
+    w.set_joint_value(c, 1, 0.0);
+    w.settle(5).unwrap();
+    obs = w.observe();
+    assert!(!holds(&w, open));
+    let mut m = 0;
+    while !holds(&w, open) && m < 200 {
+        step(&mut w, &mut obs, &mut ex);
+        m += 1;
+    }
+    assert!(
+        holds(&w, open),
+        "the expert left the drawer shut ({m} steps)"
+    );
+    // Only once: shut again, it stays shut.
+    for _ in 0..40 {
+        step(&mut w, &mut obs, &mut ex);
+    }
+    w.set_joint_value(c, 1, 0.0);
+    w.settle(5).unwrap();
+    obs = w.observe();
+    for _ in 0..100 {
+        step(&mut w, &mut obs, &mut ex);
+    }
+    assert!(!holds(&w, open), "a step is redone at most once");
+}
+
+#[test]
 fn a_drawer_resists_and_stays_where_it_is_left() {
     let t = task(KITCHEN, None);
     let mut w = world(&t, 0);

@@ -20,7 +20,9 @@
 //! - `rotate(object, direction)`: grasp, turn a quarter turn, put down.
 //!
 //! Every phase has a timeout; a failed pick is retried; an impossible step (nothing to
-//! grasp) leaves the arm idle so that the episode ends at its horizon.
+//! grasp) leaves the arm idle so that the episode ends at its horizon. When the plan is
+//! done, an open/close/turn step whose threshold no longer holds (a pulled-out drawer the
+//! arm brushed while picking) is executed once more.
 
 pub mod grasp;
 pub mod model;
@@ -127,6 +129,8 @@ pub struct ScriptedExpert {
     widened: Option<usize>,
     /// The active skill is such a preparation (not the step itself).
     prep: bool,
+    /// Articulation steps redone after the plan finished.
+    redone: Vec<usize>,
 }
 
 impl ScriptedExpert {
@@ -141,6 +145,7 @@ impl ScriptedExpert {
             last: [0.0; 7],
             widened: None,
             prep: false,
+            redone: Vec::new(),
         }
     }
 
@@ -203,6 +208,32 @@ impl ScriptedExpert {
         }
     }
 
+    /// The first open/close/turn step whose threshold no longer holds and that has not been
+    /// redone yet (only with the hand empty).
+    fn undone_articulation(&self, model: &Model) -> Option<usize> {
+        if self.held.is_some() {
+            return None;
+        }
+        (0..self.tasks.len()).find(|&k| {
+            if self.redone.contains(&k) {
+                return false;
+            }
+            let Ok(task) = &self.tasks[k] else {
+                return false;
+            };
+            let art = match task {
+                Task::Open { target } => skills::Articulate::new(target.clone(), true, "open"),
+                Task::Close { target } => skills::Articulate::new(target.clone(), false, "close"),
+                Task::TurnOn { target } => skills::Articulate::new(target.clone(), true, "turnon"),
+                Task::TurnOff { target } => {
+                    skills::Articulate::new(target.clone(), false, "turnoff")
+                }
+                _ => return false,
+            };
+            art.holds_now(&self.scene, model) == Some(false)
+        })
+    }
+
     /// Diagnostics for plan steps the expert cannot execute.
     pub fn plan_errors(&self) -> Vec<Diagnostic> {
         self.tasks
@@ -222,6 +253,7 @@ impl Controller for ScriptedExpert {
         self.last = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0];
         self.widened = None;
         self.prep = false;
+        self.redone.clear();
     }
 
     fn act(&mut self, obs: &Observation) -> Decision {
@@ -244,7 +276,22 @@ impl Controller for ScriptedExpert {
             }
         }
         loop {
-            if self.pointer >= self.tasks.len() {
+            if self.pointer >= self.tasks.len() && self.skill.is_none() {
+                // Plan finished: a drawer, door or knob that a later step knocked back past
+                // its threshold (the arm brushing a pulled-out drawer) is set again, once.
+                if let Some(k) = self.undone_articulation(&model) {
+                    self.redone.push(k);
+                    self.skill = Some(Skill::new(
+                        self.tasks[k].clone().expect("checked"),
+                        &self.scene,
+                        &model,
+                        self.held.clone(),
+                        (0, 1),
+                    ));
+                    self.prep = true;
+                }
+            }
+            if self.pointer >= self.tasks.len() && self.skill.is_none() {
                 // Plan finished: hold still, keep the gripper as it is.
                 let mut a = [0.0; 7];
                 a[6] = self.last[6];
@@ -253,7 +300,10 @@ impl Controller for ScriptedExpert {
                     pointer: self.tasks.len().saturating_sub(1),
                 };
             }
-            if self.skill.is_none() && self.widened != Some(self.pointer) {
+            if self.skill.is_none()
+                && self.pointer < self.tasks.len()
+                && self.widened != Some(self.pointer)
+            {
                 // An object about to be put into a drawer that is only partly pulled out:
                 // pull it out fully first (with the hand still free).
                 self.widened = Some(self.pointer);
@@ -266,7 +316,7 @@ impl Controller for ScriptedExpert {
                     }
                 }
             }
-            if self.skill.is_none() {
+            if self.skill.is_none() && self.pointer < self.tasks.len() {
                 match &self.tasks[self.pointer] {
                     Ok(task) => {
                         let slot = self.slot_of(self.pointer);
@@ -299,7 +349,7 @@ impl Controller for ScriptedExpert {
                     self.last = a;
                     return Decision {
                         action: a,
-                        pointer: self.pointer,
+                        pointer: self.pointer.min(self.tasks.len().saturating_sub(1)),
                     };
                 }
                 skills::Out::Done { .. } if self.prep => {

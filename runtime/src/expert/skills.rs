@@ -1252,6 +1252,13 @@ impl Articulate {
         Some((goal, done && t.holds(q)))
     }
 
+    /// Whether the joint that `target` names is past this skill's threshold now.
+    pub fn holds_now(&self, scene: &Scene, m: &Model) -> Option<bool> {
+        let (i, k) = joint_target(scene, m, &self.target)?;
+        let t = m.entities[i].cat?.threshold(self.which)?;
+        Some(t.holds(*m.joints[i].get(k)?))
+    }
+
     /// If `target` names a drawer (a region on a slide joint) that is not pulled out as
     /// far as it goes, the skill that pulls it out (run before an object is put in it).
     pub fn widen_drawer(
