@@ -291,6 +291,59 @@ fn a_pulled_drawer_opens_past_its_threshold() {
 }
 
 #[test]
+fn a_drawer_knocked_shut_after_the_plan_is_opened_again() {
+    let t = task(
+        "libero_goal/open_the_middle_drawer_of_the_cabinet.bddl",
+        None,
+    );
+    let mut w = world(&t, 0);
+    let c = idx(&w, "wooden_cabinet_1");
+    let mut ex = ScriptedExpert::new(&t.scene);
+    let mut obs = w.observe();
+    ex.reset(&t.plan, &obs);
+    let open = "Open(wooden_cabinet_1_middle_region)";
+    let mut step = |w: &mut World, obs: &mut Observation, ex: &mut ScriptedExpert| {
+        let d = ex.act(obs);
+        w.step(&d.action).unwrap();
+        *obs = w.observe();
+    };
+    let mut n = 0;
+    while !holds(&w, open) && n < 200 {
+        step(&mut w, &mut obs, &mut ex);
+        n += 1;
+    }
+    assert!(holds(&w, open), "not opened in {n} steps");
+    // Let the skill finish (back off, up), then shut the drawer behind the expert's back.
+    for _ in 0..40 {
+        step(&mut w, &mut obs, &mut ex);
+    }
+    w.set_joint_value(c, 1, 0.0);
+    w.settle(5).unwrap();
+    obs = w.observe();
+    assert!(!holds(&w, open));
+    let mut m = 0;
+    while !holds(&w, open) && m < 200 {
+        step(&mut w, &mut obs, &mut ex);
+        m += 1;
+    }
+    assert!(
+        holds(&w, open),
+        "the expert left the drawer shut ({m} steps)"
+    );
+    // Only once: shut again, it stays shut.
+    for _ in 0..40 {
+        step(&mut w, &mut obs, &mut ex);
+    }
+    w.set_joint_value(c, 1, 0.0);
+    w.settle(5).unwrap();
+    obs = w.observe();
+    for _ in 0..100 {
+        step(&mut w, &mut obs, &mut ex);
+    }
+    assert!(!holds(&w, open), "a step is redone at most once");
+}
+
+#[test]
 fn a_drawer_resists_and_stays_where_it_is_left() {
     let t = task(KITCHEN, None);
     let mut w = world(&t, 0);
@@ -563,6 +616,8 @@ fn in_a_basket_after_the_expert_puts_it_there() {
     let mut ex = ScriptedExpert::new(&t.scene);
     let r = run_episode(&mut w, &t.plan, &mut ex, t.horizon, &mut NoObserver);
     assert!(r.success, "{:?}", r.goal);
+    // The episode stops when the goal holds, before the release: the place still counts.
+    assert_eq!(r.pscr, 1.0, "{:?}", r.primitives);
     assert!(holds(&w, "In(ketchup_1, basket_1_contain_region)"));
     // Taken out and put on the table next to the basket, it is no longer in.
     let k = idx(&w, "ketchup_1");
@@ -570,6 +625,25 @@ fn in_a_basket_after_the_expert_puts_it_there() {
     let sz = w.arena_spec.surface_z;
     drop_at(&mut w, k, b.x, b.y + 0.2, sz, false);
     assert!(!holds(&w, "In(ketchup_1, basket_1_contain_region)"));
+}
+
+#[test]
+fn a_bowl_goes_into_a_partly_open_bottom_drawer_which_is_then_pushed_shut() {
+    // Seed 5 starts the drawer barely past its open threshold: too little room for the bowl
+    // under the drawer above, so the expert pulls it out fully first, and pushes it shut
+    // with a pitched hand (a vertical wrist meets the middle drawer's handle).
+    let t = task(
+        "libero_10/KITCHEN_SCENE4_put_the_black_bowl_in_the_bottom_drawer_of_the_cabinet_and_close_it.bddl",
+        None,
+    );
+    let mut w = world(&t, 5);
+    let cab = idx(&w, "white_cabinet_1");
+    let q0 = w.joint_values(cab)[2];
+    assert!(q0 > -0.15, "seed 5 starts the drawer at {q0}");
+    let mut ex = ScriptedExpert::new(&t.scene);
+    let r = run_episode(&mut w, &t.plan, &mut ex, t.horizon, &mut NoObserver);
+    assert!(r.success, "{:?} {:?}", r.goal, r.primitives);
+    assert_eq!(r.pscr, 1.0);
 }
 
 #[test]

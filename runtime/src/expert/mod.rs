@@ -8,16 +8,21 @@
 //!   hand (else retry);
 //! - `place_on`/`place_in`/`place_rel(object, support|container|target)`: transport at a
 //!   safe height, descend until the object is ~1 cm above the support (or, into a
-//!   container, as low as the gripper clears its walls), release, retreat; a container
-//!   closed from above (a microwave) is entered sideways;
+//!   container, as low as the gripper clears its walls, at a spot where the object as it
+//!   hangs clears what is over the container's floor), release, retreat. A drawer that is
+//!   to take an object is first pulled out as far as it goes. There is no sideways entry:
+//!   a container closed from above (a microwave) gets the object on top, not in;
 //! - `push_to(object, target)`: push along the table with closed fingers;
 //! - `open`/`close(drawer region | entity)`: drawers are pinched at the handle with a
-//!   horizontal hand and pulled / pushed along their axis; hinged doors are pushed along
-//!   the hinge arc; `turn_on`/`turn_off` push the knob's fin around its axis;
+//!   horizontal hand and pulled, or pushed shut with a forward-pitched hand; hinged doors
+//!   are pushed along the hinge arc; `turn_on`/`turn_off` push the knob's fin around its
+//!   axis;
 //! - `rotate(object, direction)`: grasp, turn a quarter turn, put down.
 //!
 //! Every phase has a timeout; a failed pick is retried; an impossible step (nothing to
-//! grasp) leaves the arm idle so that the episode ends at its horizon.
+//! grasp) leaves the arm idle so that the episode ends at its horizon. When the plan is
+//! done, an open/close/turn step whose threshold no longer holds (a pulled-out drawer the
+//! arm brushed while picking) is executed once more.
 
 pub mod grasp;
 pub mod model;
@@ -120,6 +125,12 @@ pub struct ScriptedExpert {
     held: Option<String>,
     pub status: ExpertStatus,
     last: Action,
+    /// The step for which a drawer was last considered for widening.
+    widened: Option<usize>,
+    /// The active skill is such a preparation (not the step itself).
+    prep: bool,
+    /// Articulation steps redone after the plan finished.
+    redone: Vec<usize>,
 }
 
 impl ScriptedExpert {
@@ -132,6 +143,9 @@ impl ScriptedExpert {
             held: None,
             status: ExpertStatus::default(),
             last: [0.0; 7],
+            widened: None,
+            prep: false,
+            redone: Vec::new(),
         }
     }
 
@@ -170,6 +184,56 @@ impl ScriptedExpert {
         a
     }
 
+    /// The container of an inside-place that the step at the pointer starts with the hand
+    /// empty: a pick whose next step puts the object in, or such a place of an object
+    /// not in the hand.
+    fn drawer_target_ahead(&self) -> Option<(String, String)> {
+        let place_in = |k: usize| match self.tasks.get(k) {
+            Some(Ok(Task::Place {
+                object,
+                target,
+                inside: true,
+            })) => Some((object.clone(), target.clone())),
+            _ => None,
+        };
+        match self.tasks.get(self.pointer) {
+            Some(Ok(Task::Pick { object })) => match place_in(self.pointer + 1) {
+                Some((o, t)) if &o == object && self.held.is_none() => Some((o, t)),
+                _ => None,
+            },
+            Some(Ok(Task::Place { object, .. })) if self.held.as_deref() != Some(object) => {
+                place_in(self.pointer)
+            }
+            _ => None,
+        }
+    }
+
+    /// The first open/close/turn step whose threshold no longer holds and that has not been
+    /// redone yet (only with the hand empty).
+    fn undone_articulation(&self, model: &Model) -> Option<usize> {
+        if self.held.is_some() {
+            return None;
+        }
+        (0..self.tasks.len()).find(|&k| {
+            if self.redone.contains(&k) {
+                return false;
+            }
+            let Ok(task) = &self.tasks[k] else {
+                return false;
+            };
+            let art = match task {
+                Task::Open { target } => skills::Articulate::new(target.clone(), true, "open"),
+                Task::Close { target } => skills::Articulate::new(target.clone(), false, "close"),
+                Task::TurnOn { target } => skills::Articulate::new(target.clone(), true, "turnon"),
+                Task::TurnOff { target } => {
+                    skills::Articulate::new(target.clone(), false, "turnoff")
+                }
+                _ => return false,
+            };
+            art.holds_now(&self.scene, model) == Some(false)
+        })
+    }
+
     /// Diagnostics for plan steps the expert cannot execute.
     pub fn plan_errors(&self) -> Vec<Diagnostic> {
         self.tasks
@@ -187,12 +251,47 @@ impl Controller for ScriptedExpert {
         self.held = None;
         self.status = ExpertStatus::default();
         self.last = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0];
+        self.widened = None;
+        self.prep = false;
+        self.redone.clear();
     }
 
     fn act(&mut self, obs: &Observation) -> Decision {
         let model = Model::new(&self.scene, obs);
+        if std::env::var_os("NSVLA_EXPERT_DEBUG_OBJS").is_some() {
+            for (k, e) in model.entities.iter().enumerate() {
+                if !e.fixture {
+                    let p = model.poses[k].translation.vector;
+                    let (lo, hi) = model.aabb(k);
+                    eprintln!(
+                        "obj {} {} pos {:.3?} lo {:.3?} hi {:.3?} tilt {:.3}",
+                        self.status.phase,
+                        e.name,
+                        p.as_slice(),
+                        lo.as_slice(),
+                        hi.as_slice(),
+                        (model.poses[k].rotation * nalgebra::Vector3::z()).z.acos()
+                    );
+                }
+            }
+        }
         loop {
-            if self.pointer >= self.tasks.len() {
+            if self.pointer >= self.tasks.len() && self.skill.is_none() {
+                // Plan finished: a drawer, door or knob that a later step knocked back past
+                // its threshold (the arm brushing a pulled-out drawer) is set again, once.
+                if let Some(k) = self.undone_articulation(&model) {
+                    self.redone.push(k);
+                    self.skill = Some(Skill::new(
+                        self.tasks[k].clone().expect("checked"),
+                        &self.scene,
+                        &model,
+                        self.held.clone(),
+                        (0, 1),
+                    ));
+                    self.prep = true;
+                }
+            }
+            if self.pointer >= self.tasks.len() && self.skill.is_none() {
                 // Plan finished: hold still, keep the gripper as it is.
                 let mut a = [0.0; 7];
                 a[6] = self.last[6];
@@ -201,7 +300,23 @@ impl Controller for ScriptedExpert {
                     pointer: self.tasks.len().saturating_sub(1),
                 };
             }
-            if self.skill.is_none() {
+            if self.skill.is_none()
+                && self.pointer < self.tasks.len()
+                && self.widened != Some(self.pointer)
+            {
+                // An object about to be put into a drawer that is only partly pulled out:
+                // pull it out fully first (with the hand still free).
+                self.widened = Some(self.pointer);
+                if let Some((object, target)) = self.drawer_target_ahead() {
+                    if let Some(art) =
+                        skills::Articulate::widen_drawer(&self.scene, &model, &target, &object)
+                    {
+                        self.skill = Some(Skill::Articulate(art));
+                        self.prep = true;
+                    }
+                }
+            }
+            if self.skill.is_none() && self.pointer < self.tasks.len() {
                 match &self.tasks[self.pointer] {
                     Ok(task) => {
                         let slot = self.slot_of(self.pointer);
@@ -234,13 +349,22 @@ impl Controller for ScriptedExpert {
                     self.last = a;
                     return Decision {
                         action: a,
-                        pointer: self.pointer,
+                        pointer: self.pointer.min(self.tasks.len().saturating_sub(1)),
                     };
+                }
+                skills::Out::Done { .. } if self.prep => {
+                    self.prep = false;
+                    self.skill = None;
                 }
                 skills::Out::Done { held } => {
                     self.held = held;
                     self.skill = None;
                     self.pointer += 1;
+                }
+                skills::Out::GiveUp if self.prep => {
+                    // Could not widen it: go on with what room there is.
+                    self.prep = false;
+                    self.skill = None;
                 }
                 skills::Out::Dropped | skills::Out::GiveUp => {
                     self.status.gave_up = Some(self.pointer);

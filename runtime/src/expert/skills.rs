@@ -24,6 +24,8 @@ pub enum Out {
 
 /// Finger tip below the TCP (m).
 const TIP: f64 = 0.0086;
+/// Forward pitch of the hand when pushing a drawer shut (rad).
+const PUSH_PITCH: f64 = 0.6;
 /// Gripper command for a finger opening `s` (m per finger).
 fn grip_for(s: f64) -> f64 {
     (1.0 - 2.0 * s / FINGER_TRAVEL).clamp(-1.0, 1.0)
@@ -407,6 +409,8 @@ pub struct Place {
     point: V3,
     /// The object's offset from the TCP when the place started (to notice drops).
     grip_offset: V3,
+    /// Height of the surface the object is put down on.
+    support: f64,
     /// This is the `slot`-th of `slots` objects the plan puts on the same target.
     pub slot: usize,
     pub slots: usize,
@@ -429,6 +433,7 @@ impl Place {
             fixed: None,
             point: V3::zeros(),
             grip_offset: V3::zeros(),
+            support: f64::NEG_INFINITY,
             slot: 0,
             slots: 1,
         }
@@ -453,14 +458,15 @@ impl Place {
         let tcp = m.tcp;
         let tp = tcp.translation.vector;
         let obj_pose = m.poses[i];
-        let (olo, ohi) = m.aabb(i);
-        let hang = olo.z - tp.z; // negative: the object's bottom below the TCP
+        let (_, ohi) = m.aabb(i);
         self.grip_offset = obj_pose.translation.vector - tp;
+        let (hlo, hhi) = m.aabb(i);
+        let o_after = obj_pose.translation.vector;
         let mut tgt = tgt;
         if let (Some(b), false) = (&tgt.region, tgt.on_object) {
             tgt.point = slot_point(m, i, b, self.slot, self.slots);
             if self.inside {
-                tgt.point = open_point(m, i, b, tgt.point);
+                tgt.point = open_point(m, i, b, tgt.point, (hlo - o_after, hhi - o_after));
             }
         }
 
@@ -497,10 +503,14 @@ impl Place {
             let off = d_rot * (obj_pose.translation.vector - tp); // object origin relative to TCP, after the turn
             let xy = tgt.point - off;
             let phi = model::closing_angle(rot);
-            (
-                xy,
-                m.gripper_floor([xy.x, xy.y], [phi.cos(), phi.sin()], m.gripper, &[i], 0.006),
-            )
+            let closing = [phi.cos(), phi.sin()];
+            let floor = if self.inside {
+                // Into a container the hand goes down between fixtures: exact footprints.
+                m.gripper_floor_exact([xy.x, xy.y], closing, m.gripper, &[i], 0.006)
+            } else {
+                m.gripper_floor([xy.x, xy.y], closing, m.gripper, &[i], 0.006)
+            };
+            (xy, floor)
         };
         // Into a container, a quarter turn of the hand may let it go lower (the hand is long
         // across its fingers: parallel to a cabinet's front it clears it, across it not).
@@ -510,7 +520,15 @@ impl Place {
             let round = (ex - ey).abs() < 0.01;
             let (_, f0) = goal_for(&rot);
             let mut best = (f0, rot);
-            for turn in [std::f64::consts::FRAC_PI_2, -std::f64::consts::FRAC_PI_2] {
+            // Turns of the hand in 15 degree steps up to a quarter turn either way, the
+            // smallest first (a turn must buy at least 5 mm).
+            let turns: Vec<f64> = (1..=6)
+                .flat_map(|k| {
+                    let a = k as f64 * std::f64::consts::FRAC_PI_2 / 6.0;
+                    [a, -a]
+                })
+                .collect();
+            for turn in turns {
                 let fits = round
                     || fits_rotated(
                         ex,
@@ -522,13 +540,18 @@ impl Place {
                     );
                 let cand = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), turn) * rot;
                 let (_, f) = goal_for(&cand);
-                if fits && f < best.0 - 0.01 {
+                if fits && f < best.0 - 0.005 {
                     best = (f, cand);
                 }
             }
             rot = best.1;
         }
         let (xy, _) = goal_for(&rot);
+        // The object's lowest point below the TCP once the hand is turned as planned.
+        let hang = turned_extent(m, i, &tp, &(rot * tcp.rotation.inverse()))
+            .0
+            .z
+            - tp.z;
 
         // Support height under the object's footprint (its bottom part) at the goal.
         let foot = bottom_radius(m, i);
@@ -557,6 +580,7 @@ impl Place {
                         .unwrap_or(m.surface_z)
                 })
         };
+        self.support = support;
         let mut release = support + 0.008 - hang;
         // The gripper must clear everything else at the goal (container walls, neighbours).
         let (_, floor) = goal_for(&rot);
@@ -640,11 +664,28 @@ impl Place {
                     self.stall += 1;
                 }
                 self.last_z = z;
-                if dist(m, &self.goal) < 0.005 || (self.stall >= 3 && self.t > 5) || self.t > 60 {
+                // The object down on its support (sooner than planned: it slipped in the
+                // grasp): pressing on would push thin walls through a thin floor.
+                let landed = m
+                    .index(&self.obj)
+                    .is_some_and(|i| m.aabb(i).0.z <= self.support + 0.003);
+                if dist(m, &self.goal) < 0.005
+                    || landed
+                    || (self.stall >= 3 && self.t > 5)
+                    || self.t > 60
+                {
                     self.go(PlacePhase::Release);
                     return self.step(scene, m);
                 }
-                let v = if z - self.goal.z > 0.04 { 0.35 } else { 0.12 };
+                // The last centimetres into a container slowly: a thin-walled object pressed
+                // onto a thin floor by the moving hand can be pushed through it.
+                let v = if z - self.goal.z > 0.04 {
+                    0.35
+                } else if self.inside && z - self.goal.z < 0.02 {
+                    0.05
+                } else {
+                    0.12
+                };
                 Out::Act(servo(m, &self.goal, &self.rot, CLOSE, v))
             }
             PlacePhase::Release => {
@@ -706,34 +747,43 @@ fn slot_point(m: &Model, i: usize, b: &Obb, slot: usize, slots: usize) -> V3 {
 }
 
 /// The point of region box `b` nearest `start` where object `i` can be lowered in from
-/// above: nothing overhead (a cabinet's body over the back of a pulled-out drawer) within
-/// the object's footprint, and the most room from the walls when room is short. `start`
-/// if it is free, or if every point is covered (a container entered sideways).
-fn open_point(m: &Model, i: usize, b: &Obb, start: V3) -> V3 {
-    let (lo, hi) = m.aabb(i);
-    let r = ((hi.x - lo.x).max(hi.y - lo.y)) / 2.0;
-    let height = hi.z - lo.z;
+/// above: the object's footprint as it hangs now (a bowl held at its rim hangs tilted and
+/// covers more than when it stands) clear of everything over the region's floor (a
+/// cabinet's body over the back of a pulled-out drawer, the handle of the drawer above) and
+/// of the walls. `start` if it is free; the point with the most clearance if none is; `start`
+/// if every point is covered (a container entered sideways).
+fn open_point(m: &Model, i: usize, b: &Obb, start: V3, foot: (V3, V3)) -> V3 {
+    let (dlo, dhi) = foot;
     let floor = b.center().z - b.aabb_half().z;
-    let overhead = |w: &model::WBox| w.lo.z > floor + 0.02 && w.lo.z < floor + height + 0.10;
-    let wall = |w: &model::WBox| w.lo.z < floor + 0.02 && w.hi.z > floor + 0.02;
-    // Horizontal room around `c`: distance to the nearest overhead box or wall.
-    let room = |c: &V3, walls: bool| {
+    let overhead = |w: &model::WBox| w.lo.z > floor + 0.02;
+    let wall = |w: &model::WBox| w.lo.z <= floor + 0.02 && w.hi.z > floor + 0.02;
+    // Signed horizontal gap between the object's footprint with its origin at `c` and the
+    // nearest box selected by `sel` (negative: the overlap, along the axis where it is
+    // least), so that where nothing is free the point of least overlap is found.
+    let gap = |c: &V3, sel: &dyn Fn(&model::WBox) -> bool| {
+        let (fl, fh) = (c + dlo, c + dhi);
         m.boxes
             .iter()
-            .filter(|w| w.entity != i && (overhead(w) || (walls && wall(w))))
+            .filter(|w| w.entity != i && sel(w))
             .map(|w| {
-                let dx = (w.lo.x - c.x).max(c.x - w.hi.x).max(0.0);
-                let dy = (w.lo.y - c.y).max(c.y - w.hi.y).max(0.0);
-                (dx * dx + dy * dy).sqrt()
+                let sx = (w.lo.x - fh.x).max(fl.x - w.hi.x);
+                let sy = (w.lo.y - fh.y).max(fl.y - w.hi.y);
+                if sx <= 0.0 && sy <= 0.0 {
+                    sx.max(sy)
+                } else {
+                    (sx.max(0.0).powi(2) + sy.max(0.0).powi(2)).sqrt()
+                }
             })
             .fold(f64::INFINITY, f64::min)
     };
-    if room(&start, false) > r + 0.01 {
+    // Room wanted around the footprint: a swinging object needs some.
+    const SPARE: f64 = 0.015;
+    let both = |w: &model::WBox| overhead(w) || wall(w);
+    if gap(&start, &both) >= SPARE {
         return start;
     }
-    let mut best_free: Option<(f64, V3)> = None;
-    let mut best_room: Option<(f64, V3)> = None;
-    let n = 12;
+    let mut cands: Vec<(f64, f64, V3)> = Vec::new();
+    let n = 24;
     for u in 0..=n {
         for v in 0..=n {
             let l = V3::new(
@@ -743,20 +793,80 @@ fn open_point(m: &Model, i: usize, b: &Obb, start: V3) -> V3 {
             );
             let c = (b.pose * Point3::from(l)).coords;
             let c = V3::new(c.x, c.y, start.z);
-            if room(&c, false) < 0.003 {
-                continue; // under the cabinet
-            }
-            let rm = room(&c, true);
-            let d = (c - start).norm();
-            if rm > r + 0.008 && best_free.is_none_or(|(bd, _)| d < bd) {
-                best_free = Some((d, c));
-            }
-            if best_room.is_none_or(|(br, _)| rm > br) {
-                best_room = Some((rm, c));
+            // Under a cover at the point itself: no way in from above here.
+            let covered = m.boxes.iter().any(|w| {
+                w.entity != i
+                    && overhead(w)
+                    && c.x >= w.lo.x
+                    && c.x <= w.hi.x
+                    && c.y >= w.lo.y
+                    && c.y <= w.hi.y
+            });
+            if !covered {
+                cands.push((gap(&c, &both), (c - start).norm(), c));
             }
         }
     }
-    best_free.or(best_room).map(|(_, c)| c).unwrap_or(start)
+    // The nearest point with the room wanted, or as much room as there is anywhere.
+    let most = cands.iter().map(|c| c.0).fold(f64::NEG_INFINITY, f64::max);
+    let want = most.min(SPARE) - 1e-4;
+    let best = cands
+        .iter()
+        .filter(|c| c.0 >= want)
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|c| c.2);
+    if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
+        eprintln!(
+            "open_point start {:.3?} foot {:.3?}..{:.3?} most room {most:.4} -> {:?}",
+            start.as_slice(),
+            dlo.xy().as_slice(),
+            dhi.xy().as_slice(),
+            best.map(|c| (c.x, c.y))
+        );
+    }
+    if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
+        if let Some(c) = best {
+            let (fl, fh) = (c + dlo, c + dhi);
+            for w in m.boxes.iter().filter(|w| w.entity != i && both(w)) {
+                let sx = (w.lo.x - fh.x).max(fl.x - w.hi.x);
+                let sy = (w.lo.y - fh.y).max(fl.y - w.hi.y);
+                if sx < 0.02 && sy < 0.02 {
+                    eprintln!(
+                        "  near {} part {} lo {:.3?} hi {:.3?} sx {sx:.3} sy {sy:.3}",
+                        m.entities[w.entity].name,
+                        w.part,
+                        w.lo.as_slice(),
+                        w.hi.as_slice()
+                    );
+                }
+            }
+        }
+    }
+    best.unwrap_or(start)
+}
+
+/// World box of entity `i` after turning it by `q` about the point `about`.
+fn turned_extent(m: &Model, i: usize, about: &V3, q: &Quat) -> (V3, V3) {
+    let mut lo = V3::repeat(f64::INFINITY);
+    let mut hi = V3::repeat(f64::NEG_INFINITY);
+    for b in m.boxes_of(i) {
+        for k in 0..8 {
+            let s = V3::new(
+                if k & 1 == 0 { -1.0 } else { 1.0 },
+                if k & 2 == 0 { -1.0 } else { 1.0 },
+                if k & 4 == 0 { -1.0 } else { 1.0 },
+            );
+            let c = (b.obb.pose * Point3::from(b.obb.half.component_mul(&s))).coords;
+            let c = about + q * (c - about);
+            lo = lo.inf(&c);
+            hi = hi.sup(&c);
+        }
+    }
+    if !lo.x.is_finite() {
+        let p = m.poses[i].translation.vector;
+        return (p, p);
+    }
+    (lo, hi)
 }
 
 /// Radius of the part of entity `i` within 1 cm of its bottom (what it will stand on).
@@ -1086,10 +1196,12 @@ pub struct Articulate {
     rot: Quat,
     /// Which way the closing axis of a horizontal hand points (+1 up, -1 down).
     up: f64,
+    /// Open a drawer as far as it goes, not just past the threshold.
+    full: bool,
 }
 
 impl Articulate {
-    fn new(target: String, open: bool, which: &'static str) -> Articulate {
+    pub fn new(target: String, open: bool, which: &'static str) -> Articulate {
         Articulate {
             target,
             open,
@@ -1102,6 +1214,7 @@ impl Articulate {
             back_to: V3::zeros(),
             rot: Quat::identity(),
             up: 1.0,
+            full: false,
         }
     }
 
@@ -1116,8 +1229,13 @@ impl Articulate {
         let t: Threshold = cat.threshold(self.which)?;
         let q = m.joints[i].get(k).copied()?;
         let [lo, hi] = cat.joints[k].range;
-        // Aim a margin past the threshold, inside the joint range.
+        // A drawer to be widened is opened as far as it goes (the room a bowl needs to be
+        // lowered in past the drawer above); everything else a margin past the threshold,
+        // inside the joint range.
+        let full = self.full && self.open && cat.joints[k].is_slide();
         let goal = match t {
+            Threshold::Lt(_) | Threshold::Le(_) if full => lo + 0.004,
+            Threshold::Gt(_) | Threshold::Ge(_) if full => hi - 0.004,
             Threshold::Lt(v) | Threshold::Le(v) => {
                 (v - 0.1 * (v - lo).abs().max(0.01)).max(lo + 0.002)
             }
@@ -1126,10 +1244,65 @@ impl Articulate {
             }
         };
         let done = match t {
+            Threshold::Lt(_) | Threshold::Le(_) if full => q <= goal + 0.003,
+            Threshold::Gt(_) | Threshold::Ge(_) if full => q >= goal - 0.003,
             Threshold::Lt(_) | Threshold::Le(_) => q <= goal + 0.5 * (t.value() - goal),
             Threshold::Gt(_) | Threshold::Ge(_) => q >= goal - 0.5 * (goal - t.value()),
         };
         Some((goal, done && t.holds(q)))
+    }
+
+    /// Whether the joint that `target` names is past this skill's threshold now.
+    pub fn holds_now(&self, scene: &Scene, m: &Model) -> Option<bool> {
+        let (i, k) = joint_target(scene, m, &self.target)?;
+        let t = m.entities[i].cat?.threshold(self.which)?;
+        Some(t.holds(*m.joints[i].get(k)?))
+    }
+
+    /// If `target` names a drawer (a region on a slide joint) that is not pulled out as
+    /// far as it goes, the skill that pulls it out (run before an object is put in it).
+    pub fn widen_drawer(
+        scene: &Scene,
+        m: &Model,
+        target: &str,
+        object: &str,
+    ) -> Option<Articulate> {
+        let (i, k) = joint_target(scene, m, target)?;
+        let cat = m.entities[i].cat?;
+        if !cat.joints[k].is_slide() || m.index(target).is_some() {
+            return None;
+        }
+        let mut art = Articulate::new(target.to_string(), true, "open");
+        art.full = true;
+        let (goal, done) = art.goal(m, i, k)?;
+        if done {
+            return None;
+        }
+        // Not if the drawer pulled out further would come over the object to be picked
+        // (the wrist could no longer get down to it).
+        if let Some(j) = m.index(object) {
+            let spec = &cat.joints[k];
+            let axis = m.poses[i].rotation * V3::new(spec.axis[0], spec.axis[1], spec.axis[2]);
+            let shift = axis * (goal - m.joints[i][k]);
+            let (olo, ohi) = m.aabb(j);
+            let margin = 0.0;
+            let over = m
+                .boxes
+                .iter()
+                .filter(|b| b.entity == i && b.part == k + 1)
+                .any(|b| {
+                    let (lo, hi) = (b.lo + shift, b.hi + shift);
+                    lo.x < ohi.x + margin
+                        && hi.x > olo.x - margin
+                        && lo.y < ohi.y + margin
+                        && hi.y > olo.y - margin
+                        && lo.z > olo.z
+                });
+            if over {
+                return None;
+            }
+        }
+        Some(art)
     }
 
     fn step(&mut self, scene: &Scene, m: &Model) -> Out {
@@ -1196,8 +1369,12 @@ impl Articulate {
                 a.y.atan2(a.x) + std::f64::consts::FRAC_PI_2,
                 model::closing_angle(&m.tcp.rotation),
             );
-            let rot = down_with_closing(phi);
-            let mut e = hc - a * (depth + FINGER_HALF[0] + 0.004);
+            // Pitched forward: the fingers' lower front edge leads the hand by `lead`, and
+            // the wrist (a 4.5 cm capsule above the hand) stays clear of the handle of the
+            // drawer above.
+            let rot = model::down_pitched(phi, [a.x, a.y], PUSH_PITCH);
+            let lead = TIP * PUSH_PITCH.sin() + FINGER_HALF[0] * PUSH_PITCH.cos();
+            let mut e = hc - a * (depth + lead + 0.004);
             // Finger tips clear of the table and of the cabinet's other parts.
             let part = k + 1;
             let floor = m.gripper_floor_where(
