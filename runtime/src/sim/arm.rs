@@ -20,6 +20,10 @@ pub const FINGER_HALF: [f64; 3] = [0.0105, 0.006, 0.0268];
 pub const FINGER_Z: f64 = 0.0852;
 /// Maximum opening of one finger (m); the gripper opens to twice this.
 pub const FINGER_TRAVEL: f64 = 0.04;
+/// Distance from a joint limit (rad for the arm, m for the fingers) inside which the limit
+/// constraint is kept in the solver (see [`Arm::gate_limits`]); the joint's speed adds to it.
+pub const LIMIT_REACH_ANG: f64 = 0.05;
+pub const LIMIT_REACH_LIN: f64 = 0.003;
 
 /// Tunable physical parameters of the arm.
 #[derive(Clone, Copy, Debug)]
@@ -535,9 +539,73 @@ impl Arm {
         }
     }
 
+    /// Hand the joint-limit constraints of the multibody to the solver only for the joints
+    /// that could reach a limit during the next physics step.
+    ///
+    /// Rapier builds a limit row for every limited multibody DoF at every solver iteration
+    /// (an LU solve against the mass matrix and a row in every PGS sweep), but the row can
+    /// only act while the joint is past its limit (its impulse bounds are `[0, 0]`
+    /// otherwise), and the motor row uses the limits only to clamp its target velocity
+    /// within one solver step of them. A joint farther from both limits than
+    /// [`LIMIT_REACH_ANG`] / [`LIMIT_REACH_LIN`] plus four steps of its current (or
+    /// commanded) speed cannot get there within one physics step, so dropping its rows
+    /// changes nothing but the cost: the simulation stays bit for bit the same.
+    fn gate_limits(&self, pw: &mut PhysicsWorld, arm_target_vel: &[f64; DOF]) {
+        let (handles, n) = match &self.joints {
+            ArmJoints::Multibody(h) => (h, DOF + 2),
+            ArmJoints::Mixed(h, _) => (h, DOF),
+            ArmJoints::Impulse(_) => return,
+        };
+        let dt = pw.integration_parameters.dt as f64;
+        for (j, h) in handles.iter().enumerate().take(n) {
+            let Some((mb, id)) = pw.multibody_joints.get_mut(*h) else {
+                continue;
+            };
+            let Some(a) = mb.link(id).map(|l| l.assembly_id()) else {
+                continue;
+            };
+            let v = mb.generalized_velocity().get(a).copied().unwrap_or(0.0) as f64;
+            let Some(link) = mb.link_mut(id) else {
+                continue;
+            };
+            let (axis, mask, coord, reach, v_cmd) = if j < DOF {
+                (
+                    JointAxis::AngX,
+                    JointAxesMask::ANG_X,
+                    3,
+                    LIMIT_REACH_ANG,
+                    arm_target_vel[j],
+                )
+            } else {
+                (
+                    JointAxis::LinX,
+                    JointAxesMask::LIN_X,
+                    0,
+                    LIMIT_REACH_LIN,
+                    0.0,
+                )
+            };
+            let lim = link.joint.data.limits[axis as usize];
+            let q = link.joint.coords()[coord] as f64;
+            let reach = reach + 4.0 * (v.abs() + v_cmd.abs()) * dt;
+            let near = q - (lim.min as f64) < reach || (lim.max as f64) - q < reach;
+            let data = &mut link.joint.data;
+            if near {
+                data.limit_axes |= mask;
+            } else {
+                data.limit_axes &= !mask;
+            }
+        }
+    }
+
     /// Update the motors for sub-step `k` of `n` of a control step lasting `period` seconds.
     pub fn apply_motors(&mut self, pw: &mut PhysicsWorld, k: usize, n: usize, period: f64) {
         let t = (k + 1) as f64 / n as f64;
+        let mut target_vel = [0.0; DOF];
+        for (i, v) in target_vel.iter_mut().enumerate() {
+            *v = (self.q_to[i] - self.q_from[i]) / period;
+        }
+        self.gate_limits(pw, &target_vel);
         for i in 0..DOF {
             let target = self.q_from[i] + (self.q_to[i] - self.q_from[i]) * t;
             let vel = (self.q_to[i] - self.q_from[i]) / period;
