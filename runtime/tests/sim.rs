@@ -208,8 +208,8 @@ fn grasped_objects_do_not_slip_over_a_20cm_lift() {
         let rel0 = w.pose(i).translation.vector - w.tcp().translation.vector;
         let (z_obj0, z_tcp0) = (w.pose(i).translation.vector.z, w.tcp().translation.vector.z);
         // 20 cm up at 2 cm per step with the gripper closed, then hold for 2 s. (Measured:
-        // 1-3 mm with 2 solver iterations at dt 1/400; with 1 iteration the cream cheese
-        // creeps out of the hand during the hold.)
+        // 1-2.4 mm at the default dt 1/200 x 2 iterations x 16 PGS sweeps; with 1 iteration
+        // x 4 sweeps at dt 1/400 the cream cheese creeps out of the hand during the hold.)
         let mut slip: f64 = 0.0;
         for _ in 0..60 {
             let up = if w.tcp().translation.vector.z < z_tcp0 + 0.20 {
@@ -335,7 +335,7 @@ fn a_long_random_episode_stays_finite() {
     }
     // No object fell through the table.
     for (i, e) in w.entities.iter().enumerate().filter(|(_, e)| !e.fixture) {
-        let z = w.aabb(i).0.z;
+        let z = w.aabb_tight(i).0.z;
         assert!(
             z > w.arena_spec.surface_z - 0.01,
             "{} sank into the table (bottom at {z:.3})",

@@ -73,6 +73,14 @@ pub(crate) fn owner_of(data: u128) -> (Owner, usize) {
 pub const FINGER_IDS: [usize; 2] = [8, 9];
 
 /// Physics settings.
+///
+/// The default, dt 1/200 s (10 physics steps per control step), 2 solver iterations
+/// (rapier's substeps: the multibody arm's mass matrix is rebuilt and factorised at each)
+/// x 16 PGS sweeps, replaced dt 1/400 x 2 x 4 (December 2026): the arm's multibody update
+/// per solver iteration is most of the cost, and more PGS sweeps hold a friction grasp
+/// better than more substeps. Measured with the sim test's lift-and-hold on seven objects
+/// x 6-10 seeds, worst slip 2.4 mm (was 8.8 mm); dt 1/200 with 10 sweeps let the moka pot
+/// creep 9 mm, 1 iteration x 8 sweeps let boxes creep 14 mm.
 #[derive(Clone, Copy, Debug)]
 pub struct SimConfig {
     /// Physics steps per control step.
@@ -99,9 +107,9 @@ pub struct SimConfig {
 impl Default for SimConfig {
     fn default() -> Self {
         SimConfig {
-            substeps: 20,
+            substeps: 10,
             solver_iterations: 2,
-            pgs_iterations: 4,
+            pgs_iterations: 16,
             settle_steps: 40,
             arm: ArmParams::default(),
             allowed_error: 0.0005,
@@ -574,6 +582,32 @@ impl World {
                 let a = col.compute_aabb();
                 lo = lo.inf(&conv::v64(a.mins));
                 hi = hi.sup(&conv::v64(a.maxs));
+            }
+        }
+        (lo, hi)
+    }
+
+    /// Like [`World::aabb`], but tight for compound shapes: the union of the world boxes of
+    /// their parts (a compound's own box is its local box carried along, which grows by up
+    /// to the part sizes when the compound is rotated, e.g. a bottle lying on its side).
+    pub fn aabb_tight(&self, i: usize) -> (V3, V3) {
+        let mut lo = V3::repeat(f64::INFINITY);
+        let mut hi = V3::repeat(f64::NEG_INFINITY);
+        for c in self.colliders_of(i) {
+            let Some(col) = self.pw.colliders.get(c) else {
+                continue;
+            };
+            let mut eat = |a: rapier3d::parry::bounding_volume::Aabb| {
+                lo = lo.inf(&conv::v64(a.mins));
+                hi = hi.sup(&conv::v64(a.maxs));
+            };
+            match col.shape().as_compound() {
+                Some(comp) => {
+                    for (p, s) in comp.shapes() {
+                        eat(s.compute_aabb(&(*col.position() * *p)));
+                    }
+                }
+                None => eat(col.compute_aabb()),
             }
         }
         (lo, hi)
