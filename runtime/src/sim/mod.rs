@@ -74,13 +74,16 @@ pub const FINGER_IDS: [usize; 2] = [8, 9];
 
 /// Physics settings.
 ///
-/// The default, dt 1/200 s (10 physics steps per control step), 2 solver iterations
+/// The default is dt 1/400 s (20 physics steps per control step), 2 solver iterations
 /// (rapier's substeps: the multibody arm's mass matrix is rebuilt and factorised at each)
-/// x 16 PGS sweeps, replaced dt 1/400 x 2 x 4 (December 2026): the arm's multibody update
-/// per solver iteration is most of the cost, and more PGS sweeps hold a friction grasp
-/// better than more substeps. Measured with the sim test's lift-and-hold on seven objects
-/// x 6-10 seeds, worst slip 2.4 mm (was 8.8 mm); dt 1/200 with 10 sweeps let the moka pot
-/// creep 9 mm, 1 iteration x 8 sweeps let boxes creep 14 mm.
+/// x 4 PGS sweeps: the scripted expert, the recorded demonstrations and the learned
+/// policy's figures (runtime/LEARNING.md) are made with it. A faster setting, dt 1/200 x 2
+/// x 16 (`--set substeps=10,pgs=16`), costs ~0.6x the CPU per control step and holds a
+/// friction grasp as well (lift-and-hold on seven objects x 6-10 seeds: worst slip 2.4 mm,
+/// 8.8 mm with the default), but the expert, tuned on the default, succeeds less often
+/// with it (365/400 episodes and 34/40 tasks at >= 90% vs 374/400 and 37/40, `nsvlac
+/// bench expert --seeds 10`, December 2026), so it is not the default. dt 1/200 with 10
+/// sweeps let the moka pot creep 9 mm; 1 iteration x 8 sweeps let boxes creep 14 mm.
 #[derive(Clone, Copy, Debug)]
 pub struct SimConfig {
     /// Physics steps per control step.
@@ -107,9 +110,9 @@ pub struct SimConfig {
 impl Default for SimConfig {
     fn default() -> Self {
         SimConfig {
-            substeps: 10,
+            substeps: 20,
             solver_iterations: 2,
-            pgs_iterations: 16,
+            pgs_iterations: 4,
             settle_steps: 40,
             arm: ArmParams::default(),
             allowed_error: 0.0005,
