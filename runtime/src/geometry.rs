@@ -62,6 +62,18 @@ impl Obb {
     pub fn center(&self) -> V3 {
         self.pose.translation.vector
     }
+    /// The eight corners in world coordinates (corner `k` has sign `-` on axis `j` when
+    /// bit `j` of `k` is 0).
+    pub fn corners(&self) -> [V3; 8] {
+        std::array::from_fn(|k| {
+            let s = V3::new(
+                if k & 1 == 0 { -1.0 } else { 1.0 },
+                if k & 2 == 0 { -1.0 } else { 1.0 },
+                if k & 4 == 0 { -1.0 } else { 1.0 },
+            );
+            (self.pose * Point3::from(self.half.component_mul(&s))).coords
+        })
+    }
     /// World-axis-aligned half extents.
     pub fn aabb_half(&self) -> V3 {
         let r = self.pose.rotation.to_rotation_matrix();

@@ -389,16 +389,7 @@ pub fn rect_overlaps_box(rect: &[[f64; 2]; 4], b: &WBox) -> bool {
     {
         return false;
     }
-    let mut corners = [[0.0; 2]; 8];
-    for (k, c) in corners.iter_mut().enumerate() {
-        let s = V3::new(
-            if k & 1 == 0 { -1.0 } else { 1.0 },
-            if k & 2 == 0 { -1.0 } else { 1.0 },
-            if k & 4 == 0 { -1.0 } else { 1.0 },
-        );
-        let p = (b.obb.pose * Point3::from(b.obb.half.component_mul(&s))).coords;
-        *c = [p.x, p.y];
-    }
+    let corners = b.obb.corners().map(|p| [p.x, p.y]);
     let mut axes: Vec<[f64; 2]> = Vec::with_capacity(5);
     for k in 0..2 {
         let e = [rect[k + 1][0] - rect[k][0], rect[k + 1][1] - rect[k][1]];

@@ -850,13 +850,7 @@ fn turned_extent(m: &Model, i: usize, about: &V3, q: &Quat) -> (V3, V3) {
     let mut lo = V3::repeat(f64::INFINITY);
     let mut hi = V3::repeat(f64::NEG_INFINITY);
     for b in m.boxes_of(i) {
-        for k in 0..8 {
-            let s = V3::new(
-                if k & 1 == 0 { -1.0 } else { 1.0 },
-                if k & 2 == 0 { -1.0 } else { 1.0 },
-                if k & 4 == 0 { -1.0 } else { 1.0 },
-            );
-            let c = (b.obb.pose * Point3::from(b.obb.half.component_mul(&s))).coords;
+        for c in b.obb.corners() {
             let c = about + q * (c - about);
             lo = lo.inf(&c);
             hi = hi.sup(&c);
@@ -875,13 +869,7 @@ fn bottom_radius(m: &Model, i: usize) -> f64 {
     let o = m.poses[i].translation.vector;
     let mut r: f64 = 0.0;
     for b in m.boxes_of(i).filter(|b| b.lo.z <= lo.z + 0.01) {
-        for k in 0..8 {
-            let s = V3::new(
-                if k & 1 == 0 { -1.0 } else { 1.0 },
-                if k & 2 == 0 { -1.0 } else { 1.0 },
-                if k & 4 == 0 { -1.0 } else { 1.0 },
-            );
-            let c = (b.obb.pose * Point3::from(b.obb.half.component_mul(&s))).coords;
+        for c in b.obb.corners() {
             if c.z <= lo.z + 0.01 {
                 r = r.max((c - o).xy().norm());
             }
@@ -902,13 +890,8 @@ fn footprint(m: &Model, i: usize, yaw: f64) -> (f64, f64) {
         f64::NEG_INFINITY,
     );
     for bx in m.boxes_of(i) {
-        for k in 0..8 {
-            let s = V3::new(
-                if k & 1 == 0 { -1.0 } else { 1.0 },
-                if k & 2 == 0 { -1.0 } else { 1.0 },
-                if k & 4 == 0 { -1.0 } else { 1.0 },
-            );
-            let corner = (bx.obb.pose * Point3::from(bx.obb.half.component_mul(&s))).coords - o;
+        for corner in bx.obb.corners() {
+            let corner = corner - o;
             a = a.min(corner.dot(&u));
             b = b.max(corner.dot(&u));
             c = c.min(corner.dot(&n));
@@ -1023,13 +1006,8 @@ impl Push {
         // Object half extent along d at the push height.
         let mut ext: f64 = 0.0;
         for b in m.boxes_of(i) {
-            for k in 0..8 {
-                let s = V3::new(
-                    if k & 1 == 0 { -1.0 } else { 1.0 },
-                    if k & 2 == 0 { -1.0 } else { 1.0 },
-                    if k & 4 == 0 { -1.0 } else { 1.0 },
-                );
-                let c = (b.obb.pose * Point3::from(b.obb.half.component_mul(&s))).coords - o;
+            for c in b.obb.corners() {
+                let c = c - o;
                 ext = ext.max(-c.dot(&d));
             }
         }
