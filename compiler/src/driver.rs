@@ -378,6 +378,7 @@ impl Session {
                 }
             },
         };
+        let prepared = self.prepare(&scene);
         // Resolve loose names (a VLM writes "white_mug", "left_plate") like noun phrases.
         let mut steps = Vec::new();
         for st in &ext.steps {
@@ -388,7 +389,13 @@ impl Session {
                 let value = match param {
                     Some(p) if p.keyword.is_some() => a.value.clone(),
                     Some(p) => {
-                        match ground::resolve_name(&a.value, &p.types, &scene, &self.vocab) {
+                        match ground::resolve_name_indexed(
+                            &a.value,
+                            &p.types,
+                            &scene,
+                            &self.vocab,
+                            &prepared.index,
+                        ) {
                             Ok(v) => v,
                             Err(mut d) => {
                                 d.primary = Some(crate::diag::Label {
@@ -426,7 +433,6 @@ impl Session {
             SceneGoal::Require
         };
         let instruction = ext.instruction.clone().unwrap_or_default();
-        let prepared = self.prepare(&scene);
         self.finish(&mut out, &instruction, &prepared, &steps, goal_mode, false);
         out
     }

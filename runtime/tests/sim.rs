@@ -302,7 +302,7 @@ fn a_drawer_knocked_shut_after_the_plan_is_opened_again() {
     let mut obs = w.observe();
     ex.reset(&t.plan, &obs);
     let open = "Open(wooden_cabinet_1_middle_region)";
-    let mut step = |w: &mut World, obs: &mut Observation, ex: &mut ScriptedExpert| {
+    let step = |w: &mut World, obs: &mut Observation, ex: &mut ScriptedExpert| {
         let d = ex.act(obs);
         w.step(&d.action).unwrap();
         *obs = w.observe();

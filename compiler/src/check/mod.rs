@@ -100,12 +100,12 @@ pub struct CheckOptions {
 /// borrowed from a table when the caller has one.
 pub type TypesOf<'a> = &'a dyn Fn(&str) -> Cow<'a, [String]>;
 
-/// A scene's initial symbolic state and the atoms assumed in it, computed once per scene.
+/// A scene's initial symbolic state and the note on the atoms assumed in it, computed once
+/// per scene.
 #[derive(Clone, Debug, Default)]
 pub struct Initial {
     pub state: std::sync::Arc<State>,
-    pub assumed: Vec<Atom>,
-    /// The `N0401` note that says what was assumed (none when nothing was).
+    /// The `N0401` note that says which atoms were assumed (none when nothing was).
     pub note: Option<Diagnostic>,
 }
 
@@ -119,7 +119,6 @@ impl Initial {
         });
         Initial {
             state: std::sync::Arc::new(state),
-            assumed,
             note,
         }
     }

@@ -129,11 +129,23 @@ pub fn resolve_name(
     scene: &Scene,
     vocab: &Vocabulary,
 ) -> Result<String, Diagnostic> {
+    resolve_name_indexed(text, types, scene, vocab, &SceneIndex::new(scene, vocab))
+}
+
+/// [`resolve_name`] with the scene's index built beforehand (`index` must come from `scene`
+/// and `vocab`): a plan with many loose names builds it once.
+#[allow(clippy::result_large_err)]
+pub fn resolve_name_indexed(
+    text: &str,
+    types: &[String],
+    scene: &Scene,
+    vocab: &Vocabulary,
+    index: &SceneIndex,
+) -> Result<String, Diagnostic> {
     if scene.has_name(text) {
         return Ok(text.to_string());
     }
-    let index = SceneIndex::new(scene, vocab);
-    let mut g = Grounder::new(scene, vocab, &index, SourceId::default(), false);
+    let mut g = Grounder::new(scene, vocab, index, SourceId::default(), false);
     let words: Vec<Word> = words::split_words(text)
         .into_iter()
         .map(|t| Word {

@@ -66,28 +66,18 @@ pub struct EntityInfo {
 }
 
 pub fn obs_pose(o: &ObjectObs) -> Iso {
-    let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-        o.quat[3] as f64,
-        o.quat[0] as f64,
-        o.quat[1] as f64,
-        o.quat[2] as f64,
-    ));
-    Iso::from_parts(
-        Translation3::new(o.pos[0] as f64, o.pos[1] as f64, o.pos[2] as f64),
-        q,
-    )
+    pose_of(&o.pos, &o.quat)
 }
 
 pub fn tcp_pose(obs: &Observation) -> Iso {
-    let p = &obs.proprio;
-    let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-        p.ee_quat[3] as f64,
-        p.ee_quat[0] as f64,
-        p.ee_quat[1] as f64,
-        p.ee_quat[2] as f64,
-    ));
+    pose_of(&obs.proprio.ee_pos, &obs.proprio.ee_quat)
+}
+
+/// A pose from an observation's position and `[x, y, z, w]` quaternion.
+fn pose_of(pos: &[f32; 3], xyzw: &[f32; 4]) -> Iso {
+    let q = quat_wxyz([xyzw[3], xyzw[0], xyzw[1], xyzw[2]].map(f64::from));
     Iso::from_parts(
-        Translation3::new(p.ee_pos[0] as f64, p.ee_pos[1] as f64, p.ee_pos[2] as f64),
+        Translation3::new(pos[0] as f64, pos[1] as f64, pos[2] as f64),
         q,
     )
 }
