@@ -211,6 +211,10 @@ struct Discourse {
     last_object: Vec<String>,
     /// The last group of several things ("both moka pots").
     last_plural: Option<Vec<String>>,
+    /// The stack the last step made, `(top, base)`: it put one movable object on another
+    /// ("stack the left bowl on the right bowl"). "them" after it is the stack, which is
+    /// moved by moving its base ("... and place them in the tray").
+    last_stack: Option<(String, String)>,
     /// The last step's object could not be grounded: a pronoun after it is not guessed
     /// (its error was already reported).
     last_failed: bool,
@@ -329,7 +333,7 @@ impl<'a> Grounder<'a> {
                         ok = false;
                     }
                 }
-                (Some(ArgValue::Np { np }), Some(words)) => {
+                (Some(ArgValue::Np { np, .. }), Some(words)) => {
                     // A one-word noun phrase that is a keyword ("turn it left" parsed as a noun).
                     let single = match np {
                         NounPhrase::Description(d)
@@ -383,14 +387,22 @@ impl<'a> Grounder<'a> {
                     self.rep.push(d);
                     ok = false;
                 }
-                (Some(ArgValue::Np { np }), None) => {
+                (Some(ArgValue::Np { np, via }), None) => {
                     let exclude: Vec<String> = values
                         .iter()
                         .flatten()
                         .flatten()
                         .map(|b| b.name.clone())
                         .collect();
-                    match self.np(np, slot_types(p), &exclude) {
+                    let bound = self
+                        .np(np, slot_types(p), &exclude)
+                        .and_then(|bs| match via {
+                            Some(rel) if self.vocab().relation_names_region(rel) => {
+                                self.via_region(rel, bs, np)
+                            }
+                            _ => Ok(bs),
+                        });
+                    match bound {
                         Ok(bs) => match self.type_all(prim, p, bs, np) {
                             Some(bs) => values[pi] = Some(bs),
                             None => ok = false,
@@ -465,6 +477,49 @@ impl<'a> Grounder<'a> {
         out
     }
 
+    /// A relation that names a region of the entity it is said of ("under the shelf": the
+    /// shelf's region declared `relation under`): each bound entity is replaced by that
+    /// region of it. An entity without one is `E0205`.
+    fn via_region(&mut self, rel: &str, bs: Vec<Bound>, np: &NounPhrase) -> Result<Vec<Bound>, ()> {
+        let (scene, vocab) = (self.scene(), self.vocab());
+        let mut out = Vec::with_capacity(bs.len());
+        for mut b in bs {
+            let region = scene.entity(&b.name).and_then(|e| {
+                let cat = vocab.category(&e.category)?;
+                cat.regions
+                    .iter()
+                    .filter(|r| r.relations.iter().any(|x| x == rel))
+                    .map(|r| format!("{}_{}", e.name, r.name))
+                    .find(|n| scene.region(n).is_some())
+            });
+            match region {
+                Some(r) => {
+                    b.evidence
+                        .push(format!("`{rel}` `{}` = its region `{r}`", b.name));
+                    b.name = r;
+                    out.push(b);
+                }
+                None => {
+                    let span = b.span.clone().unwrap_or_else(|| np.span());
+                    let d = self
+                        .rep
+                        .diag(
+                            Code::GroundRelation,
+                            format!("nothing is `{rel}` `{}` in this scene", b.name),
+                            &span,
+                            format!("has no region `{rel}` it"),
+                        )
+                        .with_note(format!(
+                            "`{rel}` names a region of a fixture that declares one (a shelf's lower layer)"
+                        ));
+                    self.rep.push(d);
+                    return Err(());
+                }
+            }
+        }
+        Ok(out)
+    }
+
     /// Record a step's referents in the discourse.
     fn remember(&mut self, prim: &Primitive, values: &[Option<Vec<Bound>>]) {
         for name in std::mem::take(&mut self.relative_mentions) {
@@ -506,6 +561,35 @@ impl<'a> Grounder<'a> {
                 self.disc.last_plural = Some(bs.iter().map(|b| b.name.clone()).collect());
             }
         }
+        self.disc.last_stack = self.stack_made(prim, values);
+    }
+
+    /// `(top, base)` if the step puts one movable object on another: an effect
+    /// `On(a, b)` with each parameter bound to a single object of the scene.
+    fn stack_made(
+        &self,
+        prim: &Primitive,
+        values: &[Option<Vec<Bound>>],
+    ) -> Option<(String, String)> {
+        let single = |param: &str| {
+            let pi = prim.params.iter().position(|p| p.name == param)?;
+            match values.get(pi)?.as_deref()? {
+                [b] => self
+                    .scene()
+                    .entity(&b.name)
+                    .filter(|e| e.kind == crate::scene::model::EntityKind::Object)
+                    .map(|e| e.name.clone()),
+                _ => None,
+            }
+        };
+        prim.effects
+            .iter()
+            .find_map(|l| match (l.negated, l.pred.as_str(), l.args.as_slice()) {
+                (false, "On", [crate::vocab::Term::Param(a), crate::vocab::Term::Param(b)]) => {
+                    Some((single(a)?, single(b)?))
+                }
+                _ => None,
+            })
     }
 
     /// Resolve a noun phrase for a slot accepting `want`; `exclude` are the names the
@@ -545,6 +629,17 @@ impl<'a> Grounder<'a> {
         exclude: &[String],
     ) -> Result<Vec<Bound>, ()> {
         if plural {
+            if let Some((top, base)) = self.disc.last_stack.clone() {
+                return Ok(vec![Bound {
+                    name: base.clone(),
+                    span: Some(word.span.clone()),
+                    resolution: Resolution::Discourse,
+                    evidence: vec![format!(
+                        "`{}` = the stack just made (`{top}` on `{base}`), carried by its base",
+                        word.text
+                    )],
+                }]);
+            }
             if let Some(group) = self.disc.last_plural.clone() {
                 return Ok(group
                     .into_iter()

@@ -113,7 +113,14 @@ pub struct Description {
 #[serde(tag = "kind", rename_all = "lowercase")]
 pub enum ArgValue {
     /// A noun phrase to ground in the scene.
-    Np { np: NounPhrase },
+    Np {
+        np: NounPhrase,
+        /// The relation class the clause introduced it with ("under" in "put the pan
+        /// under the shelf"), where the frame names one: grounding takes a region of the
+        /// entity that the category says that relation means.
+        #[serde(skip_serializing_if = "Option::is_none")]
+        via: Option<String>,
+    },
     /// A closed-class keyword: a relation for `place_rel` (`right_of`), a direction for
     /// `rotate` (`left`).
     Keyword { word: String, span: Span },

@@ -130,7 +130,8 @@ pub fn lower(
 /// A slot's value, borrowed from the clause until the best frame is known.
 #[derive(Clone, Copy)]
 enum Val<'c> {
-    Np(&'c NounPhrase),
+    /// A noun phrase, and the relation class of the complement it came in.
+    Np(&'c NounPhrase, Option<&'c str>),
     Keyword(&'c str, &'c crate::diag::Span),
     Missing,
 }
@@ -138,7 +139,10 @@ enum Val<'c> {
 impl Val<'_> {
     fn to_arg(self) -> ArgValue {
         match self {
-            Val::Np(np) => ArgValue::Np { np: np.clone() },
+            Val::Np(np, via) => ArgValue::Np {
+                np: np.clone(),
+                via: via.map(str::to_string),
+            },
             Val::Keyword(word, span) => ArgValue::Keyword {
                 word: word.to_string(),
                 span: span.clone(),
@@ -157,7 +161,7 @@ struct Bound<'f, 'c> {
 
 fn np_value(np: &Option<NounPhrase>) -> Val<'_> {
     match np {
-        Some(np) => Val::Np(np),
+        Some(np) => Val::Np(np, None),
         None => Val::Missing,
     }
 }
@@ -206,7 +210,13 @@ where
                 if &c.relation != class {
                     return None;
                 }
-                b.binds.push((param, np_value(&c.np)));
+                b.binds.push((
+                    param,
+                    match np_value(&c.np) {
+                        Val::Np(np, _) => Val::Np(np, Some(c.relation.as_str())),
+                        v => v,
+                    },
+                ));
                 ci += 1;
             }
             Item::Bare(class) => {

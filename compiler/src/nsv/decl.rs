@@ -54,7 +54,7 @@ pub const PRIMITIVE_KEYWORDS: &[&str] = &["alias", "pre", "eff", "goal"];
 /// Head keywords inside `category { }`.
 pub const CATEGORY_KEYWORDS: &[&str] = &["noun", "attr", "region"];
 /// Head keywords inside a category's `region { }`.
-pub const REGION_KEYWORDS: &[&str] = &["noun", "attr", "joint", "default"];
+pub const REGION_KEYWORDS: &[&str] = &["noun", "attr", "joint", "default", "relation"];
 /// Head keywords inside `scene NAME { }`.
 pub const SCENE_KEYWORDS: &[&str] = &[
     "fixture", "object", "region", "init", "goal", "language", "problem", "interest",
@@ -1208,6 +1208,7 @@ impl Lower {
             attrs: Vec::new(),
             joint: None,
             default_for: Vec::new(),
+            relations: Vec::new(),
             site: site(self.source, &span),
         };
         for c in s.children() {
@@ -1259,6 +1260,15 @@ impl Lower {
                             self.push(d);
                         } else if !r.default_for.contains(&t) {
                             r.default_for.push(t);
+                        }
+                    }
+                }
+                "relation" => {
+                    self.no_block(c);
+                    let mut cur = Cur::new(c);
+                    for (rel, _) in self.name_list(&mut cur, "a relation class") {
+                        if !r.relations.contains(&rel) {
+                            r.relations.push(rel);
                         }
                     }
                 }

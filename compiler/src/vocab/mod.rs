@@ -134,6 +134,9 @@ pub struct RegionDecl {
     /// Use this region when the whole entity is named where a slot needs one of its types
     /// (putting something "in the basket" means its `contain_region`).
     pub default_for: Vec<String>,
+    /// Relation classes of the lexicon that name this region when said of the whole entity
+    /// ("under the shelf" is the shelf's `bottom_region`).
+    pub relations: Vec<String>,
     pub site: DeclSite,
 }
 
@@ -220,6 +223,14 @@ impl Vocabulary {
     }
     pub fn category(&self, name: &str) -> Option<&Category> {
         self.categories.iter().find(|c| c.name == name)
+    }
+    /// Whether some category's region is what relation class `rel` names ("under").
+    pub fn relation_names_region(&self, rel: &str) -> bool {
+        self.categories.iter().any(|c| {
+            c.regions
+                .iter()
+                .any(|r| r.relations.iter().any(|x| x == rel))
+        })
     }
     pub fn type_decl(&self, name: &str) -> Option<&TypeDecl> {
         self.types.iter().find(|t| t.name == name)

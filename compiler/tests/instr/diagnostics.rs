@@ -52,7 +52,7 @@ fn no_wild_guesses() {
 /// One run reports each problem and keeps the clauses it understood.
 #[test]
 fn several_errors_one_run() {
-    let r = run("plase the mug on the plate, then open the drawer and put the bowl under the drawer, if you can; don't close it");
+    let r = run("plase the mug on the plate, then open the drawer and put the bowl from the drawer, if you can; don't close it");
     assert_eq!(r.codes(), ["E0101", "E0108", "E0107", "E0110"]);
     assert_eq!(r.ops(), ["open"]);
     assert_eq!(
@@ -76,7 +76,7 @@ fn codes_per_problem() {
         ("put the mug or the bowl on the plate", &["E0111"]),
         ("put the mug on the plate and", &["E0109"]),
         ("after opening the drawer", &["E0109"]),
-        ("put the mug under the plate", &["E0110"]),
+        ("put the mug from the plate", &["E0110"]),
         ("put the mug @ on the plate", &["W0101"]),
         ("put the mug down", &[]),
         ("put the mug back on the plate", &["W0102"]),

@@ -138,6 +138,7 @@ fn spatial_descriptions_stay_on_the_picked_bowl() {
         let pick = &r.steps[0];
         let ArgValue::Np {
             np: NounPhrase::Description(d),
+            ..
         } = &pick.args[0].value
         else {
             panic!("{key}: pick object is not a description: {}", step(pick));
@@ -161,6 +162,7 @@ fn spatial_descriptions_stay_on_the_picked_bowl() {
         // "place it on the plate": the second step's object is the pronoun.
         let ArgValue::Np {
             np: NounPhrase::Pronoun { word, .. },
+            ..
         } = &r.steps[1].args[0].value
         else {
             panic!("{key}: place object is not `it`");

@@ -45,7 +45,7 @@ fn all_spans(r: &Run) -> Vec<Span> {
         out.push(s.span.clone());
         for a in &s.args {
             match &a.value {
-                ArgValue::Np { np } => np_spans(np, &mut out),
+                ArgValue::Np { np, .. } => np_spans(np, &mut out),
                 ArgValue::Keyword { span, .. } => out.push(span.clone()),
                 ArgValue::Missing => {}
             }

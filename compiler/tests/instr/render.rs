@@ -54,7 +54,7 @@ pub fn step(s: &DraftStep) -> String {
     let mut out = s.op.clone();
     for a in &s.args {
         let v = match &a.value {
-            ArgValue::Np { np: n } => np(n),
+            ArgValue::Np { np: n, .. } => np(n),
             ArgValue::Keyword { word, .. } => format!(":{word}"),
             ArgValue::Missing => "?".into(),
         };

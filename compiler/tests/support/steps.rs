@@ -268,10 +268,10 @@ pub fn parse_steps(lines: &[&str], instruction: &str) -> Vec<DraftStep> {
                 };
                 let np = p.nps();
                 assert!(p.peek().is_none(), "trailing tokens in `{val}`");
-                ArgValue::Np { np }
+                ArgValue::Np { np, via: None }
             };
             match &value {
-                ArgValue::Np { np } => max_end = max_end.max(np.span().end),
+                ArgValue::Np { np, .. } => max_end = max_end.max(np.span().end),
                 ArgValue::Keyword { span, .. } => max_end = max_end.max(span.end),
                 ArgValue::Missing => {}
             }
