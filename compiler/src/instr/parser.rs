@@ -668,6 +668,9 @@ impl<'a> Ctx<'a> {
             relatives: Vec::new(),
         };
         let mut plural_det = false;
+        // Where possessive markers split the words ("the cabinet's top drawer"): the index
+        // into `d.words` and the marker's token.
+        let mut possessives: Vec<(usize, usize)> = Vec::new();
         for c in p.into_inner() {
             match c.as_rule() {
                 Rule::det => {
@@ -685,8 +688,10 @@ impl<'a> Ctx<'a> {
                 Rule::words => {
                     let ws = c.as_span();
                     for i in ws.start()..ws.end() {
-                        if !matches!(self.toks[i].tag, tag::AND | tag::POSSESSIVE) {
-                            d.words.push(self.word(i));
+                        match self.toks[i].tag {
+                            tag::POSSESSIVE => possessives.push((d.words.len(), i)),
+                            tag::AND => {}
+                            _ => d.words.push(self.word(i)),
                         }
                     }
                 }
@@ -694,11 +699,67 @@ impl<'a> Ctx<'a> {
                 _ => {}
             }
         }
+        self.possessives(&mut d, &possessives);
         let head_plural = d.words.last().is_some_and(|w| plural_head(&w.text));
         d.plural = head_plural
             || plural_det
             || matches!(d.quantifier, Some(Quantifier::Count(n)) if n > 1);
         d
+    }
+
+    /// "the cabinet's top drawer" is "top drawer of the cabinet": the words before a
+    /// possessive marker become an `of` relative of the words after it (nesting for
+    /// several: "the cabinet's drawer's handle"). A marker with nothing after it is left
+    /// alone ("put it in the cabinet's").
+    fn possessives(&self, d: &mut Description, marks: &[(usize, usize)]) {
+        let marks: Vec<(usize, usize)> = marks
+            .iter()
+            .copied()
+            .filter(|&(k, _)| k > 0 && k < d.words.len())
+            .collect();
+        let Some(&(last, _)) = marks.last() else {
+            return;
+        };
+        let mut words = std::mem::take(&mut d.words);
+        d.words = words.split_off(last);
+        let mut owner: Option<(Description, usize)> = None;
+        let mut from = 0;
+        for &(k, tok) in &marks {
+            let seg: Vec<Word> = words[from..k].to_vec();
+            let start = owner.as_ref().map_or(d.span.start, |(o, _)| o.span.start);
+            let mut o = Description {
+                span: start..self.span(tok).end,
+                determiner: if owner.is_none() {
+                    d.determiner.take()
+                } else {
+                    None
+                },
+                quantifier: None,
+                ordinal: None,
+                plural: seg.last().is_some_and(|w| plural_head(&w.text)),
+                words: seg,
+                relatives: Vec::new(),
+            };
+            if let Some((inner, itok)) = owner.take() {
+                o.relatives.push(Complement {
+                    relation: "of".to_string(),
+                    span: self.span(itok),
+                    np: Some(NounPhrase::Description(inner)),
+                });
+            }
+            owner = Some((o, tok));
+            from = k;
+        }
+        if let Some((o, tok)) = owner {
+            d.relatives.insert(
+                0,
+                Complement {
+                    relation: "of".to_string(),
+                    span: self.span(tok),
+                    np: Some(NounPhrase::Description(o)),
+                },
+            );
+        }
     }
 
     // ---- clauses and attachment -----------------------------------------------------
