@@ -397,7 +397,7 @@ impl<'a> Grounder<'a> {
                     let bound = self
                         .np(np, slot_types(p), &exclude)
                         .and_then(|bs| match via {
-                            Some(rel) if self.vocab().relation_names_region(rel) => {
+                            Some(rel) if self.world.words.region_relations.contains(rel) => {
                                 self.via_region(rel, bs, np)
                             }
                             _ => Ok(bs),
@@ -486,11 +486,13 @@ impl<'a> Grounder<'a> {
         for mut b in bs {
             let region = scene.entity(&b.name).and_then(|e| {
                 let cat = vocab.category(&e.category)?;
-                cat.regions
-                    .iter()
-                    .filter(|r| r.relations.iter().any(|x| x == rel))
-                    .map(|r| format!("{}_{}", e.name, r.name))
-                    .find(|n| scene.region(n).is_some())
+                scene
+                    .regions_of(&e.name)
+                    .find(|r| {
+                        cat.region(&r.local)
+                            .is_some_and(|d| d.relations.iter().any(|x| x == rel))
+                    })
+                    .map(|r| r.name.clone())
             });
             match region {
                 Some(r) => {

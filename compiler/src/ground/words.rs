@@ -199,6 +199,9 @@ pub struct WordClasses {
     pub positions: BTreeSet<String>,
     /// `word generic_noun = ...`: head nouns that fit anything ("one", "thing").
     pub generic: BTreeSet<String>,
+    /// Relation classes some category's region declares it is named by (`relation under`):
+    /// said of an entity, they mean that region of it.
+    pub region_relations: BTreeSet<String>,
 }
 
 impl WordClasses {
@@ -234,6 +237,12 @@ impl WordClasses {
             colours: class("colour"),
             positions,
             generic: class("generic_noun"),
+            region_relations: v
+                .categories
+                .iter()
+                .flat_map(|c| &c.regions)
+                .flat_map(|r| r.relations.iter().cloned())
+                .collect(),
         }
     }
     pub fn is_position(&self, w: &str) -> bool {

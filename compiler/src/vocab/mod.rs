@@ -224,14 +224,6 @@ impl Vocabulary {
     pub fn category(&self, name: &str) -> Option<&Category> {
         self.categories.iter().find(|c| c.name == name)
     }
-    /// Whether some category's region is what relation class `rel` names ("under").
-    pub fn relation_names_region(&self, rel: &str) -> bool {
-        self.categories.iter().any(|c| {
-            c.regions
-                .iter()
-                .any(|r| r.relations.iter().any(|x| x == rel))
-        })
-    }
     pub fn type_decl(&self, name: &str) -> Option<&TypeDecl> {
         self.types.iter().find(|t| t.name == name)
     }
