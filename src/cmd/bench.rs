@@ -14,7 +14,7 @@
 //! solver (row building, normalisation, forward of the H-step chunk), at batch size 1 on
 //! one candle thread, on real observations of a LIBERO task in the simulator.
 
-use super::{eprint_diagnostics, exit_for, Exit, Format};
+use super::{eprint_diagnostics, exit_for, print_json, Exit, Format};
 use nsvla_compiler::diag::{Code, Diagnostic, Sources};
 use nsvla_compiler::driver::Session;
 use nsvla_runtime::policy::features::{ArchConfig, OpVocab};
@@ -208,10 +208,7 @@ fn policy(a: PolicyArgs) -> Exit {
         "decision": stats(total),
     });
     match a.format {
-        Format::Json => println!(
-            "{}",
-            serde_json::to_string_pretty(&report).unwrap_or_default()
-        ),
+        Format::Json => print_json(&report),
         Format::Text => {
             let g = |k: &str, f: &str| report[k][f].as_f64().unwrap_or(0.0);
             println!(
@@ -360,10 +357,7 @@ fn sim(a: SimArgs) -> Exit {
         "random": {"control_steps": random_steps, "seconds": random_secs, "control_steps_per_s": random_steps as f64 / random_secs, "physics_steps_per_s": (random_steps as f64 * cfg.substeps as f64) / random_secs, "error": random_error.as_ref().map(|d| d.message.clone())},
     });
     match a.format {
-        Format::Json => println!(
-            "{}",
-            serde_json::to_string_pretty(&report).unwrap_or_default()
-        ),
+        Format::Json => print_json(&report),
         Format::Text => {
             println!(
                 "scene: arm + wooden_cabinet + 8 objects; dt {:.4} s ({} physics steps per control step), {} solver x {} PGS iterations{}",
@@ -506,16 +500,17 @@ fn expert(a: ExpertArgs) -> Exit {
         .count();
     let steps = steps_total.load(Ordering::Relaxed);
     match a.format {
-        Format::Json => println!(
-            "{}",
-            serde_json::to_string_pretty(&serde_json::json!({"tasks": rows, "episodes": eps, "successes": ok, "tasks_at_90": good, "not_compiled": not_compiled, "seconds": secs, "control_steps": steps}))
-                .unwrap_or_default()
+        Format::Json => print_json(
+            &serde_json::json!({"tasks": rows, "episodes": eps, "successes": ok, "tasks_at_90": good, "not_compiled": not_compiled, "seconds": secs, "control_steps": steps}),
         ),
         Format::Text => {
             println!("| suite | task | success | PSCR | steps |");
             println!("|---|---|---|---|---|");
             for r in &rows {
-                println!("| {} | {} | {}/{} | {:.2} | {:.0} |", r.suite, r.task, r.successes, r.episodes, r.pscr, r.mean_steps);
+                println!(
+                    "| {} | {} | {}/{} | {:.2} | {:.0} |",
+                    r.suite, r.task, r.successes, r.episodes, r.pscr, r.mean_steps
+                );
             }
             println!();
             println!(

@@ -8,7 +8,7 @@
 //! shared machine disturb less. The criterion bench `cargo bench -p nsvla-compiler --bench
 //! compile` measures the same loops.
 
-use super::{eprint_diagnostics, exit_for, Exit, Format};
+use super::{eprint_diagnostics, exit_for, print_json, Exit, Format};
 use nsvla_compiler::diag::{Code, Diagnostic, Sources};
 use nsvla_compiler::driver::Session;
 use std::path::PathBuf;
@@ -120,10 +120,7 @@ pub fn compile(a: CompileArgs) -> Exit {
         "prepare_scene": figure(prep_wall, prep_cpu),
     });
     match a.format {
-        Format::Json => println!(
-            "{}",
-            serde_json::to_string_pretty(&report).unwrap_or_default()
-        ),
+        Format::Json => print_json(&report),
         Format::Text => {
             println!(
                 "{} instructions x {} passes, one thread{}",

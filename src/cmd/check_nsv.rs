@@ -11,7 +11,7 @@
 //! `-` reads a file from standard input. Exit codes: 0 no errors; 1 errors; 2 a file
 //! cannot be read.
 
-use super::{eprint_diagnostics, exit_for, read_input, Exit, Format};
+use super::{eprint_diagnostics, exit_for, print_json, read_input, Exit, Format};
 use nsvla_compiler::diag::{render, Diagnostic};
 use nsvla_compiler::driver::Session;
 use nsvla_compiler::nsvtest;
@@ -88,10 +88,7 @@ pub fn run(files: &[std::path::PathBuf], format: Format) -> Exit {
         all.extend(diags);
     }
     if format == Format::Json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&json!({ "files": docs })).unwrap_or_default()
-        );
+        print_json(&json!({ "files": docs }));
     }
     exit_for(&all)
 }

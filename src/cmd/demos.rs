@@ -2,7 +2,7 @@
 //! directory; only successful episodes are kept (format: `nsvla_runtime::demo`), with a
 //! manifest `index.json`.
 
-use super::{eprint_diagnostics, Exit, Format};
+use super::{eprint_diagnostics, print_json, Exit, Format};
 use nsvla_compiler::diag::{Code, Diagnostic, Sources};
 use nsvla_runtime::demo;
 use nsvla_runtime::record::record_episode;
@@ -187,10 +187,7 @@ pub fn run(args: Args) -> Exit {
         return Exit::Usage;
     }
     match args.format {
-        Format::Json => println!(
-            "{}",
-            serde_json::to_string_pretty(&manifest).unwrap_or_default()
-        ),
+        Format::Json => print_json(&manifest),
         Format::Text => {
             for r in &reports {
                 println!("{:3}/{:<3} {}/{}", r.kept, r.tried, r.suite, r.task);

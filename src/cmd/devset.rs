@@ -1,4 +1,4 @@
-use super::{Exit, Format};
+use super::{print_json, Exit, Format};
 use nsvla_compiler::devset;
 
 #[derive(clap::Args)]
@@ -28,7 +28,7 @@ pub fn run(args: Args) -> Exit {
                 })
                 .collect();
             let v = serde_json::json!({"passed": passed, "total": results.len(), "tasks": rows});
-            println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+            print_json(&v);
         }
         Format::Text => {
             for r in &results {

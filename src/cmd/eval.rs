@@ -1,7 +1,7 @@
 //! `nsvlac eval`: success rate, PSCR and episode length of a learned policy (or of the
 //! scripted expert, for reference) on a suite of LIBERO task files.
 
-use super::{eprint_diagnostics, exit_for, Exit, Format};
+use super::{eprint_diagnostics, exit_for, print_json, Exit, Format};
 use nsvla_compiler::diag::{Diagnostic, Sources};
 use nsvla_runtime::eval::{self, Agent, EvalConfig};
 use nsvla_runtime::policy::checkpoint;
@@ -71,10 +71,7 @@ pub fn run(args: Args) -> Exit {
     };
     let report = eval::evaluate(&agent, &tasks, &cfg, std::io::stderr().is_terminal());
     match args.format {
-        Format::Json => println!(
-            "{}",
-            serde_json::to_string_pretty(&report).unwrap_or_default()
-        ),
+        Format::Json => print_json(&report),
         Format::Text => print!("{}", eval::table(&report)),
     }
     if let Some(p) = &args.plot {

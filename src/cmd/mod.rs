@@ -77,6 +77,12 @@ pub fn eprint_diagnostics(diags: &[Diagnostic], sources: &Sources) {
 
 /// Print the outcome of `compile` or `check --plan` and return its exit code.
 ///
+/// A JSON document on stdout, pretty-printed (the `--format json` output of every
+/// sub-command).
+pub fn print_json(v: &impl serde::Serialize) {
+    println!("{}", serde_json::to_string_pretty(v).unwrap_or_default());
+}
+
 /// Text: the plan on stdout, diagnostics on stderr. JSON: on success the plan IR document on
 /// stdout and, when there are warnings or notes, their JSON array on stderr; on failure
 /// `{"plan": null, "diagnostics": [...]}` on stdout, so a caller always parses stdout.
@@ -88,7 +94,7 @@ pub fn emit_compilation(
     match format {
         Format::Json => match &out.plan {
             Some(plan) => {
-                println!("{}", serde_json::to_string_pretty(plan).unwrap_or_default());
+                print_json(plan);
                 if !out.diagnostics.is_empty() {
                     let diagnostics = render::to_json(&out.diagnostics, sources);
                     eprintln!(
@@ -118,12 +124,8 @@ pub fn emit_compilation(
 pub fn print_failure(diags: &[Diagnostic], sources: &Sources, format: Format) {
     match format {
         Format::Text => eprint_diagnostics(diags, sources),
-        Format::Json => println!(
-            "{}",
-            serde_json::to_string_pretty(
-                &serde_json::json!({"plan": null, "diagnostics": render::to_json(diags, sources)})
-            )
-            .unwrap_or_default()
+        Format::Json => print_json(
+            &serde_json::json!({"plan": null, "diagnostics": render::to_json(diags, sources)}),
         ),
     }
 }

@@ -2,7 +2,7 @@
 //! expert (or, with `--policy DIR`, the learned policy) in the simulator, report success, PSCR, steps and wall time; optionally render
 //! frames and a contact sheet of the episode.
 
-use super::{eprint_diagnostics, exit_for, load_scene, Exit, Format};
+use super::{eprint_diagnostics, exit_for, load_scene, print_json, Exit, Format};
 use nsvla_compiler::diag::{render, Code, Diagnostic, Sources};
 use nsvla_compiler::driver::Session;
 use nsvla_runtime::control::Controller;
@@ -306,7 +306,7 @@ fn print_result(
                 "error": r.error.as_ref().map(|d| d.message.clone()),
                 "frames": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
             });
-            println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+            print_json(&v);
         }
         Format::Text => {
             println!(

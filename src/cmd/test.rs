@@ -10,7 +10,7 @@
 //! `--format json` prints one document instead. Exit codes: 0 every test passed; 1 a test
 //! or a file failed; 2 usage (a path that does not exist, no `.nsv` file found).
 
-use super::{Exit, Format};
+use super::{print_json, Exit, Format};
 use nsvla_compiler::diag::render::{self, TextOptions};
 use nsvla_compiler::diag::{Diagnostic, Sources};
 use nsvla_compiler::nsvtest::{self, FileReport};
@@ -201,7 +201,7 @@ pub fn run(args: Args) -> Exit {
         }
         Format::Json => {
             let doc = json!({"files": json_files, "passed": passed, "failed": failed});
-            println!("{}", serde_json::to_string_pretty(&doc).unwrap_or_default());
+            print_json(&doc);
         }
     }
     if failed > 0 {

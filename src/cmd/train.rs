@@ -1,7 +1,7 @@
 //! `nsvlac train`: behaviour cloning of the solver and supervision of the pointer
 //! classifier from recorded demonstrations (`nsvla_runtime::train`).
 
-use super::{eprint_diagnostics, exit_for, Exit, Format};
+use super::{eprint_diagnostics, exit_for, print_json, Exit, Format};
 use nsvla_compiler::diag::{Code, Diagnostic, Sources};
 use nsvla_runtime::policy::features::Variant;
 use nsvla_runtime::train::{self, TrainConfig, TrainOptions};
@@ -107,10 +107,7 @@ pub fn run(args: Args) -> Exit {
     match train::train(&episodes, &cfg, &opts) {
         Ok(report) => {
             match args.format {
-                Format::Json => println!(
-                    "{}",
-                    serde_json::to_string_pretty(&report).unwrap_or_default()
-                ),
+                Format::Json => print_json(&report),
                 Format::Text => {
                     println!(
                         "trained {} on {} demonstration(s) of {} task(s) ({} held out): {} solver rows, {} classifier rows, {} parameters",
