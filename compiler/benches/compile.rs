@@ -6,10 +6,9 @@
 //! `compile_in_40_libero_prepared` also prepares them once (see `driver::PreparedScene`).
 
 use criterion::measurement::Measurement;
-use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use criterion::{Criterion, Throughput};
 use nsvla_compiler::driver::Session;
 use std::path::Path;
-use support::ThreadCpu;
 
 mod support;
 
@@ -72,20 +71,6 @@ fn bench<M: Measurement + 'static>(c: &mut Criterion<M>, group: &str) {
     g.finish();
 }
 
-fn wall(c: &mut Criterion) {
-    bench(c, "pipeline");
-}
-
-/// The same in the benchmark thread's CPU time, which other processes on a shared machine
-/// disturb less.
-fn cpu(c: &mut Criterion<ThreadCpu>) {
-    bench(c, "pipeline-cpu");
-}
-
-criterion_group!(wall_time, wall);
-criterion_group! {
-    name = cpu_time;
-    config = Criterion::default().with_measurement(ThreadCpu::default());
-    targets = cpu
-}
-criterion_main!(wall_time, cpu_time);
+// `pipeline-cpu`: the same in the benchmark thread's CPU time, which other processes on a
+// shared machine disturb less.
+support::wall_and_cpu_main!(bench, "pipeline", "pipeline-cpu");

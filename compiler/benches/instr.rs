@@ -7,10 +7,9 @@
 //! pipeline.
 
 use criterion::measurement::Measurement;
-use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
+use criterion::{black_box, Criterion, Throughput};
 use nsvla_compiler::diag::SourceId;
 use nsvla_compiler::instr;
-use support::ThreadCpu;
 
 mod support;
 
@@ -92,18 +91,4 @@ fn bench<M: Measurement + 'static>(c: &mut Criterion<M>, group: &str) {
     });
 }
 
-fn wall(c: &mut Criterion) {
-    bench(c, "instr");
-}
-
-fn cpu(c: &mut Criterion<ThreadCpu>) {
-    bench(c, "instr-cpu");
-}
-
-criterion_group!(wall_time, wall);
-criterion_group! {
-    name = cpu_time;
-    config = Criterion::default().with_measurement(ThreadCpu::default());
-    targets = cpu
-}
-criterion_main!(wall_time, cpu_time);
+support::wall_and_cpu_main!(bench, "instr", "instr-cpu");

@@ -1,4 +1,5 @@
-//! Shared by the benches: a criterion measurement of the benchmark thread's CPU time.
+//! Shared by the benches: a criterion measurement of the benchmark thread's CPU time, and
+//! the `main` that runs a bench function both in wall time and in it.
 
 use criterion::measurement::{Measurement, ValueFormatter, WallTime};
 use std::time::Duration;
@@ -47,3 +48,24 @@ impl Measurement for ThreadCpu {
         self.wall.formatter()
     }
 }
+
+/// `main` for a bench file whose `bench(c, group)` is generic over the measurement: runs it
+/// as group `$wall` in wall time and as group `$cpu` in the thread's CPU time.
+macro_rules! wall_and_cpu_main {
+    ($bench:ident, $wall:literal, $cpu:literal) => {
+        fn wall(c: &mut criterion::Criterion) {
+            $bench(c, $wall);
+        }
+        fn cpu(c: &mut criterion::Criterion<support::ThreadCpu>) {
+            $bench(c, $cpu);
+        }
+        criterion::criterion_group!(wall_time, wall);
+        criterion::criterion_group! {
+            name = cpu_time;
+            config = criterion::Criterion::default().with_measurement(support::ThreadCpu::default());
+            targets = cpu
+        }
+        criterion::criterion_main!(wall_time, cpu_time);
+    };
+}
+pub(crate) use wall_and_cpu_main;
