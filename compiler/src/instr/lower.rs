@@ -159,9 +159,10 @@ struct Bound<'f, 'c> {
     missing: usize,
 }
 
-fn np_value(np: &Option<NounPhrase>) -> Val<'_> {
+/// A slot's noun phrase, with the relation class of the complement it came in (`via`).
+fn np_value<'c>(np: &'c Option<NounPhrase>, via: Option<&'c str>) -> Val<'c> {
     match np {
-        Some(np) => Val::Np(np, None),
+        Some(np) => Val::Np(np, via),
         None => Val::Missing,
     }
 }
@@ -202,7 +203,7 @@ where
         match item {
             Item::Obj(p) => {
                 prim.param(p)?;
-                b.binds.push((p, np_value(&clause.object)));
+                b.binds.push((p, np_value(&clause.object, None)));
             }
             Item::Rel { class, param } => {
                 prim.param(param)?;
@@ -210,13 +211,7 @@ where
                 if &c.relation != class {
                     return None;
                 }
-                b.binds.push((
-                    param,
-                    match np_value(&c.np) {
-                        Val::Np(np, _) => Val::Np(np, Some(c.relation.as_str())),
-                        v => v,
-                    },
-                ));
+                b.binds.push((param, np_value(&c.np, Some(&c.relation))));
                 ci += 1;
             }
             Item::Bare(class) => {
@@ -243,7 +238,7 @@ where
                     return None;
                 }
                 b.binds.push((kw, Val::Keyword(&c.relation, &c.span)));
-                b.binds.push((np, np_value(&c.np)));
+                b.binds.push((np, np_value(&c.np, None)));
                 ci += 1;
             }
             Item::Kw(param) => {
