@@ -6,6 +6,10 @@
 //! - `Knob`: a narrow feature on top (a lid knob): pinch it;
 //! - `Rim`: a hollow object (bowls, mugs, ramekins, plates): pinch the wall at the rim, the
 //!   fingers closing radially, on the side with the most room and away from handles.
+//!
+//! One more kind is planned only on request ([`plan_handle`]): `Handle`, the hand held
+//! horizontally and pinching the outer bar of a mug's handle from outside, so that the
+//! object can be slid into a cavity (a microwave) with the hand staying outside it.
 
 use super::model::{Model, WBox};
 use crate::geometry::{self, V3};
@@ -20,6 +24,7 @@ pub enum GraspKind {
     Across,
     Knob,
     Rim,
+    Handle,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -33,6 +38,19 @@ pub struct Grasp {
     pub open: f64,
     /// Width expected between the fingers once closed (m).
     pub width: f64,
+    /// Horizontal approach direction (unit) of a grasp with the hand held horizontally;
+    /// `None` for the top-down grasps.
+    pub approach: Option<V3>,
+}
+
+impl Grasp {
+    /// The TCP orientation at the grasp.
+    pub fn rotation(&self) -> crate::geometry::Quat {
+        match self.approach {
+            Some(a) => super::model::horizontal_with_closing([a.x, a.y], self.phi),
+            None => super::model::down_with_closing(self.phi),
+        }
+    }
 }
 
 /// Extents of boxes along the unit directions `u` (closing) and `n`, relative to `origin`.
@@ -117,6 +135,7 @@ pub fn plan(model: &Model, i: usize) -> Option<Grasp> {
             phi,
             open: ((ahi - alo) / 2.0 + 0.012).min(FINGER_TRAVEL),
             width,
+            approach: None,
         };
         if best.as_ref().is_none_or(|(s, _)| score < *s) {
             best = Some((score, g));
@@ -153,42 +172,22 @@ pub fn plan(model: &Model, i: usize) -> Option<Grasp> {
                     phi: super::model::nearest_closing(axis, tcp_phi),
                     open: 0.025,
                     width: uhi - ulo,
+                    approach: None,
                 });
             }
         }
     }
 
     // ---- Rim ---------------------------------------------------------------------------
-    let ring: Vec<&WBox> = boxes
-        .iter()
-        .copied()
-        .filter(|b| b.hi.z >= hi.z - 0.02)
-        .collect();
-    if ring.len() < 3 {
+    let Some(Ring {
+        ring,
+        c,
+        r,
+        handle_dir,
+        ..
+    }) = fit_ring(&boxes, hi.z)
+    else {
         return None;
-    }
-    let mut xs: Vec<f64> = ring.iter().map(|b| b.obb.center().x).collect();
-    let mut ys: Vec<f64> = ring.iter().map(|b| b.obb.center().y).collect();
-    xs.sort_by(f64::total_cmp);
-    ys.sort_by(f64::total_cmp);
-    let c = Vector3::new(xs[xs.len() / 2], ys[ys.len() / 2], 0.0);
-    let mut rs: Vec<f64> = ring
-        .iter()
-        .map(|b| (b.obb.center() - c).xy().norm())
-        .collect();
-    rs.sort_by(f64::total_cmp);
-    let r = rs[rs.len() / 2];
-    // Handle: boxes clearly outside the ring radius.
-    let outliers: Vec<V3> = boxes
-        .iter()
-        .map(|b| b.obb.center() - c)
-        .filter(|d| d.xy().norm() > r + 0.012)
-        .collect();
-    let handle_dir = if outliers.is_empty() {
-        None
-    } else {
-        let s: V3 = outliers.iter().sum();
-        Some(s.y.atan2(s.x))
     };
     let zr = hi.z - 0.012;
     let mut best: Option<(f64, Grasp)> = None;
@@ -234,12 +233,121 @@ pub fn plan(model: &Model, i: usize) -> Option<Grasp> {
             phi,
             open,
             width: 0.006,
+            approach: None,
         };
         if best.as_ref().is_none_or(|(s, _)| score < *s) {
             best = Some((score, g));
         }
     }
     best.map(|(_, g)| g)
+}
+
+/// The wall ring of a hollow object: the boxes reaching its top, their centre and radius,
+/// and the boxes well outside it (a handle) with their mean direction from the centre.
+struct Ring<'a> {
+    ring: Vec<&'a WBox>,
+    c: V3,
+    r: f64,
+    outliers: Vec<&'a WBox>,
+    handle_dir: Option<f64>,
+}
+
+fn fit_ring<'a>(boxes: &[&'a WBox], top: f64) -> Option<Ring<'a>> {
+    let ring: Vec<&WBox> = boxes
+        .iter()
+        .copied()
+        .filter(|b| b.hi.z >= top - 0.02)
+        .collect();
+    if ring.len() < 3 {
+        return None;
+    }
+    let mut xs: Vec<f64> = ring.iter().map(|b| b.obb.center().x).collect();
+    let mut ys: Vec<f64> = ring.iter().map(|b| b.obb.center().y).collect();
+    xs.sort_by(f64::total_cmp);
+    ys.sort_by(f64::total_cmp);
+    let c = Vector3::new(xs[xs.len() / 2], ys[ys.len() / 2], 0.0);
+    let mut rs: Vec<f64> = ring
+        .iter()
+        .map(|b| (b.obb.center() - c).xy().norm())
+        .collect();
+    rs.sort_by(f64::total_cmp);
+    let r = rs[rs.len() / 2];
+    // Handle: boxes clearly outside the ring radius.
+    let outliers: Vec<&WBox> = boxes
+        .iter()
+        .copied()
+        .filter(|b| (b.obb.center() - c).xy().norm() > r + 0.012)
+        .collect();
+    let handle_dir = if outliers.is_empty() {
+        None
+    } else {
+        let s: V3 = outliers.iter().map(|b| b.obb.center() - c).sum();
+        Some(s.y.atan2(s.x))
+    };
+    Some(Ring {
+        ring,
+        c,
+        r,
+        outliers,
+        handle_dir,
+    })
+}
+
+/// A horizontal pinch of the outer bar of entity `i`'s handle (a mug's), approaching from
+/// outside toward the cup's axis with the fingers closing across the bar. `None` when the
+/// object has no handle standing out of a wall ring, or the bar is too wide or too short
+/// for the fingers.
+pub fn plan_handle(model: &Model, i: usize) -> Option<Grasp> {
+    let boxes: Vec<&WBox> = model.boxes_of(i).collect();
+    let (lo, hi) = model.aabb(i);
+    let Ring { c, outliers, .. } = fit_ring(&boxes, hi.z)?;
+    let h = outliers.iter().map(|b| b.obb.center() - c).sum::<V3>().xy();
+    if h.norm() < 1e-6 {
+        return None;
+    }
+    let h = Vector3::new(h.x, h.y, 0.0).normalize();
+    // The outer bar: the handle box farthest out along the handle's direction.
+    let bar = outliers.iter().max_by(|a, b| {
+        (a.obb.center() - c)
+            .dot(&h)
+            .total_cmp(&(b.obb.center() - c).dot(&h))
+    })?;
+    // Close across the bar's own faces (the handle's plane need not point exactly away
+    // from the fitted centre): of the bar's axes, the horizontal one nearest the rough
+    // closing direction.
+    let rough = Vector3::new(h.y, -h.x, 0.0);
+    let r = bar.obb.pose.rotation.to_rotation_matrix();
+    let n = (0..3)
+        .map(|k| r.matrix().column(k).into_owned())
+        .filter(|v| v.z.abs() < 0.3)
+        .max_by(|x, y| x.dot(&rough).abs().total_cmp(&y.dot(&rough).abs()))?;
+    let n = Vector3::new(n.x, n.y, 0.0).normalize();
+    let a = Vector3::new(n.y, -n.x, 0.0);
+    let a = if a.dot(&h) > 0.0 { -a } else { a };
+    let bc = bar.obb.center();
+    let (ulo, uhi, slo, shi) = extents(&[*bar], &bc, &n, &a);
+    let width = uhi - ulo;
+    let (zlo, zhi) = (bar.lo.z, bar.hi.z);
+    // The fingers are 2 FINGER_HALF[0] tall here: the bar must be taller, and no wider
+    // than the fingers open.
+    let fh = crate::sim::arm::FINGER_HALF[0];
+    if width > MAX_WIDTH || zhi - zlo < 2.0 * fh + 0.006 || zlo < lo.z - 0.01 {
+        return None;
+    }
+    // Fingers in the upper part of the bar (the wrist then clears the table), the bar
+    // between the pads just behind the finger tips.
+    let z = (zhi - fh - 0.003).max((zlo + zhi) / 2.0);
+    let centre = bc + n * ((ulo + uhi) / 2.0) + a * ((slo + shi) / 2.0 + 0.004);
+    let tcp_phi = super::model::closing_angle(&model.tcp.rotation);
+    let phi = super::model::nearest_closing(n.y.atan2(n.x), tcp_phi);
+    Some(Grasp {
+        kind: GraspKind::Handle,
+        pos: Vector3::new(centre.x, centre.y, z),
+        phi,
+        open: (width / 2.0 + 0.012).min(FINGER_TRAVEL),
+        width,
+        approach: Some(a),
+    })
 }
 
 fn other_than(model: &Model, i: usize) -> Vec<usize> {

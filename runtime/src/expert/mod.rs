@@ -287,6 +287,7 @@ impl Controller for ScriptedExpert {
                         &model,
                         self.held.clone(),
                         (0, 1),
+                        None,
                     ));
                     self.prep = true;
                 }
@@ -305,11 +306,15 @@ impl Controller for ScriptedExpert {
                 && self.widened != Some(self.pointer)
             {
                 // An object about to be put into a drawer that is only partly pulled out:
-                // pull it out fully first (with the hand still free).
+                // pull it out fully first (with the hand still free); likewise a door
+                // only just open in front of a cavity the object is slid into.
                 self.widened = Some(self.pointer);
                 if let Some((object, target)) = self.drawer_target_ahead() {
                     if let Some(art) =
                         skills::Articulate::widen_drawer(&self.scene, &model, &target, &object)
+                            .or_else(|| {
+                                skills::Articulate::widen_door(&self.scene, &model, &target)
+                            })
                     {
                         self.skill = Some(Skill::Articulate(art));
                         self.prep = true;
@@ -320,12 +325,17 @@ impl Controller for ScriptedExpert {
                 match &self.tasks[self.pointer] {
                     Ok(task) => {
                         let slot = self.slot_of(self.pointer);
+                        let next = self
+                            .tasks
+                            .get(self.pointer + 1)
+                            .and_then(|t| t.as_ref().ok());
                         self.skill = Some(Skill::new(
                             task.clone(),
                             &self.scene,
                             &model,
                             self.held.clone(),
                             slot,
+                            next,
                         ))
                     }
                     Err(_) => {

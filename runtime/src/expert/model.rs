@@ -344,7 +344,14 @@ impl Model {
     /// How well the arm reaches TCP pose `target` from its current configuration: the
     /// inverse-kinematics residual (m + rad/10) plus a penalty for joints near their limits.
     pub fn reach_cost(&self, target: &Iso) -> f64 {
-        use crate::kinematics::{ik, IkOptions, LIMITS};
+        self.reach(target).0
+    }
+
+    /// [`Self::reach_cost`], and the height of the lowest of the wrist's link origins
+    /// (links 5 to 7) above the arena surface in the configuration reached: a hand held
+    /// low and horizontal can have the wrist under it, in the table.
+    pub fn reach(&self, target: &Iso) -> (f64, f64) {
+        use crate::kinematics::{ik, link_poses, IkOptions, LIMITS};
         let opt = IkOptions {
             max_iters: 60,
             ..IkOptions::default()
@@ -357,7 +364,11 @@ impl Model {
                 cost += 0.05 * (0.15 - m);
             }
         }
-        cost
+        let wrist = link_poses(&s.q)[4..]
+            .iter()
+            .map(|l| (self.base * l).translation.vector.z)
+            .fold(f64::INFINITY, f64::min);
+        (cost, wrist - self.surface_z)
     }
 
     /// The held object's lowest point relative to the TCP height (negative), if `i` moves
@@ -503,6 +514,18 @@ pub fn down_pitched(phi: f64, toward: [f64; 2], theta: f64) -> Quat {
 pub fn horizontal_up(approach: [f64; 2], up: f64) -> Quat {
     let z = Vector3::new(approach[0], approach[1], 0.0).normalize();
     let y = Vector3::new(0.0, 0.0, up.signum());
+    let x = y.cross(&z);
+    let m = nalgebra::Matrix3::from_columns(&[x, y, z]);
+    UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(m))
+}
+
+/// A horizontal TCP orientation approaching along `approach` (unit, horizontal) with the
+/// fingers closing along the horizontal direction at angle `phi` (rad from world x; taken
+/// perpendicular to the approach).
+pub fn horizontal_with_closing(approach: [f64; 2], phi: f64) -> Quat {
+    let z = Vector3::new(approach[0], approach[1], 0.0).normalize();
+    let y = Vector3::new(phi.cos(), phi.sin(), 0.0);
+    let y = (y - z * y.dot(&z)).normalize();
     let x = y.cross(&z);
     let m = nalgebra::Matrix3::from_columns(&[x, y, z]);
     UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(m))

@@ -114,6 +114,8 @@ struct Target {
     parent: usize,
     /// Object-on-object (LIBERO's 3 cm rule).
     on_object: bool,
+    /// The region moves with a joint of its entity (a drawer's).
+    moving: bool,
 }
 
 fn region_frame(scene: &Scene, m: &Model, target: &str) -> Option<RegionFrame> {
@@ -140,6 +142,7 @@ fn resolve_target(scene: &Scene, m: &Model, name: &str, inside: bool) -> Option<
             region: None,
             parent: j,
             on_object: true,
+            moving: false,
         });
     }
     match geometry::resolve_region(scene, name)? {
@@ -152,6 +155,7 @@ fn resolve_target(scene: &Scene, m: &Model, name: &str, inside: bool) -> Option<
                 region: Some(b),
                 parent: m.index(target)?,
                 on_object: false,
+                moving: false,
             })
         }
         geometry::RegionRef::Site { target, site } => {
@@ -167,12 +171,137 @@ fn resolve_target(scene: &Scene, m: &Model, name: &str, inside: bool) -> Option<
                 region: Some(b),
                 parent: j,
                 on_object: false,
+                moving: cat.sites.get(site).is_some_and(|s| s.joint.is_some()),
             })
         }
     }
 }
 
 // ------------------------------------------------------------------------------------------
+
+/// A region entered from the side: it lies under a ceiling of its container's body (a
+/// microwave's cavity), so a hand coming down from above cannot reach into it; one of its
+/// four sides is open.
+#[derive(Clone, Copy, Debug)]
+pub struct SideEntry {
+    /// Horizontal direction into the cavity through the open side (unit).
+    pub d: V3,
+    /// Along `d`: the front edge of the ceiling (the opening) and the back wall's face.
+    pub open_s: f64,
+    pub back_s: f64,
+    /// Height of the ceiling's underside.
+    pub ceiling: f64,
+}
+
+/// Whether the place target `name` is a side-entry region, and its geometry. Regions on a
+/// moving part (drawers) are not: they are entered from above once pulled out.
+pub fn side_entry(scene: &Scene, m: &Model, name: &str) -> Option<SideEntry> {
+    let tgt = resolve_target(scene, m, name, true)?;
+    let b = tgt.region?;
+    if tgt.moving || tgt.on_object || m.entities[tgt.parent].arena {
+        return None;
+    }
+    let body: Vec<&model::WBox> = m
+        .boxes
+        .iter()
+        .filter(|w| w.entity == tgt.parent && w.part == 0)
+        .collect();
+    let c = b.center();
+    let ah = b.aabb_half();
+    let (z0, z1) = (c.z - ah.z, c.z + ah.z);
+    let flat = |v: V3| Vector3::new(v.x, v.y, 0.0).normalize();
+    let u = flat(b.pose.rotation * Vector3::x());
+    let v = flat(b.pose.rotation * Vector3::y());
+    // Ceiling: body boxes over the footprint, low enough that a hand over the object
+    // cannot pass under them (walls standing in the footprint do not count either way).
+    let (mut over, mut free) = (0, 0);
+    let mut ceiling = f64::INFINITY;
+    let mut ceil_boxes: Vec<&model::WBox> = Vec::new();
+    for a in -3..=3 {
+        for k in -3..=3 {
+            let p =
+                c + u * (b.half.x * 0.9 * a as f64 / 3.0) + v * (b.half.y * 0.9 * k as f64 / 3.0);
+            let hits: Vec<&&model::WBox> = body
+                .iter()
+                .filter(|w| w.hi.z > z0 + 0.03 && w.top_at(p.x, p.y).is_some())
+                .collect();
+            if hits.iter().any(|w| w.lo.z <= z0 + 0.03) {
+                continue;
+            }
+            match hits
+                .iter()
+                .filter(|w| w.lo.z < z0 + 0.25)
+                .min_by(|x, y| x.lo.z.total_cmp(&y.lo.z))
+            {
+                Some(w) => {
+                    over += 1;
+                    ceiling = ceiling.min(w.lo.z);
+                    if !ceil_boxes.iter().any(|x| std::ptr::eq(*x, **w)) {
+                        ceil_boxes.push(w);
+                    }
+                }
+                None => free += 1,
+            }
+        }
+    }
+    if over == 0 || over < free {
+        return None;
+    }
+    // The open side: the face from which rays outward meet no body box within 6 cm.
+    let inside_body = |p: &V3| body.iter().any(|w| w.obb.contains(p, 0.0));
+    let z_hi = ceiling.min(z1) - 0.02;
+    let base = m.base.translation.vector;
+    let mut best: Option<(usize, f64, V3)> = None;
+    for (o, half, lat, lat_half) in [
+        (u, b.half.x, v, b.half.y),
+        (-u, b.half.x, v, b.half.y),
+        (v, b.half.y, u, b.half.x),
+        (-v, b.half.y, u, b.half.x),
+    ] {
+        let mut blocked = 0;
+        for l in [-0.6, -0.3, 0.0, 0.3, 0.6] {
+            for zf in [0.25, 0.5, 0.75] {
+                let z = z0 + 0.03 + (z_hi - z0 - 0.03) * zf;
+                let start = Vector3::new(c.x, c.y, z) + lat * (lat_half * l) + o * half;
+                if (0..=12).any(|s| inside_body(&(start + o * (0.005 * s as f64)))) {
+                    blocked += 1;
+                }
+            }
+        }
+        let toward = o.dot(&flat(base - c));
+        let better = match best {
+            None => true,
+            Some((bb, bt, _)) => blocked < bb || (blocked == bb && toward > bt),
+        };
+        if better {
+            best = Some((blocked, toward, o));
+        }
+    }
+    let (blocked, _, o) = best?;
+    if blocked > 3 {
+        return None;
+    }
+    let d = -o;
+    let open_s = ceil_boxes
+        .iter()
+        .flat_map(|w| w.obb.corners())
+        .map(|p| p.dot(&d))
+        .fold(f64::INFINITY, f64::min);
+    // The back wall: from the centre along d at mid-height, the first body box.
+    let mid = Vector3::new(c.x, c.y, (z0 + z_hi) / 2.0);
+    let reach = b.half.x.max(b.half.y) * 2.0 + 0.05;
+    let back_s = (0..=(reach / 0.005) as usize)
+        .map(|s| mid + d * (0.005 * s as f64))
+        .find(|p| inside_body(p))
+        .map(|p| p.dot(&d))
+        .unwrap_or(mid.dot(&d) + reach);
+    Some(SideEntry {
+        d,
+        open_s,
+        back_s,
+        ceiling,
+    })
+}
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum PickPhase {
@@ -199,6 +328,9 @@ pub struct Pick {
     lift: f64,
     /// Control steps spent at the pre-grasp point without the hand's turn converging.
     stuck: u32,
+    /// Grasp the object's handle with the hand horizontal if it can (the next step slides
+    /// it into a cavity).
+    pub prefer_handle: bool,
 }
 
 impl Pick {
@@ -216,6 +348,7 @@ impl Pick {
             stable: 0,
             lift: 0.10,
             stuck: 0,
+            prefer_handle: false,
         }
     }
 
@@ -232,9 +365,53 @@ impl Pick {
         match self.phase {
             PickPhase::Plan => {
                 self.stuck = 0;
-                let Some(g) = grasp::plan(m, i) else {
+                // A handle grasp only where the arm reaches it well (the hand horizontal
+                // low over the table); the last try falls back to the ordinary grasps.
+                // Of the two rolls of the hand, the one that keeps the wrist up (its link
+                // origins at least 6 cm over the table: the links are 5 cm thick), then
+                // the one reached with the joints farther from their limits.
+                let cost = |g: &Grasp| {
+                    let (c, wrist) =
+                        m.reach(&geometry::Iso::from_parts(g.pos.into(), g.rotation()));
+                    c + if wrist < 0.06 { 1.0 } else { 0.0 }
+                };
+                let handle = (self.prefer_handle && self.tries < 3)
+                    .then(|| grasp::plan_handle(m, i))
+                    .flatten()
+                    .map(|g| {
+                        let mut h = g;
+                        h.phi = geometry::wrap(g.phi + std::f64::consts::PI);
+                        if cost(&h) < cost(&g) {
+                            h
+                        } else {
+                            g
+                        }
+                    })
+                    .filter(|g| {
+                        if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
+                            eprintln!(
+                                "pick handle {:.3?} phi {:.2} reach cost {:.4}",
+                                g.pos.as_slice(),
+                                g.phi,
+                                cost(g)
+                            );
+                        }
+                        cost(g) < 0.01
+                    });
+                let Some(g) = handle.or_else(|| grasp::plan(m, i)) else {
                     return Out::GiveUp;
                 };
+                let tcp = m.tcp.translation.vector;
+                if let Some(a) = g.approach {
+                    // Horizontal: down behind the handle, then in along the approach.
+                    self.pre = g.pos - a * 0.07;
+                    self.zt = (path_top(m, &tcp, &self.pre, 0.06, &[]) + TIP + 0.06)
+                        .max(g.pos.z + 0.1)
+                        .max(tcp.z.min(g.pos.z + 0.2));
+                    self.grasp = Some(g);
+                    self.go(PickPhase::Approach);
+                    return self.step(m);
+                }
                 let (_, hi) = m.aabb(i);
                 let floor = m.gripper_floor(
                     [g.pos.x, g.pos.y],
@@ -245,7 +422,6 @@ impl Pick {
                 );
                 let pre_z = (g.pos.z + 0.08).max(hi.z + TIP + 0.03).max(floor + 0.02);
                 self.pre = Vector3::new(g.pos.x, g.pos.y, pre_z);
-                let tcp = m.tcp.translation.vector;
                 self.zt = (path_top(m, &tcp, &self.pre, 0.06, &[]) + TIP + 0.04)
                     .max(pre_z)
                     .max(tcp.z.min(pre_z + 0.1));
@@ -266,7 +442,7 @@ impl Pick {
                         self.zt
                     );
                 }
-                let q = down_with_closing(g.phi);
+                let q = g.rotation();
                 let w = travel(m, &self.pre, self.zt);
                 if dist(m, &self.pre) < 0.012 && rot_err(m, &q) < 0.06 {
                     self.go(PickPhase::Descend);
@@ -299,7 +475,7 @@ impl Pick {
                         m.gripper
                     );
                 }
-                let q = down_with_closing(g.phi);
+                let q = g.rotation();
                 if dist(m, &g.pos) < 0.004 || self.t > 40 {
                     self.last_open = m.gripper;
                     self.stable = 0;
@@ -315,7 +491,7 @@ impl Pick {
             }
             PickPhase::Close => {
                 let g = self.grasp.expect("planned");
-                let q = down_with_closing(g.phi);
+                let q = g.rotation();
                 if (m.gripper - self.last_open).abs() < 0.0008 {
                     self.stable += 1;
                 } else {
@@ -335,7 +511,7 @@ impl Pick {
             }
             PickPhase::Lift => {
                 let g = self.grasp.expect("planned");
-                let q = down_with_closing(g.phi);
+                let q = g.rotation();
                 let top = g.pos + Vector3::new(0.0, 0.0, self.lift);
                 let risen = m.tcp.translation.vector.z - g.pos.z;
                 let obj_risen = m.poses[i].translation.vector.z - self.obj_z0;
@@ -358,6 +534,14 @@ impl Pick {
                 Out::Act(servo(m, &top, &q, CLOSE, 0.3))
             }
             PickPhase::Retry => {
+                if self.t == 1 && std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
+                    eprintln!(
+                        "pick retry: tcp {:.3?} obj {:.3?} grip {:.4}",
+                        m.tcp.translation.vector.as_slice(),
+                        m.poses[i].translation.vector.as_slice(),
+                        m.gripper
+                    );
+                }
                 let up = Vector3::new(
                     m.tcp.translation.vector.x,
                     m.tcp.translation.vector.y,
@@ -386,6 +570,8 @@ enum PlacePhase {
     Lift,
     Carry,
     Lower,
+    /// Side entry: in along the floor of the cavity.
+    Slide,
     Release,
     Retreat,
 }
@@ -414,6 +600,10 @@ pub struct Place {
     /// This is the `slot`-th of `slots` objects the plan puts on the same target.
     pub slot: usize,
     pub slots: usize,
+    /// Into a side-entry region: where the hand goes down in front of the opening (the
+    /// object outside), and whether it has backed out there again after the release.
+    side: Option<(SideEntry, V3)>,
+    backed: bool,
 }
 
 impl Place {
@@ -436,6 +626,8 @@ impl Place {
             support: f64::NEG_INFINITY,
             slot: 0,
             slots: 1,
+            side: None,
+            backed: false,
         }
     }
 
@@ -452,9 +644,16 @@ impl Place {
                 region: None,
                 parent: m.arena,
                 on_object: false,
+                moving: false,
             },
             None => resolve_target(scene, m, &self.target, self.inside)?,
         };
+        // A hand held horizontally (a handle grasp) slides the object into a cavity.
+        if self.inside && !tgt.moving && (m.tcp.rotation * Vector3::z()).z.abs() < 0.4 {
+            if let Some(se) = side_entry(scene, m, &self.target) {
+                return self.plan_side(m, i, &tgt, se);
+            }
+        }
         let tcp = m.tcp;
         let tp = tcp.translation.vector;
         let obj_pose = m.poses[i];
@@ -601,6 +800,130 @@ impl Place {
         Some(())
     }
 
+    /// Plan a side entry: turn the hand about the vertical to face into the cavity, put the
+    /// object's origin as deep as the back wall allows while the hand stays out of the
+    /// opening, laterally clear of the side walls, just above the cavity's floor.
+    fn plan_side(&mut self, m: &Model, i: usize, tgt: &Target, se: SideEntry) -> Option<()> {
+        let region = tgt.region?;
+        let tp = m.tcp.translation.vector;
+        let d = se.d;
+        let e = Vector3::new(-d.y, d.x, 0.0);
+        let a = m.tcp.rotation * Vector3::z();
+        let turn = geometry::wrap(d.y.atan2(d.x) - a.y.atan2(a.x));
+        let d_rot = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), turn);
+        let rot = d_rot * m.tcp.rotation;
+        let origin = m.poses[i].translation.vector;
+        // The object's origin relative to the TCP, and its extents relative to the origin
+        // (along d, across, down), once the hand is turned.
+        let off = d_rot * (origin - tp);
+        let (mut fwd, mut back) = (f64::NEG_INFINITY, f64::INFINITY);
+        let (mut llo, mut lhi, mut zlo, mut zhi) = (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        );
+        for b in m.boxes_of(i) {
+            for c in b.obb.corners() {
+                let q = d_rot * (c - tp) - off;
+                fwd = fwd.max(q.dot(&d));
+                back = back.min(q.dot(&d));
+                llo = llo.min(q.dot(&e));
+                lhi = lhi.max(q.dot(&e));
+                zlo = zlo.min(q.z);
+                zhi = zhi.max(q.z);
+            }
+        }
+        if !fwd.is_finite() {
+            return None;
+        }
+        let along = |v: &V3| {
+            let r = region.pose.rotation.to_rotation_matrix();
+            (0..3)
+                .map(|k| r.matrix().column(k).dot(v).abs() * region.half[k])
+                .sum::<f64>()
+        };
+        let rc = region.center();
+        // Deep, clear of the back wall; the hand's front (the finger roots, 4.5 cm behind
+        // the TCP) out of the opening.
+        let off_d = off.dot(&d);
+        let s_goal = (se.back_s - fwd - 0.015).min(se.open_s - 0.005 + 0.045 + off_d);
+        if s_goal < rc.dot(&d) - along(&d) + 0.01 {
+            return None;
+        }
+        // Support under the goal, and room under the ceiling.
+        let r = bottom_radius(m, i).max(0.01);
+        let floor_at = |xy: &V3| {
+            m.support_top(tgt.parent, [xy.x, xy.y], r, rc.z + region.aabb_half().z)
+                .unwrap_or(rc.z - region.aabb_half().z)
+        };
+        // Across: the region's centre line, or the nearest line clear of the side walls.
+        let body: Vec<&model::WBox> = m
+            .boxes
+            .iter()
+            .filter(|w| w.entity == tgt.parent && w.part == 0)
+            .collect();
+        let l0 = rc.dot(&e);
+        let clear = |l: f64| {
+            let o = d * s_goal + e * l;
+            let z = floor_at(&o) + 0.01;
+            !(0..=4).any(|ks| {
+                (0..=4).any(|kl| {
+                    (0..=2).any(|kz| {
+                        let p = d * (s_goal + back + (fwd - back) * ks as f64 / 4.0)
+                            + e * (l + llo - 0.005 + (lhi - llo + 0.01) * kl as f64 / 4.0)
+                            + Vector3::new(0.0, 0.0, z + (zhi - zlo) * kz as f64 / 2.0);
+                        body.iter().any(|w| w.obb.contains(&p, 0.0))
+                    })
+                })
+            })
+        };
+        // The middle of the clear stretch nearest the region's centre line (the object
+        // drifts a little as it slides).
+        let ls: Vec<f64> = (-40..=40).map(|k| l0 + 0.005 * k as f64).collect();
+        let free: Vec<bool> = ls.iter().map(|&l| clear(l)).collect();
+        let near = (0..ls.len())
+            .filter(|&k| free[k])
+            .min_by(|&x, &y| (ls[x] - l0).abs().total_cmp(&(ls[y] - l0).abs()));
+        let l_goal = match near {
+            Some(k) => {
+                let (mut lo_k, mut hi_k) = (k, k);
+                while lo_k > 0 && free[lo_k - 1] {
+                    lo_k -= 1;
+                }
+                while hi_k + 1 < ls.len() && free[hi_k + 1] {
+                    hi_k += 1;
+                }
+                (ls[lo_k] + ls[hi_k]) / 2.0
+            }
+            None => l0,
+        };
+        let o = d * s_goal + e * l_goal;
+        let support = floor_at(&o);
+        if support + 0.008 + (zhi - zlo) > se.ceiling - 0.004 {
+            return None;
+        }
+        self.support = support;
+        let hang = zlo + off.z;
+        let release = support + 0.008 - hang;
+        let point = Vector3::new(o.x, o.y, support);
+        self.point = point;
+        self.goal = Vector3::new(point.x - off.x, point.y - off.y, release);
+        self.rot = rot;
+        let depth = (s_goal + fwd - se.open_s + 0.03).max(0.0);
+        let entry = self.goal - d * depth;
+        self.side = Some((se, entry));
+        self.grip_offset = origin - tp;
+        self.zt = (path_top(m, &tp, &entry, 0.06, &[i]) - hang + 0.035)
+            .max(release + 0.04)
+            .max(tp.z);
+        self.retreat_to = entry + Vector3::new(0.0, 0.0, 0.09);
+        if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
+            eprintln!("place side d {:.2?} open {:.3} back {:.3} s_goal {s_goal:.3} fwd {fwd:.3} off_d {off_d:.3} l {l_goal:.3} (centre {l0:.3}) goal {:.3?} entry {:.3?} ceiling {:.3} support {support:.3}", d.xy().as_slice(), se.open_s, se.back_s, self.goal.as_slice(), entry.as_slice(), se.ceiling);
+        }
+        Some(())
+    }
+
     /// Keep the object's origin over the target point as it swings in the grasp (only once
     /// the hand is turned as planned).
     fn track(&mut self, m: &Model) {
@@ -645,8 +968,14 @@ impl Place {
                 Out::Act(servo(m, &up, &m.tcp.rotation.clone(), CLOSE, 0.5))
             }
             PlacePhase::Carry => {
-                self.track(m);
-                let above = Vector3::new(self.goal.x, self.goal.y, self.zt);
+                let over = match self.side {
+                    Some((_, entry)) => entry,
+                    None => {
+                        self.track(m);
+                        self.goal
+                    }
+                };
+                let above = Vector3::new(over.x, over.y, self.zt);
                 if (dist(m, &above) < 0.01 && rot_err(m, &self.rot) < 0.05) || self.t > 120 {
                     self.last_z = m.tcp.translation.vector.z;
                     self.stall = 0;
@@ -654,6 +983,48 @@ impl Place {
                     return self.step(scene, m);
                 }
                 Out::Act(servo(m, &above, &self.rot, CLOSE, 0.7))
+            }
+            PlacePhase::Lower if self.side.is_some() => {
+                // Down in front of the opening, the object outside it.
+                let entry = self.side.expect("side").1;
+                if dist(m, &entry) < 0.006 || self.t > 60 {
+                    self.last_z = m.tcp.translation.vector.dot(&self.side.expect("side").0.d);
+                    self.stall = 0;
+                    self.go(PlacePhase::Slide);
+                    return self.step(scene, m);
+                }
+                let v = if m.tcp.translation.vector.z - entry.z > 0.04 {
+                    0.35
+                } else {
+                    0.12
+                };
+                Out::Act(servo(m, &entry, &self.rot, CLOSE, v))
+            }
+            PlacePhase::Slide => {
+                self.track(m);
+                let d = self.side.expect("side").0.d;
+                let s = m.tcp.translation.vector.dot(&d);
+                if s > self.last_z + 0.0008 {
+                    self.stall = 0;
+                } else {
+                    self.stall += 1;
+                }
+                self.last_z = s;
+                if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
+                    eprintln!(
+                        "place slide t {} tcp {:.3?} goal {:.3?} rot_err {:.3} q {:.2?}",
+                        self.t,
+                        m.tcp.translation.vector.as_slice(),
+                        self.goal.as_slice(),
+                        rot_err(m, &self.rot),
+                        m.q.as_slice()
+                    );
+                }
+                if dist(m, &self.goal) < 0.005 || (self.stall >= 4 && self.t > 6) || self.t > 80 {
+                    self.go(PlacePhase::Release);
+                    return self.step(scene, m);
+                }
+                Out::Act(servo(m, &self.goal, &self.rot, CLOSE, 0.1))
             }
             PlacePhase::Lower => {
                 self.track(m);
@@ -699,8 +1070,41 @@ impl Place {
                 let g = (CLOSE - 0.5 * self.t as f64).max(OPEN);
                 Out::Act(servo(m, &p, &self.rot, g, 0.05))
             }
+            PlacePhase::Retreat if self.side.is_some() && !self.backed => {
+                // Back out of the opening before going up.
+                let entry = self.side.expect("side").1;
+                let p = m.tcp.translation.vector;
+                let out = Vector3::new(entry.x, entry.y, p.z);
+                if dist(m, &out) < 0.01 || self.t > 40 {
+                    self.backed = true;
+                    self.retreat_to = out + Vector3::new(0.0, 0.0, 0.09);
+                    // Up with the hand turned back to pointing down, as the next skill
+                    // expects to start.
+                    let phi = model::closing_angle(&m.tcp.rotation);
+                    let at = |phi: f64| {
+                        m.reach_cost(&geometry::Iso::from_parts(
+                            self.retreat_to.into(),
+                            down_with_closing(phi),
+                        ))
+                    };
+                    let phi = [
+                        phi,
+                        phi + std::f64::consts::FRAC_PI_2,
+                        phi - std::f64::consts::FRAC_PI_2,
+                    ]
+                    .into_iter()
+                    .min_by(|a, b| at(*a).total_cmp(&at(*b)))
+                    .expect("three");
+                    self.rot = down_with_closing(phi);
+                    self.go(PlacePhase::Retreat);
+                    return self.step(scene, m);
+                }
+                Out::Act(servo(m, &out, &self.rot, OPEN, 0.2))
+            }
             PlacePhase::Retreat => {
-                if dist(m, &self.retreat_to) < 0.015 || self.t > 30 {
+                let turned = self.side.is_none() || rot_err(m, &self.rot) < 0.1;
+                let limit = if self.side.is_some() { 50 } else { 30 };
+                if (dist(m, &self.retreat_to) < 0.015 && turned) || self.t > limit {
                     return Out::Done { held: None };
                 }
                 Out::Act(servo(m, &self.retreat_to, &self.rot, OPEN, 0.4))
@@ -1176,6 +1580,11 @@ pub struct Articulate {
     up: f64,
     /// Open a drawer as far as it goes, not just past the threshold.
     full: bool,
+    /// Steps spent over a door's or knob's pre-contact point with the hand not turning
+    /// there, and whether the closing axis was flipped half a turn for it (the wrist at
+    /// its limit the one way).
+    stuck: u32,
+    flip: bool,
 }
 
 impl Articulate {
@@ -1193,6 +1602,8 @@ impl Articulate {
             rot: Quat::identity(),
             up: 1.0,
             full: false,
+            stuck: 0,
+            flip: false,
         }
     }
 
@@ -1210,10 +1621,17 @@ impl Articulate {
         // A drawer to be widened is opened as far as it goes (the room a bowl needs to be
         // lowered in past the drawer above); everything else a margin past the threshold,
         // inside the joint range.
-        let full = self.full && self.open && cat.joints[k].is_slide();
+        // A door to be widened goes most of the way to its stop (pressed onto the stop, a
+        // door springs back).
+        let full = self.full && self.open;
+        let stop = if cat.joints[k].is_slide() {
+            0.004
+        } else {
+            0.15
+        };
         let goal = match t {
-            Threshold::Lt(_) | Threshold::Le(_) if full => lo + 0.004,
-            Threshold::Gt(_) | Threshold::Ge(_) if full => hi - 0.004,
+            Threshold::Lt(_) | Threshold::Le(_) if full => lo + stop,
+            Threshold::Gt(_) | Threshold::Ge(_) if full => hi - stop,
             Threshold::Lt(v) | Threshold::Le(v) => {
                 (v - 0.1 * (v - lo).abs().max(0.01)).max(lo + 0.002)
             }
@@ -1221,9 +1639,14 @@ impl Articulate {
                 (v + 0.1 * (hi - v).abs().max(0.01)).min(hi - 0.002)
             }
         };
+        let slack = if cat.joints[k].is_slide() {
+            0.003
+        } else {
+            0.05
+        };
         let done = match t {
-            Threshold::Lt(_) | Threshold::Le(_) if full => q <= goal + 0.003,
-            Threshold::Gt(_) | Threshold::Ge(_) if full => q >= goal - 0.003,
+            Threshold::Lt(_) | Threshold::Le(_) if full => q <= goal + slack,
+            Threshold::Gt(_) | Threshold::Ge(_) if full => q >= goal - slack,
             Threshold::Lt(_) | Threshold::Le(_) => q <= goal + 0.5 * (t.value() - goal),
             Threshold::Gt(_) | Threshold::Ge(_) => q >= goal - 0.5 * (goal - t.value()),
         };
@@ -1281,6 +1704,23 @@ impl Articulate {
             }
         }
         Some(art)
+    }
+
+    /// Before an object is slid into side-entry region `target` (a microwave's cavity):
+    /// its container's door swung open most of the way, so that the arm reaching in
+    /// passes clear of it. `None` if there is no door or it is open that far already.
+    pub fn widen_door(scene: &Scene, m: &Model, target: &str) -> Option<Articulate> {
+        side_entry(scene, m, target)?;
+        let r = scene.region(target)?;
+        let i = m.index(&r.target)?;
+        let cat = m.entities[i].cat?;
+        if cat.joints.len() != 1 || cat.joints[0].is_slide() {
+            return None;
+        }
+        let mut art = Articulate::new(r.target.clone(), true, "open");
+        art.full = true;
+        let (_, done) = art.goal(m, i, 0)?;
+        (!done).then_some(art)
     }
 
     fn step(&mut self, scene: &Scene, m: &Model) -> Out {
@@ -1541,8 +1981,10 @@ impl Articulate {
                 .sum::<f64>()
         };
         let standoff = thick + FINGER_HALF[0] + 0.004;
+        let flip = if self.flip { std::f64::consts::PI } else { 0.0 };
         let phi =
-            model::nearest_closing(rdir.y.atan2(rdir.x), model::closing_angle(&m.tcp.rotation));
+            model::nearest_closing(rdir.y.atan2(rdir.x), model::closing_angle(&m.tcp.rotation))
+                + flip;
         let rot = down_with_closing(phi);
         // Low enough to meet the lever, clear of everything else (other parts of the fixture,
         // the table) under the closed fingers.
@@ -1560,7 +2002,7 @@ impl Articulate {
         let behind = Vector3::new(contact.x, contact.y, z) - v * standoff;
         let pre = behind - v * 0.04;
         if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
-            eprintln!("hinge q {q:.3} goal {goal:.3} pivot {pivot:?} far {far:?} contact {contact:?} v {v:?} behind {behind:?} pre {pre:?} zt {:.3} phase {:?} t {}", self.zt, self.phase, self.t);
+            eprintln!("hinge q {q:.3} goal {goal:.3} pivot {:.3?} far {:.3?} contact {:.3?} v {:.3?} behind {:.3?} pre {:.3?} tcp {:.3?} rot_err {:.3} q {:.2?} zt {:.3} phase {:?} t {}", pivot.as_slice(), far.as_slice(), contact.as_slice(), v.as_slice(), behind.as_slice(), pre.as_slice(), m.tcp.translation.vector.as_slice(), rot_err(m, &rot), m.q.as_slice(), self.zt, self.phase, self.t);
         }
         match self.phase {
             ArtPhase::Approach | ArtPhase::Engage | ArtPhase::Close => {
@@ -1578,7 +2020,17 @@ impl Articulate {
                 if self.t > 160 {
                     return Out::GiveUp;
                 }
-                let w = travel(m, &pre, self.zt);
+                // Down beside the lever only with the hand turned as planned (a long hand
+                // still turning sweeps into the door).
+                let mut w = travel(m, &pre, self.zt);
+                let tcp = m.tcp.translation.vector;
+                if (tcp - pre).xy().norm() < 0.015 && rot_err(m, &rot) > 0.15 {
+                    w = Vector3::new(pre.x, pre.y, tcp.z.max(self.zt));
+                    self.stuck += 1;
+                    if self.stuck == 15 {
+                        self.flip = !self.flip;
+                    }
+                }
                 Out::Act(servo(m, &w, &rot, CLOSE, 0.6))
             }
             ArtPhase::Move => {
@@ -1683,16 +2135,37 @@ pub enum Skill {
     Rotate(Box<Rotate>),
 }
 
+/// A pick of `object` for a place into `into` (an inside-place's target): the handle is
+/// grasped, the hand horizontal, where that place must enter from the side.
+fn pick_for(scene: &Scene, m: &Model, object: String, into: Option<&str>) -> Pick {
+    let mut p = Pick::new(object);
+    p.prefer_handle = into.is_some_and(|t| side_entry(scene, m, t).is_some());
+    p
+}
+
 impl Skill {
+    /// The skill for `task`; `next` is the plan's following task (a pick looks ahead to
+    /// the place it serves).
     pub fn new(
         task: Task,
-        _scene: &Scene,
+        scene: &Scene,
         model: &Model,
         held: Option<String>,
         slot: (usize, usize),
+        next: Option<&Task>,
     ) -> Skill {
         match task {
-            Task::Pick { object } => Skill::Pick(Pick::new(object)),
+            Task::Pick { object } => {
+                let into = match next {
+                    Some(Task::Place {
+                        object: o,
+                        target,
+                        inside: true,
+                    }) if *o == object => Some(target.as_str()),
+                    _ => None,
+                };
+                Skill::Pick(pick_for(scene, model, object, into))
+            }
             Task::Place {
                 object,
                 target,
@@ -1705,8 +2178,10 @@ impl Skill {
                     Skill::Place(place)
                 } else {
                     // Not in the hand (an earlier pick failed or the plan omits it): pick first.
+                    let into = inside.then_some(place.target.as_str());
+                    let pick = pick_for(scene, model, object, into);
                     Skill::PickPlace(Box::new(PickPlace {
-                        pick: Some(Pick::new(object)),
+                        pick: Some(pick),
                         place,
                         drops: 0,
                     }))
@@ -1753,6 +2228,7 @@ impl Skill {
                 PlacePhase::Lift => "place:lift",
                 PlacePhase::Carry => "place:carry",
                 PlacePhase::Lower => "place:lower",
+                PlacePhase::Slide => "place:slide",
                 PlacePhase::Release => "place:release",
                 PlacePhase::Retreat => "place:retreat",
             }
@@ -1820,11 +2296,12 @@ impl Skill {
             if drops >= 2 {
                 return Out::GiveUp;
             }
-            let mut place = Place::new(obj.clone(), target, inside);
+            let pick = pick_for(scene, m, obj.clone(), inside.then_some(target.as_str()));
+            let mut place = Place::new(obj, target, inside);
             place.slot = slot;
             place.slots = slots;
             *self = Skill::PickPlace(Box::new(PickPlace {
-                pick: Some(Pick::new(obj)),
+                pick: Some(pick),
                 place,
                 drops: drops + 1,
             }));
