@@ -212,7 +212,7 @@ pub fn plan(model: &Model, i: usize) -> Option<Grasp> {
         let open = 0.022;
         let phi = super::model::nearest_closing(theta, tcp_phi);
         // Room for the fingers and hand (other entities).
-        let floor = model.gripper_floor([w.x, w.y], [d.x, d.y], 2.0 * open, &[i], 0.004);
+        let floor = model.gripper_floor_exact([w.x, w.y], [d.x, d.y], 2.0 * open, &[i], 0.004);
         if floor > zr {
             continue;
         }

@@ -208,6 +208,33 @@ impl ScriptedExpert {
         }
     }
 
+    /// Before an open step of a drawer that the next steps put an object in: the move of
+    /// that object out from under the drawer's way, if it is needed.
+    fn clear_ahead(&self, model: &Model) -> Option<skills::PickPlace> {
+        let Some(Ok(Task::Open { target })) = self.tasks.get(self.pointer) else {
+            return None;
+        };
+        if self.held.is_some() {
+            return None;
+        }
+        let object = match self.tasks.get(self.pointer + 1) {
+            Some(Ok(Task::Pick { object })) => object,
+            Some(Ok(Task::Place { object, .. })) => object,
+            _ => return None,
+        };
+        // Only for an object the plan then puts into this drawer.
+        let into = self.tasks[self.pointer + 1..].iter().any(|t| {
+            matches!(t, Ok(Task::Place { object: o, target: r, inside: true })
+            if o == object && self.scene.region(r).is_some_and(|reg| {
+                reg.target == *target || r.starts_with(target.as_str())
+            }))
+        });
+        if !into {
+            return None;
+        }
+        skills::Articulate::clear_from_under(&self.scene, model, target, object)
+    }
+
     /// The first open/close/turn step whose threshold no longer holds and that has not been
     /// redone yet (only with the hand empty).
     fn undone_articulation(&self, model: &Model) -> Option<usize> {
@@ -309,7 +336,10 @@ impl Controller for ScriptedExpert {
                 // pull it out fully first (with the hand still free); likewise a door
                 // only just open in front of a cavity the object is slid into.
                 self.widened = Some(self.pointer);
-                if let Some((object, target)) = self.drawer_target_ahead() {
+                if let Some(pp) = self.clear_ahead(&model) {
+                    self.skill = Some(Skill::PickPlace(Box::new(pp)));
+                    self.prep = true;
+                } else if let Some((object, target)) = self.drawer_target_ahead() {
                     if let Some(art) =
                         skills::Articulate::widen_drawer(&self.scene, &model, &target, &object)
                             .or_else(|| {

@@ -1706,6 +1706,117 @@ impl Articulate {
         Some(art)
     }
 
+    /// Before drawer `target` is opened for `object` that a later step puts in it: if the
+    /// drawer pulled out would come over the object (the hand could then no longer get down
+    /// to it), the object moved aside first to a free spot of the table nearby, clear of
+    /// the drawer's swept footprint. `None` if there is no need or no such spot.
+    pub fn clear_from_under(
+        scene: &Scene,
+        m: &Model,
+        target: &str,
+        object: &str,
+    ) -> Option<PickPlace> {
+        let (i, k) = joint_target(scene, m, target)?;
+        let cat = m.entities[i].cat?;
+        if !cat.joints[k].is_slide() {
+            return None;
+        }
+        let j = m.index(object)?;
+        let mut art = Articulate::new(target.to_string(), true, "open");
+        art.full = true;
+        let (goal, done) = art.goal(m, i, k)?;
+        if done {
+            return None;
+        }
+        let spec = &cat.joints[k];
+        let axis = m.poses[i].rotation * V3::new(spec.axis[0], spec.axis[1], spec.axis[2]);
+        let shift = axis * (goal - m.joints[i][k]);
+        let (olo, ohi) = m.aabb(j);
+        // Room for the hand beside the object's rim.
+        let margin = 0.04;
+        let over = |lo: V3, hi: V3| {
+            m.boxes
+                .iter()
+                .filter(|b| b.entity == i && b.part == k + 1)
+                .any(|b| {
+                    let (bl, bh) = (b.lo + shift, b.hi + shift);
+                    bl.x < hi.x + margin
+                        && bh.x > lo.x - margin
+                        && bl.y < hi.y + margin
+                        && bh.y > lo.y - margin
+                        && bl.z > lo.z
+                })
+        };
+        let debug = std::env::var_os("NSVLA_EXPERT_DEBUG").is_some();
+        if debug {
+            eprintln!(
+                "clear_from_under {object}: drawer goal {goal:.3} shift {:.3?} over {}",
+                shift.as_slice(),
+                over(olo, ohi)
+            );
+        }
+        if !over(olo, ohi) {
+            return None;
+        }
+        let p0 = m.poses[j].translation.vector;
+        let (lo_off, hi_off) = (olo - p0, ohi - p0);
+        let r = ((ohi - olo).x.max((ohi - olo).y) / 2.0).max(0.02);
+        let (tlo, thi) = m.aabb(m.arena);
+
+        // (An arena without collision boxes of its own: the arm's reach decides.)
+        let on_table = |p: &V3| {
+            (thi - tlo).x <= 0.0
+                || (p.x > tlo.x + r + 0.05
+                    && p.x < thi.x - r - 0.05
+                    && p.y > tlo.y + r + 0.05
+                    && p.y < thi.y - r - 0.05)
+        };
+        let mut best: Option<(f64, V3)> = None;
+        for step in 1..=8 {
+            let dist = 0.03 * step as f64;
+            for a in 0..16 {
+                let th = a as f64 * std::f64::consts::TAU / 16.0;
+                let p = p0 + Vector3::new(th.cos(), th.sin(), 0.0) * dist;
+                if !on_table(&p) || over(p + lo_off, p + hi_off) {
+                    continue;
+                }
+                // Nothing else there, nor under the drawer as it is now.
+                let free = m
+                    .height_at(
+                        &model::disc([p.x, p.y], r + 0.015),
+                        |b| b.entity != j && !m.entities[b.entity].arena,
+                        f64::INFINITY,
+                    )
+                    .is_none();
+                if !free {
+                    continue;
+                }
+                let above = geometry::Iso::from_parts(
+                    Vector3::new(p.x, p.y, ohi.z + 0.05).into(),
+                    m.tcp.rotation,
+                );
+                let cost = dist + 10.0 * m.reach_cost(&above);
+                if best.is_none_or(|(c, _)| cost < c) {
+                    best = Some((cost, p));
+                }
+            }
+            if best.is_some() {
+                break;
+            }
+        }
+        if debug {
+            eprintln!("clear_from_under {object}: spot {:.3?}", best.map(|b| b.1));
+        }
+        let (_, p) = best?;
+        let mut place = Place::new(object.to_string(), String::new(), false);
+        place.fixed = Some(p);
+        Some(PickPlace {
+            pick: Some(Pick::new(object.to_string())),
+            place,
+            drops: 0,
+        })
+    }
+
     /// Before an object is slid into side-entry region `target` (a microwave's cavity):
     /// its container's door swung open most of the way, so that the arm reaching in
     /// passes clear of it. `None` if there is no door or it is open that far already.
