@@ -646,6 +646,107 @@ fn a_bowl_goes_into_a_partly_open_bottom_drawer_which_is_then_pushed_shut() {
     assert_eq!(r.pscr, 1.0);
 }
 
+/// Records, every control step, the TCP's approach axis and the poses of named entities
+/// and their joint values.
+struct Track {
+    names: Vec<&'static str>,
+    /// Per step: the approach axis's vertical component, and per name (pos, joints).
+    steps: Vec<(f32, Vec<([f32; 3], Vec<f32>)>)>,
+}
+
+impl nsvla_runtime::episode::Observer for Track {
+    fn record(&mut self, obs: &Observation, _d: &Decision, _a: &Action) {
+        let q = obs.proprio.ee_quat;
+        let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            q[3], q[0], q[1], q[2],
+        ));
+        let approach = q * Vector3::z();
+        let per = self
+            .names
+            .iter()
+            .map(|n| {
+                let o = obs.object(n).unwrap_or_else(|| panic!("no `{n}` observed"));
+                (o.pos, o.joints.clone())
+            })
+            .collect();
+        self.steps.push((approach.z, per));
+    }
+}
+
+#[test]
+fn a_mug_is_slid_into_the_microwave_by_its_handle_and_the_door_closed() {
+    // The cavity has a ceiling: a hand over the mug cannot reach in. The expert pinches
+    // the handle with the hand horizontal, slides the mug in along the floor with the hand
+    // outside, and then closes the door.
+    let t = task(
+        "libero_10/KITCHEN_SCENE6_put_the_yellow_and_white_mug_in_the_microwave_and_close_it.bddl",
+        None,
+    );
+    let mut w = world(&t, 1);
+    let mut ex = ScriptedExpert::new(&t.scene);
+    let mut track = Track {
+        names: vec!["white_yellow_mug_1"],
+        steps: Vec::new(),
+    };
+    let r = run_episode(&mut w, &t.plan, &mut ex, t.horizon, &mut track);
+    assert!(r.success, "{:?} {:?}", r.goal, r.primitives);
+    assert_eq!(r.pscr, 1.0);
+    // The hand was horizontal while the mug was off the table.
+    let z0 = track.steps[0].1[0].0[2];
+    let horizontal_lift = track
+        .steps
+        .iter()
+        .any(|(az, per)| az.abs() < 0.3 && per[0].0[2] > z0 + 0.03);
+    assert!(
+        horizontal_lift,
+        "the mug was never carried with the hand horizontal"
+    );
+    // It stands upright in the cavity.
+    let mug = w.pose(idx(&w, "white_yellow_mug_1"));
+    let up = mug.rotation * Vector3::z();
+    assert!(up.z > 0.95, "the mug is tilted: up = {up:?}");
+}
+
+#[test]
+fn a_bowl_under_the_drawer_is_moved_aside_before_the_drawer_is_opened() {
+    // The top drawer pulled out comes over the bowl: seed 1 left no room for the hand to
+    // get down to the bowl once it was open. The bowl is moved first, then the drawer
+    // opened, then the bowl put in.
+    let t = task(
+        "libero_goal/open_the_top_drawer_and_put_the_bowl_inside.bddl",
+        None,
+    );
+    let mut w = world(&t, 1);
+    let mut ex = ScriptedExpert::new(&t.scene);
+    let mut track = Track {
+        names: vec!["akita_black_bowl_1", "wooden_cabinet_1"],
+        steps: Vec::new(),
+    };
+    let r = run_episode(&mut w, &t.plan, &mut ex, t.horizon, &mut track);
+    assert!(r.success, "{:?} {:?}", r.goal, r.primitives);
+    assert_eq!(r.pscr, 1.0);
+    let first = &track.steps[0].1;
+    let moved =
+        |p: [f32; 3]| ((p[0] - first[0].0[0]).powi(2) + (p[1] - first[0].0[1]).powi(2)).sqrt();
+    let drawer_moves = track
+        .steps
+        .iter()
+        .position(|(_, per)| {
+            per[1]
+                .1
+                .iter()
+                .zip(&first[1].1)
+                .any(|(q, q0)| (q - q0).abs() > 0.01)
+        })
+        .expect("the drawer was opened");
+    let bowl_then = track.steps[drawer_moves].1[0].0;
+    assert!(
+        moved(bowl_then) > 0.08,
+        "the bowl had moved {:.3} m when the drawer started to open",
+        moved(bowl_then)
+    );
+}
+
 #[test]
 fn open_and_close_follow_the_drawer_thresholds() {
     let t = task(KITCHEN, None);
