@@ -1376,10 +1376,18 @@ impl Push {
             }
             spot_only.get_or_insert(turn);
             let ahead = o + d * 0.05;
+            // What blocks the way: fixtures, and objects no lighter than the pushed one
+            // (a lighter one is shoved along).
+            let mass = |k: usize| m.entities[k].cat.and_then(|c| c.mass).unwrap_or(1.0);
+            let own = mass(i);
             let blocked = m
                 .height_at(
                     &model::disc([ahead.x, ahead.y], r),
-                    |b| b.entity != i && !m.entities[b.entity].arena,
+                    |b| {
+                        b.entity != i
+                            && !m.entities[b.entity].arena
+                            && (m.entities[b.entity].fixture || mass(b.entity) >= own)
+                    },
                     f64::INFINITY,
                 )
                 .is_some_and(|z| z > lo.z.max(m.surface_z) + 0.004);
@@ -1437,9 +1445,10 @@ impl Push {
         let goal = tgt.point;
         if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
             eprintln!(
-                "push {:?} t {} obj {:.3?} goal {:.3?} tcp {:.3?} region {:?}",
+                "push {:?} t {} turn {:.2} obj {:.3?} goal {:.3?} tcp {:.3?} region {:?}",
                 self.phase,
                 self.t,
+                self.turn,
                 m.poses[i].translation.vector.as_slice(),
                 goal.as_slice(),
                 m.tcp.translation.vector.as_slice(),
