@@ -1141,7 +1141,9 @@ fn slot_point(m: &Model, i: usize, b: &Obb, slot: usize, slots: usize) -> V3 {
         } else {
             (ay, wy, hy)
         };
-        let spacing = (w + 0.008)
+        // Neighbours 2.5 cm apart where the box has the room: a held object swings a
+        // little as it is lowered past the one already there.
+        let spacing = (w + 0.025)
             .max(2.0 * h / slots as f64)
             .min(2.0 * (h - 0.004) / (slots - 1) as f64);
         let off = (slot as f64 - (slots - 1) as f64 / 2.0) * spacing;
