@@ -1561,6 +1561,27 @@ fn joint_target(scene: &Scene, m: &Model, name: &str) -> Option<(usize, usize)> 
     Some((i, cat.joint_index(j)?))
 }
 
+/// Whether drawer `k` of entity `i`, moved to joint value `goal`, has a box over the
+/// footprint `lo..hi` (widened by `margin`) and above its bottom.
+fn drawer_over(m: &Model, i: usize, k: usize, goal: f64, lo: V3, hi: V3, margin: f64) -> bool {
+    let Some(spec) = m.entities[i].cat.and_then(|c| c.joints.get(k)) else {
+        return false;
+    };
+    let axis = m.poses[i].rotation * V3::new(spec.axis[0], spec.axis[1], spec.axis[2]);
+    let shift = axis * (goal - m.joints[i][k]);
+    m.boxes
+        .iter()
+        .filter(|b| b.entity == i && b.part == k + 1)
+        .any(|b| {
+            let (bl, bh) = (b.lo + shift, b.hi + shift);
+            bl.x < hi.x + margin
+                && bh.x > lo.x - margin
+                && bl.y < hi.y + margin
+                && bh.y > lo.y - margin
+                && bl.z > lo.z
+        })
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum ArtPhase {
     Approach,
@@ -1693,24 +1714,8 @@ impl Articulate {
         // Not if the drawer pulled out further would come over the object to be picked
         // (the wrist could no longer get down to it).
         if let Some(j) = m.index(object) {
-            let spec = &cat.joints[k];
-            let axis = m.poses[i].rotation * V3::new(spec.axis[0], spec.axis[1], spec.axis[2]);
-            let shift = axis * (goal - m.joints[i][k]);
             let (olo, ohi) = m.aabb(j);
-            let margin = 0.0;
-            let over = m
-                .boxes
-                .iter()
-                .filter(|b| b.entity == i && b.part == k + 1)
-                .any(|b| {
-                    let (lo, hi) = (b.lo + shift, b.hi + shift);
-                    lo.x < ohi.x + margin
-                        && hi.x > olo.x - margin
-                        && lo.y < ohi.y + margin
-                        && hi.y > olo.y - margin
-                        && lo.z > olo.z
-                });
-            if over {
+            if drawer_over(m, i, k, goal, olo, ohi, 0.0) {
                 return None;
             }
         }
@@ -1739,30 +1744,13 @@ impl Articulate {
         if done {
             return None;
         }
-        let spec = &cat.joints[k];
-        let axis = m.poses[i].rotation * V3::new(spec.axis[0], spec.axis[1], spec.axis[2]);
-        let shift = axis * (goal - m.joints[i][k]);
         let (olo, ohi) = m.aabb(j);
         // Room for the hand beside the object's rim.
-        let margin = 0.04;
-        let over = |lo: V3, hi: V3| {
-            m.boxes
-                .iter()
-                .filter(|b| b.entity == i && b.part == k + 1)
-                .any(|b| {
-                    let (bl, bh) = (b.lo + shift, b.hi + shift);
-                    bl.x < hi.x + margin
-                        && bh.x > lo.x - margin
-                        && bl.y < hi.y + margin
-                        && bh.y > lo.y - margin
-                        && bl.z > lo.z
-                })
-        };
+        let over = |lo: V3, hi: V3| drawer_over(m, i, k, goal, lo, hi, 0.04);
         let debug = std::env::var_os("NSVLA_EXPERT_DEBUG").is_some();
         if debug {
             eprintln!(
-                "clear_from_under {object}: drawer goal {goal:.3} shift {:.3?} over {}",
-                shift.as_slice(),
+                "clear_from_under {object}: drawer goal {goal:.3} over {}",
                 over(olo, ohi)
             );
         }
