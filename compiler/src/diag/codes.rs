@@ -175,6 +175,9 @@ codes! {
     NsvExpectedStatement = ("E0706", Error, "a statement must start with a name, on its own line");
     NsvExpectedStatementEnd = ("E0707", Error, "a statement with a block must end after its `}`");
     NsvNestingTooDeep = ("E0708", Error, "brackets are nested too deeply");
+    /// `,`, `=`, `|` or `->` right before a `;`: written on its own line (as the
+    /// formatter writes every statement) it would continue into the next statement.
+    NsvDanglingContinuation = ("E0709", Error, "a statement ends in a continuation token (`,`, `=`, `->`, a pipe) before a `;`");
     NsvDanglingDoc = ("W0701", Warning, "a doc comment is not followed by a declaration");
 
     // ---- E08xx: .nsv declarations -----------------------------------------------------

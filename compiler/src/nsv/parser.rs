@@ -167,12 +167,24 @@ impl<'a> Parser<'a> {
     fn items(&mut self, in_block: bool) -> Vec<Statement> {
         let mut out: Vec<Statement> = Vec::new();
         let mut docs: Vec<Doc> = Vec::new();
+        // Where the last statement ended: a doc comment later on its line (a `;` may come
+        // between) trails it, as it does right after the statement; it is not a doc of the
+        // next one.
+        let mut last_end: Option<usize> = None;
         while let Some(kind) = self.kind() {
             match kind {
                 TokenKind::Newline | TokenKind::Semi => {
                     self.pos += 1;
                 }
                 TokenKind::Comment => {
+                    self.take_comment();
+                }
+                TokenKind::DocComment
+                    if last_end.is_some_and(|e| {
+                        let start = self.span().start;
+                        start >= e && !self.slice(&(e..start)).contains('\n')
+                    }) =>
+                {
                     self.take_comment();
                 }
                 TokenKind::DocComment => {
@@ -207,6 +219,7 @@ impl<'a> Parser<'a> {
                 }
                 TokenKind::Ident => {
                     let s = self.statement(std::mem::take(&mut docs));
+                    last_end = Some(s.span.end);
                     out.push(s);
                 }
                 TokenKind::LBrace => {
@@ -330,6 +343,20 @@ impl<'a> Parser<'a> {
                     }
                 }
                 TokenKind::Semi => {
+                    if continues(self.last) {
+                        let sp = self.span();
+                        let d = self.error(
+                            Code::NsvDanglingContinuation,
+                            "the statement ends right after a continuation token",
+                            sp,
+                            "this `;` ends it",
+                        );
+                        d.help = Some(
+                            "remove the `,`, `=`, `|` or `->` before the `;`, or finish the \
+                             statement"
+                                .into(),
+                        );
+                    }
                     self.pos += 1;
                     break;
                 }
@@ -671,6 +698,23 @@ mod tests {
             ["E0701", "E0703", "E0702", "E0704", "E0702", "E0701"],
             "{e:#?}"
         );
+    }
+
+    #[test]
+    fn a_doc_comment_at_the_end_of_a_statements_line_documents_nothing() {
+        // With or without a `;` in between it trails the statement (the formatter keeps it
+        // there), so neither reading may make it the next statement's doc; on its own line
+        // it is.
+        let (trailing, e) = dump("goal a; /// d\ntype B\n");
+        assert!(e.is_empty(), "{e:?}");
+        assert_eq!(trailing, dump("goal a /// d\ntype B\n").0);
+        assert_eq!(trailing, dump("goal a\ntype B\n").0);
+        let (own_line, _) = dump("goal a\n/// d\ntype B\n");
+        assert_ne!(own_line, trailing);
+        // The case proptest found: the formatter's output must read as its input did.
+        let src = "; goalpre;/// d\ncompile *\n";
+        let once = crate::nsv::fmt::format(src).expect("valid");
+        assert_eq!(dump(&once).0, dump(src).0, "{once}");
     }
 
     #[test]
