@@ -156,6 +156,13 @@ pub fn plan(model: &Model, i: usize) -> Option<Grasp> {
             let u = dir(axis);
             let n = Vector3::new(-u.y, u.x, 0.0);
             let (ulo, uhi, nlo, nhi) = extents(&top, &origin, &u, &n);
+            // A knob stands near the middle (a lid's); the raised end of a pan's handle,
+            // far out, is no knob: held there the object tips out of the fingers.
+            let kc = origin + u * ((ulo + uhi) / 2.0) + n * ((nlo + nhi) / 2.0);
+            let reach = 0.3 * (hi - lo).xy().amax();
+            if (kc - origin).xy().norm() > reach.max(0.02) {
+                continue;
+            }
             if uhi - ulo <= 0.04 && nhi - nlo <= 0.05 {
                 // The knob's own bottom: the tips must stay above what it sits on.
                 let below: Vec<&WBox> = boxes
@@ -189,7 +196,13 @@ pub fn plan(model: &Model, i: usize) -> Option<Grasp> {
     else {
         return None;
     };
-    let zr = hi.z - 0.012;
+    // At the wall's own top (a handle may stand higher than the rim).
+    let wall_top = ring
+        .iter()
+        .filter(|b| (b.obb.center() - c).xy().norm() <= r + 0.012)
+        .map(|b| b.hi.z)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let zr = if wall_top.is_finite() { wall_top } else { hi.z } - 0.012;
     let mut best: Option<(f64, Grasp)> = None;
     let base_xy = model.tcp.translation.vector;
     for k in 0..12 {

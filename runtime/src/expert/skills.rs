@@ -433,8 +433,9 @@ impl Pick {
                 let g = self.grasp.expect("planned");
                 if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
                     eprintln!(
-                        "pick approach t {} pre {:.3?} grasp {:.3?} phi {:.2} tcp {:.3?} zt {:.3}",
+                        "pick approach t {} {:?} pre {:.3?} grasp {:.3?} phi {:.2} tcp {:.3?} zt {:.3}",
                         self.t,
+                        g.kind,
                         self.pre.as_slice(),
                         g.pos.as_slice(),
                         g.phi,
