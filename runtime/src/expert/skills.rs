@@ -24,7 +24,8 @@ pub enum Out {
 
 /// Finger tip below the TCP (m).
 const TIP: f64 = 0.0086;
-/// Forward pitch of the hand when pushing a drawer shut (rad).
+/// Pitch of the hand when pushing: a drawer shut (finger tips leading) or an object along
+/// the table (finger tips trailing) (rad).
 const PUSH_PITCH: f64 = 0.6;
 /// Gripper command for a finger opening `s` (m per finger).
 fn grip_for(s: f64) -> f64 {
@@ -1427,10 +1428,13 @@ impl Push {
             }
         }
         let phi = d.y.atan2(d.x) + std::f64::consts::FRAC_PI_2; // closing axis across the push
-        let q = down_with_closing(model::nearest_closing(
-            phi,
-            model::closing_angle(&m.tcp.rotation),
-        ));
+        // The hand pitched back over the object, the finger tips trailing: the hand and
+        // wrist then keep off whatever stands behind the object (a cabinet's front and
+        // its handles), and the fingers' front faces lean down onto the object's edge, so
+        // a sloped rim is held down rather than climbed (upright fingers tipped plates up
+        // and over obstacles).
+        let phi = model::nearest_closing(phi, model::closing_angle(&m.tcp.rotation));
+        let q = model::down_pitched(phi, [-d.x, -d.y], PUSH_PITCH);
         let p = o - d * (ext + FINGER_HALF[0] + 0.004 - press);
         (Vector3::new(p.x, p.y, push_z), d, q)
     }
