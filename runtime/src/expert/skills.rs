@@ -1427,12 +1427,12 @@ impl Push {
                 ext = ext.max(-c.dot(&d));
             }
         }
-        let phi = d.y.atan2(d.x) + std::f64::consts::FRAC_PI_2; // closing axis across the push
-        // The hand pitched back over the object, the finger tips trailing: the hand and
-        // wrist then keep off whatever stands behind the object (a cabinet's front and
-        // its handles), and the fingers' front faces lean down onto the object's edge, so
-        // a sloped rim is held down rather than climbed (upright fingers tipped plates up
-        // and over obstacles).
+        // The closing axis across the push. The hand pitched back over the object, the
+        // finger tips trailing: the hand and wrist then keep off whatever stands behind the
+        // object (a cabinet's front and its handles), and the fingers' front faces lean
+        // down onto the object's edge, so a sloped rim is held down rather than climbed
+        // (upright fingers tipped plates up and over obstacles).
+        let phi = d.y.atan2(d.x) + std::f64::consts::FRAC_PI_2;
         let phi = model::nearest_closing(phi, model::closing_angle(&m.tcp.rotation));
         let q = model::down_pitched(phi, [-d.x, -d.y], PUSH_PITCH);
         let p = o - d * (ext + FINGER_HALF[0] + 0.004 - press);
