@@ -80,6 +80,13 @@ impl Obb {
         let m = r.matrix().abs();
         m * self.half
     }
+    /// Half extent of the box along the unit direction `v` (the support distance).
+    pub fn half_along(&self, v: &V3) -> f64 {
+        let r = self.pose.rotation.to_rotation_matrix();
+        (0..3)
+            .map(|k| r.matrix().column(k).dot(v).abs() * self.half[k])
+            .sum::<f64>()
+    }
     /// Top of the box along world z.
     pub fn top_z(&self) -> f64 {
         self.center().z + self.aabb_half().z

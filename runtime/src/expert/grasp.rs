@@ -62,14 +62,9 @@ fn extents(boxes: &[&WBox], origin: &V3, u: &V3, n: &V3) -> (f64, f64, f64, f64)
         f64::NEG_INFINITY,
     );
     for b in boxes {
-        let r = b.obb.pose.rotation.to_rotation_matrix();
         let c = b.obb.center() - origin;
-        let hu = (0..3)
-            .map(|k| (r.matrix().column(k).dot(u)).abs() * b.obb.half[k])
-            .sum::<f64>();
-        let hn = (0..3)
-            .map(|k| (r.matrix().column(k).dot(n)).abs() * b.obb.half[k])
-            .sum::<f64>();
+        let hu = b.obb.half_along(u);
+        let hn = b.obb.half_along(n);
         ulo = ulo.min(c.dot(u) - hu);
         uhi = uhi.max(c.dot(u) + hu);
         nlo = nlo.min(c.dot(n) - hn);

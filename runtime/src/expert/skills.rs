@@ -194,6 +194,14 @@ pub struct SideEntry {
     pub ceiling: f64,
 }
 
+/// The boxes of entity `e`'s fixed body (not of its drawers, door or knob).
+fn body_boxes(m: &Model, e: usize) -> Vec<&model::WBox> {
+    m.boxes
+        .iter()
+        .filter(|w| w.entity == e && w.part == 0)
+        .collect()
+}
+
 /// Whether the place target `name` is a side-entry region, and its geometry. Regions on a
 /// moving part (drawers) are not: they are entered from above once pulled out.
 pub fn side_entry(scene: &Scene, m: &Model, name: &str) -> Option<SideEntry> {
@@ -202,11 +210,7 @@ pub fn side_entry(scene: &Scene, m: &Model, name: &str) -> Option<SideEntry> {
     if tgt.moving || tgt.on_object || m.entities[tgt.parent].arena {
         return None;
     }
-    let body: Vec<&model::WBox> = m
-        .boxes
-        .iter()
-        .filter(|w| w.entity == tgt.parent && w.part == 0)
-        .collect();
+    let body = body_boxes(m, tgt.parent);
     let c = b.center();
     let ah = b.aabb_half();
     let (z0, z1) = (c.z - ah.z, c.z + ah.z);
@@ -382,50 +386,54 @@ impl Pick {
                     .map(|g| {
                         let mut h = g;
                         h.phi = geometry::wrap(g.phi + std::f64::consts::PI);
-                        if cost(&h) < cost(&g) {
-                            h
+                        let (cg, ch) = (cost(&g), cost(&h));
+                        if ch < cg {
+                            (h, ch)
                         } else {
-                            g
+                            (g, cg)
                         }
                     })
-                    .filter(|g| {
+                    .filter(|(g, c)| {
                         if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
                             eprintln!(
-                                "pick handle {:.3?} phi {:.2} reach cost {:.4}",
+                                "pick handle {:.3?} phi {:.2} reach cost {c:.4}",
                                 g.pos.as_slice(),
-                                g.phi,
-                                cost(g)
+                                g.phi
                             );
                         }
-                        cost(g) < 0.01
-                    });
+                        *c < 0.01
+                    })
+                    .map(|(g, _)| g);
                 let Some(g) = handle.or_else(|| grasp::plan(m, i)) else {
                     return Out::GiveUp;
                 };
                 let tcp = m.tcp.translation.vector;
-                if let Some(a) = g.approach {
+                (self.pre, self.zt) = match g.approach {
                     // Horizontal: down behind the handle, then in along the approach.
-                    self.pre = g.pos - a * 0.07;
-                    self.zt = (path_top(m, &tcp, &self.pre, 0.06, &[]) + TIP + 0.06)
-                        .max(g.pos.z + 0.1)
-                        .max(tcp.z.min(g.pos.z + 0.2));
-                    self.grasp = Some(g);
-                    self.go(PickPhase::Approach);
-                    return self.step(m);
-                }
-                let (_, hi) = m.aabb(i);
-                let floor = m.gripper_floor(
-                    [g.pos.x, g.pos.y],
-                    [g.phi.cos(), g.phi.sin()],
-                    2.0 * g.open,
-                    &[i],
-                    0.01,
-                );
-                let pre_z = (g.pos.z + 0.08).max(hi.z + TIP + 0.03).max(floor + 0.02);
-                self.pre = Vector3::new(g.pos.x, g.pos.y, pre_z);
-                self.zt = (path_top(m, &tcp, &self.pre, 0.06, &[]) + TIP + 0.04)
-                    .max(pre_z)
-                    .max(tcp.z.min(pre_z + 0.1));
+                    Some(a) => {
+                        let pre = g.pos - a * 0.07;
+                        let zt = (path_top(m, &tcp, &pre, 0.06, &[]) + TIP + 0.06)
+                            .max(g.pos.z + 0.1)
+                            .max(tcp.z.min(g.pos.z + 0.2));
+                        (pre, zt)
+                    }
+                    None => {
+                        let (_, hi) = m.aabb(i);
+                        let floor = m.gripper_floor(
+                            [g.pos.x, g.pos.y],
+                            [g.phi.cos(), g.phi.sin()],
+                            2.0 * g.open,
+                            &[i],
+                            0.01,
+                        );
+                        let pre_z = (g.pos.z + 0.08).max(hi.z + TIP + 0.03).max(floor + 0.02);
+                        let pre = Vector3::new(g.pos.x, g.pos.y, pre_z);
+                        let zt = (path_top(m, &tcp, &pre, 0.06, &[]) + TIP + 0.04)
+                            .max(pre_z)
+                            .max(tcp.z.min(pre_z + 0.1));
+                        (pre, zt)
+                    }
+                };
                 self.grasp = Some(g);
                 self.go(PickPhase::Approach);
                 self.step(m)
@@ -588,7 +596,10 @@ pub struct Place {
     goal: V3,
     rot: Quat,
     zt: f64,
+    /// The hand's last height while lowering, or its last position along the way in
+    /// while sliding into a cavity; `stall` counts the steps it did not progress.
     last_z: f64,
+    last_s: f64,
     stall: u32,
     retreat_to: V3,
     /// Put the object's origin over this point on whatever is below (instead of a target).
@@ -620,6 +631,7 @@ impl Place {
             rot: Quat::identity(),
             zt: 0.0,
             last_z: 0.0,
+            last_s: 0.0,
             stall: 0,
             retreat_to: V3::zeros(),
             fixed: None,
@@ -816,41 +828,20 @@ impl Place {
         let rot = d_rot * m.tcp.rotation;
         let origin = m.poses[i].translation.vector;
         // The object's origin relative to the TCP, and its extents relative to the origin
-        // (along d, across, down), once the hand is turned.
+        // (along d, across, down), once the hand is turned: now, along the directions
+        // that the turn takes to d and across it.
         let off = d_rot * (origin - tp);
-        let (mut fwd, mut back) = (f64::NEG_INFINITY, f64::INFINITY);
-        let (mut llo, mut lhi, mut zlo, mut zhi) = (
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-        );
-        for b in m.boxes_of(i) {
-            for c in b.obb.corners() {
-                let q = d_rot * (c - tp) - off;
-                fwd = fwd.max(q.dot(&d));
-                back = back.min(q.dot(&d));
-                llo = llo.min(q.dot(&e));
-                lhi = lhi.max(q.dot(&e));
-                zlo = zlo.min(q.z);
-                zhi = zhi.max(q.z);
-            }
-        }
-        if !fwd.is_finite() {
+        let (elo, ehi) = extents_along(m, i, &(d_rot.inverse() * d));
+        if !elo.x.is_finite() {
             return None;
         }
-        let along = |v: &V3| {
-            let r = region.pose.rotation.to_rotation_matrix();
-            (0..3)
-                .map(|k| r.matrix().column(k).dot(v).abs() * region.half[k])
-                .sum::<f64>()
-        };
+        let (back, fwd, llo, lhi, zlo, zhi) = (elo.x, ehi.x, elo.y, ehi.y, elo.z, ehi.z);
         let rc = region.center();
         // Deep, clear of the back wall; the hand's front (the finger roots, 4.5 cm behind
         // the TCP) out of the opening.
         let off_d = off.dot(&d);
         let s_goal = (se.back_s - fwd - 0.015).min(se.open_s - 0.005 + 0.045 + off_d);
-        if s_goal < rc.dot(&d) - along(&d) + 0.01 {
+        if s_goal < rc.dot(&d) - region.half_along(&d) + 0.01 {
             return None;
         }
         // Support under the goal, and room under the ceiling.
@@ -860,11 +851,7 @@ impl Place {
                 .unwrap_or(rc.z - region.aabb_half().z)
         };
         // Across: the region's centre line, or the nearest line clear of the side walls.
-        let body: Vec<&model::WBox> = m
-            .boxes
-            .iter()
-            .filter(|w| w.entity == tgt.parent && w.part == 0)
-            .collect();
+        let body = body_boxes(m, tgt.parent);
         let l0 = rc.dot(&e);
         let clear = |l: f64| {
             let o = d * s_goal + e * l;
@@ -990,7 +977,7 @@ impl Place {
                 // Down in front of the opening, the object outside it.
                 let entry = self.side.expect("side").1;
                 if dist(m, &entry) < 0.006 || self.t > 60 {
-                    self.last_z = m.tcp.translation.vector.dot(&self.side.expect("side").0.d);
+                    self.last_s = m.tcp.translation.vector.dot(&self.side.expect("side").0.d);
                     self.stall = 0;
                     self.go(PlacePhase::Slide);
                     return self.step(scene, m);
@@ -1006,12 +993,12 @@ impl Place {
                 self.track(m);
                 let d = self.side.expect("side").0.d;
                 let s = m.tcp.translation.vector.dot(&d);
-                if s > self.last_z + 0.0008 {
+                if s > self.last_s + 0.0008 {
                     self.stall = 0;
                 } else {
                     self.stall += 1;
                 }
-                self.last_z = s;
+                self.last_s = s;
                 if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
                     eprintln!(
                         "place slide t {} tcp {:.3?} goal {:.3?} rot_err {:.3} q {:.2?}",
@@ -1286,27 +1273,29 @@ fn bottom_radius(m: &Model, i: usize) -> f64 {
     r.max(0.01)
 }
 
-/// Footprint extents of entity `i` along its own yaw axes.
-fn footprint(m: &Model, i: usize, yaw: f64) -> (f64, f64) {
-    let u = Vector3::new(yaw.cos(), yaw.sin(), 0.0);
+/// Extents of entity `i`'s boxes relative to its origin along the horizontal unit `u`
+/// (`.x`), the horizontal normal to it (`.y`, `u` turned a quarter turn left) and the
+/// vertical (`.z`): the lowest and the highest corner on each.
+fn extents_along(m: &Model, i: usize, u: &V3) -> (V3, V3) {
     let n = Vector3::new(-u.y, u.x, 0.0);
     let o = m.poses[i].translation.vector;
-    let (mut a, mut b, mut c, mut d) = (
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-    );
+    let mut lo = V3::repeat(f64::INFINITY);
+    let mut hi = V3::repeat(f64::NEG_INFINITY);
     for bx in m.boxes_of(i) {
         for corner in bx.obb.corners() {
             let corner = corner - o;
-            a = a.min(corner.dot(&u));
-            b = b.max(corner.dot(&u));
-            c = c.min(corner.dot(&n));
-            d = d.max(corner.dot(&n));
+            let p = V3::new(corner.dot(u), corner.dot(&n), corner.z);
+            lo = lo.inf(&p);
+            hi = hi.sup(&p);
         }
     }
-    (b - a, d - c)
+    (lo, hi)
+}
+
+/// Footprint extents of entity `i` along its own yaw axes.
+fn footprint(m: &Model, i: usize, yaw: f64) -> (f64, f64) {
+    let (lo, hi) = extents_along(m, i, &Vector3::new(yaw.cos(), yaw.sin(), 0.0));
+    (hi.x - lo.x, hi.y - lo.y)
 }
 
 fn fits_rotated(ex: f64, ey: f64, oyaw: f64, byaw: f64, bx: f64, by: f64) -> bool {
@@ -1420,13 +1409,7 @@ impl Push {
         let d = nalgebra::Rotation2::new(turn) * d;
         let d = Vector3::new(d.x, d.y, 0.0).normalize();
         // Object half extent along d at the push height.
-        let mut ext: f64 = 0.0;
-        for b in m.boxes_of(i) {
-            for c in b.obb.corners() {
-                let c = c - o;
-                ext = ext.max(-c.dot(&d));
-            }
-        }
+        let ext = (-extents_along(m, i, &d).0.x).max(0.0);
         // The closing axis across the push. The hand pitched back over the object, the
         // finger tips trailing: the hand and wrist then keep off whatever stands behind the
         // object (a cabinet's front and its handles), and the fingers' front faces lean
@@ -1872,12 +1855,7 @@ impl Articulate {
             .min_by(|x, y| x.obb.center().dot(&a).total_cmp(&y.obb.center().dot(&a)));
         let Some(h) = handle else { return Out::GiveUp };
         let hc = h.obb.center();
-        let depth = {
-            let r = h.obb.pose.rotation.to_rotation_matrix();
-            (0..3)
-                .map(|c| r.matrix().column(c).dot(&a).abs() * h.obb.half[c])
-                .sum::<f64>()
-        };
+        let depth = h.obb.half_along(&a);
         // Of the two horizontal hands (closing axis up or down), the one the arm reaches.
         if self.phase == ArtPhase::Approach && self.t <= 1 {
             let p = hc - a * 0.09;
@@ -2089,12 +2067,7 @@ impl Articulate {
         let v = axis_w.cross(&rdir) * sign;
         let v = Vector3::new(v.x, v.y, 0.0).normalize();
         // Lever half thickness along v.
-        let thick = {
-            let r = lever.obb.pose.rotation.to_rotation_matrix();
-            (0..3)
-                .map(|cc| r.matrix().column(cc).dot(&v).abs() * lever.obb.half[cc])
-                .sum::<f64>()
-        };
+        let thick = lever.obb.half_along(&v);
         let standoff = thick + FINGER_HALF[0] + 0.004;
         let flip = if self.flip { std::f64::consts::PI } else { 0.0 };
         let phi =
