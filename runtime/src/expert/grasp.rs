@@ -182,15 +182,12 @@ pub fn plan(model: &Model, i: usize) -> Option<Grasp> {
 
     // ---- Rim ---------------------------------------------------------------------------
     let Some(Ring {
-        ring,
-        c,
-        r,
-        handle_dir,
-        ..
+        ring, c, r, handle, ..
     }) = fit_ring(&boxes, hi.z)
     else {
         return None;
     };
+    let handle_dir = handle.map(|s| s.y.atan2(s.x));
     // At the wall's own top (a handle may stand higher than the rim).
     let wall_top = ring
         .iter()
@@ -251,13 +248,14 @@ pub fn plan(model: &Model, i: usize) -> Option<Grasp> {
 }
 
 /// The wall ring of a hollow object: the boxes reaching its top, their centre and radius,
-/// and the boxes well outside it (a handle) with their mean direction from the centre.
+/// and the boxes well outside it (a handle) with the sum of their offsets from the centre
+/// (the handle's direction).
 struct Ring<'a> {
     ring: Vec<&'a WBox>,
     c: V3,
     r: f64,
     outliers: Vec<&'a WBox>,
-    handle_dir: Option<f64>,
+    handle: Option<V3>,
 }
 
 fn fit_ring<'a>(boxes: &[&'a WBox], top: f64) -> Option<Ring<'a>> {
@@ -286,18 +284,14 @@ fn fit_ring<'a>(boxes: &[&'a WBox], top: f64) -> Option<Ring<'a>> {
         .copied()
         .filter(|b| (b.obb.center() - c).xy().norm() > r + 0.012)
         .collect();
-    let handle_dir = if outliers.is_empty() {
-        None
-    } else {
-        let s: V3 = outliers.iter().map(|b| b.obb.center() - c).sum();
-        Some(s.y.atan2(s.x))
-    };
+    let handle =
+        (!outliers.is_empty()).then(|| outliers.iter().map(|b| b.obb.center() - c).sum::<V3>());
     Some(Ring {
         ring,
         c,
         r,
         outliers,
-        handle_dir,
+        handle,
     })
 }
 
@@ -308,8 +302,13 @@ fn fit_ring<'a>(boxes: &[&'a WBox], top: f64) -> Option<Ring<'a>> {
 pub fn plan_handle(model: &Model, i: usize) -> Option<Grasp> {
     let boxes: Vec<&WBox> = model.boxes_of(i).collect();
     let (lo, hi) = model.aabb(i);
-    let Ring { c, outliers, .. } = fit_ring(&boxes, hi.z)?;
-    let h = outliers.iter().map(|b| b.obb.center() - c).sum::<V3>().xy();
+    let Ring {
+        c,
+        outliers,
+        handle,
+        ..
+    } = fit_ring(&boxes, hi.z)?;
+    let h = handle?.xy();
     if h.norm() < 1e-6 {
         return None;
     }

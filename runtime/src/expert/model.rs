@@ -484,14 +484,19 @@ pub fn gripper_rects(xy: [f64; 2], closing: [f64; 2], opening: f64) -> Vec<([[f6
     out
 }
 
+/// The TCP orientation with closing axis `y` and approach axis `z` (orthonormal).
+fn tcp_frame(y: Vector3<f64>, z: Vector3<f64>) -> Quat {
+    let x = y.cross(&z);
+    let m = nalgebra::Matrix3::from_columns(&[x, y, z]);
+    UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(m))
+}
+
 /// The top-down TCP orientation with the fingers closing along the horizontal direction at
 /// angle `phi` (rad, from world x).
 pub fn down_with_closing(phi: f64) -> Quat {
     let y = Vector3::new(phi.cos(), phi.sin(), 0.0);
     let z = Vector3::new(0.0, 0.0, -1.0);
-    let x = y.cross(&z);
-    let m = nalgebra::Matrix3::from_columns(&[x, y, z]);
-    UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(m))
+    tcp_frame(y, z)
 }
 
 /// A TCP orientation pointing down with the fingers closing along angle `phi`, pitched by
@@ -504,9 +509,7 @@ pub fn down_pitched(phi: f64, toward: [f64; 2], theta: f64) -> Quat {
     let t = Vector3::new(toward[0], toward[1], 0.0);
     let t = (t - y * t.dot(&y)).normalize();
     let z = (Vector3::new(0.0, 0.0, -theta.cos()) + t * theta.sin()).normalize();
-    let x = y.cross(&z);
-    let m = nalgebra::Matrix3::from_columns(&[x, y, z]);
-    UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(m))
+    tcp_frame(y, z)
 }
 
 /// A horizontal TCP orientation approaching along `approach` (unit, horizontal) with the
@@ -514,9 +517,7 @@ pub fn down_pitched(phi: f64, toward: [f64; 2], theta: f64) -> Quat {
 pub fn horizontal_up(approach: [f64; 2], up: f64) -> Quat {
     let z = Vector3::new(approach[0], approach[1], 0.0).normalize();
     let y = Vector3::new(0.0, 0.0, up.signum());
-    let x = y.cross(&z);
-    let m = nalgebra::Matrix3::from_columns(&[x, y, z]);
-    UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(m))
+    tcp_frame(y, z)
 }
 
 /// A horizontal TCP orientation approaching along `approach` (unit, horizontal) with the
@@ -526,9 +527,7 @@ pub fn horizontal_with_closing(approach: [f64; 2], phi: f64) -> Quat {
     let z = Vector3::new(approach[0], approach[1], 0.0).normalize();
     let y = Vector3::new(phi.cos(), phi.sin(), 0.0);
     let y = (y - z * y.dot(&z)).normalize();
-    let x = y.cross(&z);
-    let m = nalgebra::Matrix3::from_columns(&[x, y, z]);
-    UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(m))
+    tcp_frame(y, z)
 }
 
 /// The closing-axis angle of a TCP orientation (angle of its y axis projected on xy).
