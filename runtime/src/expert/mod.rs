@@ -222,13 +222,14 @@ impl ScriptedExpert {
             Some(Ok(Task::Place { object, .. })) => object,
             _ => return None,
         };
-        // Only for an object the plan then puts into this drawer.
-        let into = self.tasks[self.pointer + 1..].iter().any(|t| {
-            matches!(t, Ok(Task::Place { object: o, target: r, inside: true })
-            if o == object && self.scene.region(r).is_some_and(|reg| {
-                reg.target == *target || r.starts_with(target.as_str())
-            }))
-        });
+        // Only for an object the plan then puts into this drawer (a region on the same
+        // joint as the one opened).
+        let drawer = skills::joint_target(&self.scene, model, target);
+        let into = drawer.is_some()
+            && self.tasks[self.pointer + 1..].iter().any(|t| {
+                matches!(t, Ok(Task::Place { object: o, target: r, inside: true })
+                    if o == object && skills::joint_target(&self.scene, model, r) == drawer)
+            });
         if !into {
             return None;
         }

@@ -1533,7 +1533,7 @@ impl Push {
 // ------------------------------------------------------------------------------------------
 
 /// Which joint of which entity a target name denotes, and the thresholds.
-fn joint_target(scene: &Scene, m: &Model, name: &str) -> Option<(usize, usize)> {
+pub(super) fn joint_target(scene: &Scene, m: &Model, name: &str) -> Option<(usize, usize)> {
     if let Some(i) = m.index(name) {
         let cat = m.entities[i].cat?;
         return if cat.joints.is_empty() {
