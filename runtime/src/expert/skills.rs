@@ -1680,6 +1680,24 @@ impl Articulate {
         Some(t.holds(*m.joints[i].get(k)?))
     }
 
+    /// For a drawer (a slide joint) that `target` names and that is not pulled out as far
+    /// as it goes: the skill pulling it out fully, the drawer's entity and joint, and the
+    /// joint value it goes to.
+    fn full_pull(
+        scene: &Scene,
+        m: &Model,
+        target: &str,
+    ) -> Option<(Articulate, usize, usize, f64)> {
+        let (i, k) = joint_target(scene, m, target)?;
+        if !m.entities[i].cat?.joints[k].is_slide() {
+            return None;
+        }
+        let mut art = Articulate::new(target.to_string(), true, "open");
+        art.full = true;
+        let (goal, done) = art.goal(m, i, k)?;
+        (!done).then_some((art, i, k, goal))
+    }
+
     /// If `target` names a drawer (a region on a slide joint) that is not pulled out as
     /// far as it goes, the skill that pulls it out (run before an object is put in it).
     pub fn widen_drawer(
@@ -1688,17 +1706,10 @@ impl Articulate {
         target: &str,
         object: &str,
     ) -> Option<Articulate> {
-        let (i, k) = joint_target(scene, m, target)?;
-        let cat = m.entities[i].cat?;
-        if !cat.joints[k].is_slide() || m.index(target).is_some() {
+        if m.index(target).is_some() {
             return None;
         }
-        let mut art = Articulate::new(target.to_string(), true, "open");
-        art.full = true;
-        let (goal, done) = art.goal(m, i, k)?;
-        if done {
-            return None;
-        }
+        let (art, i, k, goal) = Self::full_pull(scene, m, target)?;
         // Not if the drawer pulled out further would come over the object to be picked
         // (the wrist could no longer get down to it).
         if let Some(j) = m.index(object) {
@@ -1720,18 +1731,8 @@ impl Articulate {
         target: &str,
         object: &str,
     ) -> Option<PickPlace> {
-        let (i, k) = joint_target(scene, m, target)?;
-        let cat = m.entities[i].cat?;
-        if !cat.joints[k].is_slide() {
-            return None;
-        }
+        let (_, i, k, goal) = Self::full_pull(scene, m, target)?;
         let j = m.index(object)?;
-        let mut art = Articulate::new(target.to_string(), true, "open");
-        art.full = true;
-        let (goal, done) = art.goal(m, i, k)?;
-        if done {
-            return None;
-        }
         let (olo, ohi) = m.aabb(j);
         // Room for the hand beside the object's rim.
         let over = |lo: V3, hi: V3| drawer_over(m, i, k, goal, lo, hi, 0.04);
