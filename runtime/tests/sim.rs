@@ -8,13 +8,13 @@ use nalgebra::Vector3;
 use nsvla_compiler::diag::Code;
 use nsvla_compiler::ir::Plan;
 use nsvla_runtime::control::{Controller, Decision};
-use nsvla_runtime::episode::{run_episode, NoObserver};
+use nsvla_runtime::run::episode::{run_episode, NoObserver};
 use nsvla_runtime::expert::ScriptedExpert;
-use nsvla_runtime::geometry::{Iso, V3};
+use nsvla_runtime::sim::geometry::{Iso, V3};
 use nsvla_runtime::obs::{Action, Observation};
-use nsvla_runtime::predicates::{self, PredContext, WorldRegion};
+use nsvla_runtime::sim::predicates::{self, PredContext, WorldRegion};
 use nsvla_runtime::sim::{SimConfig, World};
-use nsvla_runtime::tasks::{self, Task};
+use nsvla_runtime::run::tasks::{self, Task};
 use rand::{Rng, SeedableRng};
 use std::path::PathBuf;
 
@@ -654,7 +654,7 @@ struct Track {
     steps: Vec<(f32, Vec<([f32; 3], Vec<f32>)>)>,
 }
 
-impl nsvla_runtime::episode::Observer for Track {
+impl nsvla_runtime::run::episode::Observer for Track {
     fn record(&mut self, obs: &Observation, _d: &Decision, _a: &Action) {
         let q = obs.proprio.ee_quat;
         let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
@@ -841,7 +841,7 @@ fn a_recorded_demo_reads_back_and_replays_to_success() {
     // DART noise makes some episodes fail; the first successful one of a few seeds.
     let (seed, ep, r) = (0..6)
         .map(|s| {
-            let (ep, r) = nsvla_runtime::record::record_episode(&t, s, 0.05, SimConfig::default())
+            let (ep, r) = nsvla_runtime::learn::record::record_episode(&t, s, 0.05, SimConfig::default())
                 .expect("record");
             (s, ep, r)
         })
@@ -850,8 +850,8 @@ fn a_recorded_demo_reads_back_and_replays_to_success() {
     assert_eq!(ep.steps.len() as u32, r.steps);
     let dir = std::env::temp_dir().join(format!("nsvla_demo_test_{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let path = nsvla_runtime::demo::write(&dir, &ep).expect("write");
-    let back = nsvla_runtime::demo::read(&path).expect("read");
+    let path = nsvla_runtime::learn::demo::write(&dir, &ep).expect("write");
+    let back = nsvla_runtime::learn::demo::read(&path).expect("read");
     std::fs::remove_dir_all(&dir).ok();
     assert_eq!(back.steps.len(), ep.steps.len());
     assert_eq!(back.steps[5].obs.proprio, ep.steps[5].obs.proprio);

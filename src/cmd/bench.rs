@@ -262,13 +262,13 @@ fn sim_config(set: Option<&str>) -> Result<SimConfig, Exit> {
 }
 
 fn sim(a: SimArgs) -> Exit {
-    use nsvla_runtime::episode::{run_episode, NoObserver};
+    use nsvla_runtime::run::episode::{run_episode, NoObserver};
     use nsvla_runtime::expert::ScriptedExpert;
     let cfg = match sim_config(a.set.as_deref()) {
         Ok(c) => c,
         Err(e) => return e,
     };
-    let scene = nsvla_runtime::tasks::bench_scene();
+    let scene = nsvla_runtime::run::tasks::bench_scene();
     let mut session = Session::new();
     let out = session.compile(scene.language.as_deref().unwrap_or_default(), &scene);
     let Some(plan) = out.plan else {
@@ -386,15 +386,14 @@ fn sim(a: SimArgs) -> Exit {
 }
 
 fn expert(a: ExpertArgs) -> Exit {
-    use nsvla_runtime::episode::{run_episode, NoObserver};
+    use nsvla_runtime::run::episode::{run_episode, NoObserver};
     use nsvla_runtime::expert::ScriptedExpert;
-    use std::sync::atomic::{AtomicUsize, Ordering};
-    use std::sync::Mutex;
+    use std::sync::atomic::Ordering;
     let cfg = match sim_config(a.set.as_deref()) {
         Ok(c) => c,
         Err(e) => return e,
     };
-    let files = match nsvla_runtime::tasks::list(&a.suite) {
+    let files = match nsvla_runtime::run::tasks::list(&a.suite) {
         Ok(f) => f,
         Err(e) => {
             return fail(Diagnostic::new(
@@ -414,7 +413,7 @@ fn expert(a: ExpertArgs) -> Exit {
     let mut tasks = Vec::new();
     let mut not_compiled = Vec::new();
     for f in &files {
-        match nsvla_runtime::tasks::load(f, None) {
+        match nsvla_runtime::run::tasks::load(f, None) {
             Ok(t) => tasks.push(t),
             Err((d, sources)) => {
                 eprint_diagnostics(&d, &sources);
@@ -433,65 +432,49 @@ fn expert(a: ExpertArgs) -> Exit {
         failures: Vec<String>,
     }
     let bar = indicatif::ProgressBar::new(tasks.len() as u64 * a.seeds);
-    let next = AtomicUsize::new(0);
-    let rows: Mutex<Vec<(usize, Row)>> = Mutex::new(Vec::new());
     let steps_total = std::sync::atomic::AtomicU64::new(0);
     let t0 = Instant::now();
-    std::thread::scope(|s| {
-        for _ in 0..a.jobs.max(1) {
-            s.spawn(|| loop {
-                let k = next.fetch_add(1, Ordering::SeqCst);
-                let Some(t) = tasks.get(k) else { break };
-                let mut row = Row {
-                    suite: t.suite.clone(),
-                    task: t.scene.id.clone(),
-                    episodes: a.seeds,
-                    successes: 0,
-                    pscr: 0.0,
-                    mean_steps: 0.0,
-                    failures: vec![],
-                };
-                for seed in a.first_seed..a.first_seed + a.seeds {
-                    match World::new(&t.scene, seed, cfg) {
-                        Err(d) => row.failures.push(format!("seed {seed}: {}", d.message)),
-                        Ok(mut w) => {
-                            let mut ex = ScriptedExpert::new(&t.scene);
-                            let r =
-                                run_episode(&mut w, &t.plan, &mut ex, t.horizon, &mut NoObserver);
-                            steps_total.fetch_add(r.steps as u64, Ordering::Relaxed);
-                            row.pscr += r.pscr;
-                            row.mean_steps += r.steps as f64;
-                            if r.success {
-                                row.successes += 1;
-                            } else {
-                                let why = match (&r.error, ex.status.gave_up) {
-                                    (Some(e), _) => format!("error: {}", e.message),
-                                    (None, Some(k)) => {
-                                        format!("gave up on step {} ({})", k + 1, ex.status.phase)
-                                    }
-                                    (None, None) => {
-                                        format!("horizon, last phase {}", ex.status.phase)
-                                    }
-                                };
-                                row.failures.push(format!("seed {seed}: {why}"));
+    let rows = nsvla_support::par::map(a.jobs, &tasks, |t| {
+        let mut row = Row {
+            suite: t.suite.clone(),
+            task: t.scene.id.clone(),
+            episodes: a.seeds,
+            successes: 0,
+            pscr: 0.0,
+            mean_steps: 0.0,
+            failures: vec![],
+        };
+        for seed in a.first_seed..a.first_seed + a.seeds {
+            match World::new(&t.scene, seed, cfg) {
+                Err(d) => row.failures.push(format!("seed {seed}: {}", d.message)),
+                Ok(mut w) => {
+                    let mut ex = ScriptedExpert::new(&t.scene);
+                    let r = run_episode(&mut w, &t.plan, &mut ex, t.horizon, &mut NoObserver);
+                    steps_total.fetch_add(r.steps as u64, Ordering::Relaxed);
+                    row.pscr += r.pscr;
+                    row.mean_steps += r.steps as f64;
+                    if r.success {
+                        row.successes += 1;
+                    } else {
+                        let why = match (&r.error, ex.status.gave_up) {
+                            (Some(e), _) => format!("error: {}", e.message),
+                            (None, Some(k)) => {
+                                format!("gave up on step {} ({})", k + 1, ex.status.phase)
                             }
-                        }
+                            (None, None) => format!("horizon, last phase {}", ex.status.phase),
+                        };
+                        row.failures.push(format!("seed {seed}: {why}"));
                     }
-                    bar.inc(1);
                 }
-                row.pscr /= a.seeds.max(1) as f64;
-                row.mean_steps /= a.seeds.max(1) as f64;
-                rows.lock()
-                    .unwrap_or_else(|e| e.into_inner())
-                    .push((k, row));
-            });
+            }
+            bar.inc(1);
         }
+        row.pscr /= a.seeds.max(1) as f64;
+        row.mean_steps /= a.seeds.max(1) as f64;
+        row
     });
     bar.finish_and_clear();
     let secs = t0.elapsed().as_secs_f64();
-    let mut rows = rows.into_inner().unwrap_or_else(|e| e.into_inner());
-    rows.sort_by_key(|(k, _)| *k);
-    let rows: Vec<Row> = rows.into_iter().map(|(_, r)| r).collect();
     let eps: u64 = rows.iter().map(|r| r.episodes).sum();
     let ok: u64 = rows.iter().map(|r| r.successes).sum();
     let good = rows

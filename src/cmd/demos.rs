@@ -1,16 +1,14 @@
 //! `nsvlac demos`: record demonstrations of the scripted expert on every task file of a
-//! directory; only successful episodes are kept (format: `nsvla_runtime::demo`), with a
+//! directory; only successful episodes are kept (format: `nsvla_runtime::learn::demo`), with a
 //! manifest `index.json`.
 
 use super::{eprint_diagnostics, print_json, Exit, Format};
 use nsvla_compiler::diag::{Code, Diagnostic, Sources};
-use nsvla_runtime::demo;
-use nsvla_runtime::record::record_episode;
+use nsvla_runtime::learn::demo;
+use nsvla_runtime::learn::record::record_episode;
 use nsvla_runtime::sim::SimConfig;
-use nsvla_runtime::tasks;
+use nsvla_runtime::run::tasks;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
 
 #[derive(clap::Args)]
 pub struct Args {
@@ -106,64 +104,47 @@ pub fn run(args: Args) -> Exit {
         )
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    let next = AtomicUsize::new(0);
-    let reports: Mutex<Vec<(usize, TaskReport)>> = Mutex::new(Vec::new());
-    let errors: Mutex<Vec<Diagnostic>> = Mutex::new(Vec::new());
     let cfg = SimConfig::default();
-    std::thread::scope(|s| {
-        for _ in 0..args.jobs.max(1) {
-            s.spawn(|| loop {
-                let k = next.fetch_add(1, Ordering::SeqCst);
-                let Some(task) = compiled.get(k) else { break };
-                let mut rep = TaskReport {
-                    suite: task.suite.clone(),
-                    task: task.scene.id.clone(),
-                    kept: 0,
-                    tried: 0,
-                    files: vec![],
-                    failures: vec![],
-                };
-                let mut seed = args.seed;
-                while rep.kept < args.per_task
-                    && rep.tried < args.per_task * args.tries_per_demo.max(1)
-                {
-                    rep.tried += 1;
-                    match record_episode(task, seed, args.noise, cfg) {
-                        Ok((ep, _)) if ep.success => match demo::write(&args.out, &ep) {
-                            Ok(p) => {
-                                rep.kept += 1;
-                                rep.files.push(
-                                    p.file_name()
-                                        .map(|n| n.to_string_lossy().into_owned())
-                                        .unwrap_or_default(),
-                                );
-                                bar.inc(1);
-                            }
-                            Err(d) => errors.lock().unwrap_or_else(|e| e.into_inner()).push(d),
-                        },
-                        Ok(_) => rep.failures.push(seed),
-                        Err(d) => {
-                            rep.failures.push(seed);
-                            errors
-                                .lock()
-                                .unwrap_or_else(|e| e.into_inner())
-                                .push(d.with_note(format!("task {} seed {seed}", task.scene.id)));
-                        }
+    let per_task = nsvla_support::par::map(args.jobs, &compiled, |task| {
+        let mut rep = TaskReport {
+            suite: task.suite.clone(),
+            task: task.scene.id.clone(),
+            kept: 0,
+            tried: 0,
+            files: vec![],
+            failures: vec![],
+        };
+        let mut errors = Vec::new();
+        let mut seed = args.seed;
+        while rep.kept < args.per_task && rep.tried < args.per_task * args.tries_per_demo.max(1) {
+            rep.tried += 1;
+            match record_episode(task, seed, args.noise, cfg) {
+                Ok((ep, _)) if ep.success => match demo::write(&args.out, &ep) {
+                    Ok(p) => {
+                        rep.kept += 1;
+                        rep.files.push(
+                            p.file_name()
+                                .map(|n| n.to_string_lossy().into_owned())
+                                .unwrap_or_default(),
+                        );
+                        bar.inc(1);
                     }
-                    seed += 1;
+                    Err(d) => errors.push(d),
+                },
+                Ok(_) => rep.failures.push(seed),
+                Err(d) => {
+                    rep.failures.push(seed);
+                    errors.push(d.with_note(format!("task {} seed {seed}", task.scene.id)));
                 }
-                bar.set_message(task.scene.id.chars().take(40).collect::<String>());
-                reports
-                    .lock()
-                    .unwrap_or_else(|e| e.into_inner())
-                    .push((k, rep));
-            });
+            }
+            seed += 1;
         }
+        bar.set_message(task.scene.id.chars().take(40).collect::<String>());
+        (rep, errors)
     });
     bar.finish_and_clear();
-    let mut reports = reports.into_inner().unwrap_or_else(|e| e.into_inner());
-    reports.sort_by_key(|(k, _)| *k);
-    let reports: Vec<TaskReport> = reports.into_iter().map(|(_, r)| r).collect();
+    let (reports, errs): (Vec<TaskReport>, Vec<Vec<Diagnostic>>) = per_task.into_iter().unzip();
+    let errs: Vec<Diagnostic> = errs.into_iter().flatten().collect();
     let kept: usize = reports.iter().map(|r| r.kept).sum();
     let tried: usize = reports.iter().map(|r| r.tried).sum();
     let manifest = serde_json::json!({
@@ -176,8 +157,7 @@ pub fn run(args: Args) -> Exit {
         "tasks": reports,
     });
     let idx = args.out.join("index.json");
-    let errs = errors.into_inner().unwrap_or_else(|e| e.into_inner());
-    if let Err(d) = nsvla_runtime::render::write_atomic(
+    if let Err(d) = nsvla_runtime::sim::render::write_atomic(
         &idx,
         serde_json::to_string_pretty(&manifest)
             .unwrap_or_default()

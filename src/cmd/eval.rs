@@ -3,7 +3,7 @@
 
 use super::{eprint_diagnostics, exit_for, print_json, Exit, Format};
 use nsvla_compiler::diag::{Diagnostic, Sources};
-use nsvla_runtime::eval::{self, Agent, EvalConfig};
+use nsvla_runtime::learn::eval::{self, Agent, EvalConfig};
 use nsvla_runtime::policy::checkpoint;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -52,7 +52,7 @@ pub fn run(args: Args) -> Exit {
         },
         None => Agent::Expert,
     };
-    let tasks = match eval::load_suite(&args.suite) {
+    let tasks = match nsvla_runtime::run::tasks::load_suite(&args.suite) {
         Ok(t) => t,
         Err(d) => return fail(d),
     };

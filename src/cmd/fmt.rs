@@ -139,7 +139,7 @@ fn one(path: &Path, check: bool, out: &mut Outcome) {
         println!("{name}");
         return;
     }
-    if let Err(e) = write_atomically(path, &formatted) {
+    if let Err(e) = nsvla_support::fs::write_atomic(path, formatted.as_bytes()) {
         io_error(Code::IoWrite, path, &e);
         out.io_error = true;
     }
@@ -173,31 +173,4 @@ fn stdin(check: bool, out: &mut Outcome) {
             out.syntax_error = true;
         }
     }
-}
-
-/// Write `text` to a temporary file beside `path` (same permissions), then rename it over
-/// `path`: readers see the old file or the new one, never a half-written one.
-fn write_atomically(path: &Path, text: &str) -> std::io::Result<()> {
-    let dir = path
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let file = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{file}.nsvlac-fmt-{}.tmp", std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(text.as_bytes())?;
-        f.sync_all()?;
-        if let Ok(meta) = std::fs::metadata(path) {
-            std::fs::set_permissions(&tmp, meta.permissions())?;
-        }
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
 }

@@ -6,9 +6,9 @@ use super::{eprint_diagnostics, exit_for, load_scene, print_json, Exit, Format};
 use nsvla_compiler::diag::{render, Code, Diagnostic, Sources};
 use nsvla_compiler::driver::Session;
 use nsvla_runtime::control::Controller;
-use nsvla_runtime::episode::{horizon_for_suite, run_episode, EpisodeResult, Observer};
+use nsvla_runtime::run::episode::{horizon_for_suite, run_episode, EpisodeResult, Observer};
 use nsvla_runtime::expert::ScriptedExpert;
-use nsvla_runtime::render::{self as img, Camera, Image};
+use nsvla_runtime::sim::render::{self as img, Camera, Image};
 use nsvla_runtime::sim::{SimConfig, World};
 use std::path::{Path, PathBuf};
 
@@ -158,7 +158,7 @@ pub fn run(args: Args) -> Exit {
     let suite = args
         .scene
         .as_deref()
-        .map(nsvla_runtime::tasks::suite_of)
+        .map(nsvla_runtime::run::tasks::suite_of)
         .unwrap_or_default();
     let horizon = args.horizon.unwrap_or_else(|| horizon_for_suite(&suite));
     let t0 = std::time::Instant::now();
@@ -218,7 +218,7 @@ pub fn run(args: Args) -> Exit {
             &plan,
             ctrl,
             horizon,
-            &mut nsvla_runtime::episode::NoObserver,
+            &mut nsvla_runtime::run::episode::NoObserver,
         )
     };
     let wall = t0.elapsed().as_secs_f64();

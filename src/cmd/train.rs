@@ -1,10 +1,10 @@
 //! `nsvlac train`: behaviour cloning of the solver and supervision of the pointer
-//! classifier from recorded demonstrations (`nsvla_runtime::train`).
+//! classifier from recorded demonstrations (`nsvla_runtime::learn::train`).
 
 use super::{eprint_diagnostics, exit_for, print_json, Exit, Format};
 use nsvla_compiler::diag::{Code, Diagnostic, Sources};
 use nsvla_runtime::policy::features::Variant;
-use nsvla_runtime::train::{self, TrainConfig, TrainOptions};
+use nsvla_runtime::learn::train::{self, TrainConfig, TrainOptions};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 

@@ -12,7 +12,7 @@
 //! object can be slid into a cavity (a microwave) with the hand staying outside it.
 
 use super::model::{Model, WBox};
-use crate::geometry::{self, V3};
+use crate::sim::geometry::{self, V3};
 use crate::sim::arm::FINGER_TRAVEL;
 use nalgebra::Vector3;
 
@@ -45,7 +45,7 @@ pub struct Grasp {
 
 impl Grasp {
     /// The TCP orientation at the grasp.
-    pub fn rotation(&self) -> crate::geometry::Quat {
+    pub fn rotation(&self) -> crate::sim::geometry::Quat {
         match self.approach {
             Some(a) => super::model::horizontal_with_closing([a.x, a.y], self.phi),
             None => super::model::down_with_closing(self.phi),

@@ -5,9 +5,9 @@
 //! Only the observation and static data (scene, catalog) are used, so the same model serves
 //! any controller that sees the same observation.
 
-use crate::catalog::{Catalog, Category, GeomShape};
-use crate::geometry::{self, quat_wxyz, Iso, Obb, Quat, V3};
-use crate::kinematics::TCP_OFFSET;
+use crate::sim::catalog::{Catalog, Category, GeomShape};
+use crate::sim::geometry::{self, quat_wxyz, Iso, Obb, Quat, V3};
+use crate::sim::kinematics::TCP_OFFSET;
 use crate::obs::{ObjectObs, Observation};
 use crate::sim::arm::{FINGER_HALF, FINGER_Z};
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
@@ -135,7 +135,7 @@ pub struct Model {
     pub arena: usize,
     /// The arm's base pose (from the arena, as the simulator mounts it) and joint angles.
     pub base: Iso,
-    pub q: crate::kinematics::Joints,
+    pub q: crate::sim::kinematics::Joints,
 }
 
 impl Model {
@@ -206,7 +206,7 @@ impl Model {
             })
             .unwrap_or_else(Iso::identity);
         let q =
-            crate::kinematics::Joints::from_iterator(obs.proprio.joints.iter().map(|v| *v as f64));
+            crate::sim::kinematics::Joints::from_iterator(obs.proprio.joints.iter().map(|v| *v as f64));
         Model {
             entities,
             poses,
@@ -351,7 +351,7 @@ impl Model {
     /// (links 5 to 7) above the arena surface in the configuration reached: a hand held
     /// low and horizontal can have the wrist under it, in the table.
     pub fn reach(&self, target: &Iso) -> (f64, f64) {
-        use crate::kinematics::{ik, link_poses, IkOptions, LIMITS};
+        use crate::sim::kinematics::{ik, link_poses, IkOptions, LIMITS};
         let opt = IkOptions {
             max_iters: 60,
             ..IkOptions::default()

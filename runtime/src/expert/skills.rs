@@ -3,8 +3,8 @@
 use super::grasp::{self, Grasp};
 use super::model::{self, down_with_closing, horizontal_up, Model};
 use super::Task;
-use crate::catalog::Threshold;
-use crate::geometry::{self, Obb, Quat, RegionFrame, V3};
+use crate::sim::catalog::Threshold;
+use crate::sim::geometry::{self, Obb, Quat, RegionFrame, V3};
 use crate::obs::Action;
 use crate::sim::arm::{FINGER_HALF, FINGER_TRAVEL};
 use crate::sim::{MAX_DPOS, MAX_DROT};

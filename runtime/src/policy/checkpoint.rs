@@ -4,49 +4,21 @@
 //! at weights it was not written with. Every failure to load is a diagnostic:
 //! E0950 (missing), E0951 (corrupt), E0952 (mismatched), never a panic.
 
-use super::encode::fnv1a;
+use crate::files::{write_atomic, write_error};
+use nsvla_support::hash::fnv1a;
 use super::nn::Builder;
 use super::{Policy, PolicyConfig, FORMAT};
 use candle_core::{Device, Tensor};
 use nsvla_compiler::diag::{Code, Diagnostic};
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 pub const CONFIG_FILE: &str = "config.json";
 
-/// Writes `bytes` to `path` atomically.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Diagnostic> {
-    let tmp = tmp_path(path);
-    let res = std::fs::write(&tmp, bytes).and_then(|_| std::fs::rename(&tmp, path));
-    res.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Diagnostic::new(
-            Code::IoWrite,
-            format!("cannot write `{}`: {e}", path.display()),
-        )
-    })
-}
-
-fn tmp_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp{}", std::process::id()))
-}
-
 /// Saves tensors as safetensors atomically; returns the FNV-1a hash of the bytes written.
 pub fn save_tensors(path: &Path, tensors: &HashMap<String, Tensor>) -> Result<String, Diagnostic> {
-    let tmp = tmp_path(path);
-    let io = |e: String| {
-        Diagnostic::new(
-            Code::IoWrite,
-            format!("cannot write `{}`: {e}", path.display()),
-        )
-    };
-    candle_core::safetensors::save(tensors, &tmp).map_err(|e| io(e.to_string()))?;
-    let bytes = std::fs::read(&tmp).map_err(|e| io(e.to_string()))?;
-    std::fs::rename(&tmp, path).map_err(|e| io(e.to_string()))?;
+    let bytes = safetensors::serialize(tensors, None).map_err(|e| write_error(path, e))?;
+    write_atomic(path, &bytes)?;
     Ok(format!("{:016x}", fnv1a(&bytes)))
 }
 

@@ -9,6 +9,7 @@
 
 use crate::obs::{ObjectObs, Observation};
 use rand::{Rng, SeedableRng};
+use nsvla_support::hash::fnv1a;
 use rand_chacha::ChaCha8Rng;
 
 /// What a token stands for.
@@ -136,14 +137,6 @@ impl Default for ObjectCentricEncoder {
     }
 }
 
-pub fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in bytes {
-        h ^= *b as u64;
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    h
-}
 
 /// Splits an instruction into lowercase alphanumeric words.
 pub fn words(instruction: &str) -> Vec<String> {

@@ -6,7 +6,7 @@
 //! physics, no arm and no LIBERO scene, and no reported figure comes from it.
 
 use crate::control::Controller;
-use crate::demo::{DemoStep, Episode};
+use crate::learn::demo::{DemoStep, Episode};
 use crate::obs::{Action, ObjectObs, Observation, Proprio};
 use nsvla_compiler::ir::{Plan, Step};
 use rand::{Rng, SeedableRng};

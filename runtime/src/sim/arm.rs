@@ -1,4 +1,4 @@
-//! The simulated arm: seven links with Panda kinematics (see [`crate::kinematics`]) joined
+//! The simulated arm: seven links with Panda kinematics (see [`crate::sim::kinematics`]) joined
 //! by revolute joints whose position motors have velocity feed-forward and torque limits,
 //! gravity-compensated (as robosuite does), and a two-finger parallel gripper on prismatic
 //! joints with force-limited motors. Objects are held by friction only.
@@ -9,8 +9,8 @@
 
 use super::conv;
 use super::groups;
-use crate::geometry::{Iso, V3};
-use crate::kinematics::{self, Joints, DOF};
+use crate::sim::geometry::{Iso, V3};
+use crate::sim::kinematics::{self, Joints, DOF};
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
 use rapier3d::prelude::*;
 

@@ -1,6 +1,6 @@
 //! Conversions between nalgebra (f64, kinematics and geometry) and rapier's glam (f32).
 
-use crate::geometry::{Iso, Quat, V3};
+use crate::sim::geometry::{Iso, Quat, V3};
 use nalgebra::{Quaternion, Translation3, UnitQuaternion};
 use rapier3d::math::{Pose, Rotation, Vector};
 

@@ -10,11 +10,16 @@
 
 pub mod arm;
 mod build;
+pub mod catalog;
 pub mod conv;
+pub mod geometry;
+pub mod kinematics;
+pub mod predicates;
+pub mod render;
 
-use crate::catalog::{Category, JointSpec};
-use crate::geometry::{self, Iso, Obb, RegionFrame, V3};
-use crate::kinematics::{self, IkOptions, Joints};
+use crate::sim::catalog::{Category, JointSpec};
+use crate::sim::geometry::{self, Iso, Obb, RegionFrame, V3};
+use crate::sim::kinematics::{self, IkOptions, Joints};
 use crate::obs::{Action, ObjectObs, Observation, Proprio};
 use arm::{Arm, ArmParams};
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};

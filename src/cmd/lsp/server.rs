@@ -379,12 +379,7 @@ fn range_of(a: &Analysis, span: &std::ops::Range<usize>) -> Range {
 fn materialise_stdlib(dir: &Path) -> std::io::Result<Vec<(SourceId, PathBuf)>> {
     let std = stdlib::get();
     // FNV-1a over the texts: a new stdlib gets a new directory, old copies stay valid.
-    let mut h: u64 = 0xcbf29ce484222325;
-    for (_, f) in std.sources.iter() {
-        for b in f.text.bytes().chain([0u8]) {
-            h = (h ^ b as u64).wrapping_mul(0x100000001b3);
-        }
-    }
+    let h = nsvla_support::hash::fnv1a_parts(std.sources.iter().map(|(_, f)| f.text.as_bytes()));
     let dir = dir.join(format!("stdlib-{h:016x}"));
     std::fs::create_dir_all(&dir)?;
     let mut out = Vec::new();
@@ -392,9 +387,7 @@ fn materialise_stdlib(dir: &Path) -> std::io::Result<Vec<(SourceId, PathBuf)>> {
         let path = dir.join(m.file);
         let text = std.sources.text(m.source);
         if std::fs::read_to_string(&path).ok().as_deref() != Some(text) {
-            let tmp = dir.join(format!(".{}.{}.tmp", m.file, std::process::id()));
-            std::fs::write(&tmp, text)?;
-            std::fs::rename(&tmp, &path)?;
+            nsvla_support::fs::write_atomic(&path, text.as_bytes())?;
         }
         out.push((m.source, std::fs::canonicalize(&path)?));
     }

@@ -1,8 +1,12 @@
 //! Task files: a BDDL scene compiled (by `nsvla_compiler::driver`) into a plan, with its
-//! suite's episode horizon. Used by `nsvlac demos`, `nsvlac bench expert` and tests.
+//! suite's episode horizon: the one suite loader. [`list`] finds the task files of a
+//! path; [`load`] compiles one task and fails with its diagnostics (`nsvlac demos`,
+//! `nsvlac bench expert`, tests); [`load_suite`] compiles every task of a suite and keeps
+//! the ones whose instruction does not compile, with the reason (evaluation counts them
+//! as failed).
 
-use crate::episode::horizon_for_suite;
-use nsvla_compiler::diag::{Diagnostic, Sources};
+use crate::run::episode::horizon_for_suite;
+use nsvla_compiler::diag::{Code, Diagnostic, Severity, Sources};
 use nsvla_compiler::driver::Session;
 use nsvla_compiler::ir::Plan;
 use nsvla_compiler::scene::model::Scene;
@@ -27,8 +31,13 @@ pub fn suite_of(path: &Path) -> String {
         .unwrap_or_default()
 }
 
-/// All `*.bddl` files under `dir` (recursively), sorted.
-pub fn list(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
+/// The task files of `path`: the file itself, or all `*.bddl` files under the directory
+/// (recursively), sorted.
+pub fn list(path: &Path) -> std::io::Result<Vec<PathBuf>> {
+    if path.is_file() {
+        return Ok(vec![path.to_path_buf()]);
+    }
+    let dir = path;
     let mut out = Vec::new();
     let mut stack = vec![dir.to_path_buf()];
     while let Some(d) = stack.pop() {
@@ -43,6 +52,80 @@ pub fn list(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
     }
     out.sort();
     Ok(out)
+}
+
+/// One task of a suite, compiled.
+#[derive(Clone, Debug)]
+pub struct TaskSpec {
+    pub suite: String,
+    pub task: String,
+    pub path: PathBuf,
+    pub instruction: String,
+    pub scene: Scene,
+    /// `Err(message)` when the instruction did not compile.
+    pub plan: Result<Plan, String>,
+}
+
+/// Loads and compiles every `.bddl` task under `dir`.
+pub fn load_suite(dir: &Path) -> Result<Vec<TaskSpec>, Diagnostic> {
+    let files = list(dir).map_err(|e| {
+        Diagnostic::new(
+            Code::EvalSuite,
+            format!("cannot read the suite directory `{}`: {e}", dir.display()),
+        )
+    })?;
+    if files.is_empty() {
+        return Err(Diagnostic::new(
+            Code::EvalSuite,
+            format!("no `.bddl` task files under `{}`", dir.display()),
+        )
+        .with_help(
+            "`--suite` takes a directory such as tests/libero or tests/libero/libero_goal",
+        ));
+    }
+    let mut session = Session::new();
+    let mut tasks = Vec::new();
+    for path in files {
+        let (scene, diags) = session.load_scene(&path);
+        let Some(scene) = scene else {
+            let first = diags
+                .iter()
+                .find(|d| d.is_error())
+                .map(|d| format!("{}: {}", d.code, d.message))
+                .unwrap_or_default();
+            return Err(Diagnostic::new(
+                Code::EvalSuite,
+                format!("task file `{}` cannot be loaded", path.display()),
+            )
+            .with_note(first));
+        };
+        let suite = suite_of(&path);
+        let task = path
+            .file_stem()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let instruction = scene.language.clone().unwrap_or_default();
+        let c = session.compile(&instruction, &scene);
+        let plan = match c.plan {
+            Some(p) => Ok(p),
+            None => Err(c
+                .diagnostics
+                .iter()
+                .filter(|d| d.severity == Severity::Error)
+                .map(|d| format!("{}: {}", d.code, d.message))
+                .collect::<Vec<_>>()
+                .join("; ")),
+        };
+        tasks.push(TaskSpec {
+            suite,
+            task,
+            path,
+            instruction,
+            scene,
+            plan,
+        });
+    }
+    Ok(tasks)
 }
 
 /// Load a task file and compile `instruction` (default: the file's own language) in it.
@@ -151,4 +234,15 @@ pub fn bench_scene() -> Scene {
         .push(Atom::new("On", ["cream_cheese_1", "plate_1"]));
     scene.language = Some("put the cream cheese on the plate".into());
     scene
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_missing_suite_is_diagnosed() {
+        let e = load_suite(Path::new("/nonexistent/suite")).err().unwrap();
+        assert_eq!(e.code, Code::EvalSuite);
+    }
 }

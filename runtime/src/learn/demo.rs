@@ -23,6 +23,7 @@
 use crate::obs::{Action, ObjectObs, Observation, Proprio, ACTION_DIM, ARM_DOF};
 use nsvla_compiler::diag::{Code, Diagnostic};
 use nsvla_compiler::ir::Plan;
+use nsvla_support::hash::fnv1a;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -81,15 +82,6 @@ pub struct EntityHeader {
     pub category: String,
     pub fixture: bool,
     pub joints: usize,
-}
-
-fn fnv(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in bytes {
-        h ^= *b as u64;
-        h = h.wrapping_mul(0x100_0000_01b3);
-    }
-    h
 }
 
 fn bad(path: &Path, why: impl Into<String>) -> Diagnostic {
@@ -175,7 +167,7 @@ pub fn encode(ep: &Episode) -> Result<Vec<u8>, String> {
         steps: ep.steps.len(),
         entities,
         record_len,
-        checksum: format!("{:016x}", fnv(&payload)),
+        checksum: format!("{:016x}", fnv1a(&payload)),
     };
     let h = serde_json::to_vec(&header).map_err(|e| e.to_string())?;
     let mut out = Vec::with_capacity(12 + h.len() + payload.len());
@@ -222,7 +214,7 @@ pub fn decode(bytes: &[u8], path: &Path) -> Result<Episode, Diagnostic> {
             ),
         ));
     }
-    if format!("{:016x}", fnv(payload)) != header.checksum {
+    if format!("{:016x}", fnv1a(payload)) != header.checksum {
         return Err(bad(path, "checksum mismatch (corrupt file)"));
     }
     let f = |i: usize| {
@@ -339,7 +331,7 @@ pub fn write(dir: &Path, ep: &Episode) -> Result<PathBuf, Diagnostic> {
         )
     })?;
     let path = dir.join(file_name(ep));
-    crate::render::write_atomic(&path, &bytes)?;
+    crate::files::write_atomic(&path, &bytes)?;
     Ok(path)
 }
 

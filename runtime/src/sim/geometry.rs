@@ -5,7 +5,7 @@
 //! (poses, joint values), so the expert can use it on observations and the predicates on
 //! the live world with identical results.
 
-use crate::catalog::{Category, JointSpec};
+use crate::sim::catalog::{Category, JointSpec};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use nsvla_compiler::scene::model::{Region, Scene};
 
@@ -211,7 +211,7 @@ pub fn resolve_region<'a>(scene: &'a Scene, name: &str) -> Option<RegionRef<'a>>
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::catalog::Catalog;
+    use crate::sim::catalog::Catalog;
 
     #[test]
     fn drawer_sites_move_with_their_joint() {

@@ -15,7 +15,7 @@
 //! - `Rotated(a, left|right)`: `a` turned more than 45 deg about z (left = counter-clockwise
 //!   seen from above) since the episode started.
 
-use crate::geometry::{self, Obb, V3};
+use crate::sim::geometry::{self, Obb, V3};
 use crate::sim::World;
 use nsvla_compiler::scene::model::Atom;
 

@@ -22,10 +22,12 @@
 //!   `train_log.jsonl`. Deterministic per seed: same demos, config and seed give the same
 //!   bytes, whether or not the run was interrupted and resumed.
 
-use crate::demo::Episode;
+use crate::learn::demo::Episode;
 use crate::obs::ACTION_DIM;
-use crate::policy::checkpoint::{self, load_tensors, save_tensors, write_atomic};
-use crate::policy::encode::{fnv1a, Encoder};
+use crate::files::write_atomic;
+use crate::policy::checkpoint::{self, load_tensors, save_tensors};
+use crate::policy::encode::Encoder;
+use nsvla_support::hash::fnv1a;
 use crate::policy::features::{ArchConfig, Featurizer, OpVocab, Stats, StepFeatures, Variant};
 use crate::policy::nn::{clip_grad_norm, weighted_cross_entropy, AdamW, Builder};
 use crate::policy::pointer::PlanPointer;
@@ -147,7 +149,7 @@ impl TrainConfig {
 }
 
 /// Reads every demonstration under `dir` (recursively, in path order): `*.nsvdemo` files
-/// (the binary format `nsvlac demos` writes, [`crate::demo`]), and for hand-made data also
+/// (the binary format `nsvlac demos` writes, [`crate::learn::demo`]), and for hand-made data also
 /// `*.json` (one [`Episode`]) and `*.jsonl` (one per line); other JSON files (such as the
 /// manifest `index.json`) are skipped. Malformed files are errors (E0906 for `.nsvdemo`,
 /// E0953 for JSON); unsuccessful episodes are dropped.
@@ -167,8 +169,8 @@ pub fn load_demos(dir: &Path) -> Result<(Vec<Episode>, Vec<Diagnostic>), Diagnos
     let mut warnings = Vec::new();
     let mut failed = 0usize;
     for f in &files {
-        if f.extension().is_some_and(|e| e == crate::demo::EXTENSION) {
-            let ep = crate::demo::read(f)?;
+        if f.extension().is_some_and(|e| e == crate::learn::demo::EXTENSION) {
+            let ep = crate::learn::demo::read(f)?;
             accept(ep, f, &mut episodes, &mut warnings, &mut failed);
             continue;
         }
@@ -277,7 +279,7 @@ fn collect_files(dir: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
             collect_files(&p, out)?;
         } else if p
             .extension()
-            .is_some_and(|e| e == "json" || e == "jsonl" || e == crate::demo::EXTENSION)
+            .is_some_and(|e| e == "json" || e == "jsonl" || e == crate::learn::demo::EXTENSION)
         {
             out.push(p);
         }
@@ -1582,7 +1584,7 @@ mod tests {
     fn recorded_nsvdemo_files_are_read_and_corrupt_ones_diagnosed() {
         let dir = tmp("nsvdemo");
         let ep = ToyWorld::demo(3, 200);
-        let path = crate::demo::write(&dir, &ep).unwrap();
+        let path = crate::learn::demo::write(&dir, &ep).unwrap();
         std::fs::write(dir.join("index.json"), "{\"format\": \"nsvla.demo/1\"}").unwrap();
         let (eps, _) = load_demos(&dir).unwrap();
         assert_eq!(eps, vec![ep]);

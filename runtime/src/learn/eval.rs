@@ -12,13 +12,14 @@
 //!   worker threads (one candle thread each). Horizons are LIBERO's per-suite limits.
 
 use crate::control::Controller;
-use crate::episode::{horizon_for_suite, run_episode, NoObserver};
+use crate::run::episode::{horizon_for_suite, run_episode, NoObserver};
+use crate::run::tasks::TaskSpec;
 use crate::expert::ScriptedExpert;
 use crate::policy::controller::NsController;
-use crate::policy::encode::fnv1a;
 use crate::policy::features::OpVocab;
 use crate::policy::Policy;
 use crate::sim::{SimConfig, World};
+use nsvla_support::hash::fnv1a;
 use nsvla_compiler::diag::{Code, Diagnostic, Severity};
 use nsvla_compiler::driver::Session;
 use nsvla_compiler::ir::Plan;
@@ -26,103 +27,7 @@ use nsvla_compiler::scene::model::Scene;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{Arc, Mutex};
-
-/// One task of a suite, compiled.
-#[derive(Clone, Debug)]
-pub struct TaskSpec {
-    pub suite: String,
-    pub task: String,
-    pub path: PathBuf,
-    pub instruction: String,
-    pub scene: Scene,
-    /// `Err(message)` when the instruction did not compile.
-    pub plan: Result<Plan, String>,
-}
-
-/// Loads and compiles every `.bddl` task under `dir`.
-pub fn load_suite(dir: &Path) -> Result<Vec<TaskSpec>, Diagnostic> {
-    let mut files = Vec::new();
-    collect_bddl(dir, &mut files).map_err(|e| {
-        Diagnostic::new(
-            Code::EvalSuite,
-            format!("cannot read the suite directory `{}`: {e}", dir.display()),
-        )
-    })?;
-    files.sort();
-    if files.is_empty() {
-        return Err(Diagnostic::new(
-            Code::EvalSuite,
-            format!("no `.bddl` task files under `{}`", dir.display()),
-        )
-        .with_help(
-            "`--suite` takes a directory such as tests/libero or tests/libero/libero_goal",
-        ));
-    }
-    let mut session = Session::new();
-    let mut tasks = Vec::new();
-    for path in files {
-        let (scene, diags) = session.load_scene(&path);
-        let Some(scene) = scene else {
-            let first = diags
-                .iter()
-                .find(|d| d.is_error())
-                .map(|d| format!("{}: {}", d.code, d.message))
-                .unwrap_or_default();
-            return Err(Diagnostic::new(
-                Code::EvalSuite,
-                format!("task file `{}` cannot be loaded", path.display()),
-            )
-            .with_note(first));
-        };
-        let suite = path
-            .parent()
-            .and_then(|p| p.file_name())
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let task = path
-            .file_stem()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let instruction = scene.language.clone().unwrap_or_default();
-        let c = session.compile(&instruction, &scene);
-        let plan = match c.plan {
-            Some(p) => Ok(p),
-            None => Err(c
-                .diagnostics
-                .iter()
-                .filter(|d| d.severity == Severity::Error)
-                .map(|d| format!("{}: {}", d.code, d.message))
-                .collect::<Vec<_>>()
-                .join("; ")),
-        };
-        tasks.push(TaskSpec {
-            suite,
-            task,
-            path,
-            instruction,
-            scene,
-            plan,
-        });
-    }
-    Ok(tasks)
-}
-
-fn collect_bddl(dir: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
-    if dir.is_file() {
-        out.push(dir.to_path_buf());
-        return Ok(());
-    }
-    for e in std::fs::read_dir(dir)? {
-        let p = e?.path();
-        if p.is_dir() {
-            collect_bddl(&p, out)?;
-        } else if p.extension().is_some_and(|e| e == "bddl") {
-            out.push(p);
-        }
-    }
-    Ok(())
-}
+use std::sync::Arc;
 
 /// Which controller is evaluated.
 #[derive(Clone)]
@@ -255,8 +160,6 @@ pub fn evaluate(agent: &Agent, tasks: &[TaskSpec], cfg: &EvalConfig, progress: b
     let jobs: Vec<(usize, usize)> = (0..tasks.len())
         .flat_map(|t| (0..cfg.episodes).map(move |j| (t, j)))
         .collect();
-    let results: Mutex<Vec<Option<EpisodeOutcome>>> = Mutex::new(vec![None; jobs.len()]);
-    let next = AtomicUsize::new(0);
     let bar = if progress {
         indicatif::ProgressBar::new(jobs.len() as u64)
     } else {
@@ -270,50 +173,44 @@ pub fn evaluate(agent: &Agent, tasks: &[TaskSpec], cfg: &EvalConfig, progress: b
         .progress_chars("=> "),
     );
     let successes = AtomicUsize::new(0);
-    std::thread::scope(|sc| {
-        for _ in 0..cfg.threads.max(1) {
-            sc.spawn(|| loop {
-                let k = next.fetch_add(1, Ordering::SeqCst);
-                let Some(&(t, j)) = jobs.get(k) else { break };
-                let spec = &tasks[t];
-                let seed = episode_seed(cfg.seed, &format!("{}/{}", spec.suite, spec.task), j);
-                let out = match &spec.plan {
-                    Ok(plan) => run_one(
-                        agent,
-                        spec,
-                        plan,
-                        seed,
-                        cfg.horizon
-                            .unwrap_or_else(|| horizon_for_suite(&spec.suite)),
-                    ),
-                    Err(e) => EpisodeOutcome {
-                        seed,
-                        success: false,
-                        steps: 0,
-                        pscr: 0.0,
-                        completed: vec![],
-                        error: Some(format!("the instruction does not compile: {e}")),
-                    },
-                };
-                if out.success {
-                    successes.fetch_add(1, Ordering::SeqCst);
-                }
-                results.lock().expect("results lock")[k] = Some(out);
-                bar.inc(1);
-                let done = bar.position().max(1);
-                bar.set_message(format!(
-                    "SR {:.1}%",
-                    100.0 * successes.load(Ordering::SeqCst) as f64 / done as f64
-                ));
-            });
+    let outcomes = nsvla_support::par::map(cfg.threads, &jobs, |&(t, j)| {
+        let spec = &tasks[t];
+        let seed = episode_seed(cfg.seed, &format!("{}/{}", spec.suite, spec.task), j);
+        let out = match &spec.plan {
+            Ok(plan) => run_one(
+                agent,
+                spec,
+                plan,
+                seed,
+                cfg.horizon
+                    .unwrap_or_else(|| horizon_for_suite(&spec.suite)),
+            ),
+            Err(e) => EpisodeOutcome {
+                seed,
+                success: false,
+                steps: 0,
+                pscr: 0.0,
+                completed: vec![],
+                error: Some(format!("the instruction does not compile: {e}")),
+            },
+        };
+        if out.success {
+            successes.fetch_add(1, Ordering::SeqCst);
         }
+        bar.inc(1);
+        let done = bar.position().max(1);
+        bar.set_message(format!(
+            "SR {:.1}%",
+            100.0 * successes.load(Ordering::SeqCst) as f64 / done as f64
+        ));
+        out
     });
     bar.finish_and_clear();
-    let mut results = results.into_inner().expect("results lock").into_iter();
+    let mut results = outcomes.into_iter();
     let mut task_results = Vec::new();
     for spec in tasks {
         let episodes: Vec<EpisodeOutcome> = (0..cfg.episodes)
-            .map(|_| results.next().flatten().expect("every job ran"))
+            .map(|_| results.next().expect("one outcome per job"))
             .collect();
         let n = episodes.len().max(1) as f64;
         task_results.push(TaskResult {
@@ -581,11 +478,5 @@ mod tests {
         assert_eq!(episode_seed(0, "a/b", 0), episode_seed(0, "a/b", 0));
         assert_ne!(episode_seed(0, "a/b", 0), episode_seed(0, "a/b", 1));
         assert_ne!(episode_seed(0, "a/b", 0), episode_seed(1, "a/b", 0));
-    }
-
-    #[test]
-    fn a_missing_suite_is_diagnosed() {
-        let e = load_suite(Path::new("/nonexistent/suite")).err().unwrap();
-        assert_eq!(e.code, Code::EvalSuite);
     }
 }

@@ -4,7 +4,7 @@
 //! Two cameras, after LIBERO's: `agentview` (in front of the table, looking back at the
 //! arm) and `topdown` (above the workspace). Rendering reads the world; it never changes it.
 
-use crate::geometry::V3;
+use crate::sim::geometry::V3;
 use crate::sim::{conv, owner_of, Owner, World};
 use nsvla_compiler::diag::{Code, Diagnostic};
 use rapier3d::prelude::*;
@@ -56,32 +56,8 @@ impl Image {
                 format!("cannot encode `{}`: {e}", path.display()),
             )
         })?;
-        write_atomic(path, &bytes)
+        crate::files::write_atomic(path, &bytes)
     }
-}
-
-/// Write a file atomically: a temporary file in the same directory, then a rename.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Diagnostic> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out".into());
-    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
-    let err = |e: std::io::Error| {
-        Diagnostic::new(
-            Code::IoWrite,
-            format!("cannot write `{}`: {e}", path.display()),
-        )
-    };
-    std::fs::write(&tmp, bytes).map_err(err)?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        err(e)
-    })
 }
 
 /// A pinhole camera.

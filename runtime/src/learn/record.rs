@@ -7,12 +7,12 @@
 //! thread schedule.
 
 use crate::control::Decision;
-use crate::demo::{DemoStep, Episode};
-use crate::episode::{run_episode, EpisodeResult, Observer};
+use crate::learn::demo::{DemoStep, Episode};
+use crate::run::episode::{run_episode, EpisodeResult, Observer};
 use crate::expert::ScriptedExpert;
 use crate::obs::{Action, Observation};
 use crate::sim::{SimConfig, World};
-use crate::tasks::Task;
+use crate::run::tasks::Task;
 use nsvla_compiler::diag::Diagnostic;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

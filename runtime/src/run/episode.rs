@@ -11,7 +11,7 @@
 
 use crate::control::{Controller, Decision};
 use crate::obs::{Action, Observation};
-use crate::predicates::{self, PredContext};
+use crate::sim::predicates::{self, PredContext};
 use crate::sim::World;
 use nsvla_compiler::diag::{Code, Diagnostic};
 use nsvla_compiler::ir::Plan;
