@@ -8,13 +8,13 @@ use nalgebra::Vector3;
 use nsvla_compiler::diag::Code;
 use nsvla_compiler::ir::Plan;
 use nsvla_runtime::control::{Controller, Decision};
-use nsvla_runtime::run::episode::{run_episode, NoObserver};
 use nsvla_runtime::expert::ScriptedExpert;
-use nsvla_runtime::sim::geometry::{Iso, V3};
 use nsvla_runtime::obs::{Action, Observation};
+use nsvla_runtime::run::episode::{run_episode, NoObserver};
+use nsvla_runtime::run::tasks::{self, Task};
+use nsvla_runtime::sim::geometry::{Iso, V3};
 use nsvla_runtime::sim::predicates::{self, PredContext, WorldRegion};
 use nsvla_runtime::sim::{SimConfig, World};
-use nsvla_runtime::run::tasks::{self, Task};
 use rand::{Rng, SeedableRng};
 use std::path::PathBuf;
 
@@ -841,8 +841,9 @@ fn a_recorded_demo_reads_back_and_replays_to_success() {
     // DART noise makes some episodes fail; the first successful one of a few seeds.
     let (seed, ep, r) = (0..6)
         .map(|s| {
-            let (ep, r) = nsvla_runtime::learn::record::record_episode(&t, s, 0.05, SimConfig::default())
-                .expect("record");
+            let (ep, r) =
+                nsvla_runtime::learn::record::record_episode(&t, s, 0.05, SimConfig::default())
+                    .expect("record");
             (s, ep, r)
         })
         .find(|(_, ep, r)| ep.success && r.success)

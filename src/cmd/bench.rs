@@ -262,8 +262,8 @@ fn sim_config(set: Option<&str>) -> Result<SimConfig, Exit> {
 }
 
 fn sim(a: SimArgs) -> Exit {
-    use nsvla_runtime::run::episode::{run_episode, NoObserver};
     use nsvla_runtime::expert::ScriptedExpert;
+    use nsvla_runtime::run::episode::{run_episode, NoObserver};
     let cfg = match sim_config(a.set.as_deref()) {
         Ok(c) => c,
         Err(e) => return e,
@@ -386,8 +386,8 @@ fn sim(a: SimArgs) -> Exit {
 }
 
 fn expert(a: ExpertArgs) -> Exit {
-    use nsvla_runtime::run::episode::{run_episode, NoObserver};
     use nsvla_runtime::expert::ScriptedExpert;
+    use nsvla_runtime::run::episode::{run_episode, NoObserver};
     use std::sync::atomic::Ordering;
     let cfg = match sim_config(a.set.as_deref()) {
         Ok(c) => c,

@@ -6,8 +6,8 @@ use super::{eprint_diagnostics, print_json, Exit, Format};
 use nsvla_compiler::diag::{Code, Diagnostic, Sources};
 use nsvla_runtime::learn::demo;
 use nsvla_runtime::learn::record::record_episode;
-use nsvla_runtime::sim::SimConfig;
 use nsvla_runtime::run::tasks;
+use nsvla_runtime::sim::SimConfig;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -157,7 +157,7 @@ pub fn run(args: Args) -> Exit {
         "tasks": reports,
     });
     let idx = args.out.join("index.json");
-    if let Err(d) = nsvla_runtime::sim::render::write_atomic(
+    if let Err(d) = nsvla_runtime::files::write_atomic(
         &idx,
         serde_json::to_string_pretty(&manifest)
             .unwrap_or_default()

@@ -36,6 +36,9 @@ mod tests {
     #[test]
     fn parts_are_separated_by_a_zero_byte() {
         assert_eq!(fnv1a_parts([&b"ab"[..]]), fnv1a(b"ab\0"));
-        assert_ne!(fnv1a_parts([&b"ab"[..], b"c"]), fnv1a_parts([&b"a"[..], b"bc"]));
+        assert_ne!(
+            fnv1a_parts([&b"ab"[..], b"c"]),
+            fnv1a_parts([&b"a"[..], b"bc"])
+        );
     }
 }

@@ -12,8 +12,8 @@
 //! object can be slid into a cavity (a microwave) with the hand staying outside it.
 
 use super::model::{Model, WBox};
-use crate::sim::geometry::{self, V3};
 use crate::sim::arm::FINGER_TRAVEL;
+use crate::sim::geometry::{self, V3};
 use nalgebra::Vector3;
 
 /// Widest thing the fingers close across comfortably (m).

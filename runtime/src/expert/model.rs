@@ -5,11 +5,11 @@
 //! Only the observation and static data (scene, catalog) are used, so the same model serves
 //! any controller that sees the same observation.
 
+use crate::obs::{ObjectObs, Observation};
+use crate::sim::arm::{FINGER_HALF, FINGER_Z};
 use crate::sim::catalog::{Catalog, Category, GeomShape};
 use crate::sim::geometry::{self, quat_wxyz, Iso, Obb, Quat, V3};
 use crate::sim::kinematics::TCP_OFFSET;
-use crate::obs::{ObjectObs, Observation};
-use crate::sim::arm::{FINGER_HALF, FINGER_Z};
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
 use nsvla_compiler::scene::model::Scene;
 
@@ -205,8 +205,9 @@ impl Model {
                 Iso::translation(b.x, b.y, b.z)
             })
             .unwrap_or_else(Iso::identity);
-        let q =
-            crate::sim::kinematics::Joints::from_iterator(obs.proprio.joints.iter().map(|v| *v as f64));
+        let q = crate::sim::kinematics::Joints::from_iterator(
+            obs.proprio.joints.iter().map(|v| *v as f64),
+        );
         Model {
             entities,
             poses,

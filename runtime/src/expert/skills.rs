@@ -3,10 +3,10 @@
 use super::grasp::{self, Grasp};
 use super::model::{self, down_with_closing, horizontal_up, Model};
 use super::Task;
-use crate::sim::catalog::Threshold;
-use crate::sim::geometry::{self, Obb, Quat, RegionFrame, V3};
 use crate::obs::Action;
 use crate::sim::arm::{FINGER_HALF, FINGER_TRAVEL};
+use crate::sim::catalog::Threshold;
+use crate::sim::geometry::{self, Obb, Quat, RegionFrame, V3};
 use crate::sim::{MAX_DPOS, MAX_DROT};
 use nalgebra::{Point3, UnitQuaternion, Vector3};
 use nsvla_compiler::scene::model::Scene;

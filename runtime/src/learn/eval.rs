@@ -12,20 +12,19 @@
 //!   worker threads (one candle thread each). Horizons are LIBERO's per-suite limits.
 
 use crate::control::Controller;
-use crate::run::episode::{horizon_for_suite, run_episode, NoObserver};
-use crate::run::tasks::TaskSpec;
 use crate::expert::ScriptedExpert;
 use crate::policy::controller::NsController;
 use crate::policy::features::OpVocab;
 use crate::policy::Policy;
+use crate::run::episode::{horizon_for_suite, run_episode, NoObserver};
+use crate::run::tasks::TaskSpec;
 use crate::sim::{SimConfig, World};
-use nsvla_support::hash::fnv1a;
-use nsvla_compiler::diag::{Code, Diagnostic, Severity};
-use nsvla_compiler::driver::Session;
+use nsvla_compiler::diag::{Code, Diagnostic};
 use nsvla_compiler::ir::Plan;
 use nsvla_compiler::scene::model::Scene;
+use nsvla_support::hash::fnv1a;
 use serde::Serialize;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 

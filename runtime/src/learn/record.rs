@@ -7,12 +7,12 @@
 //! thread schedule.
 
 use crate::control::Decision;
-use crate::learn::demo::{DemoStep, Episode};
-use crate::run::episode::{run_episode, EpisodeResult, Observer};
 use crate::expert::ScriptedExpert;
+use crate::learn::demo::{DemoStep, Episode};
 use crate::obs::{Action, Observation};
-use crate::sim::{SimConfig, World};
+use crate::run::episode::{run_episode, EpisodeResult, Observer};
 use crate::run::tasks::Task;
+use crate::sim::{SimConfig, World};
 use nsvla_compiler::diag::Diagnostic;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

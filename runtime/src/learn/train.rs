@@ -22,18 +22,18 @@
 //!   `train_log.jsonl`. Deterministic per seed: same demos, config and seed give the same
 //!   bytes, whether or not the run was interrupted and resumed.
 
+use crate::files::write_atomic;
 use crate::learn::demo::Episode;
 use crate::obs::ACTION_DIM;
-use crate::files::write_atomic;
 use crate::policy::checkpoint::{self, load_tensors, save_tensors};
 use crate::policy::encode::Encoder;
-use nsvla_support::hash::fnv1a;
 use crate::policy::features::{ArchConfig, Featurizer, OpVocab, Stats, StepFeatures, Variant};
 use crate::policy::nn::{clip_grad_norm, weighted_cross_entropy, AdamW, Builder};
 use crate::policy::pointer::PlanPointer;
 use crate::policy::{EncoderConfig, Policy, PolicyConfig, FORMAT};
 use candle_core::{Device, Tensor, Var, D};
 use nsvla_compiler::diag::{Code, Diagnostic, Severity};
+use nsvla_support::hash::fnv1a;
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -169,7 +169,9 @@ pub fn load_demos(dir: &Path) -> Result<(Vec<Episode>, Vec<Diagnostic>), Diagnos
     let mut warnings = Vec::new();
     let mut failed = 0usize;
     for f in &files {
-        if f.extension().is_some_and(|e| e == crate::learn::demo::EXTENSION) {
+        if f.extension()
+            .is_some_and(|e| e == crate::learn::demo::EXTENSION)
+        {
             let ep = crate::learn::demo::read(f)?;
             accept(ep, f, &mut episodes, &mut warnings, &mut failed);
             continue;

@@ -4,12 +4,12 @@
 //! at weights it was not written with. Every failure to load is a diagnostic:
 //! E0950 (missing), E0951 (corrupt), E0952 (mismatched), never a panic.
 
-use crate::files::{write_atomic, write_error};
-use nsvla_support::hash::fnv1a;
 use super::nn::Builder;
 use super::{Policy, PolicyConfig, FORMAT};
+use crate::files::{write_atomic, write_error};
 use candle_core::{Device, Tensor};
 use nsvla_compiler::diag::{Code, Diagnostic};
+use nsvla_support::hash::fnv1a;
 use std::collections::HashMap;
 use std::path::Path;
 

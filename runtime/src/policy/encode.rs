@@ -8,8 +8,8 @@
 //! by implementing [`Encoder`]; the classifier and the solver only see [`Tokens`].
 
 use crate::obs::{ObjectObs, Observation};
-use rand::{Rng, SeedableRng};
 use nsvla_support::hash::fnv1a;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 /// What a token stands for.
@@ -136,7 +136,6 @@ impl Default for ObjectCentricEncoder {
         }
     }
 }
-
 
 /// Splits an instruction into lowercase alphanumeric words.
 pub fn words(instruction: &str) -> Vec<String> {

@@ -8,7 +8,7 @@ use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::sync::OnceLock;
 
-const OBJECTS_JSON: &str = include_str!("../../stdlib/objects.json");
+const OBJECTS_JSON: &str = include_str!("../../../stdlib/objects.json");
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]

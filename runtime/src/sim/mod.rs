@@ -17,11 +17,11 @@ pub mod kinematics;
 pub mod predicates;
 pub mod render;
 
-use crate::sim::catalog::{Category, JointSpec};
-use crate::sim::geometry::{self, Iso, Obb, RegionFrame, V3};
-use crate::sim::kinematics::{self, IkOptions, Joints};
 use crate::obs::{Action, ObjectObs, Observation, Proprio};
+use crate::sim::catalog::{Category, JointSpec};
 use arm::{Arm, ArmParams};
+use geometry::{Iso, Obb, RegionFrame, V3};
+use kinematics::{IkOptions, Joints};
 use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
 use nsvla_compiler::diag::{Code, Diagnostic};
 use nsvla_compiler::scene::model::Scene;
