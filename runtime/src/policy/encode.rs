@@ -8,6 +8,7 @@
 //! by implementing [`Encoder`]; the classifier and the solver only see [`Tokens`].
 
 use crate::obs::{ObjectObs, Observation};
+use nsvla_support::hash::fnv1a;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -134,15 +135,6 @@ impl Default for ObjectCentricEncoder {
             seed: 0x6e73_766c_6121,
         }
     }
-}
-
-pub fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in bytes {
-        h ^= *b as u64;
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    h
 }
 
 /// Splits an instruction into lowercase alphanumeric words.
