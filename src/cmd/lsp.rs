@@ -2,7 +2,7 @@
 //! main loop).
 //!
 //! - diagnostics on open and change (full text sync; range changes are applied too),
-//!   positions in UTF-16 code units ([`position`]);
+//!   positions in UTF-16 code units (`nsvla_ide::position`);
 //! - hover on declared names (primitive signatures with pre/eff/goal and docs; categories
 //!   with types, nouns, attributes, regions; scene objects with their category and
 //!   affordances; plans; word classes);
@@ -12,11 +12,11 @@
 //! - completion of keywords (by block), primitive names and the scene's objects;
 //! - formatting with the canonical formatter.
 //!
-//! [`analysis::analyze`] is the single place where diagnostics are computed. A panic in a
-//! handler is caught: the request gets an error response and the server carries on.
+//! What a document means (diagnostics, hover, definition, completion) is computed by the
+//! `nsvla_ide` library, in byte offsets; [`server`] keeps the documents and converts to
+//! LSP. A panic in a handler is caught: the request gets an error response and the server
+//! carries on.
 
-pub mod analysis;
-pub mod position;
 pub mod server;
 
 use super::Exit;

@@ -1,9 +1,9 @@
 //! The server proper: the document store, the request handlers, and the conversion of
-//! diagnostics and spans to LSP types. Transport-free: [`Server::handle`] takes one
-//! message and returns the messages to send, so tests drive it without a process.
+//! the analysis library's answers (`nsvla_ide`: byte offsets, spans, its own result types)
+//! to LSP types (UTF-16 positions, URIs, Markdown contents). Transport-free:
+//! [`Server::handle`] takes one message and returns the messages to send, so tests drive
+//! it without a process.
 
-use super::analysis::{Analysis, CompletionKind, Symbol};
-use super::position::LineIndex;
 use lsp_server::{ErrorCode, Message, Notification, Request, RequestId, Response};
 use lsp_types::notification::Notification as _;
 use lsp_types::request::Request as _;
@@ -18,6 +18,7 @@ use lsp_types::{
 use nsvla_compiler::diag::{Diagnostic, Severity, SourceId};
 use nsvla_compiler::nsv::fmt;
 use nsvla_compiler::stdlib;
+use nsvla_ide::{Analysis, CompletionKind, Definition, LineCol, LineIndex};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
@@ -30,7 +31,7 @@ pub struct Document {
 
 impl Document {
     pub fn text(&self) -> &str {
-        &self.analysis.text
+        self.analysis.text()
     }
 }
 
@@ -134,8 +135,8 @@ impl Server {
                 None => text = c.text.clone(),
                 Some(r) => {
                     let ix = LineIndex::new(&text);
-                    let s = ix.offset(&text, r.start);
-                    let e = ix.offset(&text, r.end).max(s);
+                    let s = ix.offset(&text, from_lsp(r.start));
+                    let e = ix.offset(&text, from_lsp(r.end)).max(s);
                     text.replace_range(s..e, &c.text);
                 }
             }
@@ -156,7 +157,7 @@ impl Server {
         };
         let diags = doc
             .analysis
-            .diagnostics
+            .diagnostics()
             .iter()
             .map(|d| self.to_lsp(uri, &doc.analysis, d))
             .collect();
@@ -166,7 +167,7 @@ impl Server {
     /// An nsvla diagnostic as an LSP diagnostic of `uri`.
     pub fn to_lsp(&self, uri: &Uri, a: &Analysis, d: &Diagnostic) -> lsp_types::Diagnostic {
         let range = match &d.primary {
-            Some(p) if p.source == a.source => range_of(a, &p.span),
+            Some(p) if p.source == a.source() => range_of(a, &p.span),
             _ => Range::default(),
         };
         let mut message = d.message.clone();
@@ -220,22 +221,17 @@ impl Server {
         source: SourceId,
         span: &std::ops::Range<usize>,
     ) -> Option<Location> {
-        if source == a.source {
+        if source == a.source() {
             return Some(Location {
                 uri: uri.clone(),
                 range: range_of(a, span),
             });
         }
         let target = self.stdlib_uris.get(&source)?;
-        let text = a.sources.text(source);
-        let ix = LineIndex::new(text);
-        let range = Range {
-            start: ix.position(text, span.start),
-            end: ix.position(text, span.end),
-        };
+        let text = a.sources().text(source);
         Some(Location {
             uri: target.clone(),
-            range,
+            range: range_in(&LineIndex::new(text), text, span),
         })
     }
 
@@ -270,38 +266,38 @@ impl Server {
 
     pub fn hover(&self, uri: &Uri, pos: Position) -> Option<Hover> {
         let a = &self.docs.get(uri.as_str())?.analysis;
-        let hit = a.symbol_at(a.index.offset(&a.text, pos))?;
+        let h = a.hover(offset_of(a, pos))?;
         Some(Hover {
             contents: HoverContents::Markup(MarkupContent {
                 kind: MarkupKind::Markdown,
-                value: a.hover_text(&hit.symbol),
+                value: h.markdown,
             }),
-            range: Some(range_of(a, &hit.span)),
+            range: Some(range_of(a, &h.span)),
         })
     }
 
     pub fn definition(&self, uri: &Uri, pos: Position) -> Option<GotoDefinitionResponse> {
         let a = &self.docs.get(uri.as_str())?.analysis;
-        let hit = a.symbol_at(a.index.offset(&a.text, pos))?;
-        if let Symbol::Import(imp) = &hit.symbol {
-            // The imported file itself, relative to the document.
-            let base = uri_to_path(uri)?;
-            let path = base.parent()?.join(&imp.path);
-            let target = path_to_uri(&std::fs::canonicalize(path).ok()?)?;
-            return Some(GotoDefinitionResponse::Scalar(Location {
-                uri: target,
-                range: Range::default(),
-            }));
-        }
-        let (source, span) = a.definition(&hit.symbol)?;
-        self.location(uri, a, source, &span)
-            .map(GotoDefinitionResponse::Scalar)
+        let location = match a.definition(offset_of(a, pos))? {
+            Definition::File(path) => {
+                // The imported file itself, relative to the document.
+                let base = uri_to_path(uri)?;
+                let path = base.parent()?.join(path);
+                let target = path_to_uri(&std::fs::canonicalize(path).ok()?)?;
+                Location {
+                    uri: target,
+                    range: Range::default(),
+                }
+            }
+            Definition::Decl { source, span } => self.location(uri, a, source, &span)?,
+        };
+        Some(GotoDefinitionResponse::Scalar(location))
     }
 
     pub fn completion(&self, uri: &Uri, pos: Position) -> Option<CompletionResponse> {
         let a = &self.docs.get(uri.as_str())?.analysis;
         let items = a
-            .completions(a.index.offset(&a.text, pos))
+            .completions(offset_of(a, pos))
             .into_iter()
             .map(|c| CompletionItem {
                 label: c.label,
@@ -330,13 +326,13 @@ impl Server {
     /// document has syntax errors (they are already published).
     pub fn formatting(&self, uri: &Uri) -> Option<Vec<TextEdit>> {
         let a = &self.docs.get(uri.as_str())?.analysis;
-        let formatted = fmt::format(&a.text).ok()?;
-        if formatted == a.text {
+        let formatted = fmt::format(a.text()).ok()?;
+        if formatted == a.text() {
             return Some(Vec::new());
         }
         let range = Range {
             start: Position::default(),
-            end: a.index.end(&a.text),
+            end: to_lsp(a.line_index().end(a.text())),
         };
         Some(vec![TextEdit {
             range,
@@ -367,11 +363,31 @@ fn publish(uri: Uri, diagnostics: Vec<lsp_types::Diagnostic>, version: Option<i3
     ))
 }
 
-fn range_of(a: &Analysis, span: &std::ops::Range<usize>) -> Range {
+fn to_lsp(p: LineCol) -> Position {
+    Position::new(p.line, p.col)
+}
+
+fn from_lsp(p: Position) -> LineCol {
+    LineCol::new(p.line, p.character)
+}
+
+/// The byte offset of an LSP position in a document.
+fn offset_of(a: &Analysis, pos: Position) -> usize {
+    a.line_index().offset(a.text(), from_lsp(pos))
+}
+
+/// An LSP range of a span of `text`.
+fn range_in(ix: &LineIndex, text: &str, span: &std::ops::Range<usize>) -> Range {
+    let (start, end) = ix.range(text, span);
     Range {
-        start: a.index.position(&a.text, span.start),
-        end: a.index.position(&a.text, span.end),
+        start: to_lsp(start),
+        end: to_lsp(end),
     }
+}
+
+/// An LSP range of a span of the document.
+fn range_of(a: &Analysis, span: &std::ops::Range<usize>) -> Range {
+    range_in(a.line_index(), a.text(), span)
 }
 
 /// Write stdlib's files under `dir/<hash of their content>/` (once; atomically) and
@@ -583,7 +599,7 @@ mod tests {
                 prop_assert!(s.change(u.as_str(), i as i32 + 1, &[change]));
                 let text = s.docs[u.as_str()].text().to_string();
                 // Through `analyze` directly as well.
-                let _ = super::super::analysis::analyze(&text);
+                let _ = nsvla_ide::analyze(&text);
                 let lines = LineIndex::new(&text).line_count() as u32;
                 for m in s.publish(&u) {
                     let Message::Notification(n) = m else { panic!() };

@@ -1,11 +1,34 @@
-//! Byte offsets <-> LSP positions (0-based line, column in UTF-16 code units).
+//! Byte offsets <-> line/column positions (0-based line, column in UTF-16 code units, the
+//! encoding LSP clients count in). The library's own [`LineCol`]: the server converts it to
+//! and from `lsp_types::Position` field by field.
 //!
 //! Lines end at `\n`; the `\r` of a `\r\n` belongs to no column a client can address (a
 //! position past the end of a line's text maps to the end of that text). Conversions never
 //! fail: positions beyond the text clamp to its end, offsets are floored to a char
 //! boundary, and a position inside a surrogate pair maps to the start of its character.
 
-use lsp_types::Position;
+/// A position: 0-based line, and column in UTF-16 code units within that line.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord)]
+pub struct LineCol {
+    pub line: u32,
+    /// UTF-16 code units from the start of the line.
+    pub col: u32,
+}
+
+impl LineCol {
+    pub fn new(line: u32, col: u32) -> Self {
+        LineCol { line, col }
+    }
+}
+
+/// `offset` clamped to `text` and floored to a char boundary.
+pub fn floor_char_boundary(text: &str, offset: usize) -> usize {
+    let mut offset = offset.min(text.len());
+    while !text.is_char_boundary(offset) {
+        offset -= 1;
+    }
+    offset
+}
 
 /// Line starts of a text, for conversions in both directions.
 #[derive(Clone, Debug)]
@@ -35,24 +58,21 @@ impl LineIndex {
     }
 
     /// The position of byte `offset` (clamped to the text and floored to a char boundary).
-    pub fn position(&self, text: &str, offset: usize) -> Position {
-        let mut offset = offset.min(text.len());
-        while !text.is_char_boundary(offset) {
-            offset -= 1;
-        }
+    pub fn position(&self, text: &str, offset: usize) -> LineCol {
+        let offset = floor_char_boundary(text, offset);
         let line = self.starts.partition_point(|&s| s <= offset) - 1;
         let start = self.starts[line];
         let content = self.line_text(text, line);
         let upto = (offset - start).min(content.len());
-        let character: usize = content[..upto].chars().map(char::len_utf16).sum();
-        Position {
+        let col: usize = content[..upto].chars().map(char::len_utf16).sum();
+        LineCol {
             line: line as u32,
-            character: character as u32,
+            col: col as u32,
         }
     }
 
     /// The byte offset of `pos` (clamped as described in the module docs).
-    pub fn offset(&self, text: &str, pos: Position) -> usize {
+    pub fn offset(&self, text: &str, pos: LineCol) -> usize {
         let line = pos.line as usize;
         if line >= self.starts.len() {
             return text.len();
@@ -62,7 +82,7 @@ impl LineIndex {
         let mut units = 0usize;
         for (i, c) in content.char_indices() {
             let next = units + c.len_utf16();
-            if next > pos.character as usize {
+            if next > pos.col as usize {
                 return start + i;
             }
             units = next;
@@ -70,12 +90,19 @@ impl LineIndex {
         start + content.len()
     }
 
+    /// The positions of a byte range's ends.
+    pub fn range(&self, text: &str, span: &std::ops::Range<usize>) -> (LineCol, LineCol) {
+        (
+            self.position(text, span.start),
+            self.position(text, span.end),
+        )
+    }
+
     /// The position just past the end of the text.
-    pub fn end(&self, text: &str) -> Position {
+    pub fn end(&self, text: &str) -> LineCol {
         self.position(text, text.len())
     }
 
-    #[cfg_attr(not(test), allow(dead_code))]
     pub fn line_count(&self) -> usize {
         self.starts.len()
     }
@@ -86,12 +113,12 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
-    fn pos(line: u32, character: u32) -> Position {
-        Position { line, character }
+    fn pos(line: u32, col: u32) -> LineCol {
+        LineCol { line, col }
     }
 
     #[test]
-    fn ascii_multibyte_and_astral() {
+    fn ascii_multibyte_and_astral_characters_count_in_utf16_units() {
         // é: 2 bytes, 1 UTF-16 unit; 😀: 4 bytes, 2 units.
         let text = "ab\né😀x\r\nlast";
         let ix = LineIndex::new(text);
@@ -125,7 +152,7 @@ mod tests {
     }
 
     #[test]
-    fn empty_and_trailing_newline() {
+    fn an_empty_text_and_a_trailing_newline_have_positions() {
         let ix = LineIndex::new("");
         assert_eq!(ix.position("", 0), pos(0, 0));
         assert_eq!(ix.offset("", pos(3, 3)), 0);
@@ -154,7 +181,7 @@ mod tests {
         #[test]
         fn any_position_maps_inside_on_a_boundary(text in "(\\PC|\n|😀){0,30}", line in 0u32..8, ch in 0u32..40) {
             let ix = LineIndex::new(&text);
-            let o = ix.offset(&text, Position { line, character: ch });
+            let o = ix.offset(&text, LineCol { line, col: ch });
             prop_assert!(o <= text.len() && text.is_char_boundary(o));
         }
     }
