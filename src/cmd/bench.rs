@@ -14,8 +14,8 @@
 //! solver (row building, normalisation, forward of the H-step chunk), at batch size 1 on
 //! one candle thread, on real observations of a LIBERO task in the simulator.
 
-use super::{eprint_diagnostics, exit_for, print_json, Exit, Format};
-use nsvla_compiler::diag::{Code, Diagnostic, Sources};
+use super::{eprint_diagnostics, exit_for, fail, print_json, Exit, Format};
+use nsvla_compiler::diag::{Code, Diagnostic};
 use nsvla_compiler::driver::Session;
 use nsvla_runtime::policy::features::{ArchConfig, OpVocab};
 use nsvla_runtime::policy::{checkpoint, Policy};
@@ -93,11 +93,6 @@ pub struct PolicyArgs {
     pub iters: usize,
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
-}
-
-fn fail(d: Diagnostic) -> Exit {
-    eprint_diagnostics(std::slice::from_ref(&d), &Sources::new());
-    exit_for(&[d])
 }
 
 fn stats(mut v: Vec<f64>) -> serde_json::Value {

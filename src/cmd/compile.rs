@@ -1,4 +1,4 @@
-use super::{emit_compilation, exit_for, load_scene, print_failure, read_input, Exit, Format};
+use super::{emit_compilation, fail_in, load_scene, read_input, Exit, Format};
 use nsvla_compiler::diag::{Code, Diagnostic};
 use nsvla_compiler::driver::Session;
 
@@ -24,7 +24,7 @@ pub fn run(args: Args) -> Exit {
     let instruction = match args.instruction.as_deref() {
         Some("-") => match read_input(std::path::Path::new("-")) {
             Ok(s) => s.trim_end_matches(['\n', '\r']).to_string(),
-            Err(d) => return fail(d, &session, args.format),
+            Err(d) => return fail_in(d, &session.sources, args.format),
         },
         Some(s) => s.to_string(),
         None => match &scene.language {
@@ -35,16 +35,10 @@ pub fn run(args: Args) -> Exit {
                     "no instruction given, and the scene has no `(:language ...)` of its own",
                 )
                 .with_help("nsvlac compile \"put the mug on the plate\"");
-                return fail(d, &session, args.format);
+                return fail_in(d, &session.sources, args.format);
             }
         },
     };
     let out = session.compile(&instruction, &scene);
     emit_compilation(&out, &session.sources, args.format)
-}
-
-/// Report a usage or input error in the output format and return its exit code.
-fn fail(d: Diagnostic, session: &Session, format: Format) -> Exit {
-    print_failure(std::slice::from_ref(&d), &session.sources, format);
-    exit_for(&[d])
 }

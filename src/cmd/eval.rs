@@ -1,8 +1,7 @@
 //! `nsvlac eval`: success rate, PSCR and episode length of a learned policy (or of the
 //! scripted expert, for reference) on a suite of LIBERO task files.
 
-use super::{eprint_diagnostics, exit_for, print_json, Exit, Format};
-use nsvla_compiler::diag::{Diagnostic, Sources};
+use super::{fail, print_json, Exit, Format};
 use nsvla_runtime::eval::{self, Agent, EvalConfig};
 use nsvla_runtime::policy::checkpoint;
 use std::io::IsTerminal;
@@ -37,11 +36,6 @@ pub struct Args {
     pub plot: Option<PathBuf>,
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
-}
-
-fn fail(d: Diagnostic) -> Exit {
-    eprint_diagnostics(std::slice::from_ref(&d), &Sources::new());
-    exit_for(&[d])
 }
 
 pub fn run(args: Args) -> Exit {

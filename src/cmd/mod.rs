@@ -130,6 +130,18 @@ pub fn print_failure(diags: &[Diagnostic], sources: &Sources, format: Format) {
     }
 }
 
+/// Report the diagnostic that ends a command in `format` (as [`print_failure`] does) and
+/// return its exit code.
+pub fn fail_in(d: Diagnostic, sources: &Sources, format: Format) -> Exit {
+    print_failure(std::slice::from_ref(&d), sources, format);
+    exit_for(&[d])
+}
+
+/// [`fail_in`] for a diagnostic outside any source file, as text on stderr.
+pub fn fail(d: Diagnostic) -> Exit {
+    fail_in(d, &Sources::new(), Format::Text)
+}
+
 /// Read a file, or standard input for `-`.
 pub fn read_input(path: &std::path::Path) -> Result<String, Diagnostic> {
     let result = if path.as_os_str() == "-" {

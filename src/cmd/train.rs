@@ -1,7 +1,7 @@
 //! `nsvlac train`: behaviour cloning of the solver and supervision of the pointer
 //! classifier from recorded demonstrations (`nsvla_runtime::train`).
 
-use super::{eprint_diagnostics, exit_for, print_json, Exit, Format};
+use super::{eprint_diagnostics, fail, print_json, Exit, Format};
 use nsvla_compiler::diag::{Code, Diagnostic, Sources};
 use nsvla_runtime::policy::features::Variant;
 use nsvla_runtime::train::{self, TrainConfig, TrainOptions};
@@ -43,11 +43,6 @@ pub struct Args {
     pub threads: usize,
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
-}
-
-fn fail(d: Diagnostic) -> Exit {
-    eprint_diagnostics(std::slice::from_ref(&d), &Sources::new());
-    exit_for(&[d])
 }
 
 pub fn run(args: Args) -> Exit {
