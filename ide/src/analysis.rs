@@ -87,8 +87,8 @@ impl Analysis {
     }
 
     /// Every diagnostic of the document: syntax, lowering, then [`diagnostics::checks`].
-    /// Primary labels may lie in this document or in stdlib; secondary labels and fixes
-    /// only in sources of [`Analysis::sources`].
+    /// A primary label may lie outside this document; secondary labels and fixes of the
+    /// checks only lie in sources of [`Analysis::sources`].
     pub fn diagnostics(&self) -> &[Diagnostic] {
         &self.diagnostics
     }
