@@ -220,7 +220,9 @@ mod tests {
                 "close",
                 "turn_on",
                 "turn_off",
-                "rotate"
+                "rotate",
+                "push",
+                "push_in"
             ]
         );
         let place_in = v.primitive("place_in").unwrap();
