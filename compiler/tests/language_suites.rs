@@ -1,0 +1,246 @@
+//! The language suites (`tests/language/*.jsonl`) are well-formed, so the figures scored on
+//! them mean what they say: every line parses, ids are unique, levels are 1..=5, every
+//! scene loads, and every expected plan (and alternative) names primitives with the right
+//! number of arguments, each a keyword of its parameter or an entity or region of the
+//! scene with the parameter's affordance type, and runs in the scene through the checker
+//! without an inserted step. The LIBERO rewrites expect exactly the plan today's compiler
+//! makes from the task's own instruction; the playtable sentences are tasks of their own
+//! (`"scene_goal": false`). Coverage: at least two rewrites per level of each of the 40
+//! development tasks, at least 150 playtable lines over all four playtable scenes and all
+//! five levels.
+
+use nsvla_compiler::check::{PlanStep, SceneGoal};
+use nsvla_compiler::devset::{self, plan_steps, SuiteCase, LEVELS};
+use nsvla_compiler::driver::Session;
+use nsvla_compiler::ground::types_of;
+use nsvla_compiler::scene::Scene;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// The suite's cases, failing the test on any diagnostic of the parser.
+fn read(name: &str) -> Vec<SuiteCase> {
+    let path = repo().join("tests/language").join(name);
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let mut session = Session::new();
+    let id = session.sources.add(name, text.clone());
+    let (cases, diags) = devset::parse_suite(&text, id);
+    let msgs: Vec<String> = diags.iter().map(|d| d.message.clone()).collect();
+    assert!(
+        msgs.is_empty(),
+        "{name} is not well-formed:\n{}",
+        msgs.join("\n")
+    );
+    cases.into_iter().map(|(c, _)| c).collect()
+}
+
+/// What is wrong with one expected plan in its scene (empty when nothing is).
+fn plan_problems(
+    session: &mut Session,
+    scene: &Scene,
+    case: &SuiteCase,
+    plan: &[String],
+) -> Vec<String> {
+    let mut problems = Vec::new();
+    let mut steps = Vec::new();
+    for text in plan {
+        let words: Vec<&str> = text.split_whitespace().collect();
+        let Some(prim) = words.first().and_then(|op| session.vocab.primitive(op)) else {
+            problems.push(format!("`{text}`: not a primitive"));
+            continue;
+        };
+        if words.len() - 1 != prim.params.len() {
+            problems.push(format!(
+                "`{text}`: {} takes {} arguments",
+                prim.name,
+                prim.params.len()
+            ));
+            continue;
+        }
+        let mut args = Vec::new();
+        for (param, value) in prim.params.iter().zip(&words[1..]) {
+            match &param.keyword {
+                Some(words) if !words.iter().any(|w| w == value) => problems.push(format!(
+                    "`{text}`: `{value}` is not one of {}'s {words:?}",
+                    param.name
+                )),
+                Some(_) => {}
+                None => {
+                    let types = types_of(value, scene, &session.vocab);
+                    if types.is_empty() {
+                        problems.push(format!("`{text}`: `{value}` is not in the scene"));
+                    } else if !param.types.is_empty()
+                        && !param.types.iter().any(|t| types.contains(t))
+                    {
+                        problems.push(format!(
+                            "`{text}`: `{value}` ({types:?}) does not fit {}: {:?}",
+                            param.name, param.types
+                        ));
+                    }
+                }
+            }
+            args.push((param.name.clone(), value.to_string()));
+        }
+        steps.push(PlanStep {
+            op: prim.name.clone(),
+            args,
+            span: None,
+            inserted: None,
+        });
+    }
+    if !problems.is_empty() {
+        return problems;
+    }
+    let source = session
+        .sources
+        .add(case.id.clone(), case.instruction.clone());
+    let out = session.check_steps(source, &case.instruction, &steps, scene, SceneGoal::Ignore);
+    for d in out.diagnostics.iter().filter(|d| d.is_error()) {
+        problems.push(format!("{}: {}", d.code.as_str(), d.message));
+    }
+    if let Some(checked) = &out.plan {
+        let ran = plan_steps(checked);
+        if ran != plan {
+            problems.push(format!("the checker changed the plan to {ran:?}"));
+        }
+    }
+    problems
+}
+
+/// Every line's scene loads and every plan of it is sound; returns the scenes by path.
+fn check_lines(cases: &[SuiteCase]) -> BTreeMap<String, Scene> {
+    let mut session = Session::new();
+    let mut scenes: BTreeMap<String, Scene> = BTreeMap::new();
+    let mut problems = Vec::new();
+    for c in cases {
+        if !scenes.contains_key(&c.scene) {
+            let (scene, diags) = session.load_scene(&repo().join(&c.scene));
+            let errors: Vec<String> = diags
+                .iter()
+                .filter(|d| d.is_error())
+                .map(|d| d.message.clone())
+                .collect();
+            match scene {
+                Some(s) if errors.is_empty() => {
+                    scenes.insert(c.scene.clone(), s);
+                }
+                _ => {
+                    problems.push(format!(
+                        "{}: scene {} does not load: {errors:?}",
+                        c.id, c.scene
+                    ));
+                    continue;
+                }
+            }
+        }
+        assert!(LEVELS.contains(&c.level));
+        let scene = scenes[&c.scene].clone();
+        for plan in std::iter::once(&c.expect).chain(&c.alternatives) {
+            for p in plan_problems(&mut session, &scene, c, plan) {
+                problems.push(format!("{} ({}): {p}", c.id, c.instruction));
+            }
+        }
+    }
+    assert!(
+        problems.is_empty(),
+        "unsound suite lines:\n{}",
+        problems.join("\n")
+    );
+    scenes
+}
+
+#[test]
+fn every_libero_rewrite_expects_a_sound_plan_in_its_scene() {
+    check_lines(&read("libero_paraphrase.jsonl"));
+}
+
+#[test]
+fn every_playtable_sentence_expects_a_sound_plan_in_its_scene() {
+    check_lines(&read("playtable.jsonl"));
+}
+
+#[test]
+fn each_development_task_has_two_rewrites_per_level_expecting_its_own_plan() {
+    let cases = read("libero_paraphrase.jsonl");
+    let tasks = devset::task_files(&repo().join("tests/libero"));
+    assert_eq!(tasks.len(), 40);
+    let mut session = Session::new();
+    let mut problems = Vec::new();
+    for path in &tasks {
+        let rel = format!(
+            "tests/libero/{}",
+            path.strip_prefix(repo().join("tests/libero"))
+                .unwrap()
+                .to_string_lossy()
+        );
+        let mine: Vec<&SuiteCase> = cases.iter().filter(|c| c.scene == rel).collect();
+        for level in LEVELS {
+            let n = mine.iter().filter(|c| c.level == level).count();
+            if n < 2 {
+                problems.push(format!("{rel}: {n} rewrites at level {level}"));
+            }
+        }
+        if mine.len() < 10 {
+            problems.push(format!("{rel}: {} rewrites", mine.len()));
+        }
+        let (scene, _) = session.load_scene(path);
+        let scene = scene.expect("a development task loads");
+        let own = scene
+            .language
+            .clone()
+            .expect("a development task has a language");
+        let out = session.compile(&own, &scene);
+        let plan = plan_steps(out.plan.as_ref().expect("a development task compiles"));
+        for c in &mine {
+            if c.expect != plan {
+                problems.push(format!(
+                    "{}: expects {:?}, but the task's own instruction compiles to {plan:?}",
+                    c.id, c.expect
+                ));
+            }
+            if !c.scene_goal {
+                problems.push(format!("{}: a rewrite of the task keeps its goal", c.id));
+            }
+        }
+    }
+    for c in &cases {
+        if !tasks
+            .iter()
+            .any(|t| t.ends_with(c.scene.trim_start_matches("tests/libero/")))
+        {
+            problems.push(format!("{}: {} is not a development task", c.id, c.scene));
+        }
+    }
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}
+
+#[test]
+fn the_playtable_suite_covers_its_four_scenes_and_five_levels() {
+    let cases = read("playtable.jsonl");
+    assert!(cases.len() >= 150, "{} playtable lines", cases.len());
+    let scenes: Vec<&str> = cases.iter().map(|c| c.scene.as_str()).collect();
+    for s in [
+        "tests/calvin/calvin_base.bddl",
+        "tests/calvin/calvin_drawer_open.bddl",
+        "tests/calvin/calvin_lights_on.bddl",
+        "tests/calvin/calvin_stacked.bddl",
+    ] {
+        assert!(scenes.contains(&s), "no line uses {s}");
+    }
+    for level in LEVELS {
+        let n = cases.iter().filter(|c| c.level == level).count();
+        assert!(n >= 25, "{n} playtable lines at level {level}");
+    }
+    let with_goal: Vec<&str> = cases
+        .iter()
+        .filter(|c| c.scene_goal)
+        .map(|c| c.id.as_str())
+        .collect();
+    assert!(
+        with_goal.is_empty(),
+        "playtable sentences are tasks of their own, not the scene file's: {with_goal:?}"
+    );
+}
