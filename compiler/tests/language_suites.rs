@@ -6,8 +6,9 @@
 //! without an inserted step. The LIBERO rewrites expect exactly the plan today's compiler
 //! makes from the task's own instruction; the playtable sentences are tasks of their own
 //! (`"scene_goal": false`). Coverage: at least two rewrites per level of each of the 40
-//! development tasks, at least 150 playtable lines over all four playtable scenes and all
-//! five levels.
+//! development tasks, at least 150 playtable lines over all five playtable scenes (the four
+//! BDDL files and `calvin_holding_red.nsv`, the block held at the start) and all five
+//! levels.
 
 use nsvla_compiler::check::{PlanStep, SceneGoal};
 use nsvla_compiler::devset::{self, plan_steps, SuiteCase, LEVELS};
@@ -218,7 +219,7 @@ fn each_development_task_has_two_rewrites_per_level_expecting_its_own_plan() {
 }
 
 #[test]
-fn the_playtable_suite_covers_its_four_scenes_and_five_levels() {
+fn the_playtable_suite_covers_its_five_scenes_and_five_levels() {
     let cases = read("playtable.jsonl");
     assert!(cases.len() >= 150, "{} playtable lines", cases.len());
     let scenes: Vec<&str> = cases.iter().map(|c| c.scene.as_str()).collect();
@@ -227,6 +228,7 @@ fn the_playtable_suite_covers_its_four_scenes_and_five_levels() {
         "tests/calvin/calvin_drawer_open.bddl",
         "tests/calvin/calvin_lights_on.bddl",
         "tests/calvin/calvin_stacked.bddl",
+        "tests/calvin/calvin_holding_red.nsv",
     ] {
         assert!(scenes.contains(&s), "no line uses {s}");
     }
