@@ -201,7 +201,7 @@ pub fn check_plan(
     session: &mut Session,
     loaded: &Loaded,
     name: &str,
-    steps: &[decl::PlanStep],
+    steps: &[decl::StepDecl],
     anchor_span: &Span,
     scene: &Scene,
 ) -> PlanCheck {
@@ -331,7 +331,7 @@ fn step_line<'a>(op: &str, values: impl Iterator<Item = &'a str>) -> String {
 }
 
 /// Declared steps as lines in the checker's form: values in parameter order.
-pub fn declared_lines(session: &Session, steps: &[decl::PlanStep]) -> Vec<String> {
+pub fn declared_lines(session: &Session, steps: &[decl::StepDecl]) -> Vec<String> {
     steps
         .iter()
         .map(|st| {
@@ -848,7 +848,7 @@ fn run_test(session: &mut Session, loaded: &Loaded, t: &TestDecl) -> TestResult 
 fn compare_plan(
     session: &Session,
     p: &PlanDecl,
-    steps_decl: &[decl::PlanStep],
+    steps_decl: &[decl::StepDecl],
     e: &decl::Expect,
     produced: bool,
     actual: &[String],

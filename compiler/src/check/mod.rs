@@ -25,7 +25,7 @@
 use crate::diag::{Code, Diagnostic, SourceId, Span};
 use crate::ir::InsertReason;
 use crate::scene::{Atom, Scene};
-use crate::vocab::{Literal, Primitive, RepairCall, Term, Vocabulary};
+use crate::vocab::{print, Literal, Primitive, RepairCall, Term, Vocabulary};
 use std::borrow::Cow;
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -184,19 +184,6 @@ fn matches(atom: &Atom, pred: &str, pattern: &[Option<String>]) -> bool {
             .all(|(a, p)| p.as_ref().is_none_or(|p| p == a))
 }
 
-fn pattern_text(pred: &str, pattern: &[Option<String>], negated: bool) -> String {
-    let args: Vec<&str> = pattern
-        .iter()
-        .map(|p| p.as_deref().unwrap_or("_"))
-        .collect();
-    format!(
-        "{}{}({})",
-        if negated { "!" } else { "" },
-        pred,
-        args.join(", ")
-    )
-}
-
 /// Does the literal hold in `state`? Positive: some atom matches; negative: none does.
 fn holds(state: &State, pred: &str, pattern: &[Option<String>], negated: bool) -> bool {
     let any = state.iter().any(|a| matches(a, pred, pattern));
@@ -307,7 +294,7 @@ impl<'a> Checker<'a> {
                         format!(
                             "`{}` has no parameter `{key}`{hint}; its parameters are {}",
                             prim.name,
-                            signature(prim)
+                            print::primitive_signature(prim)
                         ),
                     );
                 }
@@ -322,7 +309,7 @@ impl<'a> Checker<'a> {
                         "`{}` needs its parameter `{}`: {}",
                         prim.name,
                         p.name,
-                        signature(prim)
+                        print::primitive_signature(prim)
                     ),
                 );
             }
@@ -360,7 +347,7 @@ impl<'a> Checker<'a> {
             .iter()
             .filter(|c| self.guard_applies(&c.when, env))
             .map(|c| {
-                pattern_text(
+                print::instantiated(
                     &c.literal.pred,
                     &self.inst(&c.literal, env),
                     c.literal.negated,
@@ -368,15 +355,6 @@ impl<'a> Checker<'a> {
             })
             .collect()
     }
-}
-
-fn signature(prim: &Primitive) -> String {
-    let ps: Vec<String> = prim
-        .params
-        .iter()
-        .map(|p| format!("{}: {}", p.name, p.types.join(" | ")))
-        .collect();
-    format!("{}({})", prim.name, ps.join(", "))
 }
 
 /// Apply effects in order; returns the effect strings as they changed the state.
@@ -533,7 +511,7 @@ pub fn check_from<'a>(
             .with_note(format!(
                 "`{}` needs {}, which does not hold here",
                 prim.name,
-                pattern_text(
+                print::instantiated(
                     &cond.literal.pred,
                     &ck.inst(&cond.literal, &env),
                     cond.literal.negated
@@ -562,7 +540,7 @@ pub fn check_from<'a>(
         if let Some(i) = ck.unmet(prim, &env, &state) {
             let cond = &prim.pre[i];
             let pat = ck.inst(&cond.literal, &env);
-            let text = pattern_text(&cond.literal.pred, &pat, cond.literal.negated);
+            let text = print::instantiated(&cond.literal.pred, &pat, cond.literal.negated);
             ck.diags.push(unmet_diagnostic(
                 &checked,
                 index,

@@ -15,8 +15,17 @@
 //! `CODES.md` in this crate is generated from this table (`nsvlac explain --list --markdown`)
 //! and a test keeps it current.
 
-use super::Severity;
 use serde::{Serialize, Serializer};
+
+/// How bad a diagnostic is; every code has one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Severity {
+    Error,
+    Warning,
+    /// Information the user should see, e.g. a slot the compiler inferred from the scene.
+    Note,
+}
 
 macro_rules! codes {
     ($( $(#[$doc:meta])* $name:ident = ($code:literal, $sev:ident, $summary:literal); )*) => {

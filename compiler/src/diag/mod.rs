@@ -14,7 +14,7 @@ pub mod codes;
 pub mod render;
 pub mod suggest;
 
-pub use codes::Code;
+pub use codes::{Code, Severity};
 use serde::Serialize;
 use std::ops::Range;
 
@@ -24,15 +24,6 @@ pub type Span = Range<usize>;
 /// Index of a source text in a [`Sources`] table.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Default)]
 pub struct SourceId(pub u32);
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Severity {
-    Error,
-    Warning,
-    /// Information the user should see, e.g. a slot the compiler inferred from the scene.
-    Note,
-}
 
 /// A labelled span.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize)]

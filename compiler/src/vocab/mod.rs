@@ -4,6 +4,12 @@
 //!
 //! Invariant: no phase hard-codes knowledge of a particular primitive, category or word;
 //! everything op-specific is read from a [`Vocabulary`].
+//!
+//! [`Vocabulary::extend`] (`extend.rs`) assembles a vocabulary from `.nsv` modules;
+//! [`print`] is the one printer of its items for people (diagnostics, hover).
+
+mod extend;
+pub mod print;
 
 use crate::diag::{SourceId, Span};
 use serde::Serialize;
