@@ -11,7 +11,7 @@
 //! the published schema (tested); the session's `Sources` starts as a copy of stdlib's, so
 //! labels pointing into stdlib render.
 
-use crate::check::{self, CheckOptions, CheckedPlan, PlanStep, SceneGoal};
+use crate::check::{self, BoundStep, CheckOptions, CheckedPlan, SceneGoal};
 use crate::diag::{has_errors, render, Code, Diagnostic, SourceId, Sources};
 use crate::ground::{self, GroundStep};
 use crate::instr::{self, ast::DraftStep};
@@ -273,7 +273,7 @@ impl Session {
         &mut self,
         source: SourceId,
         instruction: &str,
-        steps: &[PlanStep],
+        steps: &[BoundStep],
         scene: &Scene,
         goal: SceneGoal,
     ) -> Compilation {
@@ -318,10 +318,10 @@ impl Session {
         if out.has_errors() {
             return out;
         }
-        let steps: Vec<PlanStep> = out
+        let steps: Vec<BoundStep> = out
             .grounded
             .iter()
-            .map(|g| PlanStep {
+            .map(|g| BoundStep {
                 op: g.op.clone(),
                 args: g
                     .args
@@ -417,7 +417,7 @@ impl Session {
                 };
                 args.push((a.key.clone(), value));
             }
-            steps.push(PlanStep {
+            steps.push(BoundStep {
                 op: st.op.clone(),
                 args,
                 span: Some(st.span.clone()),
@@ -443,7 +443,7 @@ impl Session {
         out: &mut Compilation,
         instruction: &str,
         prepared: &PreparedScene,
-        steps: &[PlanStep],
+        steps: &[BoundStep],
         goal: SceneGoal,
         spans: bool,
     ) {
@@ -454,8 +454,7 @@ impl Session {
             source: out.source,
             scene_goal: goal,
         };
-        let (checked, d) =
-            check::check_from(steps, scene, vocab, &types_of, &opts, &prepared.initial);
+        let (checked, d) = check::check(steps, scene, vocab, &types_of, &opts, &prepared.initial);
         out.diagnostics.extend(d);
         if !out.has_errors() {
             let notes = out

@@ -28,7 +28,7 @@
 //! e.g. an imported BDDL task, is re-anchored at the statement that caused it, its own
 //! location kept as a secondary label).
 
-use crate::check::{PlanStep, SceneGoal};
+use crate::check::{BoundStep, SceneGoal};
 use crate::diag::{
     has_errors, suggest::did_you_mean, Code, Diagnostic, Label, Severity, SourceId, Span,
 };
@@ -273,7 +273,7 @@ pub fn check_plan(
             }
             args.push((key, a.value.clone()));
         }
-        plan_steps.push(PlanStep {
+        plan_steps.push(BoundStep {
             op: st.op.clone(),
             args,
             span: Some(st.span.clone()),

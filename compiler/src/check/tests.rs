@@ -2,9 +2,11 @@
 //! end-to-end cases live in the driver's fixtures).
 
 use super::*;
-use crate::diag::Severity;
-use crate::scene::{Entity, EntityKind, Region};
-use crate::vocab::{Condition, Param, RepairCall};
+use crate::diag::{Code, Diagnostic, Severity, SourceId};
+use crate::ir::InsertReason;
+use crate::scene::{Atom, Entity, EntityKind, Region, Scene};
+use crate::vocab::{Condition, Literal, Param, Primitive, RepairCall, Term, Vocabulary};
+use std::borrow::Cow;
 
 fn lit(s: &str) -> Literal {
     let (negated, s) = match s.strip_prefix('!') {
@@ -220,8 +222,8 @@ fn types_of<'a>(name: &str) -> Cow<'a, [String]> {
     t.iter().map(|s| s.to_string()).collect()
 }
 
-fn step(op: &str, args: &[(&str, &str)]) -> PlanStep {
-    PlanStep {
+fn step(op: &str, args: &[(&str, &str)]) -> BoundStep {
+    BoundStep {
         op: op.into(),
         args: args
             .iter()
@@ -232,12 +234,19 @@ fn step(op: &str, args: &[(&str, &str)]) -> PlanStep {
     }
 }
 
-fn run(steps: &[PlanStep], scene: &Scene, sg: SceneGoal) -> (CheckedPlan, Vec<Diagnostic>) {
+fn run(steps: &[BoundStep], scene: &Scene, sg: SceneGoal) -> (CheckedPlan, Vec<Diagnostic>) {
     let opts = CheckOptions {
         source: SourceId(0),
         scene_goal: sg,
     };
-    check(steps, scene, &vocab(), &types_of, &opts)
+    check(
+        steps,
+        scene,
+        &vocab(),
+        &types_of,
+        &opts,
+        &Initial::of(scene, &types_of),
+    )
 }
 
 fn codes(d: &[Diagnostic]) -> Vec<&str> {
@@ -307,7 +316,15 @@ fn closed_microwave_is_reported_at_the_failing_step_with_a_hint() {
         source: SourceId(0),
         scene_goal: SceneGoal::Ignore,
     };
-    let (plan, diags) = check(&steps, &scene(), &vocab(), &types, &opts);
+    let scene = scene();
+    let (plan, diags) = check(
+        &steps,
+        &scene,
+        &vocab(),
+        &types,
+        &opts,
+        &Initial::of(&scene, &types),
+    );
     let err = diags
         .iter()
         .find(|d| d.severity == Severity::Error)

@@ -1,0 +1,288 @@
+//! [`check`]: the walk over the steps. Every step's primitive and arguments are resolved
+//! first (so every argument error is reported); then the steps run in order from the
+//! initial state, with declared repairs inserted before a step that needs them (`N0402`),
+//! until the first step whose precondition does not hold (`E0401`, VAL's report: the step,
+//! the unmet atom, what made it false, the primitive's hint).
+
+use super::checker::{
+    apply, checked_step, describe, goal_atoms, matches, Bindings, Checker, History,
+};
+use super::initial::Initial;
+use super::model::{BoundStep, CheckOptions, CheckedPlan, CheckedStep, SceneGoal, State, TypesOf};
+use super::scene_goal::{bind_repair, complete_scene_goal};
+use crate::diag::{has_errors, Code, Diagnostic};
+use crate::ir::InsertReason;
+use crate::scene::{Atom, Scene};
+use crate::vocab::{print, Condition, Primitive, Vocabulary};
+use std::collections::BTreeSet;
+
+/// Check `steps` from the scene's initial state. `initial` must be
+/// `Initial::of(scene, types_of)` (a caller checking many plans in one scene computes it
+/// once).
+pub fn check<'a>(
+    steps: &[BoundStep],
+    scene: &'a Scene,
+    vocab: &'a Vocabulary,
+    types_of: TypesOf<'a>,
+    opts: &'a CheckOptions,
+    initial: &Initial,
+) -> (CheckedPlan, Vec<Diagnostic>) {
+    let mut ck = Checker {
+        vocab,
+        scene,
+        types_of,
+        opts,
+        diags: Vec::new(),
+    };
+    ck.diags.extend(initial.note.iter().cloned());
+    let mut run = Run {
+        state: (*initial.state).clone(),
+        hist: History::default(),
+        plan: CheckedPlan {
+            initial: initial.state.clone(),
+            ..Default::default()
+        },
+        goal: Vec::new(),
+    };
+    // Resolve primitives and bindings for every step first, so that every argument error
+    // is reported, not only the first one.
+    let mut bound = Vec::new();
+    for step in steps {
+        let Some(prim) = ck.primitive(step) else {
+            continue;
+        };
+        if let Some(env) = ck.bind(prim, step) {
+            bound.push((step, prim, env));
+        }
+    }
+    if has_errors(&ck.diags) {
+        run.plan.final_state = run.state;
+        return (run.plan, ck.diags);
+    }
+    let mut failed = false;
+    for (step, prim, env) in bound {
+        run.insert_repairs(&mut ck, step, prim, &env);
+        if !run.step(&mut ck, step, prim, &env, steps.len()) {
+            failed = true;
+            break;
+        }
+    }
+    if !failed && opts.scene_goal != SceneGoal::Ignore && !scene.goal.is_empty() {
+        let Run {
+            state,
+            hist,
+            plan,
+            goal,
+        } = &mut run;
+        complete_scene_goal(&mut ck, scene, state, hist, plan, goal);
+    }
+    let Run {
+        state,
+        mut plan,
+        goal,
+        ..
+    } = run;
+    plan.goal = goal.into_iter().filter(|g| state.contains(g)).collect();
+    plan.final_state = state;
+    (plan, ck.diags)
+}
+
+/// Where a run over the steps stands.
+struct Run {
+    state: State,
+    hist: History,
+    plan: CheckedPlan,
+    /// Goal atoms produced so far, in order (a later step producing one again moves it).
+    goal: Vec<Atom>,
+}
+
+impl Run {
+    /// Insert the declared repairs of `prim`'s unmet preconditions, once each, while the
+    /// repair's own preconditions hold (`N0402` for each).
+    fn insert_repairs(
+        &mut self,
+        ck: &mut Checker,
+        step: &BoundStep,
+        prim: &Primitive,
+        env: &Bindings,
+    ) {
+        let mut repaired = BTreeSet::new();
+        while let Some(i) = ck.unmet(prim, env, &self.state) {
+            let cond = &prim.pre[i];
+            let Some(repair) = cond.repair.as_ref().filter(|_| repaired.insert(i)) else {
+                break;
+            };
+            let Some((rprim, renv)) = bind_repair(ck, repair, env) else {
+                break;
+            };
+            if ck.unmet(rprim, &renv, &self.state).is_some() {
+                break;
+            }
+            let index = self.plan.steps.len();
+            let pre = ck.applied_pre(rprim, &renv);
+            let effects = apply(ck, rprim, &renv, &mut self.state, &mut self.hist, index);
+            let inserted = checked_step(
+                rprim,
+                &renv,
+                step.span.clone(),
+                Some(InsertReason::ImplicitPick),
+                pre,
+                effects,
+            );
+            let needed = print::instantiated(
+                &cond.literal.pred,
+                &ck.inst(&cond.literal, env),
+                cond.literal.negated,
+            );
+            let mut d = Diagnostic::new(
+                Code::InsertedStep,
+                format!(
+                    "inserted {} before `{}`",
+                    describe(&inserted, index),
+                    prim.name
+                ),
+            )
+            .with_note(format!(
+                "`{}` needs {needed}, which does not hold here",
+                prim.name
+            ));
+            if let Some(span) = &step.span {
+                d = d.at(ck.opts.source, span.clone(), "this step needs it");
+            }
+            ck.diags.push(d);
+            self.plan.steps.push(inserted);
+        }
+    }
+
+    /// Run one step; `false` (after an `E0401`) when a precondition does not hold.
+    fn step(
+        &mut self,
+        ck: &mut Checker,
+        step: &BoundStep,
+        prim: &Primitive,
+        env: &Bindings,
+        total: usize,
+    ) -> bool {
+        let index = self.plan.steps.len();
+        let mut checked = checked_step(
+            prim,
+            env,
+            step.span.clone(),
+            step.inserted.clone(),
+            ck.applied_pre(prim, env),
+            Vec::new(),
+        );
+        if let Some(i) = ck.unmet(prim, env, &self.state) {
+            let cond = &prim.pre[i];
+            let pat = ck.inst(&cond.literal, env);
+            let text = print::instantiated(&cond.literal.pred, &pat, cond.literal.negated);
+            let d = unmet_diagnostic(
+                &checked,
+                index,
+                &text,
+                cond,
+                &pat,
+                &self.state,
+                &self.hist,
+                ck.opts,
+                total,
+            );
+            ck.diags.push(d);
+            self.plan.steps.push(checked);
+            return false;
+        }
+        let before = self.state.clone();
+        checked.effects = apply(ck, prim, env, &mut self.state, &mut self.hist, index);
+        if before == self.state {
+            let mut d = Diagnostic::new(
+                Code::StepWithoutEffect,
+                format!("{} changes nothing", describe(&checked, index)),
+            );
+            if let Some(span) = &checked.span {
+                d = d.at(ck.opts.source, span.clone(), "this step");
+            }
+            ck.diags.push(d.with_note("its effects already hold"));
+        }
+        for g in goal_atoms(ck, prim, env) {
+            self.goal.retain(|x| x != &g);
+            self.goal.push(g);
+        }
+        self.plan.steps.push(checked);
+        true
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn unmet_diagnostic(
+    step: &CheckedStep,
+    index: usize,
+    text: &str,
+    cond: &Condition,
+    pat: &[Option<String>],
+    state: &State,
+    hist: &History,
+    opts: &CheckOptions,
+    total: usize,
+) -> Diagnostic {
+    let mut d = Diagnostic::new(
+        Code::UnmetPrecondition,
+        format!(
+            "{} cannot run: {} does not hold",
+            describe(step, index),
+            text
+        ),
+    );
+    if let Some(span) = &step.span {
+        d = d.at(opts.source, span.clone(), format!("needs {text}"));
+    }
+    // Why it does not hold: the atoms that block it (negative literal) or the step that
+    // removed it, or the initial scene.
+    let blockers: Vec<&Atom> = state
+        .iter()
+        .filter(|a| matches(a, &cond.literal.pred, pat))
+        .collect();
+    if cond.literal.negated {
+        for a in &blockers {
+            match hist.last_change.get(*a) {
+                Some((i, op, _)) => {
+                    d = d.with_note(format!("{a} holds since step {} ({op})", i + 1))
+                }
+                None => d = d.with_note(format!("{a} holds in the initial scene")),
+            }
+        }
+    } else {
+        let culprit = hist
+            .last_change
+            .iter()
+            .filter(|(a, (_, _, added))| !added && matches(a, &cond.literal.pred, pat))
+            .max_by_key(|(_, (i, _, _))| *i);
+        match culprit {
+            Some((a, (i, op, _))) => {
+                d = d.with_note(format!("{a} stopped holding at step {} ({op})", i + 1))
+            }
+            None => {
+                d = d.with_note(format!(
+                    "{text} is not true in the initial scene and no earlier step makes it true"
+                ))
+            }
+        }
+    }
+    // The subject of the hint: the first argument of the literal.
+    let subject = pat.first().and_then(|p| p.clone()).unwrap_or_default();
+    let hint = cond
+        .hint
+        .clone()
+        .unwrap_or_else(|| format!("make {text} hold before this step"));
+    d = d.with_help(if subject.is_empty() {
+        hint
+    } else {
+        format!("{subject}: {hint}")
+    });
+    if index + 1 < total {
+        d = d.with_note(format!(
+            "checking stopped here; {} later step(s) were not checked",
+            total - index - 1
+        ));
+    }
+    d
+}
