@@ -40,13 +40,14 @@ fn bench(c: &mut Criterion) {
                 .sum::<usize>()
         })
     });
+    let parser = instr::Parser::new(&std.vocab.lexicon);
     let prepared: Vec<_> = texts
         .iter()
         .map(|t| {
             let scene = bddl::import(t, SourceId(0), "t").0;
             let lang = scene.language.clone().unwrap();
-            let (ins, _) = instr::parse(&lang, SourceId(1), &std.vocab.lexicon);
-            let (drafts, _) = instr::lower(&ins, &std.vocab, SourceId(1));
+            let (ins, _) = parser.parse(&lang, SourceId(1));
+            let (drafts, _) = parser.lower(&ins, &std.vocab, SourceId(1));
             (scene, drafts)
         })
         .collect();

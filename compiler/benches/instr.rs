@@ -77,14 +77,6 @@ fn bench<M: Measurement + 'static>(c: &mut Criterion<M>, group: &str) {
             }
         })
     });
-    g.bench_function("parse+lower cached", |b| {
-        b.iter(|| {
-            for t in &instructions {
-                let (ins, d) = instr::parse(black_box(t), source, &vocab.lexicon);
-                black_box((instr::lower(&ins, vocab, source), d));
-            }
-        })
-    });
     g.finish();
     c.bench_function(&format!("{group}/Parser::new"), |b| {
         b.iter(|| black_box(instr::Parser::new(&vocab.lexicon)))

@@ -1,7 +1,7 @@
 //! The compile driver: runs the phases in order and owns the table of sources.
 //!
 //! ```text
-//! instruction ─ instr::parse ─ instr::lower ─ ground::ground ─ check::check ─ ir::emit
+//! instruction ─ Parser::parse ─ Parser::lower ─ ground::ground ─ check::check ─ ir::emit
 //! plan file   ─ ir::external::parse ─ ground::resolve_name ──┘
 //! ```
 //!
@@ -76,8 +76,9 @@ impl std::fmt::Debug for Session {
     }
 }
 
-/// The parser for stdlib's lexicon, compiled once per process.
-fn stdlib_parser() -> Arc<instr::Parser> {
+/// The parser for stdlib's lexicon, compiled once per process (what a [`Session`] over
+/// stdlib parses with; tests and benches that parse against stdlib share it too).
+pub fn stdlib_parser() -> Arc<instr::Parser> {
     static PARSER: OnceLock<Arc<instr::Parser>> = OnceLock::new();
     PARSER
         .get_or_init(|| Arc::new(instr::Parser::new(&stdlib::get().vocab.lexicon)))

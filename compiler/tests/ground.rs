@@ -11,8 +11,9 @@ mod support;
 
 use nsvla_compiler::diag::render::{to_text, TextOptions};
 use nsvla_compiler::diag::{has_errors, Diagnostic, SourceId, Sources};
+use nsvla_compiler::driver;
 use nsvla_compiler::ground::{self, GroundStep};
-use nsvla_compiler::instr::{self, ast::DraftStep};
+use nsvla_compiler::instr::ast::DraftStep;
 use nsvla_compiler::scene::{bddl, Atom, Scene};
 use nsvla_compiler::stdlib;
 use nsvla_compiler::vocab::{Term, Vocabulary};
@@ -100,8 +101,8 @@ struct Run {
 }
 
 /// Ground `instruction` in the scene. With `step_lines`, the draft steps are the
-/// hand-written ones; without, they come from the instruction parser (`instr::parse` and
-/// `instr::lower`), whose diagnostics are reported too.
+/// hand-written ones; without, they come from the instruction parser (`Parser::parse` and
+/// `Parser::lower`), whose diagnostics are reported too.
 fn run(scene_ref: &str, instruction: &str, step_lines: &[&str]) -> (Scene, Vec<DraftStep>, Run) {
     let std = stdlib::get();
     let mut sources = std.sources.clone();
@@ -109,9 +110,10 @@ fn run(scene_ref: &str, instruction: &str, step_lines: &[&str]) -> (Scene, Vec<D
     let iid: SourceId = sources.add("<instruction>", instruction.to_string());
     let mut diags = Vec::new();
     let drafts = if step_lines.is_empty() {
-        let (ins, d) = instr::parse(instruction, iid, &std.vocab.lexicon);
+        let parser = driver::stdlib_parser();
+        let (ins, d) = parser.parse(instruction, iid);
         diags.extend(d);
-        let (drafts, d) = instr::lower(&ins, &std.vocab, iid);
+        let (drafts, d) = parser.lower(&ins, &std.vocab, iid);
         diags.extend(d);
         drafts
     } else {

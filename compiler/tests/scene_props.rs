@@ -2,8 +2,8 @@
 //! they report lies inside its source on char boundaries.
 
 use nsvla_compiler::diag::{Diagnostic, SourceId};
+use nsvla_compiler::driver;
 use nsvla_compiler::ground;
-use nsvla_compiler::instr;
 use nsvla_compiler::scene::bddl;
 use nsvla_compiler::stdlib;
 use proptest::prelude::*;
@@ -117,8 +117,9 @@ proptest! {
             }
         };
         let id = sources.add("<instruction>", text.clone());
-        let (ins, _) = instr::parse(&text, id, &std.vocab.lexicon);
-        let (drafts, _) = instr::lower(&ins, &std.vocab, id);
+        let parser = driver::stdlib_parser();
+        let (ins, _) = parser.parse(&text, id);
+        let (drafts, _) = parser.lower(&ins, &std.vocab, id);
         let (steps, diags) = ground::ground(&drafts, &scene, &std.vocab, id);
         spans_ok(&diags, id, &text)?;
         // Every grounded step binds every parameter to a scene name or a keyword.

@@ -4,7 +4,7 @@
 //! none of it.
 
 use super::lexer::{self, Kind, Lexed};
-use crate::vocab::{FrameItem, Lexicon};
+use crate::vocab::{FrameItem, Lexicon, WordClass};
 use foldhash::fast::FixedState;
 use std::collections::HashMap;
 
@@ -165,72 +165,99 @@ impl Index {
             relation_phrase: Map::default(),
         };
         let mut scratch = Lexed::default();
-        for c in &lex.verbs {
-            let cid = ix.class_id(&c.class);
+        ix.add_verbs(lex, &mut scratch);
+        ix.add_relations(lex, &mut scratch);
+        ix.add_particles(lex, &mut scratch);
+        ix.add_fillers(lex, &mut scratch);
+        ix.add_words(lex, &mut scratch);
+        ix.add_decompositions(lex, &mut scratch);
+        ix.assign_tags();
+        ix.add_frames(lex);
+        ix
+    }
+
+    /// The non-empty phrases of `classes`, normalised, each with its class's id and name.
+    fn class_phrases<'l>(
+        &mut self,
+        classes: &'l [WordClass],
+        scratch: &mut Lexed,
+    ) -> Vec<(u16, &'l str, Vec<String>)> {
+        let mut out = Vec::new();
+        for c in classes {
+            let cid = self.class_id(&c.class);
             for p in &c.phrases {
-                let words = norm_words(p, &mut scratch);
-                if words.is_empty() {
-                    continue;
-                }
-                let e = ix.entry_for(&words);
-                if ix.entries[e].verb.is_none() {
-                    ix.entries[e].verb = Some((cid, Form::Base));
-                    ix.verb_phrases.push((words.join(" "), cid));
-                }
-                for g in gerunds(&words[0]) {
-                    let mut gw = words.clone();
-                    gw[0] = g;
-                    let e = ix.entry_for(&gw);
-                    if ix.entries[e].verb.is_none() {
-                        ix.entries[e].verb = Some((cid, Form::Gerund));
-                    }
+                let words = norm_words(p, scratch);
+                if !words.is_empty() {
+                    out.push((cid, c.class.as_str(), words));
                 }
             }
         }
-        for c in &lex.relations {
-            let cid = ix.class_id(&c.class);
-            for p in &c.phrases {
-                let words = norm_words(p, &mut scratch);
-                if words.is_empty() {
-                    continue;
-                }
-                ix.relation_phrase
-                    .entry(c.class.clone())
-                    .or_insert_with(|| words.join(" "));
-                let e = ix.entry_for(&words);
-                if ix.entries[e].relation.is_none() {
-                    ix.entries[e].relation = Some(cid);
+        out
+    }
+
+    /// Verb phrases in base form, and their gerunds ("opening").
+    fn add_verbs(&mut self, lex: &Lexicon, scratch: &mut Lexed) {
+        for (cid, _, words) in self.class_phrases(&lex.verbs, scratch) {
+            let e = self.entry_for(&words);
+            if self.entries[e].verb.is_none() {
+                self.entries[e].verb = Some((cid, Form::Base));
+                self.verb_phrases.push((words.join(" "), cid));
+            }
+            for g in gerunds(&words[0]) {
+                let mut gw = words.clone();
+                gw[0] = g;
+                let e = self.entry_for(&gw);
+                if self.entries[e].verb.is_none() {
+                    self.entries[e].verb = Some((cid, Form::Gerund));
                 }
             }
         }
-        for c in &lex.particles {
-            let cid = ix.class_id(&c.class);
-            for p in &c.phrases {
-                let words = norm_words(p, &mut scratch);
-                if words.is_empty() {
-                    continue;
-                }
-                let e = ix.entry_for(&words);
-                if ix.entries[e].particle.is_none() {
-                    ix.entries[e].particle = Some(cid);
-                }
+    }
+
+    /// Relation phrases; the first of each class is the one messages show.
+    fn add_relations(&mut self, lex: &Lexicon, scratch: &mut Lexed) {
+        for (cid, class, words) in self.class_phrases(&lex.relations, scratch) {
+            self.relation_phrase
+                .entry(class.to_string())
+                .or_insert_with(|| words.join(" "));
+            let e = self.entry_for(&words);
+            if self.entries[e].relation.is_none() {
+                self.entries[e].relation = Some(cid);
             }
         }
+    }
+
+    /// Particles ("up", "down").
+    fn add_particles(&mut self, lex: &Lexicon, scratch: &mut Lexed) {
+        for (cid, _, words) in self.class_phrases(&lex.particles, scratch) {
+            let e = self.entry_for(&words);
+            if self.entries[e].particle.is_none() {
+                self.entries[e].particle = Some(cid);
+            }
+        }
+    }
+
+    /// Fillers: phrases that carry no action ("please").
+    fn add_fillers(&mut self, lex: &Lexicon, scratch: &mut Lexed) {
         for p in &lex.fillers {
-            let words = norm_words(p, &mut scratch);
+            let words = norm_words(p, scratch);
             if !words.is_empty() {
-                let e = ix.entry_for(&words);
-                ix.entries[e].filler = true;
+                let e = self.entry_for(&words);
+                self.entries[e].filler = true;
             }
         }
+    }
+
+    /// The closed word classes the grammar knows by name (determiners, pronouns, ordering words, ...).
+    fn add_words(&mut self, lex: &Lexicon, scratch: &mut Lexed) {
         for c in &lex.words {
             for (n, p) in c.phrases.iter().enumerate() {
-                let words = norm_words(p, &mut scratch);
+                let words = norm_words(p, scratch);
                 if words.is_empty() {
                     continue;
                 }
-                let e = ix.entry_for(&words);
-                let en = &mut ix.entries[e];
+                let e = self.entry_for(&words);
+                let en = &mut self.entries[e];
                 let n = n as u32;
                 match c.class.as_str() {
                     class::DETERMINER => en.determiner = true,
@@ -252,38 +279,48 @@ impl Index {
                 }
             }
         }
-        // Decompositions of complex relations, now that every phrase is known.
+    }
+
+    /// Decompositions of complex relations, once every phrase is known.
+    fn add_decompositions(&mut self, lex: &Lexicon, scratch: &mut Lexed) {
         for c in &lex.relations {
             for p in &c.phrases {
-                let words = norm_words(p, &mut scratch);
-                if let Some(d) = ix.decompose(&words) {
-                    if let Some(e) = ix.lookup(&words) {
-                        ix.entries[e as usize].decomp = Some(d);
+                let words = norm_words(p, scratch);
+                if let Some(d) = self.decompose(&words) {
+                    if let Some(e) = self.lookup(&words) {
+                        self.entries[e as usize].decomp = Some(d);
                     }
                 }
             }
         }
-        let of = ix
+    }
+
+    /// Each entry's tag symbol, from what it is.
+    fn assign_tags(&mut self) {
+        let of = self
             .classes
             .iter()
             .position(|c| c == class::OF)
             .map(|i| i as u16);
-        for e in &mut ix.entries {
+        for e in &mut self.entries {
             e.tag = tag_of(e, of);
         }
+    }
+
+    /// The frames' shapes, by verb class.
+    fn add_frames(&mut self, lex: &Lexicon) {
         for f in &lex.frames {
             let shape = FrameShape {
                 op: f.op.clone(),
                 verb: f.verb.clone(),
                 items: shape_of(&f.pattern),
             };
-            ix.frames_by_verb
+            self.frames_by_verb
                 .entry(f.verb.clone())
                 .or_default()
-                .push(ix.frames.len());
-            ix.frames.push(shape);
+                .push(self.frames.len());
+            self.frames.push(shape);
         }
-        ix
     }
 
     fn class_id(&mut self, name: &str) -> u16 {

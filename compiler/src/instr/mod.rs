@@ -13,9 +13,73 @@
 //! Data flows one way: text -> tokens -> [`ast::Instruction`] -> [`ast::DraftStep`]s, which
 //! `ground` resolves against a scene.
 //!
-//! [`parse`] and [`lower`] build the compiled lexicon on first use and keep it in a
-//! per-thread cache keyed by the lexicon's content; a caller that parses many instructions
-//! with one lexicon can hold a [`Parser`] instead and skip even the cache check.
+//! The entry point is a [`Parser`]: the lexicon compiled once ([`Parser::new`]), then
+//! [`Parser::parse`] and [`Parser::lower`] per instruction. The driver keeps one per
+//! vocabulary (stdlib's is shared process-wide) and rebuilds it when a `.nsv` file extends
+//! the lexicon. [`lexer`] is public for the language server's semantic tokens.
+//!
+//! # Why logos for the words and pest for the clauses
+//!
+//! Words need a lexer that is fast, keeps byte spans, and never fails: logos compiles the
+//! token regexes (letters with inner apostrophes/hyphens, numbers, `2nd`, punctuation) into
+//! one DFA and gives error tokens on char boundaries. Normalisation (case folding, `don't` =
+//! `do not`, `let's` = `let us`, `robot's` = `robot` + possessive, hyphen compounds split
+//! into words but marked as joined) happens on those tokens and keeps spans into the
+//! original text.
+//!
+//! Clauses need a grammar a reader can check: ordered choice, lookahead and repetition over
+//! *word classes*, not over characters. pest parses `&str` only and has no external-lexer
+//! support, so each classified token becomes one ASCII symbol (`4` verb, `d` determiner,
+//! `r` relation, `0` other word, ...; the table is at the top of the grammar) and pest
+//! parses that string; a pair's byte offset is a token index. Multi-word phrases ("pick
+//! up", "to the left of", "i want you to") are already single tokens by then (longest
+//! match in a phrase trie over word ids), and fillers are dropped before the tag string is
+//! built.
+//!
+//! pest reports one error per parse and cannot recover, so the grammar is **total** by
+//! construction: `instruction = (unit | sep | junk)*`, where `junk` is any run of tokens up
+//! to the next boundary (`,` `.` `then` an ordering word, a verb, `and` + verb). A property
+//! test checks that every string over the tag alphabet parses. The builder then explains
+//! each junk run on its own (unknown verb with did-you-mean, no verb, dangling determiner,
+//! negation, condition, `or`, connective without an action), so one run reports every
+//! problem and keeps every clause around them. The grammar has no input-driven recursion
+//! (`of` chains are flat repetitions), so stack depth does not grow with the input. A
+//! possessive is an `of` chain written the other way round: the builder turns "the
+//! cabinet's top drawer" into "top drawer of the cabinet" (and "the cabinet's drawer's
+//! handle" into nested `of`s), so grounding sees one form; a marker with no words after it
+//! is left alone.
+//!
+//! # What the grammar does not decide, and who does
+//!
+//! - **Where a prepositional phrase attaches** ("pick the bowl *on the stove*" describes the
+//!   bowl; "put the bowl *on the plate*" is the destination): `parser/attach.rs` enumerates
+//!   readings (which complements belong to the clause; each other one attaches to the
+//!   nearest noun phrase before it) and keeps one that a lexicon frame of the verb accepts:
+//!   most complements at the clause level, then those accepted by their own preposition
+//!   over the generic `<relation> <reference>` slot, then right association, except that a
+//!   repeated preposition makes the first describe the object. If none fits, a complex
+//!   relation is re-read as preposition + description ("push the plate *to the front of
+//!   the stove*" = `to` + "the front of the stove"), since push_to has no relation
+//!   parameter.
+//! - **Which primitive a clause means**: only the lexicon's `frame` statements
+//!   (stdlib/lexicon.nsv). No Rust code names a verb, relation or primitive. The grammar
+//!   knows closed word classes by name (`determiner`, `pronoun`, `sequence`, `before`, ...).
+//! - **What the noun phrases denote**: grounding. Noun phrases keep every word with its
+//!   span; `Missing` marks a slot the sentence left empty ("put the bowl inside"),
+//!   conjunctions stay one `NounPhrase::Conjunction` ("both the soup and the cream cheese
+//!   box"), no picks are inserted.
+//!
+//! # Invariants
+//!
+//! - `parse` and `lower` never panic and never fail; every span (AST, steps, diagnostics,
+//!   fixes) is a byte range of the input on char boundaries (property-tested on arbitrary
+//!   UTF-8 and on instruction-like strings).
+//! - Clauses are in execution order: "close the drawer after putting the bowl inside" gives
+//!   `[place_in, close]`; `DraftStep::clause` indexes `Instruction::clauses`.
+//! - A clause that was not understood to its end is not in the output; its error is.
+//! - Lexicon phrases are normalised by the same lexer as instructions.
+//! - Instructions longer than [`MAX_TOKENS`] classified tokens are cut and reported
+//!   (`E0112`).
 
 pub mod ast;
 mod index;
@@ -23,13 +87,10 @@ pub mod lexer;
 mod lower;
 mod parser;
 
+pub use parser::MAX_TOKENS;
+
 use crate::diag::{Diagnostic, SourceId};
 use crate::vocab::{Lexicon, Vocabulary};
-use std::cell::RefCell;
-use std::rc::Rc;
-
-/// The most classified tokens one instruction may have; the rest is reported (E0112).
-pub const MAX_TOKENS: usize = 1000;
 
 /// A lexicon compiled for parsing and lowering. Build it once per lexicon.
 #[derive(Debug)]
@@ -44,13 +105,20 @@ impl Parser {
         }
     }
 
-    /// Parse an instruction (see [`parse`]).
+    /// Parse an instruction into clauses in execution order.
+    ///
+    /// Never fails and never panics: a partly understood instruction keeps every clause it
+    /// understood, and each problem is reported as its own diagnostic (`E01xx`, `W01xx`,
+    /// `N01xx`). Spans are byte ranges into `text` on char boundaries.
     pub fn parse(&self, text: &str, source: SourceId) -> (ast::Instruction, Vec<Diagnostic>) {
         parser::parse(&self.index, text, source)
     }
 
-    /// Lower a parsed instruction to draft steps (see [`lower`]). `vocab` gives the
-    /// primitives' parameters; its lexicon should be the one this parser was built from.
+    /// Lower a parsed instruction to draft steps through the lexicon's frames: one step per
+    /// clause, no inserted picks, conjoined objects kept as one noun phrase, `Missing` for a
+    /// slot the sentence left empty. A clause no frame matches is an error naming the verb,
+    /// the pattern it saw and the patterns the verb accepts. `vocab` gives the primitives'
+    /// parameters; its lexicon should be the one this parser was built from.
     pub fn lower(
         &self,
         ins: &ast::Instruction,
@@ -58,119 +126,5 @@ impl Parser {
         source: SourceId,
     ) -> (Vec<ast::DraftStep>, Vec<Diagnostic>) {
         lower::lower(&self.index, ins, vocab, source)
-    }
-}
-
-/// Parse an instruction into clauses in execution order.
-///
-/// Never fails and never panics: a partly understood instruction keeps every clause it
-/// understood, and each problem is reported as its own diagnostic (`E01xx`, `W01xx`,
-/// `N01xx`). Spans are byte ranges into `text` on char boundaries.
-pub fn parse(
-    text: &str,
-    source: SourceId,
-    lexicon: &Lexicon,
-) -> (ast::Instruction, Vec<Diagnostic>) {
-    with_parser(lexicon, |p| p.parse(text, source))
-}
-
-/// Lower a parsed instruction to draft steps through the lexicon's frames: one step per
-/// clause, no inserted picks, conjoined objects kept as one noun phrase, `Missing` for a
-/// slot the sentence left empty. A clause no frame matches is an error naming the verb, the
-/// pattern it saw and the patterns the verb accepts.
-pub fn lower(
-    ins: &ast::Instruction,
-    vocab: &Vocabulary,
-    source: SourceId,
-) -> (Vec<ast::DraftStep>, Vec<Diagnostic>) {
-    with_parser(&vocab.lexicon, |p| p.lower(ins, vocab, source))
-}
-
-thread_local! {
-    static CACHE: RefCell<Option<(u64, Rc<Parser>)>> = const { RefCell::new(None) };
-}
-
-fn with_parser<R>(lexicon: &Lexicon, f: impl FnOnce(&Parser) -> R) -> R {
-    let key = fingerprint(lexicon);
-    let parser = CACHE.with(|c| match &*c.borrow() {
-        Some((k, p)) if *k == key => Some(p.clone()),
-        _ => None,
-    });
-    let parser = match parser {
-        Some(p) => p,
-        None => {
-            let p = Rc::new(Parser::new(lexicon));
-            CACHE.with(|c| *c.borrow_mut() = Some((key, p.clone())));
-            p
-        }
-    };
-    f(&parser)
-}
-
-/// A hash of the lexicon's content (not its address: a lexicon rebuilt with the same
-/// content shares the compiled tables, an edited one gets new ones).
-fn fingerprint(lex: &Lexicon) -> u64 {
-    use std::hash::{BuildHasher, Hash, Hasher};
-    let mut h = foldhash::fast::FixedState::with_seed(0x6e73_766c_615f_6c78).build_hasher();
-    for group in [&lex.verbs, &lex.relations, &lex.particles, &lex.words] {
-        group.len().hash(&mut h);
-        for c in group.iter() {
-            c.class.hash(&mut h);
-            c.phrases.hash(&mut h);
-        }
-    }
-    lex.fillers.hash(&mut h);
-    lex.frames.len().hash(&mut h);
-    for f in &lex.frames {
-        f.op.hash(&mut h);
-        f.verb.hash(&mut h);
-        f.pattern.len().hash(&mut h);
-        for it in &f.pattern {
-            match it {
-                crate::vocab::FrameItem::Word(w) => (0u8, w).hash(&mut h),
-                crate::vocab::FrameItem::Slot(s) => (1u8, s).hash(&mut h),
-            }
-        }
-    }
-    h.finish()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::vocab::WordClass;
-
-    fn lexicon(phrase: &str) -> Lexicon {
-        Lexicon {
-            verbs: vec![WordClass {
-                class: "pick".into(),
-                phrases: vec![phrase.into()],
-                site: Default::default(),
-            }],
-            ..Default::default()
-        }
-    }
-
-    #[test]
-    fn the_cache_follows_content_not_addresses() {
-        let a = lexicon("grab");
-        let b = lexicon("grip");
-        assert_ne!(fingerprint(&a), fingerprint(&b));
-        assert_eq!(fingerprint(&a), fingerprint(&lexicon("grab")));
-        let src = SourceId(0);
-        assert_eq!(parse("grab it", src, &a).0.clauses.len(), 1);
-        assert_eq!(
-            parse("grab it", src, &b).0.clauses.len(),
-            0,
-            "a stale cache would still know `grab`"
-        );
-        let mut c = lexicon("grab");
-        assert_eq!(parse("grab it", src, &c).0.clauses.len(), 1);
-        c.verbs[0].phrases[0].replace_range(.., "grip");
-        assert_eq!(
-            parse("grab it", src, &c).0.clauses.len(),
-            0,
-            "edited in place"
-        );
     }
 }

@@ -1,13 +1,19 @@
 //! Readable renderings of parse and lowering results, for snapshots and comparisons.
 
 use nsvla_compiler::diag::{render, Diagnostic, Sources};
-use nsvla_compiler::instr::{self, ast::*};
+use nsvla_compiler::instr::{ast::*, Parser};
 use nsvla_compiler::vocab::Vocabulary;
+use std::sync::Arc;
 
 /// stdlib's vocabulary: primitives from stdlib/primitives.nsv, the lexicon from
 /// stdlib/lexicon.nsv.
 pub fn vocab() -> &'static Vocabulary {
     &nsvla_compiler::stdlib::get().vocab
+}
+
+/// The instruction parser for stdlib's lexicon (compiled once per process).
+pub fn parser() -> Arc<Parser> {
+    nsvla_compiler::driver::stdlib_parser()
 }
 
 /// `(the akita black bowl [between (and (the plate) (the ramekin))])`; `*` marks plural,
@@ -73,8 +79,9 @@ pub struct Run {
 pub fn run(text: &str) -> Run {
     let mut sources = Sources::new();
     let id = sources.add("<instruction>", text);
-    let (ins, mut diags) = instr::parse(text, id, &vocab().lexicon);
-    let (steps, more) = instr::lower(&ins, vocab(), id);
+    let parser = parser();
+    let (ins, mut diags) = parser.parse(text, id);
+    let (steps, more) = parser.lower(&ins, vocab(), id);
     diags.extend(more);
     Run {
         ins,

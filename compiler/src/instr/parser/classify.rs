@@ -1,0 +1,100 @@
+//! Classification: the lexer's words against the lexicon's phrase trie, longest match
+//! first, into [`TaggedToken`]s with one tag symbol each; fillers are dropped, a verb after
+//! a copula is read as an adjective ("the drawer is open"), and an instruction longer than
+//! [`MAX_TOKENS`] is cut (`E0112`).
+
+use super::builder::{TaggedToken, TreeBuilder};
+use crate::diag::{Code, Diagnostic};
+use crate::instr::index::{tag, NONE};
+use crate::instr::lexer::Kind;
+
+/// The most classified tokens one instruction may have; the rest is reported (E0112).
+pub const MAX_TOKENS: usize = 1000;
+
+/// Forms of "be": a verb right after one is read as an adjective ("the drawer is open").
+const COPULAS: [&str; 6] = ["is", "are", "was", "were", "be", "been"];
+
+impl<'a> TreeBuilder<'a> {
+    pub(super) fn classify(&mut self) {
+        let toks = &self.lexed.tokens;
+        let mut ids = std::mem::take(&mut self.ids);
+        ids.clear();
+        ids.extend(toks.iter().map(|t| match t.kind {
+            Kind::Word | Kind::Possessive => self.ix.word_id(self.lexed.text(t)),
+            _ => NONE,
+        }));
+        let mut i = 0;
+        while i < toks.len() {
+            let t = toks[i];
+            let (tag, len, entry, value) = match t.kind {
+                Kind::Comma => (tag::COMMA, 1, NONE, 0),
+                Kind::Stop => (tag::STOP, 1, NONE, 0),
+                Kind::Number(v) => (tag::NUMERAL, 1, NONE, v),
+                Kind::Ordinal(v) => (tag::ORDINAL, 1, NONE, v),
+                Kind::Word | Kind::Possessive => match self.ix.longest(&ids[i..]) {
+                    // The second part of a hyphen compound is part of a word ("top-left").
+                    Some((e, len))
+                        if t.joined
+                            && matches!(
+                                self.ix.entries[e as usize].tag,
+                                tag::PARTICLE | tag::VERB | tag::GERUND
+                            ) =>
+                    {
+                        (tag::WORD, len, e, 0)
+                    }
+                    Some((e, len)) => (self.ix.entries[e as usize].tag, len, e, 0),
+                    None => (
+                        if t.kind == Kind::Possessive {
+                            tag::POSSESSIVE
+                        } else {
+                            tag::WORD
+                        },
+                        1,
+                        NONE,
+                        0,
+                    ),
+                },
+            };
+            // After a copula a verb is an adjective: "if the drawer is open", "are closed".
+            let tag = if matches!(tag, tag::VERB | tag::GERUND)
+                && self.toks.last().is_some_and(|p| {
+                    p.tag == tag::WORD
+                        && COPULAS.contains(&self.lexed.text(&toks[p.first as usize]))
+                }) {
+                tag::WORD
+            } else {
+                tag
+            };
+            let last = toks[i + len - 1];
+            if tag != tag::FILLER {
+                self.toks.push(TaggedToken {
+                    tag,
+                    first: i as u32,
+                    last: (i + len) as u32,
+                    entry,
+                    value,
+                    start: t.start,
+                    end: last.end,
+                });
+            }
+            i += len;
+        }
+        if self.toks.len() > MAX_TOKENS {
+            let span = self.toks[MAX_TOKENS].start as usize..self.text.len();
+            self.diags.push(
+                Diagnostic::new(
+                    Code::InstructionTooLong,
+                    format!(
+                        "the instruction has {} words; only the first {MAX_TOKENS} are read",
+                        self.toks.len()
+                    ),
+                )
+                .at(self.source, span, "not read"),
+            );
+            self.toks.truncate(MAX_TOKENS);
+        }
+        self.ids = ids;
+        self.tags.clear();
+        self.tags.extend(self.toks.iter().map(|t| t.tag as char));
+    }
+}

@@ -1,0 +1,264 @@
+//! Clauses: running the clause grammar over the tag string, turning its pairs into
+//! [`PendingClause`]s (verb, object, complements not yet attached, particles), putting the
+//! clauses of a sentence in execution order ("X before Y", "after Y, X"), dropping a clause
+//! that junk cut short, and finishing each one into an [`ast::Clause`](Clause).
+
+use super::builder::{Rule, Tags, TreeBuilder};
+use super::junk::JunkContext;
+use crate::diag::{Code, Diagnostic};
+use crate::instr::ast::{Clause, NounPhrase};
+use crate::instr::index::tag;
+use pest::iterators::Pair;
+use pest::Parser as _;
+
+pub(super) struct PendingComplement {
+    pub(super) rel: usize,
+    pub(super) np: Option<NounPhrase>,
+}
+
+pub(super) struct PendingClause {
+    /// Token range of the clause (`start..end`).
+    pub(super) start: usize,
+    pub(super) end: usize,
+    pub(super) verb: usize,
+    pub(super) neg: Option<usize>,
+    pub(super) object: Option<NounPhrase>,
+    pub(super) comps: Vec<PendingComplement>,
+    pub(super) particles: Vec<usize>,
+}
+
+impl PendingClause {
+    /// A clause over the tokens `range` with its verb at token `verb`, nothing else read.
+    fn new(range: std::ops::Range<usize>, verb: usize) -> Self {
+        PendingClause {
+            start: range.start,
+            end: range.end,
+            verb,
+            neg: None,
+            object: None,
+            comps: Vec::new(),
+            particles: Vec::new(),
+        }
+    }
+}
+
+pub(super) enum Piece {
+    Unit(Vec<PendingClause>),
+    Sep(usize),
+    Junk(usize, usize),
+}
+
+impl<'a> TreeBuilder<'a> {
+    pub(super) fn run(&mut self) -> Vec<Clause> {
+        if self.toks.is_empty() {
+            let span = 0..self.text.len();
+            let msg = if self.lexed.tokens.is_empty() {
+                "the instruction is empty".to_string()
+            } else {
+                "the instruction has only words that carry no action".to_string()
+            };
+            self.diags.push(
+                Diagnostic::new(Code::EmptyInstruction, msg)
+                    .at(self.source, span, "nothing to do")
+                    .with_help(format!("say what to do, e.g. `{}`", self.example())),
+            );
+            return Vec::new();
+        }
+        let tags = std::mem::take(&mut self.tags);
+        let pieces = match Tags::parse(Rule::instruction, &tags) {
+            Ok(mut pairs) => match pairs.next() {
+                Some(top) => top
+                    .into_inner()
+                    .filter_map(|p| self.piece(p))
+                    .collect::<Vec<_>>(),
+                None => Vec::new(),
+            },
+            Err(e) => {
+                // The grammar is total; reaching this is a bug in it.
+                let span = 0..self.text.len();
+                self.diags.push(
+                    Diagnostic::new(Code::Internal, "the clause grammar rejected a tag string")
+                        .at(self.source, span, "here")
+                        .with_note(format!("tags `{tags}`: {e}")),
+                );
+                Vec::new()
+            }
+        };
+        self.tags = tags;
+        self.assemble(pieces)
+    }
+
+    pub(super) fn piece(&mut self, p: Pair<'_, Rule>) -> Option<Piece> {
+        let s = p.as_span();
+        match p.as_rule() {
+            Rule::pre_sub | Rule::main => Some(Piece::Unit(self.unit(p))),
+            Rule::sep => Some(Piece::Sep(s.start())),
+            Rule::junk => Some(Piece::Junk(s.start(), s.end())),
+            _ => None,
+        }
+    }
+
+    pub(super) fn assemble(&mut self, mut pieces: Vec<Piece>) -> Vec<Clause> {
+        let unit_at: Vec<usize> = pieces
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| matches!(p, Piece::Unit(_)))
+            .map(|(i, _)| i)
+            .collect();
+        let any_unit = !unit_at.is_empty();
+        for k in 0..pieces.len() {
+            let Piece::Junk(a, b) = pieces[k] else {
+                continue;
+            };
+            let adjacent = k > 0 && matches!(pieces[k - 1], Piece::Unit(_));
+            let leading = unit_at.first().is_none_or(|&u| u > k);
+            let unit_after = unit_at.last().is_some_and(|&u| u > k);
+            let at = JunkContext {
+                adjacent,
+                leading,
+                unit_after,
+                any_unit,
+            };
+            self.junk(a, b, at);
+            if adjacent {
+                // The clause before the junk could not be read to its end: drop it.
+                if let Piece::Unit(cls) = &mut pieces[k - 1] {
+                    if let Some(last) = (0..cls.len()).max_by_key(|&i| cls[i].start) {
+                        cls.remove(last);
+                    }
+                }
+            }
+        }
+        // A connective with nothing after it.
+        let last_meaningful = pieces.iter().rev().find(
+            |p| !matches!(p, Piece::Sep(i) if matches!(self.toks[*i].tag, tag::STOP | tag::COMMA)),
+        );
+        if let Some(Piece::Sep(i)) = last_meaningful {
+            let i = *i;
+            let w = self.text_of(i);
+            self.diags.push(
+                Diagnostic::new(
+                    Code::DanglingConnective,
+                    format!("`{w}` is not followed by an action"),
+                )
+                .at(self.source, self.span(i), "expected a clause after this")
+                .with_help("finish the instruction, or remove the connective"),
+            );
+        }
+        let mut out = Vec::new();
+        for p in pieces {
+            if let Piece::Unit(cls) = p {
+                for c in cls {
+                    if let Some(c) = self.finish(c) {
+                        out.push(c);
+                    }
+                }
+            }
+        }
+        if out.is_empty() && !self.diags.iter().any(|d| d.is_error()) {
+            let span = 0..self.text.len();
+            self.diags.push(
+                Diagnostic::new(Code::EmptyInstruction, "the instruction asks for no action")
+                    .at(self.source, span, "nothing to do")
+                    .with_help(format!("say what to do, e.g. `{}`", self.example())),
+            );
+        }
+        out
+    }
+
+    pub(super) fn example(&self) -> String {
+        let verb = self
+            .ix
+            .verb_phrases
+            .iter()
+            .find(|(p, _)| p == "put")
+            .or(self.ix.verb_phrases.first());
+        match verb {
+            Some((p, _)) => format!("{p} the mug on the plate"),
+            None => "put the mug on the plate".to_string(),
+        }
+    }
+
+    /// A `pre_sub` or `main` pair: its clauses in execution order.
+    pub(super) fn unit(&mut self, inner: Pair<'_, Rule>) -> Vec<PendingClause> {
+        let mut order = tag::AFTER;
+        let mut sub = Vec::new();
+        let mut mains: Vec<PendingClause> = Vec::new();
+        for c in inner.into_inner() {
+            match c.as_rule() {
+                Rule::order => order = self.toks[c.as_span().start()].tag,
+                Rule::sub => sub.push(self.clause(c)),
+                Rule::clause => mains.push(self.clause(c)),
+                Rule::gapped => {
+                    if let Some(v) = mains.last().map(|m| m.verb) {
+                        let g = self.gapped(c, v);
+                        mains.push(g);
+                    }
+                }
+                Rule::post_sub => {
+                    for d in c.into_inner() {
+                        match d.as_rule() {
+                            Rule::order => order = self.toks[d.as_span().start()].tag,
+                            Rule::sub => sub.push(self.clause(d)),
+                            _ => {}
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+        // "X before Y", "before Y, X": X first. "X after Y", "after Y, X": Y first.
+        if order == tag::BEFORE {
+            mains.extend(sub);
+            mains
+        } else {
+            sub.extend(mains);
+            sub
+        }
+    }
+
+    pub(super) fn clause(&mut self, p: Pair<'_, Rule>) -> PendingClause {
+        let s = p.as_span();
+        let mut rc = PendingClause::new(s.start()..s.end(), s.start());
+        for c in p.into_inner() {
+            match c.as_rule() {
+                Rule::neg => rc.neg = Some(c.as_span().start()),
+                Rule::verb | Rule::gerund => {
+                    rc.verb = c.as_span().start();
+                    rc.start = rc.verb;
+                }
+                Rule::ptcl => rc.particles.push(c.as_span().start()),
+                Rule::np => rc.object = Some(self.np(c)),
+                Rule::comp => self.comp(c, &mut rc),
+                _ => {}
+            }
+        }
+        rc
+    }
+
+    pub(super) fn gapped(&mut self, p: Pair<'_, Rule>, verb: usize) -> PendingClause {
+        let s = p.as_span();
+        let mut rc = PendingClause::new(s.start()..s.end(), verb);
+        for c in p.into_inner() {
+            match c.as_rule() {
+                Rule::np => {
+                    rc.start = c.as_span().start();
+                    rc.object = Some(self.np(c));
+                }
+                Rule::comp => self.comp(c, &mut rc),
+                _ => {}
+            }
+        }
+        rc
+    }
+
+    pub(super) fn comp(&mut self, p: Pair<'_, Rule>, rc: &mut PendingClause) {
+        // A complement starts with its relation token.
+        let rel = p.as_span().start();
+        let np = p
+            .into_inner()
+            .find(|c| c.as_rule() == Rule::cnp)
+            .map(|c| self.np(c));
+        rc.comps.push(PendingComplement { rel, np });
+    }
+}

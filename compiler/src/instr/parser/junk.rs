@@ -1,0 +1,264 @@
+//! What is not a clause: each junk run of the grammar explained on its own (unsupported
+//! constructs such as negation, conditions and `or`; a dangling connective, determiner or
+//! preposition; words the clause before cannot take; no verb, or an unknown one with
+//! did-you-mean over the lexicon's verbs; context sentences), so that one run reports
+//! every problem and keeps every clause around them.
+
+use super::builder::TreeBuilder;
+use crate::diag::{Code, Diagnostic, Span};
+use crate::instr::index::tag;
+
+/// Constructs the language does not have: the first marker word explains the run.
+/// (marker, code, message with `{w}` for the word, label, help, whether the rest of the run
+/// is labelled as left out)
+const UNSUPPORTED: [(u8, Code, &str, &str, &str, bool); 3] = [
+    (
+        tag::NEGATION,
+        Code::NegatedAction,
+        "`{w}` asks the robot not to do something",
+        "negation",
+        "say what the robot should do instead; a plan cannot contain an action not to take",
+        false,
+    ),
+    (
+        tag::CONDITION,
+        Code::ConditionalAction,
+        "conditions (`{w} ...`) are not supported",
+        "condition",
+        "a plan is fixed before it runs: say what to do, without a condition",
+        true,
+    ),
+    (
+        tag::OR,
+        Code::Alternatives,
+        "alternatives (`{w}`) are not supported",
+        "choose one",
+        "name one object or one action",
+        true,
+    ),
+];
+
+/// Where a junk run stands among the pieces of the instruction.
+#[derive(Clone, Copy)]
+pub(super) struct JunkContext {
+    /// Right after a clause (which could not be read to its end).
+    pub(super) adjacent: bool,
+    /// Before every clause of the instruction.
+    pub(super) leading: bool,
+    /// Some clause comes after it.
+    pub(super) unit_after: bool,
+    /// The instruction has a clause somewhere.
+    pub(super) any_unit: bool,
+}
+
+impl<'a> TreeBuilder<'a> {
+    /// Explain the junk run of tokens `a..b` with one diagnostic.
+    pub(super) fn junk(&mut self, a: usize, b: usize, at: JunkContext) {
+        let span = self.span_of(a, b);
+        let tags = self.tags.as_bytes()[a..b].to_vec();
+        if self.unsupported(a, &tags, &span) {
+            return;
+        }
+        let first = tags[0];
+        if matches!(first, tag::BEFORE | tag::AFTER) {
+            let w = self.text_of(a);
+            self.diags.push(
+                Diagnostic::new(
+                    Code::DanglingConnective,
+                    format!("`{w}` must be followed by an action"),
+                )
+                .at(self.source, self.span(a), "expected a verb after this")
+                .with_label(self.source, span, "not an action")
+                .with_help(format!(
+                    "e.g. `{w} opening the drawer, put the bowl inside`"
+                )),
+            );
+            return;
+        }
+        if at.adjacent {
+            self.after_clause(a, b, &tags, span);
+            return;
+        }
+        self.without_clause(a, &tags, span, at);
+    }
+
+    /// A construct the language does not have ([`UNSUPPORTED`]); false if there is none.
+    fn unsupported(&mut self, a: usize, tags: &[u8], span: &Span) -> bool {
+        for (marker, code, message, label, help, rest) in UNSUPPORTED {
+            let Some(i) = tags.iter().position(|&x| x == marker).map(|i| a + i) else {
+                continue;
+            };
+            let w = self.text_of(i);
+            let mut d = Diagnostic::new(code, message.replace("{w}", &w))
+                .at(self.source, self.span(i), label)
+                .with_help(help);
+            if rest {
+                d = d.with_label(self.source, span.clone(), "this part is left out");
+            }
+            self.diags.push(d);
+            return true;
+        }
+        false
+    }
+
+    /// Junk right after a clause: words the clause could not take.
+    fn after_clause(&mut self, a: usize, b: usize, tags: &[u8], span: Span) {
+        let first = tags[0];
+        let det_alone = is_np_start(first) && !tags.get(1).is_some_and(|&t| is_wordish(t));
+        if det_alone {
+            let w = self.text_of(a);
+            self.diags.push(
+                Diagnostic::new(
+                    Code::IncompleteNounPhrase,
+                    format!("`{w}` is not followed by a noun"),
+                )
+                .at(self.source, self.span(a), "expected a noun after this"),
+            );
+        } else if first == tag::OF && b - a == 1 {
+            let w = self.text_of(a);
+            self.diags.push(
+                Diagnostic::new(
+                    Code::DanglingPreposition,
+                    format!("`{w}` has no noun phrase after it"),
+                )
+                .at(self.source, self.span(a), "of what?"),
+            );
+        } else {
+            let quoted = format!("`{}`", &self.text[span.clone()]);
+            self.diags.push(
+                Diagnostic::new(
+                    Code::UnexpectedWords,
+                    format!("cannot place {quoted} in the clause before it"),
+                )
+                .at(self.source, span, "not understood here")
+                .with_help("start a new clause with `and` and a verb, or rephrase"),
+            );
+        }
+    }
+
+    /// Junk that is a sentence of its own: no verb, an unknown verb, or context.
+    fn without_clause(&mut self, a: usize, tags: &[u8], span: Span, at: JunkContext) {
+        let first = tags[0];
+        let quoted = format!("`{}`", &self.text[span.clone()]);
+        if first == tag::GERUND {
+            let w = self.text_of(a);
+            self.diags.push(
+                Diagnostic::new(
+                    Code::NoVerb,
+                    format!("{quoted} has no verb in the imperative"),
+                )
+                .at(self.source, span, "no action")
+                .with_help(format!(
+                    "say it as a command (not `{w}`), or join it with `after` / `before`"
+                )),
+            );
+            return;
+        }
+        if first == tag::WORD {
+            let w = self.text_of(a);
+            let suggestion = self.suggest(&w);
+            let imperative = tags.get(1).is_some_and(|&t| is_np_start(t));
+            if imperative || suggestion.is_some() || !at.any_unit {
+                self.unknown_verb(a, suggestion);
+                return;
+            }
+        }
+        if at.leading && at.unit_after {
+            self.diags.push(
+                Diagnostic::new(
+                    Code::ContextSentence,
+                    format!("{quoted} asks for no action: read as context"),
+                )
+                .at(self.source, span, "context, not an action"),
+            );
+            return;
+        }
+        self.diags.push(
+            Diagnostic::new(Code::NoVerb, format!("{quoted} has no action verb"))
+                .at(self.source, span, "no verb")
+                .with_help(format!(
+                    "start the clause with a verb: {}",
+                    self.verb_examples()
+                )),
+        );
+    }
+
+    pub(super) fn verb_examples(&self) -> String {
+        let mut seen = Vec::new();
+        for (p, c) in &self.ix.verb_phrases {
+            if !seen.iter().any(|(_, k)| k == c) {
+                seen.push((p.as_str(), *c));
+            }
+        }
+        seen.iter()
+            .map(|(p, _)| format!("`{p}`"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    pub(super) fn unknown_verb(&mut self, i: usize, suggestion: Option<String>) {
+        let span = self.span(i);
+        let mut d = Diagnostic::new(
+            Code::UnknownVerb,
+            format!("unknown verb `{}`", &self.text[span.clone()]),
+        )
+        .at(self.source, span.clone(), "not a verb the lexicon knows");
+        match suggestion {
+            Some(s) => {
+                let written = &self.text[span.clone()];
+                let replacement = if written.chars().next().is_some_and(char::is_uppercase) {
+                    let mut c = s.chars();
+                    c.next()
+                        .map(|f| f.to_uppercase().chain(c).collect())
+                        .unwrap_or_default()
+                } else {
+                    s.clone()
+                };
+                d = d.with_fix(self.source, span, replacement, "did you mean");
+            }
+            None => {
+                d = d.with_help(format!("known verbs include {}", self.verb_examples()));
+            }
+        }
+        self.diags.push(d);
+    }
+
+    /// Did-you-mean over the lexicon's verb words: a case-insensitive match, else the
+    /// closest within an edit distance of a third of the word's length.
+    pub(super) fn suggest(&self, w: &str) -> Option<String> {
+        let limit = w.chars().count() / 3;
+        if limit == 0 {
+            return None;
+        }
+        let mut best: Option<(usize, &str)> = None;
+        for (p, _) in &self.ix.verb_phrases {
+            let head = p.split(' ').next().unwrap_or(p);
+            for cand in [p.as_str(), head] {
+                if cand.eq_ignore_ascii_case(w) {
+                    continue;
+                }
+                let d = strsim::osa_distance(w, cand);
+                if d <= limit && best.is_none_or(|(bd, _)| d < bd) {
+                    best = Some((d, cand));
+                }
+            }
+        }
+        best.map(|(_, c)| c.to_string())
+    }
+}
+
+pub(super) fn is_np_start(t: u8) -> bool {
+    matches!(
+        t,
+        tag::DETERMINER
+            | tag::DET_PRONOUN
+            | tag::PRONOUN
+            | tag::QUANTIFIER
+            | tag::NUMERAL
+            | tag::ORDINAL
+    )
+}
+
+fn is_wordish(t: u8) -> bool {
+    (tag::WORD..=tag::POSSESSIVE).contains(&t)
+}
