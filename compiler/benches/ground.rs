@@ -4,9 +4,9 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nsvla_compiler::diag::SourceId;
-use nsvla_compiler::instr;
 use nsvla_compiler::scene::bddl;
 use nsvla_compiler::stdlib;
+use nsvla_compiler::{ground, instr};
 use std::path::Path;
 
 fn tasks() -> Vec<String> {
@@ -56,7 +56,9 @@ fn bench(c: &mut Criterion) {
             prepared
                 .iter()
                 .map(|(s, d)| {
-                    nsvla_compiler::ground::ground(d, s, &std.vocab, SourceId(1))
+                    // The scene's index is part of what is measured, as for a cold compile.
+                    let index = ground::SceneIndex::new(s, &std.vocab);
+                    ground::ground(d, s, &std.vocab, &index, SourceId(1))
                         .0
                         .len()
                 })

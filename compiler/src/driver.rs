@@ -311,8 +311,7 @@ impl Session {
         let (draft, d) = self.parser.lower(&syntax, &self.vocab, source);
         out.diagnostics.extend(d);
         // Ground what was understood even if some clause failed: every error is reported.
-        let (grounded, d) =
-            ground::ground_indexed(&draft, scene, &self.vocab, &prepared.index, source);
+        let (grounded, d) = ground::ground(&draft, scene, &self.vocab, &prepared.index, source);
         out.diagnostics.extend(d);
         out.draft = draft;
         out.grounded = grounded;
@@ -390,7 +389,7 @@ impl Session {
                 let value = match param {
                     Some(p) if p.keyword.is_some() => a.value.clone(),
                     Some(p) => {
-                        match ground::resolve_name_indexed(
+                        match ground::resolve_name(
                             &a.value,
                             &p.types,
                             &scene,

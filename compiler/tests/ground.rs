@@ -119,7 +119,8 @@ fn run(scene_ref: &str, instruction: &str, step_lines: &[&str]) -> (Scene, Vec<D
     } else {
         support::steps::parse_steps(step_lines, instruction)
     };
-    let (steps, d) = ground::ground(&drafts, &sc, &std.vocab, iid);
+    let index = ground::SceneIndex::new(&sc, &std.vocab);
+    let (steps, d) = ground::ground(&drafts, &sc, &std.vocab, &index, iid);
     diags.extend(d);
     let rendered = to_text(&diags, &sources, TextOptions::default());
     (
@@ -347,7 +348,13 @@ fn loose_names_of_external_plans() {
     let living1 = scene("libero/libero_10/LIVING_ROOM_SCENE1_put_both_the_alphabet_soup_and_the_cream_cheese_box_in_the_basket.bddl", &mut sources);
     let t = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
     let r = |text: &str, types: &[&str], s: &Scene| {
-        ground::resolve_name(text, &t(types), s, &std.vocab)
+        ground::resolve_name(
+            text,
+            &t(types),
+            s,
+            &std.vocab,
+            &ground::SceneIndex::new(s, &std.vocab),
+        )
     };
     assert_eq!(
         r("white_mug", &["Graspable"], &living5).unwrap(),

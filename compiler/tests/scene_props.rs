@@ -120,7 +120,8 @@ proptest! {
         let parser = driver::stdlib_parser();
         let (ins, _) = parser.parse(&text, id);
         let (drafts, _) = parser.lower(&ins, &std.vocab, id);
-        let (steps, diags) = ground::ground(&drafts, &scene, &std.vocab, id);
+        let index = ground::SceneIndex::new(&scene, &std.vocab);
+        let (steps, diags) = ground::ground(&drafts, &scene, &std.vocab, &index, id);
         spans_ok(&diags, id, &text)?;
         // Every grounded step binds every parameter to a scene name or a keyword.
         for s in &steps {

@@ -18,186 +18,36 @@
 //! tier: they are matched by the words of their names only when no object fits ("the front
 //! of the stove", "table center"), or when the only object that fits needs a position word
 //! to fit ("table center": the table itself is not "center").
+//!
+//! How many of the matches a description asks for ("the", "both", "two", a plural) is
+//! decided afterwards, by the grounder (`select.rs`).
 
+use super::candidates::{split_of, Candidate, Matched, WordFit, Words};
+use super::phrase::{ordinal_word, phrase_of, plural_s};
 use super::referents::{RefKind, Referent, World};
+use super::reporter::Reporter;
 use super::spatial;
-use super::words::{contains_word, dir_of_word, find_run, same_word, Dir};
-use crate::diag::{Code, Diagnostic, SourceId, Span};
-use crate::instr::ast::{Complement, Description, NounPhrase, Quantifier, Word};
+use super::words::{contains_word, dir_of_word, noun_words, same_word, Dir, WordClasses};
+use crate::diag::suggest::did_you_mean;
+use crate::diag::{Code, Span};
+use crate::instr::ast::{Complement, Description, NounPhrase, Word};
 use std::collections::BTreeSet;
-
-/// How a referent's words fit a description.
-#[derive(Clone, Debug)]
-pub struct WordFit {
-    /// Indices (into the description's words) of the noun that matched, if any.
-    pub noun: Vec<usize>,
-    pub noun_text: String,
-    pub attrs: Vec<usize>,
-    pub spatial: Vec<usize>,
-    pub unexplained: Vec<usize>,
-    /// Colours of the referent the description did not mention (when it mentions any).
-    pub colour_extra: usize,
-}
-
-impl WordFit {
-    fn key(&self) -> (usize, usize, usize) {
-        (
-            self.unexplained.len(),
-            self.spatial.len(),
-            self.colour_extra,
-        )
-    }
-}
-
-/// A candidate referent with the facts that keep it in the running.
-#[derive(Clone, Debug)]
-pub struct Cand {
-    pub idx: usize,
-    pub fit: WordFit,
-    pub evidence: Vec<String>,
-}
-
-/// The words of a description, with "X of Y" split off when the parser left "of" inside.
-pub struct Words<'d> {
-    pub words: Vec<&'d Word>,
-    /// Words after an inner "of", as an implicit `of` relative.
-    pub of_tail: Vec<&'d Word>,
-}
-
-pub fn split_of(d: &Description) -> Words<'_> {
-    let ws: Vec<&Word> = d
-        .words
-        .iter()
-        .filter(|w| !["the", "a", "an"].contains(&w.text.as_str()))
-        .collect();
-    match ws.iter().position(|w| w.text == "of") {
-        Some(i) if i > 0 && i + 1 < ws.len() => Words {
-            words: ws[..i].to_vec(),
-            of_tail: ws[i + 1..].to_vec(),
-        },
-        _ => Words {
-            words: ws,
-            of_tail: Vec::new(),
-        },
-    }
-}
-
-impl<'a> World<'a> {
-    /// How `r` fits the words, or `None` if it does not (no noun, or a colour it lacks).
-    pub fn fit_words(&self, r: &Referent, words: &[&Word]) -> Option<WordFit> {
-        let hay: Vec<&str> = words.iter().map(|w| w.text.as_str()).collect();
-        self.fit_hay(r, &hay)
-    }
-
-    /// [`World::fit_words`] over the words' texts (a description's, split once for all
-    /// referents).
-    pub fn fit_hay(&self, r: &Referent, hay: &[&str]) -> Option<WordFit> {
-        let mut best: Option<(usize, usize, usize)> = None; // (start, len, noun)
-        for (k, n) in r.nouns.iter().enumerate() {
-            if let Some(start) = find_run(hay, &n.head) {
-                let len = n.head.len();
-                let better = match &best {
-                    None => true,
-                    Some((bs, bl, _)) => len > *bl || (len == *bl && start > *bs),
-                };
-                if better {
-                    best = Some((start, len, k));
-                }
-            }
-        }
-        let (noun, noun_text) = match best {
-            Some((s, l, k)) => ((s..s + l).collect::<Vec<_>>(), r.nouns[k].head.join(" ")),
-            None => match hay.iter().rposition(|w| self.words.generic.contains(*w)) {
-                Some(i) => (vec![i], hay[i].to_string()),
-                None => return None,
-            },
-        };
-        let mut fit = WordFit {
-            noun,
-            noun_text,
-            attrs: vec![],
-            spatial: vec![],
-            unexplained: vec![],
-            colour_extra: 0,
-        };
-        let mut mentioned: Vec<&str> = Vec::new();
-        for (i, w) in hay.iter().enumerate() {
-            if fit.noun.contains(&i) {
-                continue;
-            }
-            let colour = self.words.is_colour(w);
-            if colour {
-                mentioned.push(w);
-            }
-            if contains_word(&r.attrs, w) {
-                fit.attrs.push(i);
-            } else if colour {
-                return None;
-            } else if self.words.is_position(w) {
-                fit.spatial.push(i);
-            } else {
-                fit.unexplained.push(i);
-            }
-        }
-        if !mentioned.is_empty() {
-            fit.colour_extra = r
-                .colours
-                .iter()
-                .filter(|c| !mentioned.contains(&c.as_str()))
-                .count();
-        }
-        Some(fit)
-    }
-}
 
 /// Resolves the noun phrase of a relative to the sets of things it names (one per
 /// conjunct).
 pub type RelResolver<'r, 'a> =
     dyn FnMut(&World<'a>, &NounPhrase, &mut Reporter) -> Result<Vec<Vec<String>>, ()> + 'r;
 
-/// A relative with its resolved references: (relation, sets, span, noun phrase).
-type RelSet<'d> = (&'d str, Vec<Vec<String>>, Span, Option<&'d NounPhrase>);
+/// A relative with its resolved references: (relation, sets, span, its noun phrase's span).
+type RelSet<'d> = (&'d str, Vec<Vec<String>>, Span, Option<Span>);
 
-/// The result of matching a description before counting: the candidates and whether a
-/// preference (not the words themselves) decided between fitting candidates.
-pub struct Matched {
-    pub cands: Vec<Cand>,
-    /// Candidates a preference set aside, with the reason (for notes).
-    pub set_aside: Vec<(usize, String)>,
-}
-
-/// Everything the description grounder needs to report: the instruction's source, and
-/// the scene's source for secondary labels.
-pub struct Reporter {
-    pub source: SourceId,
-    /// When false (external plans' loose names) diagnostics carry no spans.
-    pub spans: bool,
-    pub diags: Vec<Diagnostic>,
-}
-
-impl Reporter {
-    pub fn diag(
-        &self,
-        code: Code,
-        msg: impl Into<String>,
-        span: &Span,
-        label: impl Into<String>,
-    ) -> Diagnostic {
-        let d = Diagnostic::new(code, msg);
-        if self.spans {
-            d.at(self.source, span.clone(), label)
-        } else {
-            d
-        }
-    }
-    pub fn push(&mut self, d: Diagnostic) {
-        self.diags.push(d);
-    }
-}
-
-/// A description's span, falling back to its words'.
-fn dspan(d: &Description) -> Span {
-    d.span.clone()
+/// "in the middle", "on the left", "at the back": a relative that is only position words
+/// selects by position, like "the middle bowl".
+fn bare_position(c: &Complement, words: &WordClasses) -> bool {
+    matches!(c.relation.as_str(), "in" | "on" | "at" | "to" | "from")
+        && matches!(&c.np, Some(NounPhrase::Description(x)) if x.relatives.is_empty()
+            && !split_of(x).words.is_empty()
+            && split_of(x).words.iter().all(|w| words.is_position(&w.text)))
 }
 
 impl<'a> World<'a> {
@@ -211,95 +61,16 @@ impl<'a> World<'a> {
         resolve_rel: &mut RelResolver<'_, 'a>,
     ) -> Result<Matched, ()> {
         let ws = split_of(d);
-        // "in the middle", "on the left", "at the back": a relative that is only position
-        // words selects by position, like "the middle bowl".
-        let bare_position = |c: &&Complement| {
-            matches!(c.relation.as_str(), "in" | "on" | "at" | "to" | "from")
-                && matches!(&c.np, Some(NounPhrase::Description(x)) if x.relatives.is_empty()
-                    && !split_of(x).words.is_empty()
-                    && split_of(x).words.iter().all(|w| self.words.is_position(&w.text)))
-        };
-        let position_relatives: Vec<&Word> = d
-            .relatives
-            .iter()
-            .filter(bare_position)
-            .flat_map(|c| match &c.np {
-                Some(NounPhrase::Description(x)) => x
-                    .words
-                    .iter()
-                    .filter(|w| self.words.is_position(&w.text))
-                    .collect::<Vec<_>>(),
-                _ => vec![],
-            })
-            .collect();
-        let mut relatives: Vec<(&str, Option<&NounPhrase>, Span)> = d
-            .relatives
-            .iter()
-            .filter(|c| !bare_position(c))
-            .map(|c| (c.relation.as_str(), c.np.as_ref(), c.span.clone()))
-            .collect();
-        // "top layer of drawer" with "of" left inside the words: an implicit relative.
-        let implicit_of = (!ws.of_tail.is_empty()).then(|| {
-            let start = ws.of_tail[0].span.start;
-            let end = ws.of_tail[ws.of_tail.len() - 1].span.end;
-            NounPhrase::Description(Description {
-                span: start..end,
-                determiner: None,
-                quantifier: None,
-                ordinal: None,
-                words: ws.of_tail.iter().map(|w| (*w).clone()).collect(),
-                plural: false,
-                relatives: vec![],
-            })
-        });
-        if let Some(np) = &implicit_of {
-            relatives.push(("of", Some(np), np.span()));
-        }
-        // Resolve every relative's noun phrase once.
-        let mut rel_sets: Vec<RelSet> = Vec::new();
-        for (rel, np, span) in &relatives {
-            match np {
-                Some(np) => {
-                    let sets = resolve_rel(self, np, rep)?;
-                    rel_sets.push((rel, sets, span.clone(), Some(np)));
-                }
-                None => rel_sets.push((rel, vec![], span.clone(), None)),
-            }
-        }
-
+        let rel_sets = self.resolve_relatives(d, &ws, rep, resolve_rel)?;
         // 1. Words, tier 1 (objects, fixtures, sub-regions).
-        let mut cands: Vec<Cand> = Vec::new();
-        let hay: Vec<&str> = ws.words.iter().map(|w| w.text.as_str()).collect();
-        for (i, r) in self.refs.iter().enumerate() {
-            if r.kind == RefKind::TableRegion {
-                continue;
-            }
-            if let Some(fit) = self.fit_hay(r, &hay) {
-                let mut ev = if self.words.generic.contains(&fit.noun_text) {
-                    vec![format!("`{}` fits anything", fit.noun_text)]
-                } else {
-                    vec![format!("`{}` names {}", fit.noun_text, describe_cat(r))]
-                };
-                for a in &fit.attrs {
-                    ev.push(format!("it is {}", ws.words[*a].text));
-                }
-                cands.push(Cand {
-                    idx: i,
-                    fit,
-                    evidence: ev,
-                });
-            }
-        }
+        let mut cands = self.word_candidates(&ws);
         let word_fitting = cands.len();
-
         // 2. Relatives.
-        for (rel, sets, span, np) in &rel_sets {
+        for (rel, sets, span, np_span) in &rel_sets {
             if cands.is_empty() {
                 break;
             }
-            let before = cands.clone();
-            let kept = spatial::filter_relation(self, rel, &cands, sets);
-            match kept {
+            match spatial::filter_relation(self, rel, &cands, sets) {
                 None => {
                     let d = rep
                         .diag(
@@ -313,26 +84,17 @@ impl<'a> World<'a> {
                     return Err(());
                 }
                 Some(k) if k.is_empty() => {
-                    self.report_relation_fails(
-                        rep,
-                        d,
-                        rel,
-                        sets,
-                        span,
-                        np.map(|n| n.span()),
-                        &before,
-                    );
+                    self.report_relation_fails(rep, d, rel, sets, span, np_span.clone(), &cands);
                     return Err(());
                 }
                 Some(k) => cands = k,
             }
         }
-
         // Tier 2 (table regions) when no object fits, or the only fitting one needs a
         // position word it cannot be selected by.
         let spatial_singleton = {
             let best = cands.iter().map(|c| c.fit.key()).min();
-            let top: Vec<&Cand> = cands.iter().filter(|c| Some(c.fit.key()) == best).collect();
+            let top: Vec<&Candidate> = cands.iter().filter(|c| Some(c.fit.key()) == best).collect();
             top.len() == 1 && !top[0].fit.spatial.is_empty()
         };
         if cands.is_empty() || spatial_singleton {
@@ -349,11 +111,131 @@ impl<'a> World<'a> {
             }
             return Err(());
         }
-
         // 3. Preferences.
+        let (mut cands, set_aside) = self.prefer(cands, &ws);
+        self.warn_unexplained(&cands, &ws, rep);
+        // 4. Position words.
+        let mut spatial_words: Vec<(&Word, bool)> = cands
+            .first()
+            .map(|c| {
+                c.fit
+                    .spatial
+                    .iter()
+                    .map(|&i| (ws.words[i], false))
+                    .collect()
+            })
+            .unwrap_or_default();
+        spatial_words.extend(self.position_relatives(d).into_iter().map(|w| (w, true)));
+        for (w, absolute) in spatial_words {
+            if cands.len() < 2 {
+                break;
+            }
+            let Some(dir) = dir_of_word(&w.text) else {
+                continue;
+            };
+            cands = spatial::select(self, &cands, dir, &w.text, absolute);
+        }
+        // 5. Ordinal.
+        if let Some((n, span)) = &d.ordinal {
+            cands = vec![self.select_ordinal(cands, *n as usize, span, rep)?];
+        }
+        Ok(Matched { cands, set_aside })
+    }
+
+    /// The position words of the description's bare-position relatives ("in the middle").
+    fn position_relatives<'d>(&self, d: &'d Description) -> Vec<&'d Word> {
+        d.relatives
+            .iter()
+            .filter(|c| bare_position(c, self.words))
+            .flat_map(|c| match &c.np {
+                Some(NounPhrase::Description(x)) => x
+                    .words
+                    .iter()
+                    .filter(|w| self.words.is_position(&w.text))
+                    .collect::<Vec<_>>(),
+                _ => vec![],
+            })
+            .collect()
+    }
+
+    /// Every relative that is not a bare position, with its noun phrase resolved once
+    /// ("top layer of drawer" with "of" left inside the words is an implicit `of`
+    /// relative).
+    fn resolve_relatives<'d>(
+        &self,
+        d: &'d Description,
+        ws: &Words,
+        rep: &mut Reporter,
+        resolve_rel: &mut RelResolver<'_, 'a>,
+    ) -> Result<Vec<RelSet<'d>>, ()> {
+        let mut relatives: Vec<(&str, Option<&NounPhrase>, Span)> = d
+            .relatives
+            .iter()
+            .filter(|c| !bare_position(c, self.words))
+            .map(|c| (c.relation.as_str(), c.np.as_ref(), c.span.clone()))
+            .collect();
+        let implicit_of = (!ws.of_tail.is_empty()).then(|| {
+            let start = ws.of_tail[0].span.start;
+            let end = ws.of_tail[ws.of_tail.len() - 1].span.end;
+            NounPhrase::Description(Description {
+                span: start..end,
+                determiner: None,
+                quantifier: None,
+                ordinal: None,
+                words: ws.of_tail.iter().map(|w| (*w).clone()).collect(),
+                plural: false,
+                relatives: vec![],
+            })
+        });
+        if let Some(np) = &implicit_of {
+            relatives.push(("of", Some(np), np.span()));
+        }
+        let mut rel_sets: Vec<RelSet> = Vec::new();
+        for (rel, np, span) in relatives {
+            match np {
+                Some(np) => {
+                    let sets = resolve_rel(self, np, rep)?;
+                    rel_sets.push((rel, sets, span, Some(np.span())));
+                }
+                None => rel_sets.push((rel, vec![], span, None)),
+            }
+        }
+        Ok(rel_sets)
+    }
+
+    /// Referents of tier 1 (not table regions) whose words fit the description.
+    fn word_candidates(&self, ws: &Words) -> Vec<Candidate> {
+        let mut cands: Vec<Candidate> = Vec::new();
+        let hay: Vec<&str> = ws.words.iter().map(|w| w.text.as_str()).collect();
+        for (i, r) in self.refs.iter().enumerate() {
+            if r.kind == RefKind::TableRegion {
+                continue;
+            }
+            if let Some(fit) = self.fit_hay(r, &hay) {
+                let mut ev = if self.words.generic.contains(&fit.noun_text) {
+                    vec![format!("`{}` fits anything", fit.noun_text)]
+                } else {
+                    vec![format!("`{}` names {}", fit.noun_text, describe_cat(r))]
+                };
+                for a in &fit.attrs {
+                    ev.push(format!("it is {}", ws.words[*a].text));
+                }
+                cands.push(Candidate {
+                    idx: i,
+                    fit,
+                    evidence: ev,
+                });
+            }
+        }
+        cands
+    }
+
+    /// Keep the candidates that explain the words best; the others are set aside with the
+    /// reason. A sub-region shadows its owner when both fit equally ("the drawer").
+    fn prefer(&self, cands: Vec<Candidate>, ws: &Words) -> (Vec<Candidate>, Vec<(usize, String)>) {
         let mut set_aside = Vec::new();
         let best = cands.iter().map(|c| c.fit.key()).min().expect("non-empty");
-        let (keep, drop): (Vec<Cand>, Vec<Cand>) =
+        let (keep, drop): (Vec<Candidate>, Vec<Candidate>) =
             cands.into_iter().partition(|c| c.fit.key() == best);
         for c in &drop {
             let k = c.fit.key();
@@ -375,7 +257,6 @@ impl<'a> World<'a> {
             set_aside.push((c.idx, why));
         }
         let mut cands = keep;
-        // A sub-region shadows its owner when both fit equally ("the drawer").
         let owners: BTreeSet<String> = cands
             .iter()
             .filter_map(|c| self.refs[c.idx].owner.clone())
@@ -386,83 +267,69 @@ impl<'a> World<'a> {
         {
             cands.retain(|c| !owners.contains(&self.refs[c.idx].name));
         }
-        // Unexplained words: warn that they were ignored.
-        if let Some(c) = cands.first() {
-            for &i in &c.fit.unexplained {
-                let w = ws.words[i];
-                let names: Vec<String> = cands
-                    .iter()
-                    .map(|c| format!("`{}`", self.refs[c.idx].name))
-                    .collect();
-                let dg = rep
-                    .diag(
-                        Code::GroundIgnoredWord,
-                        format!("`{}` does not describe {}", w.text, names.join(" or ")),
-                        &w.span,
-                        "ignored",
-                    )
-                    .with_note(format!("grounded by `{}` alone", c.fit.noun_text));
-                rep.push(dg);
-            }
-        }
+        (cands, set_aside)
+    }
 
-        // 4. Position words.
-        let mut spatial_words: Vec<(&Word, bool)> = cands
-            .first()
-            .map(|c| {
-                c.fit
-                    .spatial
-                    .iter()
-                    .map(|&i| (ws.words[i], false))
-                    .collect()
-            })
-            .unwrap_or_default();
-        spatial_words.extend(position_relatives.into_iter().map(|w| (w, true)));
-        for (w, absolute) in spatial_words {
-            if cands.len() < 2 {
-                break;
-            }
-            let Some(dir) = dir_of_word(&w.text) else {
-                continue;
-            };
-            cands = spatial::select(self, &cands, dir, &w.text, absolute);
+    /// `W0201` for each word of the description that describes none of the candidates.
+    fn warn_unexplained(&self, cands: &[Candidate], ws: &Words, rep: &mut Reporter) {
+        let Some(c) = cands.first() else {
+            return;
+        };
+        for &i in &c.fit.unexplained {
+            let w = ws.words[i];
+            let names: Vec<String> = cands
+                .iter()
+                .map(|c| format!("`{}`", self.refs[c.idx].name))
+                .collect();
+            let dg = rep
+                .diag(
+                    Code::GroundIgnoredWord,
+                    format!("`{}` does not describe {}", w.text, names.join(" or ")),
+                    &w.span,
+                    "ignored",
+                )
+                .with_note(format!("grounded by `{}` alone", c.fit.noun_text));
+            rep.push(dg);
         }
+    }
 
-        // 5. Ordinal.
-        if let Some((n, span)) = &d.ordinal {
-            let mut ordered = cands.clone();
-            spatial::order_left_to_right(self, &mut ordered);
-            let n = *n as usize;
-            if n == 0 || n > ordered.len() {
-                let dg = rep
-                    .diag(
-                        Code::GroundCount,
-                        format!(
-                            "there is no {} one: {} thing{} fit{}",
-                            ordinal_word(n),
-                            ordered.len(),
-                            plural_s(ordered.len()),
-                            if ordered.len() == 1 { "s" } else { "" }
-                        ),
-                        span,
-                        "this ordinal",
-                    )
-                    .with_note("ordinals count from the left, as seen from the camera");
-                rep.push(dg);
-                return Err(());
-            }
-            let mut c = ordered[n - 1].clone();
-            c.evidence
-                .push(format!("{} from the left", ordinal_word(n)));
-            cands = vec![c];
+    /// The `n`th candidate counting from the left (`E0204` when there is none).
+    fn select_ordinal(
+        &self,
+        cands: Vec<Candidate>,
+        n: usize,
+        span: &Span,
+        rep: &mut Reporter,
+    ) -> Result<Candidate, ()> {
+        let mut ordered = cands;
+        spatial::order_left_to_right(self, &mut ordered);
+        if n == 0 || n > ordered.len() {
+            let dg = rep
+                .diag(
+                    Code::GroundCount,
+                    format!(
+                        "there is no {} one: {} thing{} fit{}",
+                        ordinal_word(n),
+                        ordered.len(),
+                        plural_s(ordered.len()),
+                        if ordered.len() == 1 { "s" } else { "" }
+                    ),
+                    span,
+                    "this ordinal",
+                )
+                .with_note("ordinals count from the left, as seen from the camera");
+            rep.push(dg);
+            return Err(());
         }
-        let _ = dspan(d);
-        Ok(Matched { cands, set_aside })
+        let mut c = ordered.swap_remove(n - 1);
+        c.evidence
+            .push(format!("{} from the left", ordinal_word(n)));
+        Ok(c)
     }
 
     /// Table regions matched by the words of their names ("table center", "the front of the
     /// stove"). `None` if no region fits.
-    fn match_places(&self, ws: &Words, rels: &[RelSet]) -> Option<Vec<Cand>> {
+    fn match_places(&self, ws: &Words, rels: &[RelSet]) -> Option<Vec<Candidate>> {
         let mut scored: Vec<(usize, usize)> = Vec::new(); // (leftover, idx)
         'regions: for (i, r) in self.refs.iter().enumerate() {
             if r.kind != RefKind::TableRegion {
@@ -531,10 +398,10 @@ impl<'a> World<'a> {
             scored.push((leftover, i));
         }
         let best = scored.iter().map(|s| s.0).min()?;
-        let out: Vec<Cand> = scored
+        let out: Vec<Candidate> = scored
             .into_iter()
             .filter(|s| s.0 == best)
-            .map(|(_, i)| Cand {
+            .map(|(_, i)| Candidate {
                 idx: i,
                 fit: WordFit {
                     noun: vec![],
@@ -578,13 +445,13 @@ impl<'a> World<'a> {
             self.vocab.categories.iter().find(|c| {
                 c.nouns
                     .iter()
-                    .any(|n| super::words::noun_words(n).iter().any(|x| same_word(x, w)))
+                    .any(|n| noun_words(n).iter().any(|x| same_word(x, w)))
             })
         };
         if let Some(h) = head {
             let mut uniq: Vec<&str> = scene_noun_words.iter().map(String::as_str).collect();
             uniq.dedup();
-            if let Some(s) = crate::diag::suggest::did_you_mean(&h.text, uniq.iter().copied())
+            if let Some(s) = did_you_mean(&h.text, uniq.iter().copied())
                 .filter(|s| strsim::damerau_levenshtein(s, &h.text) <= (h.text.len() / 3).max(1))
             {
                 if rep.spans {
@@ -626,7 +493,7 @@ impl<'a> World<'a> {
                         let plain: Vec<&Word> = nouns.clone();
                         self.fit_words(r, &plain).is_some()
                     })
-                    .map(|r| describe_with_colour(r))
+                    .map(describe_with_colour)
                     .collect();
                 if !same.is_empty() {
                     dg = dg.with_note(format!("this scene has {}", same.join(", ")));
@@ -654,7 +521,7 @@ impl<'a> World<'a> {
         sets: &[Vec<String>],
         span: &Span,
         np_span: Option<Span>,
-        before: &[Cand],
+        before: &[Candidate],
     ) {
         let phrase = phrase_of(d);
         let refs: Vec<String> = sets.iter().flatten().map(|n| format!("`{n}`")).collect();
@@ -684,7 +551,7 @@ impl<'a> World<'a> {
     }
 }
 
-pub fn describe_cat(r: &Referent) -> String {
+fn describe_cat(r: &Referent) -> String {
     match (&r.kind, &r.category) {
         (RefKind::Entity, Some(c)) => format!("category `{c}`"),
         (RefKind::Entity, None) => "its category's own name".to_string(),
@@ -701,71 +568,5 @@ fn describe_with_colour(r: &Referent) -> String {
             r.label(),
             r.colours.iter().cloned().collect::<Vec<_>>().join(" and ")
         )
-    }
-}
-
-/// The description as the user wrote it, rebuilt from its words.
-pub fn phrase_of(d: &Description) -> String {
-    let mut parts: Vec<String> = Vec::new();
-    if let Some(det) = &d.determiner {
-        parts.push(det.text.clone());
-    }
-    match d.quantifier {
-        Some(Quantifier::Both) => parts.push("both".into()),
-        Some(Quantifier::All) => parts.push("all".into()),
-        Some(Quantifier::Count(n)) => parts.push(n.to_string()),
-        None => {}
-    }
-    if let Some((n, _)) = d.ordinal {
-        parts.push(ordinal_word(n as usize));
-    }
-    parts.extend(d.words.iter().map(|w| w.text.clone()));
-    for r in &d.relatives {
-        parts.push(rel_phrase(r));
-    }
-    parts.join(" ")
-}
-
-fn rel_phrase(c: &Complement) -> String {
-    let rel = match c.relation.as_str() {
-        "left_of" => "to the left of".to_string(),
-        "right_of" => "to the right of".to_string(),
-        "front_of" => "in front of".to_string(),
-        "next_to" => "next to".to_string(),
-        r => r.replace('_', " "),
-    };
-    match &c.np {
-        Some(NounPhrase::Description(d)) => format!("{rel} {}", phrase_of(d)),
-        Some(NounPhrase::Pronoun { word, .. }) => format!("{rel} {}", word.text),
-        Some(NounPhrase::Conjunction { items, .. }) => {
-            let parts: Vec<String> = items
-                .iter()
-                .map(|i| match i {
-                    NounPhrase::Description(d) => phrase_of(d),
-                    NounPhrase::Pronoun { word, .. } => word.text.clone(),
-                    NounPhrase::Conjunction { .. } => "...".into(),
-                })
-                .collect();
-            format!("{rel} {}", parts.join(" and "))
-        }
-        None => rel,
-    }
-}
-
-pub fn ordinal_word(n: usize) -> String {
-    const W: [&str; 11] = [
-        "zeroth", "first", "second", "third", "fourth", "fifth", "sixth", "seventh", "eighth",
-        "ninth", "tenth",
-    ];
-    W.get(n)
-        .map(|s| s.to_string())
-        .unwrap_or_else(|| format!("{n}th"))
-}
-
-pub fn plural_s(n: usize) -> &'static str {
-    if n == 1 {
-        ""
-    } else {
-        "s"
     }
 }

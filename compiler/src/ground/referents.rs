@@ -2,8 +2,10 @@
 //! that name it, its attributes and colours, where it starts, and its position on the
 //! table.
 
-use super::typing::types_of;
-use super::words::{name_words, noun_words, split_words, WordClasses, REGION_NAME_FILLER};
+use super::affordance::types_of;
+use super::words::{
+    dir_of_word, name_words, noun_words, same_word, split_words, WordClasses, REGION_NAME_FILLER,
+};
 use crate::scene::{Atom, Scene};
 use crate::vocab::Vocabulary;
 use std::borrow::Cow;
@@ -256,6 +258,13 @@ impl<'a> World<'a> {
         self.refs.iter().find(|r| r.name == name)
     }
 
+    /// [`Referent::label`] of a name, or the name alone when it is no referent.
+    pub fn label(&self, name: &str) -> String {
+        self.get(name)
+            .map(|r| r.label())
+            .unwrap_or_else(|| format!("`{name}`"))
+    }
+
     /// The entity a name belongs to: itself, or a region's owner.
     pub fn owner_or_self(&self, name: &str) -> String {
         match self.scene.region(name) {
@@ -307,9 +316,7 @@ impl<'a> World<'a> {
         let place: Vec<String> = self
             .place_words_of(name)
             .into_iter()
-            .filter(|w| {
-                super::words::dir_of_word(w).is_none() && w != "next" && w != "to" && w != "between"
-            })
+            .filter(|w| dir_of_word(w).is_none() && w != "next" && w != "to" && w != "between")
             .collect();
         if !place.is_empty() {
             out.push(place);
@@ -320,10 +327,9 @@ impl<'a> World<'a> {
 
     /// True if one of `name`'s identity phrases is all in `words`; returns the phrase.
     pub fn names_in(&self, name: &str, words: &BTreeSet<String>) -> Option<Vec<String>> {
-        self.identity_phrases(name).into_iter().find(|p| {
-            p.iter()
-                .all(|w| words.iter().any(|x| super::words::same_word(x, w)))
-        })
+        self.identity_phrases(name)
+            .into_iter()
+            .find(|p| p.iter().all(|w| words.iter().any(|x| same_word(x, w))))
     }
 
     /// The position (table frame, x, y) of `name`, with the frame's name: a table region's

@@ -8,11 +8,30 @@
 //!   `stove_front_region`, `table_center`); a place whose name holds the direction word and
 //!   a word naming the reference realises the relation;
 //! - **geometry**: the centres of the places things start in, in the table's frame, read
-//!   with the convention of ARCHITECTURE.md ("Spatial convention"): right = +y, left = -y,
-//!   front = +x, back = -x. Positions are compared only within one frame (one table).
+//!   with the spatial convention below. Positions are compared only within one frame (one
+//!   table).
+//!
+//! # Spatial convention
+//!
+//! Positions are the centres of the places things start in, in the frame of the table the
+//! region targets (x, y in metres). LIBERO's robot stands at the table's -x end and looks
+//! along +x; its instructions were written looking at the agentview camera, which faces
+//! the robot from the +x end. Hence: **right = +y, left = -y, front = +x (towards the
+//! camera), back / behind = -x (towards the robot)**; "middle" is nearest the candidates'
+//! centroid (or the table's centre for "in the middle"); "top" and "bottom" only from names
+//! (drawers). Derived from the data, and checked by
+//! `stdlib_scene.rs::spatial_convention_matches_libero_region_names` over all 40 files (29
+//! direction-named regions): `LIVING_ROOM_SCENE5` `plate_left_region` y -0.30 /
+//! `plate_right_region` y +0.30; `KITCHEN_SCENE8` `moka_pot_right_init_region` y +0.25 vs
+//! left y +0.05; `LIVING_ROOM_SCENE6` `plate_right_region` y +0.10 next to the plate at
+//! y 0; `libero_spatial` `table_front` x +0.20 vs `table_center` x -0.075; `libero_goal`
+//! `stove_front_region` x -0.05 vs the stove at x -0.41; `KITCHEN_SCENE6`
+//! `porcelain_mug_front_region` x 0.0 vs the mug at x -0.10. Thresholds: level within
+//! [`LEVEL`] (2 cm), "next to" by geometry within [`NEAR`] (0.3 m), "<dir> of" within
+//! [`REL_REACH`] (0.4 m).
 
-use super::describe::Cand;
-use super::referents::{RefKind, World};
+use super::candidates::Candidate;
+use super::referents::{significant, RefKind, World};
 use super::words::Dir;
 use std::collections::BTreeSet;
 
@@ -61,126 +80,165 @@ impl<'a> World<'a> {
 pub fn filter_relation(
     w: &World,
     rel: &str,
-    cands: &[Cand],
+    cands: &[Candidate],
     sets: &[Vec<String>],
-) -> Option<Vec<Cand>> {
-    let all_refs: Vec<String> = sets.iter().flatten().cloned().collect();
-    let keep = |pred: &dyn Fn(&str) -> bool, why: &dyn Fn(&str) -> String| -> Vec<Cand> {
-        cands
-            .iter()
-            .filter(|c| pred(&w.refs[c.idx].name))
-            .map(|c| {
-                let mut c = c.clone();
-                let n = w.refs[c.idx].name.clone();
-                c.evidence.push(why(&n));
-                c
-            })
-            .collect()
-    };
-    let loc_str = |n: &str| {
-        w.location(n)
-            .map(|(_, a)| a.to_string())
-            .unwrap_or_default()
-    };
+) -> Option<Vec<Candidate>> {
+    let refs: Vec<String> = sets.iter().flatten().cloned().collect();
     let out = match rel {
-        "on" | "in" | "at" | "from" => {
-            let strict_pred = match rel {
-                "on" => Some("On"),
-                "in" => Some("In"),
-                _ => None,
-            };
-            let strict = keep(
-                &|n| {
-                    w.location(n).is_some_and(|(_, a)| {
-                        strict_pred.is_none_or(|p| a.pred == p) && w.is_at(&a.args[1], &all_refs)
-                    })
-                },
-                &|n| format!("it starts there: `{}`", loc_str(n)),
-            );
-            if strict.is_empty() && strict_pred.is_some() {
-                // "in the drawer" for something on it, and the other way round.
-                keep(
-                    &|n| {
-                        w.location(n)
-                            .is_some_and(|(_, a)| w.is_at(&a.args[1], &all_refs))
-                    },
-                    &|n| format!("it starts there: `{}`", loc_str(n)),
-                )
-            } else {
-                strict
-            }
-        }
+        "on" | "in" | "at" | "from" => located(w, rel, cands, &refs),
         // "the top layer of the drawer": the drawer may have resolved to the cabinet's
         // drawers, so the regions' owners count as the reference too.
-        "of" => keep(
-            &|n| {
+        "of" => keep_if(
+            w,
+            cands,
+            |n| {
                 w.scene.region(n).is_some_and(|r| {
-                    all_refs
-                        .iter()
+                    refs.iter()
                         .any(|x| *x == r.target || w.owner_or_self(x) == r.target)
                 })
             },
-            &|n| format!("it is part of `{}`", w.owner_or_self(n)),
+            |n| format!("it is part of `{}`", w.owner_or_self(n)),
         ),
-        "under" => keep(
-            &|n| {
-                all_refs.iter().any(|r| {
+        "under" => keep_if(
+            w,
+            cands,
+            |n| {
+                refs.iter().any(|r| {
                     w.support(r).is_some_and(|s| {
                         s == n || w.scene.region(s).is_some_and(|reg| reg.target == n)
                     })
                 })
             },
-            &|n| format!("something named starts on `{n}`"),
+            |n| format!("something named starts on `{n}`"),
         ),
         "next_to" | "near" | "beside" => {
-            let named = keep(
-                &|n| w.place_words_of(n).contains("next") && w.named_after(n, &all_refs, &[]),
-                &|n| format!("it starts in `{}`", w.support(n).unwrap_or(n)),
+            let named = keep_if(
+                w,
+                cands,
+                |n| w.place_words_of(n).contains("next") && w.named_after(n, &refs, &[]),
+                |n| starts_in(w, n),
             );
             if !named.is_empty() {
                 named
             } else {
-                nearest(w, cands, &all_refs)
+                nearest(w, cands, &refs)
             }
         }
-        "between" => {
-            let groups: Vec<Vec<String>> = if sets.len() >= 2 {
-                sets.to_vec()
-            } else {
-                all_refs.iter().map(|r| vec![r.clone()]).collect()
-            };
-            if groups.len() < 2 {
-                return Some(vec![]);
-            }
-            let named = keep(
-                &|n| {
-                    w.place_words_of(n).contains("between")
-                        && groups.iter().all(|g| w.named_after(n, g, &[]))
-                },
-                &|n| format!("it starts in `{}`", w.support(n).unwrap_or(n)),
-            );
-            if !named.is_empty() {
-                named
-            } else {
-                between(w, cands, &groups[0], &groups[1])
-            }
-        }
+        "between" => between_refs(w, cands, sets, &refs),
         r => {
             let dir = Dir::of_relation(r)?;
-            let named = keep(&|n| w.named_after(n, &all_refs, dir.name_words()), &|n| {
-                format!("it starts in `{}`", w.support(n).unwrap_or(n))
-            });
+            let named = keep_if(
+                w,
+                cands,
+                |n| w.named_after(n, &refs, dir.name_words()),
+                |n| starts_in(w, n),
+            );
             if !named.is_empty() {
                 named
             } else {
-                keep(
-                    &|n| all_refs.iter().any(|r| is_towards(w, n, r, dir)),
-                    &|_| format!("it starts {} of the reference", dir.word()),
+                keep_if(
+                    w,
+                    cands,
+                    |n| refs.iter().any(|r| is_towards(w, n, r, dir)),
+                    |_| format!("it starts {} of the reference", dir.word()),
                 )
             }
         }
     };
     Some(out)
+}
+
+/// The candidates whose name passes `pred`, each with the evidence `why` gives for it.
+fn keep_if(
+    w: &World,
+    cands: &[Candidate],
+    pred: impl Fn(&str) -> bool,
+    why: impl Fn(&str) -> String,
+) -> Vec<Candidate> {
+    cands
+        .iter()
+        .filter(|c| pred(&w.refs[c.idx].name))
+        .map(|c| {
+            let mut c = c.clone();
+            let n = w.refs[c.idx].name.clone();
+            c.evidence.push(why(&n));
+            c
+        })
+        .collect()
+}
+
+fn starts_in(w: &World, n: &str) -> String {
+    format!("it starts in `{}`", w.support(n).unwrap_or(n))
+}
+
+/// `on`/`in` by the init atom (leniently either, if the strict reading keeps nothing);
+/// `at`/`from` by any location.
+fn located(w: &World, rel: &str, cands: &[Candidate], refs: &[String]) -> Vec<Candidate> {
+    let loc_str = |n: &str| {
+        w.location(n)
+            .map(|(_, a)| a.to_string())
+            .unwrap_or_default()
+    };
+    let strict_pred = match rel {
+        "on" => Some("On"),
+        "in" => Some("In"),
+        _ => None,
+    };
+    let strict = keep_if(
+        w,
+        cands,
+        |n| {
+            w.location(n).is_some_and(|(_, a)| {
+                strict_pred.is_none_or(|p| a.pred == p) && w.is_at(&a.args[1], refs)
+            })
+        },
+        |n| format!("it starts there: `{}`", loc_str(n)),
+    );
+    if strict.is_empty() && strict_pred.is_some() {
+        // "in the drawer" for something on it, and the other way round.
+        keep_if(
+            w,
+            cands,
+            |n| {
+                w.location(n)
+                    .is_some_and(|(_, a)| w.is_at(&a.args[1], refs))
+            },
+            |n| format!("it starts there: `{}`", loc_str(n)),
+        )
+    } else {
+        strict
+    }
+}
+
+/// "between A and B": by the names of the places things start in, else by geometry.
+fn between_refs(
+    w: &World,
+    cands: &[Candidate],
+    sets: &[Vec<String>],
+    refs: &[String],
+) -> Vec<Candidate> {
+    let groups: Vec<Vec<String>> = if sets.len() >= 2 {
+        sets.to_vec()
+    } else {
+        refs.iter().map(|r| vec![r.clone()]).collect()
+    };
+    if groups.len() < 2 {
+        return vec![];
+    }
+    let named = keep_if(
+        w,
+        cands,
+        |n| {
+            w.place_words_of(n).contains("between")
+                && groups.iter().all(|g| w.named_after(n, g, &[]))
+        },
+        |n| starts_in(w, n),
+    );
+    if !named.is_empty() {
+        named
+    } else {
+        between(w, cands, &groups[0], &groups[1])
+    }
 }
 
 /// `n` lies in direction `dir` of `r` (by geometry, within [`REL_REACH`]).
@@ -196,8 +254,8 @@ fn is_towards(w: &World, n: &str, r: &str, dir: Dir) -> bool {
 
 /// The candidate nearest to any reference, if it is within [`NEAR`] and clearly nearer
 /// than the others.
-fn nearest(w: &World, cands: &[Cand], refs: &[String]) -> Vec<Cand> {
-    let mut ds: Vec<(f64, &Cand)> = cands
+fn nearest(w: &World, cands: &[Candidate], refs: &[String]) -> Vec<Candidate> {
+    let mut ds: Vec<(f64, &Candidate)> = cands
         .iter()
         .filter_map(|c| {
             let n = &w.refs[c.idx].name;
@@ -220,8 +278,8 @@ fn nearest(w: &World, cands: &[Cand], refs: &[String]) -> Vec<Cand> {
 }
 
 /// Candidates whose position lies between one of `a` and one of `b`.
-fn between(w: &World, cands: &[Cand], a: &[String], b: &[String]) -> Vec<Cand> {
-    let mut best: Vec<(f64, Cand)> = Vec::new();
+fn between(w: &World, cands: &[Candidate], a: &[String], b: &[String]) -> Vec<Candidate> {
+    let mut best: Vec<(f64, Candidate)> = Vec::new();
     for c in cands {
         let n = &w.refs[c.idx].name;
         for ra in a {
@@ -259,14 +317,20 @@ fn between(w: &World, cands: &[Cand], a: &[String], b: &[String]) -> Vec<Cand> {
 ///
 /// `absolute`: the word said where on the table ("the bowl in the middle"), not which of
 /// the candidates ("the middle bowl"): "middle" is then the one nearest the table's centre.
-pub fn select(w: &World, cands: &[Cand], dir: Dir, word: &str, absolute: bool) -> Vec<Cand> {
-    let named: Vec<Cand> = cands
+pub fn select(
+    w: &World,
+    cands: &[Candidate],
+    dir: Dir,
+    word: &str,
+    absolute: bool,
+) -> Vec<Candidate> {
+    let named: Vec<Candidate> = cands
         .iter()
         .filter(|c| {
             let n = &w.refs[c.idx].name;
             let mut pw = w.place_words_of(n);
             if w.refs[c.idx].kind == RefKind::SubRegion {
-                pw.extend(super::referents::significant(
+                pw.extend(significant(
                     &w.scene
                         .region(n)
                         .map(|r| r.local.clone())
@@ -352,13 +416,13 @@ fn coord(p: [f64; 2]) -> String {
 
 /// Order candidates from the left (-y) to the right, then back to front; declaration
 /// order when positions are unknown.
-pub fn order_left_to_right(w: &World, cands: &mut [Cand]) {
+pub fn order_left_to_right(w: &World, cands: &mut [Candidate]) {
     let pos: Vec<Option<[f64; 2]>> = cands
         .iter()
         .map(|c| w.position(&w.refs[c.idx].name).map(|p| p.1))
         .collect();
     if pos.iter().all(Option::is_some) {
-        let mut z: Vec<(Cand, [f64; 2])> = cands
+        let mut z: Vec<(Candidate, [f64; 2])> = cands
             .iter()
             .cloned()
             .zip(pos.into_iter().map(|p| p.expect("checked")))
@@ -488,20 +552,12 @@ pub fn distinguishing(
                 .region(&r.name)
                 .map(|x| x.local.clone())
                 .unwrap_or_default();
-            p.extend(super::referents::significant(&local));
+            p.extend(significant(&local));
         }
         p
     };
     let my_place = own_words(c);
-    for d in [
-        Dir::Left,
-        Dir::Right,
-        Dir::Front,
-        Dir::Back,
-        Dir::Middle,
-        Dir::Top,
-        Dir::Bottom,
-    ] {
+    for d in Dir::ALL {
         let word = d.word();
         if my_place.contains(word) && others.iter().all(|&o| !own_words(o).contains(word)) {
             return Some((Some(word.to_string()), None));

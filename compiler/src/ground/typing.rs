@@ -1,83 +1,13 @@
-//! Affordance types of scene names, and fitting a name to a parameter's types: directly,
-//! by refining a whole entity to its default region ("in the basket" is the basket's
-//! `contain_region`), or by lifting a region to its owner ("close it" after putting a mug
-//! in the microwave's `heating_region` closes the microwave).
+//! Fitting a name to a parameter's types: directly, by refining a whole entity to its
+//! default region ("in the basket" is the basket's `contain_region`; "on the stove" its
+//! `cook_region`), or to its only fitting region, or by lifting a region to its owner
+//! ("close it" after putting a mug in the microwave's `heating_region` closes the
+//! microwave). Several fitting regions and no default is ambiguous (`E0201`, "which
+//! compartment of the caddy?").
 
+use super::affordance::satisfies;
 use super::referents::World;
-use crate::scene::{EntityKind, Scene};
-use crate::vocab::Vocabulary;
-
-/// An object of a category stdlib does not know is assumed graspable; a fixture, a fixture.
-pub const UNKNOWN_OBJECT_TYPES: [&str; 1] = ["Graspable"];
-pub const UNKNOWN_FIXTURE_TYPES: [&str; 1] = ["Fixture"];
-/// Regions with ranges (places on a table) are regions things can be put on.
-pub const PLACE_TYPES: [&str; 2] = ["Region", "Surface"];
-/// A sub-region the category does not declare is only known to be a region.
-pub const UNDECLARED_REGION_TYPES: [&str; 1] = ["Region"];
-
-/// The affordance types of an entity or region of `scene`, declared types first, then
-/// their supertypes (transitively, each once). Empty if `name` is not in the scene.
-///
-/// - an entity: its category's types (an unknown category: `Graspable` for objects,
-///   `Fixture` for fixtures);
-/// - a sub-region its owner's category declares: the region's declared types;
-/// - a region with ranges (a place on a table): `Region`, `Surface`;
-/// - any other region: `Region`.
-pub fn types_of(name: &str, scene: &Scene, vocab: &Vocabulary) -> Vec<String> {
-    let declared: Vec<String> = if let Some(e) = scene.entity(name) {
-        match vocab.category(&e.category) {
-            Some(c) => c.types.clone(),
-            None => match e.kind {
-                EntityKind::Object => UNKNOWN_OBJECT_TYPES.iter().map(|s| s.to_string()).collect(),
-                EntityKind::Fixture => UNKNOWN_FIXTURE_TYPES
-                    .iter()
-                    .map(|s| s.to_string())
-                    .collect(),
-            },
-        }
-    } else if let Some(r) = scene.region(name) {
-        let decl = scene
-            .entity(&r.target)
-            .and_then(|e| vocab.category(&e.category))
-            .and_then(|c| c.region(&r.local));
-        match decl {
-            Some(d) => d.types.clone(),
-            None if !r.ranges.is_empty() => PLACE_TYPES.iter().map(|s| s.to_string()).collect(),
-            None => UNDECLARED_REGION_TYPES
-                .iter()
-                .map(|s| s.to_string())
-                .collect(),
-        }
-    } else {
-        return Vec::new();
-    };
-    with_supertypes(declared, vocab)
-}
-
-/// `types` followed by all their supertypes, breadth first, without repeats.
-pub fn with_supertypes(types: Vec<String>, vocab: &Vocabulary) -> Vec<String> {
-    let mut out: Vec<String> = Vec::new();
-    let mut queue: std::collections::VecDeque<String> = types.into_iter().collect();
-    while let Some(t) = queue.pop_front() {
-        if out.contains(&t) {
-            continue;
-        }
-        if let Some(d) = vocab.type_decl(&t) {
-            queue.extend(d.supertypes.iter().cloned());
-        }
-        out.push(t);
-    }
-    out
-}
-
-/// True if a thing with `have` types may fill a slot that accepts any of `want`
-/// (an empty `want` accepts anything).
-pub fn satisfies(have: &[String], want: &[String], vocab: &Vocabulary) -> bool {
-    want.is_empty()
-        || have
-            .iter()
-            .any(|h| want.iter().any(|w| h == w || vocab.is_subtype(h, w)))
-}
+use crate::scene::Region;
 
 /// How a name fits a slot.
 #[derive(Clone, Debug, PartialEq)]
@@ -102,12 +32,12 @@ pub fn fit(name: &str, want: &[String], w: &World) -> Fit {
         return Fit::Direct;
     }
     if let Some(e) = scene.entity(name) {
-        let fitting: Vec<&crate::scene::Region> = scene
+        let fitting: Vec<&Region> = scene
             .regions_of(&e.name)
             .filter(|r| satisfies(&w.types_of(&r.name), want, vocab))
             .collect();
         let cat = vocab.category(&e.category);
-        let default: Vec<&&crate::scene::Region> = fitting
+        let default: Vec<&&Region> = fitting
             .iter()
             .filter(|r| {
                 cat.and_then(|c| c.region(&r.local)).is_some_and(|d| {

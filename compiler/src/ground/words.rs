@@ -11,9 +11,9 @@ pub const STOP_WORDS: [&str; 3] = ["the", "a", "an"];
 /// Words of a region's local name that only say "this is a region".
 pub const REGION_NAME_FILLER: [&str; 3] = ["region", "init", "area"];
 
-/// A direction on the table, in the convention documented in ARCHITECTURE.md ("Spatial
-/// convention"): seen from LIBERO's agentview camera at the table's +x end, looking back at
-/// the robot: right = +y, left = -y, front = +x, back = -x.
+/// A direction on the table, in the spatial convention (see `spatial.rs`): seen from
+/// LIBERO's agentview camera at the table's +x end, looking back at the robot: right = +y,
+/// left = -y, front = +x, back = -x.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Dir {
     Left,
@@ -26,6 +26,17 @@ pub enum Dir {
 }
 
 impl Dir {
+    /// Every direction, in a fixed order (the order distinguishing words are tried in).
+    pub const ALL: [Dir; 7] = [
+        Dir::Left,
+        Dir::Right,
+        Dir::Front,
+        Dir::Back,
+        Dir::Middle,
+        Dir::Top,
+        Dir::Bottom,
+    ];
+
     /// The word LIBERO's region names use for it (`plate_left_region`, `table_center`).
     pub fn name_words(self) -> &'static [&'static str] {
         match self {
@@ -217,15 +228,7 @@ impl WordClasses {
         let mut positions = class("position");
         if positions.is_empty() {
             // A vocabulary without the lexicon still knows the directions' own names.
-            for d in [
-                Dir::Left,
-                Dir::Right,
-                Dir::Front,
-                Dir::Back,
-                Dir::Middle,
-                Dir::Top,
-                Dir::Bottom,
-            ] {
+            for d in Dir::ALL {
                 positions.extend(d.name_words().iter().map(|s| s.to_string()));
             }
         }

@@ -1,0 +1,139 @@
+//! Candidates of a description: the referents whose words fit it ([`WordFit`]: the noun
+//! that matched, attributes, position words, unexplained words, colours not mentioned), and
+//! the facts that keep each in the running ([`Candidate::evidence`]).
+
+use super::referents::{Referent, World};
+use super::words::{contains_word, find_run, STOP_WORDS};
+use crate::instr::ast::{Description, Word};
+
+/// How a referent's words fit a description.
+#[derive(Clone, Debug)]
+pub struct WordFit {
+    /// Indices (into the description's words) of the noun that matched, if any.
+    pub noun: Vec<usize>,
+    pub noun_text: String,
+    pub attrs: Vec<usize>,
+    pub spatial: Vec<usize>,
+    pub unexplained: Vec<usize>,
+    /// Colours of the referent the description did not mention (when it mentions any).
+    pub colour_extra: usize,
+}
+
+impl WordFit {
+    pub(super) fn key(&self) -> (usize, usize, usize) {
+        (
+            self.unexplained.len(),
+            self.spatial.len(),
+            self.colour_extra,
+        )
+    }
+}
+
+/// A candidate referent with the facts that keep it in the running.
+#[derive(Clone, Debug)]
+pub struct Candidate {
+    pub idx: usize,
+    pub fit: WordFit,
+    pub evidence: Vec<String>,
+}
+
+/// The words of a description, with "X of Y" split off when the parser left "of" inside.
+pub struct Words<'d> {
+    pub words: Vec<&'d Word>,
+    /// Words after an inner "of", as an implicit `of` relative.
+    pub of_tail: Vec<&'d Word>,
+}
+
+pub fn split_of(d: &Description) -> Words<'_> {
+    let ws: Vec<&Word> = d
+        .words
+        .iter()
+        .filter(|w| !STOP_WORDS.contains(&w.text.as_str()))
+        .collect();
+    match ws.iter().position(|w| w.text == "of") {
+        Some(i) if i > 0 && i + 1 < ws.len() => Words {
+            words: ws[..i].to_vec(),
+            of_tail: ws[i + 1..].to_vec(),
+        },
+        _ => Words {
+            words: ws,
+            of_tail: Vec::new(),
+        },
+    }
+}
+
+impl<'a> World<'a> {
+    /// How `r` fits the words, or `None` if it does not (no noun, or a colour it lacks).
+    pub fn fit_words(&self, r: &Referent, words: &[&Word]) -> Option<WordFit> {
+        let hay: Vec<&str> = words.iter().map(|w| w.text.as_str()).collect();
+        self.fit_hay(r, &hay)
+    }
+
+    /// [`World::fit_words`] over the words' texts (a description's, split once for all
+    /// referents).
+    pub fn fit_hay(&self, r: &Referent, hay: &[&str]) -> Option<WordFit> {
+        let mut best: Option<(usize, usize, usize)> = None; // (start, len, noun)
+        for (k, n) in r.nouns.iter().enumerate() {
+            if let Some(start) = find_run(hay, &n.head) {
+                let len = n.head.len();
+                let better = match &best {
+                    None => true,
+                    Some((bs, bl, _)) => len > *bl || (len == *bl && start > *bs),
+                };
+                if better {
+                    best = Some((start, len, k));
+                }
+            }
+        }
+        let (noun, noun_text) = match best {
+            Some((s, l, k)) => ((s..s + l).collect::<Vec<_>>(), r.nouns[k].head.join(" ")),
+            None => match hay.iter().rposition(|w| self.words.generic.contains(*w)) {
+                Some(i) => (vec![i], hay[i].to_string()),
+                None => return None,
+            },
+        };
+        let mut fit = WordFit {
+            noun,
+            noun_text,
+            attrs: vec![],
+            spatial: vec![],
+            unexplained: vec![],
+            colour_extra: 0,
+        };
+        let mut mentioned: Vec<&str> = Vec::new();
+        for (i, w) in hay.iter().enumerate() {
+            if fit.noun.contains(&i) {
+                continue;
+            }
+            let colour = self.words.is_colour(w);
+            if colour {
+                mentioned.push(w);
+            }
+            if contains_word(&r.attrs, w) {
+                fit.attrs.push(i);
+            } else if colour {
+                return None;
+            } else if self.words.is_position(w) {
+                fit.spatial.push(i);
+            } else {
+                fit.unexplained.push(i);
+            }
+        }
+        if !mentioned.is_empty() {
+            fit.colour_extra = r
+                .colours
+                .iter()
+                .filter(|c| !mentioned.contains(&c.as_str()))
+                .count();
+        }
+        Some(fit)
+    }
+}
+
+/// The result of matching a description before counting: the candidates and whether a
+/// preference (not the words themselves) decided between fitting candidates.
+pub struct Matched {
+    pub cands: Vec<Candidate>,
+    /// Candidates a preference set aside, with the reason (for notes).
+    pub set_aside: Vec<(usize, String)>,
+}
