@@ -55,88 +55,36 @@ struct Open {
     items: Vec<SExpr>,
 }
 
-/// Read all top-level expressions of `text`.
+/// Read all top-level expressions of `text`. `sync_heads` are the heads of section-level
+/// lists (`:init`, ...): one opening at a depth above `sync_depth` closes the lists left
+/// open above that depth there, so one forgotten `)` costs one diagnostic.
 pub fn read(
     text: &str,
     source: SourceId,
     sync_heads: &[&str],
     sync_depth: usize,
 ) -> (Vec<SExpr>, Vec<Diagnostic>) {
+    let mut r = Reader {
+        text,
+        source,
+        sync_heads,
+        sync_depth,
+        stack: vec![Open {
+            start: 0,
+            items: Vec::new(),
+        }],
+        diags: Vec::new(),
+    };
     let bytes = text.as_bytes();
-    let mut diags = Vec::new();
-    let mut stack: Vec<Open> = vec![Open {
-        start: 0,
-        items: Vec::new(),
-    }];
     let mut i = 0;
-    // Close the innermost open list at `end` (exclusive) and append it to its parent.
-    fn close(stack: &mut Vec<Open>, end: usize) {
-        let open = stack.pop().expect("a list is open");
-        let list = SExpr::List {
-            items: open.items,
-            span: open.start..end,
-        };
-        stack
-            .last_mut()
-            .expect("the top level is never popped")
-            .items
-            .push(list);
-    }
     while i < bytes.len() {
-        let c = bytes[i];
-        match c {
+        match bytes[i] {
             b'(' => {
-                // Look ahead at the head atom for section-level resynchronisation.
-                let head_start = skip_ws(bytes, i + 1);
-                let head_end = atom_end(bytes, head_start);
-                let head = &text[head_start..head_end];
-                if stack.len() > sync_depth
-                    && sync_heads.iter().any(|h| h.eq_ignore_ascii_case(head))
-                {
-                    // Lists open above the sync depth are missing their `)`.
-                    let outer = &stack[sync_depth];
-                    let innermost = stack.last().expect("non-empty");
-                    let mut d = Diagnostic::new(
-                        Code::BddlUnclosedParen,
-                        format!("`{head}` starts before the list above it is closed"),
-                    )
-                    .at(
-                        source,
-                        outer.start..outer.start + 1,
-                        "this `(` is never closed",
-                    )
-                    .with_help("add the missing `)`");
-                    if stack.len() - 1 > sync_depth {
-                        d = d.with_label(
-                            source,
-                            innermost.start..innermost.start + 1,
-                            "the innermost list still open here",
-                        );
-                    }
-                    d = d.with_label(source, i..head_end, "this section begins inside it");
-                    diags.push(d);
-                    // Close at the last non-space byte before this `(`.
-                    let end = trim_back(bytes, i);
-                    while stack.len() > sync_depth {
-                        close(&mut stack, end);
-                    }
-                }
-                stack.push(Open {
-                    start: i,
-                    items: Vec::new(),
-                });
+                r.open(i);
                 i += 1;
             }
             b')' => {
-                if stack.len() == 1 {
-                    diags.push(
-                        Diagnostic::new(Code::BddlUnexpectedParen, "unexpected `)`")
-                            .at(source, i..i + 1, "no `(` is open here")
-                            .with_help("remove it, or add the `(` it was meant to close"),
-                    );
-                } else {
-                    close(&mut stack, i + 1);
-                }
+                r.close_paren(i);
                 i += 1;
             }
             b';' => {
@@ -147,44 +95,137 @@ pub fn read(
             c if c.is_ascii_whitespace() => i += 1,
             _ => {
                 let end = atom_end(bytes, i);
-                stack
-                    .last_mut()
-                    .expect("non-empty")
-                    .items
-                    .push(SExpr::Atom {
-                        text: text[i..end].to_string(),
-                        span: i..end,
-                    });
+                r.push(SExpr::Atom {
+                    text: text[i..end].to_string(),
+                    span: i..end,
+                });
                 i = end;
             }
         }
     }
-    // Unclosed lists at the end of the text.
-    let end = trim_back(bytes, bytes.len());
-    if stack.len() > 1 {
-        let outer = stack[1].start;
-        let inner = stack.last().expect("non-empty").start;
-        let n = stack.len() - 1;
+    r.finish()
+}
+
+/// The state of one [`read`]: the lists open so far (the top level at the bottom).
+struct Reader<'t> {
+    text: &'t str,
+    source: SourceId,
+    sync_heads: &'t [&'t str],
+    sync_depth: usize,
+    stack: Vec<Open>,
+    diags: Vec<Diagnostic>,
+}
+
+impl Reader<'_> {
+    fn push(&mut self, e: SExpr) {
+        self.stack
+            .last_mut()
+            .expect("the top level is never popped")
+            .items
+            .push(e);
+    }
+
+    /// Close the innermost open list at `end` (exclusive) and append it to its parent.
+    fn close(&mut self, end: usize) {
+        let open = self.stack.pop().expect("a list is open");
+        self.push(SExpr::List {
+            items: open.items,
+            span: open.start..end,
+        });
+    }
+
+    /// A `(` at `i`; a section-level head inside a list first closes what is left open.
+    fn open(&mut self, i: usize) {
+        let bytes = self.text.as_bytes();
+        // Look ahead at the head atom for section-level resynchronisation.
+        let head_start = skip_ws(bytes, i + 1);
+        let head_end = atom_end(bytes, head_start);
+        let head = &self.text[head_start..head_end];
+        if self.stack.len() > self.sync_depth
+            && self.sync_heads.iter().any(|h| h.eq_ignore_ascii_case(head))
+        {
+            self.resync(i, head, head_end);
+        }
+        self.stack.push(Open {
+            start: i,
+            items: Vec::new(),
+        });
+    }
+
+    /// `E0601` for the lists open above the sync depth, closed at the last non-space byte
+    /// before the section head's `(` at `i`.
+    fn resync(&mut self, i: usize, head: &str, head_end: usize) {
+        let source = self.source;
+        let outer = &self.stack[self.sync_depth];
+        let innermost = self.stack.last().expect("non-empty");
         let mut d = Diagnostic::new(
             Code::BddlUnclosedParen,
-            if n == 1 {
-                "a `(` is never closed".to_string()
-            } else {
-                format!("{n} `(` are never closed")
-            },
+            format!("`{head}` starts before the list above it is closed"),
         )
-        .at(source, outer..outer + 1, "this `(` has no matching `)`")
-        .with_help(format!("add {} `)` at the end", n));
-        if inner != outer {
-            d = d.with_label(source, inner..inner + 1, "the innermost list still open");
+        .at(
+            source,
+            outer.start..outer.start + 1,
+            "this `(` is never closed",
+        )
+        .with_help("add the missing `)`");
+        if self.stack.len() - 1 > self.sync_depth {
+            d = d.with_label(
+                source,
+                innermost.start..innermost.start + 1,
+                "the innermost list still open here",
+            );
         }
-        diags.push(d);
-        while stack.len() > 1 {
-            close(&mut stack, end);
+        d = d.with_label(source, i..head_end, "this section begins inside it");
+        self.diags.push(d);
+        let end = trim_back(self.text.as_bytes(), i);
+        while self.stack.len() > self.sync_depth {
+            self.close(end);
         }
     }
-    let top = stack.pop().expect("top level");
-    (top.items, diags)
+
+    /// A `)` at `i`: closes the innermost list, or is `E0602` at the top level.
+    fn close_paren(&mut self, i: usize) {
+        if self.stack.len() == 1 {
+            self.diags.push(
+                Diagnostic::new(Code::BddlUnexpectedParen, "unexpected `)`")
+                    .at(self.source, i..i + 1, "no `(` is open here")
+                    .with_help("remove it, or add the `(` it was meant to close"),
+            );
+        } else {
+            self.close(i + 1);
+        }
+    }
+
+    /// The top-level expressions, after closing (with one `E0601`) what is still open at
+    /// the end of the text.
+    fn finish(mut self) -> (Vec<SExpr>, Vec<Diagnostic>) {
+        let source = self.source;
+        let end = trim_back(self.text.as_bytes(), self.text.len());
+        if self.stack.len() > 1 {
+            let outer = self.stack[1].start;
+            let inner = self.stack.last().expect("non-empty").start;
+            let n = self.stack.len() - 1;
+            let mut d = Diagnostic::new(
+                Code::BddlUnclosedParen,
+                if n == 1 {
+                    "a `(` is never closed".to_string()
+                } else {
+                    format!("{n} `(` are never closed")
+                },
+            )
+            .at(source, outer..outer + 1, "this `(` has no matching `)`")
+            .with_help(format!("add {} `)` at the end", n));
+            if inner != outer {
+                d = d.with_label(source, inner..inner + 1, "the innermost list still open");
+            }
+            self.diags.push(d);
+            while self.stack.len() > 1 {
+                self.close(end);
+            }
+        }
+        let top = self.stack.pop().expect("top level");
+        (top.items, self.diags)
+    }
 }
 
 fn skip_ws(bytes: &[u8], mut i: usize) -> usize {
