@@ -11,7 +11,22 @@
 //! so that stdlib's source ids stay valid.
 //!
 //! stdlib scenes must be written inline (`scene NAME { ... }`): loading stdlib reads no
-//! files, so `scene "path"` imports in stdlib are errors.
+//! files, so `scene "path"` imports in stdlib are errors. [`load`] and [`load_files`]
+//! return `Err((sources, diagnostics))` instead of panicking; a unit test keeps the
+//! embedded files free of diagnostics.
+//!
+//! What the files hold: `categories.nsv` has the 38 categories of `objects.json` (kinds,
+//! affordance types, nouns and synonyms, colours and materials, every site LIBERO's files
+//! use as a region with its types, nouns, `joint` and `default`), about 100 common
+//! kitchen, living-room and study categories, and the word classes grounding reads
+//! (`colour`, `generic_noun`). `scenes.nsv` has `kitchen` (the CLI's default scene: mug,
+//! plate, bowl, basket, microwave, stove, three-drawer cabinet on LIBERO's 1.0 x 1.2 m
+//! kitchen table; drawers and microwave closed, stove off; free places
+//! `plate_left/right/front_region`, `stove_front_region`, `table_center`) and
+//! `kitchen_two_plates` (two plates, two mugs: ambiguity). `tests/stdlib_scene.rs` checks
+//! the categories against `objects.json` (sites, joints) and that the scenes' footprints
+//! (objects.json bounding boxes, fixtures rotated by their yaw) stay on the table and do
+//! not overlap.
 
 use crate::diag::{has_errors, Code, Diagnostic, SourceId, Sources};
 use crate::nsv::{self, decl::Module};

@@ -1,6 +1,6 @@
 //! Space: relations between things ("on the stove", "next to the plate", "between the
 //! plate and the ramekin"), position words ("the left plate"), ordinals, and the region
-//! that realises "<relation> <reference>" for `place_rel`.
+//! that realises "`<relation> <reference>`" for `place_rel`.
 //!
 //! Every spatial judgement tries the scene's own names first, then geometry:
 //! - **names**: LIBERO names the places it initialises things in after what they mean
@@ -27,7 +27,7 @@
 //! y 0; `libero_spatial` `table_front` x +0.20 vs `table_center` x -0.075; `libero_goal`
 //! `stove_front_region` x -0.05 vs the stove at x -0.41; `KITCHEN_SCENE6`
 //! `porcelain_mug_front_region` x 0.0 vs the mug at x -0.10. Thresholds: level within
-//! [`LEVEL`] (2 cm), "next to" by geometry within [`NEAR`] (0.3 m), "<dir> of" within
+//! [`LEVEL`] (2 cm), "next to" by geometry within [`NEAR`] (0.3 m), "`<dir>` of" within
 //! [`REL_REACH`] (0.4 m).
 
 use super::candidates::Candidate;

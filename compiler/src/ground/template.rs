@@ -4,8 +4,8 @@
 //!
 //! Rules, in order:
 //! 1. a slot that accepts a `Region`, in a step with a spatial relation keyword
-//!    (`right_of`, ...) and a reference, gets the scene region realising "<relation>
-//!    <reference>" ([`super::spatial::region_for`]);
+//!    (`right_of`, ...) and a reference, gets the scene region realising
+//!    "`<relation> <reference>`" (`spatial::region_for`);
 //! 2. otherwise the last thing a previous step opened, if it fits the slot;
 //! 3. otherwise the one thing of the scene that fits the slot (directly or through its
 //!    default region), other than what the step already names;

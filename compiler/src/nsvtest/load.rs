@@ -9,7 +9,8 @@ use crate::nsv::decl::{self, Module, SceneRef};
 use crate::scene::{bddl, Scene, SceneOrigin};
 use std::path::{Path, PathBuf};
 
-/// A `.nsv` file loaded into a session, ready for [`check_plans`] and [`run_tests`].
+/// A `.nsv` file loaded into a session, ready for [`check_plans`](super::check_plans) and
+/// [`run_tests`](super::run_tests).
 #[derive(Clone, Debug)]
 pub struct Loaded {
     /// Display name (the path as given).

@@ -7,7 +7,7 @@
 //! Loaded ─ run_tests ─ Session::compile ───────┴─ expectations ─ TestResult
 //! ```
 //!
-//! A file is loaded once into a [`Session`] ([`load_file`], [`load_text`], or [`prepare`]
+//! A file is loaded once into a [`Session`](crate::driver::Session) ([`load_file`], [`load_text`], or [`prepare`]
 //! for a module parsed elsewhere): its vocabulary declarations extend the session's
 //! vocabulary and every scene it imports is read (paths relative to the file). Then:
 //!
@@ -18,7 +18,7 @@
 //!   primitive's hint; `E0404` when the scene has a goal the plan does not reach). A plan
 //!   that a test `check`s while expecting an error is left to that test.
 //! - [`run_tests`] runs each `test`: its action (`compile "..."` through
-//!   [`Session::compile`], or `check PLAN` as above) against the test's scene, then every
+//!   [`Session::compile`](crate::driver::Session::compile), or `check PLAN` as above) against the test's scene, then every
 //!   expectation; a failed expectation is a [`Failure`] with the expected and actual
 //!   values. Errors of the action that no `expect error` names fail the test too.
 //!

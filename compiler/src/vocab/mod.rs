@@ -6,7 +6,7 @@
 //! everything op-specific is read from a [`Vocabulary`].
 //!
 //! [`Vocabulary::extend`] (`extend.rs`) assembles a vocabulary from `.nsv` modules;
-//! [`print`] is the one printer of its items for people (diagnostics, hover).
+//! [`print`](mod@print) is the one printer of its items for people (diagnostics, hover).
 
 mod extend;
 pub mod print;

@@ -47,7 +47,8 @@ pub struct Module {
     pub primitives: Vec<Primitive>,
     pub categories: Vec<Category>,
     /// Word classes and fillers. `lexicon.frames` stays empty: frames are in
-    /// [`Module::frames`] until [`Vocabulary::extend`] resolves them.
+    /// [`Module::frames`] until
+    /// [`Vocabulary::extend`](crate::vocab::Vocabulary::extend) resolves them.
     pub lexicon: Lexicon,
     pub frames: Vec<FrameDecl>,
     /// Inline `scene NAME { ... }` declarations (`origin` is left `None`: the driver knows
@@ -59,7 +60,7 @@ pub struct Module {
     pub imports: Vec<SceneImport>,
     pub plans: Vec<PlanDecl>,
     pub tests: Vec<TestDecl>,
-    /// Every reference to a vocabulary name, in source order (for [`check_against`],
+    /// Every reference to a vocabulary name, in source order (for [`check_against`](super::check_against),
     /// hover and go-to-definition).
     pub uses: Vec<Use>,
 }
