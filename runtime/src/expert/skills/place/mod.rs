@@ -1,0 +1,485 @@
+//! `place_on` / `place_in` / `place_rel(object, target)` with the object in the hand:
+//! plan the release pose (turning the object to fit a narrow region, the hand to get lower
+//! into a container), lift to a safe height, carry, lower until the object is about 1 cm
+//! over its support (or, into a container, as low as the gripper clears its walls), open
+//! gently, retreat. A drop on the way is reported ([`Out::Dropped`]) for a re-pick.
+
+mod side;
+mod spots;
+
+use super::motion::{dist, path_top, rot_err, servo, CLOSE, OPEN};
+use super::shape::{bottom_radius, fits_rotated, footprint, turned_extent};
+use super::side_entry::{side_entry, SideEntry};
+use super::target::{resolve_target, Target};
+use super::Out;
+use crate::expert::model::{self, down_with_closing, Model};
+use crate::sim::geometry::{self, Quat, V3};
+use nalgebra::{UnitQuaternion, Vector3};
+use nsvla_compiler::scene::model::Scene;
+use spots::{open_point, slot_point};
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum PlacePhase {
+    Plan,
+    Lift,
+    Carry,
+    Lower,
+    /// Side entry: in along the floor of the cavity.
+    Slide,
+    Release,
+    Retreat,
+}
+
+pub struct Place {
+    obj: String,
+    target: String,
+    inside: bool,
+    phase: PlacePhase,
+    t: u32,
+    /// TCP goal over the target and the release height.
+    goal: V3,
+    rot: Quat,
+    zt: f64,
+    /// The hand's last height while lowering, or its last position along the way in
+    /// while sliding into a cavity; `stall` counts the steps it did not progress.
+    last_z: f64,
+    last_s: f64,
+    stall: u32,
+    retreat_to: V3,
+    /// Put the object's origin over this point on whatever is below (instead of a target).
+    fixed: Option<V3>,
+    /// The point the object's origin should end over.
+    point: V3,
+    /// The object's offset from the TCP when the place started (to notice drops).
+    grip_offset: V3,
+    /// Height of the surface the object is put down on.
+    support: f64,
+    /// This is the `slot`-th of `slots` objects the plan puts on the same target.
+    pub slot: usize,
+    pub slots: usize,
+    /// Into a side-entry region: where the hand goes down in front of the opening (the
+    /// object outside), and whether it has backed out there again after the release.
+    side: Option<(SideEntry, V3)>,
+    backed: bool,
+}
+
+impl Place {
+    pub fn new(obj: String, target: String, inside: bool) -> Place {
+        Place {
+            obj,
+            target,
+            inside,
+            phase: PlacePhase::Plan,
+            t: 0,
+            goal: V3::zeros(),
+            rot: Quat::identity(),
+            zt: 0.0,
+            last_z: 0.0,
+            last_s: 0.0,
+            stall: 0,
+            retreat_to: V3::zeros(),
+            fixed: None,
+            point: V3::zeros(),
+            grip_offset: V3::zeros(),
+            support: f64::NEG_INFINITY,
+            slot: 0,
+            slots: 1,
+            side: None,
+            backed: false,
+        }
+    }
+
+    /// A place of `obj` with its origin over `p` on whatever is below (no target name).
+    pub fn at_point(obj: String, p: V3) -> Place {
+        let mut place = Place::new(obj, String::new(), false);
+        place.fixed = Some(p);
+        place
+    }
+
+    /// The same place, planned afresh (after the object was dropped and is picked again).
+    pub fn again(&self) -> Place {
+        let mut place = Place::new(self.obj.clone(), self.target.clone(), self.inside);
+        place.slot = self.slot;
+        place.slots = self.slots;
+        place
+    }
+
+    /// The object placed.
+    pub fn object(&self) -> &str {
+        &self.obj
+    }
+
+    /// The target of an inside-place (`None` for a place onto something).
+    pub fn into_target(&self) -> Option<&str> {
+        self.inside.then_some(self.target.as_str())
+    }
+
+    /// The phase's name, for reports.
+    pub fn phase_name(&self) -> &'static str {
+        match self.phase {
+            PlacePhase::Plan => "place:plan",
+            PlacePhase::Lift => "place:lift",
+            PlacePhase::Carry => "place:carry",
+            PlacePhase::Lower => "place:lower",
+            PlacePhase::Slide => "place:slide",
+            PlacePhase::Release => "place:release",
+            PlacePhase::Retreat => "place:retreat",
+        }
+    }
+
+    fn go(&mut self, p: PlacePhase) {
+        self.phase = p;
+        self.t = 0;
+    }
+
+    fn plan(&mut self, scene: &Scene, m: &Model) -> Option<()> {
+        let i = m.index(&self.obj)?;
+        let tgt = match self.fixed {
+            Some(p) => Target {
+                point: p,
+                region: None,
+                parent: m.arena,
+                on_object: false,
+                moving: false,
+            },
+            None => resolve_target(scene, m, &self.target, self.inside)?,
+        };
+        // A hand held horizontally (a handle grasp) slides the object into a cavity.
+        if self.inside && !tgt.moving && (m.tcp.rotation * Vector3::z()).z.abs() < 0.4 {
+            if let Some(se) = side_entry(scene, m, &self.target) {
+                return self.plan_side(m, i, &tgt, se);
+            }
+        }
+        let tcp = m.tcp;
+        let tp = tcp.translation.vector;
+        let obj_pose = m.poses[i];
+        let (_, ohi) = m.aabb(i);
+        self.grip_offset = obj_pose.translation.vector - tp;
+        let (hlo, hhi) = m.aabb(i);
+        let o_after = obj_pose.translation.vector;
+        let mut tgt = tgt;
+        if let (Some(b), false) = (&tgt.region, tgt.on_object) {
+            tgt.point = slot_point(m, i, b, self.slot, self.slots);
+            if self.inside {
+                tgt.point = open_point(m, i, b, tgt.point, (hlo - o_after, hhi - o_after));
+            }
+        }
+
+        // Orientation: keep the grasp, but turn the object to fit a narrow region.
+        let mut rot = tcp.rotation;
+        if let Some(b) = &tgt.region {
+            if !tgt.on_object {
+                let oyaw = geometry::yaw_of(&obj_pose.rotation);
+                let (ex, ey) = footprint(m, i, oyaw);
+                let byaw = geometry::yaw_of(&b.pose.rotation);
+                let (bx, by) = (b.half.x, b.half.y);
+                let fits = |ox: f64, oy: f64| ox / 2.0 <= bx + 1e-3 && oy / 2.0 <= by + 1e-3;
+                // Candidate object yaws aligned with the box, the one nearest the current.
+                if !fits_rotated(ex, ey, oyaw, byaw, bx, by) {
+                    let mut best: Option<(f64, f64)> = None;
+                    for k in 0..4 {
+                        let want = byaw + k as f64 * std::f64::consts::FRAC_PI_2;
+                        let d = geometry::wrap(want - oyaw);
+                        let (wx, wy) = if k % 2 == 0 { (ex, ey) } else { (ey, ex) };
+                        if fits(wx, wy) && best.is_none_or(|(bd, _)| d.abs() < bd.abs()) {
+                            best = Some((d, want));
+                        }
+                    }
+                    if let Some((d, _)) = best {
+                        rot = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), d) * rot;
+                    }
+                }
+            }
+        }
+        // Where the TCP goes so the object's origin ends over the target point, for a hand
+        // orientation `rot`; and the lowest the gripper gets there.
+        let goal_for = |rot: &Quat| {
+            let d_rot = rot * tcp.rotation.inverse();
+            let off = d_rot * (obj_pose.translation.vector - tp); // object origin relative to TCP, after the turn
+            let xy = tgt.point - off;
+            let phi = model::closing_angle(rot);
+            let closing = [phi.cos(), phi.sin()];
+            let floor = if self.inside {
+                // Into a container the hand goes down between fixtures: exact footprints.
+                m.gripper_floor_exact([xy.x, xy.y], closing, m.gripper, &[i], 0.006)
+            } else {
+                m.gripper_floor([xy.x, xy.y], closing, m.gripper, &[i], 0.006)
+            };
+            (xy, floor)
+        };
+        // Into a container, a quarter turn of the hand may let it go lower (the hand is long
+        // across its fingers: parallel to a cabinet's front it clears it, across it not).
+        if let (true, Some(b)) = (self.inside, tgt.region.as_ref()) {
+            let oyaw = geometry::yaw_of(&obj_pose.rotation);
+            let (ex, ey) = footprint(m, i, oyaw);
+            let round = (ex - ey).abs() < 0.01;
+            let (_, f0) = goal_for(&rot);
+            let mut best = (f0, rot);
+            // Turns of the hand in 15 degree steps up to a quarter turn either way, the
+            // smallest first (a turn must buy at least 5 mm).
+            let turns: Vec<f64> = (1..=6)
+                .flat_map(|k| {
+                    let a = k as f64 * std::f64::consts::FRAC_PI_2 / 6.0;
+                    [a, -a]
+                })
+                .collect();
+            for turn in turns {
+                let fits = round
+                    || fits_rotated(
+                        ex,
+                        ey,
+                        oyaw + turn,
+                        geometry::yaw_of(&b.pose.rotation),
+                        b.half.x,
+                        b.half.y,
+                    );
+                let cand = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), turn) * rot;
+                let (_, f) = goal_for(&cand);
+                if fits && f < best.0 - 0.005 {
+                    best = (f, cand);
+                }
+            }
+            rot = best.1;
+        }
+        let (xy, _) = goal_for(&rot);
+        // The object's lowest point below the TCP once the hand is turned as planned.
+        let hang = turned_extent(m, i, &tp, &(rot * tcp.rotation.inverse()))
+            .0
+            .z
+            - tp.z;
+
+        // Support height under the object's footprint (its bottom part) at the goal.
+        let foot = bottom_radius(m, i);
+        let r = foot.max(0.01);
+        let p = tgt.point;
+        let below = match &tgt.region {
+            Some(b) if self.inside => b.center().z + b.aabb_half().z,
+            _ => f64::INFINITY,
+        };
+        let support = if tgt.on_object {
+            m.support_top(tgt.parent, [p.x, p.y], r, f64::INFINITY)
+                .unwrap_or(m.surface_z)
+        } else if m.entities[tgt.parent].arena {
+            m.height_at(
+                &model::disc([p.x, p.y], r),
+                |b| b.entity != i,
+                f64::INFINITY,
+            )
+            .unwrap_or(m.surface_z)
+            .max(m.surface_z)
+        } else {
+            m.support_top(tgt.parent, [p.x, p.y], r, below)
+                .unwrap_or_else(|| {
+                    tgt.region
+                        .map(|b| b.center().z - b.aabb_half().z)
+                        .unwrap_or(m.surface_z)
+                })
+        };
+        self.support = support;
+        let mut release = support + 0.008 - hang;
+        // The gripper must clear everything else at the goal (container walls, neighbours).
+        let (_, floor) = goal_for(&rot);
+        // Only the hand and finger boxes above the support count, so take the floor only
+        // when it is above the support-based height.
+        release = release.max(floor);
+        self.goal = Vector3::new(xy.x, xy.y, release);
+        if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
+            eprintln!("place plan point {:.3?} goal {:.3?} support {support:.3} floor {floor:.3} hang {hang:.3} phi {:.2}", tgt.point.as_slice(), self.goal.as_slice(), model::closing_angle(&rot));
+        }
+        self.point = tgt.point;
+        self.rot = rot;
+        self.zt = (path_top(m, &tp, &self.goal, 0.06, &[i]) - hang + 0.035)
+            .max(release + 0.04)
+            .max(tp.z);
+        self.retreat_to = self.goal + Vector3::new(0.0, 0.0, 0.09);
+        let _ = ohi;
+        Some(())
+    }
+    /// Keep the object's origin over the target point as it swings in the grasp (only once
+    /// the hand is turned as planned).
+    fn track(&mut self, m: &Model) {
+        let Some(i) = m.index(&self.obj) else { return };
+        if rot_err(m, &self.rot) > 0.1 {
+            return;
+        }
+        let off = m.poses[i].translation.vector - m.tcp.translation.vector;
+        self.goal.x = self.point.x - off.x;
+        self.goal.y = self.point.y - off.y;
+    }
+
+    /// True if the object no longer moves with the hand.
+    fn dropped(&self, m: &Model) -> bool {
+        let Some(i) = m.index(&self.obj) else {
+            return true;
+        };
+        let off = m.poses[i].translation.vector - m.tcp.translation.vector;
+        m.gripper < 0.0008 || (off - self.grip_offset).norm() > 0.04
+    }
+
+    pub fn step(&mut self, scene: &Scene, m: &Model) -> Out {
+        self.t += 1;
+        if matches!(self.phase, PlacePhase::Lift | PlacePhase::Carry) && self.dropped(m) {
+            return Out::Dropped;
+        }
+        match self.phase {
+            PlacePhase::Plan => {
+                if self.plan(scene, m).is_none() {
+                    return Out::GiveUp;
+                }
+                self.go(PlacePhase::Lift);
+                self.step(scene, m)
+            }
+            PlacePhase::Lift => {
+                let p = m.tcp.translation.vector;
+                let up = Vector3::new(p.x, p.y, self.zt);
+                if p.z > self.zt - 0.015 || self.t > 40 {
+                    self.go(PlacePhase::Carry);
+                    return self.step(scene, m);
+                }
+                Out::Act(servo(m, &up, &m.tcp.rotation.clone(), CLOSE, 0.5))
+            }
+            PlacePhase::Carry => {
+                let over = match self.side {
+                    Some((_, entry)) => entry,
+                    None => {
+                        self.track(m);
+                        self.goal
+                    }
+                };
+                let above = Vector3::new(over.x, over.y, self.zt);
+                if (dist(m, &above) < 0.01 && rot_err(m, &self.rot) < 0.05) || self.t > 120 {
+                    self.last_z = m.tcp.translation.vector.z;
+                    self.stall = 0;
+                    self.go(PlacePhase::Lower);
+                    return self.step(scene, m);
+                }
+                Out::Act(servo(m, &above, &self.rot, CLOSE, 0.7))
+            }
+            PlacePhase::Lower if self.side.is_some() => {
+                // Down in front of the opening, the object outside it.
+                let entry = self.side.expect("side").1;
+                if dist(m, &entry) < 0.006 || self.t > 60 {
+                    self.last_s = m.tcp.translation.vector.dot(&self.side.expect("side").0.d);
+                    self.stall = 0;
+                    self.go(PlacePhase::Slide);
+                    return self.step(scene, m);
+                }
+                let v = if m.tcp.translation.vector.z - entry.z > 0.04 {
+                    0.35
+                } else {
+                    0.12
+                };
+                Out::Act(servo(m, &entry, &self.rot, CLOSE, v))
+            }
+            PlacePhase::Slide => {
+                self.track(m);
+                let d = self.side.expect("side").0.d;
+                let s = m.tcp.translation.vector.dot(&d);
+                if s > self.last_s + 0.0008 {
+                    self.stall = 0;
+                } else {
+                    self.stall += 1;
+                }
+                self.last_s = s;
+                if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
+                    eprintln!(
+                        "place slide t {} tcp {:.3?} goal {:.3?} rot_err {:.3} q {:.2?}",
+                        self.t,
+                        m.tcp.translation.vector.as_slice(),
+                        self.goal.as_slice(),
+                        rot_err(m, &self.rot),
+                        m.q.as_slice()
+                    );
+                }
+                if dist(m, &self.goal) < 0.005 || (self.stall >= 4 && self.t > 6) || self.t > 80 {
+                    self.go(PlacePhase::Release);
+                    return self.step(scene, m);
+                }
+                Out::Act(servo(m, &self.goal, &self.rot, CLOSE, 0.1))
+            }
+            PlacePhase::Lower => {
+                self.track(m);
+                let z = m.tcp.translation.vector.z;
+                if z < self.last_z - 0.001 {
+                    self.stall = 0;
+                } else {
+                    self.stall += 1;
+                }
+                self.last_z = z;
+                // The object down on its support (sooner than planned: it slipped in the
+                // grasp): pressing on would push thin walls through a thin floor.
+                let landed = m
+                    .index(&self.obj)
+                    .is_some_and(|i| m.aabb(i).0.z <= self.support + 0.003);
+                if dist(m, &self.goal) < 0.005
+                    || landed
+                    || (self.stall >= 3 && self.t > 5)
+                    || self.t > 60
+                {
+                    self.go(PlacePhase::Release);
+                    return self.step(scene, m);
+                }
+                // The last centimetres into a container slowly: a thin-walled object pressed
+                // onto a thin floor by the moving hand can be pushed through it.
+                let v = if z - self.goal.z > 0.04 {
+                    0.35
+                } else if self.inside && z - self.goal.z < 0.02 {
+                    0.05
+                } else {
+                    0.12
+                };
+                Out::Act(servo(m, &self.goal, &self.rot, CLOSE, v))
+            }
+            PlacePhase::Release => {
+                let p = m.tcp.translation.vector;
+                if self.t > 6 {
+                    self.retreat_to = Vector3::new(p.x, p.y, p.z + 0.09);
+                    self.go(PlacePhase::Retreat);
+                    return self.step(scene, m);
+                }
+                // Open gently: a snap open kicks light objects.
+                let g = (CLOSE - 0.5 * self.t as f64).max(OPEN);
+                Out::Act(servo(m, &p, &self.rot, g, 0.05))
+            }
+            PlacePhase::Retreat if self.side.is_some() && !self.backed => {
+                // Back out of the opening before going up.
+                let entry = self.side.expect("side").1;
+                let p = m.tcp.translation.vector;
+                let out = Vector3::new(entry.x, entry.y, p.z);
+                if dist(m, &out) < 0.01 || self.t > 40 {
+                    self.backed = true;
+                    self.retreat_to = out + Vector3::new(0.0, 0.0, 0.09);
+                    // Up with the hand turned back to pointing down, as the next skill
+                    // expects to start.
+                    let phi = model::closing_angle(&m.tcp.rotation);
+                    let at = |phi: f64| {
+                        m.reach_cost(&geometry::Iso::from_parts(
+                            self.retreat_to.into(),
+                            down_with_closing(phi),
+                        ))
+                    };
+                    let phi = [
+                        phi,
+                        phi + std::f64::consts::FRAC_PI_2,
+                        phi - std::f64::consts::FRAC_PI_2,
+                    ]
+                    .into_iter()
+                    .min_by(|a, b| at(*a).total_cmp(&at(*b)))
+                    .expect("three");
+                    self.rot = down_with_closing(phi);
+                    self.go(PlacePhase::Retreat);
+                    return self.step(scene, m);
+                }
+                Out::Act(servo(m, &out, &self.rot, OPEN, 0.2))
+            }
+            PlacePhase::Retreat => {
+                let turned = self.side.is_none() || rot_err(m, &self.rot) < 0.1;
+                let limit = if self.side.is_some() { 50 } else { 30 };
+                if (dist(m, &self.retreat_to) < 0.015 && turned) || self.t > limit {
+                    return Out::Done { held: None };
+                }
+                Out::Act(servo(m, &self.retreat_to, &self.rot, OPEN, 0.4))
+            }
+        }
+    }
+}

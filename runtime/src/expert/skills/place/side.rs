@@ -1,0 +1,119 @@
+//! The plan of a place into a side-entry region: the hand turned to face the opening, the
+//! object as deep as the back wall allows with the hand's front outside, centred in the
+//! clear stretch between the side walls, just above the cavity's floor.
+
+use super::Place;
+use crate::expert::model::Model;
+use crate::expert::skills::motion::path_top;
+use crate::expert::skills::shape::{bottom_radius, extents_along};
+use crate::expert::skills::side_entry::{body_boxes, SideEntry};
+use crate::expert::skills::target::Target;
+use crate::sim::geometry::{self, V3};
+use nalgebra::{UnitQuaternion, Vector3};
+
+impl Place {
+    /// Plan a side entry: turn the hand about the vertical to face into the cavity, put the
+    /// object's origin as deep as the back wall allows while the hand stays out of the
+    /// opening, laterally clear of the side walls, just above the cavity's floor.
+    pub(super) fn plan_side(
+        &mut self,
+        m: &Model,
+        i: usize,
+        tgt: &Target,
+        se: SideEntry,
+    ) -> Option<()> {
+        let region = tgt.region?;
+        let tp = m.tcp.translation.vector;
+        let d = se.d;
+        let e = Vector3::new(-d.y, d.x, 0.0);
+        let a = m.tcp.rotation * Vector3::z();
+        let turn = geometry::wrap(d.y.atan2(d.x) - a.y.atan2(a.x));
+        let d_rot = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), turn);
+        let rot = d_rot * m.tcp.rotation;
+        let origin = m.poses[i].translation.vector;
+        // The object's origin relative to the TCP, and its extents relative to the origin
+        // (along d, across, down), once the hand is turned: now, along the directions
+        // that the turn takes to d and across it.
+        let off = d_rot * (origin - tp);
+        let (elo, ehi) = extents_along(m, i, &(d_rot.inverse() * d));
+        if !elo.x.is_finite() {
+            return None;
+        }
+        let (back, fwd, llo, lhi, zlo, zhi) = (elo.x, ehi.x, elo.y, ehi.y, elo.z, ehi.z);
+        let rc = region.center();
+        // Deep, clear of the back wall; the hand's front (the finger roots, 4.5 cm behind
+        // the TCP) out of the opening.
+        let off_d = off.dot(&d);
+        let s_goal = (se.back_s - fwd - 0.015).min(se.open_s - 0.005 + 0.045 + off_d);
+        if s_goal < rc.dot(&d) - region.half_along(&d) + 0.01 {
+            return None;
+        }
+        // Support under the goal, and room under the ceiling.
+        let r = bottom_radius(m, i).max(0.01);
+        let floor_at = |xy: &V3| {
+            m.support_top(tgt.parent, [xy.x, xy.y], r, rc.z + region.aabb_half().z)
+                .unwrap_or(rc.z - region.aabb_half().z)
+        };
+        // Across: the region's centre line, or the nearest line clear of the side walls.
+        let body = body_boxes(m, tgt.parent);
+        let l0 = rc.dot(&e);
+        let clear = |l: f64| {
+            let o = d * s_goal + e * l;
+            let z = floor_at(&o) + 0.01;
+            !(0..=4).any(|ks| {
+                (0..=4).any(|kl| {
+                    (0..=2).any(|kz| {
+                        let p = d * (s_goal + back + (fwd - back) * ks as f64 / 4.0)
+                            + e * (l + llo - 0.005 + (lhi - llo + 0.01) * kl as f64 / 4.0)
+                            + Vector3::new(0.0, 0.0, z + (zhi - zlo) * kz as f64 / 2.0);
+                        body.iter().any(|w| w.obb.contains(&p, 0.0))
+                    })
+                })
+            })
+        };
+        // The middle of the clear stretch nearest the region's centre line (the object
+        // drifts a little as it slides).
+        let ls: Vec<f64> = (-40..=40).map(|k| l0 + 0.005 * k as f64).collect();
+        let free: Vec<bool> = ls.iter().map(|&l| clear(l)).collect();
+        let near = (0..ls.len())
+            .filter(|&k| free[k])
+            .min_by(|&x, &y| (ls[x] - l0).abs().total_cmp(&(ls[y] - l0).abs()));
+        let l_goal = match near {
+            Some(k) => {
+                let (mut lo_k, mut hi_k) = (k, k);
+                while lo_k > 0 && free[lo_k - 1] {
+                    lo_k -= 1;
+                }
+                while hi_k + 1 < ls.len() && free[hi_k + 1] {
+                    hi_k += 1;
+                }
+                (ls[lo_k] + ls[hi_k]) / 2.0
+            }
+            None => l0,
+        };
+        let o = d * s_goal + e * l_goal;
+        let support = floor_at(&o);
+        if support + 0.008 + (zhi - zlo) > se.ceiling - 0.004 {
+            return None;
+        }
+        self.support = support;
+        let hang = zlo + off.z;
+        let release = support + 0.008 - hang;
+        let point = Vector3::new(o.x, o.y, support);
+        self.point = point;
+        self.goal = Vector3::new(point.x - off.x, point.y - off.y, release);
+        self.rot = rot;
+        let depth = (s_goal + fwd - se.open_s + 0.03).max(0.0);
+        let entry = self.goal - d * depth;
+        self.side = Some((se, entry));
+        self.grip_offset = origin - tp;
+        self.zt = (path_top(m, &tp, &entry, 0.06, &[i]) - hang + 0.035)
+            .max(release + 0.04)
+            .max(tp.z);
+        self.retreat_to = entry + Vector3::new(0.0, 0.0, 0.09);
+        if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
+            eprintln!("place side d {:.2?} open {:.3} back {:.3} s_goal {s_goal:.3} fwd {fwd:.3} off_d {off_d:.3} l {l_goal:.3} (centre {l0:.3}) goal {:.3?} entry {:.3?} ceiling {:.3} support {support:.3}", d.xy().as_slice(), se.open_s, se.back_s, self.goal.as_slice(), entry.as_slice(), se.ceiling);
+        }
+        Some(())
+    }
+}

@@ -1,0 +1,137 @@
+//! Side-entry regions: a region under a ceiling of its container's fixed body (a
+//! microwave's cavity), with one side open. Found from geometry only: the ceiling over the
+//! region's footprint, the open side by rays outward from its faces.
+
+use super::target::resolve_target;
+use crate::expert::model::{self, Model};
+use crate::sim::geometry::V3;
+use nalgebra::Vector3;
+use nsvla_compiler::scene::model::Scene;
+
+/// A region entered from the side: it lies under a ceiling of its container's body (a
+/// microwave's cavity), so a hand coming down from above cannot reach into it; one of its
+/// four sides is open.
+#[derive(Clone, Copy, Debug)]
+pub struct SideEntry {
+    /// Horizontal direction into the cavity through the open side (unit).
+    pub d: V3,
+    /// Along `d`: the front edge of the ceiling (the opening) and the back wall's face.
+    pub open_s: f64,
+    pub back_s: f64,
+    /// Height of the ceiling's underside.
+    pub ceiling: f64,
+}
+
+/// The boxes of entity `e`'s fixed body (not of its drawers, door or knob).
+pub fn body_boxes(m: &Model, e: usize) -> Vec<&model::WBox> {
+    m.boxes
+        .iter()
+        .filter(|w| w.entity == e && w.part == 0)
+        .collect()
+}
+
+/// Whether the place target `name` is a side-entry region, and its geometry. Regions on a
+/// moving part (drawers) are not: they are entered from above once pulled out.
+pub fn side_entry(scene: &Scene, m: &Model, name: &str) -> Option<SideEntry> {
+    let tgt = resolve_target(scene, m, name, true)?;
+    let b = tgt.region?;
+    if tgt.moving || tgt.on_object || m.entities[tgt.parent].arena {
+        return None;
+    }
+    let body = body_boxes(m, tgt.parent);
+    let c = b.center();
+    let ah = b.aabb_half();
+    let (z0, z1) = (c.z - ah.z, c.z + ah.z);
+    let flat = |v: V3| Vector3::new(v.x, v.y, 0.0).normalize();
+    let u = flat(b.pose.rotation * Vector3::x());
+    let v = flat(b.pose.rotation * Vector3::y());
+    // Ceiling: body boxes over the footprint, low enough that a hand over the object
+    // cannot pass under them (walls standing in the footprint do not count either way).
+    let (mut over, mut free) = (0, 0);
+    let mut ceiling = f64::INFINITY;
+    let mut ceil_boxes: Vec<&model::WBox> = Vec::new();
+    for a in -3..=3 {
+        for k in -3..=3 {
+            let p =
+                c + u * (b.half.x * 0.9 * a as f64 / 3.0) + v * (b.half.y * 0.9 * k as f64 / 3.0);
+            let hits: Vec<&&model::WBox> = body
+                .iter()
+                .filter(|w| w.hi.z > z0 + 0.03 && w.top_at(p.x, p.y).is_some())
+                .collect();
+            if hits.iter().any(|w| w.lo.z <= z0 + 0.03) {
+                continue;
+            }
+            match hits
+                .iter()
+                .filter(|w| w.lo.z < z0 + 0.25)
+                .min_by(|x, y| x.lo.z.total_cmp(&y.lo.z))
+            {
+                Some(w) => {
+                    over += 1;
+                    ceiling = ceiling.min(w.lo.z);
+                    if !ceil_boxes.iter().any(|x| std::ptr::eq(*x, **w)) {
+                        ceil_boxes.push(w);
+                    }
+                }
+                None => free += 1,
+            }
+        }
+    }
+    if over == 0 || over < free {
+        return None;
+    }
+    // The open side: the face from which rays outward meet no body box within 6 cm.
+    let inside_body = |p: &V3| body.iter().any(|w| w.obb.contains(p, 0.0));
+    let z_hi = ceiling.min(z1) - 0.02;
+    let base = m.base.translation.vector;
+    let mut best: Option<(usize, f64, V3)> = None;
+    for (o, half, lat, lat_half) in [
+        (u, b.half.x, v, b.half.y),
+        (-u, b.half.x, v, b.half.y),
+        (v, b.half.y, u, b.half.x),
+        (-v, b.half.y, u, b.half.x),
+    ] {
+        let mut blocked = 0;
+        for l in [-0.6, -0.3, 0.0, 0.3, 0.6] {
+            for zf in [0.25, 0.5, 0.75] {
+                let z = z0 + 0.03 + (z_hi - z0 - 0.03) * zf;
+                let start = Vector3::new(c.x, c.y, z) + lat * (lat_half * l) + o * half;
+                if (0..=12).any(|s| inside_body(&(start + o * (0.005 * s as f64)))) {
+                    blocked += 1;
+                }
+            }
+        }
+        let toward = o.dot(&flat(base - c));
+        let better = match best {
+            None => true,
+            Some((bb, bt, _)) => blocked < bb || (blocked == bb && toward > bt),
+        };
+        if better {
+            best = Some((blocked, toward, o));
+        }
+    }
+    let (blocked, _, o) = best?;
+    if blocked > 3 {
+        return None;
+    }
+    let d = -o;
+    let open_s = ceil_boxes
+        .iter()
+        .flat_map(|w| w.obb.corners())
+        .map(|p| p.dot(&d))
+        .fold(f64::INFINITY, f64::min);
+    // The back wall: from the centre along d at mid-height, the first body box.
+    let mid = Vector3::new(c.x, c.y, (z0 + z_hi) / 2.0);
+    let reach = b.half.x.max(b.half.y) * 2.0 + 0.05;
+    let back_s = (0..=(reach / 0.005) as usize)
+        .map(|s| mid + d * (0.005 * s as f64))
+        .find(|p| inside_body(p))
+        .map(|p| p.dot(&d))
+        .unwrap_or(mid.dot(&d) + reach);
+    Some(SideEntry {
+        d,
+        open_s,
+        back_s,
+        ceiling,
+    })
+}
