@@ -80,20 +80,47 @@ fn dir(phi: f64) -> V3 {
 /// Minimum TCP height above the support so the finger tips clear it (m).
 pub const TIP_CLEARANCE: f64 = 0.0125;
 
-/// Plan a grasp of entity `i`, resting on a support at height `support_z`.
+/// What the grasp planners know of the object: its boxes, world box, yaw and origin, and
+/// the hand's current closing angle.
+struct Object<'a> {
+    i: usize,
+    boxes: Vec<&'a WBox>,
+    lo: V3,
+    hi: V3,
+    yaw: f64,
+    origin: V3,
+    tcp_phi: f64,
+}
+
+/// Plan a grasp of entity `i`: across, else on a knob, else at the rim.
 pub fn plan(model: &Model, i: usize) -> Option<Grasp> {
     let boxes: Vec<&WBox> = model.boxes_of(i).collect();
     if boxes.is_empty() {
         return None;
     }
     let (lo, hi) = model.aabb(i);
-    let height = hi.z - lo.z;
-    let yaw = geometry::yaw_of(&model.poses[i].rotation);
-    let origin = model.poses[i].translation.vector;
-    let tcp_phi = super::model::closing_angle(&model.tcp.rotation);
-    let support = lo.z;
+    let o = Object {
+        i,
+        boxes,
+        lo,
+        hi,
+        yaw: geometry::yaw_of(&model.poses[i].rotation),
+        origin: model.poses[i].translation.vector,
+        tcp_phi: super::model::closing_angle(&model.tcp.rotation),
+    };
+    plan_across(&o)
+        .or_else(|| plan_knob(&o))
+        .or_else(|| plan_rim(model, &o))
+}
 
-    // ---- Across ----------------------------------------------------------------------
+/// Across: the object's cross-section at the grasp height (the middle of flat things, near
+/// the top of tall ones) fits between the fingers; the narrower axis first, then the one
+/// needing less wrist turn.
+fn plan_across(o: &Object) -> Option<Grasp> {
+    let (lo, hi, yaw, origin, tcp_phi) = (o.lo, o.hi, o.yaw, o.origin, o.tcp_phi);
+    let boxes = &o.boxes;
+    let height = hi.z - lo.z;
+    let support = lo.z;
     // Grasp height: the middle of flat things, near the top of tall ones.
     let zg = if height < 0.05 {
         lo.z + height * 0.5
@@ -116,7 +143,7 @@ pub fn plan(model: &Model, i: usize) -> Option<Grasp> {
         let (ulo, uhi, nlo, nhi) = extents(&band, &origin, &u, &n);
         let width = uhi - ulo;
         // Everything of the object the open fingers sweep must be within the band's width.
-        let (alo, ahi, _, _) = extents(&boxes, &origin, &u, &n);
+        let (alo, ahi, _, _) = extents(boxes, &origin, &u, &n);
         if width > MAX_WIDTH || ahi - alo > 2.0 * FINGER_TRAVEL - 0.004 {
             continue;
         }
@@ -136,57 +163,64 @@ pub fn plan(model: &Model, i: usize) -> Option<Grasp> {
             best = Some((score, g));
         }
     }
-    if let Some((_, g)) = best {
-        return Some(g);
-    }
+    best.map(|(_, g)| g)
+}
 
-    // ---- Knob --------------------------------------------------------------------------
+/// Knob: a narrow feature on top, near the object's middle (a lid's knob; the raised end
+/// of a pan's handle, far out, is no knob: held there the object tips out of the fingers).
+fn plan_knob(o: &Object) -> Option<Grasp> {
+    let (lo, hi, yaw, origin, tcp_phi) = (o.lo, o.hi, o.yaw, o.origin, o.tcp_phi);
+    let boxes = &o.boxes;
     let top: Vec<&WBox> = boxes
         .iter()
         .copied()
         .filter(|b| b.hi.z >= hi.z - 0.012)
         .collect();
-    if !top.is_empty() {
-        for axis in [yaw, yaw + std::f64::consts::FRAC_PI_2] {
-            let u = dir(axis);
-            let n = Vector3::new(-u.y, u.x, 0.0);
-            let (ulo, uhi, nlo, nhi) = extents(&top, &origin, &u, &n);
-            // A knob stands near the middle (a lid's); the raised end of a pan's handle,
-            // far out, is no knob: held there the object tips out of the fingers.
-            let kc = origin + u * ((ulo + uhi) / 2.0) + n * ((nlo + nhi) / 2.0);
-            let reach = 0.3 * (hi - lo).xy().amax();
-            if (kc - origin).xy().norm() > reach.max(0.02) {
-                continue;
-            }
-            if uhi - ulo <= 0.04 && nhi - nlo <= 0.05 {
-                // The knob's own bottom: the tips must stay above what it sits on.
-                let below: Vec<&WBox> = boxes
-                    .iter()
-                    .copied()
-                    .filter(|b| b.hi.z < hi.z - 0.012)
-                    .collect();
-                let under = below.iter().map(|b| b.hi.z).fold(lo.z, f64::max);
-                let zk = (hi.z - 0.008).max(under + TIP_CLEARANCE);
-                let center = origin + u * ((ulo + uhi) / 2.0) + n * ((nlo + nhi) / 2.0);
-                return Some(Grasp {
-                    kind: GraspKind::Knob,
-                    pos: Vector3::new(center.x, center.y, zk),
-                    phi: super::model::nearest_closing(axis, tcp_phi),
-                    open: 0.025,
-                    width: uhi - ulo,
-                    approach: None,
-                });
-            }
+    if top.is_empty() {
+        return None;
+    }
+    for axis in [yaw, yaw + std::f64::consts::FRAC_PI_2] {
+        let u = dir(axis);
+        let n = Vector3::new(-u.y, u.x, 0.0);
+        let (ulo, uhi, nlo, nhi) = extents(&top, &origin, &u, &n);
+        // A knob stands near the middle (a lid's); the raised end of a pan's handle,
+        // far out, is no knob: held there the object tips out of the fingers.
+        let kc = origin + u * ((ulo + uhi) / 2.0) + n * ((nlo + nhi) / 2.0);
+        let reach = 0.3 * (hi - lo).xy().amax();
+        if (kc - origin).xy().norm() > reach.max(0.02) {
+            continue;
+        }
+        if uhi - ulo <= 0.04 && nhi - nlo <= 0.05 {
+            // The knob's own bottom: the tips must stay above what it sits on.
+            let below: Vec<&WBox> = boxes
+                .iter()
+                .copied()
+                .filter(|b| b.hi.z < hi.z - 0.012)
+                .collect();
+            let under = below.iter().map(|b| b.hi.z).fold(lo.z, f64::max);
+            let zk = (hi.z - 0.008).max(under + TIP_CLEARANCE);
+            let center = origin + u * ((ulo + uhi) / 2.0) + n * ((nlo + nhi) / 2.0);
+            return Some(Grasp {
+                kind: GraspKind::Knob,
+                pos: Vector3::new(center.x, center.y, zk),
+                phi: super::model::nearest_closing(axis, tcp_phi),
+                open: 0.025,
+                width: uhi - ulo,
+                approach: None,
+            });
         }
     }
+    None
+}
 
-    // ---- Rim ---------------------------------------------------------------------------
-    let Some(Ring {
+/// Rim: a hollow object's wall pinched at its own top (a handle may stand higher than the
+/// rim), the fingers closing radially, away from a handle, where the hand has room; of
+/// those, the one nearest the hand, then needing less wrist turn.
+fn plan_rim(model: &Model, o: &Object) -> Option<Grasp> {
+    let (i, hi, yaw, tcp_phi) = (o.i, o.hi, o.yaw, o.tcp_phi);
+    let Ring {
         ring, c, r, handle, ..
-    }) = fit_ring(&boxes, hi.z)
-    else {
-        return None;
-    };
+    } = fit_ring(&o.boxes, hi.z)?;
     let handle_dir = handle.map(|s| s.y.atan2(s.x));
     // At the wall's own top (a handle may stand higher than the rim).
     let wall_top = ring
@@ -221,15 +255,6 @@ pub fn plan(model: &Model, i: usize) -> Option<Grasp> {
         if floor > zr {
             continue;
         }
-        // The inner finger must clear the object's own interior.
-        let own = model.gripper_floor(
-            [w.x, w.y],
-            [d.x, d.y],
-            2.0 * open,
-            &other_than(model, i),
-            0.003,
-        );
-        let _ = own;
         let to_tcp = (base_xy - w).xy().norm();
         let score = to_tcp + 0.02 * geometry::wrap(phi - tcp_phi).abs();
         let g = Grasp {
@@ -355,8 +380,4 @@ pub fn plan_handle(model: &Model, i: usize) -> Option<Grasp> {
         width,
         approach: Some(a),
     })
-}
-
-fn other_than(model: &Model, i: usize) -> Vec<usize> {
-    (0..model.entities.len()).filter(|&j| j != i).collect()
 }

@@ -262,6 +262,81 @@ impl ScriptedExpert {
         })
     }
 
+    /// Holding still with the gripper as it is, the plan pointer at `pointer`.
+    fn hold(&self, pointer: usize) -> Decision {
+        let mut a = [0.0; 7];
+        a[6] = self.last[6];
+        Decision { action: a, pointer }
+    }
+
+    /// With no skill active: start the one that comes next (a step redone after the plan,
+    /// a preparation of the step at the pointer, or that step itself), or hold still when
+    /// the plan is done or its step cannot be executed.
+    fn start_skill(&mut self, model: &Model) -> Option<Decision> {
+        if self.pointer >= self.tasks.len() {
+            // Plan finished: a drawer, door or knob that a later step knocked back past
+            // its threshold (the arm brushing a pulled-out drawer) is set again, once.
+            if let Some(k) = self.undone_articulation(model) {
+                self.redone.push(k);
+                self.skill = Some(Skill::new(
+                    self.tasks[k].clone().expect("checked"),
+                    &self.scene,
+                    model,
+                    self.held.clone(),
+                    (0, 1),
+                    None,
+                ));
+                self.prep = true;
+                return None;
+            }
+            // Plan finished: hold still, keep the gripper as it is.
+            return Some(self.hold(self.tasks.len().saturating_sub(1)));
+        }
+        if self.widened != Some(self.pointer) {
+            // An object about to be put into a drawer that is only partly pulled out:
+            // pull it out fully first (with the hand still free); likewise a door
+            // only just open in front of a cavity the object is slid into.
+            self.widened = Some(self.pointer);
+            if let Some(pp) = self.clear_ahead(model) {
+                self.skill = Some(Skill::PickPlace(Box::new(pp)));
+                self.prep = true;
+                return None;
+            }
+            if let Some((object, target)) = self.drawer_target_ahead() {
+                if let Some(art) =
+                    skills::Articulate::widen_drawer(&self.scene, model, &target, &object)
+                        .or_else(|| skills::Articulate::widen_door(&self.scene, model, &target))
+                {
+                    self.skill = Some(Skill::Articulate(art));
+                    self.prep = true;
+                    return None;
+                }
+            }
+        }
+        match &self.tasks[self.pointer] {
+            Ok(task) => {
+                let slot = self.slot_of(self.pointer);
+                let next = self
+                    .tasks
+                    .get(self.pointer + 1)
+                    .and_then(|t| t.as_ref().ok());
+                self.skill = Some(Skill::new(
+                    task.clone(),
+                    &self.scene,
+                    model,
+                    self.held.clone(),
+                    slot,
+                    next,
+                ));
+                None
+            }
+            Err(_) => {
+                self.status.gave_up = Some(self.pointer);
+                Some(self.hold(self.pointer))
+            }
+        }
+    }
+
     /// Diagnostics for plan steps the expert cannot execute.
     pub fn plan_errors(&self) -> Vec<Diagnostic> {
         self.tasks
@@ -304,80 +379,9 @@ impl Controller for ScriptedExpert {
             }
         }
         loop {
-            if self.pointer >= self.tasks.len() && self.skill.is_none() {
-                // Plan finished: a drawer, door or knob that a later step knocked back past
-                // its threshold (the arm brushing a pulled-out drawer) is set again, once.
-                if let Some(k) = self.undone_articulation(&model) {
-                    self.redone.push(k);
-                    self.skill = Some(Skill::new(
-                        self.tasks[k].clone().expect("checked"),
-                        &self.scene,
-                        &model,
-                        self.held.clone(),
-                        (0, 1),
-                        None,
-                    ));
-                    self.prep = true;
-                }
-            }
-            if self.pointer >= self.tasks.len() && self.skill.is_none() {
-                // Plan finished: hold still, keep the gripper as it is.
-                let mut a = [0.0; 7];
-                a[6] = self.last[6];
-                return Decision {
-                    action: a,
-                    pointer: self.tasks.len().saturating_sub(1),
-                };
-            }
-            if self.skill.is_none()
-                && self.pointer < self.tasks.len()
-                && self.widened != Some(self.pointer)
-            {
-                // An object about to be put into a drawer that is only partly pulled out:
-                // pull it out fully first (with the hand still free); likewise a door
-                // only just open in front of a cavity the object is slid into.
-                self.widened = Some(self.pointer);
-                if let Some(pp) = self.clear_ahead(&model) {
-                    self.skill = Some(Skill::PickPlace(Box::new(pp)));
-                    self.prep = true;
-                } else if let Some((object, target)) = self.drawer_target_ahead() {
-                    if let Some(art) =
-                        skills::Articulate::widen_drawer(&self.scene, &model, &target, &object)
-                            .or_else(|| {
-                                skills::Articulate::widen_door(&self.scene, &model, &target)
-                            })
-                    {
-                        self.skill = Some(Skill::Articulate(art));
-                        self.prep = true;
-                    }
-                }
-            }
-            if self.skill.is_none() && self.pointer < self.tasks.len() {
-                match &self.tasks[self.pointer] {
-                    Ok(task) => {
-                        let slot = self.slot_of(self.pointer);
-                        let next = self
-                            .tasks
-                            .get(self.pointer + 1)
-                            .and_then(|t| t.as_ref().ok());
-                        self.skill = Some(Skill::new(
-                            task.clone(),
-                            &self.scene,
-                            &model,
-                            self.held.clone(),
-                            slot,
-                            next,
-                        ))
-                    }
-                    Err(_) => {
-                        self.status.gave_up = Some(self.pointer);
-                        let mut a = [0.0; 7];
-                        a[6] = self.last[6];
-                        return Decision {
-                            action: a,
-                            pointer: self.pointer,
-                        };
-                    }
+            if self.skill.is_none() {
+                if let Some(hold) = self.start_skill(&model) {
+                    return hold;
                 }
             }
             let skill = self.skill.as_mut().expect("set above");
@@ -409,12 +413,7 @@ impl Controller for ScriptedExpert {
                 }
                 skills::Out::Dropped | skills::Out::GiveUp => {
                     self.status.gave_up = Some(self.pointer);
-                    let mut a = [0.0; 7];
-                    a[6] = self.last[6];
-                    return Decision {
-                        action: a,
-                        pointer: self.pointer,
-                    };
+                    return self.hold(self.pointer);
                 }
             }
         }

@@ -90,3 +90,34 @@ pub fn travel(m: &Model, goal: &V3, zt: f64) -> V3 {
     }
     *goal
 }
+
+/// The fingers closing until they stop: the opening has changed by less than 0.8 mm for
+/// two control steps, after at least four steps (at most sixteen).
+#[derive(Clone, Copy, Debug)]
+pub struct FingersClosing {
+    /// The opening at the previous step, and for how many steps it has held still.
+    last: f64,
+    stable: u32,
+}
+
+impl FingersClosing {
+    /// Closing from opening `gripper`.
+    pub fn new(gripper: f64) -> FingersClosing {
+        FingersClosing {
+            last: gripper,
+            stable: 0,
+        }
+    }
+
+    /// Whether the fingers, at opening `gripper` on step `t` of closing, have stopped (or
+    /// closing has timed out).
+    pub fn stopped(&mut self, gripper: f64, t: u32) -> bool {
+        if (gripper - self.last).abs() < 0.0008 {
+            self.stable += 1;
+        } else {
+            self.stable = 0;
+        }
+        self.last = gripper;
+        (t >= 4 && self.stable >= 2) || t > 16
+    }
+}

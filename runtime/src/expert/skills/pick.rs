@@ -2,7 +2,9 @@
 //! above it (or behind a handle), descend, close until the fingers stop, lift and check
 //! that the object rose with the hand; otherwise retry (three times), then give up.
 
-use super::motion::{dist, grip_for, path_top, rot_err, servo, travel, CLOSE, OPEN, TIP};
+use super::motion::{
+    dist, grip_for, path_top, rot_err, servo, travel, FingersClosing, CLOSE, OPEN, TIP,
+};
 use super::Out;
 use crate::expert::grasp::{self, Grasp};
 use crate::expert::model::Model;
@@ -28,8 +30,8 @@ pub struct Pick {
     zt: f64,
     tries: u32,
     obj_z0: f64,
-    last_open: f64,
-    stable: u32,
+    /// The fingers closing on the object.
+    closing: FingersClosing,
     /// Lift height above the grasp (m).
     lift: f64,
     /// Control steps spent at the pre-grasp point without the hand's turn converging.
@@ -50,8 +52,7 @@ impl Pick {
             zt: 0.0,
             tries: 0,
             obj_z0: 0.0,
-            last_open: 1.0,
-            stable: 0,
+            closing: FingersClosing::new(1.0),
             lift: 0.10,
             stuck: 0,
             prefer_handle: false,
@@ -86,206 +87,228 @@ impl Pick {
         };
         self.t += 1;
         match self.phase {
-            PickPhase::Plan => {
-                self.stuck = 0;
-                // A handle grasp only where the arm reaches it well (the hand horizontal
-                // low over the table); the last try falls back to the ordinary grasps.
-                // Of the two rolls of the hand, the one that keeps the wrist up (its link
-                // origins at least 6 cm over the table: the links are 5 cm thick), then
-                // the one reached with the joints farther from their limits.
-                let cost = |g: &Grasp| {
-                    let (c, wrist) =
-                        m.reach(&geometry::Iso::from_parts(g.pos.into(), g.rotation()));
-                    c + if wrist < 0.06 { 1.0 } else { 0.0 }
-                };
-                let handle = (self.prefer_handle && self.tries < 3)
-                    .then(|| grasp::plan_handle(m, i))
-                    .flatten()
-                    .map(|g| {
-                        let mut h = g;
-                        h.phi = geometry::wrap(g.phi + std::f64::consts::PI);
-                        let (cg, ch) = (cost(&g), cost(&h));
-                        if ch < cg {
-                            (h, ch)
-                        } else {
-                            (g, cg)
-                        }
-                    })
-                    .filter(|(g, c)| {
-                        if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
-                            eprintln!(
-                                "pick handle {:.3?} phi {:.2} reach cost {c:.4}",
-                                g.pos.as_slice(),
-                                g.phi
-                            );
-                        }
-                        *c < 0.01
-                    })
-                    .map(|(g, _)| g);
-                let Some(g) = handle.or_else(|| grasp::plan(m, i)) else {
-                    return Out::GiveUp;
-                };
-                let tcp = m.tcp.translation.vector;
-                (self.pre, self.zt) = match g.approach {
-                    // Horizontal: down behind the handle, then in along the approach.
-                    Some(a) => {
-                        let pre = g.pos - a * 0.07;
-                        let zt = (path_top(m, &tcp, &pre, 0.06, &[]) + TIP + 0.06)
-                            .max(g.pos.z + 0.1)
-                            .max(tcp.z.min(g.pos.z + 0.2));
-                        (pre, zt)
-                    }
-                    None => {
-                        let (_, hi) = m.aabb(i);
-                        let floor = m.gripper_floor(
-                            [g.pos.x, g.pos.y],
-                            [g.phi.cos(), g.phi.sin()],
-                            2.0 * g.open,
-                            &[i],
-                            0.01,
-                        );
-                        let pre_z = (g.pos.z + 0.08).max(hi.z + TIP + 0.03).max(floor + 0.02);
-                        let pre = Vector3::new(g.pos.x, g.pos.y, pre_z);
-                        let zt = (path_top(m, &tcp, &pre, 0.06, &[]) + TIP + 0.04)
-                            .max(pre_z)
-                            .max(tcp.z.min(pre_z + 0.1));
-                        (pre, zt)
-                    }
-                };
-                self.grasp = Some(g);
-                self.go(PickPhase::Approach);
-                self.step(m)
-            }
-            PickPhase::Approach => {
-                let g = self.grasp.expect("planned");
+            PickPhase::Plan => self.plan(m, i),
+            PickPhase::Approach => self.approach(m),
+            PickPhase::Descend => self.descend(m, i),
+            PickPhase::Close => self.close(m, i),
+            PickPhase::Lift => self.lift(m, i),
+            PickPhase::Retry => self.retry(m, i),
+        }
+    }
+
+    /// Plan the grasp, the pre-grasp point and the travel height, then approach.
+    fn plan(&mut self, m: &Model, i: usize) -> Out {
+        self.stuck = 0;
+        let Some(g) = self.choose_grasp(m, i) else {
+            return Out::GiveUp;
+        };
+        (self.pre, self.zt) = Self::pre_grasp(m, i, &g);
+        self.grasp = Some(g);
+        self.go(PickPhase::Approach);
+        self.step(m)
+    }
+
+    /// The grasp of object `i`: its handle's, if one is preferred and the arm reaches it
+    /// well, else an ordinary grasp.
+    fn choose_grasp(&self, m: &Model, i: usize) -> Option<Grasp> {
+        // A handle grasp only where the arm reaches it well (the hand horizontal
+        // low over the table); the last try falls back to the ordinary grasps.
+        // Of the two rolls of the hand, the one that keeps the wrist up (its link
+        // origins at least 6 cm over the table: the links are 5 cm thick), then
+        // the one reached with the joints farther from their limits.
+        let cost = |g: &Grasp| {
+            let (c, wrist) = m.reach(&geometry::Iso::from_parts(g.pos.into(), g.rotation()));
+            c + if wrist < 0.06 { 1.0 } else { 0.0 }
+        };
+        let handle = (self.prefer_handle && self.tries < 3)
+            .then(|| grasp::plan_handle(m, i))
+            .flatten()
+            .map(|g| {
+                let mut h = g;
+                h.phi = geometry::wrap(g.phi + std::f64::consts::PI);
+                let (cg, ch) = (cost(&g), cost(&h));
+                if ch < cg {
+                    (h, ch)
+                } else {
+                    (g, cg)
+                }
+            })
+            .filter(|(g, c)| {
                 if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
                     eprintln!(
-                        "pick approach t {} {:?} pre {:.3?} grasp {:.3?} phi {:.2} tcp {:.3?} zt {:.3}",
-                        self.t,
-                        g.kind,
-                        self.pre.as_slice(),
+                        "pick handle {:.3?} phi {:.2} reach cost {c:.4}",
                         g.pos.as_slice(),
-                        g.phi,
-                        m.tcp.translation.vector.as_slice(),
-                        self.zt
+                        g.phi
                     );
                 }
-                let q = g.rotation();
-                let w = travel(m, &self.pre, self.zt);
-                if dist(m, &self.pre) < 0.012 && rot_err(m, &q) < 0.06 {
-                    self.go(PickPhase::Descend);
-                    return self.step(m);
-                }
-                // In place but the wrist cannot turn there (joint 7 at its limit): the same
-                // grasp with the fingers swapped is half a turn away the other way.
-                if dist(m, &self.pre) < 0.012 {
-                    self.stuck += 1;
-                    if self.stuck == 20 {
-                        if let Some(g) = self.grasp.as_mut() {
-                            g.phi = geometry::wrap(g.phi + std::f64::consts::PI);
-                        }
-                    }
-                }
-                if self.t > 120 {
-                    self.go(PickPhase::Retry);
-                }
-                Out::Act(servo(m, &w, &q, grip_for(g.open), 0.8))
+                *c < 0.01
+            })
+            .map(|(g, _)| g);
+        handle.or_else(|| grasp::plan(m, i))
+    }
+
+    /// The pre-grasp point of grasp `g` of object `i`, and the height to travel there at.
+    fn pre_grasp(m: &Model, i: usize, g: &Grasp) -> (V3, f64) {
+        let tcp = m.tcp.translation.vector;
+        match g.approach {
+            // Horizontal: down behind the handle, then in along the approach.
+            Some(a) => {
+                let pre = g.pos - a * 0.07;
+                let zt = (path_top(m, &tcp, &pre, 0.06, &[]) + TIP + 0.06)
+                    .max(g.pos.z + 0.1)
+                    .max(tcp.z.min(g.pos.z + 0.2));
+                (pre, zt)
             }
-            PickPhase::Descend => {
-                let g = self.grasp.expect("planned");
-                if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
-                    eprintln!(
-                        "pick descend t {} grasp {:.3?} tcp {:.3?} obj {:.3?} grip {:.4}",
-                        self.t,
-                        g.pos.as_slice(),
-                        m.tcp.translation.vector.as_slice(),
-                        m.poses[i].translation.vector.as_slice(),
-                        m.gripper
-                    );
-                }
-                let q = g.rotation();
-                if dist(m, &g.pos) < 0.004 || self.t > 40 {
-                    self.last_open = m.gripper;
-                    self.stable = 0;
-                    self.go(PickPhase::Close);
-                    return self.step(m);
-                }
-                let v = if m.tcp.translation.vector.z - g.pos.z > 0.03 {
-                    0.4
-                } else {
-                    0.15
-                };
-                Out::Act(servo(m, &g.pos, &q, grip_for(g.open), v))
-            }
-            PickPhase::Close => {
-                let g = self.grasp.expect("planned");
-                let q = g.rotation();
-                if (m.gripper - self.last_open).abs() < 0.0008 {
-                    self.stable += 1;
-                } else {
-                    self.stable = 0;
-                }
-                self.last_open = m.gripper;
-                if (self.t >= 4 && self.stable >= 2) || self.t > 16 {
-                    if m.gripper < 0.0015 {
-                        self.go(PickPhase::Retry);
-                        return self.step(m);
-                    }
-                    self.obj_z0 = m.poses[i].translation.vector.z;
-                    self.go(PickPhase::Lift);
-                    return self.step(m);
-                }
-                Out::Act(servo(m, &g.pos, &q, CLOSE, 0.1))
-            }
-            PickPhase::Lift => {
-                let g = self.grasp.expect("planned");
-                let q = g.rotation();
-                let top = g.pos + Vector3::new(0.0, 0.0, self.lift);
-                let risen = m.tcp.translation.vector.z - g.pos.z;
-                let obj_risen = m.poses[i].translation.vector.z - self.obj_z0;
-                if risen > 0.05 {
-                    if obj_risen > 0.6 * risen && m.gripper > 0.0012 {
-                        if risen > self.lift - 0.02 {
-                            return Out::Done {
-                                held: Some(self.obj.clone()),
-                            };
-                        }
-                    } else {
-                        self.go(PickPhase::Retry);
-                        return self.step(m);
-                    }
-                }
-                if self.t > 40 {
-                    self.go(PickPhase::Retry);
-                    return self.step(m);
-                }
-                Out::Act(servo(m, &top, &q, CLOSE, 0.3))
-            }
-            PickPhase::Retry => {
-                if self.t == 1 && std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
-                    eprintln!(
-                        "pick retry: tcp {:.3?} obj {:.3?} grip {:.4}",
-                        m.tcp.translation.vector.as_slice(),
-                        m.poses[i].translation.vector.as_slice(),
-                        m.gripper
-                    );
-                }
-                let up = Vector3::new(
-                    m.tcp.translation.vector.x,
-                    m.tcp.translation.vector.y,
-                    self.pre.z,
+            None => {
+                let (_, hi) = m.aabb(i);
+                let floor = m.gripper_floor(
+                    [g.pos.x, g.pos.y],
+                    [g.phi.cos(), g.phi.sin()],
+                    2.0 * g.open,
+                    &[i],
+                    0.01,
                 );
-                if self.t > 8 && (m.tcp.translation.vector.z > self.pre.z - 0.02 || self.t > 30) {
-                    self.tries += 1;
-                    if self.tries > 3 {
-                        return Out::GiveUp;
-                    }
-                    self.go(PickPhase::Plan);
-                    return self.step(m);
-                }
-                let q = m.tcp.rotation;
-                Out::Act(servo(m, &up, &q, OPEN, 0.3))
+                let pre_z = (g.pos.z + 0.08).max(hi.z + TIP + 0.03).max(floor + 0.02);
+                let pre = Vector3::new(g.pos.x, g.pos.y, pre_z);
+                let zt = (path_top(m, &tcp, &pre, 0.06, &[]) + TIP + 0.04)
+                    .max(pre_z)
+                    .max(tcp.z.min(pre_z + 0.1));
+                (pre, zt)
             }
         }
+    }
+
+    /// To the pre-grasp point at the travel height, the hand turned as planned.
+    fn approach(&mut self, m: &Model) -> Out {
+        let g = self.grasp.expect("planned");
+        if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
+            eprintln!(
+                "pick approach t {} {:?} pre {:.3?} grasp {:.3?} phi {:.2} tcp {:.3?} zt {:.3}",
+                self.t,
+                g.kind,
+                self.pre.as_slice(),
+                g.pos.as_slice(),
+                g.phi,
+                m.tcp.translation.vector.as_slice(),
+                self.zt
+            );
+        }
+        let q = g.rotation();
+        let w = travel(m, &self.pre, self.zt);
+        if dist(m, &self.pre) < 0.012 && rot_err(m, &q) < 0.06 {
+            self.go(PickPhase::Descend);
+            return self.step(m);
+        }
+        // In place but the wrist cannot turn there (joint 7 at its limit): the same
+        // grasp with the fingers swapped is half a turn away the other way.
+        if dist(m, &self.pre) < 0.012 {
+            self.stuck += 1;
+            if self.stuck == 20 {
+                if let Some(g) = self.grasp.as_mut() {
+                    g.phi = geometry::wrap(g.phi + std::f64::consts::PI);
+                }
+            }
+        }
+        if self.t > 120 {
+            self.go(PickPhase::Retry);
+        }
+        Out::Act(servo(m, &w, &q, grip_for(g.open), 0.8))
+    }
+
+    /// Down to the grasp point, slower for the last 3 cm.
+    fn descend(&mut self, m: &Model, i: usize) -> Out {
+        let g = self.grasp.expect("planned");
+        if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
+            eprintln!(
+                "pick descend t {} grasp {:.3?} tcp {:.3?} obj {:.3?} grip {:.4}",
+                self.t,
+                g.pos.as_slice(),
+                m.tcp.translation.vector.as_slice(),
+                m.poses[i].translation.vector.as_slice(),
+                m.gripper
+            );
+        }
+        let q = g.rotation();
+        if dist(m, &g.pos) < 0.004 || self.t > 40 {
+            self.closing = FingersClosing::new(m.gripper);
+            self.go(PickPhase::Close);
+            return self.step(m);
+        }
+        let v = if m.tcp.translation.vector.z - g.pos.z > 0.03 {
+            0.4
+        } else {
+            0.15
+        };
+        Out::Act(servo(m, &g.pos, &q, grip_for(g.open), v))
+    }
+
+    /// Close until the fingers stop; nothing between them is a miss (retry).
+    fn close(&mut self, m: &Model, i: usize) -> Out {
+        let g = self.grasp.expect("planned");
+        let q = g.rotation();
+        if self.closing.stopped(m.gripper, self.t) {
+            if m.gripper < 0.0015 {
+                self.go(PickPhase::Retry);
+                return self.step(m);
+            }
+            self.obj_z0 = m.poses[i].translation.vector.z;
+            self.go(PickPhase::Lift);
+            return self.step(m);
+        }
+        Out::Act(servo(m, &g.pos, &q, CLOSE, 0.1))
+    }
+
+    /// Lift; done once risen the lift height with the object following the hand, a retry
+    /// if it stays behind or the fingers closed on nothing.
+    fn lift(&mut self, m: &Model, i: usize) -> Out {
+        let g = self.grasp.expect("planned");
+        let q = g.rotation();
+        let top = g.pos + Vector3::new(0.0, 0.0, self.lift);
+        let risen = m.tcp.translation.vector.z - g.pos.z;
+        let obj_risen = m.poses[i].translation.vector.z - self.obj_z0;
+        if risen > 0.05 {
+            if obj_risen > 0.6 * risen && m.gripper > 0.0012 {
+                if risen > self.lift - 0.02 {
+                    return Out::Done {
+                        held: Some(self.obj.clone()),
+                    };
+                }
+            } else {
+                self.go(PickPhase::Retry);
+                return self.step(m);
+            }
+        }
+        if self.t > 40 {
+            self.go(PickPhase::Retry);
+            return self.step(m);
+        }
+        Out::Act(servo(m, &top, &q, CLOSE, 0.3))
+    }
+
+    /// Open and back up to the pre-grasp height, then plan again (at most three times).
+    fn retry(&mut self, m: &Model, i: usize) -> Out {
+        if self.t == 1 && std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
+            eprintln!(
+                "pick retry: tcp {:.3?} obj {:.3?} grip {:.4}",
+                m.tcp.translation.vector.as_slice(),
+                m.poses[i].translation.vector.as_slice(),
+                m.gripper
+            );
+        }
+        let up = Vector3::new(
+            m.tcp.translation.vector.x,
+            m.tcp.translation.vector.y,
+            self.pre.z,
+        );
+        if self.t > 8 && (m.tcp.translation.vector.z > self.pre.z - 0.02 || self.t > 30) {
+            self.tries += 1;
+            if self.tries > 3 {
+                return Out::GiveUp;
+            }
+            self.go(PickPhase::Plan);
+            return self.step(m);
+        }
+        let q = m.tcp.rotation;
+        Out::Act(servo(m, &up, &q, OPEN, 0.3))
     }
 }

@@ -2,31 +2,70 @@
 //! its two rolls, the one the arm reaches), push shut by pressing the bar's front with the
 //! closed fingers of a hand pitched forward (the wrist clear of the handle above).
 
-use super::{ArtPhase, Articulate};
+use super::{ArtPhase, Articulate, Joint};
 use crate::expert::model::{self, horizontal_up, Model};
 use crate::expert::skills::motion::{
-    dist, grip_for, path_top, rot_err, servo, travel, CLOSE, OPEN, PUSH_PITCH, TIP,
+    dist, grip_for, path_top, rot_err, servo, travel, FingersClosing, CLOSE, OPEN, PUSH_PITCH, TIP,
 };
 use crate::expert::skills::Out;
 use crate::sim::arm::FINGER_HALF;
-use crate::sim::geometry::{self, V3};
+use crate::sim::geometry::{self, Quat, V3};
 use nalgebra::Vector3;
 
+/// How the hand works a drawer this step: along which directions, where, turned how.
+struct DrawerGrip {
+    /// The joint's axis in the world, and its horizontal part (into the cabinet, unit).
+    axis_w: V3,
+    a: V3,
+    /// The joint value now.
+    q: f64,
+    /// The hand's orientation, where it engages the handle, and the point before that.
+    rot: Quat,
+    engage: V3,
+    pre: V3,
+}
+
 impl Articulate {
-    pub(super) fn drawer(&mut self, m: &Model, i: usize, k: usize, goal: f64, done: bool) -> Out {
+    pub(super) fn drawer(&mut self, m: &Model, j: Joint) -> Out {
+        let Some(g) = self.drawer_grip(m, j) else {
+            return Out::GiveUp;
+        };
+        self.rot = g.rot;
+        match self.phase {
+            ArtPhase::Approach => self.drawer_approach(m, j, &g),
+            ArtPhase::Engage => self.drawer_engage(m, j, &g),
+            ArtPhase::Close => self.drawer_close(m, j, &g),
+            ArtPhase::Move => self.drawer_move(m, j, &g),
+            ArtPhase::Release => self.drawer_release(m, j, &g),
+            ArtPhase::Back => self.drawer_back(m, j),
+            ArtPhase::Up => {
+                if dist(m, &self.back_to) < 0.015 || self.t > 25 {
+                    return Out::Done { held: None };
+                }
+                Out::Act(servo(m, &self.back_to, &g.rot, OPEN, 0.3))
+            }
+        }
+    }
+
+    /// The drawer's handle (the part's box farthest out, against the axis) and how the
+    /// hand works it: pull by pinching the bar's middle with a horizontal hand (at the
+    /// first step, of its two rolls the one the arm reaches better); push by pressing the
+    /// bar's front with the side of the closed fingers, the hand pointing down (a
+    /// horizontal hand is ~19 cm tall across its fingers and cannot get down to a bottom
+    /// drawer). `None` if the part has no box.
+    fn drawer_grip(&mut self, m: &Model, j: Joint) -> Option<DrawerGrip> {
+        let Joint { i, k, goal, .. } = j;
         let cat = m.entities[i].cat.expect("checked");
         let spec = &cat.joints[k];
         let axis_w =
             m.poses[i].rotation * V3::new(spec.axis[0], spec.axis[1], spec.axis[2]).normalize();
         let a = Vector3::new(axis_w.x, axis_w.y, 0.0).normalize(); // into the cabinet
         let q = m.joints[i][k];
-        // The handle: the part's box farthest out (against the axis).
-        let handle = m
+        let h = m
             .boxes
             .iter()
             .filter(|b| b.entity == i && b.part == k + 1)
-            .min_by(|x, y| x.obb.center().dot(&a).total_cmp(&y.obb.center().dot(&a)));
-        let Some(h) = handle else { return Out::GiveUp };
+            .min_by(|x, y| x.obb.center().dot(&a).total_cmp(&y.obb.center().dot(&a)))?;
         let hc = h.obb.center();
         let depth = h.obb.half_along(&a);
         // Of the two horizontal hands (closing axis up or down), the one the arm reaches.
@@ -42,9 +81,6 @@ impl Articulate {
             ));
             self.up = if c1 <= c2 { 1.0 } else { -1.0 };
         }
-        // Pull: pinch the bar's middle with a horizontal hand. Push: press the bar's front
-        // with the side of the closed fingers, the hand pointing down (a horizontal hand is
-        // ~19 cm tall across its fingers and cannot get down to a bottom drawer).
         let (rot, engage, pre) = if self.open {
             let rot = horizontal_up([a.x, a.y], self.up);
             (rot, hc, hc - a * 0.09)
@@ -71,7 +107,6 @@ impl Articulate {
             e.z = e.z.max(floor);
             (rot, e, e - a * 0.04)
         };
-        self.rot = rot;
         if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
             eprintln!(
                 "drawer {:?} t {} q {q:.3} goal {goal:.3} hc {:.3?} engage {:.3?} tcp {:.3?}",
@@ -82,104 +117,110 @@ impl Articulate {
                 m.tcp.translation.vector.as_slice()
             );
         }
-        match self.phase {
-            ArtPhase::Approach => {
-                if done && self.t == 1 {
-                    return Out::Done { held: None };
-                }
-                if self.t == 1 {
-                    let tcp = m.tcp.translation.vector;
-                    self.zt = (path_top(m, &tcp, &pre, 0.05, &[]) + 0.06)
-                        .max(pre.z)
-                        .max(tcp.z);
-                }
-                // Turn the hand while high, then come in level with the handle.
-                let w = if rot_err(m, &rot) > 0.2 {
-                    Vector3::new(
-                        m.tcp.translation.vector.x,
-                        m.tcp.translation.vector.y,
-                        self.zt,
-                    )
-                } else {
-                    travel(m, &pre, self.zt)
-                };
-                if dist(m, &pre) < 0.01 && rot_err(m, &rot) < 0.05 {
-                    self.go(ArtPhase::Engage);
-                    return self.step_again(m, i, k, goal, done);
-                }
-                if self.t > 160 {
-                    return Out::GiveUp;
-                }
-                let g = if self.open { grip_for(0.02) } else { CLOSE };
-                Out::Act(servo(m, &w, &rot, g, 0.6))
-            }
-            ArtPhase::Engage => {
-                let g = if self.open { grip_for(0.02) } else { CLOSE };
-                if dist(m, &engage) < 0.004 || self.t > 40 {
-                    if self.open {
-                        self.last_open = m.gripper;
-                        self.stable = 0;
-                        self.go(ArtPhase::Close);
-                    } else {
-                        self.go(ArtPhase::Move);
-                    }
-                    return self.step_again(m, i, k, goal, done);
-                }
-                Out::Act(servo(m, &engage, &rot, g, 0.12))
-            }
-            ArtPhase::Close => {
-                if (m.gripper - self.last_open).abs() < 0.0008 {
-                    self.stable += 1;
-                } else {
-                    self.stable = 0;
-                }
-                self.last_open = m.gripper;
-                if (self.t >= 4 && self.stable >= 2) || self.t > 16 {
-                    self.go(ArtPhase::Move);
-                    return self.step_again(m, i, k, goal, done);
-                }
-                Out::Act(servo(m, &engage, &rot, CLOSE, 0.05))
-            }
-            ArtPhase::Move => {
-                if done || self.t > 120 {
-                    self.go(ArtPhase::Release);
-                    return self.step_again(m, i, k, goal, done);
-                }
-                // The engage point moves with the drawer: aim at where it will be at the goal,
-                // pressing a little further when pushing.
-                let dq = goal - q;
-                let press = if self.open { 0.0 } else { 0.01 };
-                let target = engage + axis_w * dq + a * press;
-                Out::Act(servo(m, &target, &rot, CLOSE, 0.1))
-            }
-            ArtPhase::Release => {
-                if self.t > 4 {
-                    self.back_to = m.tcp.translation.vector - a * 0.07;
-                    self.go(ArtPhase::Back);
-                    return self.step_again(m, i, k, goal, done);
-                }
-                Out::Act(servo(
-                    m,
-                    &m.tcp.translation.vector.clone(),
-                    &rot,
-                    OPEN,
-                    0.05,
-                ))
-            }
-            ArtPhase::Back => {
-                if dist(m, &self.back_to) < 0.01 || self.t > 25 {
-                    self.back_to.z += 0.08;
-                    self.go(ArtPhase::Up);
-                    return self.step_again(m, i, k, goal, done);
-                }
-                Out::Act(servo(m, &self.back_to, &rot, OPEN, 0.2))
-            }
-            ArtPhase::Up => {
-                if dist(m, &self.back_to) < 0.015 || self.t > 25 {
-                    return Out::Done { held: None };
-                }
-                Out::Act(servo(m, &self.back_to, &rot, OPEN, 0.3))
-            }
+        Some(DrawerGrip {
+            axis_w,
+            a,
+            q,
+            rot,
+            engage,
+            pre,
+        })
+    }
+
+    /// To the point before the handle: the hand turned while high, then in level with it.
+    fn drawer_approach(&mut self, m: &Model, j: Joint, g: &DrawerGrip) -> Out {
+        let (rot, pre) = (&g.rot, &g.pre);
+        if j.done && self.t == 1 {
+            return Out::Done { held: None };
         }
+        if self.t == 1 {
+            let tcp = m.tcp.translation.vector;
+            self.zt = (path_top(m, &tcp, pre, 0.05, &[]) + 0.06)
+                .max(pre.z)
+                .max(tcp.z);
+        }
+        let w = if rot_err(m, rot) > 0.2 {
+            Vector3::new(
+                m.tcp.translation.vector.x,
+                m.tcp.translation.vector.y,
+                self.zt,
+            )
+        } else {
+            travel(m, pre, self.zt)
+        };
+        if dist(m, pre) < 0.01 && rot_err(m, rot) < 0.05 {
+            self.go(ArtPhase::Engage);
+            return self.step_again(m, j);
+        }
+        if self.t > 160 {
+            return Out::GiveUp;
+        }
+        let grip = if self.open { grip_for(0.02) } else { CLOSE };
+        Out::Act(servo(m, &w, rot, grip, 0.6))
+    }
+
+    /// Onto the handle: the open fingers around the bar (then close), or the closed
+    /// fingers against its front (then push).
+    fn drawer_engage(&mut self, m: &Model, j: Joint, g: &DrawerGrip) -> Out {
+        let grip = if self.open { grip_for(0.02) } else { CLOSE };
+        if dist(m, &g.engage) < 0.004 || self.t > 40 {
+            if self.open {
+                self.closing = FingersClosing::new(m.gripper);
+                self.go(ArtPhase::Close);
+            } else {
+                self.go(ArtPhase::Move);
+            }
+            return self.step_again(m, j);
+        }
+        Out::Act(servo(m, &g.engage, &g.rot, grip, 0.12))
+    }
+
+    /// Close on the bar until the fingers stop.
+    fn drawer_close(&mut self, m: &Model, j: Joint, g: &DrawerGrip) -> Out {
+        if self.closing.stopped(m.gripper, self.t) {
+            self.go(ArtPhase::Move);
+            return self.step_again(m, j);
+        }
+        Out::Act(servo(m, &g.engage, &g.rot, CLOSE, 0.05))
+    }
+
+    /// Pull or push the handle along the axis until the joint is at its goal.
+    fn drawer_move(&mut self, m: &Model, j: Joint, g: &DrawerGrip) -> Out {
+        if j.done || self.t > 120 {
+            self.go(ArtPhase::Release);
+            return self.step_again(m, j);
+        }
+        // The engage point moves with the drawer: aim at where it will be at the goal,
+        // pressing a little further when pushing.
+        let dq = j.goal - g.q;
+        let press = if self.open { 0.0 } else { 0.01 };
+        let target = g.engage + g.axis_w * dq + g.a * press;
+        Out::Act(servo(m, &target, &g.rot, CLOSE, 0.1))
+    }
+
+    /// Open the fingers where the hand is.
+    fn drawer_release(&mut self, m: &Model, j: Joint, g: &DrawerGrip) -> Out {
+        if self.t > 4 {
+            self.back_to = m.tcp.translation.vector - g.a * 0.07;
+            self.go(ArtPhase::Back);
+            return self.step_again(m, j);
+        }
+        Out::Act(servo(
+            m,
+            &m.tcp.translation.vector.clone(),
+            &g.rot,
+            OPEN,
+            0.05,
+        ))
+    }
+
+    /// Back off the handle, away from the cabinet.
+    fn drawer_back(&mut self, m: &Model, j: Joint) -> Out {
+        if dist(m, &self.back_to) < 0.01 || self.t > 25 {
+            self.back_to.z += 0.08;
+            self.go(ArtPhase::Up);
+            return self.step_again(m, j);
+        }
+        Out::Act(servo(m, &self.back_to, &self.rot, OPEN, 0.2))
     }
 }

@@ -1,17 +1,73 @@
 //! Hinges (doors, knobs): push the point of the lever (a door's panel, a knob's fin) 70%
 //! of the way out from the axis around the arc toward the goal angle, with closed fingers.
 
-use super::{ArtPhase, Articulate};
+use super::{ArtPhase, Articulate, Joint};
 use crate::expert::model::{self, down_with_closing, Model};
 use crate::expert::skills::motion::{dist, path_top, rot_err, servo, travel, CLOSE, TIP};
 use crate::expert::skills::Out;
 use crate::sim::arm::FINGER_HALF;
-use crate::sim::geometry::V3;
+use crate::sim::geometry::{Quat, V3};
 use nalgebra::{Point3, Vector3};
+
+/// Where and how the closed fingers meet a hinge's lever this step.
+struct Lever {
+    /// The hand's orientation (pointing down, closing across the lever's radius).
+    rot: Quat,
+    /// The height the fingers work at.
+    z: f64,
+    /// Horizontal direction the contact point moves in for the joint moving toward the
+    /// goal (unit).
+    v: V3,
+    /// The TCP just behind the contact point (against `v`), and the point before that.
+    behind: V3,
+    pre: V3,
+}
 
 impl Articulate {
     /// Hinges: push the part's lever point around the hinge toward the goal angle.
-    pub(super) fn hinge(&mut self, m: &Model, i: usize, k: usize, goal: f64, done: bool) -> Out {
+    pub(super) fn hinge(&mut self, m: &Model, j: Joint) -> Out {
+        let Some(l) = self.lever(m, j) else {
+            return Out::GiveUp;
+        };
+        self.rot = l.rot;
+        match self.phase {
+            ArtPhase::Approach | ArtPhase::Engage | ArtPhase::Close => {
+                self.hinge_approach(m, j, &l)
+            }
+            ArtPhase::Move => {
+                if j.done || self.t > 160 {
+                    let p = m.tcp.translation.vector;
+                    self.back_to = p - l.v * 0.04;
+                    self.go(ArtPhase::Back);
+                    return self.step_again(m, j);
+                }
+                // Press into the lever and along the arc.
+                let target = l.behind + l.v * 0.02;
+                Out::Act(servo(m, &target, &l.rot, CLOSE, 0.1))
+            }
+            ArtPhase::Back => {
+                if dist(m, &self.back_to) < 0.01 || self.t > 20 {
+                    self.back_to.z += 0.08;
+                    self.go(ArtPhase::Up);
+                    return self.step_again(m, j);
+                }
+                Out::Act(servo(m, &self.back_to, &l.rot, CLOSE, 0.2))
+            }
+            ArtPhase::Up | ArtPhase::Release => {
+                if dist(m, &self.back_to) < 0.015 || self.t > 25 {
+                    return Out::Done { held: None };
+                }
+                Out::Act(servo(m, &self.back_to, &l.rot, CLOSE, 0.3))
+            }
+        }
+    }
+
+    /// The lever (for a door, the big panel; for a knob, its tallest box, the fin) and the
+    /// contact on it: the point of the lever farthest from the axis, 70% of the way out,
+    /// met low enough, clear of everything else under the closed fingers. `None` if the
+    /// part has no box.
+    fn lever(&self, m: &Model, j: Joint) -> Option<Lever> {
+        let Joint { i, k, goal, .. } = j;
         let cat = m.entities[i].cat.expect("checked");
         let spec = &cat.joints[k];
         let pose = m.poses[i];
@@ -19,20 +75,16 @@ impl Articulate {
         let pivot = (pose * Point3::new(spec.pos[0], spec.pos[1], spec.pos[2])).coords;
         let q = m.joints[i][k];
         let sign = if goal > q { 1.0 } else { -1.0 };
-        // Lever: for a door, the big panel; for a knob, its tallest box (the fin).
         let parts: Vec<&model::WBox> = m
             .boxes
             .iter()
             .filter(|b| b.entity == i && b.part == k + 1)
             .collect();
-        let Some(lever) = parts.iter().max_by(|x, y| {
+        let lever = parts.iter().max_by(|x, y| {
             let kx = (x.hi.z - x.lo.z) * (x.hi - x.lo).xy().norm();
             let ky = (y.hi.z - y.lo.z) * (y.hi - y.lo).xy().norm();
             kx.total_cmp(&ky)
-        }) else {
-            return Out::GiveUp;
-        };
-        // The point of the lever farthest from the axis, 70% of the way out.
+        })?;
         let c = lever.obb.center();
         let mut far = c;
         let mut fr = 0.0;
@@ -76,66 +128,48 @@ impl Articulate {
             0.004,
         );
         let z = c.z.max(lever.lo.z + 0.01).max(floor);
-        self.rot = rot;
         let behind = Vector3::new(contact.x, contact.y, z) - v * standoff;
         let pre = behind - v * 0.04;
         if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
             eprintln!("hinge q {q:.3} goal {goal:.3} pivot {:.3?} far {:.3?} contact {:.3?} v {:.3?} behind {:.3?} pre {:.3?} tcp {:.3?} rot_err {:.3} q {:.2?} zt {:.3} phase {:?} t {}", pivot.as_slice(), far.as_slice(), contact.as_slice(), v.as_slice(), behind.as_slice(), pre.as_slice(), m.tcp.translation.vector.as_slice(), rot_err(m, &rot), m.q.as_slice(), self.zt, self.phase, self.t);
         }
-        match self.phase {
-            ArtPhase::Approach | ArtPhase::Engage | ArtPhase::Close => {
-                if done && self.t <= 1 {
-                    return Out::Done { held: None };
-                }
-                if self.t == 1 {
-                    let tcp = m.tcp.translation.vector;
-                    self.zt = (path_top(m, &tcp, &pre, 0.05, &[]) + TIP + 0.04).max(z + 0.05);
-                }
-                if dist(m, &pre) < 0.008 && rot_err(m, &rot) < 0.06 {
-                    self.go(ArtPhase::Move);
-                    return self.step_again(m, i, k, goal, done);
-                }
-                if self.t > 160 {
-                    return Out::GiveUp;
-                }
-                // Down beside the lever only with the hand turned as planned (a long hand
-                // still turning sweeps into the door).
-                let mut w = travel(m, &pre, self.zt);
-                let tcp = m.tcp.translation.vector;
-                if (tcp - pre).xy().norm() < 0.015 && rot_err(m, &rot) > 0.15 {
-                    w = Vector3::new(pre.x, pre.y, tcp.z.max(self.zt));
-                    self.stuck += 1;
-                    if self.stuck == 15 {
-                        self.flip = !self.flip;
-                    }
-                }
-                Out::Act(servo(m, &w, &rot, CLOSE, 0.6))
-            }
-            ArtPhase::Move => {
-                if done || self.t > 160 {
-                    let p = m.tcp.translation.vector;
-                    self.back_to = p - v * 0.04;
-                    self.go(ArtPhase::Back);
-                    return self.step_again(m, i, k, goal, done);
-                }
-                // Press into the lever and along the arc.
-                let target = behind + v * 0.02;
-                Out::Act(servo(m, &target, &rot, CLOSE, 0.1))
-            }
-            ArtPhase::Back => {
-                if dist(m, &self.back_to) < 0.01 || self.t > 20 {
-                    self.back_to.z += 0.08;
-                    self.go(ArtPhase::Up);
-                    return self.step_again(m, i, k, goal, done);
-                }
-                Out::Act(servo(m, &self.back_to, &rot, CLOSE, 0.2))
-            }
-            ArtPhase::Up | ArtPhase::Release => {
-                if dist(m, &self.back_to) < 0.015 || self.t > 25 {
-                    return Out::Done { held: None };
-                }
-                Out::Act(servo(m, &self.back_to, &rot, CLOSE, 0.3))
+        Some(Lever {
+            rot,
+            z,
+            v,
+            behind,
+            pre,
+        })
+    }
+
+    /// To the point before the contact, down beside the lever only with the hand turned as
+    /// planned (a long hand still turning sweeps into the door); a hand that does not turn
+    /// there (the wrist at its limit) flips its closing axis half a turn.
+    fn hinge_approach(&mut self, m: &Model, j: Joint, l: &Lever) -> Out {
+        let (rot, pre) = (&l.rot, &l.pre);
+        if j.done && self.t <= 1 {
+            return Out::Done { held: None };
+        }
+        if self.t == 1 {
+            let tcp = m.tcp.translation.vector;
+            self.zt = (path_top(m, &tcp, pre, 0.05, &[]) + TIP + 0.04).max(l.z + 0.05);
+        }
+        if dist(m, pre) < 0.008 && rot_err(m, rot) < 0.06 {
+            self.go(ArtPhase::Move);
+            return self.step_again(m, j);
+        }
+        if self.t > 160 {
+            return Out::GiveUp;
+        }
+        let mut w = travel(m, pre, self.zt);
+        let tcp = m.tcp.translation.vector;
+        if (tcp - pre).xy().norm() < 0.015 && rot_err(m, rot) > 0.15 {
+            w = Vector3::new(pre.x, pre.y, tcp.z.max(self.zt));
+            self.stuck += 1;
+            if self.stuck == 15 {
+                self.flip = !self.flip;
             }
         }
+        Out::Act(servo(m, &w, rot, CLOSE, 0.6))
     }
 }

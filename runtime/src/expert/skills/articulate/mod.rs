@@ -8,6 +8,7 @@ mod drawer;
 mod hinge;
 mod prepare;
 
+use super::motion::FingersClosing;
 use super::Out;
 use crate::expert::model::Model;
 use crate::sim::catalog::Threshold;
@@ -52,6 +53,16 @@ fn drawer_over(m: &Model, i: usize, k: usize, goal: f64, lo: V3, hi: V3, margin:
         })
 }
 
+/// The joint a step works on: joint `k` of entity `i`, the value it goes to, and whether it
+/// is there (both fixed when the step starts).
+#[derive(Clone, Copy, Debug)]
+struct Joint {
+    i: usize,
+    k: usize,
+    goal: f64,
+    done: bool,
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum ArtPhase {
     Approach,
@@ -74,8 +85,8 @@ pub struct Articulate {
     phase: ArtPhase,
     t: u32,
     zt: f64,
-    last_open: f64,
-    stable: u32,
+    /// The fingers closing on a drawer's handle.
+    closing: FingersClosing,
     back_to: V3,
     rot: Quat,
     /// Which way the closing axis of a horizontal hand points (+1 up, -1 down).
@@ -98,8 +109,7 @@ impl Articulate {
             phase: ArtPhase::Approach,
             t: 0,
             zt: 0.0,
-            last_open: 1.0,
-            stable: 0,
+            closing: FingersClosing::new(1.0),
             back_to: V3::zeros(),
             rot: Quat::identity(),
             up: 1.0,
@@ -181,28 +191,24 @@ impl Articulate {
         let Some((i, k)) = joint_target(scene, m, &self.target) else {
             return Out::GiveUp;
         };
-        let Some(cat) = m.entities[i].cat else {
+        if m.entities[i].cat.is_none() {
             return Out::GiveUp;
-        };
+        }
         let Some((goal, done)) = self.goal(m, i, k) else {
             return Out::GiveUp;
         };
-        let spec = &cat.joints[k];
-        self.t += 1;
-        if spec.is_slide() {
-            self.drawer(m, i, k, goal, done)
-        } else {
-            self.hinge(m, i, k, goal, done)
-        }
+        self.step_again(m, Joint { i, k, goal, done })
     }
 
-    fn step_again(&mut self, m: &Model, i: usize, k: usize, goal: f64, done: bool) -> Out {
+    /// The step of the current phase for joint `j` (again after a phase change: the
+    /// geometry is recomputed, the goal is not).
+    fn step_again(&mut self, m: &Model, j: Joint) -> Out {
         self.t += 1;
-        let cat = m.entities[i].cat.expect("checked");
-        if cat.joints[k].is_slide() {
-            self.drawer(m, i, k, goal, done)
+        let cat = m.entities[j.i].cat.expect("checked");
+        if cat.joints[j.k].is_slide() {
+            self.drawer(m, j)
         } else {
-            self.hinge(m, i, k, goal, done)
+            self.hinge(m, j)
         }
     }
 }

@@ -12,8 +12,8 @@ use super::shape::{bottom_radius, fits_rotated, footprint, turned_extent};
 use super::side_entry::{side_entry, SideEntry};
 use super::target::{resolve_target, Target};
 use super::Out;
-use crate::expert::model::{self, down_with_closing, Model};
-use crate::sim::geometry::{self, Quat, V3};
+use crate::expert::model::{self, Model};
+use crate::sim::geometry::{self, Obb, Quat, V3};
 use nalgebra::{UnitQuaternion, Vector3};
 use nsvla_compiler::scene::model::Scene;
 use spots::{open_point, slot_point};
@@ -132,6 +132,8 @@ impl Place {
         self.t = 0;
     }
 
+    /// Plan the release: where the TCP goes (over the target point, at the release height),
+    /// the hand's orientation there, the travel height and the retreat point.
     fn plan(&mut self, scene: &Scene, m: &Model) -> Option<()> {
         let i = m.index(&self.obj)?;
         let tgt = match self.fixed {
@@ -153,7 +155,6 @@ impl Place {
         let tcp = m.tcp;
         let tp = tcp.translation.vector;
         let obj_pose = m.poses[i];
-        let (_, ohi) = m.aabb(i);
         self.grip_offset = obj_pose.translation.vector - tp;
         let (hlo, hhi) = m.aabb(i);
         let o_after = obj_pose.translation.vector;
@@ -164,91 +165,125 @@ impl Place {
                 tgt.point = open_point(m, i, b, tgt.point, (hlo - o_after, hhi - o_after));
             }
         }
-
         // Orientation: keep the grasp, but turn the object to fit a narrow region.
         let mut rot = tcp.rotation;
-        if let Some(b) = &tgt.region {
-            if !tgt.on_object {
-                let oyaw = geometry::yaw_of(&obj_pose.rotation);
-                let (ex, ey) = footprint(m, i, oyaw);
-                let byaw = geometry::yaw_of(&b.pose.rotation);
-                let (bx, by) = (b.half.x, b.half.y);
-                let fits = |ox: f64, oy: f64| ox / 2.0 <= bx + 1e-3 && oy / 2.0 <= by + 1e-3;
-                // Candidate object yaws aligned with the box, the one nearest the current.
-                if !fits_rotated(ex, ey, oyaw, byaw, bx, by) {
-                    let mut best: Option<(f64, f64)> = None;
-                    for k in 0..4 {
-                        let want = byaw + k as f64 * std::f64::consts::FRAC_PI_2;
-                        let d = geometry::wrap(want - oyaw);
-                        let (wx, wy) = if k % 2 == 0 { (ex, ey) } else { (ey, ex) };
-                        if fits(wx, wy) && best.is_none_or(|(bd, _)| d.abs() < bd.abs()) {
-                            best = Some((d, want));
-                        }
-                    }
-                    if let Some((d, _)) = best {
-                        rot = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), d) * rot;
-                    }
-                }
-            }
+        if let (Some(b), false) = (&tgt.region, tgt.on_object) {
+            rot = Self::turn_to_fit(m, i, b, rot);
         }
-        // Where the TCP goes so the object's origin ends over the target point, for a hand
-        // orientation `rot`; and the lowest the gripper gets there.
-        let goal_for = |rot: &Quat| {
-            let d_rot = rot * tcp.rotation.inverse();
-            let off = d_rot * (obj_pose.translation.vector - tp); // object origin relative to TCP, after the turn
-            let xy = tgt.point - off;
-            let phi = model::closing_angle(rot);
-            let closing = [phi.cos(), phi.sin()];
-            let floor = if self.inside {
-                // Into a container the hand goes down between fixtures: exact footprints.
-                m.gripper_floor_exact([xy.x, xy.y], closing, m.gripper, &[i], 0.006)
-            } else {
-                m.gripper_floor([xy.x, xy.y], closing, m.gripper, &[i], 0.006)
-            };
-            (xy, floor)
-        };
-        // Into a container, a quarter turn of the hand may let it go lower (the hand is long
-        // across its fingers: parallel to a cabinet's front it clears it, across it not).
         if let (true, Some(b)) = (self.inside, tgt.region.as_ref()) {
-            let oyaw = geometry::yaw_of(&obj_pose.rotation);
-            let (ex, ey) = footprint(m, i, oyaw);
-            let round = (ex - ey).abs() < 0.01;
-            let (_, f0) = goal_for(&rot);
-            let mut best = (f0, rot);
-            // Turns of the hand in 15 degree steps up to a quarter turn either way, the
-            // smallest first (a turn must buy at least 5 mm).
-            let turns: Vec<f64> = (1..=6)
-                .flat_map(|k| {
-                    let a = k as f64 * std::f64::consts::FRAC_PI_2 / 6.0;
-                    [a, -a]
-                })
-                .collect();
-            for turn in turns {
-                let fits = round
-                    || fits_rotated(
-                        ex,
-                        ey,
-                        oyaw + turn,
-                        geometry::yaw_of(&b.pose.rotation),
-                        b.half.x,
-                        b.half.y,
-                    );
-                let cand = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), turn) * rot;
-                let (_, f) = goal_for(&cand);
-                if fits && f < best.0 - 0.005 {
-                    best = (f, cand);
-                }
-            }
-            rot = best.1;
+            rot = self.turn_to_lower(m, i, &tgt.point, b, rot);
         }
-        let (xy, _) = goal_for(&rot);
         // The object's lowest point below the TCP once the hand is turned as planned.
         let hang = turned_extent(m, i, &tp, &(rot * tcp.rotation.inverse()))
             .0
             .z
             - tp.z;
+        let support = self.support_height(m, i, &tgt);
+        self.support = support;
+        let mut release = support + 0.008 - hang;
+        // The gripper must clear everything else at the goal (container walls, neighbours).
+        let (xy, floor) = self.goal_for(m, i, &tgt.point, &rot);
+        // Only the hand and finger boxes above the support count, so take the floor only
+        // when it is above the support-based height.
+        release = release.max(floor);
+        self.goal = Vector3::new(xy.x, xy.y, release);
+        if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
+            eprintln!("place plan point {:.3?} goal {:.3?} support {support:.3} floor {floor:.3} hang {hang:.3} phi {:.2}", tgt.point.as_slice(), self.goal.as_slice(), model::closing_angle(&rot));
+        }
+        self.point = tgt.point;
+        self.rot = rot;
+        self.zt = (path_top(m, &tp, &self.goal, 0.06, &[i]) - hang + 0.035)
+            .max(release + 0.04)
+            .max(tp.z);
+        self.retreat_to = self.goal + Vector3::new(0.0, 0.0, 0.09);
+        Some(())
+    }
 
-        // Support height under the object's footprint (its bottom part) at the goal.
+    /// The hand orientation `rot` turned about the vertical so that object `i` fits region
+    /// box `b`: of the object yaws aligned with the box, the fitting one nearest the
+    /// current yaw (`rot` if the object fits as it is, or in no aligned yaw).
+    fn turn_to_fit(m: &Model, i: usize, b: &Obb, rot: Quat) -> Quat {
+        let oyaw = geometry::yaw_of(&m.poses[i].rotation);
+        let (ex, ey) = footprint(m, i, oyaw);
+        let byaw = geometry::yaw_of(&b.pose.rotation);
+        let (bx, by) = (b.half.x, b.half.y);
+        let fits = |ox: f64, oy: f64| ox / 2.0 <= bx + 1e-3 && oy / 2.0 <= by + 1e-3;
+        if fits_rotated(ex, ey, oyaw, byaw, bx, by) {
+            return rot;
+        }
+        let mut best: Option<(f64, f64)> = None;
+        for k in 0..4 {
+            let want = byaw + k as f64 * std::f64::consts::FRAC_PI_2;
+            let d = geometry::wrap(want - oyaw);
+            let (wx, wy) = if k % 2 == 0 { (ex, ey) } else { (ey, ex) };
+            if fits(wx, wy) && best.is_none_or(|(bd, _)| d.abs() < bd.abs()) {
+                best = Some((d, want));
+            }
+        }
+        match best {
+            Some((d, _)) => UnitQuaternion::from_axis_angle(&Vector3::z_axis(), d) * rot,
+            None => rot,
+        }
+    }
+
+    /// Into a container, a quarter turn of the hand may let it go lower (the hand is long
+    /// across its fingers: parallel to a cabinet's front it clears it, across it not): of
+    /// the turns of `rot` in 15 degree steps up to a quarter turn either way, the smallest
+    /// first, the one with the lowest gripper floor over `point` (a turn must buy at least
+    /// 5 mm), keeping object `i` within region box `b`.
+    fn turn_to_lower(&self, m: &Model, i: usize, point: &V3, b: &Obb, rot: Quat) -> Quat {
+        let oyaw = geometry::yaw_of(&m.poses[i].rotation);
+        let (ex, ey) = footprint(m, i, oyaw);
+        let round = (ex - ey).abs() < 0.01;
+        let (_, f0) = self.goal_for(m, i, point, &rot);
+        let mut best = (f0, rot);
+        let turns: Vec<f64> = (1..=6)
+            .flat_map(|k| {
+                let a = k as f64 * std::f64::consts::FRAC_PI_2 / 6.0;
+                [a, -a]
+            })
+            .collect();
+        for turn in turns {
+            let fits = round
+                || fits_rotated(
+                    ex,
+                    ey,
+                    oyaw + turn,
+                    geometry::yaw_of(&b.pose.rotation),
+                    b.half.x,
+                    b.half.y,
+                );
+            let cand = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), turn) * rot;
+            let (_, f) = self.goal_for(m, i, point, &cand);
+            if fits && f < best.0 - 0.005 {
+                best = (f, cand);
+            }
+        }
+        best.1
+    }
+
+    /// Where the TCP goes (xy) so that object `i`'s origin ends over `point`, for a hand
+    /// orientation `rot`; and the lowest the gripper gets there.
+    fn goal_for(&self, m: &Model, i: usize, point: &V3, rot: &Quat) -> (V3, f64) {
+        let tp = m.tcp.translation.vector;
+        let d_rot = rot * m.tcp.rotation.inverse();
+        let off = d_rot * (m.poses[i].translation.vector - tp); // object origin relative to TCP, after the turn
+        let xy = point - off;
+        let phi = model::closing_angle(rot);
+        let closing = [phi.cos(), phi.sin()];
+        let floor = if self.inside {
+            // Into a container the hand goes down between fixtures: exact footprints.
+            m.gripper_floor_exact([xy.x, xy.y], closing, m.gripper, &[i], 0.006)
+        } else {
+            m.gripper_floor([xy.x, xy.y], closing, m.gripper, &[i], 0.006)
+        };
+        (xy, floor)
+    }
+
+    /// The height of the support under object `i`'s footprint (its bottom part) at the
+    /// target point: the object stacked on, what stands on the table there, or the
+    /// region's own floor.
+    fn support_height(&self, m: &Model, i: usize, tgt: &Target) -> f64 {
         let foot = bottom_radius(m, i);
         let r = foot.max(0.01);
         let p = tgt.point;
@@ -256,7 +291,7 @@ impl Place {
             Some(b) if self.inside => b.center().z + b.aabb_half().z,
             _ => f64::INFINITY,
         };
-        let support = if tgt.on_object {
+        if tgt.on_object {
             m.support_top(tgt.parent, [p.x, p.y], r, f64::INFINITY)
                 .unwrap_or(m.surface_z)
         } else if m.entities[tgt.parent].arena {
@@ -274,27 +309,9 @@ impl Place {
                         .map(|b| b.center().z - b.aabb_half().z)
                         .unwrap_or(m.surface_z)
                 })
-        };
-        self.support = support;
-        let mut release = support + 0.008 - hang;
-        // The gripper must clear everything else at the goal (container walls, neighbours).
-        let (_, floor) = goal_for(&rot);
-        // Only the hand and finger boxes above the support count, so take the floor only
-        // when it is above the support-based height.
-        release = release.max(floor);
-        self.goal = Vector3::new(xy.x, xy.y, release);
-        if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
-            eprintln!("place plan point {:.3?} goal {:.3?} support {support:.3} floor {floor:.3} hang {hang:.3} phi {:.2}", tgt.point.as_slice(), self.goal.as_slice(), model::closing_angle(&rot));
         }
-        self.point = tgt.point;
-        self.rot = rot;
-        self.zt = (path_top(m, &tp, &self.goal, 0.06, &[i]) - hang + 0.035)
-            .max(release + 0.04)
-            .max(tp.z);
-        self.retreat_to = self.goal + Vector3::new(0.0, 0.0, 0.09);
-        let _ = ohi;
-        Some(())
     }
+
     /// Keep the object's origin over the target point as it swings in the grasp (only once
     /// the hand is turned as planned).
     fn track(&mut self, m: &Model) {
@@ -329,157 +346,100 @@ impl Place {
                 self.go(PlacePhase::Lift);
                 self.step(scene, m)
             }
-            PlacePhase::Lift => {
-                let p = m.tcp.translation.vector;
-                let up = Vector3::new(p.x, p.y, self.zt);
-                if p.z > self.zt - 0.015 || self.t > 40 {
-                    self.go(PlacePhase::Carry);
-                    return self.step(scene, m);
-                }
-                Out::Act(servo(m, &up, &m.tcp.rotation.clone(), CLOSE, 0.5))
-            }
-            PlacePhase::Carry => {
-                let over = match self.side {
-                    Some((_, entry)) => entry,
-                    None => {
-                        self.track(m);
-                        self.goal
-                    }
-                };
-                let above = Vector3::new(over.x, over.y, self.zt);
-                if (dist(m, &above) < 0.01 && rot_err(m, &self.rot) < 0.05) || self.t > 120 {
-                    self.last_z = m.tcp.translation.vector.z;
-                    self.stall = 0;
-                    self.go(PlacePhase::Lower);
-                    return self.step(scene, m);
-                }
-                Out::Act(servo(m, &above, &self.rot, CLOSE, 0.7))
-            }
-            PlacePhase::Lower if self.side.is_some() => {
-                // Down in front of the opening, the object outside it.
-                let entry = self.side.expect("side").1;
-                if dist(m, &entry) < 0.006 || self.t > 60 {
-                    self.last_s = m.tcp.translation.vector.dot(&self.side.expect("side").0.d);
-                    self.stall = 0;
-                    self.go(PlacePhase::Slide);
-                    return self.step(scene, m);
-                }
-                let v = if m.tcp.translation.vector.z - entry.z > 0.04 {
-                    0.35
-                } else {
-                    0.12
-                };
-                Out::Act(servo(m, &entry, &self.rot, CLOSE, v))
-            }
-            PlacePhase::Slide => {
-                self.track(m);
-                let d = self.side.expect("side").0.d;
-                let s = m.tcp.translation.vector.dot(&d);
-                if s > self.last_s + 0.0008 {
-                    self.stall = 0;
-                } else {
-                    self.stall += 1;
-                }
-                self.last_s = s;
-                if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
-                    eprintln!(
-                        "place slide t {} tcp {:.3?} goal {:.3?} rot_err {:.3} q {:.2?}",
-                        self.t,
-                        m.tcp.translation.vector.as_slice(),
-                        self.goal.as_slice(),
-                        rot_err(m, &self.rot),
-                        m.q.as_slice()
-                    );
-                }
-                if dist(m, &self.goal) < 0.005 || (self.stall >= 4 && self.t > 6) || self.t > 80 {
-                    self.go(PlacePhase::Release);
-                    return self.step(scene, m);
-                }
-                Out::Act(servo(m, &self.goal, &self.rot, CLOSE, 0.1))
-            }
-            PlacePhase::Lower => {
-                self.track(m);
-                let z = m.tcp.translation.vector.z;
-                if z < self.last_z - 0.001 {
-                    self.stall = 0;
-                } else {
-                    self.stall += 1;
-                }
-                self.last_z = z;
-                // The object down on its support (sooner than planned: it slipped in the
-                // grasp): pressing on would push thin walls through a thin floor.
-                let landed = m
-                    .index(&self.obj)
-                    .is_some_and(|i| m.aabb(i).0.z <= self.support + 0.003);
-                if dist(m, &self.goal) < 0.005
-                    || landed
-                    || (self.stall >= 3 && self.t > 5)
-                    || self.t > 60
-                {
-                    self.go(PlacePhase::Release);
-                    return self.step(scene, m);
-                }
-                // The last centimetres into a container slowly: a thin-walled object pressed
-                // onto a thin floor by the moving hand can be pushed through it.
-                let v = if z - self.goal.z > 0.04 {
-                    0.35
-                } else if self.inside && z - self.goal.z < 0.02 {
-                    0.05
-                } else {
-                    0.12
-                };
-                Out::Act(servo(m, &self.goal, &self.rot, CLOSE, v))
-            }
-            PlacePhase::Release => {
-                let p = m.tcp.translation.vector;
-                if self.t > 6 {
-                    self.retreat_to = Vector3::new(p.x, p.y, p.z + 0.09);
-                    self.go(PlacePhase::Retreat);
-                    return self.step(scene, m);
-                }
-                // Open gently: a snap open kicks light objects.
-                let g = (CLOSE - 0.5 * self.t as f64).max(OPEN);
-                Out::Act(servo(m, &p, &self.rot, g, 0.05))
-            }
-            PlacePhase::Retreat if self.side.is_some() && !self.backed => {
-                // Back out of the opening before going up.
-                let entry = self.side.expect("side").1;
-                let p = m.tcp.translation.vector;
-                let out = Vector3::new(entry.x, entry.y, p.z);
-                if dist(m, &out) < 0.01 || self.t > 40 {
-                    self.backed = true;
-                    self.retreat_to = out + Vector3::new(0.0, 0.0, 0.09);
-                    // Up with the hand turned back to pointing down, as the next skill
-                    // expects to start.
-                    let phi = model::closing_angle(&m.tcp.rotation);
-                    let at = |phi: f64| {
-                        m.reach_cost(&geometry::Iso::from_parts(
-                            self.retreat_to.into(),
-                            down_with_closing(phi),
-                        ))
-                    };
-                    let phi = [
-                        phi,
-                        phi + std::f64::consts::FRAC_PI_2,
-                        phi - std::f64::consts::FRAC_PI_2,
-                    ]
-                    .into_iter()
-                    .min_by(|a, b| at(*a).total_cmp(&at(*b)))
-                    .expect("three");
-                    self.rot = down_with_closing(phi);
-                    self.go(PlacePhase::Retreat);
-                    return self.step(scene, m);
-                }
-                Out::Act(servo(m, &out, &self.rot, OPEN, 0.2))
-            }
-            PlacePhase::Retreat => {
-                let turned = self.side.is_none() || rot_err(m, &self.rot) < 0.1;
-                let limit = if self.side.is_some() { 50 } else { 30 };
-                if (dist(m, &self.retreat_to) < 0.015 && turned) || self.t > limit {
-                    return Out::Done { held: None };
-                }
-                Out::Act(servo(m, &self.retreat_to, &self.rot, OPEN, 0.4))
-            }
+            PlacePhase::Lift => self.lift(scene, m),
+            PlacePhase::Carry => self.carry(scene, m),
+            PlacePhase::Lower if self.side.is_some() => self.lower_to_opening(scene, m),
+            PlacePhase::Slide => self.slide(scene, m),
+            PlacePhase::Lower => self.lower(scene, m),
+            PlacePhase::Release => self.release(scene, m),
+            PlacePhase::Retreat if self.side.is_some() && !self.backed => self.back_out(scene, m),
+            PlacePhase::Retreat => self.retreat(m),
         }
+    }
+
+    /// Straight up to the travel height.
+    fn lift(&mut self, scene: &Scene, m: &Model) -> Out {
+        let p = m.tcp.translation.vector;
+        let up = Vector3::new(p.x, p.y, self.zt);
+        if p.z > self.zt - 0.015 || self.t > 40 {
+            self.go(PlacePhase::Carry);
+            return self.step(scene, m);
+        }
+        Out::Act(servo(m, &up, &m.tcp.rotation.clone(), CLOSE, 0.5))
+    }
+
+    /// Across at the travel height to above the goal (or the side entry's entry point),
+    /// turning the hand as planned.
+    fn carry(&mut self, scene: &Scene, m: &Model) -> Out {
+        let over = match self.side {
+            Some((_, entry)) => entry,
+            None => {
+                self.track(m);
+                self.goal
+            }
+        };
+        let above = Vector3::new(over.x, over.y, self.zt);
+        if (dist(m, &above) < 0.01 && rot_err(m, &self.rot) < 0.05) || self.t > 120 {
+            self.last_z = m.tcp.translation.vector.z;
+            self.stall = 0;
+            self.go(PlacePhase::Lower);
+            return self.step(scene, m);
+        }
+        Out::Act(servo(m, &above, &self.rot, CLOSE, 0.7))
+    }
+
+    /// Down to the release height, until there, the object down on its support, or the
+    /// hand stalls.
+    fn lower(&mut self, scene: &Scene, m: &Model) -> Out {
+        self.track(m);
+        let z = m.tcp.translation.vector.z;
+        if z < self.last_z - 0.001 {
+            self.stall = 0;
+        } else {
+            self.stall += 1;
+        }
+        self.last_z = z;
+        // The object down on its support (sooner than planned: it slipped in the
+        // grasp): pressing on would push thin walls through a thin floor.
+        let landed = m
+            .index(&self.obj)
+            .is_some_and(|i| m.aabb(i).0.z <= self.support + 0.003);
+        if dist(m, &self.goal) < 0.005 || landed || (self.stall >= 3 && self.t > 5) || self.t > 60 {
+            self.go(PlacePhase::Release);
+            return self.step(scene, m);
+        }
+        // The last centimetres into a container slowly: a thin-walled object pressed
+        // onto a thin floor by the moving hand can be pushed through it.
+        let v = if z - self.goal.z > 0.04 {
+            0.35
+        } else if self.inside && z - self.goal.z < 0.02 {
+            0.05
+        } else {
+            0.12
+        };
+        Out::Act(servo(m, &self.goal, &self.rot, CLOSE, v))
+    }
+
+    /// Open gently, holding still.
+    fn release(&mut self, scene: &Scene, m: &Model) -> Out {
+        let p = m.tcp.translation.vector;
+        if self.t > 6 {
+            self.retreat_to = Vector3::new(p.x, p.y, p.z + 0.09);
+            self.go(PlacePhase::Retreat);
+            return self.step(scene, m);
+        }
+        // Open gently: a snap open kicks light objects.
+        let g = (CLOSE - 0.5 * self.t as f64).max(OPEN);
+        Out::Act(servo(m, &p, &self.rot, g, 0.05))
+    }
+
+    /// Up to the retreat point (after a side entry, with the hand turned down again).
+    fn retreat(&mut self, m: &Model) -> Out {
+        let turned = self.side.is_none() || rot_err(m, &self.rot) < 0.1;
+        let limit = if self.side.is_some() { 50 } else { 30 };
+        if (dist(m, &self.retreat_to) < 0.015 && turned) || self.t > limit {
+            return Out::Done { held: None };
+        }
+        Out::Act(servo(m, &self.retreat_to, &self.rot, OPEN, 0.4))
     }
 }

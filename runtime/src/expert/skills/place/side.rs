@@ -2,14 +2,18 @@
 //! object as deep as the back wall allows with the hand's front outside, centred in the
 //! clear stretch between the side walls, just above the cavity's floor.
 
-use super::Place;
+use super::{Place, PlacePhase};
 use crate::expert::model::Model;
+use crate::expert::model::{self, down_with_closing};
 use crate::expert::skills::motion::path_top;
+use crate::expert::skills::motion::{dist, rot_err, servo, CLOSE, OPEN};
 use crate::expert::skills::shape::{bottom_radius, extents_along};
 use crate::expert::skills::side_entry::{body_boxes, SideEntry};
 use crate::expert::skills::target::Target;
+use crate::expert::skills::Out;
 use crate::sim::geometry::{self, V3};
 use nalgebra::{UnitQuaternion, Vector3};
+use nsvla_compiler::scene::model::Scene;
 
 impl Place {
     /// Plan a side entry: turn the hand about the vertical to face into the cavity, put the
@@ -115,5 +119,82 @@ impl Place {
             eprintln!("place side d {:.2?} open {:.3} back {:.3} s_goal {s_goal:.3} fwd {fwd:.3} off_d {off_d:.3} l {l_goal:.3} (centre {l0:.3}) goal {:.3?} entry {:.3?} ceiling {:.3} support {support:.3}", d.xy().as_slice(), se.open_s, se.back_s, self.goal.as_slice(), entry.as_slice(), se.ceiling);
         }
         Some(())
+    }
+
+    /// Down in front of the opening, the object outside it.
+    pub(super) fn lower_to_opening(&mut self, scene: &Scene, m: &Model) -> Out {
+        let entry = self.side.expect("side").1;
+        if dist(m, &entry) < 0.006 || self.t > 60 {
+            self.last_s = m.tcp.translation.vector.dot(&self.side.expect("side").0.d);
+            self.stall = 0;
+            self.go(PlacePhase::Slide);
+            return self.step(scene, m);
+        }
+        let v = if m.tcp.translation.vector.z - entry.z > 0.04 {
+            0.35
+        } else {
+            0.12
+        };
+        Out::Act(servo(m, &entry, &self.rot, CLOSE, v))
+    }
+
+    /// In along the cavity's floor to the goal, until there or the hand stalls.
+    pub(super) fn slide(&mut self, scene: &Scene, m: &Model) -> Out {
+        self.track(m);
+        let d = self.side.expect("side").0.d;
+        let s = m.tcp.translation.vector.dot(&d);
+        if s > self.last_s + 0.0008 {
+            self.stall = 0;
+        } else {
+            self.stall += 1;
+        }
+        self.last_s = s;
+        if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
+            eprintln!(
+                "place slide t {} tcp {:.3?} goal {:.3?} rot_err {:.3} q {:.2?}",
+                self.t,
+                m.tcp.translation.vector.as_slice(),
+                self.goal.as_slice(),
+                rot_err(m, &self.rot),
+                m.q.as_slice()
+            );
+        }
+        if dist(m, &self.goal) < 0.005 || (self.stall >= 4 && self.t > 6) || self.t > 80 {
+            self.go(PlacePhase::Release);
+            return self.step(scene, m);
+        }
+        Out::Act(servo(m, &self.goal, &self.rot, CLOSE, 0.1))
+    }
+
+    /// Back out of the opening before going up; then up with the hand turned back to
+    /// pointing down, as the next skill expects to start (of three closing angles, the one
+    /// the arm reaches best).
+    pub(super) fn back_out(&mut self, scene: &Scene, m: &Model) -> Out {
+        let entry = self.side.expect("side").1;
+        let p = m.tcp.translation.vector;
+        let out = Vector3::new(entry.x, entry.y, p.z);
+        if dist(m, &out) < 0.01 || self.t > 40 {
+            self.backed = true;
+            self.retreat_to = out + Vector3::new(0.0, 0.0, 0.09);
+            let phi = model::closing_angle(&m.tcp.rotation);
+            let at = |phi: f64| {
+                m.reach_cost(&geometry::Iso::from_parts(
+                    self.retreat_to.into(),
+                    down_with_closing(phi),
+                ))
+            };
+            let phi = [
+                phi,
+                phi + std::f64::consts::FRAC_PI_2,
+                phi - std::f64::consts::FRAC_PI_2,
+            ]
+            .into_iter()
+            .min_by(|a, b| at(*a).total_cmp(&at(*b)))
+            .expect("three");
+            self.rot = down_with_closing(phi);
+            self.go(PlacePhase::Retreat);
+            return self.step(scene, m);
+        }
+        Out::Act(servo(m, &out, &self.rot, OPEN, 0.2))
     }
 }
