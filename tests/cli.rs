@@ -256,6 +256,66 @@ fn run_the_readme_instruction_with_the_scripted_expert() {
 }
 
 #[test]
+fn run_with_trace_expert_prints_the_expert_s_phases_and_plans() {
+    let o = nsvlac(
+        &[
+            "run",
+            "--seed",
+            "1",
+            "--trace-expert",
+            "put the mug on the plate",
+        ],
+        None,
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    assert!(out.contains(": phase pick:approach (plan step 1)"), "{out}");
+    assert!(out.contains(": place plan point "), "{out}");
+    assert!(out.contains("success: true"), "{out}");
+    let o = nsvlac(
+        &[
+            "run",
+            "--seed",
+            "1",
+            "--trace-expert",
+            "--format",
+            "json",
+            "put the mug on the plate",
+        ],
+        None,
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let v = json(&o);
+    let trace = v["expert_trace"].as_array().expect("expert_trace array");
+    assert!(trace
+        .iter()
+        .any(|e| e["event"] == "phase" && e["phase"] == "place:lower"));
+    assert!(trace.iter().all(|e| e["step"].is_u64()));
+    let o = nsvlac(
+        &["run", "--format", "json", "put the mug on the plate"],
+        None,
+    );
+    assert!(json(&o).get("expert_trace").is_none());
+    // The learned policy has no expert trace to print.
+    let o = nsvlac(
+        &[
+            "run",
+            "--policy",
+            "no-such-dir",
+            "--trace-expert",
+            "put the mug on the plate",
+        ],
+        None,
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o.stderr).contains("--trace-expert"),
+        "{}",
+        text(&o.stderr)
+    );
+}
+
+#[test]
 fn run_with_a_learned_solver_needs_a_policy() {
     let o = nsvlac(
         &["run", "--solver", "learned", "put the mug on the plate"],

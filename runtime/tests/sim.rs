@@ -156,6 +156,56 @@ fn the_expert_episode_is_reproducible() {
     assert!(a.0, "the expert failed put_the_bowl_on_the_plate seed 1");
 }
 
+#[test]
+fn tracing_the_expert_changes_nothing_it_does_and_records_its_phases() {
+    use nsvla_runtime::expert::trace::{Event, TraceLevel};
+    let t = task(KITCHEN, None);
+    let run = |level| {
+        let mut w = world(&t, 1);
+        let mut ex = ScriptedExpert::traced(&t.scene, level);
+        let r = run_episode(&mut w, &t.plan, &mut ex, t.horizon, &mut NoObserver);
+        (
+            (r.success, r.steps, w.state_hash()),
+            ex.trace().records().to_vec(),
+        )
+    };
+    let (off, none) = run(TraceLevel::Off);
+    let (skills, records) = run(TraceLevel::Skills);
+    let (objects, with_objects) = run(TraceLevel::Objects);
+    assert_eq!(off, skills);
+    assert_eq!(off, objects);
+    assert!(
+        none.is_empty(),
+        "an untraced expert recorded {} events",
+        none.len()
+    );
+    let phases: Vec<&str> = records
+        .iter()
+        .filter_map(|r| match r.event {
+            Event::Phase { phase, .. } => Some(phase),
+            _ => None,
+        })
+        .collect();
+    let first = |name: &str| phases.iter().position(|p| *p == name);
+    assert!(
+        first("pick:approach") < first("pick:lift") && first("pick:lift") < first("place:lower"),
+        "{phases:?}"
+    );
+    assert!(first("place:lower").is_some(), "{phases:?}");
+    assert!(records
+        .iter()
+        .any(|r| matches!(r.event, Event::PickApproach { .. })));
+    assert!(records
+        .iter()
+        .any(|r| matches!(r.event, Event::PlacePlan { .. })));
+    assert!(records.windows(2).all(|w| w[0].step <= w[1].step));
+    let poses = with_objects
+        .iter()
+        .filter(|r| matches!(&r.event, Event::Object { name, .. } if name == "akita_black_bowl_1"))
+        .count();
+    assert_eq!(poses as u32, off.1, "one bowl pose per control step");
+}
+
 // ---- physics sanity ----------------------------------------------------------------------
 
 /// Let the expert pick up `name` (a one-step `pick` plan) until it holds it 8 cm above where

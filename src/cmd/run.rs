@@ -1,11 +1,13 @@
 //! `nsvlac run`: compile an instruction (or load a plan), execute it with the scripted
-//! expert (or, with `--policy DIR`, the learned policy) in the simulator, report success, PSCR, steps and wall time; optionally render
-//! frames and a contact sheet of the episode.
+//! expert (or, with `--policy DIR`, the learned policy) in the simulator, report success,
+//! PSCR, steps and wall time; optionally render frames and a contact sheet of the episode,
+//! and (`--trace-expert`) print the scripted expert's trace.
 
 use super::{eprint_diagnostics, exit_for, load_scene, print_json, Exit, Format};
 use nsvla_compiler::diag::{render, Code, Diagnostic, Sources};
 use nsvla_compiler::driver::Session;
 use nsvla_runtime::control::Controller;
+use nsvla_runtime::expert::trace::TraceLevel;
 use nsvla_runtime::expert::ScriptedExpert;
 use nsvla_runtime::run::episode::{horizon_for_suite, run_episode, EpisodeResult, Observer};
 use nsvla_runtime::sim::render::{self as img, Camera, Image};
@@ -18,6 +20,15 @@ pub enum SolverKind {
     Scripted,
     /// The learned classifier and chunked solver loaded from `--policy`
     Learned,
+}
+
+/// What `--trace-expert` records.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum TraceKind {
+    /// Phase changes and what the skills plan (grasps, release points, pushes, joints)
+    Skills,
+    /// That, and every object's observed pose at every control step
+    Objects,
 }
 
 #[derive(clap::Args)]
@@ -50,6 +61,17 @@ pub struct Args {
     /// (default: learned when `--policy` is given, else scripted)
     #[arg(long, value_enum)]
     pub solver: Option<SolverKind>,
+    /// Print the scripted expert's trace: one line per event before the summary, or the
+    /// `expert_trace` array with `--format json` (`--trace-expert=objects`: also every
+    /// object's pose at every step)
+    #[arg(
+        long,
+        value_enum,
+        num_args = 0..=1,
+        require_equals = true,
+        default_missing_value = "skills"
+    )]
+    pub trace_expert: Option<TraceKind>,
     /// Simulator settings `key=value,...` (substeps, iters, pgs, hz, ...), for experiments
     #[arg(long)]
     pub set: Option<String>,
@@ -169,18 +191,39 @@ pub fn run(args: Args) -> Exit {
             return exit_for(&[d]);
         }
     };
-    let mut expert = ScriptedExpert::new(&scene);
+    let trace = match args.trace_expert {
+        None => TraceLevel::Off,
+        Some(TraceKind::Skills) => TraceLevel::Skills,
+        Some(TraceKind::Objects) => TraceLevel::Objects,
+    };
+    let mut expert = ScriptedExpert::traced(&scene, trace);
     let solver = args.solver.unwrap_or(if args.policy.is_some() {
         SolverKind::Learned
     } else {
         SolverKind::Scripted
     });
-    if solver == SolverKind::Learned && args.policy.is_none() {
-        let d = Diagnostic::new(
-            Code::Usage,
-            "`--solver learned` needs a checkpoint: `--policy DIR`",
+    let usage = if solver != SolverKind::Learned {
+        None
+    } else if args.policy.is_none() {
+        Some(
+            Diagnostic::new(
+                Code::Usage,
+                "`--solver learned` needs a checkpoint: `--policy DIR`",
+            )
+            .with_help("train one with `nsvlac train --demos DIR --out DIR`"),
         )
-        .with_help("train one with `nsvlac train --demos DIR --out DIR`");
+    } else if args.trace_expert.is_some() {
+        Some(
+            Diagnostic::new(
+                Code::Usage,
+                "`--trace-expert` traces the scripted expert, but the learned policy acts here",
+            )
+            .with_help("add `--solver scripted`, or leave out `--trace-expert`"),
+        )
+    } else {
+        None
+    };
+    if let Some(d) = usage {
         report_diags(std::slice::from_ref(&d), &session.sources, args.format);
         return exit_for(&[d]);
     }
@@ -289,9 +332,10 @@ fn print_result(
     seed: u64,
 ) {
     let done = r.primitives.iter().filter(|p| p.completed).count();
+    let trace = expert.map(|e| e.trace()).filter(|t| t.on());
     match args.format {
         Format::Json => {
-            let v = serde_json::json!({
+            let mut v = serde_json::json!({
                 "scene": plan.scene,
                 "instruction": plan.instruction,
                 "seed": seed,
@@ -306,9 +350,15 @@ fn print_result(
                 "error": r.error.as_ref().map(|d| d.message.clone()),
                 "frames": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
             });
+            if let Some(t) = trace {
+                v["expert_trace"] = serde_json::to_value(t.records()).unwrap_or_default();
+            }
             print_json(&v);
         }
         Format::Text => {
+            for record in trace.map(|t| t.records()).unwrap_or_default() {
+                println!("{record}");
+            }
             println!(
                 "scene {} seed {} ({controller}): {:?}",
                 plan.scene, seed, plan.instruction

@@ -19,7 +19,8 @@ use nalgebra::Vector3;
 /// Widest thing the fingers close across comfortably (m).
 pub const MAX_WIDTH: f64 = 0.068;
 
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum GraspKind {
     Across,
     Knob,

@@ -27,6 +27,7 @@
 pub mod grasp;
 pub mod model;
 mod skills;
+pub mod trace;
 
 use crate::control::{Controller, Decision};
 use crate::obs::{Action, Observation};
@@ -35,6 +36,7 @@ use nsvla_compiler::diag::{Code, Diagnostic};
 use nsvla_compiler::ir::{Plan, Step};
 use nsvla_compiler::scene::model::Scene;
 use skills::Skill;
+use trace::{Event, Trace, TraceLevel};
 
 /// What a plan step asks the expert to do, with resolved names.
 #[derive(Clone, Debug, PartialEq)]
@@ -131,10 +133,19 @@ pub struct ScriptedExpert {
     prep: bool,
     /// Articulation steps redone after the plan finished.
     redone: Vec<usize>,
+    /// Control steps since the episode started.
+    steps: u32,
+    /// What the skills planned and saw (off unless asked for).
+    trace: Trace,
 }
 
 impl ScriptedExpert {
     pub fn new(scene: &Scene) -> ScriptedExpert {
+        ScriptedExpert::traced(scene, TraceLevel::Off)
+    }
+
+    /// An expert that records its trace at `level` (see [`trace`]).
+    pub fn traced(scene: &Scene, level: TraceLevel) -> ScriptedExpert {
         ScriptedExpert {
             scene: scene.clone(),
             tasks: Vec::new(),
@@ -146,7 +157,14 @@ impl ScriptedExpert {
             widened: None,
             prep: false,
             redone: Vec::new(),
+            steps: 0,
+            trace: Trace::new(level),
         }
+    }
+
+    /// The trace of the current (or last) episode.
+    pub fn trace(&self) -> &Trace {
+        &self.trace
     }
 
     /// Which of the plan's places onto the same target step `k` is, and how many there are.
@@ -210,7 +228,7 @@ impl ScriptedExpert {
 
     /// Before an open step of a drawer that the next steps put an object in: the move of
     /// that object out from under the drawer's way, if it is needed.
-    fn clear_ahead(&self, model: &Model) -> Option<skills::PickPlace> {
+    fn clear_ahead(&mut self, model: &Model) -> Option<skills::PickPlace> {
         let Some(Ok(Task::Open { target })) = self.tasks.get(self.pointer) else {
             return None;
         };
@@ -233,7 +251,7 @@ impl ScriptedExpert {
         if !into {
             return None;
         }
-        skills::Articulate::clear_from_under(&self.scene, model, target, object)
+        skills::Articulate::clear_from_under(&self.scene, model, target, object, &mut self.trace)
     }
 
     /// The first open/close/turn step whose threshold no longer holds and that has not been
@@ -337,6 +355,23 @@ impl ScriptedExpert {
         }
     }
 
+    /// Record every object's observed pose.
+    fn trace_objects(&mut self, model: &Model) {
+        for (k, e) in model.entities.iter().enumerate() {
+            if !e.fixture {
+                let (lo, hi) = model.aabb(k);
+                self.trace.emit(|| Event::Object {
+                    phase: self.status.phase,
+                    name: e.name.clone(),
+                    pos: model.poses[k].translation.vector.into(),
+                    lo: lo.into(),
+                    hi: hi.into(),
+                    tilt: (model.poses[k].rotation * nalgebra::Vector3::z()).z.acos(),
+                });
+            }
+        }
+    }
+
     /// Diagnostics for plan steps the expert cannot execute.
     pub fn plan_errors(&self) -> Vec<Diagnostic> {
         self.tasks
@@ -357,26 +392,16 @@ impl Controller for ScriptedExpert {
         self.widened = None;
         self.prep = false;
         self.redone.clear();
+        self.steps = 0;
+        self.trace.restart();
     }
 
     fn act(&mut self, obs: &Observation) -> Decision {
         let model = Model::new(&self.scene, obs);
-        if std::env::var_os("NSVLA_EXPERT_DEBUG_OBJS").is_some() {
-            for (k, e) in model.entities.iter().enumerate() {
-                if !e.fixture {
-                    let p = model.poses[k].translation.vector;
-                    let (lo, hi) = model.aabb(k);
-                    eprintln!(
-                        "obj {} {} pos {:.3?} lo {:.3?} hi {:.3?} tilt {:.3}",
-                        self.status.phase,
-                        e.name,
-                        p.as_slice(),
-                        lo.as_slice(),
-                        hi.as_slice(),
-                        (model.poses[k].rotation * nalgebra::Vector3::z()).z.acos()
-                    );
-                }
-            }
+        self.trace.at_step(self.steps);
+        self.steps += 1;
+        if self.trace.objects() {
+            self.trace_objects(&model);
         }
         loop {
             if self.skill.is_none() {
@@ -385,8 +410,13 @@ impl Controller for ScriptedExpert {
                 }
             }
             let skill = self.skill.as_mut().expect("set above");
-            let out = skill.step(&self.scene, &model);
-            self.status.phase = skill.phase_name();
+            let out = skill.step(&self.scene, &model, &mut self.trace);
+            let phase = skill.phase_name();
+            if self.trace.on() && phase != self.status.phase {
+                let plan_step = self.pointer;
+                self.trace.emit(|| Event::Phase { plan_step, phase });
+            }
+            self.status.phase = phase;
             self.status.retries = skill.retries();
             match out {
                 skills::Out::Act(a) => {

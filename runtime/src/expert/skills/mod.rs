@@ -20,6 +20,7 @@ pub mod side_entry;
 pub mod target;
 
 use super::model::Model;
+use super::trace::Trace;
 use super::Task;
 use crate::obs::Action;
 use crate::sim::geometry::V3;
@@ -137,9 +138,9 @@ impl Skill {
         }
     }
 
-    pub fn step(&mut self, scene: &Scene, m: &Model) -> Out {
+    pub fn step(&mut self, scene: &Scene, m: &Model, tr: &mut Trace) -> Out {
         // A dropped object is picked up again (a bounded number of times).
-        let out = self.step_inner(scene, m);
+        let out = self.step_inner(scene, m, tr);
         if let Out::Dropped = out {
             let (place, drops) = match self {
                 Skill::Place(p) => (p.again(), 0),
@@ -154,19 +155,19 @@ impl Skill {
             }
             let pick = pick_for(scene, m, place.object().to_string(), place.into_target());
             *self = Skill::PickPlace(Box::new(PickPlace::new(Some(pick), place, drops + 1)));
-            return self.step_inner(scene, m);
+            return self.step_inner(scene, m, tr);
         }
         out
     }
 
-    fn step_inner(&mut self, scene: &Scene, m: &Model) -> Out {
+    fn step_inner(&mut self, scene: &Scene, m: &Model, tr: &mut Trace) -> Out {
         match self {
-            Skill::Pick(p) => p.step(m),
-            Skill::Place(p) => p.step(scene, m),
-            Skill::PickPlace(pp) => pp.step(scene, m),
-            Skill::Push(p) => p.step(scene, m),
-            Skill::Articulate(a) => a.step(scene, m),
-            Skill::Rotate(r) => r.step(scene, m),
+            Skill::Pick(p) => p.step(m, tr),
+            Skill::Place(p) => p.step(scene, m, tr),
+            Skill::PickPlace(pp) => pp.step(scene, m, tr),
+            Skill::Push(p) => p.step(scene, m, tr),
+            Skill::Articulate(a) => a.step(scene, m, tr),
+            Skill::Rotate(r) => r.step(scene, m, tr),
         }
     }
 }

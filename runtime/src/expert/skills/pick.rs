@@ -8,6 +8,7 @@ use super::motion::{
 use super::Out;
 use crate::expert::grasp::{self, Grasp};
 use crate::expert::model::Model;
+use crate::expert::trace::{Event, Trace};
 use crate::sim::geometry::{self, V3};
 use nalgebra::Vector3;
 
@@ -81,36 +82,36 @@ impl Pick {
         self.tries
     }
 
-    pub fn step(&mut self, m: &Model) -> Out {
+    pub fn step(&mut self, m: &Model, tr: &mut Trace) -> Out {
         let Some(i) = m.index(&self.obj) else {
             return Out::GiveUp;
         };
         self.t += 1;
         match self.phase {
-            PickPhase::Plan => self.plan(m, i),
-            PickPhase::Approach => self.approach(m),
-            PickPhase::Descend => self.descend(m, i),
-            PickPhase::Close => self.close(m, i),
-            PickPhase::Lift => self.lift(m, i),
-            PickPhase::Retry => self.retry(m, i),
+            PickPhase::Plan => self.plan(m, i, tr),
+            PickPhase::Approach => self.approach(m, tr),
+            PickPhase::Descend => self.descend(m, i, tr),
+            PickPhase::Close => self.close(m, i, tr),
+            PickPhase::Lift => self.lift(m, i, tr),
+            PickPhase::Retry => self.retry(m, i, tr),
         }
     }
 
     /// Plan the grasp, the pre-grasp point and the travel height, then approach.
-    fn plan(&mut self, m: &Model, i: usize) -> Out {
+    fn plan(&mut self, m: &Model, i: usize, tr: &mut Trace) -> Out {
         self.stuck = 0;
-        let Some(g) = self.choose_grasp(m, i) else {
+        let Some(g) = self.choose_grasp(m, i, tr) else {
             return Out::GiveUp;
         };
         (self.pre, self.zt) = Self::pre_grasp(m, i, &g);
         self.grasp = Some(g);
         self.go(PickPhase::Approach);
-        self.step(m)
+        self.step(m, tr)
     }
 
     /// The grasp of object `i`: its handle's, if one is preferred and the arm reaches it
     /// well, else an ordinary grasp.
-    fn choose_grasp(&self, m: &Model, i: usize) -> Option<Grasp> {
+    fn choose_grasp(&self, m: &Model, i: usize, tr: &mut Trace) -> Option<Grasp> {
         // A handle grasp only where the arm reaches it well (the hand horizontal
         // low over the table); the last try falls back to the ordinary grasps.
         // Of the two rolls of the hand, the one that keeps the wrist up (its link
@@ -134,13 +135,11 @@ impl Pick {
                 }
             })
             .filter(|(g, c)| {
-                if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
-                    eprintln!(
-                        "pick handle {:.3?} phi {:.2} reach cost {c:.4}",
-                        g.pos.as_slice(),
-                        g.phi
-                    );
-                }
+                tr.emit(|| Event::HandleGrasp {
+                    pos: g.pos.into(),
+                    phi: g.phi,
+                    reach_cost: *c,
+                });
                 *c < 0.01
             })
             .map(|(g, _)| g);
@@ -179,25 +178,22 @@ impl Pick {
     }
 
     /// To the pre-grasp point at the travel height, the hand turned as planned.
-    fn approach(&mut self, m: &Model) -> Out {
+    fn approach(&mut self, m: &Model, tr: &mut Trace) -> Out {
         let g = self.grasp.expect("planned");
-        if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
-            eprintln!(
-                "pick approach t {} {:?} pre {:.3?} grasp {:.3?} phi {:.2} tcp {:.3?} zt {:.3}",
-                self.t,
-                g.kind,
-                self.pre.as_slice(),
-                g.pos.as_slice(),
-                g.phi,
-                m.tcp.translation.vector.as_slice(),
-                self.zt
-            );
-        }
+        tr.emit(|| Event::PickApproach {
+            t: self.t,
+            kind: g.kind,
+            pre: self.pre.into(),
+            grasp: g.pos.into(),
+            phi: g.phi,
+            tcp: m.tcp.translation.vector.into(),
+            travel_z: self.zt,
+        });
         let q = g.rotation();
         let w = travel(m, &self.pre, self.zt);
         if dist(m, &self.pre) < 0.012 && rot_err(m, &q) < 0.06 {
             self.go(PickPhase::Descend);
-            return self.step(m);
+            return self.step(m, tr);
         }
         // In place but the wrist cannot turn there (joint 7 at its limit): the same
         // grasp with the fingers swapped is half a turn away the other way.
@@ -216,23 +212,20 @@ impl Pick {
     }
 
     /// Down to the grasp point, slower for the last 3 cm.
-    fn descend(&mut self, m: &Model, i: usize) -> Out {
+    fn descend(&mut self, m: &Model, i: usize, tr: &mut Trace) -> Out {
         let g = self.grasp.expect("planned");
-        if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
-            eprintln!(
-                "pick descend t {} grasp {:.3?} tcp {:.3?} obj {:.3?} grip {:.4}",
-                self.t,
-                g.pos.as_slice(),
-                m.tcp.translation.vector.as_slice(),
-                m.poses[i].translation.vector.as_slice(),
-                m.gripper
-            );
-        }
+        tr.emit(|| Event::PickDescend {
+            t: self.t,
+            grasp: g.pos.into(),
+            tcp: m.tcp.translation.vector.into(),
+            object: m.poses[i].translation.vector.into(),
+            gripper: m.gripper,
+        });
         let q = g.rotation();
         if dist(m, &g.pos) < 0.004 || self.t > 40 {
             self.closing = FingersClosing::new(m.gripper);
             self.go(PickPhase::Close);
-            return self.step(m);
+            return self.step(m, tr);
         }
         let v = if m.tcp.translation.vector.z - g.pos.z > 0.03 {
             0.4
@@ -243,24 +236,24 @@ impl Pick {
     }
 
     /// Close until the fingers stop; nothing between them is a miss (retry).
-    fn close(&mut self, m: &Model, i: usize) -> Out {
+    fn close(&mut self, m: &Model, i: usize, tr: &mut Trace) -> Out {
         let g = self.grasp.expect("planned");
         let q = g.rotation();
         if self.closing.stopped(m.gripper, self.t) {
             if m.gripper < 0.0015 {
                 self.go(PickPhase::Retry);
-                return self.step(m);
+                return self.step(m, tr);
             }
             self.obj_z0 = m.poses[i].translation.vector.z;
             self.go(PickPhase::Lift);
-            return self.step(m);
+            return self.step(m, tr);
         }
         Out::Act(servo(m, &g.pos, &q, CLOSE, 0.1))
     }
 
     /// Lift; done once risen the lift height with the object following the hand, a retry
     /// if it stays behind or the fingers closed on nothing.
-    fn lift(&mut self, m: &Model, i: usize) -> Out {
+    fn lift(&mut self, m: &Model, i: usize, tr: &mut Trace) -> Out {
         let g = self.grasp.expect("planned");
         let q = g.rotation();
         let top = g.pos + Vector3::new(0.0, 0.0, self.lift);
@@ -275,25 +268,24 @@ impl Pick {
                 }
             } else {
                 self.go(PickPhase::Retry);
-                return self.step(m);
+                return self.step(m, tr);
             }
         }
         if self.t > 40 {
             self.go(PickPhase::Retry);
-            return self.step(m);
+            return self.step(m, tr);
         }
         Out::Act(servo(m, &top, &q, CLOSE, 0.3))
     }
 
     /// Open and back up to the pre-grasp height, then plan again (at most three times).
-    fn retry(&mut self, m: &Model, i: usize) -> Out {
-        if self.t == 1 && std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
-            eprintln!(
-                "pick retry: tcp {:.3?} obj {:.3?} grip {:.4}",
-                m.tcp.translation.vector.as_slice(),
-                m.poses[i].translation.vector.as_slice(),
-                m.gripper
-            );
+    fn retry(&mut self, m: &Model, i: usize, tr: &mut Trace) -> Out {
+        if self.t == 1 {
+            tr.emit(|| Event::PickRetry {
+                tcp: m.tcp.translation.vector.into(),
+                object: m.poses[i].translation.vector.into(),
+                gripper: m.gripper,
+            });
         }
         let up = Vector3::new(
             m.tcp.translation.vector.x,
@@ -306,7 +298,7 @@ impl Pick {
                 return Out::GiveUp;
             }
             self.go(PickPhase::Plan);
-            return self.step(m);
+            return self.step(m, tr);
         }
         let q = m.tcp.rotation;
         Out::Act(servo(m, &up, &q, OPEN, 0.3))

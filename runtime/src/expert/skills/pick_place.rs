@@ -5,6 +5,7 @@ use super::pick::Pick;
 use super::place::Place;
 use super::Out;
 use crate::expert::model::Model;
+use crate::expert::trace::Trace;
 use nsvla_compiler::scene::model::Scene;
 
 /// Pick then place (a place whose object is not in the hand).
@@ -39,13 +40,13 @@ impl PickPlace {
         self.pick.as_ref().map(|p| p.tries()).unwrap_or(0)
     }
 
-    pub fn step(&mut self, scene: &Scene, m: &Model) -> Out {
+    pub fn step(&mut self, scene: &Scene, m: &Model, tr: &mut Trace) -> Out {
         if let Some(p) = &mut self.pick {
-            match p.step(m) {
+            match p.step(m, tr) {
                 Out::Done { .. } => self.pick = None,
                 other => return other,
             }
         }
-        self.place.step(scene, m)
+        self.place.step(scene, m, tr)
     }
 }

@@ -7,6 +7,7 @@ use super::shape::extents_along;
 use super::target::resolve_target;
 use super::Out;
 use crate::expert::model::{self, Model};
+use crate::expert::trace::{Event, Trace};
 use crate::sim::arm::FINGER_HALF;
 use crate::sim::geometry::{Quat, V3};
 use nalgebra::Vector3;
@@ -135,7 +136,7 @@ impl Push {
         }
     }
 
-    pub fn step(&mut self, scene: &Scene, m: &Model) -> Out {
+    pub fn step(&mut self, scene: &Scene, m: &Model, tr: &mut Trace) -> Out {
         let Some(i) = m.index(&self.obj) else {
             return Out::GiveUp;
         };
@@ -146,18 +147,15 @@ impl Push {
         let (lo, _) = m.aabb(i);
         let push_z = lo.z.max(m.surface_z) + 0.0125;
         let goal = tgt.point;
-        if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
-            eprintln!(
-                "push {:?} t {} turn {:.2} obj {:.3?} goal {:.3?} tcp {:.3?} region {:?}",
-                self.phase,
-                self.t,
-                self.turn,
-                m.poses[i].translation.vector.as_slice(),
-                goal.as_slice(),
-                m.tcp.translation.vector.as_slice(),
-                tgt.region.map(|b| (b.center(), b.half))
-            );
-        }
+        tr.emit(|| Event::Push {
+            phase: self.phase_name(),
+            t: self.t,
+            turn: self.turn,
+            object: m.poses[i].translation.vector.into(),
+            goal: goal.into(),
+            tcp: m.tcp.translation.vector.into(),
+            region: tgt.region.map(|b| (b.center().into(), b.half.into())),
+        });
         match self.phase {
             PushPhase::Approach => {
                 if self.t == 1 {
@@ -170,7 +168,7 @@ impl Push {
                 }
                 if dist(m, &p) < 0.006 || self.t > 120 {
                     self.go(PushPhase::Push);
-                    return self.step(scene, m);
+                    return self.step(scene, m, tr);
                 }
                 let w = travel(m, &p, self.zt);
                 Out::Act(servo(m, &w, &q, CLOSE, 0.6))
@@ -189,7 +187,7 @@ impl Push {
                     let p = m.tcp.translation.vector;
                     self.retreat_to = Vector3::new(p.x, p.y, p.z + 0.08);
                     self.go(PushPhase::Retreat);
-                    return self.step(scene, m);
+                    return self.step(scene, m, tr);
                 }
                 // A turned push bends back toward the straight line once that is free; a
                 // push that stalls (the object blocked) tries another direction.

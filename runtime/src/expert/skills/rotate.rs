@@ -6,6 +6,7 @@ use super::pick::Pick;
 use super::place::Place;
 use super::Out;
 use crate::expert::model::Model;
+use crate::expert::trace::Trace;
 use crate::sim::geometry::{self, V3};
 use nalgebra::{UnitQuaternion, Vector3};
 use nsvla_compiler::scene::model::Scene;
@@ -47,9 +48,9 @@ impl Rotate {
         }
     }
 
-    pub fn step(&mut self, scene: &Scene, m: &Model) -> Out {
+    pub fn step(&mut self, scene: &Scene, m: &Model, tr: &mut Trace) -> Out {
         if let Some(p) = &mut self.pick {
-            match p.step(m) {
+            match p.step(m, tr) {
                 Out::Done { .. } => {
                     self.pick = None;
                     self.twist = Some((0, geometry::yaw_of(&m.tcp.rotation)));
@@ -70,7 +71,7 @@ impl Rotate {
             self.put = Some(Place::at_point(self.object.clone(), self.home));
         }
         match &mut self.put {
-            Some(p) => p.step(scene, m),
+            Some(p) => p.step(scene, m, tr),
             None => Out::GiveUp,
         }
     }

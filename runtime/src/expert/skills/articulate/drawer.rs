@@ -8,6 +8,7 @@ use crate::expert::skills::motion::{
     dist, grip_for, path_top, rot_err, servo, travel, FingersClosing, CLOSE, OPEN, PUSH_PITCH, TIP,
 };
 use crate::expert::skills::Out;
+use crate::expert::trace::{Event, Trace};
 use crate::sim::arm::FINGER_HALF;
 use crate::sim::geometry::{self, Quat, V3};
 use nalgebra::Vector3;
@@ -26,18 +27,18 @@ struct DrawerGrip {
 }
 
 impl Articulate {
-    pub(super) fn drawer(&mut self, m: &Model, j: Joint) -> Out {
-        let Some(g) = self.drawer_grip(m, j) else {
+    pub(super) fn drawer(&mut self, m: &Model, j: Joint, tr: &mut Trace) -> Out {
+        let Some(g) = self.drawer_grip(m, j, tr) else {
             return Out::GiveUp;
         };
         self.rot = g.rot;
         match self.phase {
-            ArtPhase::Approach => self.drawer_approach(m, j, &g),
-            ArtPhase::Engage => self.drawer_engage(m, j, &g),
-            ArtPhase::Close => self.drawer_close(m, j, &g),
-            ArtPhase::Move => self.drawer_move(m, j, &g),
-            ArtPhase::Release => self.drawer_release(m, j, &g),
-            ArtPhase::Back => self.drawer_back(m, j),
+            ArtPhase::Approach => self.drawer_approach(m, j, &g, tr),
+            ArtPhase::Engage => self.drawer_engage(m, j, &g, tr),
+            ArtPhase::Close => self.drawer_close(m, j, &g, tr),
+            ArtPhase::Move => self.drawer_move(m, j, &g, tr),
+            ArtPhase::Release => self.drawer_release(m, j, &g, tr),
+            ArtPhase::Back => self.drawer_back(m, j, tr),
             ArtPhase::Up => {
                 if dist(m, &self.back_to) < 0.015 || self.t > 25 {
                     return Out::Done { held: None };
@@ -53,7 +54,7 @@ impl Articulate {
     /// bar's front with the side of the closed fingers, the hand pointing down (a
     /// horizontal hand is ~19 cm tall across its fingers and cannot get down to a bottom
     /// drawer). `None` if the part has no box.
-    fn drawer_grip(&mut self, m: &Model, j: Joint) -> Option<DrawerGrip> {
+    fn drawer_grip(&mut self, m: &Model, j: Joint, tr: &mut Trace) -> Option<DrawerGrip> {
         let Joint { i, k, goal, .. } = j;
         let cat = m.entities[i].cat.expect("checked");
         let spec = &cat.joints[k];
@@ -107,16 +108,15 @@ impl Articulate {
             e.z = e.z.max(floor);
             (rot, e, e - a * 0.04)
         };
-        if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
-            eprintln!(
-                "drawer {:?} t {} q {q:.3} goal {goal:.3} hc {:.3?} engage {:.3?} tcp {:.3?}",
-                self.phase,
-                self.t,
-                hc.as_slice(),
-                engage.as_slice(),
-                m.tcp.translation.vector.as_slice()
-            );
-        }
+        tr.emit(|| Event::Drawer {
+            phase: self.phase_name(),
+            t: self.t,
+            q,
+            goal,
+            handle: hc.into(),
+            engage: engage.into(),
+            tcp: m.tcp.translation.vector.into(),
+        });
         Some(DrawerGrip {
             axis_w,
             a,
@@ -128,7 +128,7 @@ impl Articulate {
     }
 
     /// To the point before the handle: the hand turned while high, then in level with it.
-    fn drawer_approach(&mut self, m: &Model, j: Joint, g: &DrawerGrip) -> Out {
+    fn drawer_approach(&mut self, m: &Model, j: Joint, g: &DrawerGrip, tr: &mut Trace) -> Out {
         let (rot, pre) = (&g.rot, &g.pre);
         if j.done && self.t == 1 {
             return Out::Done { held: None };
@@ -150,7 +150,7 @@ impl Articulate {
         };
         if dist(m, pre) < 0.01 && rot_err(m, rot) < 0.05 {
             self.go(ArtPhase::Engage);
-            return self.step_again(m, j);
+            return self.step_again(m, j, tr);
         }
         if self.t > 160 {
             return Out::GiveUp;
@@ -161,7 +161,7 @@ impl Articulate {
 
     /// Onto the handle: the open fingers around the bar (then close), or the closed
     /// fingers against its front (then push).
-    fn drawer_engage(&mut self, m: &Model, j: Joint, g: &DrawerGrip) -> Out {
+    fn drawer_engage(&mut self, m: &Model, j: Joint, g: &DrawerGrip, tr: &mut Trace) -> Out {
         let grip = if self.open { grip_for(0.02) } else { CLOSE };
         if dist(m, &g.engage) < 0.004 || self.t > 40 {
             if self.open {
@@ -170,25 +170,25 @@ impl Articulate {
             } else {
                 self.go(ArtPhase::Move);
             }
-            return self.step_again(m, j);
+            return self.step_again(m, j, tr);
         }
         Out::Act(servo(m, &g.engage, &g.rot, grip, 0.12))
     }
 
     /// Close on the bar until the fingers stop.
-    fn drawer_close(&mut self, m: &Model, j: Joint, g: &DrawerGrip) -> Out {
+    fn drawer_close(&mut self, m: &Model, j: Joint, g: &DrawerGrip, tr: &mut Trace) -> Out {
         if self.closing.stopped(m.gripper, self.t) {
             self.go(ArtPhase::Move);
-            return self.step_again(m, j);
+            return self.step_again(m, j, tr);
         }
         Out::Act(servo(m, &g.engage, &g.rot, CLOSE, 0.05))
     }
 
     /// Pull or push the handle along the axis until the joint is at its goal.
-    fn drawer_move(&mut self, m: &Model, j: Joint, g: &DrawerGrip) -> Out {
+    fn drawer_move(&mut self, m: &Model, j: Joint, g: &DrawerGrip, tr: &mut Trace) -> Out {
         if j.done || self.t > 120 {
             self.go(ArtPhase::Release);
-            return self.step_again(m, j);
+            return self.step_again(m, j, tr);
         }
         // The engage point moves with the drawer: aim at where it will be at the goal,
         // pressing a little further when pushing.
@@ -199,11 +199,11 @@ impl Articulate {
     }
 
     /// Open the fingers where the hand is.
-    fn drawer_release(&mut self, m: &Model, j: Joint, g: &DrawerGrip) -> Out {
+    fn drawer_release(&mut self, m: &Model, j: Joint, g: &DrawerGrip, tr: &mut Trace) -> Out {
         if self.t > 4 {
             self.back_to = m.tcp.translation.vector - g.a * 0.07;
             self.go(ArtPhase::Back);
-            return self.step_again(m, j);
+            return self.step_again(m, j, tr);
         }
         Out::Act(servo(
             m,
@@ -215,11 +215,11 @@ impl Articulate {
     }
 
     /// Back off the handle, away from the cabinet.
-    fn drawer_back(&mut self, m: &Model, j: Joint) -> Out {
+    fn drawer_back(&mut self, m: &Model, j: Joint, tr: &mut Trace) -> Out {
         if dist(m, &self.back_to) < 0.01 || self.t > 25 {
             self.back_to.z += 0.08;
             self.go(ArtPhase::Up);
-            return self.step_again(m, j);
+            return self.step_again(m, j, tr);
         }
         Out::Act(servo(m, &self.back_to, &self.rot, OPEN, 0.2))
     }

@@ -5,6 +5,7 @@ use super::{ArtPhase, Articulate, Joint};
 use crate::expert::model::{self, down_with_closing, Model};
 use crate::expert::skills::motion::{dist, path_top, rot_err, servo, travel, CLOSE, TIP};
 use crate::expert::skills::Out;
+use crate::expert::trace::{Event, Trace};
 use crate::sim::arm::FINGER_HALF;
 use crate::sim::geometry::{Quat, V3};
 use nalgebra::{Point3, Vector3};
@@ -25,21 +26,21 @@ struct Lever {
 
 impl Articulate {
     /// Hinges: push the part's lever point around the hinge toward the goal angle.
-    pub(super) fn hinge(&mut self, m: &Model, j: Joint) -> Out {
-        let Some(l) = self.lever(m, j) else {
+    pub(super) fn hinge(&mut self, m: &Model, j: Joint, tr: &mut Trace) -> Out {
+        let Some(l) = self.lever(m, j, tr) else {
             return Out::GiveUp;
         };
         self.rot = l.rot;
         match self.phase {
             ArtPhase::Approach | ArtPhase::Engage | ArtPhase::Close => {
-                self.hinge_approach(m, j, &l)
+                self.hinge_approach(m, j, &l, tr)
             }
             ArtPhase::Move => {
                 if j.done || self.t > 160 {
                     let p = m.tcp.translation.vector;
                     self.back_to = p - l.v * 0.04;
                     self.go(ArtPhase::Back);
-                    return self.step_again(m, j);
+                    return self.step_again(m, j, tr);
                 }
                 // Press into the lever and along the arc.
                 let target = l.behind + l.v * 0.02;
@@ -49,7 +50,7 @@ impl Articulate {
                 if dist(m, &self.back_to) < 0.01 || self.t > 20 {
                     self.back_to.z += 0.08;
                     self.go(ArtPhase::Up);
-                    return self.step_again(m, j);
+                    return self.step_again(m, j, tr);
                 }
                 Out::Act(servo(m, &self.back_to, &l.rot, CLOSE, 0.2))
             }
@@ -66,7 +67,7 @@ impl Articulate {
     /// contact on it: the point of the lever farthest from the axis, 70% of the way out,
     /// met low enough, clear of everything else under the closed fingers. `None` if the
     /// part has no box.
-    fn lever(&self, m: &Model, j: Joint) -> Option<Lever> {
+    fn lever(&self, m: &Model, j: Joint, tr: &mut Trace) -> Option<Lever> {
         let Joint { i, k, goal, .. } = j;
         let cat = m.entities[i].cat.expect("checked");
         let spec = &cat.joints[k];
@@ -130,9 +131,22 @@ impl Articulate {
         let z = c.z.max(lever.lo.z + 0.01).max(floor);
         let behind = Vector3::new(contact.x, contact.y, z) - v * standoff;
         let pre = behind - v * 0.04;
-        if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
-            eprintln!("hinge q {q:.3} goal {goal:.3} pivot {:.3?} far {:.3?} contact {:.3?} v {:.3?} behind {:.3?} pre {:.3?} tcp {:.3?} rot_err {:.3} q {:.2?} zt {:.3} phase {:?} t {}", pivot.as_slice(), far.as_slice(), contact.as_slice(), v.as_slice(), behind.as_slice(), pre.as_slice(), m.tcp.translation.vector.as_slice(), rot_err(m, &rot), m.q.as_slice(), self.zt, self.phase, self.t);
-        }
+        tr.emit(|| Event::Hinge {
+            phase: self.phase_name(),
+            t: self.t,
+            q,
+            goal,
+            pivot: pivot.into(),
+            far: far.into(),
+            contact: contact.into(),
+            v: v.into(),
+            behind: behind.into(),
+            pre: pre.into(),
+            tcp: m.tcp.translation.vector.into(),
+            rot_err: rot_err(m, &rot),
+            joints: m.q.as_slice().to_vec(),
+            travel_z: self.zt,
+        });
         Some(Lever {
             rot,
             z,
@@ -145,7 +159,7 @@ impl Articulate {
     /// To the point before the contact, down beside the lever only with the hand turned as
     /// planned (a long hand still turning sweeps into the door); a hand that does not turn
     /// there (the wrist at its limit) flips its closing axis half a turn.
-    fn hinge_approach(&mut self, m: &Model, j: Joint, l: &Lever) -> Out {
+    fn hinge_approach(&mut self, m: &Model, j: Joint, l: &Lever, tr: &mut Trace) -> Out {
         let (rot, pre) = (&l.rot, &l.pre);
         if j.done && self.t <= 1 {
             return Out::Done { held: None };
@@ -156,7 +170,7 @@ impl Articulate {
         }
         if dist(m, pre) < 0.008 && rot_err(m, rot) < 0.06 {
             self.go(ArtPhase::Move);
-            return self.step_again(m, j);
+            return self.step_again(m, j, tr);
         }
         if self.t > 160 {
             return Out::GiveUp;

@@ -11,6 +11,7 @@ mod prepare;
 use super::motion::FingersClosing;
 use super::Out;
 use crate::expert::model::Model;
+use crate::expert::trace::Trace;
 use crate::sim::catalog::Threshold;
 use crate::sim::geometry::{Quat, V3};
 use nsvla_compiler::scene::model::Scene;
@@ -187,7 +188,7 @@ impl Articulate {
         }
     }
 
-    pub fn step(&mut self, scene: &Scene, m: &Model) -> Out {
+    pub fn step(&mut self, scene: &Scene, m: &Model, tr: &mut Trace) -> Out {
         let Some((i, k)) = joint_target(scene, m, &self.target) else {
             return Out::GiveUp;
         };
@@ -197,18 +198,18 @@ impl Articulate {
         let Some((goal, done)) = self.goal(m, i, k) else {
             return Out::GiveUp;
         };
-        self.step_again(m, Joint { i, k, goal, done })
+        self.step_again(m, Joint { i, k, goal, done }, tr)
     }
 
     /// The step of the current phase for joint `j` (again after a phase change: the
     /// geometry is recomputed, the goal is not).
-    fn step_again(&mut self, m: &Model, j: Joint) -> Out {
+    fn step_again(&mut self, m: &Model, j: Joint, tr: &mut Trace) -> Out {
         self.t += 1;
         let cat = m.entities[j.i].cat.expect("checked");
         if cat.joints[j.k].is_slide() {
-            self.drawer(m, j)
+            self.drawer(m, j, tr)
         } else {
-            self.hinge(m, j)
+            self.hinge(m, j, tr)
         }
     }
 }

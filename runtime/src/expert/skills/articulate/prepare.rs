@@ -7,6 +7,7 @@ use crate::expert::skills::pick::Pick;
 use crate::expert::skills::pick_place::PickPlace;
 use crate::expert::skills::place::Place;
 use crate::expert::skills::side_entry::side_entry;
+use crate::expert::trace::{Event, Trace};
 use crate::sim::geometry::{self, V3};
 use nalgebra::Vector3;
 use nsvla_compiler::scene::model::Scene;
@@ -62,19 +63,18 @@ impl Articulate {
         m: &Model,
         target: &str,
         object: &str,
+        tr: &mut Trace,
     ) -> Option<PickPlace> {
         let (_, i, k, goal) = Self::full_pull(scene, m, target)?;
         let j = m.index(object)?;
         let (olo, ohi) = m.aabb(j);
         // Room for the hand beside the object's rim.
         let over = |lo: V3, hi: V3| drawer_over(m, i, k, goal, lo, hi, 0.04);
-        let debug = std::env::var_os("NSVLA_EXPERT_DEBUG").is_some();
-        if debug {
-            eprintln!(
-                "clear_from_under {object}: drawer goal {goal:.3} over {}",
-                over(olo, ohi)
-            );
-        }
+        tr.emit(|| Event::ClearFromUnder {
+            object: object.to_string(),
+            drawer_goal: goal,
+            over: over(olo, ohi),
+        });
         if !over(olo, ohi) {
             return None;
         }
@@ -124,9 +124,10 @@ impl Articulate {
                 break;
             }
         }
-        if debug {
-            eprintln!("clear_from_under {object}: spot {:.3?}", best.map(|b| b.1));
-        }
+        tr.emit(|| Event::ClearSpot {
+            object: object.to_string(),
+            spot: best.map(|b| b.1.into()),
+        });
         let (_, p) = best?;
         let place = Place::at_point(object.to_string(), p);
         Some(PickPlace::new(

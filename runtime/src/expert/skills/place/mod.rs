@@ -13,6 +13,7 @@ use super::side_entry::{side_entry, SideEntry};
 use super::target::{resolve_target, Target};
 use super::Out;
 use crate::expert::model::{self, Model};
+use crate::expert::trace::{Event, Trace};
 use crate::sim::geometry::{self, Obb, Quat, V3};
 use nalgebra::{UnitQuaternion, Vector3};
 use nsvla_compiler::scene::model::Scene;
@@ -134,7 +135,7 @@ impl Place {
 
     /// Plan the release: where the TCP goes (over the target point, at the release height),
     /// the hand's orientation there, the travel height and the retreat point.
-    fn plan(&mut self, scene: &Scene, m: &Model) -> Option<()> {
+    fn plan(&mut self, scene: &Scene, m: &Model, tr: &mut Trace) -> Option<()> {
         let i = m.index(&self.obj)?;
         let tgt = match self.fixed {
             Some(p) => Target {
@@ -149,7 +150,7 @@ impl Place {
         // A hand held horizontally (a handle grasp) slides the object into a cavity.
         if self.inside && !tgt.moving && (m.tcp.rotation * Vector3::z()).z.abs() < 0.4 {
             if let Some(se) = side_entry(scene, m, &self.target) {
-                return self.plan_side(m, i, &tgt, se);
+                return self.plan_side(m, i, &tgt, se, tr);
             }
         }
         let tcp = m.tcp;
@@ -162,7 +163,8 @@ impl Place {
         if let (Some(b), false) = (&tgt.region, tgt.on_object) {
             tgt.point = slot_point(m, i, b, self.slot, self.slots);
             if self.inside {
-                tgt.point = open_point(m, i, b, tgt.point, (hlo - o_after, hhi - o_after));
+                let foot = (hlo - o_after, hhi - o_after);
+                tgt.point = open_point(m, i, b, tgt.point, foot, tr);
             }
         }
         // Orientation: keep the grasp, but turn the object to fit a narrow region.
@@ -187,9 +189,14 @@ impl Place {
         // when it is above the support-based height.
         release = release.max(floor);
         self.goal = Vector3::new(xy.x, xy.y, release);
-        if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
-            eprintln!("place plan point {:.3?} goal {:.3?} support {support:.3} floor {floor:.3} hang {hang:.3} phi {:.2}", tgt.point.as_slice(), self.goal.as_slice(), model::closing_angle(&rot));
-        }
+        tr.emit(|| Event::PlacePlan {
+            point: tgt.point.into(),
+            goal: self.goal.into(),
+            support,
+            floor,
+            hang,
+            phi: model::closing_angle(&rot),
+        });
         self.point = tgt.point;
         self.rot = rot;
         self.zt = (path_top(m, &tp, &self.goal, 0.06, &[i]) - hang + 0.035)
@@ -333,44 +340,46 @@ impl Place {
         m.gripper < 0.0008 || (off - self.grip_offset).norm() > 0.04
     }
 
-    pub fn step(&mut self, scene: &Scene, m: &Model) -> Out {
+    pub fn step(&mut self, scene: &Scene, m: &Model, tr: &mut Trace) -> Out {
         self.t += 1;
         if matches!(self.phase, PlacePhase::Lift | PlacePhase::Carry) && self.dropped(m) {
             return Out::Dropped;
         }
         match self.phase {
             PlacePhase::Plan => {
-                if self.plan(scene, m).is_none() {
+                if self.plan(scene, m, tr).is_none() {
                     return Out::GiveUp;
                 }
                 self.go(PlacePhase::Lift);
-                self.step(scene, m)
+                self.step(scene, m, tr)
             }
-            PlacePhase::Lift => self.lift(scene, m),
-            PlacePhase::Carry => self.carry(scene, m),
-            PlacePhase::Lower if self.side.is_some() => self.lower_to_opening(scene, m),
-            PlacePhase::Slide => self.slide(scene, m),
-            PlacePhase::Lower => self.lower(scene, m),
-            PlacePhase::Release => self.release(scene, m),
-            PlacePhase::Retreat if self.side.is_some() && !self.backed => self.back_out(scene, m),
+            PlacePhase::Lift => self.lift(scene, m, tr),
+            PlacePhase::Carry => self.carry(scene, m, tr),
+            PlacePhase::Lower if self.side.is_some() => self.lower_to_opening(scene, m, tr),
+            PlacePhase::Slide => self.slide(scene, m, tr),
+            PlacePhase::Lower => self.lower(scene, m, tr),
+            PlacePhase::Release => self.release(scene, m, tr),
+            PlacePhase::Retreat if self.side.is_some() && !self.backed => {
+                self.back_out(scene, m, tr)
+            }
             PlacePhase::Retreat => self.retreat(m),
         }
     }
 
     /// Straight up to the travel height.
-    fn lift(&mut self, scene: &Scene, m: &Model) -> Out {
+    fn lift(&mut self, scene: &Scene, m: &Model, tr: &mut Trace) -> Out {
         let p = m.tcp.translation.vector;
         let up = Vector3::new(p.x, p.y, self.zt);
         if p.z > self.zt - 0.015 || self.t > 40 {
             self.go(PlacePhase::Carry);
-            return self.step(scene, m);
+            return self.step(scene, m, tr);
         }
         Out::Act(servo(m, &up, &m.tcp.rotation.clone(), CLOSE, 0.5))
     }
 
     /// Across at the travel height to above the goal (or the side entry's entry point),
     /// turning the hand as planned.
-    fn carry(&mut self, scene: &Scene, m: &Model) -> Out {
+    fn carry(&mut self, scene: &Scene, m: &Model, tr: &mut Trace) -> Out {
         let over = match self.side {
             Some((_, entry)) => entry,
             None => {
@@ -383,14 +392,14 @@ impl Place {
             self.last_z = m.tcp.translation.vector.z;
             self.stall = 0;
             self.go(PlacePhase::Lower);
-            return self.step(scene, m);
+            return self.step(scene, m, tr);
         }
         Out::Act(servo(m, &above, &self.rot, CLOSE, 0.7))
     }
 
     /// Down to the release height, until there, the object down on its support, or the
     /// hand stalls.
-    fn lower(&mut self, scene: &Scene, m: &Model) -> Out {
+    fn lower(&mut self, scene: &Scene, m: &Model, tr: &mut Trace) -> Out {
         self.track(m);
         let z = m.tcp.translation.vector.z;
         if z < self.last_z - 0.001 {
@@ -406,7 +415,7 @@ impl Place {
             .is_some_and(|i| m.aabb(i).0.z <= self.support + 0.003);
         if dist(m, &self.goal) < 0.005 || landed || (self.stall >= 3 && self.t > 5) || self.t > 60 {
             self.go(PlacePhase::Release);
-            return self.step(scene, m);
+            return self.step(scene, m, tr);
         }
         // The last centimetres into a container slowly: a thin-walled object pressed
         // onto a thin floor by the moving hand can be pushed through it.
@@ -421,12 +430,12 @@ impl Place {
     }
 
     /// Open gently, holding still.
-    fn release(&mut self, scene: &Scene, m: &Model) -> Out {
+    fn release(&mut self, scene: &Scene, m: &Model, tr: &mut Trace) -> Out {
         let p = m.tcp.translation.vector;
         if self.t > 6 {
             self.retreat_to = Vector3::new(p.x, p.y, p.z + 0.09);
             self.go(PlacePhase::Retreat);
-            return self.step(scene, m);
+            return self.step(scene, m, tr);
         }
         // Open gently: a snap open kicks light objects.
         let g = (CLOSE - 0.5 * self.t as f64).max(OPEN);

@@ -11,6 +11,7 @@ use crate::expert::skills::shape::{bottom_radius, extents_along};
 use crate::expert::skills::side_entry::{body_boxes, SideEntry};
 use crate::expert::skills::target::Target;
 use crate::expert::skills::Out;
+use crate::expert::trace::{Event, Trace};
 use crate::sim::geometry::{self, V3};
 use nalgebra::{UnitQuaternion, Vector3};
 use nsvla_compiler::scene::model::Scene;
@@ -25,6 +26,7 @@ impl Place {
         i: usize,
         tgt: &Target,
         se: SideEntry,
+        tr: &mut Trace,
     ) -> Option<()> {
         let region = tgt.region?;
         let tp = m.tcp.translation.vector;
@@ -115,20 +117,31 @@ impl Place {
             .max(release + 0.04)
             .max(tp.z);
         self.retreat_to = entry + Vector3::new(0.0, 0.0, 0.09);
-        if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
-            eprintln!("place side d {:.2?} open {:.3} back {:.3} s_goal {s_goal:.3} fwd {fwd:.3} off_d {off_d:.3} l {l_goal:.3} (centre {l0:.3}) goal {:.3?} entry {:.3?} ceiling {:.3} support {support:.3}", d.xy().as_slice(), se.open_s, se.back_s, self.goal.as_slice(), entry.as_slice(), se.ceiling);
-        }
+        tr.emit(|| Event::SideEntryPlan {
+            d: [d.x, d.y],
+            open_s: se.open_s,
+            back_s: se.back_s,
+            s_goal,
+            fwd,
+            off_d,
+            lateral: l_goal,
+            centre: l0,
+            goal: self.goal.into(),
+            entry: entry.into(),
+            ceiling: se.ceiling,
+            support,
+        });
         Some(())
     }
 
     /// Down in front of the opening, the object outside it.
-    pub(super) fn lower_to_opening(&mut self, scene: &Scene, m: &Model) -> Out {
+    pub(super) fn lower_to_opening(&mut self, scene: &Scene, m: &Model, tr: &mut Trace) -> Out {
         let entry = self.side.expect("side").1;
         if dist(m, &entry) < 0.006 || self.t > 60 {
             self.last_s = m.tcp.translation.vector.dot(&self.side.expect("side").0.d);
             self.stall = 0;
             self.go(PlacePhase::Slide);
-            return self.step(scene, m);
+            return self.step(scene, m, tr);
         }
         let v = if m.tcp.translation.vector.z - entry.z > 0.04 {
             0.35
@@ -139,7 +152,7 @@ impl Place {
     }
 
     /// In along the cavity's floor to the goal, until there or the hand stalls.
-    pub(super) fn slide(&mut self, scene: &Scene, m: &Model) -> Out {
+    pub(super) fn slide(&mut self, scene: &Scene, m: &Model, tr: &mut Trace) -> Out {
         self.track(m);
         let d = self.side.expect("side").0.d;
         let s = m.tcp.translation.vector.dot(&d);
@@ -149,19 +162,16 @@ impl Place {
             self.stall += 1;
         }
         self.last_s = s;
-        if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
-            eprintln!(
-                "place slide t {} tcp {:.3?} goal {:.3?} rot_err {:.3} q {:.2?}",
-                self.t,
-                m.tcp.translation.vector.as_slice(),
-                self.goal.as_slice(),
-                rot_err(m, &self.rot),
-                m.q.as_slice()
-            );
-        }
+        tr.emit(|| Event::PlaceSlide {
+            t: self.t,
+            tcp: m.tcp.translation.vector.into(),
+            goal: self.goal.into(),
+            rot_err: rot_err(m, &self.rot),
+            joints: m.q.as_slice().to_vec(),
+        });
         if dist(m, &self.goal) < 0.005 || (self.stall >= 4 && self.t > 6) || self.t > 80 {
             self.go(PlacePhase::Release);
-            return self.step(scene, m);
+            return self.step(scene, m, tr);
         }
         Out::Act(servo(m, &self.goal, &self.rot, CLOSE, 0.1))
     }
@@ -169,7 +179,7 @@ impl Place {
     /// Back out of the opening before going up; then up with the hand turned back to
     /// pointing down, as the next skill expects to start (of three closing angles, the one
     /// the arm reaches best).
-    pub(super) fn back_out(&mut self, scene: &Scene, m: &Model) -> Out {
+    pub(super) fn back_out(&mut self, scene: &Scene, m: &Model, tr: &mut Trace) -> Out {
         let entry = self.side.expect("side").1;
         let p = m.tcp.translation.vector;
         let out = Vector3::new(entry.x, entry.y, p.z);
@@ -193,7 +203,7 @@ impl Place {
             .expect("three");
             self.rot = down_with_closing(phi);
             self.go(PlacePhase::Retreat);
-            return self.step(scene, m);
+            return self.step(scene, m, tr);
         }
         Out::Act(servo(m, &out, &self.rot, OPEN, 0.2))
     }

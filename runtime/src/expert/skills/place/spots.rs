@@ -4,6 +4,7 @@
 
 use crate::expert::model::{self, Model};
 use crate::expert::skills::shape::footprint;
+use crate::expert::trace::{Event, Trace};
 use crate::sim::geometry::{self, Obb, V3};
 use nalgebra::{Point3, Vector3};
 
@@ -52,7 +53,7 @@ pub fn slot_point(m: &Model, i: usize, b: &Obb, slot: usize, slots: usize) -> V3
 /// cabinet's body over the back of a pulled-out drawer, the handle of the drawer above) and
 /// of the walls. `start` if it is free; the point with the most clearance if none is; `start`
 /// if every point is covered (a container entered sideways).
-pub fn open_point(m: &Model, i: usize, b: &Obb, start: V3, foot: (V3, V3)) -> V3 {
+pub fn open_point(m: &Model, i: usize, b: &Obb, start: V3, foot: (V3, V3), tr: &mut Trace) -> V3 {
     let (dlo, dhi) = foot;
     let floor = b.center().z - b.aabb_half().z;
     let overhead = |w: &model::WBox| w.lo.z > floor + 0.02;
@@ -115,30 +116,27 @@ pub fn open_point(m: &Model, i: usize, b: &Obb, start: V3, foot: (V3, V3)) -> V3
         .filter(|c| c.0 >= want)
         .min_by(|a, b| a.1.total_cmp(&b.1))
         .map(|c| c.2);
-    if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
-        eprintln!(
-            "open_point start {:.3?} foot {:.3?}..{:.3?} most room {most:.4} -> {:?}",
-            start.as_slice(),
-            dlo.xy().as_slice(),
-            dhi.xy().as_slice(),
-            best.map(|c| (c.x, c.y))
-        );
-    }
-    if std::env::var_os("NSVLA_EXPERT_DEBUG").is_some() {
-        if let Some(c) = best {
-            let (fl, fh) = (c + dlo, c + dhi);
-            for w in m.boxes.iter().filter(|w| w.entity != i && both(w)) {
-                let sx = (w.lo.x - fh.x).max(fl.x - w.hi.x);
-                let sy = (w.lo.y - fh.y).max(fl.y - w.hi.y);
-                if sx < 0.02 && sy < 0.02 {
-                    eprintln!(
-                        "  near {} part {} lo {:.3?} hi {:.3?} sx {sx:.3} sy {sy:.3}",
-                        m.entities[w.entity].name,
-                        w.part,
-                        w.lo.as_slice(),
-                        w.hi.as_slice()
-                    );
-                }
+    tr.emit(|| Event::OpenPoint {
+        start: start.into(),
+        foot_lo: [dlo.x, dlo.y],
+        foot_hi: [dhi.x, dhi.y],
+        most_room: most,
+        chosen: best.map(|c| [c.x, c.y]),
+    });
+    if let (true, Some(c)) = (tr.on(), best) {
+        let (fl, fh) = (c + dlo, c + dhi);
+        for w in m.boxes.iter().filter(|w| w.entity != i && both(w)) {
+            let sx = (w.lo.x - fh.x).max(fl.x - w.hi.x);
+            let sy = (w.lo.y - fh.y).max(fl.y - w.hi.y);
+            if sx < 0.02 && sy < 0.02 {
+                tr.emit(|| Event::OpenPointNear {
+                    entity: m.entities[w.entity].name.clone(),
+                    part: w.part,
+                    lo: w.lo.into(),
+                    hi: w.hi.into(),
+                    gap_x: sx,
+                    gap_y: sy,
+                });
             }
         }
     }
