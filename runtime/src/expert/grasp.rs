@@ -16,8 +16,8 @@ use crate::sim::arm::FINGER_TRAVEL;
 use crate::sim::geometry::{self, V3};
 use nalgebra::Vector3;
 
-/// Widest thing the fingers close across comfortably (m).
-pub const MAX_WIDTH: f64 = 0.068;
+use super::tuning::grasp::*;
+pub use super::tuning::grasp::{MAX_WIDTH, TIP_CLEARANCE};
 
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -78,9 +78,6 @@ fn dir(phi: f64) -> V3 {
     Vector3::new(phi.cos(), phi.sin(), 0.0)
 }
 
-/// Minimum TCP height above the support so the finger tips clear it (m).
-pub const TIP_CLEARANCE: f64 = 0.0125;
-
 /// What the grasp planners know of the object: its boxes, world box, yaw and origin, and
 /// the hand's current closing angle.
 struct Object<'a> {
@@ -123,16 +120,16 @@ fn plan_across(o: &Object) -> Option<Grasp> {
     let height = hi.z - lo.z;
     let support = lo.z;
     // Grasp height: the middle of flat things, near the top of tall ones.
-    let zg = if height < 0.05 {
+    let zg = if height < FLAT_HEIGHT {
         lo.z + height * 0.5
     } else {
-        hi.z - 0.025_f64.min(height * 0.3)
+        hi.z - BELOW_TOP.min(height * BELOW_TOP_FRACTION)
     };
-    let zg = zg.max(support + TIP_CLEARANCE).min(hi.z - 0.004);
+    let zg = zg.max(support + TIP_CLEARANCE).min(hi.z - MIN_BELOW_TOP);
     let band: Vec<&WBox> = boxes
         .iter()
         .copied()
-        .filter(|b| b.lo.z <= zg + 0.015 && b.hi.z >= zg - 0.015)
+        .filter(|b| b.lo.z <= zg + BAND && b.hi.z >= zg - BAND)
         .collect();
     let mut best: Option<(f64, Grasp)> = None;
     for axis in [yaw, yaw + std::f64::consts::FRAC_PI_2] {
@@ -145,18 +142,18 @@ fn plan_across(o: &Object) -> Option<Grasp> {
         let width = uhi - ulo;
         // Everything of the object the open fingers sweep must be within the band's width.
         let (alo, ahi, _, _) = extents(boxes, &origin, &u, &n);
-        if width > MAX_WIDTH || ahi - alo > 2.0 * FINGER_TRAVEL - 0.004 {
+        if width > MAX_WIDTH || ahi - alo > 2.0 * FINGER_TRAVEL - SWEEP_SPARE {
             continue;
         }
         let center = origin + u * ((ulo + uhi) / 2.0) + n * ((nlo + nhi) / 2.0);
         let phi = super::model::nearest_closing(axis, tcp_phi);
         // Prefer the narrower axis, then the one needing less wrist turn.
-        let score = width + 0.01 * geometry::wrap(phi - tcp_phi).abs();
+        let score = width + ACROSS_TURN_WEIGHT * geometry::wrap(phi - tcp_phi).abs();
         let g = Grasp {
             kind: GraspKind::Across,
             pos: Vector3::new(center.x, center.y, zg),
             phi,
-            open: ((ahi - alo) / 2.0 + 0.012).min(FINGER_TRAVEL),
+            open: ((ahi - alo) / 2.0 + OPEN_MARGIN).min(FINGER_TRAVEL),
             width,
             approach: None,
         };
@@ -175,7 +172,7 @@ fn plan_knob(o: &Object) -> Option<Grasp> {
     let top: Vec<&WBox> = boxes
         .iter()
         .copied()
-        .filter(|b| b.hi.z >= hi.z - 0.012)
+        .filter(|b| b.hi.z >= hi.z - KNOB_BAND)
         .collect();
     if top.is_empty() {
         return None;
@@ -187,25 +184,25 @@ fn plan_knob(o: &Object) -> Option<Grasp> {
         // A knob stands near the middle (a lid's); the raised end of a pan's handle,
         // far out, is no knob: held there the object tips out of the fingers.
         let kc = origin + u * ((ulo + uhi) / 2.0) + n * ((nlo + nhi) / 2.0);
-        let reach = 0.3 * (hi - lo).xy().amax();
-        if (kc - origin).xy().norm() > reach.max(0.02) {
+        let reach = KNOB_REACH * (hi - lo).xy().amax();
+        if (kc - origin).xy().norm() > reach.max(KNOB_MIN_REACH) {
             continue;
         }
-        if uhi - ulo <= 0.04 && nhi - nlo <= 0.05 {
+        if uhi - ulo <= KNOB_MAX_WIDTH && nhi - nlo <= KNOB_MAX_LENGTH {
             // The knob's own bottom: the tips must stay above what it sits on.
             let below: Vec<&WBox> = boxes
                 .iter()
                 .copied()
-                .filter(|b| b.hi.z < hi.z - 0.012)
+                .filter(|b| b.hi.z < hi.z - KNOB_BAND)
                 .collect();
             let under = below.iter().map(|b| b.hi.z).fold(lo.z, f64::max);
-            let zk = (hi.z - 0.008).max(under + TIP_CLEARANCE);
+            let zk = (hi.z - KNOB_BELOW_TOP).max(under + TIP_CLEARANCE);
             let center = origin + u * ((ulo + uhi) / 2.0) + n * ((nlo + nhi) / 2.0);
             return Some(Grasp {
                 kind: GraspKind::Knob,
                 pos: Vector3::new(center.x, center.y, zk),
                 phi: super::model::nearest_closing(axis, tcp_phi),
-                open: 0.025,
+                open: KNOB_OPEN,
                 width: uhi - ulo,
                 approach: None,
             });
@@ -226,14 +223,14 @@ fn plan_rim(model: &Model, o: &Object) -> Option<Grasp> {
     // At the wall's own top (a handle may stand higher than the rim).
     let wall_top = ring
         .iter()
-        .filter(|b| (b.obb.center() - c).xy().norm() <= r + 0.012)
+        .filter(|b| (b.obb.center() - c).xy().norm() <= r + RING_WALL)
         .map(|b| b.hi.z)
         .fold(f64::NEG_INFINITY, f64::max);
-    let zr = if wall_top.is_finite() { wall_top } else { hi.z } - 0.012;
+    let zr = if wall_top.is_finite() { wall_top } else { hi.z } - RIM_BELOW_TOP;
     let mut best: Option<(f64, Grasp)> = None;
     let base_xy = model.tcp.translation.vector;
-    for k in 0..12 {
-        let theta = yaw + k as f64 * std::f64::consts::TAU / 12.0;
+    for k in 0..RIM_DIRECTIONS {
+        let theta = yaw + k as f64 * std::f64::consts::TAU / RIM_DIRECTIONS as f64;
         let d = dir(theta);
         // A wall box near this direction.
         let w = c + d * r;
@@ -241,7 +238,7 @@ fn plan_rim(model: &Model, o: &Object) -> Option<Grasp> {
             .iter()
             .map(|b| (b.obb.center() - w).xy().norm())
             .fold(f64::INFINITY, f64::min);
-        if near > 0.015 {
+        if near > RIM_WALL_NEAR {
             continue;
         }
         if let Some(h) = handle_dir {
@@ -249,21 +246,22 @@ fn plan_rim(model: &Model, o: &Object) -> Option<Grasp> {
                 continue;
             }
         }
-        let open = 0.022;
+        let open = RIM_OPEN;
         let phi = super::model::nearest_closing(theta, tcp_phi);
         // Room for the fingers and hand (other entities).
-        let floor = model.gripper_floor_exact([w.x, w.y], [d.x, d.y], 2.0 * open, &[i], 0.004);
+        let floor =
+            model.gripper_floor_exact([w.x, w.y], [d.x, d.y], 2.0 * open, &[i], RIM_FLOOR_MARGIN);
         if floor > zr {
             continue;
         }
         let to_tcp = (base_xy - w).xy().norm();
-        let score = to_tcp + 0.02 * geometry::wrap(phi - tcp_phi).abs();
+        let score = to_tcp + RIM_TURN_WEIGHT * geometry::wrap(phi - tcp_phi).abs();
         let g = Grasp {
             kind: GraspKind::Rim,
             pos: Vector3::new(w.x, w.y, zr),
             phi,
             open,
-            width: 0.006,
+            width: RIM_WIDTH,
             approach: None,
         };
         if best.as_ref().is_none_or(|(s, _)| score < *s) {
@@ -288,7 +286,7 @@ fn fit_ring<'a>(boxes: &[&'a WBox], top: f64) -> Option<Ring<'a>> {
     let ring: Vec<&WBox> = boxes
         .iter()
         .copied()
-        .filter(|b| b.hi.z >= top - 0.02)
+        .filter(|b| b.hi.z >= top - RING_BAND)
         .collect();
     if ring.len() < 3 {
         return None;
@@ -308,7 +306,7 @@ fn fit_ring<'a>(boxes: &[&'a WBox], top: f64) -> Option<Ring<'a>> {
     let outliers: Vec<&WBox> = boxes
         .iter()
         .copied()
-        .filter(|b| (b.obb.center() - c).xy().norm() > r + 0.012)
+        .filter(|b| (b.obb.center() - c).xy().norm() > r + RING_WALL)
         .collect();
     let handle =
         (!outliers.is_empty()).then(|| outliers.iter().map(|b| b.obb.center() - c).sum::<V3>());
@@ -352,7 +350,7 @@ pub fn plan_handle(model: &Model, i: usize) -> Option<Grasp> {
     let r = bar.obb.pose.rotation.to_rotation_matrix();
     let n = (0..3)
         .map(|k| r.matrix().column(k).into_owned())
-        .filter(|v| v.z.abs() < 0.3)
+        .filter(|v| v.z.abs() < BAR_MAX_TILT)
         .max_by(|x, y| x.dot(&rough).abs().total_cmp(&y.dot(&rough).abs()))?;
     let n = Vector3::new(n.x, n.y, 0.0).normalize();
     let a = Vector3::new(n.y, -n.x, 0.0);
@@ -364,20 +362,20 @@ pub fn plan_handle(model: &Model, i: usize) -> Option<Grasp> {
     // The fingers are 2 FINGER_HALF[0] tall here: the bar must be taller, and no wider
     // than the fingers open.
     let fh = crate::sim::arm::FINGER_HALF[0];
-    if width > MAX_WIDTH || zhi - zlo < 2.0 * fh + 0.006 || zlo < lo.z - 0.01 {
+    if width > MAX_WIDTH || zhi - zlo < 2.0 * fh + BAR_SPARE || zlo < lo.z - BAR_BELOW_BOTTOM {
         return None;
     }
     // Fingers in the upper part of the bar (the wrist then clears the table), the bar
     // between the pads just behind the finger tips.
-    let z = (zhi - fh - 0.003).max((zlo + zhi) / 2.0);
-    let centre = bc + n * ((ulo + uhi) / 2.0) + a * ((slo + shi) / 2.0 + 0.004);
+    let z = (zhi - fh - BAR_TOP_GAP).max((zlo + zhi) / 2.0);
+    let centre = bc + n * ((ulo + uhi) / 2.0) + a * ((slo + shi) / 2.0 + BAR_DEPTH);
     let tcp_phi = super::model::closing_angle(&model.tcp.rotation);
     let phi = super::model::nearest_closing(n.y.atan2(n.x), tcp_phi);
     Some(Grasp {
         kind: GraspKind::Handle,
         pos: Vector3::new(centre.x, centre.y, z),
         phi,
-        open: (width / 2.0 + 0.012).min(FINGER_TRAVEL),
+        open: (width / 2.0 + OPEN_MARGIN).min(FINGER_TRAVEL),
         width,
         approach: Some(a),
     })

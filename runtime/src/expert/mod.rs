@@ -28,6 +28,7 @@ pub mod grasp;
 pub mod model;
 mod skills;
 pub mod trace;
+mod tuning;
 
 use crate::control::{Controller, Decision};
 use crate::obs::{Action, Observation};
@@ -189,7 +190,7 @@ impl ScriptedExpert {
     /// objects held by friction do not like jerks).
     fn smooth(&self, mut a: Action) -> Action {
         // Only speeding up is limited; slowing down is immediate (no overshoot).
-        const MAX_DELTA: f32 = 0.2;
+        use tuning::motion::MAX_ACTION_DELTA as MAX_DELTA;
         for k in 0..6 {
             let prev = self.last[k];
             let want = a[k];

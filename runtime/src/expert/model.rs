@@ -5,6 +5,9 @@
 //! Only the observation and static data (scene, catalog) are used, so the same model serves
 //! any controller that sees the same observation.
 
+use super::tuning::motion::{
+    REACH_IK_ITERS, REACH_LIMIT_COST, REACH_LIMIT_MARGIN, REACH_ROT_WEIGHT,
+};
 use crate::obs::{ObjectObs, Observation};
 use crate::sim::arm::{FINGER_HALF, FINGER_Z};
 use crate::sim::catalog::{Catalog, Category, GeomShape};
@@ -354,15 +357,15 @@ impl Model {
     pub fn reach(&self, target: &Iso) -> (f64, f64) {
         use crate::sim::kinematics::{ik, link_poses, IkOptions, LIMITS};
         let opt = IkOptions {
-            max_iters: 60,
+            max_iters: REACH_IK_ITERS,
             ..IkOptions::default()
         };
         let s = ik(&(self.base.inverse() * target), &self.q, &self.q, &opt);
-        let mut cost = s.pos_err + 0.1 * s.rot_err;
+        let mut cost = s.pos_err + REACH_ROT_WEIGHT * s.rot_err;
         for (k, (lo, hi)) in LIMITS.iter().enumerate() {
             let m = (s.q[k] - lo).min(hi - s.q[k]);
-            if m < 0.15 {
-                cost += 0.05 * (0.15 - m);
+            if m < REACH_LIMIT_MARGIN {
+                cost += REACH_LIMIT_COST * (REACH_LIMIT_MARGIN - m);
             }
         }
         let wrist = link_poses(&s.q)[4..]
@@ -477,13 +480,18 @@ pub fn gripper_rects(xy: [f64; 2], closing: [f64; 2], opening: f64) -> Vec<([[f6
             -tip,
         ));
     }
-    // The hand: 0.19 along the closing axis, 0.05 across, from the finger roots up.
+    // The hand, from the finger roots up.
     out.push((
-        rect(p, 0.095, 0.025),
+        rect(p, HAND_HALF_LENGTH, HAND_HALF_WIDTH),
         TCP_OFFSET - (FINGER_Z - FINGER_HALF[2]),
     ));
     out
 }
+
+/// Half the hand's length along the closing axis (m; the hand is 19 cm long).
+pub const HAND_HALF_LENGTH: f64 = 0.095;
+/// Half the hand's width across the closing axis (m; the hand is 5 cm wide).
+pub const HAND_HALF_WIDTH: f64 = 0.025;
 
 /// The TCP orientation with closing axis `y` and approach axis `z` (orthonormal).
 fn tcp_frame(y: Vector3<f64>, z: Vector3<f64>) -> Quat {

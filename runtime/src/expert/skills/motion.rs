@@ -9,17 +9,13 @@ use crate::sim::geometry::{Quat, V3};
 use crate::sim::{MAX_DPOS, MAX_DROT};
 use nalgebra::Vector3;
 
-/// Finger tip below the TCP (m).
-pub const TIP: f64 = 0.0086;
-/// Pitch of the hand when pushing: a drawer shut (finger tips leading) or an object along
-/// the table (finger tips trailing) (rad).
-pub const PUSH_PITCH: f64 = 0.6;
+use crate::expert::tuning::motion::*;
+pub use crate::expert::tuning::motion::{CLOSE, OPEN, PUSH_PITCH, TIP};
+
 /// Gripper command for a finger opening `s` (m per finger).
 pub fn grip_for(s: f64) -> f64 {
     (1.0 - 2.0 * s / FINGER_TRAVEL).clamp(-1.0, 1.0)
 }
-pub const CLOSE: f64 = 1.0;
-pub const OPEN: f64 = -1.0;
 
 /// Servo the TCP toward `p` with orientation `q`, at most `vmax` m/s.
 pub fn servo(m: &Model, p: &V3, q: &Quat, grip: f64, vmax: f64) -> Action {
@@ -27,12 +23,12 @@ pub fn servo(m: &Model, p: &V3, q: &Quat, grip: f64, vmax: f64) -> Action {
     let e = p - tcp;
     let step = (vmax / crate::sim::CONTROL_HZ).min(MAX_DPOS);
     // Proportional near the goal, capped far from it.
-    let mut d = e * 0.7;
+    let mut d = e * SERVO_GAIN;
     if d.norm() > step {
         d *= step / d.norm();
     }
-    let r = (q * m.tcp.rotation.inverse()).scaled_axis() * 0.6;
-    let rmax = MAX_DROT * 0.6;
+    let r = (q * m.tcp.rotation.inverse()).scaled_axis() * SERVO_TURN_GAIN;
+    let rmax = MAX_DROT * SERVO_TURN_CAP;
     let r = if r.norm() > rmax {
         r * (rmax / r.norm())
     } else {
@@ -63,7 +59,7 @@ pub fn path_top(m: &Model, a: &V3, b: &V3, pad: f64, skip: &[usize]) -> f64 {
     let lo = [a.x.min(b.x) - pad, a.y.min(b.y) - pad];
     let hi = [a.x.max(b.x) + pad, a.y.max(b.y) + pad];
     // Sample the segment in short pieces so a diagonal path is not inflated to its box.
-    let n = (((b - a).xy().norm()) / 0.05).ceil().max(1.0) as usize;
+    let n = (((b - a).xy().norm()) / PATH_PIECE).ceil().max(1.0) as usize;
     let mut z = m.surface_z;
     for k in 0..=n {
         let t = k as f64 / n as f64;
@@ -81,8 +77,8 @@ pub fn path_top(m: &Model, a: &V3, b: &V3, pad: f64, skip: &[usize]) -> f64 {
 pub fn travel(m: &Model, goal: &V3, zt: f64) -> V3 {
     let p = m.tcp.translation.vector;
     let dxy = (goal - p).xy().norm();
-    if dxy > 0.015 {
-        if p.z < zt - 0.015 {
+    if dxy > TRAVEL_NEAR {
+        if p.z < zt - TRAVEL_RISE_TOL {
             // Rise first (a little lateral motion is fine once clear).
             return Vector3::new(p.x, p.y, zt);
         }
@@ -91,8 +87,9 @@ pub fn travel(m: &Model, goal: &V3, zt: f64) -> V3 {
     *goal
 }
 
-/// The fingers closing until they stop: the opening has changed by less than 0.8 mm for
-/// two control steps, after at least four steps (at most sixteen).
+/// The fingers closing until they stop: the opening has held still (changed by less than
+/// [`FINGERS_STILL`] a step) for [`FINGERS_STILL_STEPS`] steps, after at least
+/// [`FINGERS_MIN_STEPS`] (at most [`FINGERS_TIMEOUT`]).
 #[derive(Clone, Copy, Debug)]
 pub struct FingersClosing {
     /// The opening at the previous step, and for how many steps it has held still.
@@ -112,12 +109,12 @@ impl FingersClosing {
     /// Whether the fingers, at opening `gripper` on step `t` of closing, have stopped (or
     /// closing has timed out).
     pub fn stopped(&mut self, gripper: f64, t: u32) -> bool {
-        if (gripper - self.last).abs() < 0.0008 {
+        if (gripper - self.last).abs() < FINGERS_STILL {
             self.stable += 1;
         } else {
             self.stable = 0;
         }
         self.last = gripper;
-        (t >= 4 && self.stable >= 2) || t > 16
+        (t >= FINGERS_MIN_STEPS && self.stable >= FINGERS_STILL_STEPS) || t > FINGERS_TIMEOUT
     }
 }

@@ -9,6 +9,7 @@ use super::Out;
 use crate::expert::grasp::{self, Grasp};
 use crate::expert::model::Model;
 use crate::expert::trace::{Event, Trace};
+use crate::expert::tuning::pick::*;
 use crate::sim::geometry::{self, V3};
 use nalgebra::Vector3;
 
@@ -33,8 +34,6 @@ pub struct Pick {
     obj_z0: f64,
     /// The fingers closing on the object.
     closing: FingersClosing,
-    /// Lift height above the grasp (m).
-    lift: f64,
     /// Control steps spent at the pre-grasp point without the hand's turn converging.
     stuck: u32,
     /// Grasp the object's handle with the hand horizontal if it can (the next step slides
@@ -54,7 +53,6 @@ impl Pick {
             tries: 0,
             obj_z0: 0.0,
             closing: FingersClosing::new(1.0),
-            lift: 0.10,
             stuck: 0,
             prefer_handle: false,
         }
@@ -119,9 +117,13 @@ impl Pick {
         // the one reached with the joints farther from their limits.
         let cost = |g: &Grasp| {
             let (c, wrist) = m.reach(&geometry::Iso::from_parts(g.pos.into(), g.rotation()));
-            c + if wrist < 0.06 { 1.0 } else { 0.0 }
+            c + if wrist < WRIST_MIN_HEIGHT {
+                WRIST_LOW_COST
+            } else {
+                0.0
+            }
         };
-        let handle = (self.prefer_handle && self.tries < 3)
+        let handle = (self.prefer_handle && self.tries < HANDLE_TRIES)
             .then(|| grasp::plan_handle(m, i))
             .flatten()
             .map(|g| {
@@ -140,7 +142,7 @@ impl Pick {
                     phi: g.phi,
                     reach_cost: *c,
                 });
-                *c < 0.01
+                *c < HANDLE_MAX_REACH_COST
             })
             .map(|(g, _)| g);
         handle.or_else(|| grasp::plan(m, i))
@@ -152,10 +154,10 @@ impl Pick {
         match g.approach {
             // Horizontal: down behind the handle, then in along the approach.
             Some(a) => {
-                let pre = g.pos - a * 0.07;
-                let zt = (path_top(m, &tcp, &pre, 0.06, &[]) + TIP + 0.06)
-                    .max(g.pos.z + 0.1)
-                    .max(tcp.z.min(g.pos.z + 0.2));
+                let pre = g.pos - a * HANDLE_BACKOFF;
+                let zt = (path_top(m, &tcp, &pre, PATH_PAD, &[]) + TIP + HANDLE_TRAVEL_CLEARANCE)
+                    .max(g.pos.z + HANDLE_TRAVEL_MIN_RISE)
+                    .max(tcp.z.min(g.pos.z + HANDLE_TRAVEL_KEEP));
                 (pre, zt)
             }
             None => {
@@ -165,13 +167,15 @@ impl Pick {
                     [g.phi.cos(), g.phi.sin()],
                     2.0 * g.open,
                     &[i],
-                    0.01,
+                    PRE_FLOOR_MARGIN,
                 );
-                let pre_z = (g.pos.z + 0.08).max(hi.z + TIP + 0.03).max(floor + 0.02);
+                let pre_z = (g.pos.z + PRE_GRASP_RISE)
+                    .max(hi.z + TIP + PRE_OVER_TOP)
+                    .max(floor + PRE_OVER_FLOOR);
                 let pre = Vector3::new(g.pos.x, g.pos.y, pre_z);
-                let zt = (path_top(m, &tcp, &pre, 0.06, &[]) + TIP + 0.04)
+                let zt = (path_top(m, &tcp, &pre, PATH_PAD, &[]) + TIP + TRAVEL_CLEARANCE)
                     .max(pre_z)
-                    .max(tcp.z.min(pre_z + 0.1));
+                    .max(tcp.z.min(pre_z + TRAVEL_KEEP));
                 (pre, zt)
             }
         }
@@ -191,24 +195,24 @@ impl Pick {
         });
         let q = g.rotation();
         let w = travel(m, &self.pre, self.zt);
-        if dist(m, &self.pre) < 0.012 && rot_err(m, &q) < 0.06 {
+        if dist(m, &self.pre) < AT_PRE_TOL && rot_err(m, &q) < AT_PRE_TURN_TOL {
             self.go(PickPhase::Descend);
             return self.step(m, tr);
         }
         // In place but the wrist cannot turn there (joint 7 at its limit): the same
         // grasp with the fingers swapped is half a turn away the other way.
-        if dist(m, &self.pre) < 0.012 {
+        if dist(m, &self.pre) < AT_PRE_TOL {
             self.stuck += 1;
-            if self.stuck == 20 {
+            if self.stuck == SWAP_AFTER {
                 if let Some(g) = self.grasp.as_mut() {
                     g.phi = geometry::wrap(g.phi + std::f64::consts::PI);
                 }
             }
         }
-        if self.t > 120 {
+        if self.t > APPROACH_TIMEOUT {
             self.go(PickPhase::Retry);
         }
-        Out::Act(servo(m, &w, &q, grip_for(g.open), 0.8))
+        Out::Act(servo(m, &w, &q, grip_for(g.open), APPROACH_SPEED))
     }
 
     /// Down to the grasp point, slower for the last 3 cm.
@@ -222,15 +226,15 @@ impl Pick {
             gripper: m.gripper,
         });
         let q = g.rotation();
-        if dist(m, &g.pos) < 0.004 || self.t > 40 {
+        if dist(m, &g.pos) < AT_GRASP_TOL || self.t > DESCEND_TIMEOUT {
             self.closing = FingersClosing::new(m.gripper);
             self.go(PickPhase::Close);
             return self.step(m, tr);
         }
-        let v = if m.tcp.translation.vector.z - g.pos.z > 0.03 {
-            0.4
+        let v = if m.tcp.translation.vector.z - g.pos.z > DESCEND_SLOW_BELOW {
+            DESCEND_SPEED
         } else {
-            0.15
+            DESCEND_SLOW_SPEED
         };
         Out::Act(servo(m, &g.pos, &q, grip_for(g.open), v))
     }
@@ -240,7 +244,7 @@ impl Pick {
         let g = self.grasp.expect("planned");
         let q = g.rotation();
         if self.closing.stopped(m.gripper, self.t) {
-            if m.gripper < 0.0015 {
+            if m.gripper < EMPTY_OPENING {
                 self.go(PickPhase::Retry);
                 return self.step(m, tr);
             }
@@ -248,7 +252,7 @@ impl Pick {
             self.go(PickPhase::Lift);
             return self.step(m, tr);
         }
-        Out::Act(servo(m, &g.pos, &q, CLOSE, 0.1))
+        Out::Act(servo(m, &g.pos, &q, CLOSE, CLOSE_SPEED))
     }
 
     /// Lift; done once risen the lift height with the object following the hand, a retry
@@ -256,12 +260,12 @@ impl Pick {
     fn lift(&mut self, m: &Model, i: usize, tr: &mut Trace) -> Out {
         let g = self.grasp.expect("planned");
         let q = g.rotation();
-        let top = g.pos + Vector3::new(0.0, 0.0, self.lift);
+        let top = g.pos + Vector3::new(0.0, 0.0, LIFT_HEIGHT);
         let risen = m.tcp.translation.vector.z - g.pos.z;
         let obj_risen = m.poses[i].translation.vector.z - self.obj_z0;
-        if risen > 0.05 {
-            if obj_risen > 0.6 * risen && m.gripper > 0.0012 {
-                if risen > self.lift - 0.02 {
+        if risen > LIFT_CHECK {
+            if obj_risen > FOLLOW_RATIO * risen && m.gripper > HOLD_MIN_OPENING {
+                if risen > LIFT_HEIGHT - LIFT_TOL {
                     return Out::Done {
                         held: Some(self.obj.clone()),
                     };
@@ -271,11 +275,11 @@ impl Pick {
                 return self.step(m, tr);
             }
         }
-        if self.t > 40 {
+        if self.t > LIFT_TIMEOUT {
             self.go(PickPhase::Retry);
             return self.step(m, tr);
         }
-        Out::Act(servo(m, &top, &q, CLOSE, 0.3))
+        Out::Act(servo(m, &top, &q, CLOSE, LIFT_SPEED))
     }
 
     /// Open and back up to the pre-grasp height, then plan again (at most three times).
@@ -292,15 +296,17 @@ impl Pick {
             m.tcp.translation.vector.y,
             self.pre.z,
         );
-        if self.t > 8 && (m.tcp.translation.vector.z > self.pre.z - 0.02 || self.t > 30) {
+        if self.t > RETRY_MIN_STEPS
+            && (m.tcp.translation.vector.z > self.pre.z - RETRY_TOL || self.t > RETRY_TIMEOUT)
+        {
             self.tries += 1;
-            if self.tries > 3 {
+            if self.tries > MAX_RETRIES {
                 return Out::GiveUp;
             }
             self.go(PickPhase::Plan);
             return self.step(m, tr);
         }
         let q = m.tcp.rotation;
-        Out::Act(servo(m, &up, &q, OPEN, 0.3))
+        Out::Act(servo(m, &up, &q, OPEN, RETRY_SPEED))
     }
 }

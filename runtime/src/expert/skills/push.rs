@@ -8,8 +8,9 @@ use super::target::resolve_target;
 use super::Out;
 use crate::expert::model::{self, Model};
 use crate::expert::trace::{Event, Trace};
+use crate::expert::tuning::push::*;
 use crate::sim::arm::FINGER_HALF;
-use crate::sim::geometry::{Quat, V3};
+use crate::sim::geometry::{Obb, Quat, V3};
 use nalgebra::Vector3;
 use nsvla_compiler::scene::model::Scene;
 
@@ -18,6 +19,15 @@ enum PushPhase {
     Approach,
     Push,
     Retreat,
+}
+
+/// What a push step works with: the object, the goal point, the push height, the target
+/// region (if the target is one).
+struct PushAt {
+    i: usize,
+    goal: V3,
+    push_z: f64,
+    region: Option<Obb>,
 }
 
 pub struct Push {
@@ -57,26 +67,37 @@ impl Push {
     /// `avoid`: a turn that just stalled (skipped).
     fn choose_turn(m: &Model, i: usize, goal: &V3, push_z: f64, avoid: Option<f64>) -> f64 {
         let (lo, hi) = m.aabb(i);
-        let r = 0.8 * ((hi.x - lo.x).min(hi.y - lo.y) / 2.0);
+        let r = AHEAD_RADIUS * ((hi.x - lo.x).min(hi.y - lo.y) / 2.0);
         let o = m.poses[i].translation.vector;
         let mut spot_only = None;
-        for k in 0..9 {
-            let mag = ((k + 1) / 2) as f64 * 20f64.to_radians();
+        for k in 0..TURNS {
+            let mag = ((k + 1) / 2) as f64 * TURN_STEP_DEG.to_radians();
             let turn = if k % 2 == 1 { mag } else { -mag };
             if avoid.is_some_and(|a| (a - turn).abs() < 1e-6) {
                 continue;
             }
             let (p, d, q) = Self::pusher(m, i, goal, push_z, 0.0, turn);
             let phi = model::closing_angle(&q);
-            let floor = m.gripper_floor([p.x, p.y], [phi.cos(), phi.sin()], 0.0, &[i], 0.003);
-            if floor > push_z + 0.004 {
+            let floor = m.gripper_floor(
+                [p.x, p.y],
+                [phi.cos(), phi.sin()],
+                0.0,
+                &[i],
+                SPOT_FLOOR_MARGIN,
+            );
+            if floor > push_z + SPOT_TOL {
                 continue;
             }
             spot_only.get_or_insert(turn);
-            let ahead = o + d * 0.05;
+            let ahead = o + d * AHEAD;
             // What blocks the way: fixtures, and objects no lighter than the pushed one
             // (a lighter one is shoved along).
-            let mass = |k: usize| m.entities[k].cat.and_then(|c| c.mass).unwrap_or(1.0);
+            let mass = |k: usize| {
+                m.entities[k]
+                    .cat
+                    .and_then(|c| c.mass)
+                    .unwrap_or(DEFAULT_MASS)
+            };
             let own = mass(i);
             let blocked = m
                 .height_at(
@@ -88,7 +109,7 @@ impl Push {
                     },
                     f64::INFINITY,
                 )
-                .is_some_and(|z| z > lo.z.max(m.surface_z) + 0.004);
+                .is_some_and(|z| z > lo.z.max(m.surface_z) + BLOCK_TOL);
             if !blocked {
                 return turn;
             }
@@ -123,7 +144,7 @@ impl Push {
         let phi = d.y.atan2(d.x) + std::f64::consts::FRAC_PI_2;
         let phi = model::nearest_closing(phi, model::closing_angle(&m.tcp.rotation));
         let q = model::down_pitched(phi, [-d.x, -d.y], PUSH_PITCH);
-        let p = o - d * (ext + FINGER_HALF[0] + 0.004 - press);
+        let p = o - d * (ext + FINGER_HALF[0] + PUSHER_GAP - press);
         (Vector3::new(p.x, p.y, push_z), d, q)
     }
 
@@ -145,7 +166,7 @@ impl Push {
         };
         self.t += 1;
         let (lo, _) = m.aabb(i);
-        let push_z = lo.z.max(m.surface_z) + 0.0125;
+        let push_z = lo.z.max(m.surface_z) + PUSH_HEIGHT;
         let goal = tgt.point;
         tr.emit(|| Event::Push {
             phase: self.phase_name(),
@@ -156,72 +177,17 @@ impl Push {
             tcp: m.tcp.translation.vector.into(),
             region: tgt.region.map(|b| (b.center().into(), b.half.into())),
         });
+        let at = PushAt {
+            i,
+            goal,
+            push_z,
+            region: tgt.region,
+        };
         match self.phase {
-            PushPhase::Approach => {
-                if self.t == 1 {
-                    self.turn = Self::choose_turn(m, i, &goal, push_z, None);
-                }
-                let (p, _, q) = Self::pusher(m, i, &goal, push_z, 0.0, self.turn);
-                if self.t == 1 {
-                    let tcp = m.tcp.translation.vector;
-                    self.zt = (path_top(m, &tcp, &p, 0.05, &[]) + TIP + 0.04).max(push_z + 0.06);
-                }
-                if dist(m, &p) < 0.006 || self.t > 120 {
-                    self.go(PushPhase::Push);
-                    return self.step(scene, m, tr);
-                }
-                let w = travel(m, &p, self.zt);
-                Out::Act(servo(m, &w, &q, CLOSE, 0.6))
-            }
-            PushPhase::Push => {
-                let o = m.poses[i].translation.vector;
-                let inside = match &tgt.region {
-                    Some(b) => {
-                        let l = b.local(&o);
-                        l.x.abs() <= b.half.x - 0.012_f64.min(b.half.x * 0.4)
-                            && l.y.abs() <= b.half.y - 0.012_f64.min(b.half.y * 0.4)
-                    }
-                    None => (goal - o).xy().norm() < 0.015,
-                };
-                if inside || self.t > 200 {
-                    let p = m.tcp.translation.vector;
-                    self.retreat_to = Vector3::new(p.x, p.y, p.z + 0.08);
-                    self.go(PushPhase::Retreat);
-                    return self.step(scene, m, tr);
-                }
-                // A turned push bends back toward the straight line once that is free; a
-                // push that stalls (the object blocked) tries another direction.
-                self.since_turn += 1;
-                if self.since_turn == 1 {
-                    self.turn_from = o;
-                }
-                if self.since_turn > 25 && (o - self.turn_from).xy().norm() < 0.005 {
-                    self.turn = Self::choose_turn(m, i, &goal, push_z, Some(self.turn));
-                    self.since_turn = 0;
-                } else if self.turn != 0.0
-                    && self.since_turn > 15
-                    && self.since_turn.is_multiple_of(5)
-                {
-                    let t = Self::choose_turn(m, i, &goal, push_z, None);
-                    if t.abs() < self.turn.abs() {
-                        self.turn = t;
-                        self.since_turn = 0;
-                    }
-                }
-                let (p, d, q) = Self::pusher(m, i, &goal, push_z, 0.015, self.turn);
-                // Re-position behind the object if it drifted sideways (from above when
-                // far off, so as not to drag it along).
-                let tcp = m.tcp.translation.vector;
-                let lateral = (tcp - p) - d * (tcp - p).dot(&d);
-                let target = if lateral.norm() > 0.02 {
-                    Self::pusher(m, i, &goal, push_z, 0.0, self.turn).0 - d * 0.02
-                } else {
-                    p
-                };
-                Out::Act(servo(m, &target, &q, CLOSE, 0.12))
-            }
+            PushPhase::Approach => self.approach(scene, m, &at, tr),
+            PushPhase::Push => self.push(scene, m, &at, tr),
             PushPhase::Retreat => {
-                if dist(m, &self.retreat_to) < 0.015 || self.t > 30 {
+                if dist(m, &self.retreat_to) < RETREAT_TOL || self.t > RETREAT_TIMEOUT {
                     return Out::Done { held: None };
                 }
                 Out::Act(servo(
@@ -229,10 +195,85 @@ impl Push {
                     &self.retreat_to,
                     &m.tcp.rotation.clone(),
                     CLOSE,
-                    0.3,
+                    RETREAT_SPEED,
                 ))
             }
         }
+    }
+
+    /// To the pusher spot behind the object (the direction chosen at the first step), at
+    /// the travel height, then down.
+    fn approach(&mut self, scene: &Scene, m: &Model, at: &PushAt, tr: &mut Trace) -> Out {
+        let PushAt {
+            i, goal, push_z, ..
+        } = *at;
+        if self.t == 1 {
+            self.turn = Self::choose_turn(m, i, &goal, push_z, None);
+        }
+        let (p, _, q) = Self::pusher(m, i, &goal, push_z, 0.0, self.turn);
+        if self.t == 1 {
+            let tcp = m.tcp.translation.vector;
+            self.zt = (path_top(m, &tcp, &p, PATH_PAD, &[]) + TIP + TRAVEL_CLEARANCE)
+                .max(push_z + TRAVEL_OVER_PUSH);
+        }
+        if dist(m, &p) < AT_SPOT_TOL || self.t > APPROACH_TIMEOUT {
+            self.go(PushPhase::Push);
+            return self.step(scene, m, tr);
+        }
+        let w = travel(m, &p, self.zt);
+        Out::Act(servo(m, &w, &q, CLOSE, APPROACH_SPEED))
+    }
+
+    /// Push until the object is inside the target: a turned push bends back toward the
+    /// straight line once that is free; a push that stalls (the object blocked) tries
+    /// another direction; a hand off the line behind the object goes back behind it.
+    fn push(&mut self, scene: &Scene, m: &Model, at: &PushAt, tr: &mut Trace) -> Out {
+        let PushAt {
+            i, goal, push_z, ..
+        } = *at;
+        let o = m.poses[i].translation.vector;
+        let inside = match &at.region {
+            Some(b) => {
+                let l = b.local(&o);
+                l.x.abs() <= b.half.x - INSIDE_MARGIN.min(b.half.x * INSIDE_MARGIN_FRACTION)
+                    && l.y.abs() <= b.half.y - INSIDE_MARGIN.min(b.half.y * INSIDE_MARGIN_FRACTION)
+            }
+            None => (goal - o).xy().norm() < GOAL_TOL,
+        };
+        if inside || self.t > PUSH_TIMEOUT {
+            let p = m.tcp.translation.vector;
+            self.retreat_to = Vector3::new(p.x, p.y, p.z + RETREAT_RISE);
+            self.go(PushPhase::Retreat);
+            return self.step(scene, m, tr);
+        }
+        self.since_turn += 1;
+        if self.since_turn == 1 {
+            self.turn_from = o;
+        }
+        if self.since_turn > STALL_STEPS && (o - self.turn_from).xy().norm() < STALL_DIST {
+            self.turn = Self::choose_turn(m, i, &goal, push_z, Some(self.turn));
+            self.since_turn = 0;
+        } else if self.turn != 0.0
+            && self.since_turn > STRAIGHTEN_AFTER
+            && self.since_turn.is_multiple_of(STRAIGHTEN_EVERY)
+        {
+            let t = Self::choose_turn(m, i, &goal, push_z, None);
+            if t.abs() < self.turn.abs() {
+                self.turn = t;
+                self.since_turn = 0;
+            }
+        }
+        let (p, d, q) = Self::pusher(m, i, &goal, push_z, PRESS, self.turn);
+        // Re-position behind the object if it drifted sideways (from above when
+        // far off, so as not to drag it along).
+        let tcp = m.tcp.translation.vector;
+        let lateral = (tcp - p) - d * (tcp - p).dot(&d);
+        let target = if lateral.norm() > LATERAL_TOL {
+            Self::pusher(m, i, &goal, push_z, 0.0, self.turn).0 - d * REPOSITION_BACK
+        } else {
+            p
+        };
+        Out::Act(servo(m, &target, &q, CLOSE, PUSH_SPEED))
     }
 
     fn go(&mut self, p: PushPhase) {

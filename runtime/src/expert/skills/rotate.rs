@@ -7,6 +7,7 @@ use super::place::Place;
 use super::Out;
 use crate::expert::model::Model;
 use crate::expert::trace::Trace;
+use crate::expert::tuning::place::{TWIST_SPEED, TWIST_TIMEOUT, TWIST_TOL};
 use crate::sim::geometry::{self, V3};
 use nalgebra::{UnitQuaternion, Vector3};
 use nsvla_compiler::scene::model::Scene;
@@ -63,9 +64,15 @@ impl Rotate {
             let want = *start + if self.left { 1.0 } else { -1.0 } * std::f64::consts::FRAC_PI_2;
             let now = geometry::yaw_of(&m.tcp.rotation);
             let err = geometry::wrap(want - now);
-            if err.abs() > 0.05 && *t < 40 {
+            if err.abs() > TWIST_TOL && *t < TWIST_TIMEOUT {
                 let q = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), err) * m.tcp.rotation;
-                return Out::Act(servo(m, &m.tcp.translation.vector.clone(), &q, CLOSE, 0.05));
+                return Out::Act(servo(
+                    m,
+                    &m.tcp.translation.vector.clone(),
+                    &q,
+                    CLOSE,
+                    TWIST_SPEED,
+                ));
             }
             self.twist = None;
             self.put = Some(Place::at_point(self.object.clone(), self.home));

@@ -2,6 +2,7 @@
 //! direction, its footprint and the radius it stands on; whether a footprint fits a box.
 
 use crate::expert::model::Model;
+use crate::expert::tuning::place::{BOTTOM_BAND, FIT_SLACK, MIN_FOOT_RADIUS};
 use crate::sim::geometry::{self, Quat, V3};
 use nalgebra::Vector3;
 
@@ -23,19 +24,20 @@ pub fn turned_extent(m: &Model, i: usize, about: &V3, q: &Quat) -> (V3, V3) {
     (lo, hi)
 }
 
-/// Radius of the part of entity `i` within 1 cm of its bottom (what it will stand on).
+/// Radius of the part of entity `i` within [`BOTTOM_BAND`] of its bottom (what it will
+/// stand on), at least [`MIN_FOOT_RADIUS`].
 pub fn bottom_radius(m: &Model, i: usize) -> f64 {
     let (lo, _) = m.aabb(i);
     let o = m.poses[i].translation.vector;
     let mut r: f64 = 0.0;
-    for b in m.boxes_of(i).filter(|b| b.lo.z <= lo.z + 0.01) {
+    for b in m.boxes_of(i).filter(|b| b.lo.z <= lo.z + BOTTOM_BAND) {
         for c in b.obb.corners() {
-            if c.z <= lo.z + 0.01 {
+            if c.z <= lo.z + BOTTOM_BAND {
                 r = r.max((c - o).xy().norm());
             }
         }
     }
-    r.max(0.01)
+    r.max(MIN_FOOT_RADIUS)
 }
 
 /// Extents of entity `i`'s boxes relative to its origin along the horizontal unit `u`
@@ -68,5 +70,5 @@ pub fn fits_rotated(ex: f64, ey: f64, oyaw: f64, byaw: f64, bx: f64, by: f64) ->
     let (c, s) = (d.cos().abs(), d.sin().abs());
     let wx = c * ex + s * ey;
     let wy = s * ex + c * ey;
-    wx / 2.0 <= bx + 1e-3 && wy / 2.0 <= by + 1e-3
+    wx / 2.0 <= bx + FIT_SLACK && wy / 2.0 <= by + FIT_SLACK
 }

@@ -4,7 +4,8 @@
 
 use super::target::resolve_target;
 use crate::expert::model::{self, Model};
-use crate::sim::geometry::V3;
+use crate::expert::tuning::place::*;
+use crate::sim::geometry::{Obb, V3};
 use nalgebra::Vector3;
 use nsvla_compiler::scene::model::Scene;
 
@@ -42,28 +43,66 @@ pub fn side_entry(scene: &Scene, m: &Model, name: &str) -> Option<SideEntry> {
     let c = b.center();
     let ah = b.aabb_half();
     let (z0, z1) = (c.z - ah.z, c.z + ah.z);
-    let flat = |v: V3| Vector3::new(v.x, v.y, 0.0).normalize();
+    let (ceiling, ceil_boxes) = ceiling_over(&body, &b, z0)?;
+    let inside_body = |p: &V3| body.iter().any(|w| w.obb.contains(p, 0.0));
+    let z_hi = ceiling.min(z1) - SIDE_RAY_BELOW_CEILING;
+    let d = -open_side(m, &body, &b, z0, z_hi)?;
+    let open_s = ceil_boxes
+        .iter()
+        .flat_map(|w| w.obb.corners())
+        .map(|p| p.dot(&d))
+        .fold(f64::INFINITY, f64::min);
+    // The back wall: from the centre along d at mid-height, the first body box.
+    let mid = Vector3::new(c.x, c.y, (z0 + z_hi) / 2.0);
+    let reach = b.half.x.max(b.half.y) * 2.0 + SIDE_BACK_REACH;
+    let back_s = (0..=(reach / SIDE_RAY_STEP) as usize)
+        .map(|s| mid + d * (SIDE_RAY_STEP * s as f64))
+        .find(|p| inside_body(p))
+        .map(|p| p.dot(&d))
+        .unwrap_or(mid.dot(&d) + reach);
+    Some(SideEntry {
+        d,
+        open_s,
+        back_s,
+        ceiling,
+    })
+}
+
+/// Horizontal unit vector along `v`.
+fn flat(v: V3) -> V3 {
+    Vector3::new(v.x, v.y, 0.0).normalize()
+}
+
+/// The ceiling over region box `b` (floor at `z0`): the body boxes over its footprint low
+/// enough that a hand over the object cannot pass under them (walls standing in the
+/// footprint do not count either way), the lowest underside's height and the boxes; `None`
+/// unless most of the footprint's sample points are covered.
+fn ceiling_over<'a>(
+    body: &[&'a model::WBox],
+    b: &Obb,
+    z0: f64,
+) -> Option<(f64, Vec<&'a model::WBox>)> {
+    let c = b.center();
     let u = flat(b.pose.rotation * Vector3::x());
     let v = flat(b.pose.rotation * Vector3::y());
-    // Ceiling: body boxes over the footprint, low enough that a hand over the object
-    // cannot pass under them (walls standing in the footprint do not count either way).
     let (mut over, mut free) = (0, 0);
     let mut ceiling = f64::INFINITY;
     let mut ceil_boxes: Vec<&model::WBox> = Vec::new();
     for a in -3..=3 {
         for k in -3..=3 {
-            let p =
-                c + u * (b.half.x * 0.9 * a as f64 / 3.0) + v * (b.half.y * 0.9 * k as f64 / 3.0);
+            let p = c
+                + u * (b.half.x * SIDE_SAMPLE_SPREAD * a as f64 / 3.0)
+                + v * (b.half.y * SIDE_SAMPLE_SPREAD * k as f64 / 3.0);
             let hits: Vec<&&model::WBox> = body
                 .iter()
-                .filter(|w| w.hi.z > z0 + 0.03 && w.top_at(p.x, p.y).is_some())
+                .filter(|w| w.hi.z > z0 + SIDE_FLOOR_BAND && w.top_at(p.x, p.y).is_some())
                 .collect();
-            if hits.iter().any(|w| w.lo.z <= z0 + 0.03) {
+            if hits.iter().any(|w| w.lo.z <= z0 + SIDE_FLOOR_BAND) {
                 continue;
             }
             match hits
                 .iter()
-                .filter(|w| w.lo.z < z0 + 0.25)
+                .filter(|w| w.lo.z < z0 + SIDE_CEILING_MAX)
                 .min_by(|x, y| x.lo.z.total_cmp(&y.lo.z))
             {
                 Some(w) => {
@@ -80,11 +119,19 @@ pub fn side_entry(scene: &Scene, m: &Model, name: &str) -> Option<SideEntry> {
     if over == 0 || over < free {
         return None;
     }
-    // The open side: the face from which rays outward meet no body box within 6 cm.
+    Some((ceiling, ceil_boxes))
+}
+
+/// The open side of region box `b` (floor at `z0`, probed up to `z_hi`): of its four faces,
+/// the one from which rays outward meet the body least often (ties: the one facing the
+/// arm's base), as its outward normal; `None` if even that one is mostly blocked.
+fn open_side(m: &Model, body: &[&model::WBox], b: &Obb, z0: f64, z_hi: f64) -> Option<V3> {
+    let c = b.center();
+    let u = flat(b.pose.rotation * Vector3::x());
+    let v = flat(b.pose.rotation * Vector3::y());
     let inside_body = |p: &V3| body.iter().any(|w| w.obb.contains(p, 0.0));
-    let z_hi = ceiling.min(z1) - 0.02;
     let base = m.base.translation.vector;
-    let mut best: Option<(usize, f64, V3)> = None;
+    let mut best: Option<(u32, f64, V3)> = None;
     for (o, half, lat, lat_half) in [
         (u, b.half.x, v, b.half.y),
         (-u, b.half.x, v, b.half.y),
@@ -92,11 +139,13 @@ pub fn side_entry(scene: &Scene, m: &Model, name: &str) -> Option<SideEntry> {
         (-v, b.half.y, u, b.half.x),
     ] {
         let mut blocked = 0;
-        for l in [-0.6, -0.3, 0.0, 0.3, 0.6] {
-            for zf in [0.25, 0.5, 0.75] {
-                let z = z0 + 0.03 + (z_hi - z0 - 0.03) * zf;
+        for l in SIDE_RAY_ACROSS {
+            for zf in SIDE_RAY_HEIGHTS {
+                let z = z0 + SIDE_FLOOR_BAND + (z_hi - z0 - SIDE_FLOOR_BAND) * zf;
                 let start = Vector3::new(c.x, c.y, z) + lat * (lat_half * l) + o * half;
-                if (0..=12).any(|s| inside_body(&(start + o * (0.005 * s as f64)))) {
+                if (0..=SIDE_RAY_STEPS)
+                    .any(|s| inside_body(&(start + o * (SIDE_RAY_STEP * s as f64))))
+                {
                     blocked += 1;
                 }
             }
@@ -111,27 +160,5 @@ pub fn side_entry(scene: &Scene, m: &Model, name: &str) -> Option<SideEntry> {
         }
     }
     let (blocked, _, o) = best?;
-    if blocked > 3 {
-        return None;
-    }
-    let d = -o;
-    let open_s = ceil_boxes
-        .iter()
-        .flat_map(|w| w.obb.corners())
-        .map(|p| p.dot(&d))
-        .fold(f64::INFINITY, f64::min);
-    // The back wall: from the centre along d at mid-height, the first body box.
-    let mid = Vector3::new(c.x, c.y, (z0 + z_hi) / 2.0);
-    let reach = b.half.x.max(b.half.y) * 2.0 + 0.05;
-    let back_s = (0..=(reach / 0.005) as usize)
-        .map(|s| mid + d * (0.005 * s as f64))
-        .find(|p| inside_body(p))
-        .map(|p| p.dot(&d))
-        .unwrap_or(mid.dot(&d) + reach);
-    Some(SideEntry {
-        d,
-        open_s,
-        back_s,
-        ceiling,
-    })
+    (blocked <= SIDE_MAX_BLOCKED).then_some(o)
 }

@@ -9,6 +9,7 @@ use crate::expert::skills::motion::{
 };
 use crate::expert::skills::Out;
 use crate::expert::trace::{Event, Trace};
+use crate::expert::tuning::articulate::*;
 use crate::sim::arm::FINGER_HALF;
 use crate::sim::geometry::{self, Quat, V3};
 use nalgebra::Vector3;
@@ -40,10 +41,10 @@ impl Articulate {
             ArtPhase::Release => self.drawer_release(m, j, &g, tr),
             ArtPhase::Back => self.drawer_back(m, j, tr),
             ArtPhase::Up => {
-                if dist(m, &self.back_to) < 0.015 || self.t > 25 {
+                if dist(m, &self.back_to) < UP_TOL || self.t > UP_TIMEOUT {
                     return Out::Done { held: None };
                 }
-                Out::Act(servo(m, &self.back_to, &g.rot, OPEN, 0.3))
+                Out::Act(servo(m, &self.back_to, &g.rot, OPEN, UP_SPEED))
             }
         }
     }
@@ -71,7 +72,7 @@ impl Articulate {
         let depth = h.obb.half_along(&a);
         // Of the two horizontal hands (closing axis up or down), the one the arm reaches.
         if self.phase == ArtPhase::Approach && self.t <= 1 {
-            let p = hc - a * 0.09;
+            let p = hc - a * HANDLE_BACKOFF;
             let c1 = m.reach_cost(&geometry::Iso::from_parts(
                 nalgebra::Translation3::from(p),
                 horizontal_up([a.x, a.y], 1.0),
@@ -84,7 +85,7 @@ impl Articulate {
         }
         let (rot, engage, pre) = if self.open {
             let rot = horizontal_up([a.x, a.y], self.up);
-            (rot, hc, hc - a * 0.09)
+            (rot, hc, hc - a * HANDLE_BACKOFF)
         } else {
             let phi = model::nearest_closing(
                 a.y.atan2(a.x) + std::f64::consts::FRAC_PI_2,
@@ -95,7 +96,7 @@ impl Articulate {
             // drawer above.
             let rot = model::down_pitched(phi, [a.x, a.y], PUSH_PITCH);
             let lead = TIP * PUSH_PITCH.sin() + FINGER_HALF[0] * PUSH_PITCH.cos();
-            let mut e = hc - a * (depth + lead + 0.004);
+            let mut e = hc - a * (depth + lead + PUSH_GAP);
             // Finger tips clear of the table and of the cabinet's other parts.
             let part = k + 1;
             let floor = m.gripper_floor_where(
@@ -103,10 +104,10 @@ impl Articulate {
                 [phi.cos(), phi.sin()],
                 0.0,
                 |b| !(b.entity == i && b.part == part),
-                0.004,
+                PUSH_FLOOR_MARGIN,
             );
             e.z = e.z.max(floor);
-            (rot, e, e - a * 0.04)
+            (rot, e, e - a * PUSH_BACKOFF)
         };
         tr.emit(|| Event::Drawer {
             phase: self.phase_name(),
@@ -135,11 +136,11 @@ impl Articulate {
         }
         if self.t == 1 {
             let tcp = m.tcp.translation.vector;
-            self.zt = (path_top(m, &tcp, pre, 0.05, &[]) + 0.06)
+            self.zt = (path_top(m, &tcp, pre, PATH_PAD, &[]) + DRAWER_TRAVEL_CLEARANCE)
                 .max(pre.z)
                 .max(tcp.z);
         }
-        let w = if rot_err(m, rot) > 0.2 {
+        let w = if rot_err(m, rot) > TURN_HIGH_TOL {
             Vector3::new(
                 m.tcp.translation.vector.x,
                 m.tcp.translation.vector.y,
@@ -148,22 +149,30 @@ impl Articulate {
         } else {
             travel(m, pre, self.zt)
         };
-        if dist(m, pre) < 0.01 && rot_err(m, rot) < 0.05 {
+        if dist(m, pre) < DRAWER_AT_PRE_TOL && rot_err(m, rot) < DRAWER_AT_PRE_TURN_TOL {
             self.go(ArtPhase::Engage);
             return self.step_again(m, j, tr);
         }
-        if self.t > 160 {
+        if self.t > APPROACH_TIMEOUT {
             return Out::GiveUp;
         }
-        let grip = if self.open { grip_for(0.02) } else { CLOSE };
-        Out::Act(servo(m, &w, rot, grip, 0.6))
+        let grip = if self.open {
+            grip_for(PULL_OPENING)
+        } else {
+            CLOSE
+        };
+        Out::Act(servo(m, &w, rot, grip, APPROACH_SPEED))
     }
 
     /// Onto the handle: the open fingers around the bar (then close), or the closed
     /// fingers against its front (then push).
     fn drawer_engage(&mut self, m: &Model, j: Joint, g: &DrawerGrip, tr: &mut Trace) -> Out {
-        let grip = if self.open { grip_for(0.02) } else { CLOSE };
-        if dist(m, &g.engage) < 0.004 || self.t > 40 {
+        let grip = if self.open {
+            grip_for(PULL_OPENING)
+        } else {
+            CLOSE
+        };
+        if dist(m, &g.engage) < ENGAGE_TOL || self.t > ENGAGE_TIMEOUT {
             if self.open {
                 self.closing = FingersClosing::new(m.gripper);
                 self.go(ArtPhase::Close);
@@ -172,7 +181,7 @@ impl Articulate {
             }
             return self.step_again(m, j, tr);
         }
-        Out::Act(servo(m, &g.engage, &g.rot, grip, 0.12))
+        Out::Act(servo(m, &g.engage, &g.rot, grip, ENGAGE_SPEED))
     }
 
     /// Close on the bar until the fingers stop.
@@ -181,27 +190,27 @@ impl Articulate {
             self.go(ArtPhase::Move);
             return self.step_again(m, j, tr);
         }
-        Out::Act(servo(m, &g.engage, &g.rot, CLOSE, 0.05))
+        Out::Act(servo(m, &g.engage, &g.rot, CLOSE, GRIP_SPEED))
     }
 
     /// Pull or push the handle along the axis until the joint is at its goal.
     fn drawer_move(&mut self, m: &Model, j: Joint, g: &DrawerGrip, tr: &mut Trace) -> Out {
-        if j.done || self.t > 120 {
+        if j.done || self.t > DRAWER_MOVE_TIMEOUT {
             self.go(ArtPhase::Release);
             return self.step_again(m, j, tr);
         }
         // The engage point moves with the drawer: aim at where it will be at the goal,
         // pressing a little further when pushing.
         let dq = j.goal - g.q;
-        let press = if self.open { 0.0 } else { 0.01 };
+        let press = if self.open { 0.0 } else { PUSH_PRESS };
         let target = g.engage + g.axis_w * dq + g.a * press;
-        Out::Act(servo(m, &target, &g.rot, CLOSE, 0.1))
+        Out::Act(servo(m, &target, &g.rot, CLOSE, MOVE_SPEED))
     }
 
     /// Open the fingers where the hand is.
     fn drawer_release(&mut self, m: &Model, j: Joint, g: &DrawerGrip, tr: &mut Trace) -> Out {
-        if self.t > 4 {
-            self.back_to = m.tcp.translation.vector - g.a * 0.07;
+        if self.t > RELEASE_STEPS {
+            self.back_to = m.tcp.translation.vector - g.a * DRAWER_BACK_OFF;
             self.go(ArtPhase::Back);
             return self.step_again(m, j, tr);
         }
@@ -210,17 +219,17 @@ impl Articulate {
             &m.tcp.translation.vector.clone(),
             &g.rot,
             OPEN,
-            0.05,
+            HOLD_SPEED,
         ))
     }
 
     /// Back off the handle, away from the cabinet.
     fn drawer_back(&mut self, m: &Model, j: Joint, tr: &mut Trace) -> Out {
-        if dist(m, &self.back_to) < 0.01 || self.t > 25 {
-            self.back_to.z += 0.08;
+        if dist(m, &self.back_to) < BACK_TOL || self.t > DRAWER_BACK_TIMEOUT {
+            self.back_to.z += UP_RISE;
             self.go(ArtPhase::Up);
             return self.step_again(m, j, tr);
         }
-        Out::Act(servo(m, &self.back_to, &self.rot, OPEN, 0.2))
+        Out::Act(servo(m, &self.back_to, &self.rot, OPEN, BACK_SPEED))
     }
 }

@@ -6,6 +6,7 @@ use crate::expert::model::{self, down_with_closing, Model};
 use crate::expert::skills::motion::{dist, path_top, rot_err, servo, travel, CLOSE, TIP};
 use crate::expert::skills::Out;
 use crate::expert::trace::{Event, Trace};
+use crate::expert::tuning::articulate::*;
 use crate::sim::arm::FINGER_HALF;
 use crate::sim::geometry::{Quat, V3};
 use nalgebra::{Point3, Vector3};
@@ -36,29 +37,29 @@ impl Articulate {
                 self.hinge_approach(m, j, &l, tr)
             }
             ArtPhase::Move => {
-                if j.done || self.t > 160 {
+                if j.done || self.t > LEVER_MOVE_TIMEOUT {
                     let p = m.tcp.translation.vector;
-                    self.back_to = p - l.v * 0.04;
+                    self.back_to = p - l.v * LEVER_BACK_OFF;
                     self.go(ArtPhase::Back);
                     return self.step_again(m, j, tr);
                 }
                 // Press into the lever and along the arc.
-                let target = l.behind + l.v * 0.02;
-                Out::Act(servo(m, &target, &l.rot, CLOSE, 0.1))
+                let target = l.behind + l.v * LEVER_PRESS;
+                Out::Act(servo(m, &target, &l.rot, CLOSE, MOVE_SPEED))
             }
             ArtPhase::Back => {
-                if dist(m, &self.back_to) < 0.01 || self.t > 20 {
-                    self.back_to.z += 0.08;
+                if dist(m, &self.back_to) < BACK_TOL || self.t > LEVER_BACK_TIMEOUT {
+                    self.back_to.z += UP_RISE;
                     self.go(ArtPhase::Up);
                     return self.step_again(m, j, tr);
                 }
-                Out::Act(servo(m, &self.back_to, &l.rot, CLOSE, 0.2))
+                Out::Act(servo(m, &self.back_to, &l.rot, CLOSE, BACK_SPEED))
             }
             ArtPhase::Up | ArtPhase::Release => {
-                if dist(m, &self.back_to) < 0.015 || self.t > 25 {
+                if dist(m, &self.back_to) < UP_TOL || self.t > UP_TIMEOUT {
                     return Out::Done { held: None };
                 }
-                Out::Act(servo(m, &self.back_to, &l.rot, CLOSE, 0.3))
+                Out::Act(servo(m, &self.back_to, &l.rot, CLOSE, UP_SPEED))
             }
         }
     }
@@ -104,14 +105,14 @@ impl Articulate {
         }
         let radial = (far - pivot).xy();
         let rdir = Vector3::new(radial.x, radial.y, 0.0).normalize();
-        let reach = 0.7 * fr.max(0.02);
+        let reach = LEVER_REACH * fr.max(MIN_LEVER_RADIUS);
         let contact = Vector3::new(pivot.x, pivot.y, 0.0) + rdir * reach;
         // Direction the contact point moves for the joint moving toward the goal.
         let v = axis_w.cross(&rdir) * sign;
         let v = Vector3::new(v.x, v.y, 0.0).normalize();
         // Lever half thickness along v.
         let thick = lever.obb.half_along(&v);
-        let standoff = thick + FINGER_HALF[0] + 0.004;
+        let standoff = thick + FINGER_HALF[0] + STANDOFF_GAP;
         let flip = if self.flip { std::f64::consts::PI } else { 0.0 };
         let phi =
             model::nearest_closing(rdir.y.atan2(rdir.x), model::closing_angle(&m.tcp.rotation))
@@ -126,11 +127,11 @@ impl Articulate {
             [phi.cos(), phi.sin()],
             0.0,
             |b| !(b.entity == i && b.part == lever_part),
-            0.004,
+            LEVER_FLOOR_MARGIN,
         );
-        let z = c.z.max(lever.lo.z + 0.01).max(floor);
+        let z = c.z.max(lever.lo.z + LEVER_BOTTOM).max(floor);
         let behind = Vector3::new(contact.x, contact.y, z) - v * standoff;
-        let pre = behind - v * 0.04;
+        let pre = behind - v * LEVER_BACKOFF;
         tr.emit(|| Event::Hinge {
             phase: self.phase_name(),
             t: self.t,
@@ -166,24 +167,25 @@ impl Articulate {
         }
         if self.t == 1 {
             let tcp = m.tcp.translation.vector;
-            self.zt = (path_top(m, &tcp, pre, 0.05, &[]) + TIP + 0.04).max(l.z + 0.05);
+            self.zt = (path_top(m, &tcp, pre, PATH_PAD, &[]) + TIP + LEVER_TRAVEL_CLEARANCE)
+                .max(l.z + LEVER_TRAVEL_OVER);
         }
-        if dist(m, pre) < 0.008 && rot_err(m, rot) < 0.06 {
+        if dist(m, pre) < LEVER_AT_PRE_TOL && rot_err(m, rot) < LEVER_AT_PRE_TURN_TOL {
             self.go(ArtPhase::Move);
             return self.step_again(m, j, tr);
         }
-        if self.t > 160 {
+        if self.t > APPROACH_TIMEOUT {
             return Out::GiveUp;
         }
         let mut w = travel(m, pre, self.zt);
         let tcp = m.tcp.translation.vector;
-        if (tcp - pre).xy().norm() < 0.015 && rot_err(m, rot) > 0.15 {
+        if (tcp - pre).xy().norm() < TURNING_NEAR && rot_err(m, rot) > TURNING_TOL {
             w = Vector3::new(pre.x, pre.y, tcp.z.max(self.zt));
             self.stuck += 1;
-            if self.stuck == 15 {
+            if self.stuck == FLIP_AFTER {
                 self.flip = !self.flip;
             }
         }
-        Out::Act(servo(m, &w, rot, CLOSE, 0.6))
+        Out::Act(servo(m, &w, rot, CLOSE, APPROACH_SPEED))
     }
 }

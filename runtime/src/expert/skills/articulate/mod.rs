@@ -12,6 +12,7 @@ use super::motion::FingersClosing;
 use super::Out;
 use crate::expert::model::Model;
 use crate::expert::trace::Trace;
+use crate::expert::tuning::articulate::*;
 use crate::sim::catalog::Threshold;
 use crate::sim::geometry::{Quat, V3};
 use nsvla_compiler::scene::model::Scene;
@@ -138,24 +139,24 @@ impl Articulate {
         // door springs back).
         let full = self.full && self.open;
         let stop = if cat.joints[k].is_slide() {
-            0.004
+            FULL_STOP_SLIDE
         } else {
-            0.15
+            FULL_STOP_HINGE
         };
         let goal = match t {
             Threshold::Lt(_) | Threshold::Le(_) if full => lo + stop,
             Threshold::Gt(_) | Threshold::Ge(_) if full => hi - stop,
             Threshold::Lt(v) | Threshold::Le(v) => {
-                (v - 0.1 * (v - lo).abs().max(0.01)).max(lo + 0.002)
+                (v - PAST_THRESHOLD * (v - lo).abs().max(MIN_RANGE)).max(lo + RANGE_MARGIN)
             }
             Threshold::Gt(v) | Threshold::Ge(v) => {
-                (v + 0.1 * (hi - v).abs().max(0.01)).min(hi - 0.002)
+                (v + PAST_THRESHOLD * (hi - v).abs().max(MIN_RANGE)).min(hi - RANGE_MARGIN)
             }
         };
         let slack = if cat.joints[k].is_slide() {
-            0.003
+            FULL_SLACK_SLIDE
         } else {
-            0.05
+            FULL_SLACK_HINGE
         };
         let done = match t {
             Threshold::Lt(_) | Threshold::Le(_) if full => q <= goal + slack,

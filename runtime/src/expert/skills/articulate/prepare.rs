@@ -8,6 +8,7 @@ use crate::expert::skills::pick_place::PickPlace;
 use crate::expert::skills::place::Place;
 use crate::expert::skills::side_entry::side_entry;
 use crate::expert::trace::{Event, Trace};
+use crate::expert::tuning::articulate::*;
 use crate::sim::geometry::{self, V3};
 use nalgebra::Vector3;
 use nsvla_compiler::scene::model::Scene;
@@ -69,7 +70,7 @@ impl Articulate {
         let j = m.index(object)?;
         let (olo, ohi) = m.aabb(j);
         // Room for the hand beside the object's rim.
-        let over = |lo: V3, hi: V3| drawer_over(m, i, k, goal, lo, hi, 0.04);
+        let over = |lo: V3, hi: V3| drawer_over(m, i, k, goal, lo, hi, HAND_ROOM);
         tr.emit(|| Event::ClearFromUnder {
             object: object.to_string(),
             drawer_goal: goal,
@@ -80,22 +81,22 @@ impl Articulate {
         }
         let p0 = m.poses[j].translation.vector;
         let (lo_off, hi_off) = (olo - p0, ohi - p0);
-        let r = ((ohi - olo).x.max((ohi - olo).y) / 2.0).max(0.02);
+        let r = ((ohi - olo).x.max((ohi - olo).y) / 2.0).max(CLEAR_MIN_RADIUS);
         let (tlo, thi) = m.aabb(m.arena);
 
         // (An arena without collision boxes of its own: the arm's reach decides.)
         let on_table = |p: &V3| {
             (thi - tlo).x <= 0.0
-                || (p.x > tlo.x + r + 0.05
-                    && p.x < thi.x - r - 0.05
-                    && p.y > tlo.y + r + 0.05
-                    && p.y < thi.y - r - 0.05)
+                || (p.x > tlo.x + r + TABLE_EDGE
+                    && p.x < thi.x - r - TABLE_EDGE
+                    && p.y > tlo.y + r + TABLE_EDGE
+                    && p.y < thi.y - r - TABLE_EDGE)
         };
         let mut best: Option<(f64, V3)> = None;
-        for step in 1..=8 {
-            let dist = 0.03 * step as f64;
-            for a in 0..16 {
-                let th = a as f64 * std::f64::consts::TAU / 16.0;
+        for step in 1..=RINGS {
+            let dist = RING_STEP * step as f64;
+            for a in 0..RING_DIRECTIONS {
+                let th = a as f64 * std::f64::consts::TAU / RING_DIRECTIONS as f64;
                 let p = p0 + Vector3::new(th.cos(), th.sin(), 0.0) * dist;
                 if !on_table(&p) || over(p + lo_off, p + hi_off) {
                     continue;
@@ -103,7 +104,7 @@ impl Articulate {
                 // Nothing else there, nor under the drawer as it is now.
                 let free = m
                     .height_at(
-                        &model::disc([p.x, p.y], r + 0.015),
+                        &model::disc([p.x, p.y], r + FREE_MARGIN),
                         |b| b.entity != j && !m.entities[b.entity].arena,
                         f64::INFINITY,
                     )
@@ -112,10 +113,10 @@ impl Articulate {
                     continue;
                 }
                 let above = geometry::Iso::from_parts(
-                    Vector3::new(p.x, p.y, ohi.z + 0.05).into(),
+                    Vector3::new(p.x, p.y, ohi.z + REACH_ABOVE).into(),
                     m.tcp.rotation,
                 );
-                let cost = dist + 10.0 * m.reach_cost(&above);
+                let cost = dist + REACH_WEIGHT * m.reach_cost(&above);
                 if best.is_none_or(|(c, _)| cost < c) {
                     best = Some((cost, p));
                 }

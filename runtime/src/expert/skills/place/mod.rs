@@ -14,6 +14,7 @@ use super::target::{resolve_target, Target};
 use super::Out;
 use crate::expert::model::{self, Model};
 use crate::expert::trace::{Event, Trace};
+use crate::expert::tuning::place::*;
 use crate::sim::geometry::{self, Obb, Quat, V3};
 use nalgebra::{UnitQuaternion, Vector3};
 use nsvla_compiler::scene::model::Scene;
@@ -148,7 +149,7 @@ impl Place {
             None => resolve_target(scene, m, &self.target, self.inside)?,
         };
         // A hand held horizontally (a handle grasp) slides the object into a cavity.
-        if self.inside && !tgt.moving && (m.tcp.rotation * Vector3::z()).z.abs() < 0.4 {
+        if self.inside && !tgt.moving && (m.tcp.rotation * Vector3::z()).z.abs() < HORIZONTAL_HAND {
             if let Some(se) = side_entry(scene, m, &self.target) {
                 return self.plan_side(m, i, &tgt, se, tr);
             }
@@ -182,7 +183,7 @@ impl Place {
             - tp.z;
         let support = self.support_height(m, i, &tgt);
         self.support = support;
-        let mut release = support + 0.008 - hang;
+        let mut release = support + RELEASE_HEIGHT - hang;
         // The gripper must clear everything else at the goal (container walls, neighbours).
         let (xy, floor) = self.goal_for(m, i, &tgt.point, &rot);
         // Only the hand and finger boxes above the support count, so take the floor only
@@ -199,10 +200,10 @@ impl Place {
         });
         self.point = tgt.point;
         self.rot = rot;
-        self.zt = (path_top(m, &tp, &self.goal, 0.06, &[i]) - hang + 0.035)
-            .max(release + 0.04)
+        self.zt = (path_top(m, &tp, &self.goal, PATH_PAD, &[i]) - hang + TRAVEL_CLEARANCE)
+            .max(release + TRAVEL_OVER_RELEASE)
             .max(tp.z);
-        self.retreat_to = self.goal + Vector3::new(0.0, 0.0, 0.09);
+        self.retreat_to = self.goal + Vector3::new(0.0, 0.0, RETREAT_RISE);
         Some(())
     }
 
@@ -214,7 +215,7 @@ impl Place {
         let (ex, ey) = footprint(m, i, oyaw);
         let byaw = geometry::yaw_of(&b.pose.rotation);
         let (bx, by) = (b.half.x, b.half.y);
-        let fits = |ox: f64, oy: f64| ox / 2.0 <= bx + 1e-3 && oy / 2.0 <= by + 1e-3;
+        let fits = |ox: f64, oy: f64| ox / 2.0 <= bx + FIT_SLACK && oy / 2.0 <= by + FIT_SLACK;
         if fits_rotated(ex, ey, oyaw, byaw, bx, by) {
             return rot;
         }
@@ -241,12 +242,12 @@ impl Place {
     fn turn_to_lower(&self, m: &Model, i: usize, point: &V3, b: &Obb, rot: Quat) -> Quat {
         let oyaw = geometry::yaw_of(&m.poses[i].rotation);
         let (ex, ey) = footprint(m, i, oyaw);
-        let round = (ex - ey).abs() < 0.01;
+        let round = (ex - ey).abs() < ROUND_TOL;
         let (_, f0) = self.goal_for(m, i, point, &rot);
         let mut best = (f0, rot);
-        let turns: Vec<f64> = (1..=6)
+        let turns: Vec<f64> = (1..=HAND_TURN_DIVISIONS)
             .flat_map(|k| {
-                let a = k as f64 * std::f64::consts::FRAC_PI_2 / 6.0;
+                let a = k as f64 * std::f64::consts::FRAC_PI_2 / HAND_TURN_DIVISIONS as f64;
                 [a, -a]
             })
             .collect();
@@ -262,7 +263,7 @@ impl Place {
                 );
             let cand = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), turn) * rot;
             let (_, f) = self.goal_for(m, i, point, &cand);
-            if fits && f < best.0 - 0.005 {
+            if fits && f < best.0 - HAND_TURN_GAIN {
                 best = (f, cand);
             }
         }
@@ -280,9 +281,9 @@ impl Place {
         let closing = [phi.cos(), phi.sin()];
         let floor = if self.inside {
             // Into a container the hand goes down between fixtures: exact footprints.
-            m.gripper_floor_exact([xy.x, xy.y], closing, m.gripper, &[i], 0.006)
+            m.gripper_floor_exact([xy.x, xy.y], closing, m.gripper, &[i], FLOOR_MARGIN)
         } else {
-            m.gripper_floor([xy.x, xy.y], closing, m.gripper, &[i], 0.006)
+            m.gripper_floor([xy.x, xy.y], closing, m.gripper, &[i], FLOOR_MARGIN)
         };
         (xy, floor)
     }
@@ -292,7 +293,7 @@ impl Place {
     /// region's own floor.
     fn support_height(&self, m: &Model, i: usize, tgt: &Target) -> f64 {
         let foot = bottom_radius(m, i);
-        let r = foot.max(0.01);
+        let r = foot.max(MIN_FOOT_RADIUS);
         let p = tgt.point;
         let below = match &tgt.region {
             Some(b) if self.inside => b.center().z + b.aabb_half().z,
@@ -323,7 +324,7 @@ impl Place {
     /// the hand is turned as planned).
     fn track(&mut self, m: &Model) {
         let Some(i) = m.index(&self.obj) else { return };
-        if rot_err(m, &self.rot) > 0.1 {
+        if rot_err(m, &self.rot) > TRACK_TURN_TOL {
             return;
         }
         let off = m.poses[i].translation.vector - m.tcp.translation.vector;
@@ -337,7 +338,7 @@ impl Place {
             return true;
         };
         let off = m.poses[i].translation.vector - m.tcp.translation.vector;
-        m.gripper < 0.0008 || (off - self.grip_offset).norm() > 0.04
+        m.gripper < DROP_OPENING || (off - self.grip_offset).norm() > DROP_SHIFT
     }
 
     pub fn step(&mut self, scene: &Scene, m: &Model, tr: &mut Trace) -> Out {
@@ -370,11 +371,11 @@ impl Place {
     fn lift(&mut self, scene: &Scene, m: &Model, tr: &mut Trace) -> Out {
         let p = m.tcp.translation.vector;
         let up = Vector3::new(p.x, p.y, self.zt);
-        if p.z > self.zt - 0.015 || self.t > 40 {
+        if p.z > self.zt - LIFT_TOL || self.t > LIFT_TIMEOUT {
             self.go(PlacePhase::Carry);
             return self.step(scene, m, tr);
         }
-        Out::Act(servo(m, &up, &m.tcp.rotation.clone(), CLOSE, 0.5))
+        Out::Act(servo(m, &up, &m.tcp.rotation.clone(), CLOSE, LIFT_SPEED))
     }
 
     /// Across at the travel height to above the goal (or the side entry's entry point),
@@ -388,13 +389,15 @@ impl Place {
             }
         };
         let above = Vector3::new(over.x, over.y, self.zt);
-        if (dist(m, &above) < 0.01 && rot_err(m, &self.rot) < 0.05) || self.t > 120 {
+        if (dist(m, &above) < CARRY_TOL && rot_err(m, &self.rot) < CARRY_TURN_TOL)
+            || self.t > CARRY_TIMEOUT
+        {
             self.last_z = m.tcp.translation.vector.z;
             self.stall = 0;
             self.go(PlacePhase::Lower);
             return self.step(scene, m, tr);
         }
-        Out::Act(servo(m, &above, &self.rot, CLOSE, 0.7))
+        Out::Act(servo(m, &above, &self.rot, CLOSE, CARRY_SPEED))
     }
 
     /// Down to the release height, until there, the object down on its support, or the
@@ -402,7 +405,7 @@ impl Place {
     fn lower(&mut self, scene: &Scene, m: &Model, tr: &mut Trace) -> Out {
         self.track(m);
         let z = m.tcp.translation.vector.z;
-        if z < self.last_z - 0.001 {
+        if z < self.last_z - LOWER_PROGRESS {
             self.stall = 0;
         } else {
             self.stall += 1;
@@ -412,19 +415,23 @@ impl Place {
         // grasp): pressing on would push thin walls through a thin floor.
         let landed = m
             .index(&self.obj)
-            .is_some_and(|i| m.aabb(i).0.z <= self.support + 0.003);
-        if dist(m, &self.goal) < 0.005 || landed || (self.stall >= 3 && self.t > 5) || self.t > 60 {
+            .is_some_and(|i| m.aabb(i).0.z <= self.support + LANDED_TOL);
+        if dist(m, &self.goal) < AT_GOAL_TOL
+            || landed
+            || (self.stall >= LOWER_STALL_STEPS && self.t > LOWER_MIN_STEPS)
+            || self.t > LOWER_TIMEOUT
+        {
             self.go(PlacePhase::Release);
             return self.step(scene, m, tr);
         }
         // The last centimetres into a container slowly: a thin-walled object pressed
         // onto a thin floor by the moving hand can be pushed through it.
-        let v = if z - self.goal.z > 0.04 {
-            0.35
-        } else if self.inside && z - self.goal.z < 0.02 {
-            0.05
+        let v = if z - self.goal.z > LOWER_FAST_ABOVE {
+            LOWER_FAST_SPEED
+        } else if self.inside && z - self.goal.z < LOWER_SLOW_BELOW {
+            LOWER_SLOW_SPEED
         } else {
-            0.12
+            LOWER_SPEED
         };
         Out::Act(servo(m, &self.goal, &self.rot, CLOSE, v))
     }
@@ -432,23 +439,27 @@ impl Place {
     /// Open gently, holding still.
     fn release(&mut self, scene: &Scene, m: &Model, tr: &mut Trace) -> Out {
         let p = m.tcp.translation.vector;
-        if self.t > 6 {
-            self.retreat_to = Vector3::new(p.x, p.y, p.z + 0.09);
+        if self.t > RELEASE_STEPS {
+            self.retreat_to = Vector3::new(p.x, p.y, p.z + RETREAT_RISE);
             self.go(PlacePhase::Retreat);
             return self.step(scene, m, tr);
         }
         // Open gently: a snap open kicks light objects.
-        let g = (CLOSE - 0.5 * self.t as f64).max(OPEN);
-        Out::Act(servo(m, &p, &self.rot, g, 0.05))
+        let g = (CLOSE - RELEASE_RATE * self.t as f64).max(OPEN);
+        Out::Act(servo(m, &p, &self.rot, g, HOLD_SPEED))
     }
 
     /// Up to the retreat point (after a side entry, with the hand turned down again).
     fn retreat(&mut self, m: &Model) -> Out {
-        let turned = self.side.is_none() || rot_err(m, &self.rot) < 0.1;
-        let limit = if self.side.is_some() { 50 } else { 30 };
-        if (dist(m, &self.retreat_to) < 0.015 && turned) || self.t > limit {
+        let turned = self.side.is_none() || rot_err(m, &self.rot) < RETREAT_TURN_TOL;
+        let limit = if self.side.is_some() {
+            SIDE_RETREAT_TIMEOUT
+        } else {
+            RETREAT_TIMEOUT
+        };
+        if (dist(m, &self.retreat_to) < RETREAT_TOL && turned) || self.t > limit {
             return Out::Done { held: None };
         }
-        Out::Act(servo(m, &self.retreat_to, &self.rot, OPEN, 0.4))
+        Out::Act(servo(m, &self.retreat_to, &self.rot, OPEN, RETREAT_SPEED))
     }
 }

@@ -12,6 +12,7 @@ use crate::expert::skills::side_entry::{body_boxes, SideEntry};
 use crate::expert::skills::target::Target;
 use crate::expert::skills::Out;
 use crate::expert::trace::{Event, Trace};
+use crate::expert::tuning::place::*;
 use crate::sim::geometry::{self, V3};
 use nalgebra::{UnitQuaternion, Vector3};
 use nsvla_compiler::scene::model::Scene;
@@ -50,12 +51,13 @@ impl Place {
         // Deep, clear of the back wall; the hand's front (the finger roots, 4.5 cm behind
         // the TCP) out of the opening.
         let off_d = off.dot(&d);
-        let s_goal = (se.back_s - fwd - 0.015).min(se.open_s - 0.005 + 0.045 + off_d);
-        if s_goal < rc.dot(&d) - region.half_along(&d) + 0.01 {
+        let s_goal = (se.back_s - fwd - SIDE_BACK_GAP)
+            .min(se.open_s - SIDE_OPENING_GAP + FINGER_ROOTS + off_d);
+        if s_goal < rc.dot(&d) - region.half_along(&d) + SIDE_MIN_DEPTH {
             return None;
         }
         // Support under the goal, and room under the ceiling.
-        let r = bottom_radius(m, i).max(0.01);
+        let r = bottom_radius(m, i).max(MIN_FOOT_RADIUS);
         let floor_at = |xy: &V3| {
             m.support_top(tgt.parent, [xy.x, xy.y], r, rc.z + region.aabb_half().z)
                 .unwrap_or(rc.z - region.aabb_half().z)
@@ -65,12 +67,13 @@ impl Place {
         let l0 = rc.dot(&e);
         let clear = |l: f64| {
             let o = d * s_goal + e * l;
-            let z = floor_at(&o) + 0.01;
+            let z = floor_at(&o) + SIDE_CHECK_LIFT;
             !(0..=4).any(|ks| {
                 (0..=4).any(|kl| {
                     (0..=2).any(|kz| {
                         let p = d * (s_goal + back + (fwd - back) * ks as f64 / 4.0)
-                            + e * (l + llo - 0.005 + (lhi - llo + 0.01) * kl as f64 / 4.0)
+                            + e * (l + llo - SIDE_LATERAL_PAD
+                                + (lhi - llo + 2.0 * SIDE_LATERAL_PAD) * kl as f64 / 4.0)
                             + Vector3::new(0.0, 0.0, z + (zhi - zlo) * kz as f64 / 2.0);
                         body.iter().any(|w| w.obb.contains(&p, 0.0))
                     })
@@ -79,7 +82,9 @@ impl Place {
         };
         // The middle of the clear stretch nearest the region's centre line (the object
         // drifts a little as it slides).
-        let ls: Vec<f64> = (-40..=40).map(|k| l0 + 0.005 * k as f64).collect();
+        let ls: Vec<f64> = (-SIDE_LATERAL_LINES..=SIDE_LATERAL_LINES)
+            .map(|k| l0 + SIDE_LATERAL_STEP * k as f64)
+            .collect();
         let free: Vec<bool> = ls.iter().map(|&l| clear(l)).collect();
         let near = (0..ls.len())
             .filter(|&k| free[k])
@@ -99,24 +104,24 @@ impl Place {
         };
         let o = d * s_goal + e * l_goal;
         let support = floor_at(&o);
-        if support + 0.008 + (zhi - zlo) > se.ceiling - 0.004 {
+        if support + RELEASE_HEIGHT + (zhi - zlo) > se.ceiling - SIDE_CEILING_GAP {
             return None;
         }
         self.support = support;
         let hang = zlo + off.z;
-        let release = support + 0.008 - hang;
+        let release = support + RELEASE_HEIGHT - hang;
         let point = Vector3::new(o.x, o.y, support);
         self.point = point;
         self.goal = Vector3::new(point.x - off.x, point.y - off.y, release);
         self.rot = rot;
-        let depth = (s_goal + fwd - se.open_s + 0.03).max(0.0);
+        let depth = (s_goal + fwd - se.open_s + SIDE_ENTRY_MARGIN).max(0.0);
         let entry = self.goal - d * depth;
         self.side = Some((se, entry));
         self.grip_offset = origin - tp;
-        self.zt = (path_top(m, &tp, &entry, 0.06, &[i]) - hang + 0.035)
-            .max(release + 0.04)
+        self.zt = (path_top(m, &tp, &entry, PATH_PAD, &[i]) - hang + TRAVEL_CLEARANCE)
+            .max(release + TRAVEL_OVER_RELEASE)
             .max(tp.z);
-        self.retreat_to = entry + Vector3::new(0.0, 0.0, 0.09);
+        self.retreat_to = entry + Vector3::new(0.0, 0.0, RETREAT_RISE);
         tr.emit(|| Event::SideEntryPlan {
             d: [d.x, d.y],
             open_s: se.open_s,
@@ -137,16 +142,16 @@ impl Place {
     /// Down in front of the opening, the object outside it.
     pub(super) fn lower_to_opening(&mut self, scene: &Scene, m: &Model, tr: &mut Trace) -> Out {
         let entry = self.side.expect("side").1;
-        if dist(m, &entry) < 0.006 || self.t > 60 {
+        if dist(m, &entry) < ENTRY_TOL || self.t > ENTRY_TIMEOUT {
             self.last_s = m.tcp.translation.vector.dot(&self.side.expect("side").0.d);
             self.stall = 0;
             self.go(PlacePhase::Slide);
             return self.step(scene, m, tr);
         }
-        let v = if m.tcp.translation.vector.z - entry.z > 0.04 {
-            0.35
+        let v = if m.tcp.translation.vector.z - entry.z > LOWER_FAST_ABOVE {
+            LOWER_FAST_SPEED
         } else {
-            0.12
+            LOWER_SPEED
         };
         Out::Act(servo(m, &entry, &self.rot, CLOSE, v))
     }
@@ -156,7 +161,7 @@ impl Place {
         self.track(m);
         let d = self.side.expect("side").0.d;
         let s = m.tcp.translation.vector.dot(&d);
-        if s > self.last_s + 0.0008 {
+        if s > self.last_s + SLIDE_PROGRESS {
             self.stall = 0;
         } else {
             self.stall += 1;
@@ -169,11 +174,14 @@ impl Place {
             rot_err: rot_err(m, &self.rot),
             joints: m.q.as_slice().to_vec(),
         });
-        if dist(m, &self.goal) < 0.005 || (self.stall >= 4 && self.t > 6) || self.t > 80 {
+        if dist(m, &self.goal) < AT_GOAL_TOL
+            || (self.stall >= SLIDE_STALL_STEPS && self.t > SLIDE_MIN_STEPS)
+            || self.t > SLIDE_TIMEOUT
+        {
             self.go(PlacePhase::Release);
             return self.step(scene, m, tr);
         }
-        Out::Act(servo(m, &self.goal, &self.rot, CLOSE, 0.1))
+        Out::Act(servo(m, &self.goal, &self.rot, CLOSE, SLIDE_SPEED))
     }
 
     /// Back out of the opening before going up; then up with the hand turned back to
@@ -183,9 +191,9 @@ impl Place {
         let entry = self.side.expect("side").1;
         let p = m.tcp.translation.vector;
         let out = Vector3::new(entry.x, entry.y, p.z);
-        if dist(m, &out) < 0.01 || self.t > 40 {
+        if dist(m, &out) < BACK_OUT_TOL || self.t > BACK_OUT_TIMEOUT {
             self.backed = true;
-            self.retreat_to = out + Vector3::new(0.0, 0.0, 0.09);
+            self.retreat_to = out + Vector3::new(0.0, 0.0, RETREAT_RISE);
             let phi = model::closing_angle(&m.tcp.rotation);
             let at = |phi: f64| {
                 m.reach_cost(&geometry::Iso::from_parts(
@@ -205,6 +213,6 @@ impl Place {
             self.go(PlacePhase::Retreat);
             return self.step(scene, m, tr);
         }
-        Out::Act(servo(m, &out, &self.rot, OPEN, 0.2))
+        Out::Act(servo(m, &out, &self.rot, OPEN, BACK_OUT_SPEED))
     }
 }

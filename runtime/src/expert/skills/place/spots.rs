@@ -5,6 +5,7 @@
 use crate::expert::model::{self, Model};
 use crate::expert::skills::shape::footprint;
 use crate::expert::trace::{Event, Trace};
+use crate::expert::tuning::place::*;
 use crate::sim::geometry::{self, Obb, V3};
 use nalgebra::{Point3, Vector3};
 
@@ -13,12 +14,10 @@ use nalgebra::{Point3, Vector3};
 /// spot if one exists.
 pub fn slot_point(m: &Model, i: usize, b: &Obb, slot: usize, slots: usize) -> V3 {
     let c = b.center();
-    let yaw_b = geometry::yaw_of(&b.pose.rotation);
     let oyaw = geometry::yaw_of(&m.poses[i].rotation);
     let (ex, ey) = footprint(m, i, oyaw);
     let ax = b.pose.rotation * Vector3::x();
     let ay = b.pose.rotation * Vector3::y();
-    let _ = yaw_b;
     // Object extent along each box axis.
     let along = |a: &V3| {
         let u = Vector3::new(oyaw.cos(), oyaw.sin(), 0.0);
@@ -29,18 +28,18 @@ pub fn slot_point(m: &Model, i: usize, b: &Obb, slot: usize, slots: usize) -> V3
     if slots > 1 {
         let (wx, wy) = (along(&ax), along(&ay));
         let (hx, hy) = (b.half.x, b.half.y);
-        let slack_x = hx - (slots - 1) as f64 * (wx + 0.008) / 2.0;
-        let slack_y = hy - (slots - 1) as f64 * (wy + 0.008) / 2.0;
+        let slack_x = hx - (slots - 1) as f64 * (wx + SLOT_SLACK_GAP) / 2.0;
+        let slack_y = hy - (slots - 1) as f64 * (wy + SLOT_SLACK_GAP) / 2.0;
         let (axis, w, h) = if slack_x >= slack_y {
             (ax, wx, hx)
         } else {
             (ay, wy, hy)
         };
-        // Neighbours 2.5 cm apart where the box has the room: a held object swings a
+        // Neighbours SLOT_GAP apart where the box has the room: a held object swings a
         // little as it is lowered past the one already there.
-        let spacing = (w + 0.025)
+        let spacing = (w + SLOT_GAP)
             .max(2.0 * h / slots as f64)
-            .min(2.0 * (h - 0.004) / (slots - 1) as f64);
+            .min(2.0 * (h - SLOT_END_MARGIN) / (slots - 1) as f64);
         let off = (slot as f64 - (slots - 1) as f64 / 2.0) * spacing;
         p = c + axis * off;
     }
@@ -56,8 +55,9 @@ pub fn slot_point(m: &Model, i: usize, b: &Obb, slot: usize, slots: usize) -> V3
 pub fn open_point(m: &Model, i: usize, b: &Obb, start: V3, foot: (V3, V3), tr: &mut Trace) -> V3 {
     let (dlo, dhi) = foot;
     let floor = b.center().z - b.aabb_half().z;
-    let overhead = |w: &model::WBox| w.lo.z > floor + 0.02;
-    let wall = |w: &model::WBox| w.lo.z <= floor + 0.02 && w.hi.z > floor + 0.02;
+    let overhead = |w: &model::WBox| w.lo.z > floor + OVERHEAD_ABOVE;
+    let wall =
+        |w: &model::WBox| w.lo.z <= floor + OVERHEAD_ABOVE && w.hi.z > floor + OVERHEAD_ABOVE;
     // Signed horizontal gap between the object's footprint with its origin at `c` and the
     // nearest box selected by `sel` (negative: the overlap, along the axis where it is
     // least), so that where nothing is free the point of least overlap is found.
@@ -77,14 +77,12 @@ pub fn open_point(m: &Model, i: usize, b: &Obb, start: V3, foot: (V3, V3), tr: &
             })
             .fold(f64::INFINITY, f64::min)
     };
-    // Room wanted around the footprint: a swinging object needs some.
-    const SPARE: f64 = 0.015;
     let both = |w: &model::WBox| overhead(w) || wall(w);
-    if gap(&start, &both) >= SPARE {
+    if gap(&start, &both) >= OPEN_SPARE {
         return start;
     }
     let mut cands: Vec<(f64, f64, V3)> = Vec::new();
-    let n = 24;
+    let n = OPEN_GRID;
     for u in 0..=n {
         for v in 0..=n {
             let l = V3::new(
@@ -110,7 +108,7 @@ pub fn open_point(m: &Model, i: usize, b: &Obb, start: V3, foot: (V3, V3), tr: &
     }
     // The nearest point with the room wanted, or as much room as there is anywhere.
     let most = cands.iter().map(|c| c.0).fold(f64::NEG_INFINITY, f64::max);
-    let want = most.min(SPARE) - 1e-4;
+    let want = most.min(OPEN_SPARE) - OPEN_ROOM_TOL;
     let best = cands
         .iter()
         .filter(|c| c.0 >= want)
@@ -128,7 +126,7 @@ pub fn open_point(m: &Model, i: usize, b: &Obb, start: V3, foot: (V3, V3), tr: &
         for w in m.boxes.iter().filter(|w| w.entity != i && both(w)) {
             let sx = (w.lo.x - fh.x).max(fl.x - w.hi.x);
             let sy = (w.lo.y - fh.y).max(fl.y - w.hi.y);
-            if sx < 0.02 && sy < 0.02 {
+            if sx < OPEN_TRACE_NEAR && sy < OPEN_TRACE_NEAR {
                 tr.emit(|| Event::OpenPointNear {
                     entity: m.entities[w.entity].name.clone(),
                     part: w.part,
