@@ -288,190 +288,215 @@ impl fmt::Display for Record {
                 V(lo),
                 V(hi)
             ),
-            Event::HandleGrasp {
-                pos,
-                phi,
-                reach_cost,
-            } => write!(
-                f,
-                "pick handle {} phi {phi:.2} reach cost {reach_cost:.4}",
-                V(pos)
-            ),
-            Event::PickApproach {
-                t,
-                kind,
-                pre,
-                grasp,
-                phi,
-                tcp,
-                travel_z,
-            } => write!(
-                f,
-                "pick approach t {t} {kind:?} pre {} grasp {} phi {phi:.2} tcp {} zt {travel_z:.3}",
-                V(pre),
-                V(grasp),
-                V(tcp)
-            ),
-            Event::PickDescend {
-                t,
-                grasp,
-                tcp,
-                object,
-                gripper,
-            } => write!(
-                f,
-                "pick descend t {t} grasp {} tcp {} obj {} grip {gripper:.4}",
-                V(grasp),
-                V(tcp),
-                V(object)
-            ),
-            Event::PickRetry {
-                tcp,
-                object,
-                gripper,
-            } => write!(
-                f,
-                "pick retry: tcp {} obj {} grip {gripper:.4}",
-                V(tcp),
-                V(object)
-            ),
-            Event::PlacePlan {
-                point,
-                goal,
-                support,
-                floor,
-                hang,
-                phi,
-            } => write!(
-                f,
-                "place plan point {} goal {} support {support:.3} floor {floor:.3} hang {hang:.3} phi {phi:.2}",
-                V(point),
-                V(goal)
-            ),
-            Event::SideEntryPlan {
-                d,
-                open_s,
-                back_s,
-                s_goal,
-                fwd,
-                off_d,
-                lateral,
-                centre,
-                goal,
-                entry,
-                ceiling,
-                support,
-            } => write!(
-                f,
-                "place side d {d:.2?} open {open_s:.3} back {back_s:.3} s_goal {s_goal:.3} fwd {fwd:.3} off_d {off_d:.3} l {lateral:.3} (centre {centre:.3}) goal {} entry {} ceiling {ceiling:.3} support {support:.3}",
-                V(goal),
-                V(entry)
-            ),
-            Event::PlaceSlide {
-                t,
-                tcp,
-                goal,
-                rot_err,
-                joints,
-            } => write!(
-                f,
-                "place slide t {t} tcp {} goal {} rot_err {rot_err:.3} q {joints:.2?}",
-                V(tcp),
-                V(goal)
-            ),
-            Event::OpenPoint {
-                start,
-                foot_lo,
-                foot_hi,
-                most_room,
-                chosen,
-            } => write!(
-                f,
-                "open_point start {} foot {}..{} most room {most_room:.4} -> {chosen:?}",
-                V(start),
-                V(foot_lo),
-                V(foot_hi)
-            ),
-            Event::OpenPointNear {
-                entity,
-                part,
-                lo,
-                hi,
-                gap_x,
-                gap_y,
-            } => write!(
-                f,
-                "  near {entity} part {part} lo {} hi {} sx {gap_x:.3} sy {gap_y:.3}",
-                V(lo),
-                V(hi)
-            ),
-            Event::Push {
-                phase,
-                t,
-                turn,
-                object,
-                goal,
-                tcp,
-                region,
-            } => write!(
-                f,
-                "push {phase} t {t} turn {turn:.2} obj {} goal {} tcp {} region {region:?}",
-                V(object),
-                V(goal),
-                V(tcp)
-            ),
-            Event::ClearFromUnder {
-                object,
-                drawer_goal,
-                over,
-            } => write!(
-                f,
-                "clear_from_under {object}: drawer goal {drawer_goal:.3} over {over}"
-            ),
-            Event::ClearSpot { object, spot } => {
-                write!(f, "clear_from_under {object}: spot {spot:.3?}")
-            }
-            Event::Drawer {
-                phase,
-                t,
-                q,
-                goal,
-                handle,
-                engage,
-                tcp,
-            } => write!(
-                f,
-                "drawer {phase} t {t} q {q:.3} goal {goal:.3} hc {} engage {} tcp {}",
-                V(handle),
-                V(engage),
-                V(tcp)
-            ),
-            Event::Hinge {
-                phase,
-                t,
-                q,
-                goal,
-                pivot,
-                far,
-                contact,
-                v,
-                behind,
-                pre,
-                tcp,
-                rot_err,
-                joints,
-                travel_z,
-            } => write!(
-                f,
-                "hinge {phase} t {t} q {q:.3} goal {goal:.3} pivot {} far {} contact {} v {} behind {} pre {} tcp {} rot_err {rot_err:.3} q {joints:.2?} zt {travel_z:.3}",
-                V(pivot),
-                V(far),
-                V(contact),
-                V(v),
-                V(behind),
-                V(pre),
-                V(tcp),
-            ),
+            e => fmt_pick(e, f)
+                .or_else(|| fmt_place(e, f))
+                .or_else(|| fmt_push_or_joint(e, f))
+                .unwrap_or(Ok(())),
         }
+    }
+}
+
+/// A pick's event as a line (`None` for other events).
+fn fmt_pick(e: &Event, f: &mut fmt::Formatter<'_>) -> Option<fmt::Result> {
+    match e {
+        Event::HandleGrasp {
+            pos,
+            phi,
+            reach_cost,
+        } => Some(write!(
+            f,
+            "pick handle {} phi {phi:.2} reach cost {reach_cost:.4}",
+            V(pos)
+        )),
+        Event::PickApproach {
+            t,
+            kind,
+            pre,
+            grasp,
+            phi,
+            tcp,
+            travel_z,
+        } => Some(write!(
+            f,
+            "pick approach t {t} {kind:?} pre {} grasp {} phi {phi:.2} tcp {} zt {travel_z:.3}",
+            V(pre),
+            V(grasp),
+            V(tcp)
+        )),
+        Event::PickDescend {
+            t,
+            grasp,
+            tcp,
+            object,
+            gripper,
+        } => Some(write!(
+            f,
+            "pick descend t {t} grasp {} tcp {} obj {} grip {gripper:.4}",
+            V(grasp),
+            V(tcp),
+            V(object)
+        )),
+        Event::PickRetry {
+            tcp,
+            object,
+            gripper,
+        } => Some(write!(
+            f,
+            "pick retry: tcp {} obj {} grip {gripper:.4}",
+            V(tcp),
+            V(object)
+        )),
+        _ => None,
+    }
+}
+
+/// A place's event as a line (`None` for other events).
+fn fmt_place(e: &Event, f: &mut fmt::Formatter<'_>) -> Option<fmt::Result> {
+    match e {
+        Event::PlacePlan {
+            point,
+            goal,
+            support,
+            floor,
+            hang,
+            phi,
+        } => Some(write!(
+            f,
+            "place plan point {} goal {} support {support:.3} floor {floor:.3} hang {hang:.3} phi {phi:.2}",
+            V(point),
+            V(goal)
+        )),
+        Event::SideEntryPlan {
+            d,
+            open_s,
+            back_s,
+            s_goal,
+            fwd,
+            off_d,
+            lateral,
+            centre,
+            goal,
+            entry,
+            ceiling,
+            support,
+        } => Some(write!(
+            f,
+            "place side d {d:.2?} open {open_s:.3} back {back_s:.3} s_goal {s_goal:.3} fwd {fwd:.3} off_d {off_d:.3} l {lateral:.3} (centre {centre:.3}) goal {} entry {} ceiling {ceiling:.3} support {support:.3}",
+            V(goal),
+            V(entry)
+        )),
+        Event::PlaceSlide {
+            t,
+            tcp,
+            goal,
+            rot_err,
+            joints,
+        } => Some(write!(
+            f,
+            "place slide t {t} tcp {} goal {} rot_err {rot_err:.3} q {joints:.2?}",
+            V(tcp),
+            V(goal)
+        )),
+        Event::OpenPoint {
+            start,
+            foot_lo,
+            foot_hi,
+            most_room,
+            chosen,
+        } => Some(write!(
+            f,
+            "open_point start {} foot {}..{} most room {most_room:.4} -> {chosen:?}",
+            V(start),
+            V(foot_lo),
+            V(foot_hi)
+        )),
+        Event::OpenPointNear {
+            entity,
+            part,
+            lo,
+            hi,
+            gap_x,
+            gap_y,
+        } => Some(write!(
+            f,
+            "  near {entity} part {part} lo {} hi {} sx {gap_x:.3} sy {gap_y:.3}",
+            V(lo),
+            V(hi)
+        )),
+        _ => None,
+    }
+}
+
+/// A push's, a drawer's or a hinge's event as a line (`None` for other events).
+fn fmt_push_or_joint(e: &Event, f: &mut fmt::Formatter<'_>) -> Option<fmt::Result> {
+    match e {
+        Event::Push {
+            phase,
+            t,
+            turn,
+            object,
+            goal,
+            tcp,
+            region,
+        } => Some(write!(
+            f,
+            "push {phase} t {t} turn {turn:.2} obj {} goal {} tcp {} region {region:?}",
+            V(object),
+            V(goal),
+            V(tcp)
+        )),
+        Event::ClearFromUnder {
+            object,
+            drawer_goal,
+            over,
+        } => Some(write!(
+            f,
+            "clear_from_under {object}: drawer goal {drawer_goal:.3} over {over}"
+        )),
+        Event::ClearSpot { object, spot } => {
+            Some(write!(f, "clear_from_under {object}: spot {spot:.3?}"))
+        }
+        Event::Drawer {
+            phase,
+            t,
+            q,
+            goal,
+            handle,
+            engage,
+            tcp,
+        } => Some(write!(
+            f,
+            "drawer {phase} t {t} q {q:.3} goal {goal:.3} hc {} engage {} tcp {}",
+            V(handle),
+            V(engage),
+            V(tcp)
+        )),
+        Event::Hinge {
+            phase,
+            t,
+            q,
+            goal,
+            pivot,
+            far,
+            contact,
+            v,
+            behind,
+            pre,
+            tcp,
+            rot_err,
+            joints,
+            travel_z,
+        } => Some(write!(
+            f,
+            "hinge {phase} t {t} q {q:.3} goal {goal:.3} pivot {} far {} contact {} v {} behind {} pre {} tcp {} rot_err {rot_err:.3} q {joints:.2?} zt {travel_z:.3}",
+            V(pivot),
+            V(far),
+            V(contact),
+            V(v),
+            V(behind),
+            V(pre),
+            V(tcp),
+        )),
+        _ => None,
     }
 }
