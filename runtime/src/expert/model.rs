@@ -182,9 +182,9 @@ impl Model {
                 _ => {
                     // Unknown category: the simulator's generic box.
                     let h = if e.fixture {
-                        V3::new(0.1, 0.1, 0.1)
+                        V3::repeat(crate::sim::GENERIC_FIXTURE_HALF)
                     } else {
-                        V3::new(0.03, 0.03, 0.03)
+                        V3::repeat(crate::sim::GENERIC_OBJECT_HALF)
                     };
                     let obb = Obb {
                         pose: poses[i] * Translation3::new(0.0, 0.0, h.z),

@@ -27,7 +27,7 @@ use nsvla_compiler::diag::{Code, Diagnostic};
 use nsvla_compiler::scene::model::Scene;
 use rapier3d::prelude::*;
 
-pub use build::ArenaSpec;
+pub use build::{ArenaSpec, GENERIC_FIXTURE_HALF, GENERIC_OBJECT_HALF};
 
 /// Control frequency (Hz) and the limits of one action.
 pub const CONTROL_HZ: f64 = 20.0;
