@@ -18,7 +18,9 @@ pub mod features;
 pub mod nn;
 pub mod pointer;
 pub mod solver;
-pub mod toy;
+/// Test fixture only (a synthetic kinematic world), not part of the public API.
+#[cfg(test)]
+pub(crate) mod toy;
 
 use crate::obs::{Action, Observation, ACTION_DIM};
 use candle_core::{Device, Tensor, Var};
