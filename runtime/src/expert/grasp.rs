@@ -5,7 +5,9 @@
 //!   (boxes, cans, bottles, books): pinch across its narrower horizontal axis;
 //! - `Knob`: a narrow feature on top (a lid knob): pinch it;
 //! - `Rim`: a hollow object (bowls, mugs, ramekins, plates): pinch the wall at the rim, the
-//!   fingers closing radially, on the side with the most room and away from handles.
+//!   fingers closing radially, on the side with the most room and away from handles (the
+//!   hand's room there checked with exact footprints: a sampled test let hands through
+//!   onto a wine bottle).
 //!
 //! One more kind is planned only on request ([`plan_handle`]): `Handle`, the hand held
 //! horizontally and pinching the outer bar of a mug's handle from outside, so that the

@@ -2,16 +2,17 @@
 //! the live observation every control step. It executes a compiled plan IR step by step
 //! and reports the active step as its plan pointer.
 //!
-//! Primitives and their skills:
+//! Primitives and their skills (`skills/`, one file each; every number they decide by is
+//! named in `tuning/`):
 //! - `pick(object)`: plan a grasp from the collision geometry ([`grasp`]), pre-grasp above
 //!   it, descend, close until the fingers stop, lift and verify the object rose with the
 //!   hand (else retry);
 //! - `place_on`/`place_in`/`place_rel(object, support|container|target)`: transport at a
 //!   safe height, descend until the object is ~1 cm above the support (or, into a
 //!   container, as low as the gripper clears its walls, at a spot where the object as it
-//!   hangs clears what is over the container's floor), release, retreat. A drawer that is
-//!   to take an object is first pulled out as far as it goes. There is no sideways entry:
-//!   a container closed from above (a microwave) gets the object on top, not in;
+//!   hangs clears what is over the container's floor), release, retreat; into a cavity
+//!   closed from above (a microwave) the object is slid in from the side
+//!   (`skills/side_entry.rs`);
 //! - `push_to(object, target)`: push along the table with closed fingers;
 //! - `open`/`close(drawer region | entity)`: drawers are pinched at the handle with a
 //!   horizontal hand and pulled, or pushed shut with a forward-pitched hand; hinged doors
@@ -19,10 +20,39 @@
 //!   axis;
 //! - `rotate(object, direction)`: grasp, turn a quarter turn, put down.
 //!
-//! Every phase has a timeout; a failed pick is retried; an impossible step (nothing to
-//! grasp) leaves the arm idle so that the episode ends at its horizon. When the plan is
-//! done, an open/close/turn step whose threshold no longer holds (a pulled-out drawer the
-//! arm brushed while picking) is executed once more.
+//! Every phase has a timeout; a failed pick is retried; a dropped object is picked again
+//! (twice at most); an impossible step (nothing to grasp) leaves the arm idle
+//! ([`ExpertStatus::gave_up`]) so that the episode ends at its horizon.
+//!
+//! Contract: the expert reads the world only through the observation (the [`model::Model`]
+//! of the scene's boxes at the observed poses), as a policy could; no skill is keyed on a
+//! task or file name: targets come from the plan's arguments and the catalog's geometry.
+//! Its trace ([`trace`]) is off unless asked for and never changes what it does.
+//!
+//! Steps the expert adds around the plan, from geometry only:
+//! - before the hand picks an object that the next step puts into a drawer (a region on a
+//!   slide joint) not pulled out as far as it goes, the drawer is pulled out fully first
+//!   (not when it would then come over the object to be picked); plain `open` steps stop a
+//!   margin past the threshold (`skills/articulate/prepare.rs`);
+//! - before an `open` of a drawer that the next steps put an object into, an object the
+//!   drawer pulled out would come over is moved aside first (the nearest free, reachable
+//!   table spot clear of the drawer's swept footprint);
+//! - before an object is slid into a side-entry cavity, its door is swung open most of the
+//!   way;
+//! - when the plan is done, an open/close/turn step whose threshold no longer holds (the
+//!   arm brushed a pulled-out drawer while picking under it) is executed once more, hand
+//!   empty.
+//!
+//! Known limits:
+//! - a top-down grasp reaches ~0.80 m from the arm base (the default scenes keep objects
+//!   within it);
+//! - a pushed plate still rides over low objects now and then;
+//! - side grasps exist only for handles (a mug's), so an object without a handle is not
+//!   put into a microwave;
+//! - the rim fit is pulled toward a handle as high as the rim (a frying pan's), so the pan
+//!   is grasped on its handle, 13.6 cm from its centre, and tips out;
+//! - the arm's links are not checked against fixtures (only the wrist's height over the
+//!   table, for a handle grasp).
 
 pub mod grasp;
 pub mod model;

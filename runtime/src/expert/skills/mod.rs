@@ -6,7 +6,7 @@
 //! Skills: [`pick`], [`place`], [`pick_place`] (a place of an object not in the hand),
 //! [`push`], [`articulate`] (drawers, doors, knobs), [`rotate`]. Shared helpers:
 //! [`motion`] (servo, travel), [`target`] (what a target name denotes), [`shape`] (an
-//! object's extents), [`side_entry`] (cavities entered from the side).
+//! object's extents), [`side_entry`](mod@side_entry) (cavities entered from the side).
 
 pub mod articulate;
 pub mod motion;

@@ -1,6 +1,14 @@
 //! `push_to(object, target)`: push the object along the table with closed fingers, the
 //! hand pitched back over it with the finger tips trailing, until it is inside the target
 //! region; the push direction bends where the straight one is blocked.
+//!
+//! The hand is pitched [`PUSH_PITCH`] back over the object, finger tips trailing: the hand
+//! and wrist stay off what stands behind the object (a cabinet's front and handles), and
+//! the fingers' leaning faces hold a sloped rim down (upright fingers tipped a plate up and
+//! over the cream cheese). The push direction turns in 20 degree steps where the pusher's
+//! spot behind the object is taken, or a fixture or an object no lighter than the pushed
+//! one is in the way (a lighter one is shoved along); it bends back toward the straight
+//! line once that is free, and a push that stalls tries another direction.
 
 use super::motion::{dist, path_top, servo, travel, CLOSE, PUSH_PITCH, TIP};
 use super::shape::extents_along;

@@ -1,6 +1,17 @@
 //! Side-entry regions: a region under a ceiling of its container's fixed body (a
 //! microwave's cavity), with one side open. Found from geometry only: the ceiling over the
-//! region's footprint, the open side by rays outward from its faces.
+//! region's footprint (most of its sample points covered), the open side by rays outward
+//! from its faces (the least blocked face, ties toward the arm's base).
+//!
+//! What the expert does with one: the pick before such a place grasps the object's handle
+//! with the hand horizontal ([`super::pick::Pick::prefer_handle`]; of the hand's two rolls
+//! the one that keeps the wrist over the table; the last retry falls back to the ordinary
+//! grasps); the door is first swung open most of the way; the place
+//! ([`super::place`]'s side plan) turns the hand to face the opening, puts the object as
+//! deep as the back wall allows with the hand's front out of the opening, centred in the
+//! clear stretch between the side walls, slides it in along the floor, backs out, and goes
+//! up with the hand turned down again. Regions on a moving part (drawers) are never side
+//! entries: they are entered from above once pulled out.
 
 use super::target::resolve_target;
 use crate::expert::model::{self, Model};

@@ -1,6 +1,11 @@
 //! Drawers (slide joints): pull by pinching the handle's bar with a horizontal hand (of
 //! its two rolls, the one the arm reaches), push shut by pressing the bar's front with the
 //! closed fingers of a hand pitched forward (the wrist clear of the handle above).
+//!
+//! Pushing shut, the hand points down pitched [`PUSH_PITCH`] toward the cabinet
+//! (`model::down_pitched`): the finger tips lead, and the wrist capsule stays clear of the
+//! handle of the drawer above (a horizontal hand is ~19 cm tall across its fingers and
+//! cannot get down to a bottom drawer).
 
 use super::{ArtPhase, Articulate, Joint};
 use crate::expert::model::{self, horizontal_up, Model};

@@ -1,5 +1,17 @@
-//! Preparations before an object goes into a container: a drawer pulled out as far as it
-//! goes, an object moved out from under a drawer's way, a door swung open most of the way.
+//! Preparations before an object goes into a container, run by the expert as extra skills
+//! (their failure is not the step's):
+//! - [`Articulate::widen_drawer`]: before the hand picks an object that the next step puts
+//!   into a drawer (a region on a slide joint) not pulled out as far as it goes, the drawer
+//!   is pulled out fully (the room a bowl needs to be lowered in past the drawer above);
+//!   not when the drawer would then come over the object to be picked (the wrist could no
+//!   longer get down to it). Plain `open` steps stop a margin past the threshold;
+//! - [`Articulate::clear_from_under`]: before an `open` of a drawer that the next steps put
+//!   an object into, an object the drawer pulled out would come over is moved aside first,
+//!   to the nearest free table spot the arm reaches well, clear of the drawer's swept
+//!   footprint (with room for the hand beside the object's rim);
+//! - [`Articulate::widen_door`]: before an object is slid into a side-entry cavity (a
+//!   microwave's), the container's door is swung open most of the way (not onto its stop:
+//!   pressed there, a door springs back), so that the arm reaching in passes clear of it.
 
 use super::{drawer_over, joint_target, Articulate};
 use crate::expert::model::{self, Model};

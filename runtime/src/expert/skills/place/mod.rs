@@ -3,6 +3,13 @@
 //! into a container), lift to a safe height, carry, lower until the object is about 1 cm
 //! over its support (or, into a container, as low as the gripper clears its walls), open
 //! gently, retreat. A drop on the way is reported ([`Out::Dropped`]) for a re-pick.
+//!
+//! Lowering into a container uses exact hand and finger footprints
+//! (`Model::gripper_floor_exact`: separating axes against the boxes' projections) and tries
+//! the hand turned in 15 degree steps (a quarter turn may let it go lower: the hand is
+//! long across its fingers); the last 2 cm go slowly, and the object is released as soon
+//! as its lowest point is on the support (pressing on pushes a thin-walled bowl through a
+//! thin drawer floor). Into a side-entry region the plan is [`side`]'s.
 
 mod side;
 mod spots;

@@ -1,6 +1,13 @@
-//! Where in a region an object goes: side by side with the plan's other objects for the
-//! same region ([`slot_point`]), and clear of what overhangs the region's floor for an
-//! object lowered in from above ([`open_point`]).
+//! Where in a region an object goes:
+//! - [`slot_point`]: side by side with the plan's other objects for the same region, along
+//!   the box axis with the most room, neighbours 2.5 cm apart where the box has room (a
+//!   held object swings a little as it is lowered past the one already there);
+//! - [`open_point`]: for an object lowered into a region from above, the point nearest the
+//!   slot from the footprint of the object *as it hangs in the hand* (a rim-held bowl is
+//!   tilted and covers more than when it stands): clear of everything above the region's
+//!   floor (a cabinet's body over a pulled-out drawer, the handle of the drawer above) and
+//!   of its walls, with 1.5 cm of room where there is some, the least overlap where there
+//!   is none.
 
 use crate::expert::model::{self, Model};
 use crate::expert::skills::shape::footprint;
