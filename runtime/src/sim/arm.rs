@@ -161,184 +161,240 @@ fn finger_pose(link7: &Iso, k: usize, s: f64) -> Iso {
     link7 * Iso::from_parts(Translation3::from(origin.coords), hand.rotation)
 }
 
-impl Arm {
-    /// Build the arm at `base_pose` in joint configuration `home`, fingers open.
-    pub fn build(pw: &mut PhysicsWorld, base_pose: Iso, home: Joints, params: ArmParams) -> Arm {
-        let user = |id: usize| super::user_data(super::Owner::Arm, id);
-        let base = pw
-            .bodies
-            .insert(RigidBodyBuilder::fixed().pose(conv::pose(&base_pose)));
-        let c = ColliderBuilder::new(capsule_between(
-            &V3::new(0.0, 0.0, 0.05),
-            &V3::new(0.0, 0.0, 0.2),
-            0.07,
-        ))
-        .density(0.0)
-        .collision_groups(arm_groups())
-        .user_data(user(0))
-        .build();
-        pw.colliders.insert_with_parent(c, base, &mut pw.bodies);
+/// The arm's joints as they are inserted: multibody or impulse handles, in chain order.
+#[derive(Default)]
+struct JointHandles {
+    multibody: Vec<MultibodyJointHandle>,
+    impulse: Vec<ImpulseJointHandle>,
+}
 
+impl JointHandles {
+    /// Join `child` to `parent` with `joint`, into the multibody if `multibody`.
+    fn insert(
+        &mut self,
+        pw: &mut PhysicsWorld,
+        multibody: bool,
+        parent: RigidBodyHandle,
+        child: RigidBodyHandle,
+        joint: GenericJoint,
+    ) {
+        if multibody {
+            self.multibody.push(
+                pw.multibody_joints
+                    .insert(parent, child, joint, true)
+                    .expect("a fresh arm link or finger joins the chain"),
+            );
+        } else {
+            self.impulse
+                .push(pw.impulse_joints.insert(parent, child, joint, true));
+        }
+    }
+}
+
+/// The fixed base body with its collision capsule.
+fn insert_base(pw: &mut PhysicsWorld, base_pose: &Iso) -> RigidBodyHandle {
+    let base = pw
+        .bodies
+        .insert(RigidBodyBuilder::fixed().pose(conv::pose(base_pose)));
+    let c = ColliderBuilder::new(capsule_between(
+        &V3::new(0.0, 0.0, 0.05),
+        &V3::new(0.0, 0.0, 0.2),
+        0.07,
+    ))
+    .density(0.0)
+    .collision_groups(arm_groups())
+    .user_data(arm_user_data(0))
+    .build();
+    pw.colliders.insert_with_parent(c, base, &mut pw.bodies);
+    base
+}
+
+fn arm_user_data(id: usize) -> u128 {
+    super::user_data(super::Owner::Arm, id)
+}
+
+/// Link `i`'s body at world pose `world` (gravity compensated), with its collision shape:
+/// a capsule to the next joint, or for link 7 the flange and the hand.
+fn insert_link(pw: &mut PhysicsWorld, i: usize, world: &Iso) -> RigidBodyHandle {
+    let (m, com, inertia) = link_mass(i);
+    let rb = RigidBodyBuilder::dynamic()
+        .pose(conv::pose(world))
+        .gravity_scale(0.0)
+        .additional_mass_properties(MassProperties::new(
+            conv::v(&V3::from(com)),
+            m as f32,
+            conv::v(&V3::from(inertia)),
+        ))
+        .build();
+    let h = pw.bodies.insert(rb);
+    let shape = if i + 1 < DOF {
+        let next = kinematics::link_transform(i + 1, 0.0).translation.vector;
+        capsule_between(&V3::zeros(), &next, if i < 4 { 0.06 } else { 0.05 })
+    } else {
+        // Link 7: the flange and the hand.
+        let hand_box = kinematics::hand_from_link7() * Translation3::new(0.0, 0.0, 0.03);
+        SharedShape::compound(vec![
+            (
+                conv::pose(&Iso::identity()),
+                capsule_between(&V3::zeros(), &V3::new(0.0, 0.0, 0.09), 0.045),
+            ),
+            (
+                conv::pose(&hand_box),
+                SharedShape::cuboid(0.025, 0.095, 0.03),
+            ),
+        ])
+    };
+    let c = ColliderBuilder::new(shape)
+        .density(0.0)
+        .friction(0.8)
+        .friction_combine_rule(CoefficientCombineRule::Max)
+        .collision_groups(arm_groups())
+        .user_data(arm_user_data(i + 1))
+        .build();
+    pw.colliders.insert_with_parent(c, h, &mut pw.bodies);
+    h
+}
+
+/// Joint `i` (frames `f`): revolute, within its limits, driven by a torque-limited
+/// position motor holding `q0`.
+fn link_joint(i: usize, f: &(Iso, Iso), q0: f64, params: &ArmParams) -> GenericJoint {
+    let (lo, hi) = kinematics::LIMITS[i];
+    GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+        .local_frame1(conv::pose(&f.0))
+        .local_frame2(conv::pose(&f.1))
+        .limits(JointAxis::AngX, [lo as f32, hi as f32])
+        .motor_model(JointAxis::AngX, MotorModel::ForceBased)
+        .motor_position(
+            JointAxis::AngX,
+            q0 as f32,
+            params.stiffness[i] as f32,
+            params.damping[i] as f32,
+        )
+        .motor_max_force(JointAxis::AngX, kinematics::MAX_TORQUE[i] as f32)
+        .contacts_enabled(false)
+        .build()
+}
+
+/// Finger `k`'s body, open, on link 7 at world pose `link7_world`, with its pad.
+fn insert_finger(
+    pw: &mut PhysicsWorld,
+    k: usize,
+    link7_world: &Iso,
+    params: &ArmParams,
+) -> RigidBodyHandle {
+    let sign = if k == 0 { 1.0 } else { -1.0 };
+    let rb = RigidBodyBuilder::dynamic()
+        .pose(conv::pose(&finger_pose(link7_world, k, FINGER_TRAVEL)))
+        .gravity_scale(0.0)
+        .build();
+    let fh = pw.bodies.insert(rb);
+    let half = FINGER_HALF;
+    let center = Iso::translation(0.0, sign * half[1], FINGER_Z);
+    let vol = 8.0 * half[0] * half[1] * half[2];
+    let c = ColliderBuilder::cuboid(half[0] as f32, half[1] as f32, half[2] as f32)
+        .position(conv::pose(&center))
+        .density((params.finger_mass / vol) as f32)
+        .friction(params.finger_friction as f32)
+        .friction_combine_rule(CoefficientCombineRule::Max)
+        .collision_groups(arm_groups())
+        .user_data(arm_user_data(super::FINGER_IDS[k]))
+        .build();
+    pw.colliders.insert_with_parent(c, fh, &mut pw.bodies);
+    fh
+}
+
+/// Finger `k`'s joint (frames `f`): prismatic within its travel; with a force-limited
+/// position motor holding it open, except the right finger of a coupled pair.
+fn finger_joint(k: usize, f: &(Iso, Iso), coupled: bool, params: &ArmParams) -> GenericJoint {
+    let mut jb = GenericJointBuilder::new(JointAxesMask::LOCKED_PRISMATIC_AXES)
+        .local_frame1(conv::pose(&f.0))
+        .local_frame2(conv::pose(&f.1))
+        .limits(JointAxis::LinX, [0.0, FINGER_TRAVEL as f32])
+        .contacts_enabled(false);
+    if !coupled || k == 0 {
+        // Coupled: one actuator on the left finger moves both, with twice the force
+        // (each pad then squeezes with `finger_force`).
+        let f = if coupled {
+            2.0 * params.finger_force
+        } else {
+            params.finger_force
+        };
+        jb = jb
+            .motor_model(JointAxis::LinX, MotorModel::ForceBased)
+            .motor_position(
+                JointAxis::LinX,
+                FINGER_TRAVEL as f32,
+                params.finger_stiffness as f32,
+                params.finger_damping as f32,
+            )
+            .motor_max_force(JointAxis::LinX, f as f32);
+    }
+    jb.build()
+}
+
+/// One gripper actuator: in an all-multibody arm the two fingers are coupled (q_right =
+/// q_left), so their squeeze is always balanced, as in a real parallel gripper.
+fn couple_fingers(pw: &mut PhysicsWorld, joints: &ArmJoints) {
+    let ArmJoints::Multibody(h) = joints else {
+        return;
+    };
+    let (l, r) = (
+        pw.multibody_joints.get(h[DOF]).map(|x| x.1),
+        pw.multibody_joints.get(h[DOF + 1]).map(|x| x.1),
+    );
+    if let (Some(l), Some(r), Some((mb, _))) = (l, r, pw.multibody_joints.get_mut(h[0])) {
+        mb.add_dof_coupling(rapier3d::dynamics::MultibodyDofCoupling {
+            link1: l,
+            dof1: 0,
+            axis1: 0,
+            link2: r,
+            dof2: 0,
+            axis2: 0,
+            coeff: 1.0,
+            offset: 0.0,
+        });
+    }
+}
+
+impl Arm {
+    /// Build the arm at `base_pose` in joint configuration `home`, fingers open: the base,
+    /// seven links on revolute joints, two fingers on prismatic joints (inserted in that
+    /// order), then placed at `home`.
+    pub fn build(pw: &mut PhysicsWorld, base_pose: Iso, home: Joints, params: ArmParams) -> Arm {
+        let base = insert_base(pw, &base_pose);
         let poses = kinematics::link_poses(&home);
         let mut links = Vec::with_capacity(DOF);
         let mut frames = Vec::new();
-        let mut mb_handles = Vec::new();
-        let mut imp_handles = Vec::new();
+        let mut handles = JointHandles::default();
         let mut parent = base;
         for i in 0..DOF {
-            let (m, com, inertia) = link_mass(i);
-            let world = base_pose * poses[i];
-            let rb = RigidBodyBuilder::dynamic()
-                .pose(conv::pose(&world))
-                .gravity_scale(0.0)
-                .additional_mass_properties(MassProperties::new(
-                    conv::v(&V3::from(com)),
-                    m as f32,
-                    conv::v(&V3::from(inertia)),
-                ))
-                .build();
-            let h = pw.bodies.insert(rb);
-            let shape = if i + 1 < DOF {
-                let next = kinematics::link_transform(i + 1, 0.0).translation.vector;
-                capsule_between(&V3::zeros(), &next, if i < 4 { 0.06 } else { 0.05 })
-            } else {
-                // Link 7: the flange and the hand.
-                let hand_box = kinematics::hand_from_link7() * Translation3::new(0.0, 0.0, 0.03);
-                SharedShape::compound(vec![
-                    (
-                        conv::pose(&Iso::identity()),
-                        capsule_between(&V3::zeros(), &V3::new(0.0, 0.0, 0.09), 0.045),
-                    ),
-                    (
-                        conv::pose(&hand_box),
-                        SharedShape::cuboid(0.025, 0.095, 0.03),
-                    ),
-                ])
-            };
-            let c = ColliderBuilder::new(shape)
-                .density(0.0)
-                .friction(0.8)
-                .friction_combine_rule(CoefficientCombineRule::Max)
-                .collision_groups(arm_groups())
-                .user_data(user(i + 1))
-                .build();
-            pw.colliders.insert_with_parent(c, h, &mut pw.bodies);
-
-            let (f1, f2) = joint_frames(i);
-            frames.push((f1, f2));
-            let (lo, hi) = kinematics::LIMITS[i];
-            let joint = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
-                .local_frame1(conv::pose(&f1))
-                .local_frame2(conv::pose(&f2))
-                .limits(JointAxis::AngX, [lo as f32, hi as f32])
-                .motor_model(JointAxis::AngX, MotorModel::ForceBased)
-                .motor_position(
-                    JointAxis::AngX,
-                    home[i] as f32,
-                    params.stiffness[i] as f32,
-                    params.damping[i] as f32,
-                )
-                .motor_max_force(JointAxis::AngX, kinematics::MAX_TORQUE[i] as f32)
-                .contacts_enabled(false)
-                .build();
-            if params.multibody {
-                mb_handles.push(
-                    pw.multibody_joints
-                        .insert(parent, h, joint, true)
-                        .expect("a fresh arm link joins the chain"),
-                );
-            } else {
-                imp_handles.push(pw.impulse_joints.insert(parent, h, joint, true));
-            }
+            let h = insert_link(pw, i, &(base_pose * poses[i]));
+            let f = joint_frames(i);
+            frames.push(f);
+            let joint = link_joint(i, &f, home[i], &params);
+            handles.insert(pw, params.multibody, parent, h, joint);
             links.push(h);
             parent = h;
         }
         let links: [RigidBodyHandle; DOF] = links.try_into().expect("7 links");
 
         let link7_world = base_pose * poses[DOF - 1];
+        let coupled = params.multibody && params.multibody_fingers;
         let mut fingers = Vec::new();
         for k in 0..2 {
-            let sign = if k == 0 { 1.0 } else { -1.0 };
-            let rb = RigidBodyBuilder::dynamic()
-                .pose(conv::pose(&finger_pose(&link7_world, k, FINGER_TRAVEL)))
-                .gravity_scale(0.0)
-                .build();
-            let fh = pw.bodies.insert(rb);
-            let half = FINGER_HALF;
-            let center = Iso::translation(0.0, sign * half[1], FINGER_Z);
-            let vol = 8.0 * half[0] * half[1] * half[2];
-            let c = ColliderBuilder::cuboid(half[0] as f32, half[1] as f32, half[2] as f32)
-                .position(conv::pose(&center))
-                .density((params.finger_mass / vol) as f32)
-                .friction(params.finger_friction as f32)
-                .friction_combine_rule(CoefficientCombineRule::Max)
-                .collision_groups(arm_groups())
-                .user_data(user(super::FINGER_IDS[k]))
-                .build();
-            pw.colliders.insert_with_parent(c, fh, &mut pw.bodies);
-            let (f1, f2) = finger_frames(k);
-            frames.push((f1, f2));
-            let coupled = params.multibody && params.multibody_fingers;
-            let mut jb = GenericJointBuilder::new(JointAxesMask::LOCKED_PRISMATIC_AXES)
-                .local_frame1(conv::pose(&f1))
-                .local_frame2(conv::pose(&f2))
-                .limits(JointAxis::LinX, [0.0, FINGER_TRAVEL as f32])
-                .contacts_enabled(false);
-            if !coupled || k == 0 {
-                // Coupled: one actuator on the left finger moves both, with twice the force
-                // (each pad then squeezes with `finger_force`).
-                let f = if coupled {
-                    2.0 * params.finger_force
-                } else {
-                    params.finger_force
-                };
-                jb = jb
-                    .motor_model(JointAxis::LinX, MotorModel::ForceBased)
-                    .motor_position(
-                        JointAxis::LinX,
-                        FINGER_TRAVEL as f32,
-                        params.finger_stiffness as f32,
-                        params.finger_damping as f32,
-                    )
-                    .motor_max_force(JointAxis::LinX, f as f32);
-            }
-            let joint = jb.build();
-            if params.multibody && params.multibody_fingers {
-                mb_handles.push(
-                    pw.multibody_joints
-                        .insert(links[DOF - 1], fh, joint, true)
-                        .expect("a fresh finger joins the arm"),
-                );
-            } else {
-                imp_handles.push(pw.impulse_joints.insert(links[DOF - 1], fh, joint, true));
-            }
+            let fh = insert_finger(pw, k, &link7_world, &params);
+            let f = finger_frames(k);
+            frames.push(f);
+            let joint = finger_joint(k, &f, coupled, &params);
+            handles.insert(pw, coupled, links[DOF - 1], fh, joint);
             fingers.push(fh);
         }
         let joints = match (params.multibody, params.multibody_fingers) {
-            (true, true) => ArmJoints::Multibody(mb_handles),
-            (true, false) => ArmJoints::Mixed(mb_handles, imp_handles),
-            _ => ArmJoints::Impulse(imp_handles),
+            (true, true) => ArmJoints::Multibody(handles.multibody),
+            (true, false) => ArmJoints::Mixed(handles.multibody, handles.impulse),
+            _ => ArmJoints::Impulse(handles.impulse),
         };
-        if let ArmJoints::Multibody(h) = &joints {
-            // One gripper actuator: the two fingers are coupled (q_right = q_left), so their
-            // squeeze is always balanced, as in a real parallel gripper.
-            let (l, r) = (
-                pw.multibody_joints.get(h[DOF]).map(|x| x.1),
-                pw.multibody_joints.get(h[DOF + 1]).map(|x| x.1),
-            );
-            if let (Some(l), Some(r), Some((mb, _))) = (l, r, pw.multibody_joints.get_mut(h[0])) {
-                mb.add_dof_coupling(rapier3d::dynamics::MultibodyDofCoupling {
-                    link1: l,
-                    dof1: 0,
-                    axis1: 0,
-                    link2: r,
-                    dof2: 0,
-                    axis2: 0,
-                    coeff: 1.0,
-                    offset: 0.0,
-                });
-            }
-        }
+        couple_fingers(pw, &joints);
         let mut arm = Arm {
             params,
             base_pose,
