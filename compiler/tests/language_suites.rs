@@ -10,7 +10,7 @@
 //! BDDL files and `calvin_holding_red.nsv`, the block held at the start) and all five
 //! levels.
 
-use nsvla_compiler::check::{PlanStep, SceneGoal};
+use nsvla_compiler::check::{BoundStep, SceneGoal};
 use nsvla_compiler::devset::{self, plan_steps, SuiteCase, LEVELS};
 use nsvla_compiler::driver::Session;
 use nsvla_compiler::ground::types_of;
@@ -85,7 +85,7 @@ fn plan_problems(
             }
             args.push((param.name.clone(), value.to_string()));
         }
-        steps.push(PlanStep {
+        steps.push(BoundStep {
             op: prim.name.clone(),
             args,
             span: None,
