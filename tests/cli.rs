@@ -1,6 +1,8 @@
 //! `nsvlac compile` and `nsvlac check` through the real binary: exit codes (0 ok, 1 input
 //! errors, 2 usage or unreadable files), the JSON contract (`{"plan": null, "diagnostics"}`
-//! on failure, the plan IR document on success), standard input as `-`.
+//! on failure, the plan IR document on success), standard input as `-`; `compile --batch`
+//! (one JSON line out per line in, in input order, each what `compile --format json`
+//! prints for it, the same for every number of worker threads).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -323,4 +325,111 @@ fn run_with_a_learned_solver_needs_a_policy() {
     );
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o.stderr).contains("E0003"), "{}", text(&o.stderr));
+}
+
+// ---- compile --batch ----------------------------------------------------------------
+
+fn batch_json(s: &[u8]) -> serde_json::Value {
+    serde_json::from_slice(s)
+        .unwrap_or_else(|e| panic!("not JSON ({e}): {}", String::from_utf8_lossy(s)))
+}
+
+const LINES: [(&str, Option<&str>); 7] = [
+    ("put the mug on the plate", None),
+    (
+        "put the white mug on the left plate and close the microwave",
+        None,
+    ),
+    (
+        "put the bowl on the plate",
+        Some("tests/libero/libero_goal/put_the_bowl_on_the_plate.bddl"),
+    ),
+    (
+        "put the mug on the plate",
+        Some("tests/calvin/calvin_holding_red.nsv"),
+    ),
+    (
+        "put the mug on the plate",
+        Some("tests/libero/libero_goal/put_the_bowl_on_the_plate.bddl"),
+    ),
+    ("frobnicate the mug", None),
+    (
+        "open the middle drawer of the cabinet",
+        Some("tests/libero/libero_goal/open_the_middle_drawer_of_the_cabinet.bddl"),
+    ),
+];
+
+#[test]
+fn each_batch_line_is_what_one_compile_prints_for_it_in_input_order_for_any_thread_count() {
+    let dir = std::env::temp_dir().join(format!("nsvlac-batch-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("batch.jsonl");
+    let mut text = String::new();
+    for (instruction, scene) in LINES {
+        let line = match scene {
+            Some(s) => serde_json::json!({"instruction": instruction, "scene": s}),
+            None => serde_json::json!({"instruction": instruction}),
+        };
+        text.push_str(&line.to_string());
+        text.push('\n');
+    }
+    std::fs::write(&file, &text).unwrap();
+    let path = file.to_str().unwrap();
+    let one = nsvlac(&["compile", "--batch", path, "--jobs", "1"], None);
+    let many = nsvlac(&["compile", "--batch", path, "--jobs", "3"], None);
+    assert_eq!(
+        one.stdout, many.stdout,
+        "output depends on the thread count"
+    );
+    // One line fails (an unknown verb): exit 1.
+    assert_eq!(one.status.code(), Some(1));
+    let out: Vec<&[u8]> = one
+        .stdout
+        .split(|b| *b == b'\n')
+        .filter(|l| !l.is_empty())
+        .collect();
+    assert_eq!(out.len(), LINES.len());
+    for ((instruction, scene), got) in LINES.iter().zip(out) {
+        let mut args = vec!["compile", "--format", "json"];
+        if let Some(s) = scene {
+            args.extend(["--scene", s]);
+        }
+        args.push(instruction);
+        let single = nsvlac(&args, None);
+        assert_eq!(
+            json(got),
+            json(&single.stdout),
+            "{instruction} in {scene:?}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_bad_batch_line_gets_its_own_diagnostic_and_the_others_compile() {
+    let dir = std::env::temp_dir().join(format!("nsvlac-batch-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("bad.jsonl");
+    std::fs::write(
+        &file,
+        "{\"instruction\": \"put the mug on the plate\"}\nnot json\n{\"scene\": \"kitchen\"}\n\n{\"instruction\": \"put the mug on the plate\", \"scene\": \"no/such/file.bddl\"}\n",
+    )
+    .unwrap();
+    let o = nsvlac(&["compile", "--batch", file.to_str().unwrap()], None);
+    assert_eq!(o.status.code(), Some(1));
+    let lines: Vec<serde_json::Value> = o
+        .stdout
+        .split(|b| *b == b'\n')
+        .filter(|l| !l.is_empty())
+        .map(batch_json)
+        .collect();
+    assert_eq!(lines.len(), 4, "blank lines are skipped");
+    assert_eq!(lines[0]["version"], "nsvla.plan/1");
+    for l in &lines[1..] {
+        assert!(l["plan"].is_null(), "{l}");
+        assert!(!l["diagnostics"].as_array().unwrap().is_empty(), "{l}");
+    }
+    assert_eq!(lines[1]["diagnostics"][0]["code"], "E0001");
+    assert_eq!(lines[1]["diagnostics"][0]["line"], 2);
+    std::fs::remove_dir_all(&dir).ok();
 }

@@ -246,3 +246,71 @@ fn the_playtable_suite_covers_its_five_scenes_and_five_levels() {
         "playtable sentences are tasks of their own, not the scene file's: {with_goal:?}"
     );
 }
+
+/// Score a suite through the same `devset::run_suite` as `nsvlac devset --suite`, print the
+/// table (and, with `NSVLA_SUITE_FAILURES=1`, every line that does not match), and return
+/// the exact percentage per level (1..=5) and over all lines.
+fn score(name: &str) -> Vec<f64> {
+    let cases = read(name);
+    let mut session = Session::new();
+    let id = session.sources.add(name, String::new());
+    let results = devset::run_suite(&cases, &[], id, &repo(), &mut session)
+        .unwrap_or_else(|d| panic!("{name} cannot be scored: {d:?}"));
+    let rows = devset::level_table(&results);
+    println!("{name}:");
+    for r in &rows {
+        println!(
+            "  level {:>3}  {:>3} lines  exact {:5.1} %  refused {:5.1} %  wrong {:5.1} %  {:?}",
+            r.level.map_or("all".to_string(), |l| l.to_string()),
+            r.total,
+            r.percent(r.exact),
+            r.percent(r.refused),
+            r.percent(r.wrong),
+            &r.codes[..r.codes.len().min(4)]
+        );
+    }
+    if std::env::var_os("NSVLA_SUITE_FAILURES").is_some() {
+        for r in results
+            .iter()
+            .filter(|r| r.outcome != devset::Outcome::Exact)
+        {
+            println!(
+                "  {:?} {} [{}] {}\n      expected {:?}\n      got      {:?}\n      {}",
+                r.outcome,
+                r.case.id,
+                r.case.level,
+                r.case.instruction,
+                r.case.expect,
+                r.got,
+                r.errors.join("\n      ")
+            );
+        }
+    }
+    rows.iter().map(|r| r.percent(r.exact)).collect()
+}
+
+/// The suites never score below the figures this branch reached (issue #12 items 1-2): a
+/// change that loses a sentence the compiler understood fails here. The floors are the
+/// measured exact percentages rounded down; raise them when the compiler improves.
+#[test]
+fn the_suites_score_at_least_their_recorded_floors() {
+    const PARAPHRASE: [f64; 6] = [93.0, 78.0, 85.0, 57.0, 25.0, 68.0];
+    const PLAYTABLE: [f64; 6] = [87.0, 80.0, 57.0, 64.0, 24.0, 63.0];
+    for (name, floor) in [
+        ("libero_paraphrase.jsonl", PARAPHRASE),
+        ("playtable.jsonl", PLAYTABLE),
+    ] {
+        let got = score(name);
+        for (i, (g, f)) in got.iter().zip(floor).enumerate() {
+            let row = if i + 1 == got.len() {
+                "all".to_string()
+            } else {
+                format!("{}", i + 1)
+            };
+            assert!(
+                *g >= f,
+                "{name} level {row}: {g:.1} % exact, below its floor {f:.1} %"
+            );
+        }
+    }
+}

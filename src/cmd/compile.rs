@@ -13,9 +13,20 @@ pub struct Args {
     /// Output format: readable text, or the plan IR as JSON
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
+    /// Compile every line of a JSON-lines file of {"instruction", "scene"} (scene optional)
+    /// and print one JSON line per line, in input order: what `--format json` prints for it
+    #[arg(long, value_name = "FILE.jsonl", conflicts_with_all = ["instruction", "scene"])]
+    pub batch: Option<std::path::PathBuf>,
+    /// With --batch: worker threads (default: every core)
+    #[arg(long, requires = "batch")]
+    pub jobs: Option<usize>,
 }
 
 pub fn run(args: Args) -> Exit {
+    if let Some(batch) = &args.batch {
+        let jobs = args.jobs.unwrap_or_else(nsvla_support::par::default_jobs);
+        return super::compile_batch::run(batch, jobs);
+    }
     let mut session = Session::new();
     let scene = match load_scene(&mut session, args.scene.as_deref(), args.format) {
         Ok(s) => s,

@@ -6,6 +6,7 @@ pub mod bench_compile;
 pub mod check;
 pub mod check_nsv;
 pub mod compile;
+pub mod compile_batch;
 pub mod demos;
 pub mod devset;
 pub mod eval;
@@ -19,7 +20,7 @@ pub mod train;
 use std::process::ExitCode;
 
 /// The documented exit codes of `nsvlac`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Exit {
     Ok = 0,
     InputErrors = 1,

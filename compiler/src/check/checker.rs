@@ -7,7 +7,7 @@ use super::model::{BoundStep, CheckOptions, CheckedStep, State, TypesOf};
 use crate::diag::{suggest::did_you_mean, Code, Diagnostic};
 use crate::ir::InsertReason;
 use crate::scene::{Atom, Scene};
-use crate::vocab::{print, Literal, Primitive, Term, Vocabulary};
+use crate::vocab::{print, Condition, Literal, Primitive, Term, Vocabulary};
 use std::collections::BTreeMap;
 
 /// Bindings of a primitive's parameters.
@@ -183,20 +183,34 @@ impl<'a> Checker<'a> {
         }
     }
 
+    /// Is condition `c` waived in `state` by its `unless` literal?
+    pub(super) fn waived(&self, c: &Condition, env: &Bindings, state: &State) -> bool {
+        c.unless
+            .as_ref()
+            .is_some_and(|u| holds(state, &u.pred, &self.inst(u, env), u.negated))
+    }
+
     /// First unmet precondition of `prim` under `env` in `state`, as (index, pattern).
     pub(super) fn unmet(&self, prim: &Primitive, env: &Bindings, state: &State) -> Option<usize> {
         prim.pre.iter().position(|c| {
-            self.guard_applies(&c.when, env) && {
+            self.guard_applies(&c.when, env) && !self.waived(c, env, state) && {
                 let pat = self.inst(&c.literal, env);
                 !holds(state, &c.literal.pred, &pat, c.literal.negated)
             }
         })
     }
 
-    pub(super) fn applied_pre(&self, prim: &Primitive, env: &Bindings) -> Vec<String> {
+    /// The preconditions that apply to `prim` under `env` in `state` (type guards and
+    /// `unless` waivers read), instantiated.
+    pub(super) fn applied_pre(
+        &self,
+        prim: &Primitive,
+        env: &Bindings,
+        state: &State,
+    ) -> Vec<String> {
         prim.pre
             .iter()
-            .filter(|c| self.guard_applies(&c.when, env))
+            .filter(|c| self.guard_applies(&c.when, env) && !self.waived(c, env, state))
             .map(|c| {
                 print::instantiated(
                     &c.literal.pred,

@@ -1,4 +1,5 @@
-//! The state a plan starts from: the scene's init atoms, `HandEmpty()`, and the defaults of
+//! The state a plan starts from: the scene's init atoms, `HandEmpty()` (unless the scene
+//! states `Holding(x)`), and the defaults of
 //! [`DEFAULT_FACTS`] for what the scene leaves unsaid, reported in one `N0401` note.
 
 use super::model::{State, TypesOf};
@@ -13,8 +14,11 @@ pub const DEFAULT_FACTS: &[(&str, &str, &[&str])] = &[
     ("Switchable", "Turnoff", &["Turnon", "Turnoff"]),
 ];
 
-/// The always-true fact about the hand at the start of an episode.
+/// The fact about the hand at the start of an episode, unless the scene states that the
+/// hand holds something ([`HOLDING`]).
 pub const HAND_EMPTY: &str = "HandEmpty";
+
+pub use crate::scene::model::HOLDING;
 
 /// A scene's initial symbolic state and the note on the atoms assumed in it, computed once
 /// per scene.
@@ -43,7 +47,9 @@ impl Initial {
 /// The initial symbolic state of a scene, and the atoms that were assumed.
 pub fn initial_state(scene: &Scene, types_of: TypesOf) -> (State, Vec<Atom>) {
     let mut state: State = scene.init.iter().cloned().collect();
-    state.insert(Atom::new(HAND_EMPTY, Vec::<String>::new()));
+    if !scene.init.iter().any(|a| a.pred == HOLDING) {
+        state.insert(Atom::new(HAND_EMPTY, Vec::<String>::new()));
+    }
     let mut assumed = Vec::new();
     let names = scene
         .entities()

@@ -8,15 +8,21 @@
 //! external plans and `.nsv` plans: the entry point is [`check`].
 //!
 //! Semantics (unit tests in `check/tests.rs`, end to end in the compile fixtures):
-//! - the initial state is the scene's init atoms plus `HandEmpty()` plus the defaults of
+//! - the initial state is the scene's init atoms plus `HandEmpty()` (left out when the
+//!   scene states `Holding(x)`: an object held at the start) plus the defaults of
 //!   [`DEFAULT_FACTS`] (drawers closed, stoves off when the scene says nothing), reported
 //!   in one `N0401` note;
 //! - steps run in order; a precondition guarded by `when p: T` applies only if the argument
 //!   bound to `p` has type `T`; effects apply in order, `!` deletes, `_` matches anything;
 //! - **when the compiler inserts a step**: only for an unmet precondition that declares
-//!   `repair OP(args)` in stdlib (today: `Holding(object)` of the place family, repaired by
-//!   `pick(object)`), and only if the repair's own preconditions hold at that point; the
-//!   step is flagged `"inserted": "implicit_pick"` and noted `N0402`. Everything else is
+//!   `repair OP(args)` in stdlib (`Holding(object)` of the place family, repaired by
+//!   `pick(object)`; `Open(container)` of `place_in`, repaired by `open(container)`), and
+//!   only if the repair's own preconditions hold at that point (several repairs run in the
+//!   first order in which they all can: open, then pick); the step is flagged
+//!   `"inserted": "implicit_pick"` (a pick) or `"repair"` and noted `N0402`;
+//! - a step whose goal literals all hold already and whose preconditions do not ("close
+//!   the microwave" when it is closed, "turn off the stove" when it is off) is skipped with
+//!   a `W0404` warning; its goal atoms stay in the plan's goal. Everything else is
 //!   reported, never repaired: checking stops at the first failing step with an `E0401`
 //!   that names the step, the unmet atom, the step that made it false (or the initial
 //!   scene) and the primitive's hint ("microwave_1: open it first"), as VAL reports it;
@@ -40,7 +46,7 @@ mod model;
 mod run;
 mod scene_goal;
 
-pub use initial::{initial_state, Initial, DEFAULT_FACTS, HAND_EMPTY};
+pub use initial::{initial_state, Initial, DEFAULT_FACTS, HAND_EMPTY, HOLDING};
 pub use model::{BoundStep, CheckOptions, CheckedPlan, CheckedStep, SceneGoal, State, TypesOf};
 pub use run::check;
 

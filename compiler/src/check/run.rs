@@ -1,20 +1,19 @@
 //! [`check`]: the walk over the steps. Every step's primitive and arguments are resolved
 //! first (so every argument error is reported); then the steps run in order from the
-//! initial state, with declared repairs inserted before a step that needs them (`N0402`),
-//! until the first step whose precondition does not hold (`E0401`, VAL's report: the step,
+//! initial state, with declared repairs inserted before a step that needs them (`N0402`)
+//! and a step whose goal already holds skipped (`W0404`), until the first step whose precondition does not hold (`E0401`, VAL's report: the step,
 //! the unmet atom, what made it false, the primitive's hint).
 
 use super::checker::{
-    apply, checked_step, describe, goal_atoms, matches, Bindings, Checker, History,
+    apply, checked_step, describe, goal_atoms, holds, matches, Bindings, Checker, History,
 };
-use super::initial::Initial;
+use super::initial::{Initial, HOLDING};
 use super::model::{BoundStep, CheckOptions, CheckedPlan, CheckedStep, SceneGoal, State, TypesOf};
 use super::scene_goal::{bind_repair, complete_scene_goal};
 use crate::diag::{has_errors, Code, Diagnostic};
 use crate::ir::InsertReason;
 use crate::scene::{Atom, Scene};
 use crate::vocab::{print, Condition, Primitive, Vocabulary};
-use std::collections::BTreeSet;
 
 /// Check `steps` from the scene's initial state. `initial` must be
 /// `Initial::of(scene, types_of)` (a caller checking many plans in one scene computes it
@@ -61,6 +60,9 @@ pub fn check<'a>(
     }
     let mut failed = false;
     for (step, prim, env) in bound {
+        if run.skip_if_achieved(&mut ck, step, prim, &env) {
+            continue;
+        }
         run.insert_repairs(&mut ck, step, prim, &env);
         if !run.step(&mut ck, step, prim, &env, steps.len()) {
             failed = true;
@@ -97,8 +99,53 @@ struct Run {
 }
 
 impl Run {
-    /// Insert the declared repairs of `prim`'s unmet preconditions, once each, while the
-    /// repair's own preconditions hold (`N0402` for each).
+    /// A step whose goal atoms all hold already and whose preconditions do not ("close the
+    /// microwave" when it is closed) is a no-op: `W0404`, the step is left out, its goal
+    /// atoms stay in the plan's goal. Returns whether the step was skipped.
+    fn skip_if_achieved(
+        &mut self,
+        ck: &mut Checker,
+        step: &BoundStep,
+        prim: &Primitive,
+        env: &Bindings,
+    ) -> bool {
+        let goal = goal_atoms(ck, prim, env);
+        if goal.is_empty()
+            || !goal.iter().all(|g| self.state.contains(g))
+            || ck.unmet(prim, env, &self.state).is_none()
+        {
+            return false;
+        }
+        let shown = checked_step(prim, env, None, None, Vec::new(), Vec::new());
+        let args: Vec<&str> = shown.args.iter().map(|(_, v)| v.as_str()).collect();
+        let held: Vec<String> = goal.iter().map(Atom::to_string).collect();
+        let mut d = Diagnostic::new(
+            Code::GoalAlreadyHolds,
+            format!(
+                "`{} {}` is skipped: {} already holds",
+                prim.name,
+                args.join(" "),
+                held.join(", ")
+            ),
+        )
+        .with_note("the step is left out of the plan; its goal stays in the plan's goal");
+        if let Some(span) = &step.span {
+            d = d.at(ck.opts.source, span.clone(), "already done");
+        }
+        ck.diags.push(d);
+        for g in goal {
+            self.goal.retain(|x| x != &g);
+            self.goal.push(g);
+        }
+        true
+    }
+
+    /// Insert the declared repairs of `prim`'s unmet preconditions, once each (`N0402` for
+    /// each). The repairs run in the first order in which each one's own preconditions hold
+    /// when it runs and all of them together meet the step's repairable preconditions (the
+    /// `open` of a closed container goes before the `pick` of what goes into it, while the
+    /// hand is still empty); when no order does, they are inserted in declaration order
+    /// while they can run, and the step reports what is still unmet.
     fn insert_repairs(
         &mut self,
         ck: &mut Checker,
@@ -106,29 +153,45 @@ impl Run {
         prim: &Primitive,
         env: &Bindings,
     ) {
-        let mut repaired = BTreeSet::new();
-        while let Some(i) = ck.unmet(prim, env, &self.state) {
+        let unmet: Vec<usize> = (0..prim.pre.len())
+            .filter(|&i| {
+                let c = &prim.pre[i];
+                c.repair.is_some()
+                    && ck.guard_applies(&c.when, env)
+                    && !holds(
+                        &self.state,
+                        &c.literal.pred,
+                        &ck.inst(&c.literal, env),
+                        c.literal.negated,
+                    )
+            })
+            .collect();
+        if unmet.is_empty() {
+            return;
+        }
+        let order = orders(&unmet)
+            .into_iter()
+            .find(|order| self.repairs_apply(ck, prim, env, order))
+            .unwrap_or(unmet);
+        for i in order {
             let cond = &prim.pre[i];
-            let Some(repair) = cond.repair.as_ref().filter(|_| repaired.insert(i)) else {
-                break;
-            };
-            let Some((rprim, renv)) = bind_repair(ck, repair, env) else {
+            let Some((rprim, renv)) = cond.repair.as_ref().and_then(|r| bind_repair(ck, r, env))
+            else {
                 break;
             };
             if ck.unmet(rprim, &renv, &self.state).is_some() {
                 break;
             }
             let index = self.plan.steps.len();
-            let pre = ck.applied_pre(rprim, &renv);
+            let pre = ck.applied_pre(rprim, &renv, &self.state);
             let effects = apply(ck, rprim, &renv, &mut self.state, &mut self.hist, index);
-            let inserted = checked_step(
-                rprim,
-                &renv,
-                step.span.clone(),
-                Some(InsertReason::ImplicitPick),
-                pre,
-                effects,
-            );
+            let reason = if cond.literal.pred == HOLDING {
+                InsertReason::ImplicitPick
+            } else {
+                InsertReason::Repair
+            };
+            let inserted =
+                checked_step(rprim, &renv, step.span.clone(), Some(reason), pre, effects);
             let needed = print::instantiated(
                 &cond.literal.pred,
                 &ck.inst(&cond.literal, env),
@@ -154,6 +217,41 @@ impl Run {
         }
     }
 
+    /// Do the repairs of preconditions `order` run one after the other from the current
+    /// state, each with its own preconditions met, and leave those preconditions met?
+    fn repairs_apply(
+        &self,
+        ck: &Checker,
+        prim: &Primitive,
+        env: &Bindings,
+        order: &[usize],
+    ) -> bool {
+        let mut state = self.state.clone();
+        let mut hist = History::default();
+        for &i in order {
+            let Some((rprim, renv)) = prim.pre[i]
+                .repair
+                .as_ref()
+                .and_then(|r| bind_repair(ck, r, env))
+            else {
+                return false;
+            };
+            if ck.unmet(rprim, &renv, &state).is_some() {
+                return false;
+            }
+            apply(ck, rprim, &renv, &mut state, &mut hist, 0);
+        }
+        order.iter().all(|&i| {
+            let c = &prim.pre[i];
+            holds(
+                &state,
+                &c.literal.pred,
+                &ck.inst(&c.literal, env),
+                c.literal.negated,
+            )
+        })
+    }
+
     /// Run one step; `false` (after an `E0401`) when a precondition does not hold.
     fn step(
         &mut self,
@@ -169,7 +267,7 @@ impl Run {
             env,
             step.span.clone(),
             step.inserted.clone(),
-            ck.applied_pre(prim, env),
+            ck.applied_pre(prim, env, &self.state),
             Vec::new(),
         );
         if let Some(i) = ck.unmet(prim, env, &self.state) {
@@ -285,4 +383,26 @@ fn unmet_diagnostic(
         ));
     }
     d
+}
+
+/// Every order of `items` (a step has few repairable preconditions: at most 4 are
+/// permuted, more are tried in the order given).
+fn orders(items: &[usize]) -> Vec<Vec<usize>> {
+    if items.len() <= 1 || items.len() > 4 {
+        return vec![items.to_vec()];
+    }
+    let mut out = Vec::new();
+    for (k, &first) in items.iter().enumerate() {
+        let rest: Vec<usize> = items
+            .iter()
+            .enumerate()
+            .filter(|(j, _)| *j != k)
+            .map(|(_, &x)| x)
+            .collect();
+        for mut tail in orders(&rest) {
+            tail.insert(0, first);
+            out.push(tail);
+        }
+    }
+    out
 }

@@ -55,7 +55,7 @@ pub(super) fn complete_scene_goal(
                 let mut appended = Vec::new();
                 for (p, e) in repair.into_iter().chain([(prim, env)]) {
                     let index = plan.steps.len();
-                    let pre = ck.applied_pre(p, &e);
+                    let pre = ck.applied_pre(p, &e, state);
                     let effects = apply(ck, p, &e, state, hist, index);
                     let step = checked_step(p, &e, None, Some(InsertReason::SceneGoal), pre, effects);
                     appended.push(describe(&step, index));
@@ -129,7 +129,9 @@ fn reaching_step<'a>(
 }
 
 /// A repair call bound to the enclosing step's arguments; `None` if the repair names an
-/// unknown primitive or leaves one of its parameters unbound.
+/// unknown primitive or leaves one of its parameters unbound. A region whose owner has the
+/// repair parameter's type stands for its owner (`open(container)` of a microwave's
+/// heating region opens `microwave_1`).
 pub(super) fn bind_repair<'a>(
     ck: &Checker<'a>,
     repair: &RepairCall,
@@ -141,7 +143,17 @@ pub(super) fn bind_repair<'a>(
         .iter()
         .zip(&repair.args)
         .filter_map(|(p, t)| match t {
-            Term::Param(name) => env.get(name).map(|v| (p.name.clone(), v.clone())),
+            Term::Param(name) => env.get(name).map(|v| {
+                let v = match &p.keyword {
+                    Some(_) => v.clone(),
+                    None => p
+                        .types
+                        .iter()
+                        .find_map(|ty| ck.coerce(v, ty))
+                        .unwrap_or_else(|| v.clone()),
+                };
+                (p.name.clone(), v)
+            }),
             Term::Const(c) => Some((p.name.clone(), c.clone())),
             Term::Wildcard => None,
         })

@@ -74,6 +74,7 @@ fn prim(
                     None => (p, None),
                 };
                 Condition {
+                    unless: None,
                     literal: lit(p),
                     when,
                     hint: Some("fix it".into()),
@@ -360,25 +361,24 @@ fn defaults_are_assumed_and_noted() {
 }
 
 #[test]
-fn negative_precondition_names_the_step_that_made_it_true() {
+fn a_step_whose_goal_already_holds_is_skipped_with_a_warning_and_kept_in_the_goal() {
     let steps = [
         step("open", &[("object", "microwave_1")]),
         step("open", &[("object", "microwave_1")]),
     ];
-    let (_, diags) = run(&steps, &scene(), SceneGoal::Ignore);
-    let err = diags.iter().find(|d| d.is_error()).unwrap();
+    let (plan, diags) = run(&steps, &scene(), SceneGoal::Ignore);
+    assert!(!crate::diag::has_errors(&diags), "{diags:?}");
+    assert_eq!(plan.steps.len(), 1, "the second open is left out");
+    let w = diags
+        .iter()
+        .find(|d| d.code == Code::GoalAlreadyHolds)
+        .unwrap();
     assert!(
-        err.message.contains("!Open(microwave_1)"),
+        w.message.contains("Open(microwave_1) already holds"),
         "{}",
-        err.message
+        w.message
     );
-    assert!(
-        err.notes
-            .iter()
-            .any(|n| n == "Open(microwave_1) holds since step 1 (open)"),
-        "{:?}",
-        err.notes
-    );
+    assert_eq!(plan.goal, vec![Atom::new("Open", ["microwave_1"])]);
 }
 
 #[test]

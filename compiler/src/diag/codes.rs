@@ -81,6 +81,9 @@ codes! {
     GoalDiffersFromScene = ("W0402", Warning, "the instruction's goal differs from the task file's goal");
     /// A step's effects change nothing (e.g. putting an object where it already is).
     StepWithoutEffect = ("W0403", Warning, "a step changes nothing");
+    /// A step's goal already holds when it is reached ("close the microwave" when it is
+    /// closed): the step is left out of the plan, its goal atoms stay in the plan's goal.
+    GoalAlreadyHolds = ("W0404", Warning, "a step's goal already holds: the step is skipped");
     /// Initial facts the scene leaves unstated were assumed (drawers closed, stove off).
     AssumedInitialState = ("N0401", Note, "initial facts the scene does not state were assumed");
     /// The compiler inserted a step (flagged `inserted` in the IR).
@@ -101,6 +104,9 @@ codes! {
     FrameUnknownPrimitive = ("E0113", Error, "a lexicon frame names a primitive or parameter the vocabulary does not declare");
     IgnoredCharacter = ("W0101", Warning, "characters that carry no meaning were ignored");
     IgnoredParticle = ("W0102", Warning, "a particle the verb does not use was ignored");
+    /// A prohibition ("don't touch the plate") next to what to do instead: it asks for no
+    /// step, so it is left out, and the plan does only what the rest asks.
+    ProhibitionLeftOut = ("W0103", Warning, "a prohibition next to an action asks for no step and was left out");
     ContextSentence = ("N0101", Note, "a leading sentence without an action was read as context");
 
     // ---- E02xx: grounding noun phrases in a scene -------------------------------------

@@ -63,7 +63,8 @@ pub fn split_of(d: &Description) -> Words<'_> {
 }
 
 impl<'a> World<'a> {
-    /// How `r` fits the words, or `None` if it does not (no noun, or a colour it lacks).
+    /// How `r` fits the words, or `None` if it does not (no noun, a colour it lacks, or a
+    /// word saying the hand holds it when it does not).
     pub fn fit_words(&self, r: &Referent, words: &[&Word]) -> Option<WordFit> {
         let hay: Vec<&str> = words.iter().map(|w| w.text.as_str()).collect();
         self.fit_hay(r, &hay)
@@ -111,7 +112,7 @@ impl<'a> World<'a> {
             }
             if contains_word(&r.attrs, w) {
                 fit.attrs.push(i);
-            } else if colour {
+            } else if colour || self.words.is_held(w) {
                 return None;
             } else if self.words.is_position(w) {
                 fit.spatial.push(i);

@@ -6,6 +6,7 @@ use super::affordance::types_of;
 use super::words::{
     dir_of_word, name_words, noun_words, same_word, split_words, WordClasses, REGION_NAME_FILLER,
 };
+use crate::scene::model::HOLDING;
 use crate::scene::{Atom, Scene};
 use crate::vocab::Vocabulary;
 use std::borrow::Cow;
@@ -157,6 +158,14 @@ impl SceneIndex {
                 .unwrap_or_default();
             attrs.extend(cat_words.iter().cloned());
             attrs.extend(name_words(&e.name));
+            // Held at the start (`Holding(e)` in the init): "the held block" fits it.
+            if scene
+                .init
+                .iter()
+                .any(|a| a.pred == HOLDING && a.args.first() == Some(&e.name))
+            {
+                attrs.extend(words.held.iter().cloned());
+            }
             let colours = attrs
                 .iter()
                 .filter(|a| words.is_colour(a))

@@ -210,6 +210,9 @@ pub struct WordClasses {
     pub positions: BTreeSet<String>,
     /// `word generic_noun = ...`: head nouns that fit anything ("one", "thing").
     pub generic: BTreeSet<String>,
+    /// `word held = ...`: words that fit only what the hand holds at the start ("held",
+    /// "in your hand"), read against the scene's `Holding` atoms.
+    pub held: BTreeSet<String>,
     /// Relation classes some category's region declares it is named by (`relation under`):
     /// said of an entity, they mean that region of it.
     pub region_relations: BTreeSet<String>,
@@ -240,6 +243,7 @@ impl WordClasses {
             colours: class("colour"),
             positions,
             generic: class("generic_noun"),
+            held: class("held"),
             region_relations: v
                 .categories
                 .iter()
@@ -253,6 +257,9 @@ impl WordClasses {
     }
     pub fn is_colour(&self, w: &str) -> bool {
         self.colours.contains(w)
+    }
+    pub fn is_held(&self, w: &str) -> bool {
+        self.held.contains(w)
     }
 }
 

@@ -36,6 +36,14 @@ pub mod tag {
     pub const CONDITION: u8 = b'c';
     pub const OR: u8 = b'h';
     pub const SUBJECT: u8 = b'y';
+    /// A copula of verb class `be` ("is", "are"): states what holds.
+    pub const COPULA: u8 = b'z';
+    /// A copula of verb class `end_up` ("should be", "needs to be", "goes"): asks for it.
+    pub const MODAL: u8 = b'w';
+    /// A verb right after a copula, read as the state it names ("closed", "put").
+    pub const STATE: u8 = b'p';
+    /// "make sure", "ensure (that)": a goal stated as a state follows.
+    pub const ENSURE: u8 = b'm';
     pub const COMMA: u8 = b',';
     pub const STOP: u8 = b'.';
     /// Fillers: dropped before parsing.
@@ -59,6 +67,12 @@ pub mod class {
     pub const NEGATION: &str = "negation";
     pub const CONDITION: &str = "condition";
     pub const SUBJECT: &str = "subject";
+    /// "make sure (that)", "ensure": the clause after it states a goal.
+    pub const ENSURE: &str = "ensure";
+    /// The verb class of copulas that state ("the drawer is shut").
+    pub const BE: &str = "be";
+    /// The verb class of copulas that ask ("the bowl should be put", "the bowl goes").
+    pub const END_UP: &str = "end_up";
     /// The relation class that nests descriptions: "the top drawer of the cabinet".
     pub const OF: &str = "of";
 }
@@ -105,6 +119,7 @@ pub struct Entry {
     pub negation: bool,
     pub condition: bool,
     pub subject: bool,
+    pub ensure: bool,
     pub decomp: Option<Decomp>,
     /// The tag symbol of the grammar ([`tag`]).
     pub tag: u8,
@@ -197,11 +212,17 @@ impl Index {
 
     /// Verb phrases in base form, and their gerunds ("opening").
     fn add_verbs(&mut self, lex: &Lexicon, scratch: &mut Lexed) {
-        for (cid, _, words) in self.class_phrases(&lex.verbs, scratch) {
+        for (cid, class, words) in self.class_phrases(&lex.verbs, scratch) {
+            let copula = class == class::BE || class == class::END_UP;
             let e = self.entry_for(&words);
             if self.entries[e].verb.is_none() {
                 self.entries[e].verb = Some((cid, Form::Base));
-                self.verb_phrases.push((words.join(" "), cid));
+                if !copula {
+                    self.verb_phrases.push((words.join(" "), cid));
+                }
+            }
+            if copula {
+                continue;
             }
             for g in gerunds(&words[0]) {
                 let mut gw = words.clone();
@@ -275,6 +296,7 @@ impl Index {
                     class::NEGATION => en.negation = true,
                     class::CONDITION => en.condition = true,
                     class::SUBJECT => en.subject = true,
+                    class::ENSURE => en.ensure = true,
                     _ => {} // other classes (position, ...) are for grounding
                 }
             }
@@ -302,8 +324,19 @@ impl Index {
             .iter()
             .position(|c| c == class::OF)
             .map(|i| i as u16);
+        let id = |name: &str| {
+            self.classes
+                .iter()
+                .position(|c| c == name)
+                .map(|i| i as u16)
+        };
+        let classes = TagClasses {
+            of,
+            be: id(class::BE),
+            end_up: id(class::END_UP),
+        };
         for e in &mut self.entries {
-            e.tag = tag_of(e, of);
+            e.tag = tag_of(e, &classes);
         }
     }
 
@@ -455,9 +488,23 @@ impl Index {
 }
 
 /// The tag symbol of an entry, by the precedence the grammar needs.
-fn tag_of(e: &Entry, of: Option<u16>) -> u8 {
+/// The class ids [`tag_of`] tells apart: the relation `of` and the two copula verb classes.
+struct TagClasses {
+    of: Option<u16>,
+    be: Option<u16>,
+    end_up: Option<u16>,
+}
+
+fn tag_of(e: &Entry, classes: &TagClasses) -> u8 {
+    let of = classes.of;
     if e.filler {
         tag::FILLER
+    } else if e.ensure {
+        tag::ENSURE
+    } else if e.verb.is_some_and(|(c, _)| Some(c) == classes.be) {
+        tag::COPULA
+    } else if e.verb.is_some_and(|(c, _)| Some(c) == classes.end_up) {
+        tag::MODAL
     } else if e.sequence {
         tag::SEQUENCE
     } else if e.before {

@@ -26,6 +26,9 @@ pub const VERSION: &str = "nsvla.plan/1";
 pub enum InsertReason {
     /// A `pick` before a place of an object the hand does not hold.
     ImplicitPick,
+    /// Another step a primitive declares as the `repair` of an unmet precondition (the
+    /// `open` before a `place_in` into a closed container).
+    Repair,
     /// A step reaching a goal atom the task file demands but the instruction omits.
     SceneGoal,
 }

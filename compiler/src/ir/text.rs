@@ -16,6 +16,7 @@ pub fn plan_text(plan: &Plan) -> String {
             (Some(InsertReason::ImplicitPick), _) => {
                 "  (inserted: the object must be held first)".to_string()
             }
+            (Some(InsertReason::Repair), _) => "  (inserted: the next step needs it)".to_string(),
             (Some(InsertReason::SceneGoal), _) => {
                 "  (inserted: the task file's goal demands it)".to_string()
             }

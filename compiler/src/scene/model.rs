@@ -76,6 +76,10 @@ impl Region {
 /// relations, used to locate things and to evaluate "the bowl on the stove".
 pub const LOCATION_PREDICATES: [&str; 2] = ["On", "In"];
 
+/// The predicate of what the hand holds: a scene that states `Holding(x)` in its init has
+/// `x` in the gripper at the start (no `HandEmpty()`; "the held block" is `x`).
+pub const HOLDING: &str = "Holding";
+
 /// A ground atom such as `On(plate_1, main_table_plate_region)` or `Open(microwave_1)`.
 #[derive(Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub struct Atom {

@@ -62,13 +62,17 @@ pub struct Literal {
     pub args: Vec<Term>,
 }
 
-/// A precondition, optionally guarded by a type test on a parameter:
-/// `pre Open(container) when container: Openable`.
+/// A precondition, optionally guarded by a type test on a parameter
+/// (`pre Open(container) when container: Openable`) or by a literal that, holding, waives
+/// it (`pre HandEmpty() unless Holding(object)`).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Condition {
     pub literal: Literal,
     /// `(param, type)`: the condition applies only if the argument has this type.
     pub when: Option<(String, String)>,
+    /// `unless Holding(object)`: the condition does not apply while this literal holds
+    /// (`pre HandEmpty() unless Holding(object)`: an empty hand, or the object in it).
+    pub unless: Option<Literal>,
     /// What to tell the user when the condition does not hold ("open it first").
     pub hint: Option<String>,
     /// `repair pick(object)`: the step the compiler may insert (flagged in the IR) to make

@@ -72,6 +72,9 @@ pub fn condition(c: &Condition) -> String {
     if let Some((param, ty)) = &c.when {
         let _ = write!(out, " when {param}: {ty}");
     }
+    if let Some(u) = &c.unless {
+        let _ = write!(out, " unless {}", literal(u));
+    }
     if let Some(h) = &c.hint {
         let _ = write!(out, " hint {h:?}");
     }

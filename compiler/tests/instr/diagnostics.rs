@@ -52,8 +52,9 @@ fn no_wild_guesses() {
 /// One run reports each problem and keeps the clauses it understood.
 #[test]
 fn several_errors_one_run() {
-    let r = run("plase the mug on the plate, then open the drawer and put the bowl from the drawer, if you can; don't close it");
-    assert_eq!(r.codes(), ["E0101", "E0108", "E0107", "E0110"]);
+    // "don't close it" beside the clauses that ask for something is a warning (W0103).
+    let r = run("plase the mug on the plate, then open the drawer and put the bowl from the drawer, if it is full; don't close it");
+    assert_eq!(r.codes(), ["E0101", "E0108", "W0103", "E0110"]);
     assert_eq!(r.ops(), ["open"]);
     assert_eq!(
         r.ins.clauses.len(),

@@ -1,6 +1,6 @@
 //! Classification: the lexer's words against the lexicon's phrase trie, longest match
 //! first, into [`TaggedToken`]s with one tag symbol each; fillers are dropped, a verb after
-//! a copula is read as an adjective ("the drawer is open"), and an instruction longer than
+//! a copula is read as the state it names ("the drawer is open", "should be put"), and an instruction longer than
 //! [`MAX_TOKENS`] is cut (`E0112`).
 
 use super::builder::{TaggedToken, TreeBuilder};
@@ -55,12 +55,41 @@ impl<'a> TreeBuilder<'a> {
                     ),
                 },
             };
-            // After a copula a verb is an adjective: "if the drawer is open", "are closed".
-            let tag = if matches!(tag, tag::VERB | tag::GERUND)
-                && self.toks.last().is_some_and(|p| {
-                    p.tag == tag::WORD
-                        && COPULAS.contains(&self.lexed.text(&toks[p.first as usize]))
-                }) {
+            // A verb right after an article or a noun is a noun ("the light", "the led
+            // light", "the switch"): an imperative verb starts its clause.
+            let tag = if tag == tag::VERB
+                && self
+                    .toks
+                    .last()
+                    .is_some_and(|p| matches!(p.tag, tag::DETERMINER | tag::WORD))
+            {
+                tag::WORD
+            } else {
+                tag
+            };
+            // A number word that starts a hyphen compound is part of a word ("two-tone").
+            let tag = if tag == tag::NUMERAL
+                && t.kind == Kind::Word
+                && toks.get(i + len).is_some_and(|n| n.joined)
+            {
+                tag::WORD
+            } else {
+                tag
+            };
+            // After a copula of the lexicon (maybe with one adverb between: "is still
+            // open") a verb names a state: "if the drawer is open", "should be put". After a
+            // copula the lexicon does not declare, it is an adjective.
+            let n = self.toks.len();
+            let copula = |k: usize| matches!(self.toks[k].tag, tag::COPULA | tag::MODAL);
+            let tag = if !matches!(tag, tag::VERB | tag::GERUND) {
+                tag
+            } else if n >= 1 && copula(n - 1)
+                || n >= 2 && self.toks[n - 1].tag == tag::WORD && copula(n - 2)
+            {
+                tag::STATE
+            } else if self.toks.last().is_some_and(|p| {
+                p.tag == tag::WORD && COPULAS.contains(&self.lexed.text(&toks[p.first as usize]))
+            }) {
                 tag::WORD
             } else {
                 tag

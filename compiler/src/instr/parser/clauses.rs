@@ -155,6 +155,21 @@ impl<'a> TreeBuilder<'a> {
                 }
             }
         }
+        // A prohibition beside a positive alternative ("don't touch the plate, just put the
+        // bowl in the basket") asks for no step: a warning. Alone, it stays an error.
+        if !out.is_empty() {
+            for d in self
+                .diags
+                .iter_mut()
+                .filter(|d| d.code == Code::NegatedAction)
+            {
+                d.code = Code::ProhibitionLeftOut;
+                d.severity = Code::ProhibitionLeftOut.default_severity();
+                d.help = Some(
+                    "the plan does only what the rest of the instruction asks; nothing checks that it avoids this".into(),
+                );
+            }
+        }
         if out.is_empty() && !self.diags.iter().any(|d| d.is_error()) {
             let span = 0..self.text.len();
             self.diags.push(
@@ -227,6 +242,8 @@ impl<'a> TreeBuilder<'a> {
                     rc.verb = c.as_span().start();
                     rc.start = rc.verb;
                 }
+                // A stated goal: the copula is the verb unless a state word follows it.
+                Rule::copula | Rule::modal | Rule::state => rc.verb = c.as_span().start(),
                 Rule::ptcl => rc.particles.push(c.as_span().start()),
                 Rule::np => rc.object = Some(self.np(c)),
                 Rule::comp => self.comp(c, &mut rc),

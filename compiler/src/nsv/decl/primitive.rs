@@ -177,11 +177,12 @@ impl Lowering {
         }
     }
 
-    /// `pre LITERAL [when PARAM: TYPE] [hint "text"]`.
+    /// `pre LITERAL [when PARAM: TYPE] [unless LITERAL] [hint "text"] [repair OP(args)]`.
     pub(super) fn condition(&mut self, c: &Statement, prim: &Primitive) -> Option<Condition> {
         let mut cur = TermCursor::new(c);
         let literal = self.literal(&mut cur, prim);
         let mut when = None;
+        let mut unless = None;
         let mut hint = None;
         let mut repair = None;
         while !cur.at_end() {
@@ -221,6 +222,19 @@ impl Lowering {
                     let canonical = prim.param(p).map(|q| q.name.clone()).unwrap_or_default();
                     when = Some((canonical, ty.to_string()));
                 }
+            } else if let Some(uspan) = cur.eat_word("unless") {
+                if unless.is_some() {
+                    self.err(
+                        Code::NsvMalformed,
+                        "a precondition has one `unless`",
+                        uspan,
+                        "second `unless`",
+                    );
+                }
+                match self.literal(&mut cur, prim) {
+                    Some(l) => unless = Some(l),
+                    None => break,
+                }
             } else if let Some(hspan) = cur.eat_word("hint") {
                 if hint.is_some() {
                     self.err(
@@ -256,7 +270,7 @@ impl Lowering {
             } else {
                 self.expected(
                     &cur,
-                    "`when PARAM: TYPE`, `hint \"text\"` or `repair OP(args)`",
+                    "`when PARAM: TYPE`, `unless LITERAL`, `hint \"text\"` or `repair OP(args)`",
                 );
                 break;
             }
@@ -264,6 +278,7 @@ impl Lowering {
         Some(Condition {
             literal: literal?,
             when,
+            unless,
             hint,
             repair,
         })

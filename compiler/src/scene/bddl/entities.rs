@@ -3,7 +3,7 @@
 //! and stored in BDDL spelling with their arity; an init atom naming something undeclared
 //! is dropped with `W0602` (as LIBERO's loader does), in the goal it is `E0605`.
 
-use super::importer::{DiagMut, Importer, PREDICATES};
+use super::importer::{DiagMut, Importer, INIT_PREDICATES, PREDICATES};
 use crate::diag::suggest::did_you_mean;
 use crate::diag::{Code, Diagnostic, Span};
 use crate::scene::model::{Atom, Entity, EntityKind};
@@ -125,8 +125,21 @@ impl Importer<'_> {
         self.scene.objects = keep_o;
     }
 
+    /// `(Pred arg ...)` of `:init`: LIBERO's predicates and [`INIT_PREDICATES`].
+    pub(super) fn init_atom(&mut self, e: &SExpr) -> Option<(Atom, Span, Vec<Span>)> {
+        self.atom_of(e, &INIT_PREDICATES)
+    }
+
     /// `(Pred arg ...)`: checks shape, predicate and arity (names are checked later).
     pub(super) fn atom(&mut self, e: &SExpr) -> Option<(Atom, Span, Vec<Span>)> {
+        self.atom_of(e, &[])
+    }
+
+    fn atom_of(
+        &mut self,
+        e: &SExpr,
+        extra: &[(&'static str, usize)],
+    ) -> Option<(Atom, Span, Vec<Span>)> {
         let Some(items) = e.list() else {
             self.err(
                 Code::BddlMalformed,
@@ -167,6 +180,7 @@ impl Importer<'_> {
         let pspan = items[0].span();
         let Some(&(canon, arity)) = PREDICATES
             .iter()
+            .chain(extra)
             .find(|(p, _)| p.eq_ignore_ascii_case(pred))
         else {
             let hint = did_you_mean(pred, PREDICATES.iter().map(|p| p.0));

@@ -29,6 +29,10 @@ pub const PREDICATES: [(&str, usize); 7] = [
     ("Up", 1),
 ];
 
+/// Predicates nsvla reads in `:init` beyond LIBERO's: `(Holding obj)`, an object in the
+/// gripper at the start (the checker then starts without `HandEmpty()`).
+pub const INIT_PREDICATES: [(&str, usize); 1] = [("Holding", 1)];
+
 /// Region properties LIBERO reads that the scene model does not keep (no diagnostic).
 pub(super) const IGNORED_REGION_KEYS: [&str; 1] = [":rgba"];
 

@@ -11,7 +11,7 @@
 //!   (:fixtures a b - category ...)
 //!   (:objects a b - category ...)
 //!   (:obj_of_interest name ...)
-//!   (:init (Pred arg ...) ...)
+//!   (:init (Pred arg ...) ...)             ; LIBERO's predicates, and (Holding obj)
 //!   (:goal (And (Pred arg ...) ...)))      ; or a single atom
 //! ```
 //!
@@ -54,7 +54,7 @@ mod importer;
 mod problem;
 mod regions;
 
-pub use importer::{PREDICATES, SECTIONS};
+pub use importer::{INIT_PREDICATES, PREDICATES, SECTIONS};
 
 use super::model::{Scene, SceneOrigin};
 use super::sexpr;

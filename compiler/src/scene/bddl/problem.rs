@@ -204,7 +204,7 @@ impl Importer<'_> {
             }
             ":init" => {
                 for a in body {
-                    if let Some(at) = self.atom(a) {
+                    if let Some(at) = self.init_atom(a) {
                         found.init.push(at);
                     }
                 }
