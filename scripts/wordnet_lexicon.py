@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""Generate stdlib/wordnet.json (synonyms, hypernyms and glosses of stdlib's categories and
-the verbs of its primitives) from the WordNet 3.0 database files.
+"""Generate stdlib/wordnet.nsv (synonyms, hypernyms and glosses of stdlib's categories and
+of the verb classes of its lexicon, as `knowledge` statements of the `.nsv` language) from
+the WordNet 3.0 database files.
 
 WordNet is a build-time input only: the generated file is checked in and reviewed, and
 nothing at compile time reads the database. Which sense of a word a category means is not
@@ -9,7 +10,7 @@ mapping `stdlib/wordnet-review.toml`, which also keeps every review decision (a 
 hypernym word dropped because it would mislead grounding), so regeneration is reproducible.
 
     apt-get install -y --no-install-recommends wordnet-base   # the database files (28 MB)
-    python3 scripts/wordnet_lexicon.py generate --strict   # writes stdlib/wordnet.json
+    python3 scripts/wordnet_lexicon.py generate --strict   # writes stdlib/wordnet.nsv
     python3 scripts/wordnet_lexicon.py check        # exit 1 if the checked-in file is stale
     python3 scripts/wordnet_lexicon.py show plate [--pos v]   # senses, for reviewing
 
@@ -33,7 +34,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parent.parent
 DEFAULT_WORDNET = Path("/usr/share/wordnet")
 MAPPING = REPO / "stdlib" / "wordnet-review.toml"
-OUTPUT = REPO / "stdlib" / "wordnet.json"
+OUTPUT = REPO / "stdlib" / "wordnet.nsv"
 CATEGORIES = REPO / "stdlib" / "categories.nsv"
 PRIMITIVES = REPO / "stdlib" / "primitives.nsv"
 
@@ -315,7 +316,7 @@ def entry(
 
 
 def generate(wordnet: Path, mapping: Path = MAPPING, strict: bool = False) -> tuple[str, list[str]]:
-    """The text of stdlib/wordnet.json, and warnings. `strict`: a stdlib category without a
+    """The text of stdlib/wordnet.nsv, and warnings. `strict`: a stdlib category without a
     reviewed sense is an error, not a warning."""
     wn = WordNet(wordnet)
     review = tomllib.loads(mapping.read_text(encoding="utf-8"))
@@ -375,17 +376,104 @@ def generate(wordnet: Path, mapping: Path = MAPPING, strict: bool = False) -> tu
         "licence": wn.licence(),
         "dropped_everywhere": sorted(global_drop),
         "format": (
-            "categories.NAME and verbs.CLASS: senses (sense key, offset-pos, relation is | kind_of "
-            "| package, lemmas, gloss without examples), synonyms (lemmas of the is and package "
-            "senses, lower case, '_' and '-' as spaces), hypernyms (nearest first, up to the "
-            "reviewed depth, stopping below settings.stop), parts, gloss (of the first is sense), "
-            "dropped (words removed in review), note (why this sense). verbs.CLASS.ops: the "
-            "primitives the lexicon's verb class selects."
+            "One `knowledge category NAME` per stdlib category and one `knowledge verb CLASS` per "
+            "verb class of the lexicon: `sense` (the sense keys the category or class is; for a "
+            "grocery also its package), `kind_of` (sense keys it is a kind of, when WordNet has "
+            "no synset for it), `synonym` (lemmas of the `sense` synsets, lower case, '_' and '-' "
+            "as spaces), `hypernym` (nearest first, up to the reviewed depth, stopping below "
+            "settings.stop), `part` (a part it is known by), `gloss` (definitions without "
+            "examples, of the senses and parts). The doc comment is the review note: why this "
+            "sense. The semantic route of grounding reads them (compiler/src/semantic)."
         ),
         "categories": categories,
         "verbs": verbs,
     }
-    return json.dumps(doc, indent=1, ensure_ascii=False) + "\n", warnings
+    return render_nsv(doc), warnings
+
+
+def nsv_string(text: str) -> str:
+    """A `.nsv` string literal (one line; `\\` and `"` escaped)."""
+    text = " ".join(text.split())
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def nsv_list(words) -> str:
+    return ", ".join(nsv_string(w) for w in words)
+
+
+def comment_block(text: str, width: int = 92) -> list[str]:
+    """`text` as `//` comment lines (paragraphs kept, lines wrapped at `width`)."""
+    import textwrap
+
+    out = []
+    for para in text.split("\n"):
+        para = para.strip()
+        if not para:
+            out.append("//")
+            continue
+        out.extend("// " + line for line in textwrap.wrap(para, width - 3))
+    return out
+
+
+def render_entry(kind: str, name: str, e: dict) -> list[str]:
+    out = []
+    if e.get("note"):
+        out.extend("/// " + line for line in __import__("textwrap").wrap(e["note"], 88))
+    out.append(f"knowledge {kind} {name} {{")
+    is_keys = [s["key"] for s in e["senses"] if s["relation"] in ("is", "package")]
+    kind_keys = [s["key"] for s in e["senses"] if s["relation"] == "kind_of"]
+    if is_keys:
+        out.append(f"  sense {nsv_list(is_keys)}")
+    if kind_keys:
+        out.append(f"  kind_of {nsv_list(kind_keys)}")
+    if e.get("ops"):
+        out.append(f"  // selects {', '.join(e['ops'])}")
+    if e["synonyms"]:
+        out.append(f"  synonym {nsv_list(e['synonyms'])}")
+    if e["hypernyms"]:
+        out.append(f"  hypernym {nsv_list(e['hypernyms'])}")
+    glosses = []
+    for s in e["senses"]:
+        if s["relation"] in ("is", "package") and s["gloss"] and s["gloss"] not in glosses:
+            glosses.append(s["gloss"])
+    for p in e.get("parts", []):
+        if p["lemmas"]:
+            out.append(f"  part {nsv_list(p['lemmas'])}")
+        if p["gloss"] and p["gloss"] not in glosses:
+            glosses.append(p["gloss"])
+    for g in glosses:
+        out.append(f"  gloss {nsv_string(g)}")
+    if e.get("dropped"):
+        out.extend("  " + line for line in comment_block("dropped in review: " + ", ".join(e["dropped"]), 90))
+    out.append("}")
+    return out
+
+
+def render_nsv(doc: dict) -> str:
+    lines = comment_block(doc["generated"])
+    lines.append("//")
+    lines.extend(comment_block(doc["format"]))
+    lines.append("//")
+    sums = doc["source"]["files_sha256"]
+    lines.append(f"// Source: WordNet {doc['source']['wordnet']}; sha256 of the database files read:")
+    for f, h in sums.items():
+        lines.append(f"//   {f} {h}")
+    if doc["dropped_everywhere"]:
+        lines.extend(comment_block("Dropped everywhere in review: " + ", ".join(doc["dropped_everywhere"])))
+    lines.append("//")
+    lines.extend(comment_block("The WordNet 3.0 licence, as the database files state it:"))
+    lines.extend(comment_block(doc["licence"]))
+    lines.append("")
+    lines.append("// ---- Categories " + "-" * 74)
+    for name, e in doc["categories"].items():
+        lines.append("")
+        lines.extend(render_entry("category", name, e))
+    lines.append("")
+    lines.append("// ---- Verb classes " + "-" * 72)
+    for name, e in doc["verbs"].items():
+        lines.append("")
+        lines.extend(render_entry("verb", name, e))
+    return "\n".join(lines) + "\n"
 
 
 def write_atomic(path: Path, text: str) -> None:

@@ -9,6 +9,8 @@ fn check(args: &[&str], dir: &std::path::Path) -> Output {
         .arg("check")
         .args(args)
         .current_dir(dir)
+        // The grammar route only: the semantic route is tested in tests/semantic_route.rs.
+        .env("NSVLA_SEMANTIC", "off")
         .env("NO_COLOR", "1")
         .output()
         .expect("nsvlac runs");

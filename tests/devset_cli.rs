@@ -19,6 +19,8 @@ fn nsvlac(args: &[&str]) -> Output {
         .args(args)
         .current_dir(repo())
         .env("NO_COLOR", "1")
+        // The grammar route only: the semantic route is tested in tests/semantic_route.rs.
+        .env("NSVLA_SEMANTIC", "off")
         .output()
         .expect("runs")
 }

@@ -9,6 +9,8 @@ fn nsvlac(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_nsvlac"))
         .args(args)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
+        // The grammar route only: the semantic route is tested in tests/semantic_route.rs.
+        .env("NSVLA_SEMANTIC", "off")
         .output()
         .expect("nsvlac runs")
 }

@@ -18,6 +18,7 @@ use crate::instr::{self, ast::DraftStep};
 use crate::ir::{self, emit, external};
 use crate::nsv;
 use crate::scene::{bddl, Scene, SceneOrigin};
+use crate::semantic::{self, RouteState};
 use crate::stdlib;
 use crate::vocab::Vocabulary;
 use std::borrow::Cow;
@@ -41,6 +42,8 @@ pub struct Session {
     vocab_id: u64,
     /// Grounding's word classes of `vocab` (colours, position words, generic nouns).
     words: Arc<ground::WordClasses>,
+    /// The semantic second route (`crate::semantic`): unset unless the caller sets it.
+    route: RouteState,
 }
 
 /// Vocabulary identities handed out by [`Session::extend`] (0 is stdlib's).
@@ -129,6 +132,7 @@ impl Session {
             parser: stdlib_parser(),
             vocab_id: 0,
             words: stdlib_words(),
+            route: RouteState::Unset,
         }
     }
 
@@ -149,13 +153,25 @@ impl Session {
             vocab_id: NEXT_VOCAB_ID.fetch_add(1, Ordering::Relaxed),
             sources: std.sources,
             vocab: std.vocab,
+            route: RouteState::Unset,
         })
+    }
+
+    /// Give the session a semantic route, or say why it has none (`N0203` then comes with
+    /// the errors it could have addressed). Scenes prepared before keep what they had.
+    pub fn set_route(&mut self, route: RouteState) {
+        self.route = route;
+    }
+
+    pub fn route(&self) -> &RouteState {
+        &self.route
     }
 
     /// Make `scene` ready for compiling many instructions in it (see [`PreparedScene`]).
     pub fn prepare<'s>(&self, scene: &'s Scene) -> PreparedScene<'s> {
         let vocab = &self.vocab;
-        let index = ground::SceneIndex::with_words(scene, vocab, self.words.clone());
+        let mut index = ground::SceneIndex::with_words(scene, vocab, self.words.clone());
+        index.route = self.route.route().cloned();
         let lookup = |n: &str| index.types_of(n, scene, vocab);
         let initial = check::Initial::of(scene, &lookup);
         let initial_note_json = initial
@@ -300,15 +316,32 @@ impl Session {
             let fresh = self.prepare(prepared.scene);
             return self.compile_in(instruction, &fresh);
         }
+        let mut out = self.compile_phases(instruction, prepared);
+        if let RouteState::Off(reason) = &self.route {
+            out.diagnostics
+                .extend(semantic::off_note(reason, &out.diagnostics));
+        }
+        out
+    }
+
+    fn compile_phases(&mut self, instruction: &str, prepared: &PreparedScene) -> Compilation {
         let scene = prepared.scene;
         let source = self.sources.add("<instruction>", instruction);
         let mut out = Compilation {
             source,
             ..Default::default()
         };
-        let (syntax, d) = self.parser.parse(instruction, source);
+        let (mut syntax, mut d) = self.parser.parse(instruction, source);
+        let mut parser = self.parser.clone();
+        if let Some(route) = self.route.route() {
+            let vocab = &self.vocab;
+            if let Some(r) = semantic::verbs::verb_route(route, vocab, instruction, source, &mut d)
+            {
+                (parser, syntax, d) = (r.parser, r.syntax, r.diags);
+            }
+        }
         out.diagnostics.extend(d);
-        let (draft, d) = self.parser.lower(&syntax, &self.vocab, source);
+        let (draft, d) = parser.lower(&syntax, &self.vocab, source);
         out.diagnostics.extend(d);
         // Ground what was understood even if some clause failed: every error is reported.
         let (grounded, d) = ground::ground(&draft, scene, &self.vocab, &prepared.index, source);

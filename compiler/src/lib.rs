@@ -17,5 +17,6 @@ pub mod ir;
 pub mod nsv;
 pub mod nsvtest;
 pub mod scene;
+pub mod semantic;
 pub mod stdlib;
 pub mod vocab;

@@ -2,7 +2,7 @@
 //!
 //! The files are loaded in a fixed order, each extending the vocabulary built from the
 //! ones before it: `types.nsv`, `primitives.nsv`, `lexicon.nsv`, `categories.nsv`,
-//! `scenes.nsv`.
+//! `wordnet.nsv`, `scenes.nsv`.
 //!
 //! [`get`] returns the process-wide copy (built once, on first use). Every
 //! [`crate::vocab::DeclSite`] and scene span in it points into [`Stdlib::sources`]: a
@@ -19,7 +19,10 @@
 //! affordance types, nouns and synonyms, colours and materials, every site LIBERO's files
 //! use as a region with its types, nouns, `joint` and `default`), about 100 common
 //! kitchen, living-room and study categories, and the word classes grounding reads
-//! (`colour`, `generic_noun`). `scenes.nsv` has `kitchen` (the CLI's default scene: mug,
+//! (`colour`, `generic_noun`). `wordnet.nsv` is generated from WordNet 3.0 by
+//! `scripts/wordnet_lexicon.py` (reviewed senses in `stdlib/wordnet-review.toml`): one
+//! `knowledge` statement per category and verb class (synonyms, hypernyms, glosses), read
+//! by the semantic route only; nothing reads the database at run time. `scenes.nsv` has `kitchen` (the CLI's default scene: mug,
 //! plate, bowl, basket, microwave, stove, three-drawer cabinet on LIBERO's 1.0 x 1.2 m
 //! kitchen table; drawers and microwave closed, stove off; free places
 //! `plate_left/right/front_region`, `stove_front_region`, `table_center`) and
@@ -46,6 +49,7 @@ pub const FILES: &[(&str, &str)] = &[
         "categories.nsv",
         include_str!("../../stdlib/categories.nsv"),
     ),
+    ("wordnet.nsv", include_str!("../../stdlib/wordnet.nsv")),
     ("scenes.nsv", include_str!("../../stdlib/scenes.nsv")),
 ];
 
@@ -198,6 +202,36 @@ mod tests {
         };
         assert!(s.diagnostics.is_empty(), "{:?}", s.diagnostics);
         assert_eq!(s.modules.len(), FILES.len());
+    }
+
+    #[test]
+    fn every_category_and_verb_class_knows_what_wordnet_says_of_it() {
+        use crate::vocab::KnowledgeOf;
+        let v = &get().vocab;
+        for c in &v.categories {
+            assert!(
+                v.knowledge(KnowledgeOf::Category, &c.name).is_some(),
+                "no knowledge of {} (scripts/wordnet_lexicon.py generate --strict)",
+                c.name
+            );
+        }
+        let stove = v.knowledge(KnowledgeOf::Category, "flat_stove").unwrap();
+        assert!(stove.synonyms.iter().any(|s| s == "kitchen range"));
+        assert!(stove.hypernyms.iter().any(|s| s == "kitchen appliance"));
+        let basket = v.knowledge(KnowledgeOf::Category, "basket").unwrap();
+        assert!(
+            basket.glosses[0].contains("container"),
+            "{:?}",
+            basket.glosses
+        );
+        let door = v
+            .knowledge(KnowledgeOf::Category, "sliding_cabinet")
+            .unwrap();
+        assert_eq!(door.parts, ["sliding door"]);
+        assert!(door.senses.is_empty() && !door.kind_of.is_empty());
+        let place = v.knowledge(KnowledgeOf::Verb, "place").unwrap();
+        assert!(place.synonyms.iter().any(|s| s == "lay"));
+        assert!(place.doc.as_deref().unwrap().contains("held object"));
     }
 
     #[test]

@@ -199,6 +199,7 @@ fn keywords(heads: &[&str]) -> Vec<Completion> {
         }
         [.., "primitive"] => decl::PRIMITIVE_KEYWORDS,
         [.., "category"] => decl::CATEGORY_KEYWORDS,
+        [.., "knowledge"] => decl::KNOWLEDGE_KEYWORDS,
         [.., "scene"] => decl::SCENE_KEYWORDS,
         [.., "test"] => decl::TEST_KEYWORDS,
         _ => &[],

@@ -140,7 +140,9 @@ impl Analysis {
                 UseKind::Type => self.type_decl(&u.name).map(Symbol::Type),
                 UseKind::Predicate { .. } => self.predicate(&u.name).map(Symbol::Predicate),
                 UseKind::Primitive => self.primitive(&u.name).map(Symbol::Primitive),
-                UseKind::Category { .. } => self.category(&u.name).map(Symbol::Category),
+                UseKind::Category { .. } | UseKind::AnyCategory => {
+                    self.category(&u.name).map(Symbol::Category)
+                }
                 UseKind::VerbClass => self.word_class(&u.name, true),
                 UseKind::FrameItem { op } => match self
                     .primitive(op)

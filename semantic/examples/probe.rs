@@ -6,12 +6,14 @@
 //! `cargo run --release -p nsvla-semantic --example probe [-- --verbose]`
 //! (`$NSVLA_MODEL_DIR` or `models/all-minilm-l6-v2`). Phrases and scenes:
 //! `semantic/probe/libero_descriptions.json`; referent knowledge: stdlib's categories (nouns,
-//! attributes, doc comment) and `stdlib/wordnet.json` (synonyms, hypernyms, gloss).
+//! attributes, doc comment) and the `knowledge` statements of `stdlib/wordnet.nsv`
+//! (synonyms, hypernyms, gloss).
 //!
 //! This is a measurement, not the route: the weights below were set before running it and
 //! are reported as they are.
 
-use nsvla_compiler::vocab::{Category, Vocabulary};
+use nsvla_compiler::semantic::describe::{self, words, Facts};
+use nsvla_compiler::vocab::{Category, KnowledgeOf, Vocabulary};
 use nsvla_semantic::{cosine, model_dir, Embedding, Encoder, DEFAULT_MODEL_DIR};
 use serde::Deserialize;
 use std::collections::{BTreeMap, HashMap};
@@ -30,18 +32,11 @@ struct ProbePhrase {
     target: String,
 }
 
-#[derive(Deserialize, Default, Clone)]
+#[derive(Default, Clone)]
 struct WnEntry {
-    #[serde(default)]
     synonyms: Vec<String>,
-    #[serde(default)]
     hypernyms: Vec<String>,
     gloss: Option<String>,
-}
-
-#[derive(Deserialize)]
-struct WordNetFile {
-    categories: HashMap<String, WnEntry>,
 }
 
 /// What the route knows of one category.
@@ -99,34 +94,9 @@ impl Knowledge {
         }
     }
 
-    /// One description string: what the thing is called, looks like and is for.
+    /// One description string, as the compiler's route writes it.
     fn description(&self) -> String {
-        let mut names: Vec<&str> = Vec::new();
-        for n in self.nouns.iter().chain(&self.wn.synonyms) {
-            if !names.contains(&n.as_str()) {
-                names.push(n);
-            }
-        }
-        let mut parts = vec![self.words_of_name.join(" ")];
-        if let Some(d) = &self.doc {
-            parts.push(d.trim_end_matches('.').to_string());
-        }
-        parts.push(names.join(", "));
-        parts.push(self.attrs.join(", "));
-        if !self.wn.hypernyms.is_empty() {
-            let h: Vec<&str> = self
-                .wn
-                .hypernyms
-                .iter()
-                .take(6)
-                .map(String::as_str)
-                .collect();
-            parts.push(format!("a kind of {}", h.join(", ")));
-        }
-        if let Some(g) = &self.wn.gloss {
-            parts.push(g.clone());
-        }
-        parts.join(". ") + "."
+        describe::description(&self.facts())
     }
 
     /// Short strings, each one facet of the description; a phrase is scored by its best.
@@ -157,50 +127,30 @@ impl Knowledge {
     }
 }
 
-fn words(text: &str) -> Vec<String> {
-    text.to_lowercase()
-        .split(|c: char| !c.is_alphanumeric())
-        .filter(|w| !w.is_empty())
-        .map(|w| {
-            w.strip_suffix('s')
-                .filter(|s| s.len() > 2)
-                .unwrap_or(w)
-                .to_string()
-        })
-        .collect()
+impl Knowledge {
+    /// The facts the compiler's route reads (`nsvla_compiler::semantic::describe`).
+    fn facts(&self) -> Facts {
+        Facts {
+            name: self.words_of_name.join(" "),
+            doc: self.doc.clone(),
+            nouns: self.nouns.clone(),
+            synonyms: self.wn.synonyms.clone(),
+            hypernyms: self.wn.hypernyms.clone(),
+            attrs: self.attrs.clone(),
+            colours: self.colours.clone(),
+            glosses: self.wn.gloss.iter().cloned().collect(),
+            ..Facts::default()
+        }
+    }
 }
 
 fn contains_seq(hay: &[String], needle: &[String]) -> bool {
     !needle.is_empty() && hay.windows(needle.len()).any(|w| w == needle)
 }
 
-/// Lexical evidence, in units (weighed by `LEX_WEIGHT`): +1 for a stdlib noun or WordNet
-/// synonym said in the phrase, +0.5 for a hypernym, +0.5 per attribute (material, size, a
-/// word of the name); a colour said and held +1, said and contradicted by the referent's
-/// colours -2 (colours are exhaustive in stdlib).
+/// Lexical evidence, as the compiler's route computes it.
 fn lexical(phrase: &[String], k: &Knowledge, colour_words: &[String]) -> f32 {
-    let mut score = 0.0;
-    let said = |w: &str| contains_seq(phrase, &words(w));
-    if k.nouns.iter().chain(&k.wn.synonyms).any(|n| said(n)) {
-        score += 1.0;
-    } else if k.wn.hypernyms.iter().any(|h| said(h)) {
-        score += 0.5;
-    }
-    for a in &k.attrs {
-        if !colour_words.contains(a) && said(a) {
-            score += 0.5;
-        }
-    }
-    for w in phrase {
-        if colour_words.contains(w) {
-            if k.colours.contains(w) {
-                score += 1.0;
-            } else if !k.colours.is_empty() {
-                score -= 2.0;
-            }
-        }
-    }
-    score
+    describe::lexical(phrase, &k.facts(), colour_words)
 }
 
 const LEX_WEIGHT: f32 = 0.1;
@@ -247,9 +197,6 @@ fn main() {
         &std::fs::read_to_string(root.join("semantic/probe/libero_descriptions.json")).unwrap(),
     )
     .unwrap();
-    let wn: WordNetFile =
-        serde_json::from_str(&std::fs::read_to_string(root.join("stdlib/wordnet.json")).unwrap())
-            .unwrap();
     let dir = model_dir(&root.join(DEFAULT_MODEL_DIR));
     let enc = match Encoder::load(&dir) {
         Ok(e) => e,
@@ -273,7 +220,14 @@ fn main() {
             let cat = vocab
                 .category(c)
                 .unwrap_or_else(|| panic!("no category {c}"));
-            let entry = wn.categories.get(c).cloned().unwrap_or_default();
+            let entry = vocab
+                .knowledge(KnowledgeOf::Category, c)
+                .map(|k| WnEntry {
+                    synonyms: k.synonyms.clone(),
+                    hypernyms: k.hypernyms.clone(),
+                    gloss: k.glosses.first().cloned(),
+                })
+                .unwrap_or_default();
             know.entry(c.clone())
                 .or_insert_with(|| Knowledge::new(cat, &entry, &colour_words));
         }

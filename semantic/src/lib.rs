@@ -18,6 +18,8 @@
 //!   promised). [`Encoder::encode_each`] runs one text per forward pass, for results that
 //!   cannot depend on what else is in the batch.
 //! - CPU only, f32. candle's matrix products use the rayon pool (`RAYON_NUM_THREADS`).
+//! - [`LazyEncoder`] is the compiler's `semantic::Embedder` over this encoder, loaded on
+//!   first use (what `nsvlac` gives its sessions).
 
 use candle_core::{DType, Device, Tensor};
 use candle_nn::VarBuilder;
@@ -213,22 +215,42 @@ pub fn model_dir(fallback: &Path) -> PathBuf {
     }
 }
 
-/// Cosine similarity. For two embeddings of [`Encoder::encode`] (unit length) this is their
-/// dot product; the norms are divided out anyway so that any vectors may be compared.
-/// Zero vectors have similarity 0.
-pub fn cosine(a: &[f32], b: &[f32]) -> f32 {
-    assert_eq!(a.len(), b.len(), "cosine of vectors of different lengths");
-    let (mut dot, mut na, mut nb) = (0f64, 0f64, 0f64);
-    for (x, y) in a.iter().zip(b) {
-        let (x, y) = (f64::from(*x), f64::from(*y));
-        dot += x * y;
-        na += x * x;
-        nb += y * y;
+/// Cosine similarity (the compiler's, which the route ranks by): for two embeddings of
+/// [`Encoder::encode`] (unit length) their dot product; zero vectors, and vectors of
+/// different lengths, have similarity 0.
+pub use nsvla_compiler::semantic::cosine;
+
+/// The compiler's [`Embedder`](nsvla_compiler::semantic::Embedder): the encoder in `dir`,
+/// loaded when first asked to embed (a load error is the error of every call), each text
+/// embedded on its own ([`Encoder::encode_one`]).
+pub struct LazyEncoder {
+    dir: PathBuf,
+    cell: std::sync::OnceLock<Result<Encoder, String>>,
+}
+
+impl LazyEncoder {
+    pub fn new(dir: impl Into<PathBuf>) -> LazyEncoder {
+        LazyEncoder {
+            dir: dir.into(),
+            cell: std::sync::OnceLock::new(),
+        }
     }
-    if na == 0.0 || nb == 0.0 {
-        return 0.0;
+}
+
+impl nsvla_compiler::semantic::Embedder for LazyEncoder {
+    fn embed(&self, text: &str) -> Result<Vec<f32>, String> {
+        let enc = self
+            .cell
+            .get_or_init(|| Encoder::load(&self.dir).map_err(|e| e.to_string()))
+            .as_ref()
+            .map_err(Clone::clone)?;
+        enc.encode_one(text)
+            .map(|e| e.to_vec())
+            .map_err(|e| e.to_string())
     }
-    (dot / (na.sqrt() * nb.sqrt())) as f32
+    fn model(&self) -> String {
+        "all-MiniLM-L6-v2".into()
+    }
 }
 
 fn normalised(row: &[f32]) -> Embedding {

@@ -61,6 +61,7 @@ fn report_alone(diags: &[Diagnostic], format: Format) {
 
 fn check_plan(path: &std::path::Path, scene: Option<&std::path::Path>, format: Format) -> Exit {
     let mut session = Session::new();
+    session.set_route(super::semantic::route_state());
     let scene = match scene {
         Some(p) => match load_scene(&mut session, Some(p), format) {
             Ok(s) => Some(s),

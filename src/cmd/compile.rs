@@ -17,6 +17,7 @@ pub struct Args {
 
 pub fn run(args: Args) -> Exit {
     let mut session = Session::new();
+    session.set_route(super::semantic::route_state());
     let scene = match load_scene(&mut session, args.scene.as_deref(), args.format) {
         Ok(s) => s,
         Err(e) => return e,

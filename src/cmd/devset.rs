@@ -75,6 +75,7 @@ pub fn run(args: Args) -> Exit {
 /// scored then).
 fn run_suite(path: &Path, root: &Path, failures: bool, format: Format) -> Exit {
     let mut session = Session::new();
+    session.set_route(super::semantic::route_state());
     let text = match read_input(path) {
         Ok(t) => t,
         Err(d) => return suite_failure(path, &[d], &session, format),

@@ -13,6 +13,7 @@ pub mod explain;
 pub mod fmt;
 pub mod lsp;
 pub mod run;
+pub mod semantic;
 pub mod test;
 pub mod train;
 

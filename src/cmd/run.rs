@@ -133,6 +133,7 @@ fn write_frames(
 
 pub fn run(args: Args) -> Exit {
     let mut session = Session::new();
+    session.set_route(super::semantic::route_state());
     let scene = match load_scene(&mut session, args.scene.as_deref(), args.format) {
         Ok(s) => s,
         Err(e) => return e,

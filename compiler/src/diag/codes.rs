@@ -122,6 +122,12 @@ codes! {
     GroundUnknownCategory = ("N0201", Note, "a category stdlib does not know was grounded by the words of its name");
     /// A preference decided between candidates that all fit the words.
     GroundPreferred = ("N0202", Note, "grounding preferred one of several fitting candidates");
+    /// The semantic route grounded a noun phrase nothing fit by its words (with the score).
+    SemanticNounPhrase = ("W0202", Warning, "the semantic route assumed what a noun phrase refers to");
+    /// The semantic route read a word the lexicon does not have as a verb of a class.
+    SemanticVerb = ("W0203", Warning, "the semantic route assumed what an unknown verb means");
+    /// The route could have addressed an error, but it is off (no sentence encoder).
+    SemanticOff = ("N0203", Note, "the semantic route is off");
 
     // ---- E03xx: typing and affordances ------------------------------------------------
     /// An argument lacks the affordance its parameter needs.

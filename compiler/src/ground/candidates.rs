@@ -20,6 +20,18 @@ pub struct WordFit {
 }
 
 impl WordFit {
+    /// The fit of a referent chosen by something other than its words (a place's name,
+    /// the semantic route): no word is accounted for.
+    pub(super) fn none() -> WordFit {
+        WordFit {
+            noun: vec![],
+            noun_text: String::new(),
+            attrs: vec![],
+            spatial: vec![],
+            unexplained: vec![],
+            colour_extra: 0,
+        }
+    }
     pub(super) fn key(&self) -> (usize, usize, usize) {
         (
             self.unexplained.len(),

@@ -31,6 +31,7 @@ use super::words::{contains_word, dir_of_word, noun_words, same_word, Dir, WordC
 use crate::diag::suggest::did_you_mean;
 use crate::diag::{Code, Span};
 use crate::instr::ast::{Complement, Description, NounPhrase, Word};
+use crate::semantic::Decision;
 use std::collections::BTreeSet;
 
 /// Resolves the noun phrase of a relative to the sets of things it names (one per
@@ -66,7 +67,7 @@ impl<'a> World<'a> {
         let mut cands = self.word_candidates(&ws);
         let word_fitting = cands.len();
         // 2. Relatives.
-        for (rel, sets, span, np_span) in &rel_sets {
+        for (rel, sets, span, _) in &rel_sets {
             if cands.is_empty() {
                 break;
             }
@@ -84,7 +85,17 @@ impl<'a> World<'a> {
                     return Err(());
                 }
                 Some(k) if k.is_empty() => {
-                    self.report_relation_fails(rep, d, rel, sets, span, np_span.clone(), &cands);
+                    let rejected = match self.semantic_match(d, rep) {
+                        Ok(m) => return Ok(m),
+                        Err(rejected) => rejected,
+                    };
+                    self.report_relation_fails(
+                        rep,
+                        d,
+                        (rel, sets, span),
+                        &cands,
+                        rejected.as_ref(),
+                    );
                     return Err(());
                 }
                 Some(k) => cands = k,
@@ -107,7 +118,11 @@ impl<'a> World<'a> {
         }
         if cands.is_empty() {
             if word_fitting == 0 {
-                self.report_no_match(rep, d, &ws);
+                let rejected = match self.semantic_match(d, rep) {
+                    Ok(m) => return Ok(m),
+                    Err(rejected) => rejected,
+                };
+                self.report_no_match(rep, d, &ws, rejected.as_ref());
             }
             return Err(());
         }
@@ -403,21 +418,20 @@ impl<'a> World<'a> {
             .filter(|s| s.0 == best)
             .map(|(_, i)| Candidate {
                 idx: i,
-                fit: WordFit {
-                    noun: vec![],
-                    noun_text: String::new(),
-                    attrs: vec![],
-                    spatial: vec![],
-                    unexplained: vec![],
-                    colour_extra: 0,
-                },
+                fit: WordFit::none(),
                 evidence: vec![format!("the place `{}` is named so", self.refs[i].name)],
             })
             .collect();
         Some(out)
     }
 
-    fn report_no_match(&self, rep: &mut Reporter, d: &Description, ws: &Words) {
+    fn report_no_match(
+        &self,
+        rep: &mut Reporter,
+        d: &Description,
+        ws: &Words,
+        rejected: Option<&Decision>,
+    ) {
         let phrase = phrase_of(d);
         let mut dg = rep.diag(
             Code::GroundNoMatch,
@@ -509,20 +523,22 @@ impl<'a> World<'a> {
             .into_iter()
             .collect();
         dg = dg.with_help(format!("the scene has: {}", things.join(", ")));
+        if let Some(r) = rejected {
+            dg = self.suggest_from_route(rep, d, r, dg);
+        }
         rep.push(dg);
     }
 
-    #[allow(clippy::too_many_arguments)]
+    /// `relative`: the relation, the sets its noun phrase names, and its span.
     fn report_relation_fails(
         &self,
         rep: &mut Reporter,
         d: &Description,
-        rel: &str,
-        sets: &[Vec<String>],
-        span: &Span,
-        np_span: Option<Span>,
+        relative: (&str, &[Vec<String>], &Span),
         before: &[Candidate],
+        rejected: Option<&Decision>,
     ) {
+        let (rel, sets, span) = relative;
         let phrase = phrase_of(d);
         let refs: Vec<String> = sets.iter().flatten().map(|n| format!("`{n}`")).collect();
         let mut dg = rep.diag(
@@ -535,9 +551,6 @@ impl<'a> World<'a> {
                 refs.join(" or ")
             ),
         );
-        if let (true, Some(s)) = (rep.spans, np_span) {
-            let _ = s;
-        }
         for c in before {
             let r = &self.refs[c.idx];
             let wh = match self.location(&r.name) {
@@ -547,6 +560,9 @@ impl<'a> World<'a> {
             dg = dg.with_note(wh);
         }
         dg = dg.with_help("check the description against where things start in the scene");
+        if let Some(r) = rejected {
+            dg = self.suggest_from_route(rep, d, r, dg);
+        }
         rep.push(dg);
     }
 }

@@ -15,6 +15,9 @@
 //! - `slot_fit` and `typing` (fitting a referent to its parameter's types), `affordance`
 //!   ([`types_of`]);
 //! - `template` (slots the sentence left empty);
+//! - `route`: the semantic second route (`crate::semantic`) for a description the words
+//!   cannot ground, when the [`SceneIndex`] has a route: `W0202` with the scores, or the
+//!   best candidates as fixes of the `E0202`;
 //! - `referents` ([`SceneIndex`] and the `World` of one call), `words` (tokenising,
 //!   plural-insensitive comparison, the vocabulary's word classes), `phrase` (descriptions
 //!   written back as text), `reporter`, `model` (the output types).
@@ -36,6 +39,7 @@ mod model;
 mod phrase;
 mod referents;
 mod reporter;
+mod route;
 mod select;
 mod slot_fit;
 mod spatial;

@@ -7,6 +7,7 @@ use super::words::{
     dir_of_word, name_words, noun_words, same_word, split_words, WordClasses, REGION_NAME_FILLER,
 };
 use crate::scene::{Atom, Scene};
+use crate::semantic::Route;
 use crate::vocab::Vocabulary;
 use std::borrow::Cow;
 use std::collections::{BTreeMap, BTreeSet};
@@ -95,6 +96,8 @@ pub struct SceneIndex {
     pub refs: Vec<Referent>,
     /// The affordance types (with supertypes) of every entity and region.
     pub types: BTreeMap<String, Vec<String>>,
+    /// The semantic route, when the session has one (set by the driver's `prepare`).
+    pub route: Option<Arc<Route>>,
 }
 
 /// Everything grounding knows about a scene, for one grounding call: the scene, the
@@ -105,6 +108,7 @@ pub struct World<'a> {
     pub words: &'a WordClasses,
     pub refs: &'a [Referent],
     pub types: &'a BTreeMap<String, Vec<String>>,
+    pub route: Option<&'a Route>,
 }
 
 impl<'a> World<'a> {
@@ -115,6 +119,7 @@ impl<'a> World<'a> {
             words: &index.words,
             refs: &index.refs,
             types: &index.types,
+            route: index.route.as_deref(),
         }
     }
 
@@ -236,7 +241,12 @@ impl SceneIndex {
             .chain(scene.regions.iter().map(|r| r.name.as_str()))
             .map(|n| (n.to_string(), types_of(n, scene, vocab)))
             .collect();
-        SceneIndex { words, refs, types }
+        SceneIndex {
+            words,
+            refs,
+            types,
+            route: None,
+        }
     }
 
     /// The affordance types of a name of `scene` (the scene it was built from).

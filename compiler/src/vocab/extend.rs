@@ -55,6 +55,16 @@ impl Vocabulary {
                 None => self.categories.push(c.clone()),
             }
         }
+        for k in &module.knowledge {
+            match self
+                .knowledge
+                .iter()
+                .find(|x| x.of == k.of && x.name == k.name)
+            {
+                Some(prev) => out.push(dup("knowledge of", &k.name, &k.site, &prev.site)),
+                None => self.knowledge.push(k.clone()),
+            }
+        }
         let lex = &module.lexicon;
         let classes: [(&str, &Vec<WordClass>, &mut Vec<WordClass>); 4] = [
             ("verb class", &lex.verbs, &mut self.lexicon.verbs),

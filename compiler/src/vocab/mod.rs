@@ -213,6 +213,39 @@ pub struct Lexicon {
     pub words: Vec<WordClass>,
 }
 
+/// What a [`Knowledge`] statement is about.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum KnowledgeOf {
+    /// `knowledge category NAME`: an object or fixture category.
+    Category,
+    /// `knowledge verb CLASS`: a verb class of the lexicon.
+    Verb,
+}
+
+/// `knowledge category stove { synonym "range"; hypernym "kitchen appliance"; gloss "..." }`:
+/// what a lexical database says of a category or verb class (stdlib's `wordnet.nsv`,
+/// generated from WordNet 3.0). The instruction grammar does not read it; the semantic
+/// route of grounding does (descriptions and lexical evidence, `crate::semantic`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Knowledge {
+    pub of: KnowledgeOf,
+    /// The category or verb class.
+    pub name: String,
+    /// Sense keys of the synsets it is (`bowl%1:06:00::`).
+    pub senses: Vec<String>,
+    /// Sense keys of the synsets it is a kind of (no synset of its own).
+    pub kind_of: Vec<String>,
+    pub synonyms: Vec<String>,
+    /// Nearest first.
+    pub hypernyms: Vec<String>,
+    /// Words of the parts it is known by ("sliding door").
+    pub parts: Vec<String>,
+    pub glosses: Vec<String>,
+    pub doc: Option<String>,
+    pub site: DeclSite,
+}
+
 /// Everything the compiler knows about the world's vocabulary.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Vocabulary {
@@ -221,6 +254,8 @@ pub struct Vocabulary {
     pub primitives: Vec<Primitive>,
     pub categories: Vec<Category>,
     pub lexicon: Lexicon,
+    /// Lexical knowledge of categories and verb classes (at most one per name and kind).
+    pub knowledge: Vec<Knowledge>,
 }
 
 impl Vocabulary {
@@ -229,6 +264,10 @@ impl Vocabulary {
     }
     pub fn category(&self, name: &str) -> Option<&Category> {
         self.categories.iter().find(|c| c.name == name)
+    }
+    /// The lexical knowledge of a category or verb class, if any.
+    pub fn knowledge(&self, of: KnowledgeOf, name: &str) -> Option<&Knowledge> {
+        self.knowledge.iter().find(|k| k.of == of && k.name == name)
     }
     pub fn type_decl(&self, name: &str) -> Option<&TypeDecl> {
         self.types.iter().find(|t| t.name == name)

@@ -139,6 +139,11 @@ impl VisibleNames<'_> {
                 self.unknown(Code::NsvUnknownPrimitive, "primitive", u, self.primitives())
             }),
             UseKind::Category { kind } => self.category_use(u, *kind),
+            UseKind::AnyCategory => self.category(&u.name).is_none().then(|| {
+                let mut all = self.categories(CategoryKind::Object);
+                all.extend(self.categories(CategoryKind::Fixture));
+                self.unknown(Code::NsvUnknownCategory, "category", u, all)
+            }),
             UseKind::VerbClass => (!self.verb_classes().contains(&u.name.as_str())).then(|| {
                 self.unknown(
                     Code::NsvUnknownWordClass,

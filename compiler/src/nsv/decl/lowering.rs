@@ -202,6 +202,7 @@ impl Lowering {
             "verb" | "relation" | "particle" | "word" => self.word_class(s),
             "filler" => self.filler(s),
             "frame" => self.frame(s),
+            "knowledge" => self.knowledge(s),
             "scene" => self.scene(s),
             "plan" => self.plan(s),
             "test" => self.test(s, pending_plans),

@@ -23,11 +23,12 @@
 //! Nothing here reads files: `scene "path.bddl"` becomes a [`SceneImport`] for the driver.
 //!
 //! Files: `model` (what a module holds), `lowering` (the statement walker and what every
-//! statement kind shares), `vocabulary`/`primitive`/`scene`/`plans` (one statement family
-//! each), `cursor` (reading a statement's terms), `check` ([`check_against`]).
+//! statement kind shares), `vocabulary`/`knowledge`/`primitive`/`scene`/`plans` (one statement
+//! family each), `cursor` (reading a statement's terms), `check` ([`check_against`]).
 
 mod check;
 mod cursor;
+mod knowledge;
 mod lowering;
 mod model;
 mod plans;

@@ -5,7 +5,9 @@
 
 use crate::diag::{Code, SourceId, Span};
 use crate::scene::{Atom, Scene};
-use crate::vocab::{Category, CategoryKind, DeclSite, Lexicon, PredicateDecl, Primitive, TypeDecl};
+use crate::vocab::{
+    Category, CategoryKind, DeclSite, Knowledge, Lexicon, PredicateDecl, Primitive, TypeDecl,
+};
 
 /// Head keywords of top-level statements.
 pub const TOP_KEYWORDS: &[&str] = &[
@@ -19,6 +21,7 @@ pub const TOP_KEYWORDS: &[&str] = &[
     "filler",
     "word",
     "frame",
+    "knowledge",
     "scene",
     "plan",
     "test",
@@ -27,6 +30,9 @@ pub const TOP_KEYWORDS: &[&str] = &[
 pub const PRIMITIVE_KEYWORDS: &[&str] = &["alias", "pre", "eff", "goal"];
 /// Head keywords inside `category { }`.
 pub const CATEGORY_KEYWORDS: &[&str] = &["noun", "attr", "region"];
+/// Statements of a `knowledge category NAME { ... }` or `knowledge verb CLASS { ... }` block.
+pub const KNOWLEDGE_KEYWORDS: &[&str] =
+    &["sense", "kind_of", "synonym", "hypernym", "part", "gloss"];
 /// Head keywords inside a category's `region { }`.
 pub const REGION_KEYWORDS: &[&str] = &["noun", "attr", "joint", "default", "relation"];
 /// Head keywords inside `scene NAME { }`.
@@ -46,6 +52,8 @@ pub struct Module {
     pub predicates: Vec<PredicateDecl>,
     pub primitives: Vec<Primitive>,
     pub categories: Vec<Category>,
+    /// `knowledge category|verb NAME { ... }`.
+    pub knowledge: Vec<Knowledge>,
     /// Word classes and fillers. `lexicon.frames` stays empty: frames are in
     /// [`Module::frames`] until
     /// [`Vocabulary::extend`](crate::vocab::Vocabulary::extend) resolves them.
@@ -225,8 +233,10 @@ pub enum UseKind {
     Primitive,
     /// The category of a scene entity declared as `kind`.
     Category { kind: CategoryKind },
-    /// The verb class of a frame.
+    /// The verb class of a frame or of a `knowledge verb` statement.
     VerbClass,
+    /// The category of a `knowledge category` statement (either kind).
+    AnyCategory,
     /// A frame item: a parameter of `op` or a word class.
     FrameItem { op: String },
     /// Argument `index` of a `pred` atom in scene `scene` (index into

@@ -124,3 +124,40 @@ fn imports_and_scene_in_effect() {
         ExpectKind::Error { code: Code::NsvUnclosedDelimiter, at: Some((t, _)), .. } if t == "x"));
     assert!(matches!(&m.tests[1].expects[0].kind, ExpectKind::Steps(s) if s[0].op == "pick"));
 }
+
+#[test]
+fn a_knowledge_statement_lowers_to_the_lexical_facts_of_its_category() {
+    let m = lower_ok(
+        "/// the cooking sense\nknowledge category flat_stove {\n  sense \"stove%1:06:00::\"\n  synonym \"range\", \"kitchen range\"\n  hypernym \"kitchen appliance\"\n  gloss \"a kitchen appliance used for cooking food\"\n}\nknowledge verb pick {\n  synonym \"lift\"\n}\n",
+    );
+    let k = &m.knowledge[0];
+    assert_eq!(k.of, crate::vocab::KnowledgeOf::Category);
+    assert_eq!(k.synonyms, ["range", "kitchen range"]);
+    assert_eq!(k.hypernyms, ["kitchen appliance"]);
+    assert_eq!(k.doc.as_deref(), Some("the cooking sense"));
+    assert_eq!(m.knowledge[1].of, crate::vocab::KnowledgeOf::Verb);
+    assert!(m
+        .uses
+        .iter()
+        .any(|u| u.name == "flat_stove" && u.kind == UseKind::AnyCategory));
+}
+
+#[test]
+fn a_knowledge_statement_about_an_unknown_category_or_twice_about_one_is_an_error() {
+    let text = "knowledge category no_such_thing {\n  synonym \"x\"\n}\nknowledge verb pick {}\nknowledge verb pick {}\nknowledge thing x {}\nknowledge category plate {\n  colour \"white\"\n}\n";
+    let (f, _) = parse(text, SourceId(7));
+    let (m, d) = lower(&f, SourceId(7));
+    let codes: Vec<Code> = d.iter().map(|d| d.code).collect();
+    assert_eq!(
+        codes,
+        [
+            Code::NsvDuplicate,
+            Code::NsvMalformed,
+            Code::NsvUnknownKeyword
+        ],
+        "{d:#?}"
+    );
+    let d = check_against(&m, &crate::stdlib::get().vocab);
+    assert_eq!(d.len(), 1, "{d:#?}");
+    assert_eq!(d[0].code, Code::NsvUnknownCategory);
+}
