@@ -28,6 +28,7 @@ pub fn run(args: Args) -> Exit {
         return super::compile_batch::run(batch, jobs);
     }
     let mut session = Session::new();
+    session.set_route(super::semantic::route_state());
     let scene = match load_scene(&mut session, args.scene.as_deref(), args.format) {
         Ok(s) => s,
         Err(e) => return e,
