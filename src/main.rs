@@ -41,6 +41,8 @@ enum Command {
     Test(cmd::test::Args),
     /// Train the learned policy (pointer classifier + chunked solver) from demonstrations
     Train(cmd::train::Args),
+    /// Fine-tune a trained policy by hierarchical RL (H-GRPO + AWR, KL-anchored)
+    Finetune(cmd::finetune::Args),
     /// Evaluate a policy (or the scripted expert) on a suite of task files: SR, PSCR, length
     Eval(cmd::eval::Args),
     /// Execute an instruction or a plan with the scripted expert in the simulator
@@ -76,6 +78,7 @@ fn main() -> ExitCode {
         Command::Devset(a) => cmd::devset::run(a),
         Command::Fmt(a) => cmd::fmt::run(a),
         Command::Train(a) => cmd::train::run(a),
+        Command::Finetune(a) => cmd::finetune::run(a),
         Command::Eval(a) => cmd::eval::run(a),
         Command::Run(a) => cmd::run::run(a),
         Command::Demos(a) => cmd::demos::run(a),

@@ -10,6 +10,7 @@ pub mod demos;
 pub mod devset;
 pub mod eval;
 pub mod explain;
+pub mod finetune;
 pub mod fmt;
 pub mod lsp;
 pub mod run;

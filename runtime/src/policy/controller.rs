@@ -2,6 +2,13 @@
 //! the chunked solver. Every `H` control steps it takes one decision: encode the
 //! observation, update the pointer under the monotone mask (Eq. 5), and emit a chunk of `H`
 //! actions (Eq. 7) that is then executed open-loop.
+//!
+//! Three modes: the mean chunk and the argmax pointer (evaluation, the default);
+//! [`NsController::with_sampling`] (Gaussian noise on every dimension, argmax pointer);
+//! [`NsController::with_rl`] (the RL stage's collector: the pointer sampled from its masked
+//! {stay, advance} softmax at a temperature, the solver from its Gaussian with a clamped
+//! log-std and no noise on the gripper dimension, every decision recorded as an
+//! [`RlDecision`] with the rows and log-probabilities the update needs).
 
 use super::encode::Tokens;
 use super::features::{StepFeatures, Variant};
@@ -10,8 +17,9 @@ use super::Policy;
 use crate::control::{Controller, Decision};
 use crate::obs::{Action, Observation, ACTION_DIM};
 use nsvla_compiler::ir::Plan;
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 use std::sync::Arc;
 
@@ -24,6 +32,47 @@ pub struct DecisionRecord {
     pub logits: Option<[f32; 2]>,
 }
 
+/// How the RL stage samples decisions.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RlSampling {
+    pub seed: u64,
+    /// Temperature of the pointer's masked {stay, advance} softmax.
+    pub pointer_temperature: f32,
+    /// The solver's log-std is clamped to `[log_std_min, log_std_max]` when sampling.
+    pub log_std_min: f32,
+    pub log_std_max: f32,
+}
+
+/// The index of the gripper in an action: executed as decided, never perturbed.
+pub const GRIPPER_DIM: usize = ACTION_DIM - 1;
+
+/// One decision sampled in RL mode, with what the update needs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RlDecision {
+    pub step: u32,
+    pub pointer: PointerStep,
+    /// The standardised classifier row, when the pointer had a choice (`K(m)` has two
+    /// slots); `None` otherwise (no probability to learn).
+    pub cls_row: Option<Vec<f32>>,
+    /// `log π^h(decision)` under the sampling temperature (0 without a choice).
+    pub logp_pointer: f32,
+    /// The standardised solver row.
+    pub solver_row: Vec<f32>,
+    /// The sampled chunk in normalised action space (before the action box clip); the
+    /// gripper dimensions are the mean.
+    pub sample: Vec<f32>,
+    /// The clamped log-std the chunk was sampled with.
+    pub log_std: Vec<f32>,
+    /// `log π^l(sample)` over the non-gripper dimensions.
+    pub logp_chunk: f32,
+}
+
+struct RlState {
+    cfg: RlSampling,
+    rng: ChaCha8Rng,
+    trace: Vec<RlDecision>,
+}
+
 pub struct NsController {
     policy: Arc<Policy>,
     plan: Option<Plan>,
@@ -31,6 +80,7 @@ pub struct NsController {
     queue: VecDeque<Action>,
     /// Sample chunks from the Gaussian (for RL) instead of taking the mean.
     sampler: Option<ChaCha8Rng>,
+    rl: Option<RlState>,
     pub trace: Vec<DecisionRecord>,
     name: String,
 }
@@ -49,6 +99,7 @@ impl NsController {
             pointer: PlanPointer::new(0),
             queue: VecDeque::new(),
             sampler: None,
+            rl: None,
             trace: Vec::new(),
             name,
         }
@@ -57,6 +108,22 @@ impl NsController {
     pub fn with_sampling(mut self, seed: u64) -> Self {
         self.sampler = Some(ChaCha8Rng::seed_from_u64(seed));
         self
+    }
+    /// The RL stage's sampling mode (see the module docs); decisions are recorded.
+    pub fn with_rl(mut self, cfg: RlSampling) -> Self {
+        self.rl = Some(RlState {
+            cfg,
+            rng: ChaCha8Rng::seed_from_u64(cfg.seed),
+            trace: Vec::new(),
+        });
+        self
+    }
+    /// The decisions recorded in RL mode since the last reset, taken out.
+    pub fn take_rl_trace(&mut self) -> Vec<RlDecision> {
+        self.rl
+            .as_mut()
+            .map(|r| std::mem::take(&mut r.trace))
+            .unwrap_or_default()
     }
     pub fn pointer(&self) -> usize {
         self.pointer.get()
@@ -73,12 +140,27 @@ impl NsController {
             _ => Vec::new(),
         };
         let mut logits = None;
+        let mut cls_row = None;
+        let mut logp_pointer = 0f32;
         let pstep = if policy.variant().uses_pointer() && self.pointer.can_advance() {
             let m = self.pointer.get();
-            match policy.pointer_logits(&tokens, obs, &steps[m], steps.get(m + 1)) {
+            let row = policy.classifier_input(&tokens, obs, &steps[m], steps.get(m + 1));
+            match policy.logits_of_row(&row) {
                 Ok(l) => {
                     logits = Some(l);
-                    self.pointer.update(l)
+                    match &mut self.rl {
+                        // Sample from the masked softmax; the pointer still moves only
+                        // through `update`, fed the sampled one-hot.
+                        Some(rl) => {
+                            let p = advance_probability(l, rl.cfg.pointer_temperature);
+                            let advance = rl.rng.random_range(0.0f32..1.0) < p;
+                            logp_pointer = if advance { p.ln() } else { (1.0 - p).ln() };
+                            cls_row = Some(row);
+                            self.pointer
+                                .update(if advance { [0.0, 1.0] } else { [1.0, 0.0] })
+                        }
+                        None => self.pointer.update(l),
+                    }
                 }
                 Err(_) => self.pointer.update([1.0, 0.0]),
             }
@@ -91,10 +173,23 @@ impl NsController {
             logits,
         });
         let m = self.pointer.get();
-        let chunk = policy.chunk_normalised(&tokens, obs, steps.get(m), m, self.pointer.len());
-        match chunk {
+        let row = policy.solver_input(&tokens, obs, steps.get(m), m, self.pointer.len());
+        match policy.chunk_of_row(&row) {
             Ok((mut mean, log_std)) => {
-                if let Some(rng) = &mut self.sampler {
+                if let Some(rl) = &mut self.rl {
+                    let (sample, ls, logp) = sample_chunk(&mean, &log_std, &rl.cfg, &mut rl.rng);
+                    rl.trace.push(RlDecision {
+                        step: obs.step,
+                        pointer: pstep,
+                        cls_row,
+                        logp_pointer,
+                        solver_row: row,
+                        sample: sample.clone(),
+                        log_std: ls,
+                        logp_chunk: logp,
+                    });
+                    mean = sample;
+                } else if let Some(rng) = &mut self.sampler {
                     sample_in_place(&mut mean, &log_std, rng);
                 }
                 policy.actions_from_normalised(&mean)
@@ -106,14 +201,58 @@ impl NsController {
     }
 }
 
+/// `P(advance)` of the masked {stay, advance} softmax at `temperature`.
+pub fn advance_probability(logits: [f32; 2], temperature: f32) -> f32 {
+    let t = temperature.max(1e-6);
+    let d = (logits[1] - logits[0]) / t;
+    if !d.is_finite() {
+        return if d > 0.0 { 1.0 } else { 0.0 };
+    }
+    // Kept away from 0 and 1 so that the recorded log-probability is finite.
+    (1.0 / (1.0 + (-d).exp())).clamp(1e-6, 1.0 - 1e-6)
+}
+
+/// One standard normal draw (Box-Muller on the ChaCha stream).
+fn standard_normal(rng: &mut ChaCha8Rng) -> f32 {
+    let u1: f32 = rng.random_range(f32::EPSILON..1.0);
+    let u2: f32 = rng.random_range(0.0..1.0);
+    (-2.0 * u1.ln()).sqrt() * (2.0 * std::f32::consts::PI * u2).cos()
+}
+
+/// Samples a chunk from `N(mean, exp(clamp(log_std))²)` with the gripper dimensions left
+/// at the mean; returns the sample, the clamped log-std and the log-density of the sample
+/// over the non-gripper dimensions.
+fn sample_chunk(
+    mean: &[f32],
+    log_std: &[f32],
+    cfg: &RlSampling,
+    rng: &mut ChaCha8Rng,
+) -> (Vec<f32>, Vec<f32>, f32) {
+    let half_log_2pi = 0.5 * (2.0 * std::f32::consts::PI).ln();
+    let mut sample = mean.to_vec();
+    let mut ls = Vec::with_capacity(mean.len());
+    let mut logp = 0f32;
+    for (i, v) in sample.iter_mut().enumerate() {
+        let l = log_std
+            .get(i)
+            .copied()
+            .unwrap_or(0.0)
+            .clamp(cfg.log_std_min, cfg.log_std_max);
+        ls.push(l);
+        if i % ACTION_DIM == GRIPPER_DIM {
+            continue;
+        }
+        let z = standard_normal(rng);
+        *v += l.exp() * z;
+        logp += -0.5 * z * z - l - half_log_2pi;
+    }
+    (sample, ls, logp)
+}
+
 /// Adds Gaussian noise `exp(log_std) * z` (Box-Muller on the ChaCha stream).
 pub fn sample_in_place(mean: &mut [f32], log_std: &[f32], rng: &mut ChaCha8Rng) {
-    use rand::Rng;
     for (i, v) in mean.iter_mut().enumerate() {
-        let u1: f32 = rng.random_range(f32::EPSILON..1.0);
-        let u2: f32 = rng.random_range(0.0..1.0);
-        let z = (-2.0 * u1.ln()).sqrt() * (2.0 * std::f32::consts::PI * u2).cos();
-        *v += log_std.get(i).copied().unwrap_or(0.0).exp() * z;
+        *v += log_std.get(i).copied().unwrap_or(0.0).exp() * standard_normal(rng);
     }
 }
 
@@ -128,6 +267,9 @@ impl Controller for NsController {
         self.pointer = PlanPointer::new(len);
         self.queue.clear();
         self.trace.clear();
+        if let Some(rl) = &mut self.rl {
+            rl.trace.clear();
+        }
     }
     fn act(&mut self, obs: &Observation) -> Decision {
         if self.queue.is_empty() {

@@ -178,6 +178,20 @@ impl Policy {
         self.config.arch.variant
     }
 
+    /// The classifier's input row, standardised, for the pointer at the step `cur` (next
+    /// step `next`): what [`Policy::pointer_logits`] feeds g_φ (the RL stage records it).
+    pub fn classifier_input(
+        &self,
+        tokens: &Tokens,
+        obs: &Observation,
+        cur: &StepFeatures,
+        next: Option<&StepFeatures>,
+    ) -> Vec<f32> {
+        let mut row = self.featurizer().classifier_row(tokens, obs, cur, next);
+        self.config.classifier_stats.apply(&mut row);
+        row
+    }
+
     /// `[stay, advance]` logits for the pointer at the step `cur` (next step `next`).
     pub fn pointer_logits(
         &self,
@@ -186,15 +200,55 @@ impl Policy {
         cur: &StepFeatures,
         next: Option<&StepFeatures>,
     ) -> candle_core::Result<[f32; 2]> {
+        if self.classifier.is_none() {
+            return Ok([1.0, 0.0]);
+        }
+        self.logits_of_row(&self.classifier_input(tokens, obs, cur, next))
+    }
+
+    /// `[stay, advance]` logits of one standardised classifier row (`[1, 0]` without a
+    /// classifier: the flat variant never advances).
+    pub fn logits_of_row(&self, row: &[f32]) -> candle_core::Result<[f32; 2]> {
         let Some(cls) = &self.classifier else {
             return Ok([1.0, 0.0]);
         };
-        let mut row = self.featurizer().classifier_row(tokens, obs, cur, next);
-        self.config.classifier_stats.apply(&mut row);
-        let n = row.len();
-        let x = Tensor::from_vec(row, (1, n), &Device::Cpu)?;
+        let x = Tensor::from_vec(row.to_vec(), (1, row.len()), &Device::Cpu)?;
         let l = cls.forward(&x)?.flatten_all()?.to_vec1::<f32>()?;
         Ok([l[0], l[1]])
+    }
+
+    /// Log-probabilities `(B, 2)` of the pointer's masked {stay, advance} distribution,
+    /// `log softmax(logits / temperature)`, for standardised classifier rows `(B, width)`,
+    /// differentiable in the classifier's parameters. Only meaningful where both slots are
+    /// admissible (elsewhere the pointer has no choice and no probability to learn).
+    pub fn pointer_log_probs(
+        &self,
+        rows: &Tensor,
+        temperature: f64,
+    ) -> candle_core::Result<Tensor> {
+        let Some(cls) = &self.classifier else {
+            candle_core::bail!(
+                "the {} policy has no pointer classifier",
+                self.variant().as_str()
+            );
+        };
+        let logits = (cls.forward(rows)? / temperature.max(1e-6))?;
+        candle_nn::ops::log_softmax(&logits, candle_core::D::Minus1)
+    }
+
+    /// The solver's input row, standardised, with the pointer at `m` of a plan of
+    /// `plan_len` steps: what [`Policy::chunk_normalised`] feeds π_l.
+    pub fn solver_input(
+        &self,
+        tokens: &Tokens,
+        obs: &Observation,
+        step: Option<&StepFeatures>,
+        m: usize,
+        plan_len: usize,
+    ) -> Vec<f32> {
+        let mut row = self.featurizer().solver_row(tokens, obs, step, m, plan_len);
+        self.config.solver_stats.apply(&mut row);
+        row
     }
 
     /// The mean chunk (and the log-std), in normalised action space, for one solver row.
@@ -206,15 +260,38 @@ impl Policy {
         m: usize,
         plan_len: usize,
     ) -> candle_core::Result<(Vec<f32>, Vec<f32>)> {
-        let mut row = self.featurizer().solver_row(tokens, obs, step, m, plan_len);
-        self.config.solver_stats.apply(&mut row);
-        let n = row.len();
-        let x = Tensor::from_vec(row, (1, n), &Device::Cpu)?;
+        self.chunk_of_row(&self.solver_input(tokens, obs, step, m, plan_len))
+    }
+
+    /// The mean chunk and the log-std of one standardised solver row.
+    pub fn chunk_of_row(&self, row: &[f32]) -> candle_core::Result<(Vec<f32>, Vec<f32>)> {
+        let x = Tensor::from_vec(row.to_vec(), (1, row.len()), &Device::Cpu)?;
         let d = self.solver.forward(&x)?;
         Ok((
             d.mean.flatten_all()?.to_vec1::<f32>()?,
             d.log_std.to_vec1::<f32>()?,
         ))
+    }
+
+    /// The parameters whose names start with `prefix` (`classifier.`, `solver.`).
+    pub fn vars_with_prefix(&self, prefix: &str) -> BTreeMap<String, Var> {
+        self.vars
+            .iter()
+            .filter(|(k, _)| k.starts_with(prefix))
+            .map(|(k, v)| (k.clone(), v.clone()))
+            .collect()
+    }
+
+    /// Normalises executed (clipped) actions back into the solver's output space: the
+    /// inverse of [`Policy::actions_from_normalised`] on the action box.
+    pub fn normalised_from_actions(&self, actions: &[Action]) -> Vec<f32> {
+        let mut out = Vec::with_capacity(actions.len() * ACTION_DIM);
+        for a in actions {
+            let mut v = *a;
+            self.config.action_stats.apply(&mut v);
+            out.extend_from_slice(&v);
+        }
+        out
     }
 
     /// Denormalises a chunk and clips it to the action box.

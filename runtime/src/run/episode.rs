@@ -14,7 +14,7 @@ use crate::obs::{Action, Observation};
 use crate::sim::predicates::{self, PredContext};
 use crate::sim::World;
 use nsvla_compiler::diag::{Code, Diagnostic};
-use nsvla_compiler::ir::Plan;
+use nsvla_compiler::ir::{Plan, Step};
 use nsvla_compiler::scene::model::Atom;
 
 /// LIBERO's episode limits (control steps) by suite name; 400 for anything else.
@@ -39,6 +39,12 @@ pub trait Observer {
     fn record(&mut self, _obs: &Observation, _decision: &Decision, _executed: &Action) {}
     /// Called with the world after every control step (and once before the first).
     fn after_step(&mut self, _world: &World) {}
+    /// Whether to end the episode now (checked before every control step; the RL
+    /// collector stops episodes that make no progress). The episode then ends unsuccessful
+    /// unless its goal already holds.
+    fn stop(&self) -> bool {
+        false
+    }
 }
 
 /// An observer that does nothing.
@@ -83,6 +89,54 @@ fn positive_effects(step: &nsvla_compiler::ir::Step) -> Vec<String> {
         .filter(|e| !e.trim_start().starts_with('!'))
         .map(|e| e.trim().to_string())
         .collect()
+}
+
+/// A primitive's terminal condition: its positive effects that the simulator evaluates.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TerminalCondition {
+    /// The evaluable atoms, as written and parsed.
+    pub condition: Vec<String>,
+    pub atoms: Vec<Atom>,
+    /// Effects left out (negated, malformed or not evaluable).
+    pub unevaluated: Vec<String>,
+}
+
+impl TerminalCondition {
+    /// Whether every atom holds in `world` (false for an empty condition: nothing to check
+    /// is never a completion).
+    pub fn holds(&self, world: &World, ctx: &PredContext) -> bool {
+        !self.atoms.is_empty()
+            && self
+                .atoms
+                .iter()
+                .all(|a| predicates::eval(world, a, ctx).unwrap_or(false))
+    }
+}
+
+/// The terminal condition of `step` in `world` (see the module docs).
+pub fn terminal_condition(world: &World, ctx: &PredContext, step: &Step) -> TerminalCondition {
+    let mut condition = Vec::new();
+    let mut atoms = Vec::new();
+    let mut unevaluated: Vec<String> = step
+        .effects
+        .iter()
+        .filter(|e| e.trim_start().starts_with('!'))
+        .cloned()
+        .collect();
+    for e in positive_effects(step) {
+        match e.parse::<Atom>() {
+            Ok(a) if predicates::eval(world, &a, ctx).is_ok() => {
+                condition.push(e);
+                atoms.push(a);
+            }
+            _ => unevaluated.push(e),
+        }
+    }
+    TerminalCondition {
+        condition,
+        atoms,
+        unevaluated,
+    }
 }
 
 /// Run one episode of `plan` with `controller` for at most `horizon` control steps.
@@ -131,33 +185,17 @@ pub fn run_episode(
         .iter()
         .enumerate()
         .map(|(k, s)| {
-            let mut cond = Vec::new();
-            let mut atoms = Vec::new();
-            let mut unevaluated: Vec<String> = s
-                .effects
-                .iter()
-                .filter(|e| e.trim_start().starts_with('!'))
-                .cloned()
-                .collect();
-            for e in positive_effects(s) {
-                match e.parse::<Atom>() {
-                    Ok(a) if predicates::eval(world, &a, &ctx).is_ok() => {
-                        cond.push(e);
-                        atoms.push(a);
-                    }
-                    _ => unevaluated.push(e),
-                }
-            }
+            let c = terminal_condition(world, &ctx, s);
             (
                 PrimitiveStatus {
                     index: k,
                     op: s.op.clone(),
-                    condition: cond,
-                    unevaluated,
+                    condition: c.condition,
+                    unevaluated: c.unevaluated,
                     completed: false,
                     completed_at: None,
                 },
-                atoms,
+                c.atoms,
             )
         })
         .collect();
@@ -181,7 +219,7 @@ pub fn run_episode(
     let mut error = None;
     let mut pointer = 0usize;
     let mut steps = 0u32;
-    while !success && steps < horizon {
+    while !success && steps < horizon && !observer.stop() {
         let decision = controller.act(&obs);
         pointer = pointer.max(decision.pointer);
         let executed = observer.execute(&obs, &decision);
