@@ -122,14 +122,7 @@ fn a_policy_is_fine_tuned_evaluated_and_resumed_through_the_cli() {
     assert!(stderr.contains("E0955"), "{stderr}");
     // A missing policy is E0950.
     let missing = root.join("nothing");
-    let mut args = base.to_vec();
-    args.extend([
-        "--policy",
-        missing.to_str().unwrap(),
-        "--out",
-        root.join("x").to_str().unwrap(),
-    ]);
-    let (code, _, stderr) = cli(&args);
+    let (code, _, stderr) = run(&["--policy", missing.to_str().unwrap(), "--out", other_s]);
     assert_ne!(code, 0);
     assert!(stderr.contains("E0950"), "{stderr}");
     let _ = std::fs::remove_dir_all(&root);

@@ -418,4 +418,51 @@ mod tests {
         mean.reset(&toy::plan(), &obs);
         assert_ne!(mean.act(&obs).action, run(3));
     }
+
+    #[test]
+    fn rl_mode_samples_the_pointer_and_the_solver_but_not_the_gripper() {
+        let p = policy(2);
+        let cfg = RlSampling {
+            seed: 9,
+            pointer_temperature: 1.0,
+            log_std_min: -2.0,
+            log_std_max: -1.0,
+        };
+        let run = || {
+            let mut c = NsController::new(p.clone()).with_rl(cfg);
+            let _ = toy::rollout(&mut c, 5, 24);
+            c.take_rl_trace()
+        };
+        let trace = run();
+        assert_eq!(trace, run(), "seeded");
+        assert!(!trace.is_empty());
+        for d in &trace {
+            let (mean, log_std) = p.chunk_of_row(&d.solver_row).unwrap();
+            let mut logp = 0f32;
+            for (i, (s, m)) in d.sample.iter().zip(&mean).enumerate() {
+                let l = log_std[i].clamp(-2.0, -1.0);
+                assert_eq!(d.log_std[i], l);
+                if i % ACTION_DIM == GRIPPER_DIM {
+                    assert_eq!(s, m, "the gripper is executed as decided");
+                } else {
+                    let z = (s - m) / l.exp();
+                    logp += -0.5 * z * z - l - 0.5 * (2.0 * std::f32::consts::PI).ln();
+                }
+            }
+            assert!((logp - d.logp_chunk).abs() < 1e-2 * logp.abs().max(1.0));
+            match &d.cls_row {
+                Some(row) => {
+                    let pa = advance_probability(p.logits_of_row(row).unwrap(), 1.0);
+                    let want = if d.pointer.boundary {
+                        pa.ln()
+                    } else {
+                        (1.0 - pa).ln()
+                    };
+                    assert!((want - d.logp_pointer).abs() < 1e-4);
+                }
+                None => assert_eq!(d.logp_pointer, 0.0),
+            }
+        }
+        assert!(trace.iter().any(|d| d.cls_row.is_some()));
+    }
 }
