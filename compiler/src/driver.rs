@@ -189,17 +189,9 @@ impl Session {
         if !is_nsv {
             return bddl::load(path, &mut self.sources);
         }
-        let text = match std::fs::read_to_string(path) {
+        let text = match crate::diag::input::read_source(path) {
             Ok(t) => t,
-            Err(e) => {
-                return (
-                    None,
-                    vec![Diagnostic::new(
-                        Code::IoRead,
-                        format!("cannot read `{}`: {e}", path.display()),
-                    )],
-                )
-            }
+            Err(d) => return (None, vec![d]),
         };
         let id = self.sources.add(path.display().to_string(), text.clone());
         let (tree, mut diags) = nsv::parse(&text, id);
@@ -234,7 +226,7 @@ impl Session {
             Some(SceneChoice::Imported(imp)) => {
                 let (scene, d) = bddl::load(&dir.join(&imp.path), &mut self.sources);
                 diags.extend(d.into_iter().map(|d| {
-                    if d.code == Code::IoRead && d.primary.is_none() {
+                    if matches!(d.code, Code::IoRead | Code::NotUtf8) && d.primary.is_none() {
                         d.at(id, imp.span.clone(), "imported here")
                     } else {
                         d
@@ -396,7 +388,19 @@ impl Session {
                             &self.vocab,
                             &prepared.index,
                         ) {
-                            Ok(v) => v,
+                            Ok(v) => {
+                                let have = prepared.types_of(&v, &self.vocab);
+                                let at = Some((source, a.value_span.clone()));
+                                out.diagnostics.extend(check::argument_type(
+                                    &self.vocab,
+                                    &st.op,
+                                    p,
+                                    &v,
+                                    &have,
+                                    at,
+                                ));
+                                v
+                            }
                             Err(mut d) => {
                                 d.primary = Some(crate::diag::Label {
                                     source,

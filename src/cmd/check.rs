@@ -71,8 +71,10 @@ fn check_plan(path: &std::path::Path, scene: Option<&std::path::Path>, format: F
     let text = match read_input(path) {
         Ok(t) => t,
         Err(d) => {
+            // Unreadable is 2; not UTF-8 is bad input, 1.
+            let exit = super::exit_for(std::slice::from_ref(&d));
             report_alone(&[d], format);
-            return Exit::Usage;
+            return exit;
         }
     };
     let name = if path.as_os_str() == "-" {

@@ -3,7 +3,10 @@
 //!
 //! Directories are searched recursively for `*.nsv` files (in sorted order); `-` formats
 //! standard input to standard output. Files are rewritten atomically (a temporary file
-//! beside the original, then a rename) and only when they change. A file with syntax
+//! beside the original, then a rename) and only when they change, through
+//! `nsvla_support::fs::write_atomic`: a symbolic link is written through to its target,
+//! mode and owner are kept, read-only and hard-linked files are refused (`E0002`).
+//! A file that is not UTF-8 is a bad input (`E0004`); a leading byte-order mark is dropped. A file with syntax
 //! errors is left alone and its errors are printed. Exit codes: 0 all formatted (or, with
 //! `--check`, nothing to change); 1 syntax errors, or with `--check` some file would
 //! change; 2 an I/O error.
@@ -12,7 +15,7 @@ use super::Exit;
 use nsvla_compiler::diag::render::{to_text, TextOptions};
 use nsvla_compiler::diag::{Code, Diagnostic, Sources};
 use nsvla_compiler::nsv::fmt;
-use std::io::{IsTerminal, Read, Write};
+use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
@@ -93,6 +96,23 @@ fn io_error(code: Code, path: &Path, e: &std::io::Error) {
     eprintln!("error[{code}]: cannot {what} `{}`: {e}", path.display());
 }
 
+/// A file that could not be read (exit 2) or is not UTF-8 text (bad input, exit 1).
+fn bad_read(d: &Diagnostic, out: &mut Outcome) {
+    eprint!(
+        "{}",
+        to_text(
+            std::slice::from_ref(d),
+            &Sources::new(),
+            TextOptions::default()
+        )
+    );
+    if d.code == Code::IoRead {
+        out.io_error = true;
+    } else {
+        out.syntax_error = true;
+    }
+}
+
 fn report(name: &str, text: &str, diags: &[Diagnostic]) {
     let mut sources = Sources::new();
     let id = sources.add(name, text);
@@ -114,11 +134,10 @@ fn report(name: &str, text: &str, diags: &[Diagnostic]) {
 }
 
 fn one(path: &Path, check: bool, out: &mut Outcome) {
-    let text = match std::fs::read_to_string(path) {
+    let text = match nsvla_compiler::diag::input::read_source(path) {
         Ok(t) => t,
-        Err(e) => {
-            io_error(Code::IoRead, path, &e);
-            out.io_error = true;
+        Err(d) => {
+            bad_read(&d, out);
             return;
         }
     };
@@ -148,12 +167,13 @@ fn one(path: &Path, check: bool, out: &mut Outcome) {
 /// Standard input to standard output; with `--check`, print `<stdin>` instead if it is
 /// not formatted.
 fn stdin(check: bool, out: &mut Outcome) {
-    let mut text = String::new();
-    if let Err(e) = std::io::stdin().read_to_string(&mut text) {
-        io_error(Code::IoRead, Path::new("<stdin>"), &e);
-        out.io_error = true;
-        return;
-    }
+    let text = match super::read_input(Path::new("-")) {
+        Ok(t) => t,
+        Err(d) => {
+            bad_read(&d, out);
+            return;
+        }
+    };
     match fmt::format(&text) {
         Ok(f) => {
             out.would_change |= f != text;

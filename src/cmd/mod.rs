@@ -143,19 +143,19 @@ pub fn fail(d: Diagnostic) -> Exit {
 }
 
 /// Read a file, or standard input for `-`.
+/// Not UTF-8 is `E0004` (exit 1); a leading byte-order mark is dropped.
 pub fn read_input(path: &std::path::Path) -> Result<String, Diagnostic> {
-    let result = if path.as_os_str() == "-" {
-        let mut s = String::new();
-        std::io::Read::read_to_string(&mut std::io::stdin(), &mut s).map(|_| s)
-    } else {
-        std::fs::read_to_string(path)
-    };
-    result.map_err(|e| {
-        Diagnostic::new(
+    if path.as_os_str() != "-" {
+        return diag::input::read_source(path);
+    }
+    let mut bytes = Vec::new();
+    match std::io::Read::read_to_end(&mut std::io::stdin(), &mut bytes) {
+        Ok(_) => diag::input::decode_source(bytes, "<stdin>"),
+        Err(e) => Err(Diagnostic::new(
             Code::IoRead,
-            format!("cannot read `{}`: {e}", path.display()),
-        )
-    })
+            format!("cannot read standard input: {e}"),
+        )),
+    }
 }
 
 /// The scene named by `--scene`, or the default scene. On failure the diagnostics are

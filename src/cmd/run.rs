@@ -138,15 +138,11 @@ pub fn run(args: Args) -> Exit {
         Err(e) => return e,
     };
     let compiled = match &args.plan {
-        Some(path) => match std::fs::read_to_string(path) {
+        Some(path) => match nsvla_compiler::diag::input::read_source(path) {
             Ok(text) => session.check_plan(&path.display().to_string(), &text, Some(&scene)),
-            Err(e) => {
-                let d = Diagnostic::new(
-                    nsvla_compiler::diag::Code::IoRead,
-                    format!("cannot read `{}`: {e}", path.display()),
-                );
+            Err(d) => {
                 eprint_diagnostics(std::slice::from_ref(&d), &Sources::new());
-                return Exit::Usage;
+                return super::exit_for(std::slice::from_ref(&d));
             }
         },
         None => {

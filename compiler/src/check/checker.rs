@@ -1,9 +1,10 @@
 //! The [`Checker`] of one run: resolving a step's primitive and binding its arguments
-//! (`E0402`, `E0403`), instantiating literals (a region whose owner has the predicate's
+//! (`E0402`, `E0403`, and `E0301` for an argument of the wrong type), instantiating literals (a region whose owner has the predicate's
 //! type stands for the owner: `Open(container)` of a microwave's `heating_region` is
 //! `Open(microwave_1)`), evaluating preconditions and `when` guards, applying effects.
 
 use super::model::{BoundStep, CheckOptions, CheckedStep, State, TypesOf};
+use super::typing::argument_type;
 use crate::diag::{suggest::did_you_mean, Code, Diagnostic};
 use crate::ir::InsertReason;
 use crate::scene::{Atom, Scene};
@@ -163,6 +164,18 @@ impl<'a> Checker<'a> {
                         print::primitive_signature(prim)
                     ),
                 );
+            }
+        }
+        if ok {
+            // Every plan source reaches this: an ill-typed argument never runs.
+            for p in &prim.params {
+                let value = &env[&p.name];
+                let have = (self.types_of)(value);
+                let at = step.span.clone().map(|s| (self.opts.source, s));
+                if let Some(d) = argument_type(self.vocab, &prim.name, p, value, &have, at) {
+                    ok = false;
+                    self.diags.push(d);
+                }
             }
         }
         ok.then_some(env)

@@ -29,8 +29,12 @@
 //!   placement that contradicts the instruction is a `W0402` warning, not a step.
 //!   [`SceneGoal::Require`] (checking an external or `.nsv` plan) reports `E0404` instead.
 //!
+//! - every object argument has one of its parameter's types (`E0301`, [`argument_type`],
+//!   the same check for every plan source), before any step runs;
+//!
 //! Files: `model` (the checker's input and output), `initial` (the initial state and its
 //! assumed defaults), `checker` (bindings, instantiation with owner coercion, effects),
+//! `typing` (the typed-argument check),
 //! `run` (the walk over the steps, repairs, the `E0401` report), `scene_goal` (reaching a
 //! task file's goal).
 
@@ -39,10 +43,12 @@ mod initial;
 mod model;
 mod run;
 mod scene_goal;
+mod typing;
 
 pub use initial::{initial_state, Initial, DEFAULT_FACTS, HAND_EMPTY};
 pub use model::{BoundStep, CheckOptions, CheckedPlan, CheckedStep, SceneGoal, State, TypesOf};
 pub use run::check;
+pub use typing::argument_type;
 
 #[cfg(test)]
 mod tests;

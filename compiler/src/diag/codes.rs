@@ -54,6 +54,8 @@ codes! {
     IoRead = ("E0001", Error, "a file could not be read");
     IoWrite = ("E0002", Error, "a file could not be written");
     Usage = ("E0003", Error, "the command line is inconsistent");
+    /// A file's bytes are not UTF-8 (bad input, exit 1, unlike an unreadable file).
+    NotUtf8 = ("E0004", Error, "a file is not UTF-8 text");
     Internal = ("E0099", Error, "internal compiler error (a bug in nsvla)");
 
     // ---- E05xx: plan IR documents and external plans --------------------------------
@@ -160,6 +162,8 @@ codes! {
     BddlMalformed = ("E0609", Error, "an entry of a BDDL section is malformed");
     /// An atom has the wrong number of arguments for its predicate.
     BddlArity = ("E0610", Error, "an atom has the wrong number of arguments");
+    /// Lists nested deeper than the reader's limit (`sexpr::MAX_DEPTH`); the list is skipped.
+    BddlNestingTooDeep = ("E0611", Error, "lists are nested too deeply");
     /// A section BDDL (LIBERO) does not define; it is skipped.
     BddlUnknownSection = ("W0601", Warning, "unknown BDDL section (skipped)");
     /// An init atom names an undeclared object or region; it is dropped, as LIBERO does.

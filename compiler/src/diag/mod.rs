@@ -11,6 +11,8 @@
 //! - codes are stable: a code, once published in [`codes`], keeps its meaning.
 
 pub mod codes;
+pub mod escape;
+pub mod input;
 pub mod render;
 pub mod suggest;
 

@@ -1,9 +1,11 @@
 //! Renderers: one per output format. They only read diagnostics; they never decide
 //! anything about them.
 
+use super::escape::{escape, escape_str, Escaped};
 use super::{Diagnostic, Severity, SourceId, Sources};
 use ariadne::{Config, IndexType, Label as ALabel, Report, ReportKind};
 use serde_json::{json, Value};
+use std::borrow::Cow;
 
 /// Options for the terminal renderer.
 #[derive(Clone, Copy, Debug)]
@@ -18,12 +20,46 @@ impl Default for TextOptions {
 }
 
 /// Render diagnostics for a terminal with ariadne (byte offsets, as all nsvla spans are).
+/// Control characters of the sources and messages are shown escaped ([`super::escape`]);
+/// each source is prepared once for all diagnostics, so the output is linear in them.
 pub fn to_text(diags: &[Diagnostic], sources: &Sources, opts: TextOptions) -> String {
+    let mut used: Vec<SourceId> = diags
+        .iter()
+        .flat_map(|d| d.primary.iter().chain(&d.secondary))
+        .map(|l| l.source)
+        .collect();
+    used.sort();
+    used.dedup();
+    let texts: Vec<(SourceId, Escaped)> = used
+        .iter()
+        .map(|&id| (id, escape(sources.text(id))))
+        .collect();
+    let mut cache = ariadne::sources(
+        texts
+            .iter()
+            .map(|(id, e)| (Key::of(*id, sources), e.text.to_string())),
+    );
     let mut out = Vec::new();
     for d in diags {
-        write_one(d, sources, opts, &mut out);
+        write_one(d, sources, &texts, opts, &mut cache, &mut out);
     }
     String::from_utf8_lossy(&out).into_owned()
+}
+
+/// A source as ariadne knows it: by id (names may repeat), shown by its name.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+struct Key(SourceId, String);
+
+impl Key {
+    fn of(id: SourceId, sources: &Sources) -> Key {
+        Key(id, escape_str(sources.name(id)).into_owned())
+    }
+}
+
+impl std::fmt::Display for Key {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.1)
+    }
 }
 
 fn kind(sev: Severity) -> ReportKind<'static> {
@@ -34,7 +70,16 @@ fn kind(sev: Severity) -> ReportKind<'static> {
     }
 }
 
-fn write_one(d: &Diagnostic, sources: &Sources, opts: TextOptions, out: &mut Vec<u8>) {
+fn write_one(
+    d: &Diagnostic,
+    sources: &Sources,
+    texts: &[(SourceId, Escaped)],
+    opts: TextOptions,
+    cache: &mut impl ariadne::Cache<Key>,
+    out: &mut Vec<u8>,
+) {
+    let message = escape_str(&d.message);
+    let notes: Vec<Cow<str>> = d.notes.iter().map(|n| escape_str(n)).collect();
     let Some(primary) = &d.primary else {
         // No location: a plain header line plus notes, in the same shape ariadne uses.
         let sev = match d.severity {
@@ -42,37 +87,42 @@ fn write_one(d: &Diagnostic, sources: &Sources, opts: TextOptions, out: &mut Vec
             Severity::Warning => "Warning",
             Severity::Note => "Advice",
         };
-        out.extend(format!("[{}] {}: {}\n", d.code, sev, d.message).bytes());
-        for n in &d.notes {
+        out.extend(format!("[{}] {}: {}\n", d.code, sev, message).bytes());
+        for n in &notes {
             out.extend(format!("  note: {n}\n").bytes());
         }
         if let Some(h) = &d.help {
-            out.extend(format!("  help: {h}\n").bytes());
+            out.extend(format!("  help: {}\n", escape_str(h)).bytes());
         }
         return;
     };
-    let name = |id: SourceId| sources.name(id).to_string();
-    let span = |id: SourceId, s: &std::ops::Range<usize>| (name(id), sources.clamp(id, s));
+    // A span of the original text, clamped to it, then moved into the escaped text.
+    let span = |id: SourceId, s: &std::ops::Range<usize>| {
+        let s = sources.clamp(id, s);
+        let e = texts.iter().find(|(i, _)| *i == id).map(|(_, e)| e);
+        let s = e.map_or(s.clone(), |e| e.offset(s.start)..e.offset(s.end));
+        (Key::of(id, sources), s)
+    };
     let config = Config::default()
         .with_index_type(IndexType::Byte)
         .with_color(opts.color);
     let mut report = Report::build(kind(d.severity), span(primary.source, &primary.span))
         .with_config(config)
         .with_code(d.code)
-        .with_message(&d.message)
+        .with_message(&message)
         .with_label(
             ALabel::new(span(primary.source, &primary.span))
-                .with_message(&primary.message)
+                .with_message(escape_str(&primary.message))
                 .with_order(0),
         );
     for (i, l) in d.secondary.iter().enumerate() {
         report = report.with_label(
             ALabel::new(span(l.source, &l.span))
-                .with_message(&l.message)
+                .with_message(escape_str(&l.message))
                 .with_order(i as i32 + 1),
         );
     }
-    for n in &d.notes {
+    for n in &notes {
         report = report.with_note(n);
     }
     let mut help = d.help.clone();
@@ -89,11 +139,10 @@ fn write_one(d: &Diagnostic, sources: &Sources, opts: TextOptions, out: &mut Vec
         });
     }
     if let Some(h) = help {
-        report = report.with_help(h);
+        report = report.with_help(escape_str(&h));
     }
-    let cache = ariadne::sources(sources.iter().map(|(id, f)| (name(id), f.text.clone())));
     if report.finish().write(cache, &mut *out).is_err() {
-        out.extend(format!("[{}] {}\n", d.code, d.message).bytes());
+        out.extend(format!("[{}] {}\n", d.code, message).bytes());
     }
 }
 
@@ -204,6 +253,30 @@ mod tests {
         // Both are byte columns of the rendered text; "é" shifts both by the same amount
         // only if the renderer agrees with our byte offsets.
         assert!(col_mark >= col_src && col_mark < col_src + 6, "{text}");
+    }
+
+    #[test]
+    fn control_characters_of_the_input_are_escaped_in_text_but_kept_in_json() {
+        let mut sources = Sources::new();
+        let text = "put the mug \u{1b}]0;x\u{7} on the plate";
+        let id = sources.add("<instruction>", text);
+        let at = text.find("on").unwrap();
+        let d = Diagnostic::new(Code::Usage, "saw \u{1b}[31m").at(id, at..at + 2, "here");
+        let out = to_text(std::slice::from_ref(&d), &sources, TextOptions::default());
+        assert!(!out.contains('\u{1b}') && !out.contains('\u{7}'), "{out:?}");
+        assert!(out.contains("\u{241b}]0;x\u{2407}"), "{out}");
+        // The underline starts under `on`, the escapes before it one column each.
+        let marked = out.lines().find(|l| l.contains('┬')).unwrap();
+        let source_line = out.lines().find(|l| l.contains("put the mug")).unwrap();
+        let col = |l: &str, at: usize| l[..at].chars().count();
+        assert_eq!(
+            col(marked, marked.find('─').unwrap()),
+            col(source_line, source_line.find("on the").unwrap()),
+            "{out}"
+        );
+        let v = to_json_value(&d, &sources);
+        assert_eq!(v["message"], "saw \u{1b}[31m");
+        assert!(serde_json::to_string(&v).unwrap().contains("\\u001b"));
     }
 
     #[test]

@@ -59,7 +59,7 @@ impl Loaded {
 
 /// Read, parse and load a `.nsv` file.
 pub fn load_file(session: &mut Session, path: &Path) -> Loaded {
-    match std::fs::read_to_string(path) {
+    match crate::diag::input::read_source(path) {
         Ok(text) => load_text(
             session,
             &path.display().to_string(),
@@ -72,16 +72,13 @@ pub fn load_file(session: &mut Session, path: &Path) -> Loaded {
                 }
             }),
         ),
-        Err(e) => Loaded {
+        Err(d) => Loaded {
             name: path.display().to_string(),
             source: SourceId::default(),
             module: Module::default(),
             dir: None,
             imports: Vec::new(),
-            diagnostics: vec![Diagnostic::new(
-                Code::IoRead,
-                format!("cannot read `{}`: {e}", path.display()),
-            )],
+            diagnostics: vec![d],
         },
     }
 }

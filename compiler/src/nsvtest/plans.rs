@@ -4,7 +4,7 @@
 //! plan does not reach it). Steps compare as lines `op value...`, values in parameter order.
 
 use super::load::{anchor, has_error_in, Loaded};
-use crate::check::{BoundStep, SceneGoal};
+use crate::check::{self, BoundStep, SceneGoal};
 use crate::diag::{has_errors, suggest::did_you_mean, Code, Diagnostic, SourceId, Span};
 use crate::driver::{Compilation, Session};
 use crate::ground;
@@ -131,20 +131,13 @@ fn check_arg(
         return Some(d);
     }
     let have = ground::types_of(&a.value, scene, vocab);
-    if ground::satisfies(&have, &p.types, vocab) {
-        return None;
-    }
-    let want = p.types.join(" or ");
-    Some(
-        Diagnostic::new(
-            Code::TypeMismatch,
-            format!(
-                "`{op}` needs its {} to be {want}, but `{}` is not",
-                p.name, a.value
-            ),
-        )
-        .at(source, a.value_span.clone(), format!("not {want}"))
-        .with_note(format!("`{}` is {}", a.value, have.join(", "))),
+    check::argument_type(
+        vocab,
+        op,
+        p,
+        &a.value,
+        &have,
+        Some((source, a.value_span.clone())),
     )
 }
 

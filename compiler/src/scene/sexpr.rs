@@ -4,6 +4,11 @@
 //! unexpected `)` (`E0602`) and for a `(` that is never closed (`E0601`). `;` starts a
 //! comment that runs to the end of the line.
 //!
+//! Nesting is capped at [`MAX_DEPTH`]: a list that would open deeper is reported once
+//! (`E0611`) and skipped up to its matching `)`, so that no later walk over the tree (the
+//! importer, `Drop`) can recurse deeply enough to overflow the stack. The reader itself
+//! never recurses.
+//!
 //! Recovery: when a list whose head is one of `sync_heads` (BDDL's section keywords such as
 //! `:init`) opens deeper than `sync_depth`, the lists still open above that depth are taken
 //! to be missing their `)`: they are closed there and reported, so that one forgotten
@@ -50,6 +55,9 @@ impl SExpr {
     }
 }
 
+/// The deepest list nesting the reader keeps (LIBERO's task files nest 5 deep).
+pub const MAX_DEPTH: usize = 128;
+
 struct Open {
     start: usize,
     items: Vec<SExpr>,
@@ -79,6 +87,7 @@ pub fn read(
     let mut i = 0;
     while i < bytes.len() {
         match bytes[i] {
+            b'(' if r.stack.len() > MAX_DEPTH => i = r.skip_too_deep(i),
             b'(' => {
                 r.open(i);
                 i += 1;
@@ -181,6 +190,48 @@ impl Reader<'_> {
         while self.stack.len() > self.sync_depth {
             self.close(end);
         }
+    }
+
+    /// `E0611` for the list opening at `i`, one level deeper than [`MAX_DEPTH`]: it is
+    /// skipped (comments respected) up to its matching `)` or the end of the text; returns
+    /// the index after what was skipped.
+    fn skip_too_deep(&mut self, i: usize) -> usize {
+        let bytes = self.text.as_bytes();
+        let mut depth = 0usize;
+        let mut j = i;
+        while j < bytes.len() {
+            match bytes[j] {
+                b'(' => depth += 1,
+                b')' => {
+                    depth -= 1;
+                    if depth == 0 {
+                        j += 1;
+                        break;
+                    }
+                }
+                b';' => {
+                    while j < bytes.len() && bytes[j] != b'\n' {
+                        j += 1;
+                    }
+                    continue;
+                }
+                _ => {}
+            }
+            j += 1;
+        }
+        self.diags.push(
+            Diagnostic::new(
+                Code::BddlNestingTooDeep,
+                format!("lists are nested more than {MAX_DEPTH} deep"),
+            )
+            .at(
+                self.source,
+                i..i + 1,
+                "this list is too deep and was skipped",
+            )
+            .with_note("BDDL task files nest a few levels deep; deeper nesting is not read"),
+        );
+        j
     }
 
     /// A `)` at `i`: closes the innermost list, or is `E0602` at the top level.
@@ -299,6 +350,34 @@ mod tests {
         assert_eq!(e.len(), 1);
         assert_eq!(d.len(), 1);
         assert_eq!(d[0].secondary.len(), 1);
+    }
+
+    #[test]
+    fn nesting_deeper_than_the_limit_is_reported_once_and_skipped() {
+        let deep = 200_000;
+        let text = format!("(a {}{} b)", "(".repeat(deep), ")".repeat(deep));
+        let (e, d) = rd(&text);
+        assert_eq!(d.len(), 1, "{d:?}");
+        assert_eq!(d[0].code, Code::BddlNestingTooDeep);
+        let mut depth = 0;
+        let mut cur = &e[0];
+        while let Some(items) = cur.list() {
+            depth += 1;
+            match items.iter().find(|x| x.list().is_some()) {
+                Some(next) => cur = next,
+                None => break,
+            }
+        }
+        assert_eq!(depth, MAX_DEPTH);
+        assert_eq!(e[0].list().unwrap().last().unwrap().atom(), Some("b"));
+    }
+
+    #[test]
+    fn an_unclosed_deep_list_still_reports_the_outer_parenthesis() {
+        let text = "(".repeat(MAX_DEPTH + 50);
+        let (_, d) = rd(&text);
+        let codes: Vec<Code> = d.iter().map(|d| d.code).collect();
+        assert_eq!(codes, [Code::BddlNestingTooDeep, Code::BddlUnclosedParen]);
     }
 
     #[test]

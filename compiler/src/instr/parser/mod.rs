@@ -56,18 +56,9 @@ pub fn parse(ix: &Index, text: &str, source: SourceId) -> (Instruction, Vec<Diag
         ids: scratch.ids,
         diags: Vec::new(),
     };
-    for r in std::mem::take(&mut cx.lexed.ignored) {
-        let shown = &text[r.clone()];
-        cx.diags.push(
-            Diagnostic::new(Code::IgnoredCharacter, format!("ignored `{shown}`"))
-                .at(
-                    source,
-                    r.clone(),
-                    "this carries no meaning in an instruction",
-                )
-                .with_fix(source, r, "", "not needed"),
-        );
-    }
+    let ignored = std::mem::take(&mut cx.lexed.ignored);
+    cx.diags.extend(ignored_characters(text, &ignored, source));
+    cx.lexed.ignored = ignored;
     cx.classify();
     let clauses = cx.run();
     let TreeBuilder {
@@ -87,4 +78,47 @@ pub fn parse(ix: &Index, text: &str, source: SourceId) -> (Instruction, Vec<Diag
         }
     });
     (Instruction { clauses }, diags)
+}
+
+/// Ignored runs a merged `W0101` labels; the others are counted ("and N more").
+pub const SHOWN_IGNORED: usize = 8;
+
+/// One `W0101` for all the runs of characters the lexer ignored: the first is the primary
+/// label, up to [`SHOWN_IGNORED`] are labelled (each with its removal fix), the rest
+/// counted in a note. One diagnostic however many runs, so the rendered output stays linear
+/// in the input.
+fn ignored_characters(
+    text: &str,
+    ignored: &[std::ops::Range<usize>],
+    source: SourceId,
+) -> Option<Diagnostic> {
+    let first = ignored.first()?;
+    let shown = |r: &std::ops::Range<usize>| format!("`{}`", &text[r.clone()]);
+    let message = match ignored.len() {
+        1 => format!("ignored {}", shown(first)),
+        n => {
+            let some: Vec<String> = ignored.iter().take(3).map(shown).collect();
+            let more = if n > 3 {
+                format!(" and {} more", n - 3)
+            } else {
+                String::new()
+            };
+            format!("ignored {}{more}", some.join(", "))
+        }
+    };
+    let label = "this carries no meaning in an instruction";
+    let mut d = Diagnostic::new(Code::IgnoredCharacter, message).at(source, first.clone(), label);
+    for r in ignored.iter().take(SHOWN_IGNORED).skip(1) {
+        d = d.with_label(source, r.clone(), "this too");
+    }
+    if ignored.len() > SHOWN_IGNORED {
+        d = d.with_note(format!(
+            "and {} more places, not labelled here",
+            ignored.len() - SHOWN_IGNORED
+        ));
+    }
+    for r in ignored.iter().take(SHOWN_IGNORED) {
+        d = d.with_fix(source, r.clone(), "", "not needed");
+    }
+    Some(d)
 }

@@ -58,7 +58,7 @@ pub use importer::{PREDICATES, SECTIONS};
 
 use super::model::{Scene, SceneOrigin};
 use super::sexpr;
-use crate::diag::{Code, Diagnostic, SourceId, Sources};
+use crate::diag::{Diagnostic, SourceId, Sources};
 use importer::Importer;
 
 /// Import a BDDL task file. `id` becomes [`Scene::id`] (conventionally the file stem).
@@ -74,15 +74,9 @@ pub fn import(text: &str, source: SourceId, id: &str) -> (Scene, Vec<Diagnostic>
 /// Read and import a `.bddl` file, registering its text in `sources`. The scene's id is the
 /// file stem and its origin the path. `None` only if the file cannot be read (`E0001`).
 pub fn load(path: &std::path::Path, sources: &mut Sources) -> (Option<Scene>, Vec<Diagnostic>) {
-    let text = match std::fs::read_to_string(path) {
+    let text = match crate::diag::input::read_source(path) {
         Ok(t) => t,
-        Err(e) => {
-            let d = Diagnostic::new(
-                Code::IoRead,
-                format!("cannot read `{}`: {e}", path.display()),
-            );
-            return (None, vec![d]);
-        }
+        Err(d) => return (None, vec![d]),
     };
     let id = path
         .file_stem()
