@@ -85,9 +85,16 @@ impl<'a> World<'a> {
                     return Err(());
                 }
                 Some(k) if k.is_empty() => {
-                    let rejected = match self.semantic_match(d, rep) {
-                        Ok(m) => return Ok(m),
-                        Err(rejected) => rejected,
+                    // Only an `of` ("the can of alphabet soup", "the door of the
+                    // cabinet") may be a name the words did not take: a spatial relation
+                    // the scene contradicts stays an error.
+                    let rejected = if *rel == "of" {
+                        match self.semantic_match(d, rep) {
+                            Ok(m) => return Ok(m),
+                            Err(rejected) => rejected,
+                        }
+                    } else {
+                        None
                     };
                     self.report_relation_fails(
                         rep,
