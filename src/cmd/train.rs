@@ -3,8 +3,8 @@
 
 use super::{eprint_diagnostics, exit_for, print_json, Exit, Format};
 use nsvla_compiler::diag::{Code, Diagnostic, Sources};
-use nsvla_runtime::policy::features::Variant;
 use nsvla_runtime::learn::train::{self, TrainConfig, TrainOptions};
+use nsvla_runtime::policy::features::Variant;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 

@@ -1,0 +1,128 @@
+//! The training configuration (`nsvlac train --config FILE` reads it as JSON) and its
+//! validation. Every field has a default; unknown fields are refused.
+
+use crate::policy::features::ArchConfig;
+use crate::policy::EncoderConfig;
+use nsvla_compiler::diag::{Code, Diagnostic};
+use nsvla_support::hash::fnv1a;
+use serde::{Deserialize, Serialize};
+
+/// Which stay-frames supervise the classifier.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Negatives {
+    /// Every step of the active segment.
+    All,
+    /// Only the last `w·H` steps of the active segment (the paper's end window).
+    Window,
+}
+
+/// Training hyper-parameters (`--config FILE` takes this as JSON; absent fields default).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrainConfig {
+    pub arch: ArchConfig,
+    pub encoder: EncoderConfig,
+    pub epochs: usize,
+    pub batch_size: usize,
+    pub lr: f64,
+    /// Final learning rate as a fraction of `lr` (cosine decay).
+    pub lr_final: f64,
+    pub weight_decay: f64,
+    /// Global gradient-norm bound (0 disables clipping).
+    pub clip: f64,
+    pub seed: u64,
+    /// Demonstrations per task used for training.
+    pub shots: usize,
+    /// Segment-end window w, in decisions (w·H control steps).
+    pub window: usize,
+    pub negatives: Negatives,
+    /// Held-out evaluation and checkpoint period, in epochs.
+    pub eval_every: usize,
+    /// Fallback held-out fraction when no extra demonstration exists (0 disables).
+    pub heldout_fraction: f64,
+    /// Weight of the log-std NLL term.
+    pub std_loss: f64,
+    /// Standard deviation of Gaussian noise added to the standardised solver and
+    /// classifier inputs during training (0 disables).
+    pub input_noise: f64,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        TrainConfig {
+            arch: ArchConfig::default(),
+            encoder: EncoderConfig::default(),
+            epochs: 200,
+            batch_size: 256,
+            lr: 1e-3,
+            lr_final: 0.05,
+            weight_decay: 1e-4,
+            clip: 1.0,
+            seed: 0,
+            shots: 1,
+            window: 3,
+            negatives: Negatives::All,
+            eval_every: 10,
+            heldout_fraction: 0.1,
+            std_loss: 0.1,
+            input_noise: 0.0,
+        }
+    }
+}
+
+impl TrainConfig {
+    pub fn validate(&self) -> Result<(), Diagnostic> {
+        let bad = |m: &str| Err(Diagnostic::new(Code::TrainConfig, m.to_string()));
+        let a = &self.arch;
+        if a.horizon == 0 || a.horizon > 64 {
+            return bad("`arch.horizon` must be between 1 and 64");
+        }
+        if a.top_k == 0 || a.flat_k == 0 || a.max_args == 0 || a.max_plan == 0 {
+            return bad(
+                "`arch.top_k`, `arch.flat_k`, `arch.max_args` and `arch.max_plan` must be positive",
+            );
+        }
+        if a.d_embed == 0 || a.solver_hidden == 0 || a.cls_hidden == 0 {
+            return bad("network widths must be positive");
+        }
+        if self.batch_size == 0 || self.shots == 0 || self.eval_every == 0 {
+            return bad("`batch_size`, `shots` and `eval_every` must be positive");
+        }
+        if self.lr <= 0.0 || !self.lr.is_finite() || !(0.0..=1.0).contains(&self.lr_final) {
+            return bad("`lr` must be positive and `lr_final` in [0, 1]");
+        }
+        if !(self.input_noise >= 0.0 && self.input_noise.is_finite())
+            || !(self.std_loss >= 0.0 && self.std_loss.is_finite())
+        {
+            return bad("`input_noise` and `std_loss` must be finite and non-negative");
+        }
+        if !(0.0..0.5).contains(&self.heldout_fraction) {
+            return bad("`heldout_fraction` must be in [0, 0.5)");
+        }
+        Ok(())
+    }
+
+    /// Hash of everything but `epochs` (a resumed run may extend the epoch count).
+    pub fn fingerprint(&self) -> String {
+        let mut c = self.clone();
+        c.epochs = 0;
+        format!(
+            "{:016x}",
+            fnv1a(serde_json::to_string(&c).unwrap_or_default().as_bytes())
+        )
+    }
+
+    /// The learning rate after `step` of `total` optimiser steps (cosine decay from `lr`
+    /// to `lr · lr_final`).
+    pub fn lr_at(&self, step: u64, total: u64) -> f64 {
+        let p = if total == 0 {
+            1.0
+        } else {
+            (step as f64 / total as f64).min(1.0)
+        };
+        self.lr
+            * (self.lr_final
+                + (1.0 - self.lr_final) * 0.5 * (1.0 + (std::f64::consts::PI * p).cos()))
+    }
+}

@@ -1,0 +1,206 @@
+//! Training rows from demonstrations (raw, before standardisation).
+//!
+//! - **Solver**: every selected control step gives one row (teacher-forced pointer: the
+//!   demonstration's own primitive index) with the next `H` clean expert actions as target;
+//!   steps past the end repeat the last action and are masked out of the loss.
+//! - **Classifier** (*segment-end window supervision*): with the pointer at step `m`, the
+//!   first `w·H` control steps after segment `m` ends are `advance`, the steps of segment
+//!   `m` are `stay` (all of them by default, or only its last `w·H` with
+//!   `negatives = "window"`). [`class_weights`] makes every (primitive, label) pair weigh
+//!   the same in the loss.
+
+use super::config::{Negatives, TrainConfig};
+use super::split::{block_key, StepSelection};
+use crate::learn::demo::{DemoStep, Episode};
+use crate::obs::ACTION_DIM;
+use crate::policy::encode::Tokens;
+use crate::policy::features::{Featurizer, StepFeatures, Variant};
+use std::collections::BTreeMap;
+
+/// Raw (unnormalised) rows.
+#[derive(Default)]
+pub struct Rows {
+    pub solver_x: Vec<f32>,
+    pub solver_y: Vec<f32>,
+    pub solver_mask: Vec<f32>,
+    pub cls_x: Vec<f32>,
+    /// 1 = advance, 0 = stay.
+    pub cls_y: Vec<u8>,
+    /// Primitive index of the pointer context (for class weights).
+    pub cls_op: Vec<usize>,
+}
+
+impl Rows {
+    fn extend(&mut self, o: Rows) {
+        self.solver_x.extend(o.solver_x);
+        self.solver_y.extend(o.solver_y);
+        self.solver_mask.extend(o.solver_mask);
+        self.cls_x.extend(o.cls_x);
+        self.cls_y.extend(o.cls_y);
+        self.cls_op.extend(o.cls_op);
+    }
+
+    /// Appends the chunk target of step `t`: the next `h` actions, masked past the end.
+    fn push_chunk_target(&mut self, steps: &[DemoStep], t: usize, h: usize) {
+        for j in 0..h {
+            match steps.get(t + j) {
+                Some(n) => {
+                    self.solver_y.extend_from_slice(&n.action);
+                    self.solver_mask
+                        .extend(std::iter::repeat_n(1.0, ACTION_DIM));
+                }
+                None => {
+                    self.solver_y
+                        .extend_from_slice(&steps[steps.len() - 1].action);
+                    self.solver_mask
+                        .extend(std::iter::repeat_n(0.0, ACTION_DIM));
+                }
+            }
+        }
+    }
+
+    fn push_classifier(&mut self, row: Vec<f32>, advance: bool, op: usize) {
+        self.cls_x.extend(row);
+        self.cls_y.push(advance as u8);
+        self.cls_op.push(op);
+    }
+}
+
+/// First control step of each plan step's segment (`len + 1` entries, the last = T).
+fn segment_starts(ep: &Episode, m: usize) -> Vec<usize> {
+    let t_len = ep.steps.len();
+    (0..=m)
+        .map(|k| {
+            if k == m {
+                t_len
+            } else {
+                ep.steps
+                    .iter()
+                    .position(|s| s.primitive >= k)
+                    .unwrap_or(t_len)
+            }
+        })
+        .collect()
+}
+
+/// The rows of one episode.
+pub fn episode_rows(
+    f: &Featurizer,
+    cfg: &TrainConfig,
+    ep: &Episode,
+    selection: StepSelection,
+) -> Rows {
+    let h = cfg.arch.horizon;
+    let m_len = ep.plan.steps.len();
+    let starts = segment_starts(ep, m_len);
+    let variant = cfg.arch.variant;
+    let mut rows = Rows::default();
+    let key = block_key(ep);
+    for (t, s) in ep.steps.iter().enumerate() {
+        if !selection.takes(t, h, key) {
+            continue;
+        }
+        let tokens = f.encoder.encode(&s.obs, &ep.plan.instruction);
+        let steps: Vec<StepFeatures> = if variant == Variant::Flat {
+            Vec::new()
+        } else {
+            f.plan_steps(&ep.plan, &tokens, &s.obs)
+        };
+        let p = s.primitive;
+        rows.solver_x
+            .extend(f.solver_row(&tokens, &s.obs, steps.get(p), p, m_len));
+        rows.push_chunk_target(&ep.steps, t, h);
+        if variant.uses_pointer() && m_len >= 2 {
+            let at = WindowStep {
+                t,
+                step: s,
+                tokens: &tokens,
+                steps: &steps,
+                starts: &starts,
+            };
+            at.push_classifier_rows(f, cfg, &mut rows);
+        }
+    }
+    rows
+}
+
+/// One control step seen by the segment-end window supervision.
+struct WindowStep<'a> {
+    t: usize,
+    step: &'a DemoStep,
+    tokens: &'a Tokens,
+    steps: &'a [StepFeatures],
+    starts: &'a [usize],
+}
+
+impl WindowStep<'_> {
+    fn push_classifier_rows(&self, f: &Featurizer, cfg: &TrainConfig, rows: &mut Rows) {
+        let (t, p, steps) = (self.t, self.step.primitive, self.steps);
+        let win = cfg.window * cfg.arch.horizon;
+        let row =
+            |m: usize| f.classifier_row(self.tokens, &self.step.obs, &steps[m], steps.get(m + 1));
+        // Stay: the pointer at the active step p (which can still advance).
+        if p + 1 < steps.len() {
+            let in_window = t + win >= self.starts[p + 1];
+            if cfg.negatives == Negatives::All || in_window {
+                rows.push_classifier(row(p), false, steps[p].op);
+            }
+        }
+        // Advance: a stale pointer at m < p within w·H steps of the end of segment m.
+        for m in (0..p).rev() {
+            if t >= self.starts[m + 1] + win {
+                break;
+            }
+            rows.push_classifier(row(m), true, steps[m].op);
+        }
+    }
+}
+
+/// Rows of many episodes, built on `threads` threads, concatenated in episode order.
+pub fn build_rows(
+    f: &Featurizer,
+    cfg: &TrainConfig,
+    eps: &[&Episode],
+    selection: StepSelection,
+    threads: usize,
+) -> Rows {
+    let threads = threads.max(1).min(eps.len().max(1));
+    let chunk = eps.len().div_ceil(threads).max(1);
+    let parts: Vec<Rows> = std::thread::scope(|sc| {
+        let handles: Vec<_> = eps
+            .chunks(chunk)
+            .map(|part| {
+                sc.spawn(move || {
+                    let mut r = Rows::default();
+                    for ep in part {
+                        r.extend(episode_rows(f, cfg, ep, selection));
+                    }
+                    r
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("row building does not panic"))
+            .collect()
+    });
+    let mut out = Rows::default();
+    for p in parts {
+        out.extend(p);
+    }
+    out
+}
+
+/// Inverse-frequency weights per (primitive, label) pair, mean 1 over the rows.
+pub fn class_weights(ops: &[usize], labels: &[u8]) -> Vec<f32> {
+    let mut counts: BTreeMap<(usize, u8), usize> = BTreeMap::new();
+    for (o, l) in ops.iter().zip(labels) {
+        *counts.entry((*o, *l)).or_default() += 1;
+    }
+    let n = ops.len() as f64;
+    let k = counts.len() as f64;
+    ops.iter()
+        .zip(labels)
+        .map(|(o, l)| (n / (k * counts[&(*o, *l)] as f64)) as f32)
+        .collect()
+}

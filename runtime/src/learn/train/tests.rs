@@ -1,0 +1,327 @@
+//! Tests of the training pipeline on the synthetic toy world ([`crate::policy::toy`]).
+
+use super::split::block_is_heldout;
+use super::*;
+use crate::obs::ACTION_DIM;
+use crate::policy::checkpoint;
+use crate::policy::controller::NsController;
+use crate::policy::features::{ArchConfig, Featurizer, OpVocab};
+use crate::policy::toy::{self, ToyWorld};
+use nsvla_support::hash::fnv1a;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+pub(crate) fn tiny(variant: Variant, epochs: usize) -> TrainConfig {
+    TrainConfig {
+        arch: ArchConfig {
+            variant,
+            horizon: 4,
+            top_k: 3,
+            flat_k: 3,
+            d_embed: 64,
+            solver_hidden: 64,
+            solver_blocks: 1,
+            cls_hidden: 32,
+            ..Default::default()
+        },
+        epochs,
+        batch_size: 64,
+        lr: 3e-3,
+        eval_every: 5,
+        ..Default::default()
+    }
+}
+
+fn demos(n: u64) -> Vec<Episode> {
+    (0..n).map(|s| ToyWorld::demo(s, 200)).collect()
+}
+
+fn opts(dir: &Path) -> TrainOptions {
+    TrainOptions {
+        out: dir.to_path_buf(),
+        resume: false,
+        progress: false,
+        threads: 2,
+        stop_after: None,
+    }
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("nsvla-train-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn window_supervision_labels_both_sides_of_each_boundary() {
+    let ep = ToyWorld::demo(3, 200);
+    let enc = crate::policy::encode::ObjectCentricEncoder::default();
+    let vocab = OpVocab::new(["pick", "place_on"]);
+    for negatives in [Negatives::All, Negatives::Window] {
+        let cfg = TrainConfig {
+            negatives,
+            ..tiny(Variant::NsVla, 1)
+        };
+        let f = Featurizer {
+            encoder: &enc,
+            arch: &cfg.arch,
+            vocab: &vocab,
+        };
+        let rows = episode_rows(&f, &cfg, &ep, StepSelection::All);
+        let boundary = ep.steps.iter().position(|s| s.primitive == 1).unwrap();
+        let win = cfg.window * cfg.arch.horizon;
+        let pos = rows.cls_y.iter().filter(|&&y| y == 1).count();
+        let neg = rows.cls_y.iter().filter(|&&y| y == 0).count();
+        assert_eq!(
+            pos,
+            win.min(ep.steps.len() - boundary),
+            "advance rows: the first w·H steps after the boundary"
+        );
+        match negatives {
+            Negatives::All => assert_eq!(neg, boundary),
+            Negatives::Window => assert_eq!(neg, win.min(boundary)),
+        }
+        assert_eq!(
+            rows.solver_x.len() / f.solver_layout().width(),
+            ep.steps.len()
+        );
+        // Chunk targets past the end are masked.
+        let masked = rows.solver_mask.iter().filter(|&&m| m == 0.0).count();
+        assert_eq!(masked, ACTION_DIM * (1..cfg.arch.horizon).sum::<usize>());
+    }
+}
+
+#[test]
+fn class_weights_balance_pairs() {
+    let w = class_weights(&[1, 1, 1, 2], &[0, 0, 1, 0]);
+    let s0: f32 = w[..2].iter().sum();
+    assert!(
+        (s0 - w[2]).abs() < 1e-6 && (w[2] - w[3]).abs() < 1e-6,
+        "{w:?}"
+    );
+    assert!((w.iter().sum::<f32>() / 4.0 - 1.0).abs() < 1e-6);
+}
+
+#[test]
+fn split_holds_out_the_next_demo_of_each_task() {
+    let eps = demos(3);
+    let s = split(&eps, 1, 0.1);
+    assert_eq!(s.train.len(), 1);
+    assert_eq!(s.train[0].seed, 0);
+    assert_eq!(s.heldout.len(), 1);
+    assert_eq!(s.heldout[0].seed, 1);
+    assert!(!s.block_heldout);
+    let s = split(&eps[..1], 1, 0.1);
+    assert!(s.heldout.is_empty() && s.block_heldout);
+}
+
+/// End to end on the synthetic world: training lowers the losses, the pointer follows
+/// held-out demonstrations, the checkpoint reloads to the same decisions, and the
+/// learned controller solves unseen initial states.
+#[test]
+fn learns_the_toy_task_end_to_end() {
+    let dir = tmp("e2e");
+    let eps: Vec<Episode> = (0..40).map(|s| ToyWorld::demo_noisy(s, 300, 0.1)).collect();
+    let cfg = TrainConfig {
+        shots: 36,
+        ..tiny(Variant::NsVla, 40)
+    };
+    let r = train(&eps, &cfg, &opts(&dir)).unwrap();
+    let log: Vec<LogLine> = std::fs::read_to_string(dir.join(LOG_FILE))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(log.len(), 8);
+    assert!(
+        log.last().unwrap().train_solver_l2 < 0.7 * log[0].train_solver_l2,
+        "{log:?}"
+    );
+    let acc = log.last().unwrap().heldout_pointer_acc.unwrap();
+    assert!(acc > 0.85, "held-out pointer accuracy {acc}");
+    assert!(r.best_heldout_solver_l2.is_some());
+    let policy = Arc::new(checkpoint::load(&dir).unwrap());
+    let mut wins = 0;
+    for seed in 1000..1010 {
+        let mut c = NsController::new(policy.clone());
+        let (ok, _, trace) = toy::rollout(&mut c, seed, 150);
+        assert!(trace.windows(2).all(|w| w[1] >= w[0] && w[1] - w[0] <= 1));
+        wins += ok as usize;
+    }
+    // An untrained policy solves none; this configuration solved 14/20 when written.
+    assert!(
+        wins >= 5,
+        "learned controller solved {wins}/10 unseen toy episodes"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn same_seed_same_bytes_and_resume_continues_exactly() {
+    let eps = demos(3);
+    let cfg = tiny(Variant::NsVla, 10);
+    let (a, b, c) = (tmp("det-a"), tmp("det-b"), tmp("det-c"));
+    train(&eps, &cfg, &opts(&a)).unwrap();
+    train(&eps, &cfg, &opts(&b)).unwrap();
+    let bytes = |d: &Path, f: &str| fnv1a(&std::fs::read(d.join(f)).unwrap());
+    assert_eq!(bytes(&a, "last.safetensors"), bytes(&b, "last.safetensors"));
+    assert_eq!(
+        bytes(&a, "model.safetensors"),
+        bytes(&b, "model.safetensors")
+    );
+    // 5 epochs, then resume to 10: identical to the uninterrupted run.
+    train(
+        &eps,
+        &cfg,
+        &TrainOptions {
+            stop_after: Some(5),
+            ..opts(&c)
+        },
+    )
+    .unwrap();
+    assert_ne!(bytes(&a, "last.safetensors"), bytes(&c, "last.safetensors"));
+    train(
+        &eps,
+        &cfg,
+        &TrainOptions {
+            resume: true,
+            ..opts(&c)
+        },
+    )
+    .unwrap();
+    assert_eq!(bytes(&a, "last.safetensors"), bytes(&c, "last.safetensors"));
+    // Another seed, other weights.
+    let d = tmp("det-d");
+    train(
+        &eps,
+        &TrainConfig {
+            seed: 1,
+            ..cfg.clone()
+        },
+        &opts(&d),
+    )
+    .unwrap();
+    assert_ne!(bytes(&a, "last.safetensors"), bytes(&d, "last.safetensors"));
+    // Resuming with another configuration is refused.
+    let e = train(
+        &eps,
+        &TrainConfig {
+            lr: 1e-4,
+            ..cfg.clone()
+        },
+        &TrainOptions {
+            resume: true,
+            ..opts(&c)
+        },
+    )
+    .err()
+    .unwrap();
+    assert_eq!(e.code, Code::CheckpointMismatch);
+    for d in [a, b, c, d] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+#[test]
+fn corrupt_and_mismatched_checkpoints_are_diagnosed() {
+    let dir = tmp("corrupt");
+    train(&demos(2), &tiny(Variant::Flat, 5), &opts(&dir)).unwrap();
+    assert!(checkpoint::load(&dir).is_ok());
+    let model = dir.join("model.safetensors");
+    let good = std::fs::read(&model).unwrap();
+    // Truncated weights.
+    std::fs::write(&model, &good[..good.len() / 2]).unwrap();
+    assert_eq!(
+        checkpoint::load(&dir).err().unwrap().code,
+        Code::CheckpointCorrupt
+    );
+    // Valid weights of the same architecture from another run: the hash does not match.
+    let other = tmp("corrupt-other");
+    train(
+        &demos(2),
+        &TrainConfig {
+            seed: 7,
+            ..tiny(Variant::Flat, 5)
+        },
+        &opts(&other),
+    )
+    .unwrap();
+    std::fs::copy(other.join("model.safetensors"), &model).unwrap();
+    let _ = std::fs::remove_dir_all(&other);
+    assert_eq!(
+        checkpoint::load(&dir).err().unwrap().code,
+        Code::CheckpointMismatch
+    );
+    let cfg = checkpoint::read_config(&dir.join("config.json")).unwrap();
+    // Weights of another architecture under a matching hash.
+    std::fs::write(&model, &good).unwrap();
+    let mut wrong = cfg.clone();
+    wrong.arch.d_embed = 32;
+    checkpoint::write_config(&dir, "config.json", &wrong).unwrap();
+    let e = checkpoint::load(&dir).err().unwrap();
+    assert_eq!(e.code, Code::CheckpointMismatch);
+    assert!(e.notes.iter().any(|n| n.contains("shape")), "{e:?}");
+    // Garbage config, missing directory.
+    std::fs::write(dir.join("config.json"), "{not json").unwrap();
+    assert_eq!(
+        checkpoint::load(&dir).err().unwrap().code,
+        Code::CheckpointCorrupt
+    );
+    assert_eq!(
+        checkpoint::load(&dir.join("nope")).err().unwrap().code,
+        Code::CheckpointRead
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn malformed_demo_files_are_diagnosed() {
+    let dir = tmp("demos");
+    std::fs::create_dir_all(&dir).unwrap();
+    assert_eq!(load_demos(&dir).err().unwrap().code, Code::DemosMissing);
+    let ep = ToyWorld::demo(0, 200);
+    std::fs::write(dir.join("a.json"), serde_json::to_string(&ep).unwrap()).unwrap();
+    let (eps, _) = load_demos(&dir).unwrap();
+    assert_eq!(eps, vec![ep]);
+    std::fs::write(dir.join("b.jsonl"), "{\"suite\": 3}\n").unwrap();
+    let e = load_demos(&dir).err().unwrap();
+    assert_eq!(e.code, Code::DemosInvalid);
+    assert!(e.notes[0].starts_with("line 1"), "{e:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn recorded_nsvdemo_files_are_read_and_corrupt_ones_diagnosed() {
+    let dir = tmp("nsvdemo");
+    let ep = ToyWorld::demo(3, 200);
+    let path = crate::learn::demo::write(&dir, &ep).unwrap();
+    std::fs::write(dir.join("index.json"), "{\"format\": \"nsvla.demo/1\"}").unwrap();
+    let (eps, _) = load_demos(&dir).unwrap();
+    assert_eq!(eps, vec![ep]);
+    let mut bytes = std::fs::read(&path).unwrap();
+    let n = bytes.len();
+    bytes[n - 5] ^= 0x10;
+    std::fs::write(&path, bytes).unwrap();
+    assert_eq!(load_demos(&dir).err().unwrap().code, Code::DemoFormat);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn held_out_blocks_reach_short_episodes_at_the_requested_rate() {
+    // 48-step episodes (6 chunks of 8): about 60 % hold a block out, 10 % of all blocks.
+    let (mut with, mut held, mut total) = (0, 0, 0);
+    for key in 0..1000u64 {
+        let k = fnv1a(&key.to_le_bytes());
+        let n = (0..48).filter(|&t| block_is_heldout(t, 8, k, 0.1)).count();
+        assert_eq!(n % 8, 0, "blocks are whole chunks");
+        with += (n > 0) as usize;
+        held += n;
+        total += 48;
+    }
+    assert!(
+        (500..700).contains(&with),
+        "{with} of 1000 episodes hold a block out"
+    );
+    let rate = held as f64 / total as f64;
+    assert!((0.08..0.12).contains(&rate), "held-out rate {rate}");
+}
