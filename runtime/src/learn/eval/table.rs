@@ -1,0 +1,55 @@
+//! The evaluation report as a text table: SR, PSCR and length per task and per suite, and
+//! primitives never seen in training (W0957).
+
+use super::EvalReport;
+
+/// The report as a text table.
+pub fn table(r: &EvalReport) -> String {
+    let mut s = format!(
+        "agent {}  episodes/task {}  seed {}  wall {:.1}s\n\n",
+        r.agent, r.episodes_per_task, r.seed, r.wall_s
+    );
+    s.push_str(&format!(
+        "{:<14} {:<72} {:>6} {:>6} {:>7}\n",
+        "suite", "task", "SR%", "PSCR%", "steps"
+    ));
+    for t in &r.tasks {
+        let name: String = t.task.chars().take(72).collect();
+        s.push_str(&format!(
+            "{:<14} {:<72} {:>6.1} {:>6.1} {:>7.1}{}\n",
+            t.suite,
+            name,
+            100.0 * t.success_rate,
+            100.0 * t.pscr,
+            t.mean_steps,
+            t.compile_error
+                .as_ref()
+                .map(|_| "  (does not compile)")
+                .unwrap_or("")
+        ));
+    }
+    s.push('\n');
+    s.push_str(&format!(
+        "{:<14} {:>6} {:>9} {:>6} {:>6} {:>7}\n",
+        "suite", "tasks", "episodes", "SR%", "PSCR%", "steps"
+    ));
+    for x in r.suites.iter().chain(std::iter::once(&r.overall)) {
+        s.push_str(&format!(
+            "{:<14} {:>6} {:>9} {:>6.1} {:>6.1} {:>7.1}\n",
+            x.suite,
+            x.tasks,
+            x.episodes,
+            100.0 * x.success_rate,
+            100.0 * x.pscr,
+            x.mean_steps
+        ));
+    }
+    if !r.unseen_primitives.is_empty() {
+        s.push_str(&format!(
+            "\nwarning[W0957]: primitives never seen in training: {}\n",
+            r.unseen_primitives.join(", ")
+        ));
+    }
+    s
+}
+
