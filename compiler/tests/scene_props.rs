@@ -2,8 +2,8 @@
 //! they report lies inside its source on char boundaries.
 
 use nsvla_compiler::diag::{Diagnostic, SourceId};
+use nsvla_compiler::driver;
 use nsvla_compiler::ground;
-use nsvla_compiler::instr;
 use nsvla_compiler::scene::bddl;
 use nsvla_compiler::stdlib;
 use proptest::prelude::*;
@@ -117,9 +117,11 @@ proptest! {
             }
         };
         let id = sources.add("<instruction>", text.clone());
-        let (ins, _) = instr::parse(&text, id, &std.vocab.lexicon);
-        let (drafts, _) = instr::lower(&ins, &std.vocab, id);
-        let (steps, diags) = ground::ground(&drafts, &scene, &std.vocab, id);
+        let parser = driver::stdlib_parser();
+        let (ins, _) = parser.parse(&text, id);
+        let (drafts, _) = parser.lower(&ins, &std.vocab, id);
+        let index = ground::SceneIndex::new(&scene, &std.vocab);
+        let (steps, diags) = ground::ground(&drafts, &scene, &std.vocab, &index, id);
         spans_ok(&diags, id, &text)?;
         // Every grounded step binds every parameter to a scene name or a keyword.
         for s in &steps {

@@ -8,13 +8,13 @@ use nalgebra::Vector3;
 use nsvla_compiler::diag::Code;
 use nsvla_compiler::ir::Plan;
 use nsvla_runtime::control::{Controller, Decision};
-use nsvla_runtime::run::episode::{run_episode, NoObserver};
 use nsvla_runtime::expert::ScriptedExpert;
-use nsvla_runtime::sim::geometry::{Iso, V3};
 use nsvla_runtime::obs::{Action, Observation};
+use nsvla_runtime::run::episode::{run_episode, NoObserver};
+use nsvla_runtime::run::tasks::{self, Task};
+use nsvla_runtime::sim::geometry::{Iso, V3};
 use nsvla_runtime::sim::predicates::{self, PredContext, WorldRegion};
 use nsvla_runtime::sim::{SimConfig, World};
-use nsvla_runtime::run::tasks::{self, Task};
 use rand::{Rng, SeedableRng};
 use std::path::PathBuf;
 
@@ -154,6 +154,56 @@ fn the_expert_episode_is_reproducible() {
     let (a, b) = (run(), run());
     assert_eq!(a, b);
     assert!(a.0, "the expert failed put_the_bowl_on_the_plate seed 1");
+}
+
+#[test]
+fn tracing_the_expert_changes_nothing_it_does_and_records_its_phases() {
+    use nsvla_runtime::expert::trace::{Event, TraceLevel};
+    let t = task(KITCHEN, None);
+    let run = |level| {
+        let mut w = world(&t, 1);
+        let mut ex = ScriptedExpert::traced(&t.scene, level);
+        let r = run_episode(&mut w, &t.plan, &mut ex, t.horizon, &mut NoObserver);
+        (
+            (r.success, r.steps, w.state_hash()),
+            ex.trace().records().to_vec(),
+        )
+    };
+    let (off, none) = run(TraceLevel::Off);
+    let (skills, records) = run(TraceLevel::Skills);
+    let (objects, with_objects) = run(TraceLevel::Objects);
+    assert_eq!(off, skills);
+    assert_eq!(off, objects);
+    assert!(
+        none.is_empty(),
+        "an untraced expert recorded {} events",
+        none.len()
+    );
+    let phases: Vec<&str> = records
+        .iter()
+        .filter_map(|r| match r.event {
+            Event::Phase { phase, .. } => Some(phase),
+            _ => None,
+        })
+        .collect();
+    let first = |name: &str| phases.iter().position(|p| *p == name);
+    assert!(
+        first("pick:approach") < first("pick:lift") && first("pick:lift") < first("place:lower"),
+        "{phases:?}"
+    );
+    assert!(first("place:lower").is_some(), "{phases:?}");
+    assert!(records
+        .iter()
+        .any(|r| matches!(r.event, Event::PickApproach { .. })));
+    assert!(records
+        .iter()
+        .any(|r| matches!(r.event, Event::PlacePlan { .. })));
+    assert!(records.windows(2).all(|w| w[0].step <= w[1].step));
+    let poses = with_objects
+        .iter()
+        .filter(|r| matches!(&r.event, Event::Object { name, .. } if name == "akita_black_bowl_1"))
+        .count();
+    assert_eq!(poses as u32, off.1, "one bowl pose per control step");
 }
 
 // ---- physics sanity ----------------------------------------------------------------------
@@ -841,8 +891,9 @@ fn a_recorded_demo_reads_back_and_replays_to_success() {
     // DART noise makes some episodes fail; the first successful one of a few seeds.
     let (seed, ep, r) = (0..6)
         .map(|s| {
-            let (ep, r) = nsvla_runtime::learn::record::record_episode(&t, s, 0.05, SimConfig::default())
-                .expect("record");
+            let (ep, r) =
+                nsvla_runtime::learn::record::record_episode(&t, s, 0.05, SimConfig::default())
+                    .expect("record");
             (s, ep, r)
         })
         .find(|(_, ep, r)| ep.success && r.success)

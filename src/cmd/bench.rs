@@ -14,8 +14,8 @@
 //! solver (row building, normalisation, forward of the H-step chunk), at batch size 1 on
 //! one candle thread, on real observations of a LIBERO task in the simulator.
 
-use super::{eprint_diagnostics, exit_for, print_json, Exit, Format};
-use nsvla_compiler::diag::{Code, Diagnostic, Sources};
+use super::{eprint_diagnostics, exit_for, fail, print_json, Exit, Format};
+use nsvla_compiler::diag::{Code, Diagnostic};
 use nsvla_compiler::driver::Session;
 use nsvla_runtime::policy::features::{ArchConfig, OpVocab};
 use nsvla_runtime::policy::{checkpoint, Policy};
@@ -93,11 +93,6 @@ pub struct PolicyArgs {
     pub iters: usize,
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
-}
-
-fn fail(d: Diagnostic) -> Exit {
-    eprint_diagnostics(std::slice::from_ref(&d), &Sources::new());
-    exit_for(&[d])
 }
 
 fn stats(mut v: Vec<f64>) -> serde_json::Value {
@@ -262,8 +257,8 @@ fn sim_config(set: Option<&str>) -> Result<SimConfig, Exit> {
 }
 
 fn sim(a: SimArgs) -> Exit {
-    use nsvla_runtime::run::episode::{run_episode, NoObserver};
     use nsvla_runtime::expert::ScriptedExpert;
+    use nsvla_runtime::run::episode::{run_episode, NoObserver};
     let cfg = match sim_config(a.set.as_deref()) {
         Ok(c) => c,
         Err(e) => return e,
@@ -386,8 +381,8 @@ fn sim(a: SimArgs) -> Exit {
 }
 
 fn expert(a: ExpertArgs) -> Exit {
-    use nsvla_runtime::run::episode::{run_episode, NoObserver};
     use nsvla_runtime::expert::ScriptedExpert;
+    use nsvla_runtime::run::episode::{run_episode, NoObserver};
     use std::sync::atomic::Ordering;
     let cfg = match sim_config(a.set.as_deref()) {
         Ok(c) => c,

@@ -2,16 +2,17 @@
 //! the live observation every control step. It executes a compiled plan IR step by step
 //! and reports the active step as its plan pointer.
 //!
-//! Primitives and their skills:
+//! Primitives and their skills (`skills/`, one file each; every number they decide by is
+//! named in `tuning/`):
 //! - `pick(object)`: plan a grasp from the collision geometry ([`grasp`]), pre-grasp above
 //!   it, descend, close until the fingers stop, lift and verify the object rose with the
 //!   hand (else retry);
 //! - `place_on`/`place_in`/`place_rel(object, support|container|target)`: transport at a
 //!   safe height, descend until the object is ~1 cm above the support (or, into a
 //!   container, as low as the gripper clears its walls, at a spot where the object as it
-//!   hangs clears what is over the container's floor), release, retreat. A drawer that is
-//!   to take an object is first pulled out as far as it goes. There is no sideways entry:
-//!   a container closed from above (a microwave) gets the object on top, not in;
+//!   hangs clears what is over the container's floor), release, retreat; into a cavity
+//!   closed from above (a microwave) the object is slid in from the side
+//!   (`skills/side_entry.rs`);
 //! - `push_to(object, target)`: push along the table with closed fingers;
 //! - `open`/`close(drawer region | entity)`: drawers are pinched at the handle with a
 //!   horizontal hand and pulled, or pushed shut with a forward-pitched hand; hinged doors
@@ -19,14 +20,45 @@
 //!   axis;
 //! - `rotate(object, direction)`: grasp, turn a quarter turn, put down.
 //!
-//! Every phase has a timeout; a failed pick is retried; an impossible step (nothing to
-//! grasp) leaves the arm idle so that the episode ends at its horizon. When the plan is
-//! done, an open/close/turn step whose threshold no longer holds (a pulled-out drawer the
-//! arm brushed while picking) is executed once more.
+//! Every phase has a timeout; a failed pick is retried; a dropped object is picked again
+//! (twice at most); an impossible step (nothing to grasp) leaves the arm idle
+//! ([`ExpertStatus::gave_up`]) so that the episode ends at its horizon.
+//!
+//! Contract: the expert reads the world only through the observation (the [`model::Model`]
+//! of the scene's boxes at the observed poses), as a policy could; no skill is keyed on a
+//! task or file name: targets come from the plan's arguments and the catalog's geometry.
+//! Its trace ([`trace`]) is off unless asked for and never changes what it does.
+//!
+//! Steps the expert adds around the plan, from geometry only:
+//! - before the hand picks an object that the next step puts into a drawer (a region on a
+//!   slide joint) not pulled out as far as it goes, the drawer is pulled out fully first
+//!   (not when it would then come over the object to be picked); plain `open` steps stop a
+//!   margin past the threshold (`skills/articulate/prepare.rs`);
+//! - before an `open` of a drawer that the next steps put an object into, an object the
+//!   drawer pulled out would come over is moved aside first (the nearest free, reachable
+//!   table spot clear of the drawer's swept footprint);
+//! - before an object is slid into a side-entry cavity, its door is swung open most of the
+//!   way;
+//! - when the plan is done, an open/close/turn step whose threshold no longer holds (the
+//!   arm brushed a pulled-out drawer while picking under it) is executed once more, hand
+//!   empty.
+//!
+//! Known limits:
+//! - a top-down grasp reaches ~0.80 m from the arm base (the default scenes keep objects
+//!   within it);
+//! - a pushed plate still rides over low objects now and then;
+//! - side grasps exist only for handles (a mug's), so an object without a handle is not
+//!   put into a microwave;
+//! - the rim fit is pulled toward a handle as high as the rim (a frying pan's), so the pan
+//!   is grasped on its handle, 13.6 cm from its centre, and tips out;
+//! - the arm's links are not checked against fixtures (only the wrist's height over the
+//!   table, for a handle grasp).
 
 pub mod grasp;
 pub mod model;
 mod skills;
+pub mod trace;
+mod tuning;
 
 use crate::control::{Controller, Decision};
 use crate::obs::{Action, Observation};
@@ -35,6 +67,7 @@ use nsvla_compiler::diag::{Code, Diagnostic};
 use nsvla_compiler::ir::{Plan, Step};
 use nsvla_compiler::scene::model::Scene;
 use skills::Skill;
+use trace::{Event, Trace, TraceLevel};
 
 /// What a plan step asks the expert to do, with resolved names.
 #[derive(Clone, Debug, PartialEq)]
@@ -131,10 +164,19 @@ pub struct ScriptedExpert {
     prep: bool,
     /// Articulation steps redone after the plan finished.
     redone: Vec<usize>,
+    /// Control steps since the episode started.
+    steps: u32,
+    /// What the skills planned and saw (off unless asked for).
+    trace: Trace,
 }
 
 impl ScriptedExpert {
     pub fn new(scene: &Scene) -> ScriptedExpert {
+        ScriptedExpert::traced(scene, TraceLevel::Off)
+    }
+
+    /// An expert that records its trace at `level` (see [`trace`]).
+    pub fn traced(scene: &Scene, level: TraceLevel) -> ScriptedExpert {
         ScriptedExpert {
             scene: scene.clone(),
             tasks: Vec::new(),
@@ -146,7 +188,14 @@ impl ScriptedExpert {
             widened: None,
             prep: false,
             redone: Vec::new(),
+            steps: 0,
+            trace: Trace::new(level),
         }
+    }
+
+    /// The trace of the current (or last) episode.
+    pub fn trace(&self) -> &Trace {
+        &self.trace
     }
 
     /// Which of the plan's places onto the same target step `k` is, and how many there are.
@@ -171,7 +220,7 @@ impl ScriptedExpert {
     /// objects held by friction do not like jerks).
     fn smooth(&self, mut a: Action) -> Action {
         // Only speeding up is limited; slowing down is immediate (no overshoot).
-        const MAX_DELTA: f32 = 0.2;
+        use tuning::motion::MAX_ACTION_DELTA as MAX_DELTA;
         for k in 0..6 {
             let prev = self.last[k];
             let want = a[k];
@@ -210,7 +259,7 @@ impl ScriptedExpert {
 
     /// Before an open step of a drawer that the next steps put an object in: the move of
     /// that object out from under the drawer's way, if it is needed.
-    fn clear_ahead(&self, model: &Model) -> Option<skills::PickPlace> {
+    fn clear_ahead(&mut self, model: &Model) -> Option<skills::PickPlace> {
         let Some(Ok(Task::Open { target })) = self.tasks.get(self.pointer) else {
             return None;
         };
@@ -233,7 +282,7 @@ impl ScriptedExpert {
         if !into {
             return None;
         }
-        skills::Articulate::clear_from_under(&self.scene, model, target, object)
+        skills::Articulate::clear_from_under(&self.scene, model, target, object, &mut self.trace)
     }
 
     /// The first open/close/turn step whose threshold no longer holds and that has not been
@@ -262,6 +311,98 @@ impl ScriptedExpert {
         })
     }
 
+    /// Holding still with the gripper as it is, the plan pointer at `pointer`.
+    fn hold(&self, pointer: usize) -> Decision {
+        let mut a = [0.0; 7];
+        a[6] = self.last[6];
+        Decision { action: a, pointer }
+    }
+
+    /// With no skill active: start the one that comes next (a step redone after the plan,
+    /// a preparation of the step at the pointer, or that step itself), or hold still when
+    /// the plan is done or its step cannot be executed.
+    fn start_skill(&mut self, model: &Model) -> Option<Decision> {
+        if self.pointer >= self.tasks.len() {
+            // Plan finished: a drawer, door or knob that a later step knocked back past
+            // its threshold (the arm brushing a pulled-out drawer) is set again, once.
+            if let Some(k) = self.undone_articulation(model) {
+                self.redone.push(k);
+                self.skill = Some(Skill::new(
+                    self.tasks[k].clone().expect("checked"),
+                    &self.scene,
+                    model,
+                    self.held.clone(),
+                    (0, 1),
+                    None,
+                ));
+                self.prep = true;
+                return None;
+            }
+            // Plan finished: hold still, keep the gripper as it is.
+            return Some(self.hold(self.tasks.len().saturating_sub(1)));
+        }
+        if self.widened != Some(self.pointer) {
+            // An object about to be put into a drawer that is only partly pulled out:
+            // pull it out fully first (with the hand still free); likewise a door
+            // only just open in front of a cavity the object is slid into.
+            self.widened = Some(self.pointer);
+            if let Some(pp) = self.clear_ahead(model) {
+                self.skill = Some(Skill::PickPlace(Box::new(pp)));
+                self.prep = true;
+                return None;
+            }
+            if let Some((object, target)) = self.drawer_target_ahead() {
+                if let Some(art) =
+                    skills::Articulate::widen_drawer(&self.scene, model, &target, &object)
+                        .or_else(|| skills::Articulate::widen_door(&self.scene, model, &target))
+                {
+                    self.skill = Some(Skill::Articulate(art));
+                    self.prep = true;
+                    return None;
+                }
+            }
+        }
+        match &self.tasks[self.pointer] {
+            Ok(task) => {
+                let slot = self.slot_of(self.pointer);
+                let next = self
+                    .tasks
+                    .get(self.pointer + 1)
+                    .and_then(|t| t.as_ref().ok());
+                self.skill = Some(Skill::new(
+                    task.clone(),
+                    &self.scene,
+                    model,
+                    self.held.clone(),
+                    slot,
+                    next,
+                ));
+                None
+            }
+            Err(_) => {
+                self.status.gave_up = Some(self.pointer);
+                Some(self.hold(self.pointer))
+            }
+        }
+    }
+
+    /// Record every object's observed pose.
+    fn trace_objects(&mut self, model: &Model) {
+        for (k, e) in model.entities.iter().enumerate() {
+            if !e.fixture {
+                let (lo, hi) = model.aabb(k);
+                self.trace.emit(|| Event::Object {
+                    phase: self.status.phase,
+                    name: e.name.clone(),
+                    pos: model.poses[k].translation.vector.into(),
+                    lo: lo.into(),
+                    hi: hi.into(),
+                    tilt: (model.poses[k].rotation * nalgebra::Vector3::z()).z.acos(),
+                });
+            }
+        }
+    }
+
     /// Diagnostics for plan steps the expert cannot execute.
     pub fn plan_errors(&self) -> Vec<Diagnostic> {
         self.tasks
@@ -282,107 +423,31 @@ impl Controller for ScriptedExpert {
         self.widened = None;
         self.prep = false;
         self.redone.clear();
+        self.steps = 0;
+        self.trace.restart();
     }
 
     fn act(&mut self, obs: &Observation) -> Decision {
         let model = Model::new(&self.scene, obs);
-        if std::env::var_os("NSVLA_EXPERT_DEBUG_OBJS").is_some() {
-            for (k, e) in model.entities.iter().enumerate() {
-                if !e.fixture {
-                    let p = model.poses[k].translation.vector;
-                    let (lo, hi) = model.aabb(k);
-                    eprintln!(
-                        "obj {} {} pos {:.3?} lo {:.3?} hi {:.3?} tilt {:.3}",
-                        self.status.phase,
-                        e.name,
-                        p.as_slice(),
-                        lo.as_slice(),
-                        hi.as_slice(),
-                        (model.poses[k].rotation * nalgebra::Vector3::z()).z.acos()
-                    );
-                }
-            }
+        self.trace.at_step(self.steps);
+        self.steps += 1;
+        if self.trace.objects() {
+            self.trace_objects(&model);
         }
         loop {
-            if self.pointer >= self.tasks.len() && self.skill.is_none() {
-                // Plan finished: a drawer, door or knob that a later step knocked back past
-                // its threshold (the arm brushing a pulled-out drawer) is set again, once.
-                if let Some(k) = self.undone_articulation(&model) {
-                    self.redone.push(k);
-                    self.skill = Some(Skill::new(
-                        self.tasks[k].clone().expect("checked"),
-                        &self.scene,
-                        &model,
-                        self.held.clone(),
-                        (0, 1),
-                        None,
-                    ));
-                    self.prep = true;
-                }
-            }
-            if self.pointer >= self.tasks.len() && self.skill.is_none() {
-                // Plan finished: hold still, keep the gripper as it is.
-                let mut a = [0.0; 7];
-                a[6] = self.last[6];
-                return Decision {
-                    action: a,
-                    pointer: self.tasks.len().saturating_sub(1),
-                };
-            }
-            if self.skill.is_none()
-                && self.pointer < self.tasks.len()
-                && self.widened != Some(self.pointer)
-            {
-                // An object about to be put into a drawer that is only partly pulled out:
-                // pull it out fully first (with the hand still free); likewise a door
-                // only just open in front of a cavity the object is slid into.
-                self.widened = Some(self.pointer);
-                if let Some(pp) = self.clear_ahead(&model) {
-                    self.skill = Some(Skill::PickPlace(Box::new(pp)));
-                    self.prep = true;
-                } else if let Some((object, target)) = self.drawer_target_ahead() {
-                    if let Some(art) =
-                        skills::Articulate::widen_drawer(&self.scene, &model, &target, &object)
-                            .or_else(|| {
-                                skills::Articulate::widen_door(&self.scene, &model, &target)
-                            })
-                    {
-                        self.skill = Some(Skill::Articulate(art));
-                        self.prep = true;
-                    }
-                }
-            }
-            if self.skill.is_none() && self.pointer < self.tasks.len() {
-                match &self.tasks[self.pointer] {
-                    Ok(task) => {
-                        let slot = self.slot_of(self.pointer);
-                        let next = self
-                            .tasks
-                            .get(self.pointer + 1)
-                            .and_then(|t| t.as_ref().ok());
-                        self.skill = Some(Skill::new(
-                            task.clone(),
-                            &self.scene,
-                            &model,
-                            self.held.clone(),
-                            slot,
-                            next,
-                        ))
-                    }
-                    Err(_) => {
-                        self.status.gave_up = Some(self.pointer);
-                        let mut a = [0.0; 7];
-                        a[6] = self.last[6];
-                        return Decision {
-                            action: a,
-                            pointer: self.pointer,
-                        };
-                    }
+            if self.skill.is_none() {
+                if let Some(hold) = self.start_skill(&model) {
+                    return hold;
                 }
             }
             let skill = self.skill.as_mut().expect("set above");
-            let out = skill.step(&self.scene, &model);
-            self.status.phase = skill.phase_name();
+            let out = skill.step(&self.scene, &model, &mut self.trace);
+            let phase = skill.phase_name();
+            if self.trace.on() && phase != self.status.phase {
+                let plan_step = self.pointer;
+                self.trace.emit(|| Event::Phase { plan_step, phase });
+            }
+            self.status.phase = phase;
             self.status.retries = skill.retries();
             match out {
                 skills::Out::Act(a) => {
@@ -409,12 +474,7 @@ impl Controller for ScriptedExpert {
                 }
                 skills::Out::Dropped | skills::Out::GiveUp => {
                     self.status.gave_up = Some(self.pointer);
-                    let mut a = [0.0; 7];
-                    a[6] = self.last[6];
-                    return Decision {
-                        action: a,
-                        pointer: self.pointer,
-                    };
+                    return self.hold(self.pointer);
                 }
             }
         }

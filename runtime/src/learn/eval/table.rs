@@ -52,4 +52,3 @@ pub fn table(r: &EvalReport) -> String {
     }
     s
 }
-
