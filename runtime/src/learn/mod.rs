@@ -4,5 +4,6 @@
 
 pub mod demo;
 pub mod eval;
+pub mod progress;
 pub mod record;
 pub mod train;

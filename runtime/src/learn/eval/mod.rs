@@ -158,23 +158,20 @@ fn summarise(name: &str, tasks: &[&TaskResult]) -> SuiteResult {
     }
 }
 
-/// Evaluates `agent` on `tasks`.
-pub fn evaluate(agent: &Agent, tasks: &[TaskSpec], cfg: &EvalConfig, progress: bool) -> EvalReport {
-    let started = std::time::Instant::now();
+/// Runs every (task, episode) job on the worker threads; outcomes in job order.
+fn run_jobs(
+    agent: &Agent,
+    tasks: &[TaskSpec],
+    cfg: &EvalConfig,
+    progress: bool,
+) -> Vec<EpisodeOutcome> {
     let jobs: Vec<(usize, usize)> = (0..tasks.len())
         .flat_map(|t| (0..cfg.episodes).map(move |j| (t, j)))
         .collect();
-    let bar = if progress {
-        indicatif::ProgressBar::new(jobs.len() as u64)
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} eval [{bar:30}] {pos}/{len} episodes {elapsed_precise} eta {eta} {msg}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-        .progress_chars("=> "),
+    let bar = crate::learn::progress::bar(
+        progress,
+        jobs.len() as u64,
+        "{spinner} eval [{bar:30}] {pos}/{len} episodes {elapsed_precise} eta {eta} {msg}",
     );
     let successes = AtomicUsize::new(0);
     let outcomes = nsvla_support::par::map(cfg.threads, &jobs, |&(t, j)| {
@@ -210,58 +207,56 @@ pub fn evaluate(agent: &Agent, tasks: &[TaskSpec], cfg: &EvalConfig, progress: b
         out
     });
     bar.finish_and_clear();
-    let mut results = outcomes.into_iter();
-    let mut task_results = Vec::new();
-    for spec in tasks {
-        let episodes: Vec<EpisodeOutcome> = (0..cfg.episodes)
-            .map(|_| results.next().expect("one outcome per job"))
-            .collect();
-        let n = episodes.len().max(1) as f64;
-        task_results.push(TaskResult {
-            suite: spec.suite.clone(),
-            task: spec.task.clone(),
-            instruction: spec.instruction.clone(),
-            plan: spec
-                .plan
-                .as_ref()
-                .map(|p| {
-                    p.steps
-                        .iter()
-                        .map(|s| {
-                            format!(
-                                "{}({})",
-                                s.op,
-                                s.args
-                                    .values()
-                                    .filter_map(|v| v.as_str())
-                                    .collect::<Vec<_>>()
-                                    .join(", ")
-                            )
-                        })
-                        .collect()
-                })
-                .unwrap_or_default(),
-            compile_error: spec.plan.as_ref().err().cloned(),
-            success_rate: episodes.iter().filter(|e| e.success).count() as f64 / n,
-            pscr: episodes.iter().map(|e| e.pscr).sum::<f64>() / n,
-            mean_steps: episodes.iter().map(|e| e.steps as f64).sum::<f64>() / n,
-            episodes,
-        });
+    outcomes
+}
+
+/// A plan as `op(arg, ...)` lines.
+fn plan_text(plan: &Plan) -> Vec<String> {
+    plan.steps
+        .iter()
+        .map(|s| {
+            let args: Vec<&str> = s.args.values().filter_map(|v| v.as_str()).collect();
+            format!("{}({})", s.op, args.join(", "))
+        })
+        .collect()
+}
+
+fn task_result(spec: &TaskSpec, episodes: Vec<EpisodeOutcome>) -> TaskResult {
+    let n = episodes.len().max(1) as f64;
+    TaskResult {
+        suite: spec.suite.clone(),
+        task: spec.task.clone(),
+        instruction: spec.instruction.clone(),
+        plan: spec.plan.as_ref().map(plan_text).unwrap_or_default(),
+        compile_error: spec.plan.as_ref().err().cloned(),
+        success_rate: episodes.iter().filter(|e| e.success).count() as f64 / n,
+        pscr: episodes.iter().map(|e| e.pscr).sum::<f64>() / n,
+        mean_steps: episodes.iter().map(|e| e.steps as f64).sum::<f64>() / n,
+        episodes,
     }
+}
+
+/// Evaluates `agent` on `tasks`.
+pub fn evaluate(agent: &Agent, tasks: &[TaskSpec], cfg: &EvalConfig, progress: bool) -> EvalReport {
+    let started = std::time::Instant::now();
+    let mut results = run_jobs(agent, tasks, cfg, progress).into_iter();
+    let task_results: Vec<TaskResult> = tasks
+        .iter()
+        .map(|spec| {
+            let episodes = (0..cfg.episodes)
+                .map(|_| results.next().expect("one outcome per job"))
+                .collect();
+            task_result(spec, episodes)
+        })
+        .collect();
     let mut suite_names: Vec<String> = task_results.iter().map(|t| t.suite.clone()).collect();
-    suite_names.dedup();
     suite_names.sort();
     suite_names.dedup();
     let suites = suite_names
         .iter()
         .map(|s| {
-            summarise(
-                s,
-                &task_results
-                    .iter()
-                    .filter(|t| &t.suite == s)
-                    .collect::<Vec<_>>(),
-            )
+            let of: Vec<&TaskResult> = task_results.iter().filter(|t| &t.suite == s).collect();
+            summarise(s, &of)
         })
         .collect();
     let overall = summarise("all", &task_results.iter().collect::<Vec<_>>());

@@ -2,11 +2,24 @@
 
 use super::{EvalReport, SuiteResult};
 use nsvla_compiler::diag::{Code, Diagnostic};
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+type Chart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The series legend, boxed on white.
+fn legend<'a>(chart: &mut Chart<'a, 'a>) -> Result<(), String> {
+    chart
+        .configure_series_labels()
+        .border_style(BLACK)
+        .background_style(WHITE.mix(0.8))
+        .draw()
+        .map_err(|e| e.to_string())
+}
 
 /// Draws the report into a PNG at `path`.
 pub fn plot(r: &EvalReport, path: &Path) -> Result<(), Diagnostic> {
@@ -79,12 +92,7 @@ fn suites_chart(r: &EvalReport, left: &Area) -> Result<(), String> {
         .map_err(|e| err(&e))?
         .label("PSCR")
         .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], pscr_color.filled()));
-    chart
-        .configure_series_labels()
-        .border_style(BLACK)
-        .background_style(WHITE.mix(0.8))
-        .draw()
-        .map_err(|e| err(&e))?;
+    legend(&mut chart)?;
 
     Ok(())
 }
@@ -138,11 +146,6 @@ fn tasks_chart(r: &EvalReport, right: &Area) -> Result<(), String> {
             .label(s.suite.clone())
             .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], c.filled()));
     }
-    tchart
-        .configure_series_labels()
-        .border_style(BLACK)
-        .background_style(WHITE.mix(0.8))
-        .draw()
-        .map_err(|e| err(&e))?;
+    legend(&mut tchart)?;
     Ok(())
 }

@@ -70,17 +70,10 @@ pub fn append_log(path: &Path, line: &LogLine) -> Result<(), Diagnostic> {
 
 /// A progress bar over `epochs` (hidden unless `visible`).
 pub fn progress_bar(visible: bool, epochs: usize, done: usize) -> indicatif::ProgressBar {
-    let bar = if visible {
-        indicatif::ProgressBar::new(epochs as u64)
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} train [{bar:30}] {pos}/{len} epochs {elapsed_precise} eta {eta} {msg}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-        .progress_chars("=> "),
+    let bar = crate::learn::progress::bar(
+        visible,
+        epochs as u64,
+        "{spinner} train [{bar:30}] {pos}/{len} epochs {elapsed_precise} eta {eta} {msg}",
     );
     bar.set_position(done as u64);
     bar
