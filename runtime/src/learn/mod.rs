@@ -5,5 +5,6 @@
 pub mod demo;
 pub mod eval;
 pub mod finetune;
+pub mod progress;
 pub mod record;
 pub mod train;
