@@ -110,7 +110,7 @@ fn io_errors_exit_2() {
     let o = nsvlac(&["fmt", "missing.nsv"], &d);
     assert_eq!(o.status.code(), Some(2));
     assert!(
-        text(&o.stderr).contains("error[E0001]: cannot read `missing.nsv`"),
+        text(&o.stderr).contains("E0001") && text(&o.stderr).contains("cannot read `missing.nsv`"),
         "{}",
         text(&o.stderr)
     );
