@@ -399,11 +399,7 @@ fn each_batch_line_is_what_one_compile_prints_for_it_in_input_order_for_any_thre
         args.push(instruction);
         let single = nsvlac(&args, None);
         let line: serde_json::Value = serde_json::from_slice(got).expect("a JSON line");
-        assert_eq!(
-            line,
-            json(&single),
-            "{instruction} in {scene:?}"
-        );
+        assert_eq!(line, json(&single), "{instruction} in {scene:?}");
     }
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -40,7 +40,7 @@ fn bench(c: &mut Criterion) {
                 .sum::<usize>()
         })
     });
-    let parser = instr::Parser::new(&std.vocab.lexicon);
+    let parser = instr::Parser::new(&std.vocab);
     let prepared: Vec<_> = texts
         .iter()
         .map(|t| {

@@ -51,7 +51,7 @@ fn bench<M: Measurement + 'static>(c: &mut Criterion<M>, group: &str) {
     let instructions = libero_instructions();
     assert_eq!(instructions.len(), 40);
     let vocab = &nsvla_compiler::stdlib::get().vocab;
-    let parser = instr::Parser::new(&vocab.lexicon);
+    let parser = instr::Parser::new(&vocab);
     let source = SourceId(0);
     let mut g = c.benchmark_group(group);
     g.throughput(Throughput::Elements(instructions.len() as u64));
@@ -79,7 +79,7 @@ fn bench<M: Measurement + 'static>(c: &mut Criterion<M>, group: &str) {
     });
     g.finish();
     c.bench_function(&format!("{group}/Parser::new"), |b| {
-        b.iter(|| black_box(instr::Parser::new(&vocab.lexicon)))
+        b.iter(|| black_box(instr::Parser::new(&vocab)))
     });
 }
 

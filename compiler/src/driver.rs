@@ -84,7 +84,7 @@ impl std::fmt::Debug for Session {
 pub fn stdlib_parser() -> Arc<instr::Parser> {
     static PARSER: OnceLock<Arc<instr::Parser>> = OnceLock::new();
     PARSER
-        .get_or_init(|| Arc::new(instr::Parser::new(&stdlib::get().vocab.lexicon)))
+        .get_or_init(|| Arc::new(instr::Parser::new(&stdlib::get().vocab)))
         .clone()
 }
 
@@ -148,7 +148,7 @@ impl Session {
         let i = stdlib::FILES.iter().position(|(f, _)| *f == name)?;
         let std = stdlib::load_files(&stdlib::FILES[..i]).ok()?;
         Some(Session {
-            parser: Arc::new(instr::Parser::new(&std.vocab.lexicon)),
+            parser: Arc::new(instr::Parser::new(&std.vocab)),
             words: Arc::new(ground::WordClasses::from_vocab(&std.vocab)),
             vocab_id: NEXT_VOCAB_ID.fetch_add(1, Ordering::Relaxed),
             sources: std.sources,
@@ -269,7 +269,7 @@ impl Session {
         self.vocab_id = NEXT_VOCAB_ID.fetch_add(1, Ordering::Relaxed);
         self.words = Arc::new(ground::WordClasses::from_vocab(&self.vocab));
         if self.vocab.lexicon != before {
-            self.parser = Arc::new(instr::Parser::new(&self.vocab.lexicon));
+            self.parser = Arc::new(instr::Parser::new(&self.vocab));
         }
         diags
     }

@@ -11,8 +11,9 @@
 //! one session per chunk), so the output does not depend on the number of threads. The
 //! declarations of a `.nsv` scene extend the vocabulary of the whole batch (as they would
 //! extend one session), which a batch of LIBERO or stdlib-only scenes never notices.
-//! Exit code: the worst of the lines (0 all compiled, 1 some line has errors), 2 when the
-//! file cannot be read.
+//! Exit code: the worst of the lines (0 all compiled, 1 some line has errors, including a
+//! line whose scene file cannot be read: that is the line's fault, not the batch's), 2 when
+//! the batch file itself cannot be read.
 
 use super::{exit_for, fail, Exit};
 use nsvla_compiler::diag::{render, Code, Diagnostic, SourceId, Sources};
@@ -108,7 +109,7 @@ fn one(
 
 /// What `compile --format json` prints for a compilation, on one line.
 fn compiled(out: &Compilation, sources: &Sources) -> (String, Exit) {
-    let exit = match exit_for(&out.diagnostics) {
+    let exit = match line_exit(&out.diagnostics) {
         Exit::Ok if out.plan.is_none() => Exit::InputErrors,
         e => e,
     };
@@ -120,11 +121,20 @@ fn compiled(out: &Compilation, sources: &Sources) -> (String, Exit) {
 
 fn failure(diags: &[Diagnostic], sources: &Sources) -> (String, Exit) {
     let v = json!({"plan": null, "diagnostics": render::to_json(diags, sources)});
-    let exit = match exit_for(diags) {
+    let exit = match line_exit(diags) {
         Exit::Ok => Exit::InputErrors,
         e => e,
     };
     (v.to_string(), exit)
+}
+
+/// The exit code a line contributes: as `compile` would exit, except that an I/O error
+/// (the line's scene file is missing) is bad input of that line (1), not of the batch (2).
+fn line_exit(diags: &[Diagnostic]) -> Exit {
+    match exit_for(diags) {
+        Exit::Usage => Exit::InputErrors,
+        e => e,
+    }
 }
 
 /// A scene as `compile --scene` loads it (the default scene for `None`).

@@ -56,6 +56,11 @@ pub struct Complement {
     pub span: Span,
     /// `None` only for a relation that may stand alone (a lexicon particle too: "inside").
     pub np: Option<NounPhrase>,
+    /// Re-read from a complex relation ("to the front of the stove" as "to" + "the front of
+    /// the stove"): the noun phrase names a part of its reference, so the complement fills
+    /// only a parameter that takes a place. Not part of the serialised syntax tree.
+    #[serde(skip)]
+    pub part: bool,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]

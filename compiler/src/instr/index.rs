@@ -4,7 +4,7 @@
 //! none of it.
 
 use super::lexer::{self, Kind, Lexed};
-use crate::vocab::{FrameItem, Lexicon, WordClass};
+use crate::vocab::{FrameItem, Lexicon, Vocabulary, WordClass};
 use foldhash::fast::FixedState;
 use std::collections::HashMap;
 
@@ -130,8 +130,16 @@ pub struct Entry {
 pub enum Item {
     /// The direct object fills this parameter.
     Obj(String),
-    /// A complement of this relation class; its noun phrase fills the parameter.
-    Rel { class: String, param: String },
+    /// A complement of this relation class; its noun phrase fills the parameter. `place`:
+    /// the parameter takes a place (a type in [`PLACE_TYPES`]), so a re-read complex
+    /// relation ("to" + "the front of the stove", which names a part of the stove) may fill
+    /// it; a container parameter never takes one ("slide the plate in front of the stove" is
+    /// not `push_in` into "front of the stove").
+    Rel {
+        class: String,
+        param: String,
+        place: bool,
+    },
     /// A particle (or a bare relation) of this class must appear.
     Bare(String),
     /// A complement whose relation is the keyword parameter `kw`; its noun phrase fills
@@ -167,7 +175,8 @@ pub struct Index {
 }
 
 impl Index {
-    pub fn new(lex: &Lexicon) -> Index {
+    pub fn new(vocab: &Vocabulary) -> Index {
+        let lex = &vocab.lexicon;
         let mut ix = Index {
             word_ids: Map::default(),
             edges: Map::default(),
@@ -187,7 +196,7 @@ impl Index {
         ix.add_words(lex, &mut scratch);
         ix.add_decompositions(lex, &mut scratch);
         ix.assign_tags();
-        ix.add_frames(lex);
+        ix.add_frames(vocab);
         ix
     }
 
@@ -341,12 +350,21 @@ impl Index {
     }
 
     /// The frames' shapes, by verb class.
-    fn add_frames(&mut self, lex: &Lexicon) {
-        for f in &lex.frames {
+    fn add_frames(&mut self, vocab: &Vocabulary) {
+        for f in &vocab.lexicon.frames {
+            let mut items = shape_of(&f.pattern);
+            for item in &mut items {
+                if let Item::Rel { param, place, .. } = item {
+                    *place = vocab
+                        .primitive(&f.op)
+                        .and_then(|p| p.params.iter().find(|q| q.name == *param))
+                        .is_some_and(|q| q.types.iter().any(|t| PLACE_TYPES.contains(&t.as_str())));
+                }
+            }
             let shape = FrameShape {
                 op: f.op.clone(),
                 verb: f.verb.clone(),
-                items: shape_of(&f.pattern),
+                items,
             };
             self.frames_by_verb
                 .entry(f.verb.clone())
@@ -553,6 +571,11 @@ fn tag_of(e: &Entry, classes: &TagClasses) -> u8 {
 }
 
 /// The shape of a frame pattern (see [`Item`]).
+/// The types of a parameter that names a place: a part of a thing ("the front of the
+/// stove", "the top of the cabinet") can fill it.
+pub const PLACE_TYPES: &[&str] = &["Surface", "Region"];
+
+/// A frame pattern as items (the `place` flags are set by [`Index::new`]).
 pub fn shape_of(pattern: &[FrameItem]) -> Vec<Item> {
     let mut items = Vec::new();
     let mut i = 0;
@@ -563,6 +586,7 @@ pub fn shape_of(pattern: &[FrameItem]) -> Vec<Item> {
                 items.push(Item::Rel {
                     class: c.clone(),
                     param: p.clone(),
+                    place: false,
                 });
                 i += 2;
             }

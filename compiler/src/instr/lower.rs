@@ -205,10 +205,14 @@ where
                 prim.param(p)?;
                 b.binds.push((p, np_value(&clause.object, None)));
             }
-            Item::Rel { class, param } => {
+            Item::Rel {
+                class,
+                param,
+                place,
+            } => {
                 prim.param(param)?;
                 let c = comps.get(ci)?;
-                if &c.relation != class {
+                if &c.relation != class || (c.part && !place) {
                     return None;
                 }
                 b.binds.push((param, np_value(&c.np, Some(&c.relation))));
@@ -279,7 +283,9 @@ fn render_frame(ix: &Index, verb: &str, f: &FrameShape) -> String {
         s.push(' ');
         match item {
             Item::Obj(p) | Item::Kw(p) => s.push_str(&format!("<{p}>")),
-            Item::Rel { class, param } => s.push_str(&format!("{} <{param}>", phrase(ix, class))),
+            Item::Rel { class, param, .. } => {
+                s.push_str(&format!("{} <{param}>", phrase(ix, class)))
+            }
             Item::Bare(class) => s.push_str(&phrase(ix, class)),
             Item::KwRel { kw, np } => s.push_str(&format!("<{kw}> <{np}>")),
         }

@@ -90,7 +90,7 @@ mod parser;
 pub use parser::MAX_TOKENS;
 
 use crate::diag::{Diagnostic, SourceId};
-use crate::vocab::{Lexicon, Vocabulary};
+use crate::vocab::Vocabulary;
 
 /// A lexicon compiled for parsing and lowering. Build it once per lexicon.
 #[derive(Debug)]
@@ -99,9 +99,11 @@ pub struct Parser {
 }
 
 impl Parser {
-    pub fn new(lexicon: &Lexicon) -> Parser {
+    /// The parser of `vocab`'s lexicon (its frames' parameter types come from the
+    /// vocabulary's primitives).
+    pub fn new(vocab: &Vocabulary) -> Parser {
         Parser {
-            index: index::Index::new(lexicon),
+            index: index::Index::new(vocab),
         }
     }
 

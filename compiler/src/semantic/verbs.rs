@@ -119,13 +119,18 @@ pub fn verb_route(
     if assumed.is_empty() {
         return None;
     }
-    let mut lexicon = vocab.lexicon.clone();
+    let mut extended = vocab.clone();
     for (_, word, class, _) in &assumed {
-        if let Some(c) = lexicon.verbs.iter_mut().find(|c| &c.class == class) {
+        if let Some(c) = extended
+            .lexicon
+            .verbs
+            .iter_mut()
+            .find(|c| &c.class == class)
+        {
             c.phrases.push(word.clone());
         }
     }
-    let parser = Arc::new(Parser::new(&lexicon));
+    let parser = Arc::new(Parser::new(&extended));
     let (syntax, mut new_diags) = parser.parse(text, source);
     let spans: Vec<Span> = assumed
         .iter()

@@ -187,6 +187,7 @@ impl P<'_, '_> {
                 relation: rel,
                 span: s.clone(),
                 np: Some(np),
+                part: false,
             });
         }
         assert_eq!(self.next(), "]", "unclosed description");

@@ -219,13 +219,14 @@ impl<'a> TreeBuilder<'a> {
         for item in &f.items {
             match item {
                 Item::Obj(_) => {}
-                Item::Rel { class, .. } => {
+                Item::Rel { class, place, .. } => {
                     let &k = sel.get(ci)?;
                     let c = &comps[k];
                     if self.relation_class(c.rel) == class {
                         ci += 1;
                         specific += 1;
                     } else if reanalyse
+                        && *place
                         && c.np.is_some()
                         && self.lead_class(c.rel) == Some(class.as_str())
                     {
@@ -279,6 +280,7 @@ impl<'a> TreeBuilder<'a> {
             relation: self.relation_class(c.rel).to_string(),
             span: self.span(c.rel),
             np: c.np,
+            part: false,
         }
     }
 
@@ -315,6 +317,7 @@ impl<'a> TreeBuilder<'a> {
                 relation: class::OF.to_string(),
                 span: of_word.span,
                 np: c.np,
+                part: false,
             }],
         };
         let lead = self.lex_word(first);
@@ -322,6 +325,7 @@ impl<'a> TreeBuilder<'a> {
             relation: self.ix.class_name(d.lead_class).to_string(),
             span: lead.span,
             np: Some(NounPhrase::Description(desc)),
+            part: true,
         }
     }
 }

@@ -100,6 +100,7 @@ impl<'a> TreeBuilder<'a> {
                     relation: self.relation_class(of2).to_string(),
                     span: self.span(of2),
                     np: Some(inner),
+                    part: false,
                 };
                 match &mut np {
                     NounPhrase::Description(d) => push_relative(d, c),
@@ -113,6 +114,7 @@ impl<'a> TreeBuilder<'a> {
                 relation: self.relation_class(of).to_string(),
                 span: self.span(of),
                 np: Some(inner),
+                part: false,
             };
             push_relative(&mut base, c);
         }
@@ -208,6 +210,7 @@ impl<'a> TreeBuilder<'a> {
                     relation: "of".to_string(),
                     span: self.span(itok),
                     np: Some(NounPhrase::Description(inner)),
+                    part: false,
                 });
             }
             owner = Some((o, tok));
@@ -220,6 +223,7 @@ impl<'a> TreeBuilder<'a> {
                     relation: "of".to_string(),
                     span: self.span(tok),
                     np: Some(NounPhrase::Description(o)),
+                    part: false,
                 },
             );
         }
