@@ -90,7 +90,7 @@ fn the_json_report_lists_every_failing_line_with_what_was_expected_and_got() {
     assert_eq!(refused["codes"], serde_json::json!(["E0102"]));
     assert_eq!(
         refused["instruction"],
-        "the bowl should be put on the plate"
+        "the bowl and the plate please"
     );
     let wrong = &fails[1];
     assert_eq!(wrong["outcome"], "wrong");
@@ -116,7 +116,7 @@ fn failing_lines_are_listed_in_text_only_when_asked() {
     assert!(!quiet.contains("REFUSED"), "{quiet}");
     let loud = text(&nsvlac(&["devset", "--suite", MINI, "--failures"]).stdout);
     assert!(
-        loud.contains("REFUSED plate.refused [level 1] the bowl should be put on the plate"),
+        loud.contains("REFUSED plate.refused [level 1] the bowl and the plate please"),
         "{loud}"
     );
     assert!(

@@ -94,7 +94,7 @@ fn a_noun_phrase_nothing_fits_by_its_words_is_grounded_by_the_route_with_a_warni
     if !have_model() {
         return;
     }
-    let out = compile("pick up the skillet", KITCHEN3, None);
+    let out = compile("pick up the fryingpan", KITCHEN3, None);
     assert!(
         out.status.success(),
         "{}",
