@@ -88,10 +88,7 @@ fn the_json_report_lists_every_failing_line_with_what_was_expected_and_got() {
     assert_eq!(refused["outcome"], "refused");
     assert_eq!(refused["got"], serde_json::Value::Null);
     assert_eq!(refused["codes"], serde_json::json!(["E0102"]));
-    assert_eq!(
-        refused["instruction"],
-        "the bowl and the plate please"
-    );
+    assert_eq!(refused["instruction"], "the bowl and the plate please");
     let wrong = &fails[1];
     assert_eq!(wrong["outcome"], "wrong");
     assert_eq!(

@@ -117,22 +117,27 @@ fn a_noun_phrase_nothing_fits_by_its_words_is_grounded_by_the_route_with_a_warni
 }
 
 #[test]
-fn an_unknown_verb_is_read_as_the_nearest_verb_class_with_a_warning() {
+fn an_unknown_verb_the_route_is_unsure_of_stays_an_error_with_its_best_verb_classes_in_a_note() {
     if !have_model() {
         return;
     }
-    let out = compile("pop the moka pot on the stove", KITCHEN3, None);
+    // "plonk" is in no lexicon or WordNet entry, and its nearest verb classes are close
+    // together and far below the accept score: refused, with what the route considered.
+    let out = compile("plonk the moka pot on the stove", KITCHEN3, None);
+    assert_eq!(out.status.code(), Some(1));
+    let v = json(&out.stdout);
+    assert!(v["plan"].is_null(), "{v}");
+    let e = v["diagnostics"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|d| d["code"] == "E0101")
+        .unwrap_or_else(|| panic!("no E0101 in {v}"));
+    let text = e.to_string();
     assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stdout)
+        text.contains("semantic route") && text.contains("not assumed"),
+        "{text}"
     );
-    let s = steps(&json(&out.stdout));
-    assert!(
-        s.contains(&"place_on moka_pot_1 flat_stove_1_cook_region".to_string()),
-        "{s:?}"
-    );
-    assert!(codes(&json(&out.stderr)).contains(&"W0203".to_string()));
 }
 
 #[test]
