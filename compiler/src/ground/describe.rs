@@ -55,7 +55,76 @@ impl<'a> World<'a> {
     /// Match a description against the scene: words, relatives, preferences, positions,
     /// ordinal. Errors (nothing fits, a relative that rules everything out) are reported
     /// and give `Err(())`.
+    ///
+    /// A pseudo-partitive ("the can of alphabet soup", "a bottle of wine", "two boxes of
+    /// cookies": a package noun, then `of` and a noun phrase without a determiner) names
+    /// what is packaged: it is matched as "alphabet soup", then as "alphabet soup can", and
+    /// read as written ("the can" owned by "alphabet soup") only when neither fits.
     pub fn match_description(
+        &self,
+        d: &Description,
+        rep: &mut Reporter,
+        resolve_rel: &mut RelResolver<'_, 'a>,
+    ) -> Result<Matched, ()> {
+        for reading in self.pseudo_partitive(d) {
+            let mut scratch = Reporter {
+                source: rep.source,
+                spans: rep.spans,
+                diags: Vec::new(),
+            };
+            if let Ok(m) = self.match_as_written(&reading, &mut scratch, resolve_rel) {
+                rep.diags.extend(scratch.diags);
+                return Ok(m);
+            }
+        }
+        self.match_as_written(d, rep, resolve_rel)
+    }
+
+    /// The readings of a pseudo-partitive `d` (none when it is not one): the packaged
+    /// noun phrase alone, then with the package noun as its head.
+    fn pseudo_partitive(&self, d: &Description) -> Vec<Description> {
+        let ws = split_of(d);
+        if ws.words.is_empty() || !ws.words.iter().all(|w| self.words.is_package(&w.text)) {
+            return Vec::new();
+        }
+        let head: Vec<Word> = ws.words.iter().map(|w| (*w).clone()).collect();
+        let (inner_words, inner_relatives, others): (Vec<Word>, Vec<Complement>, Vec<Complement>) =
+            if !ws.of_tail.is_empty() {
+                (
+                    ws.of_tail.iter().map(|w| (*w).clone()).collect(),
+                    Vec::new(),
+                    d.relatives.clone(),
+                )
+            } else {
+                let Some(k) = d.relatives.iter().position(|c| {
+                    c.relation == "of"
+                        && matches!(&c.np, Some(NounPhrase::Description(x)) if x.determiner.is_none() && x.quantifier.is_none())
+                }) else {
+                    return Vec::new();
+                };
+                let Some(NounPhrase::Description(x)) = &d.relatives[k].np else {
+                    return Vec::new();
+                };
+                let mut others = d.relatives.clone();
+                others.remove(k);
+                (x.words.clone(), x.relatives.clone(), others)
+            };
+        let reading = |words: Vec<Word>| Description {
+            span: d.span.clone(),
+            determiner: d.determiner.clone(),
+            quantifier: d.quantifier,
+            ordinal: d.ordinal.clone(),
+            plural: d.plural,
+            words,
+            relatives: inner_relatives.iter().chain(&others).cloned().collect(),
+        };
+        let mut with_head = inner_words.clone();
+        with_head.extend(head);
+        vec![reading(inner_words), reading(with_head)]
+    }
+
+    /// [`Self::match_description`] of `d` read as written.
+    fn match_as_written(
         &self,
         d: &Description,
         rep: &mut Reporter,
@@ -381,7 +450,7 @@ impl<'a> World<'a> {
             }
             for (rel, sets, _, _) in rels {
                 let dir_words: Vec<&str> = match *rel {
-                    "of" | "at" | "from" | "on" | "in" => vec![],
+                    "of" | "at" | "from" | "off" | "on" | "in" => vec![],
                     "next_to" => vec!["next"],
                     "between" => vec!["between"],
                     r => match Dir::of_relation(r) {

@@ -85,7 +85,7 @@ pub fn filter_relation(
 ) -> Option<Vec<Candidate>> {
     let refs: Vec<String> = sets.iter().flatten().cloned().collect();
     let out = match rel {
-        "on" | "in" | "at" | "from" => located(w, rel, cands, &refs),
+        "on" | "in" | "at" | "from" | "off" => located(w, rel, cands, &refs),
         // "the top layer of the drawer": the drawer may have resolved to the cabinet's
         // drawers, so the regions' owners count as the reference too.
         "of" => keep_if(

@@ -213,6 +213,9 @@ pub struct WordClasses {
     /// `word held = ...`: words that fit only what the hand holds at the start ("held",
     /// "in your hand"), read against the scene's `Holding` atoms.
     pub held: BTreeSet<String>,
+    /// `word package = ...`: nouns of packaging and measure ("can", "box", "bottle"): "the
+    /// can of alphabet soup" names the soup (see `World::match_description`).
+    pub packages: BTreeSet<String>,
     /// Relation classes some category's region declares it is named by (`relation under`):
     /// said of an entity, they mean that region of it.
     pub region_relations: BTreeSet<String>,
@@ -244,6 +247,7 @@ impl WordClasses {
             positions,
             generic: class("generic_noun"),
             held: class("held"),
+            packages: class("package"),
             region_relations: v
                 .categories
                 .iter()
@@ -254,6 +258,14 @@ impl WordClasses {
     }
     pub fn is_position(&self, w: &str) -> bool {
         self.positions.contains(w) && dir_of_word(w).is_some()
+    }
+    /// A packaging or measure noun, singular or plural ("can", "boxes").
+    pub fn is_package(&self, w: &str) -> bool {
+        self.packages.contains(w)
+            || w.strip_suffix("es")
+                .is_some_and(|s| self.packages.contains(s))
+            || w.strip_suffix('s')
+                .is_some_and(|s| self.packages.contains(s))
     }
     pub fn is_colour(&self, w: &str) -> bool {
         self.colours.contains(w)
