@@ -5,7 +5,7 @@
 
 use super::builder::TreeBuilder;
 use super::clauses::{PendingClause, PendingComplement};
-use super::phrases::{plural_head, push_relative};
+use super::phrases::{attach_to, plural_head};
 use crate::diag::{Code, Diagnostic};
 use crate::instr::ast::{Clause, Complement, Description, NounPhrase, Verb, Word};
 use crate::instr::index::{class, FrameShape, Index, Item};
@@ -337,18 +337,5 @@ fn attachable(np: &NounPhrase) -> bool {
             .last()
             .is_some_and(|i| matches!(i, NounPhrase::Description(_))),
         NounPhrase::Pronoun { .. } => false,
-    }
-}
-
-fn attach_to(np: &mut NounPhrase, c: Complement) {
-    match np {
-        NounPhrase::Description(d) => push_relative(d, c),
-        NounPhrase::Conjunction { span, items } => {
-            if let Some(NounPhrase::Description(d)) = items.last_mut() {
-                push_relative(d, c);
-                span.end = span.end.max(d.span.end);
-            }
-        }
-        NounPhrase::Pronoun { .. } => {}
     }
 }

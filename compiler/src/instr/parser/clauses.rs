@@ -247,10 +247,25 @@ impl<'a> TreeBuilder<'a> {
                 Rule::ptcl => rc.particles.push(c.as_span().start()),
                 Rule::np => rc.object = Some(self.np(c)),
                 Rule::comp => self.comp(c, &mut rc),
+                Rule::scomp => self.subject_comp(c, &mut rc),
                 _ => {}
             }
         }
         rc
+    }
+
+    /// A complement of a stated goal's subject ("the bowl *next to the plate* should go on
+    /// the plate"): a relative of the subject, not of the clause.
+    fn subject_comp(&mut self, p: Pair<'_, Rule>, rc: &mut PendingClause) {
+        let rel = p.as_span().start();
+        let np = p
+            .into_inner()
+            .find(|c| c.as_rule() == Rule::cnp)
+            .map(|c| self.np(c));
+        let comp = self.complement(PendingComplement { rel, np });
+        if let Some(subject) = rc.object.as_mut() {
+            super::phrases::attach_to(subject, comp);
+        }
     }
 
     pub(super) fn gapped(&mut self, p: Pair<'_, Rule>, verb: usize) -> PendingClause {

@@ -246,3 +246,18 @@ pub(super) fn push_relative(d: &mut Description, c: Complement) {
     d.span.end = d.span.end.max(c.span.end);
     d.relatives.push(c);
 }
+
+/// Make `c` a relative of `np` (of the last conjunct of a coordination; a pronoun takes
+/// none).
+pub(super) fn attach_to(np: &mut NounPhrase, c: Complement) {
+    match np {
+        NounPhrase::Description(d) => push_relative(d, c),
+        NounPhrase::Conjunction { span, items } => {
+            if let Some(NounPhrase::Description(d)) = items.last_mut() {
+                push_relative(d, c);
+                span.end = span.end.max(d.span.end);
+            }
+        }
+        NounPhrase::Pronoun { .. } => {}
+    }
+}
