@@ -58,7 +58,7 @@ fn bench(c: &mut Criterion) {
                 .map(|(s, d)| {
                     // The scene's index is part of what is measured, as for a cold compile.
                     let index = ground::SceneIndex::new(s, &std.vocab);
-                    ground::ground(d, s, &std.vocab, &index, SourceId(1))
+                    ground::ground(d, &[], s, &std.vocab, &index, SourceId(1))
                         .0
                         .len()
                 })

@@ -336,7 +336,14 @@ impl Session {
         let (draft, d) = parser.lower(&syntax, &self.vocab, source);
         out.diagnostics.extend(d);
         // Ground what was understood even if some clause failed: every error is reported.
-        let (grounded, d) = ground::ground(&draft, scene, &self.vocab, &prepared.index, source);
+        let (grounded, d) = ground::ground(
+            &draft,
+            &syntax.mentions,
+            scene,
+            &self.vocab,
+            &prepared.index,
+            source,
+        );
         out.diagnostics.extend(d);
         out.draft = draft;
         out.grounded = grounded;

@@ -109,18 +109,18 @@ fn run(scene_ref: &str, instruction: &str, step_lines: &[&str]) -> (Scene, Vec<D
     let sc = scene(scene_ref, &mut sources);
     let iid: SourceId = sources.add("<instruction>", instruction.to_string());
     let mut diags = Vec::new();
-    let drafts = if step_lines.is_empty() {
+    let (drafts, mentions) = if step_lines.is_empty() {
         let parser = driver::stdlib_parser();
         let (ins, d) = parser.parse(instruction, iid);
         diags.extend(d);
         let (drafts, d) = parser.lower(&ins, &std.vocab, iid);
         diags.extend(d);
-        drafts
+        (drafts, ins.mentions)
     } else {
-        support::steps::parse_steps(step_lines, instruction)
+        (support::steps::parse_steps(step_lines, instruction), vec![])
     };
     let index = ground::SceneIndex::new(&sc, &std.vocab);
-    let (steps, d) = ground::ground(&drafts, &sc, &std.vocab, &index, iid);
+    let (steps, d) = ground::ground(&drafts, &mentions, &sc, &std.vocab, &index, iid);
     diags.extend(d);
     let rendered = to_text(&diags, &sources, TextOptions::default());
     (

@@ -121,7 +121,7 @@ proptest! {
         let (ins, _) = parser.parse(&text, id);
         let (drafts, _) = parser.lower(&ins, &std.vocab, id);
         let index = ground::SceneIndex::new(&scene, &std.vocab);
-        let (steps, diags) = ground::ground(&drafts, &scene, &std.vocab, &index, id);
+        let (steps, diags) = ground::ground(&drafts, &ins.mentions, &scene, &std.vocab, &index, id);
         spans_ok(&diags, id, &text)?;
         // Every grounded step binds every parameter to a scene name or a keyword.
         for s in &steps {

@@ -7,14 +7,14 @@
 //! arguments are plural). A step with an error is left out (its referents are still
 //! remembered, so later pronouns find them).
 
-use super::discourse::Discourse;
+use super::discourse::{rel_sets, Discourse, Mention};
 use super::model::{Bound, GroundArg, GroundStep, Resolution};
 use super::referents::{SceneIndex, World};
 use super::reporter::Reporter;
 use super::typing::{fit, Fit};
 use super::words::split_words;
 use crate::diag::suggest::did_you_mean;
-use crate::diag::{Code, Diagnostic, SourceId};
+use crate::diag::{Code, Diagnostic, Severity, SourceId};
 use crate::instr::ast::{ArgValue, Description, DraftStep, NounPhrase, Word};
 use crate::scene::Scene;
 use crate::vocab::{Param, Primitive, Vocabulary};
@@ -51,6 +51,34 @@ impl<'a> Grounder<'a> {
             disc: Discourse::default(),
             noted_unknown: BTreeSet::new(),
             relative_mentions: Vec::new(),
+        }
+    }
+
+    /// The things the instruction's context names, as mentions older than every step's
+    /// (see [`super::ground`]). Only a noun phrase that names exactly one thing, by its
+    /// words and without any warning (no semantic-route guess), becomes one: a pronoun
+    /// resolved through it says so in its evidence.
+    pub(super) fn remember_context(&mut self, mentions: &[NounPhrase]) {
+        for np in mentions {
+            let mut scratch = Reporter {
+                source: self.rep.source,
+                spans: self.rep.spans,
+                diags: Vec::new(),
+            };
+            let sets = rel_sets(&self.world, np, &mut scratch, &Discourse::default());
+            if scratch.diags.iter().any(|d| d.severity != Severity::Note) {
+                continue;
+            }
+            if let Ok(sets) = sets {
+                if let [one] = sets.as_slice() {
+                    if let [name] = one.as_slice() {
+                        self.disc.mentions.push(Mention {
+                            name: name.clone(),
+                            opened: false,
+                        });
+                    }
+                }
+            }
         }
     }
 

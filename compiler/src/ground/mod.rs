@@ -53,24 +53,28 @@ pub use referents::SceneIndex;
 pub use words::WordClasses;
 
 use crate::diag::{Diagnostic, SourceId};
-use crate::instr::ast::DraftStep;
+use crate::instr::ast::{DraftStep, NounPhrase};
 use crate::scene::Scene;
 use crate::vocab::Vocabulary;
 use grounder::Grounder;
 
 /// Ground the draft steps of an instruction in a scene; `index` must be
 /// `SceneIndex::new(scene, vocab)` (a caller grounding many instructions in one scene
-/// builds it once). Never panics; every problem is a diagnostic whose primary span points
-/// into `source` (the instruction) and whose secondary labels point into `scene.source`
-/// when it is set.
+/// builds it once). `mentions` are the noun phrases the instruction said outside its
+/// action clauses ([`crate::instr::ast::Instruction::mentions`]): each one that names
+/// exactly one thing is a mention a pronoun may refer to, older than every step's. Never
+/// panics; every problem is a diagnostic whose primary span points into `source` (the
+/// instruction) and whose secondary labels point into `scene.source` when it is set.
 pub fn ground(
     steps: &[DraftStep],
+    mentions: &[NounPhrase],
     scene: &Scene,
     vocab: &Vocabulary,
     index: &SceneIndex,
     source: SourceId,
 ) -> (Vec<GroundStep>, Vec<Diagnostic>) {
     let mut g = Grounder::new(scene, vocab, index, source, true);
+    g.remember_context(mentions);
     let mut out = Vec::new();
     for s in steps {
         out.extend(g.step(s));

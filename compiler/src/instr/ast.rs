@@ -18,6 +18,12 @@ pub struct Word {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Instruction {
     pub clauses: Vec<Clause>,
+    /// Noun phrases said outside the action clauses, in text order: the subject of a context
+    /// sentence ("*the bowl on the stove* will get hot. put it on the plate"), the object
+    /// of a prohibited action ("don't put *the bowl* on the plate, put it on the stove").
+    /// A pronoun with nothing else to refer to may refer to them.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub mentions: Vec<NounPhrase>,
 }
 
 /// One action clause: "put the white mug on the left plate".

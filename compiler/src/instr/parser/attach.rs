@@ -20,6 +20,7 @@ impl<'a> TreeBuilder<'a> {
                     .with_label(self.source, self.span_of(raw.start, raw.end), "this clause is left out")
                     .with_help("say what the robot should do instead; a plan cannot contain an action not to take"),
             );
+            self.mentions.extend(raw.object);
             return None;
         }
         let verb = Verb {

@@ -3,7 +3,7 @@
 //! from token indices (what pest's pairs hold) back to spans and words.
 
 use crate::diag::{Diagnostic, SourceId, Span};
-use crate::instr::ast::Word;
+use crate::instr::ast::{NounPhrase, Word};
 use crate::instr::index::{Entry, Index, NONE};
 use crate::instr::lexer::Lexed;
 
@@ -38,6 +38,8 @@ pub(super) struct TreeBuilder<'a> {
     /// Scratch: the lexicon word id of each lexer token.
     pub(super) ids: Vec<u32>,
     pub(super) diags: Vec<Diagnostic>,
+    /// See [`crate::instr::ast::Instruction::mentions`].
+    pub(super) mentions: Vec<NounPhrase>,
 }
 
 impl<'a> TreeBuilder<'a> {

@@ -254,6 +254,30 @@ impl<'a> TreeBuilder<'a> {
         rc
     }
 
+    /// The noun phrase (with its relatives) a context sentence starting at token `a`
+    /// begins with becomes a mention ("the bowl on the stove will get hot").
+    pub(super) fn context_mention(&mut self, a: usize) {
+        if a > self.tags.len() {
+            return;
+        }
+        let masked = ".".repeat(a) + &self.tags[a..];
+        let Ok(mut pairs) = Tags::parse(Rule::mention, &masked) else {
+            return;
+        };
+        let Some(m) = pairs.next() else {
+            return;
+        };
+        let mut rc = PendingClause::new(a..a, a);
+        for c in m.into_inner() {
+            match c.as_rule() {
+                Rule::np => rc.object = Some(self.np(c)),
+                Rule::scomp => self.subject_comp(c, &mut rc),
+                _ => {}
+            }
+        }
+        self.mentions.extend(rc.object);
+    }
+
     /// A complement of a stated goal's subject ("the bowl *next to the plate* should go on
     /// the plate"): a relative of the subject, not of the clause.
     fn subject_comp(&mut self, p: Pair<'_, Rule>, rc: &mut PendingClause) {

@@ -164,6 +164,7 @@ impl<'a> TreeBuilder<'a> {
             }
         }
         if at.leading && at.unit_after {
+            self.context_mention(a);
             self.diags.push(
                 Diagnostic::new(
                     Code::ContextSentence,

@@ -55,6 +55,7 @@ pub fn parse(ix: &Index, text: &str, source: SourceId) -> (Instruction, Vec<Diag
         tags: scratch.tags,
         ids: scratch.ids,
         diags: Vec::new(),
+        mentions: Vec::new(),
     };
     let ignored = std::mem::take(&mut cx.lexed.ignored);
     cx.diags.extend(ignored_characters(text, &ignored, source));
@@ -67,6 +68,7 @@ pub fn parse(ix: &Index, text: &str, source: SourceId) -> (Instruction, Vec<Diag
         tags,
         ids,
         diags,
+        mentions,
         ..
     } = cx;
     SCRATCH.with(|s| {
@@ -77,7 +79,7 @@ pub fn parse(ix: &Index, text: &str, source: SourceId) -> (Instruction, Vec<Diag
             ids,
         }
     });
-    (Instruction { clauses }, diags)
+    (Instruction { clauses, mentions }, diags)
 }
 
 /// Ignored runs a merged `W0101` labels; the others are counted ("and N more").
