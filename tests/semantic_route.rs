@@ -94,7 +94,9 @@ fn a_noun_phrase_nothing_fits_by_its_words_is_grounded_by_the_route_with_a_warni
     if !have_model() {
         return;
     }
-    let out = compile("pick up the skillet", KITCHEN3, None);
+    // A misspelling: no noun, synonym or hypernym of stdlib says "pann"; the route scores
+    // the frying pan 0.531 (the noun bar is 0.45), 0.248 above the moka pot.
+    let out = compile("pick up the frying pann", KITCHEN3, None);
     assert!(
         out.status.success(),
         "{}",
@@ -121,17 +123,16 @@ fn an_unknown_verb_is_read_as_the_nearest_verb_class_with_a_warning() {
     if !have_model() {
         return;
     }
-    let out = compile("pop the moka pot on the stove", KITCHEN3, None);
+    // "elevate" is in no verb class of stdlib's lexicon; the route reads it as `pick` at
+    // 0.657 (the verb bar is 0.40), 0.424 above the next class.
+    let out = compile("elevate the moka pot", KITCHEN3, None);
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stdout)
     );
     let s = steps(&json(&out.stdout));
-    assert!(
-        s.contains(&"place_on moka_pot_1 flat_stove_1_cook_region".to_string()),
-        "{s:?}"
-    );
+    assert_eq!(s, vec!["pick moka_pot_1".to_string()]);
     assert!(codes(&json(&out.stderr)).contains(&"W0203".to_string()));
 }
 

@@ -47,12 +47,38 @@ struct Tally {
     accepted_wrongly: usize,
 }
 
-fn outcome(r: &Recorded, nouns: Thresholds, verbs: Thresholds, verb_phrases: &[String]) -> Tally {
+/// Which threshold a decision is held to (the recording route logs nouns and verbs under
+/// two different accept-everything thresholds, [`OPEN_NOUNS`] and [`OPEN_VERBS`]).
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Kind {
+    Noun,
+    Verb,
+}
+
+/// Accept every noun decision (no score is below it, and a lead is never negative).
+const OPEN_NOUNS: Thresholds = Thresholds {
+    accept: f32::NEG_INFINITY,
+    margin: f32::NEG_INFINITY,
+};
+/// Accept every verb decision; differs from [`OPEN_NOUNS`] only so that the log says which.
+const OPEN_VERBS: Thresholds = Thresholds {
+    accept: f32::NEG_INFINITY,
+    margin: 0.0,
+};
+
+fn kind(d: &Logged) -> Kind {
+    if d.thresholds == OPEN_VERBS {
+        Kind::Verb
+    } else {
+        Kind::Noun
+    }
+}
+
+fn outcome(r: &Recorded, nouns: Thresholds, verbs: Thresholds) -> Tally {
     let clears = r.decisions.iter().all(|d| {
-        let t = if verb_phrases.contains(&d.phrase) {
-            verbs
-        } else {
-            nouns
+        let t = match kind(d) {
+            Kind::Verb => verbs,
+            Kind::Noun => nouns,
         };
         d.score >= t.accept && d.margin >= t.margin
     });
@@ -68,6 +94,63 @@ fn outcome(r: &Recorded, nouns: Thresholds, verbs: Thresholds, verb_phrases: &[S
     t
 }
 
+fn tally<'a>(
+    lines: impl Iterator<Item = &'a Recorded>,
+    nouns: Thresholds,
+    verbs: Thresholds,
+) -> Tally {
+    let mut t = Tally::default();
+    for r in lines {
+        let o = outcome(r, nouns, verbs);
+        t.right += o.right;
+        t.wrong_plan += o.wrong_plan;
+        t.refused_wrongly += o.refused_wrongly;
+        t.accepted_wrongly += o.accepted_wrongly;
+    }
+    t
+}
+
+/// One row of the table around the chosen point, over the lines with a decision of `k`:
+/// precision = right plans / plans made, recall = right plans / lines that have a right
+/// plan, accept rate = plans made / lines.
+fn row(recorded: &[Recorded], k: Kind, nouns: Thresholds, verbs: Thresholds, mark: bool) {
+    let lines: Vec<&Recorded> = recorded
+        .iter()
+        .filter(|r| r.decisions.iter().any(|d| kind(d) == k))
+        .collect();
+    let (mut plans, mut right, mut wrong) = (0, 0, 0);
+    for r in &lines {
+        let o = outcome(r, nouns, verbs);
+        if o.refused_wrongly == 0 && !(o.right == 1 && r.line.refuse) {
+            plans += 1;
+            right += o.right;
+            wrong += o.wrong_plan + o.accepted_wrongly;
+        }
+    }
+    let resolvable = lines.iter().filter(|r| !r.line.refuse).count();
+    let th = if k == Kind::Noun { nouns } else { verbs };
+    let pct = |a: usize, b: usize| {
+        if b == 0 {
+            "-".to_string()
+        } else {
+            format!("{:.0} %", 100.0 * a as f64 / b as f64)
+        }
+    };
+    println!(
+        "| {:.2} | {:.2} | {} | {} | {} | {} | {} | {} | {} |{}",
+        th.accept,
+        th.margin,
+        lines.len(),
+        plans,
+        right,
+        wrong,
+        pct(right, plans),
+        pct(right, resolvable),
+        pct(plans, lines.len()),
+        if mark { " <- chosen" } else { "" }
+    );
+}
+
 fn main() {
     let root = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
     let file = std::env::args()
@@ -79,14 +162,10 @@ fn main() {
         eprintln!("calibrate: {e}");
         std::process::exit(2);
     }
-    let open = Thresholds {
-        accept: f32::NEG_INFINITY,
-        margin: 0.0,
-    };
     let route = Arc::new(Route::recording(
         Arc::new(LazyEncoder::new(dir)),
-        open,
-        open,
+        OPEN_NOUNS,
+        OPEN_VERBS,
     ));
     let mut session = Session::new();
     session.set_route(RouteState::On(route.clone()));
@@ -110,22 +189,20 @@ fn main() {
             decisions: route.take_log(),
         });
     }
-    // A verb decision ranks the word itself; noun phrases start with a determiner.
-    let verb_phrases: Vec<String> = recorded
-        .iter()
-        .flat_map(|r| r.decisions.iter())
-        .filter(|d| !d.phrase.contains(' '))
-        .map(|d| d.phrase.clone())
-        .collect();
     println!(
-        "{:<8} {:<48} {:<32} {:>6} {:>6}",
-        "id", "instruction", "best", "score", "lead"
+        "{:<8} {:<4} {:<48} {:<32} {:>6} {:>6}",
+        "id", "kind", "instruction", "best", "score", "lead"
     );
     for r in &recorded {
         for d in &r.decisions {
             println!(
-                "{:<8} {:<48} {:<32} {:>6.3} {:>6.3}{}",
+                "{:<8} {:<4} {:<48} {:<32} {:>6.3} {:>6.3}{}",
                 r.line.id,
+                if kind(d) == Kind::Verb {
+                    "verb"
+                } else {
+                    "noun"
+                },
                 r.line.instruction,
                 d.best,
                 d.score,
@@ -139,7 +216,7 @@ fn main() {
         }
     }
     let grid: Vec<f32> = (0..=16).map(|i| 0.2 + 0.05 * i as f32).collect();
-    let margins = [0.0f32, 0.02, 0.05, 0.08, 0.1, 0.15];
+    let margins = [0.0f32, 0.02, 0.04, 0.05, 0.08, 0.1, 0.15];
     let mut best: Option<((usize, usize, usize), Thresholds, Thresholds, Tally)> = None;
     for &na in &grid {
         for &nm in &margins {
@@ -153,14 +230,7 @@ fn main() {
                         accept: va,
                         margin: vm,
                     };
-                    let mut t = Tally::default();
-                    for r in &recorded {
-                        let o = outcome(r, n, v, &verb_phrases);
-                        t.right += o.right;
-                        t.wrong_plan += o.wrong_plan;
-                        t.refused_wrongly += o.refused_wrongly;
-                        t.accepted_wrongly += o.accepted_wrongly;
-                    }
+                    let t = tally(recorded.iter(), n, v);
                     // Fewest wrong plans and wrong acceptances, then most right, then the
                     // higher bar (later in the grid wins ties through >=).
                     let key = (usize::MAX - (t.wrong_plan + t.accepted_wrongly), t.right, 0);
@@ -172,11 +242,18 @@ fn main() {
         }
     }
     let (_, n, v, t) = best.expect("a grid");
+    let undecided: Vec<&str> = recorded
+        .iter()
+        .filter(|r| r.decisions.is_empty())
+        .map(|r| r.line.id.as_str())
+        .collect();
     println!(
-        "{} lines ({} must be refused), {} decisions",
+        "{} lines ({} must be refused), {} decisions; {} lines the route never decides (the grammar resolves or refuses them; thresholds do not change them): {}",
         recorded.len(),
         recorded.iter().filter(|r| r.line.refuse).count(),
-        recorded.iter().map(|r| r.decisions.len()).sum::<usize>()
+        recorded.iter().map(|r| r.decisions.len()).sum::<usize>(),
+        undecided.len(),
+        undecided.join(" ")
     );
     println!(
         "chosen: nouns accept >= {:.2}, lead >= {:.2}; verbs accept >= {:.2}, lead >= {:.2}",
@@ -191,17 +268,43 @@ fn main() {
         nsvla_compiler::semantic::NOUN_THRESHOLDS,
         nsvla_compiler::semantic::VERB_THRESHOLDS,
     )] {
-        let mut t = Tally::default();
-        for r in &recorded {
-            let o = outcome(r, nt, vt, &verb_phrases);
-            t.right += o.right;
-            t.wrong_plan += o.wrong_plan;
-            t.refused_wrongly += o.refused_wrongly;
-            t.accepted_wrongly += o.accepted_wrongly;
-        }
+        let t = tally(recorded.iter(), nt, vt);
         println!(
             "{name} thresholds (nouns {:.2}/{:.2}, verbs {:.2}/{:.2}): right {}, wrong plan {}, accepted what must be refused {}, refused what the route should resolve {}",
             nt.accept, nt.margin, vt.accept, vt.margin, t.right, t.wrong_plan, t.accepted_wrongly, t.refused_wrongly
         );
+    }
+    // The tables around the shipped point, one kind varied, the other at its shipped value.
+    let (sn, sv) = (
+        nsvla_compiler::semantic::NOUN_THRESHOLDS,
+        nsvla_compiler::semantic::VERB_THRESHOLDS,
+    );
+    for (k, name, s) in [(Kind::Noun, "nouns", sn), (Kind::Verb, "verbs", sv)] {
+        println!(
+            "\n{name} (lines with a {name} decision; the other kind at its shipped thresholds)"
+        );
+        println!(
+            "| accept | lead | lines | plans | right | wrong | precision | recall | accept rate |"
+        );
+        println!("|---|---|---|---|---|---|---|---|---|");
+        let mut points: Vec<Thresholds> = (-3..=3)
+            .map(|i| Thresholds {
+                accept: s.accept + 0.05 * i as f32,
+                margin: s.margin,
+            })
+            .collect();
+        points.extend(
+            margins
+                .iter()
+                .filter(|&&m| m != s.margin)
+                .map(|&m| Thresholds {
+                    accept: s.accept,
+                    margin: m,
+                }),
+        );
+        for p in points {
+            let (nt, vt) = if k == Kind::Noun { (p, sv) } else { (sn, p) };
+            row(&recorded, k, nt, vt, p == s);
+        }
     }
 }

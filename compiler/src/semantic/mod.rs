@@ -103,16 +103,25 @@ pub struct Thresholds {
     pub margin: f32,
 }
 
-/// Calibrated on `semantic/calibration/calibration.jsonl` (`cargo run --release -p
-/// nsvla-semantic --example calibrate`): see `semantic/README.md`.
+/// Calibrated on `semantic/calibration/calibration.jsonl` (89 sentences of its own, none
+/// in the suites under `tests/language/`), `cargo run --release -p nsvla-semantic
+/// --example calibrate`: over the 33 lines with a noun decision, 0.45 / 0.04 makes 7 plans,
+/// all right (precision 100 %, recall 7/16), and refuses the 17 that must be refused; the
+/// nearest wrong candidates sit below both bars ("the green mug" -> the white-yellow mug,
+/// 0.435 leading by 0.022; "the teapot" -> the moka pot, 0.408). A lower bar buys plans
+/// with wrong ones (0.40: 1 wrong in 7). See `semantic/README.md` for the table.
 pub const NOUN_THRESHOLDS: Thresholds = Thresholds {
     accept: 0.45,
-    margin: 0.05,
+    margin: 0.04,
 };
 
-/// For verbs (single words embed less reliably than phrases: a higher bar).
+/// For verbs (single words embed less reliably than phrases, and most unknown verbs rank
+/// `turn` first at 0.2-0.3 whatever they mean): 0.40 / 0.05 accepts 2 of the 25 verb lines
+/// of the calibration set, both right ("elevate", "seize" -> `pick`), and refuses all 13
+/// that must be refused, the highest of which scores 0.311 ("sign the book"). 0.35 would
+/// add "snatch" (0.381) with 0.04 to spare over that.
 pub const VERB_THRESHOLDS: Thresholds = Thresholds {
-    accept: 0.5,
+    accept: 0.4,
     margin: 0.05,
 };
 
