@@ -94,9 +94,9 @@ fn a_noun_phrase_nothing_fits_by_its_words_is_grounded_by_the_route_with_a_warni
     if !have_model() {
         return;
     }
-    // A misspelling: no noun, synonym or hypernym of stdlib says "pann"; the route scores
-    // the frying pan 0.531 (the noun bar is 0.45), 0.248 above the moka pot.
-    let out = compile("pick up the frying pann", KITCHEN3, None);
+    // No noun, synonym or hypernym of stdlib says "fryingpan"; the route scores the frying
+    // pan 0.509 (the noun bar is 0.45), 0.220 above the moka pot.
+    let out = compile("pick up the fryingpan", KITCHEN3, None);
     assert!(
         out.status.success(),
         "{}",
@@ -119,7 +119,7 @@ fn a_noun_phrase_nothing_fits_by_its_words_is_grounded_by_the_route_with_a_warni
 }
 
 #[test]
-fn an_unknown_verb_is_read_as_the_nearest_verb_class_with_a_warning() {
+fn an_unknown_verb_the_route_is_sure_of_is_read_as_that_verb_class_with_a_warning() {
     if !have_model() {
         return;
     }
@@ -131,9 +131,35 @@ fn an_unknown_verb_is_read_as_the_nearest_verb_class_with_a_warning() {
         "{}",
         String::from_utf8_lossy(&out.stdout)
     );
-    let s = steps(&json(&out.stdout));
-    assert_eq!(s, vec!["pick moka_pot_1".to_string()]);
+    assert_eq!(
+        steps(&json(&out.stdout)),
+        vec!["pick moka_pot_1".to_string()]
+    );
     assert!(codes(&json(&out.stderr)).contains(&"W0203".to_string()));
+}
+
+#[test]
+fn an_unknown_verb_the_route_is_unsure_of_stays_an_error_with_its_best_verb_classes_in_a_note() {
+    if !have_model() {
+        return;
+    }
+    // "plonk" is in no lexicon or WordNet entry, and its nearest verb classes are close
+    // together and far below the accept score: refused, with what the route considered.
+    let out = compile("plonk the moka pot on the stove", KITCHEN3, None);
+    assert_eq!(out.status.code(), Some(1));
+    let v = json(&out.stdout);
+    assert!(v["plan"].is_null(), "{v}");
+    let e = v["diagnostics"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|d| d["code"] == "E0101")
+        .unwrap_or_else(|| panic!("no E0101 in {v}"));
+    let text = e.to_string();
+    assert!(
+        text.contains("semantic route") && text.contains("not assumed"),
+        "{text}"
+    );
 }
 
 #[test]
