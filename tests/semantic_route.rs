@@ -94,6 +94,8 @@ fn a_noun_phrase_nothing_fits_by_its_words_is_grounded_by_the_route_with_a_warni
     if !have_model() {
         return;
     }
+    // No noun, synonym or hypernym of stdlib says "fryingpan"; the route scores the frying
+    // pan 0.509 (the noun bar is 0.45), 0.220 above the moka pot.
     let out = compile("pick up the fryingpan", KITCHEN3, None);
     assert!(
         out.status.success(),
@@ -114,6 +116,26 @@ fn a_noun_phrase_nothing_fits_by_its_words_is_grounded_by_the_route_with_a_warni
         text.contains("chefmate_8_frypan_1") && text.contains("score"),
         "{text}"
     );
+}
+
+#[test]
+fn an_unknown_verb_the_route_is_sure_of_is_read_as_that_verb_class_with_a_warning() {
+    if !have_model() {
+        return;
+    }
+    // "elevate" is in no verb class of stdlib's lexicon; the route reads it as `pick` at
+    // 0.657 (the verb bar is 0.40), 0.424 above the next class.
+    let out = compile("elevate the moka pot", KITCHEN3, None);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    assert_eq!(
+        steps(&json(&out.stdout)),
+        vec!["pick moka_pot_1".to_string()]
+    );
+    assert!(codes(&json(&out.stderr)).contains(&"W0203".to_string()));
 }
 
 #[test]
