@@ -1,6 +1,8 @@
 //! `nsvlac demos`: record demonstrations of the scripted expert on every task file of a
 //! directory; only successful episodes are kept (format: `nsvla_runtime::learn::demo`), with a
-//! manifest `index.json`.
+//! report `index.json`. The directory is one set of files written as a unit
+//! (`nsvla_runtime::files::begin_set`): an interrupted run leaves the previous set (or
+//! nothing), never a part of the new one; an existing set is replaced only with `--force`.
 
 use super::{eprint_diagnostics, print_json, Exit, Format};
 use nsvla_compiler::diag::{Code, Diagnostic, Sources};
@@ -8,6 +10,7 @@ use nsvla_runtime::learn::demo;
 use nsvla_runtime::learn::record::record_episode;
 use nsvla_runtime::run::tasks;
 use nsvla_runtime::sim::SimConfig;
+use nsvla_support::unit::Mode;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -36,6 +39,9 @@ pub struct Args {
     /// Only task files whose path contains this text
     #[arg(long)]
     pub filter: Option<String>,
+    /// Replace a demonstration set already in --out
+    #[arg(long)]
+    pub force: bool,
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
 }
@@ -81,10 +87,28 @@ pub fn run(args: Args) -> Exit {
         );
         return Exit::Usage;
     }
-    if let Err(e) = std::fs::create_dir_all(&args.out) {
-        eprintln!("error[E0002]: cannot create `{}`: {e}", args.out.display());
-        return Exit::Usage;
-    }
+    let set = nsvla_runtime::files::recover_set(&args.out)
+        .and_then(|()| {
+            nsvla_runtime::files::refuse_overwrite(
+                &args.out,
+                &["index.json"],
+                args.force,
+                "demonstration set",
+                "pass --force to replace it, or choose another --out",
+            )
+        })
+        .and_then(|()| nsvla_runtime::files::begin_set(&args.out, Mode::Replace));
+    let set = match set {
+        Ok(w) => w,
+        Err(d) => {
+            eprint_diagnostics(std::slice::from_ref(&d), &Sources::new());
+            return if d.code == Code::OutputExists {
+                Exit::InputErrors
+            } else {
+                Exit::Usage
+            };
+        }
+    };
     // Compile every task first (errors are reported, those tasks skipped).
     let mut compiled = Vec::new();
     let mut failed = 0;
@@ -119,14 +143,10 @@ pub fn run(args: Args) -> Exit {
         while rep.kept < args.per_task && rep.tried < args.per_task * args.tries_per_demo.max(1) {
             rep.tried += 1;
             match record_episode(task, seed, args.noise, cfg) {
-                Ok((ep, _)) if ep.success => match demo::write(&args.out, &ep) {
-                    Ok(p) => {
+                Ok((ep, _)) if ep.success => match demo::stage(&set, &ep) {
+                    Ok(name) => {
                         rep.kept += 1;
-                        rep.files.push(
-                            p.file_name()
-                                .map(|n| n.to_string_lossy().into_owned())
-                                .unwrap_or_default(),
-                        );
+                        rep.files.push(name);
                         bar.inc(1);
                     }
                     Err(d) => errors.push(d),
@@ -156,13 +176,10 @@ pub fn run(args: Args) -> Exit {
         "tried": tried,
         "tasks": reports,
     });
-    let idx = args.out.join("index.json");
-    if let Err(d) = nsvla_runtime::files::write_atomic(
-        &idx,
-        serde_json::to_string_pretty(&manifest)
-            .unwrap_or_default()
-            .as_bytes(),
-    ) {
+    let index = serde_json::to_string_pretty(&manifest).unwrap_or_default();
+    let written = nsvla_runtime::files::stage(&set, "index.json", index.as_bytes())
+        .and_then(|_| nsvla_runtime::files::commit(set));
+    if let Err(d) = written {
         eprint_diagnostics(std::slice::from_ref(&d), &Sources::new());
         return Exit::Usage;
     }

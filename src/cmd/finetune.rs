@@ -44,6 +44,9 @@ pub struct Args {
     /// Continue the run in --out from its last iteration
     #[arg(long)]
     pub resume: bool,
+    /// Replace a run already in --out (without it, a new run there is refused)
+    #[arg(long, conflicts_with = "resume")]
+    pub force: bool,
     /// Configuration as JSON (fields of `FinetuneConfig`; absent fields default)
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -141,6 +144,7 @@ pub fn run(args: Args) -> Exit {
         threads: args.threads.max(1),
         progress: std::io::stderr().is_terminal() && args.format == Format::Text,
         stop_after: None,
+        force: args.force,
     };
     let report = match finetune::finetune(&tasks, &demos, &cfg, &opts) {
         Ok(r) => r,

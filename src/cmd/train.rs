@@ -38,6 +38,9 @@ pub struct Args {
     /// Continue the run in --out from its last checkpoint
     #[arg(long)]
     pub resume: bool,
+    /// Replace a run already in --out (without it, a new run there is refused)
+    #[arg(long, conflicts_with = "resume")]
+    pub force: bool,
     /// Worker threads for feature extraction and for training the two networks (max 2)
     #[arg(long, default_value_t = 2)]
     pub threads: usize,
@@ -98,6 +101,7 @@ pub fn run(args: Args) -> Exit {
         progress: std::io::stderr().is_terminal(),
         threads: args.threads.clamp(1, 2),
         stop_after: None,
+        force: args.force,
     };
     match train::train(&episodes, &cfg, &opts) {
         Ok(report) => {

@@ -48,8 +48,37 @@ pub fn write_atomic_with(
         tmp.as_file().set_permissions(meta.permissions())?;
     }
     tmp.as_file().sync_all()?;
+    failpoint("write_atomic: before the rename");
     tmp.persist(path).map_err(|e| e.error)?;
     sync_dir(dir)
+}
+
+/// Test hook for fault tests: in a debug build run with `NSVLA_CRASH_AT=N`, the `N`-th
+/// write point the process reaches (counted from 1, over every thread) aborts it, as a
+/// kill would: no destructor, no cleanup. Write points are the last moment before each
+/// rename of [`write_atomic`] and each step of a [`crate::unit`] commit. Release builds
+/// compile it to nothing.
+pub fn failpoint(label: &str) {
+    #[cfg(debug_assertions)]
+    {
+        use std::sync::atomic::{AtomicUsize, Ordering};
+        static REACHED: AtomicUsize = AtomicUsize::new(0);
+        static AT: std::sync::OnceLock<Option<usize>> = std::sync::OnceLock::new();
+        let at = *AT.get_or_init(|| {
+            std::env::var("NSVLA_CRASH_AT")
+                .ok()
+                .and_then(|v| v.parse().ok())
+        });
+        if let Some(at) = at {
+            let n = REACHED.fetch_add(1, Ordering::SeqCst) + 1;
+            if n == at {
+                eprintln!("nsvla: crash injected at write point {n} ({label})");
+                std::process::abort();
+            }
+        }
+    }
+    #[cfg(not(debug_assertions))]
+    let _ = label;
 }
 
 /// `path` with every symbolic link along it followed (the path itself if it does not
@@ -123,7 +152,7 @@ fn file_name(path: &Path) -> String {
 }
 
 /// Makes a rename in `dir` durable (a no-op where directories cannot be opened).
-fn sync_dir(dir: &Path) -> std::io::Result<()> {
+pub(crate) fn sync_dir(dir: &Path) -> std::io::Result<()> {
     #[cfg(unix)]
     {
         std::fs::File::open(dir)?.sync_all()

@@ -245,6 +245,11 @@ codes! {
     TrainDiverged = ("E0956", Error, "training diverged (a loss became non-finite)");
     UnseenPrimitive = ("W0957", Warning, "the plan uses a primitive the policy was not trained on");
     EvalSuite = ("E0958", Error, "an evaluation suite could not be loaded or compiled");
+    /// A checkpoint or demonstration directory is a set of files with a `MANIFEST` written
+    /// last (`nsvla_support::unit`); a file it names is missing or has other bytes.
+    SetIncomplete = ("E0959", Error, "a checkpoint or demonstration set is incomplete: a file is missing or differs from its MANIFEST");
+    /// `train`, `finetune` or `demos` without `--resume` into a directory holding a run.
+    OutputExists = ("E0960", Error, "the output directory already holds a run or a demonstration set (pass --force to replace it)");
 }
 
 impl std::fmt::Display for Code {

@@ -316,14 +316,26 @@ pub fn file_name(ep: &Episode) -> String {
     )
 }
 
-/// Write an episode into `dir` atomically; returns the file's path.
-pub fn write(dir: &Path, ep: &Episode) -> Result<PathBuf, Diagnostic> {
-    let bytes = encode(ep).map_err(|e| {
+fn encoded(ep: &Episode) -> Result<Vec<u8>, Diagnostic> {
+    encode(ep).map_err(|e| {
         Diagnostic::new(
             Code::DemoFormat,
             format!("cannot encode episode {} seed {}: {e}", ep.task, ep.seed),
         )
-    })?;
+    })
+}
+
+/// Stages an episode into the demonstration set being written by `w` (see
+/// [`crate::files::begin_set`]); returns its file name.
+pub fn stage(w: &nsvla_support::unit::Writer, ep: &Episode) -> Result<String, Diagnostic> {
+    let name = file_name(ep);
+    crate::files::stage(w, &name, &encoded(ep)?)?;
+    Ok(name)
+}
+
+/// Write a lone episode into `dir` atomically; returns the file's path.
+pub fn write(dir: &Path, ep: &Episode) -> Result<PathBuf, Diagnostic> {
+    let bytes = encoded(ep)?;
     std::fs::create_dir_all(dir).map_err(|e| {
         Diagnostic::new(
             Code::IoWrite,

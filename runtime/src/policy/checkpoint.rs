@@ -1,24 +1,33 @@
 //! Checkpoints: a directory with `config.json` ([`PolicyConfig`]) and the weights it names
-//! (safetensors). Files are written atomically (temporary name, then rename); the config is
-//! written after the weights and records a hash of their bytes, so a config never points
-//! at weights it was not written with. Every failure to load is a diagnostic:
-//! E0950 (missing), E0951 (corrupt), E0952 (mismatched), never a panic.
+//! (safetensors), written as one unit ([`crate::files::begin_set`]: staged, then a
+//! `MANIFEST` renamed into place as the commit point), so an interrupted save leaves the
+//! previous checkpoint or the new one, never a mix. The config records a hash of the
+//! weights' bytes, so a config never points at weights it was not written with. Every
+//! failure to load is a diagnostic: E0950 (missing), E0951 (corrupt), E0952 (mismatched),
+//! never a panic.
 
 use super::nn::Builder;
 use super::{Policy, PolicyConfig, FORMAT};
-use crate::files::{write_atomic, write_error};
+use crate::files::{self, write_atomic, write_error};
 use candle_core::{Device, Tensor};
 use nsvla_compiler::diag::{Code, Diagnostic};
 use nsvla_support::hash::fnv1a;
+use nsvla_support::unit::{Mode, Writer};
 use std::collections::HashMap;
 use std::path::Path;
 
 pub const CONFIG_FILE: &str = "config.json";
 
-/// Saves tensors as safetensors atomically; returns the FNV-1a hash of the bytes written.
-pub fn save_tensors(path: &Path, tensors: &HashMap<String, Tensor>) -> Result<String, Diagnostic> {
-    let bytes = safetensors::serialize(tensors, None).map_err(|e| write_error(path, e))?;
-    write_atomic(path, &bytes)?;
+/// Stages tensors as the safetensors file `name` of the set `w`; returns the FNV-1a hash of
+/// its bytes.
+pub fn stage_tensors(
+    w: &Writer,
+    name: &str,
+    tensors: &HashMap<String, Tensor>,
+) -> Result<String, Diagnostic> {
+    let bytes =
+        safetensors::serialize(tensors, None).map_err(|e| write_error(&w.dir().join(name), e))?;
+    files::stage(w, name, &bytes)?;
     Ok(format!("{:016x}", fnv1a(&bytes)))
 }
 
@@ -43,26 +52,31 @@ pub fn load_tensors(path: &Path) -> Result<(HashMap<String, Tensor>, String), Di
     Ok((tensors, hash))
 }
 
-/// Saves `policy` into `dir` (created if needed): weights, then `config.json`.
+/// Saves `policy` into `dir` (created if needed) as one unit: weights and `config.json`.
 pub fn save(policy: &Policy, dir: &Path, weights_name: &str) -> Result<(), Diagnostic> {
-    std::fs::create_dir_all(dir).map_err(|e| {
-        Diagnostic::new(
-            Code::IoWrite,
-            format!("cannot create `{}`: {e}", dir.display()),
-        )
-    })?;
+    let w = files::begin_set(dir, Mode::Update)?;
+    stage(policy, &w, weights_name)?;
+    files::commit(w).map(drop)
+}
+
+/// Stages `policy` into the set `w` (a checkpoint inside a larger set: a training run's
+/// directory): its weights as `weights_name`, and `config.json` naming them with their hash.
+pub fn stage(policy: &Policy, w: &Writer, weights_name: &str) -> Result<(), Diagnostic> {
     let tensors: HashMap<String, Tensor> = policy
         .vars
         .iter()
         .map(|(k, v)| (k.clone(), v.as_tensor().clone()))
         .collect();
-    let hash = save_tensors(&dir.join(weights_name), &tensors)?;
+    let hash = stage_tensors(w, weights_name, &tensors)?;
     let mut config = policy.config.clone();
     config.weights = weights_name.to_string();
     config.weights_fnv1a = hash;
-    write_config(dir, CONFIG_FILE, &config)
+    let text = serde_json::to_string_pretty(&config)
+        .map_err(|e| Diagnostic::new(Code::Internal, e.to_string()))?;
+    files::stage(w, CONFIG_FILE, text.as_bytes()).map(drop)
 }
 
+/// Writes a lone `config.json` (outside a set: tests that stage a damaged checkpoint).
 pub fn write_config(dir: &Path, name: &str, config: &PolicyConfig) -> Result<(), Diagnostic> {
     let text = serde_json::to_string_pretty(config)
         .map_err(|e| Diagnostic::new(Code::Internal, e.to_string()))?;
@@ -97,6 +111,9 @@ pub fn read_config(path: &Path) -> Result<PolicyConfig, Diagnostic> {
 
 /// Loads a policy from `dir` (its `config.json` and the weights it names).
 pub fn load(dir: &Path) -> Result<Policy, Diagnostic> {
+    if dir.is_dir() {
+        files::recover_set(dir)?;
+    }
     let config = read_config(&dir.join(CONFIG_FILE))?;
     if config.weights.contains('/') || config.weights.contains('\\') || config.weights.is_empty() {
         return Err(Diagnostic::new(

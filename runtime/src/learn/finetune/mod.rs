@@ -168,6 +168,8 @@ pub struct FinetuneOptions {
     pub progress: bool,
     /// Stop after this many iterations of this invocation (tests of resume).
     pub stop_after: Option<usize>,
+    /// Replace a run already in `out` (without it, a fresh run there is refused: E0960).
+    pub force: bool,
 }
 
 /// What a run returns.
@@ -260,7 +262,7 @@ pub fn finetune(
         ));
     }
     let keys: Vec<String> = jobs.iter().map(|j| j.key.clone()).collect();
-    let mut st = if opts.resume && state::exists(&opts.out) {
+    let mut st = if opts.resume && state::exists(&opts.out)? {
         let st = state::load(&opts.out, &keys)?;
         if st.config.resumable() != cfg.resumable() {
             return Err(Diagnostic::new(
@@ -276,6 +278,13 @@ pub fn finetune(
         }
         st
     } else {
+        crate::files::refuse_overwrite(
+            &opts.out,
+            &[state::STATE_FILE, checkpoint::CONFIG_FILE],
+            opts.force,
+            "fine-tuning run",
+            "pass --resume to continue it, --force to replace it, or choose another --out",
+        )?;
         let policy = checkpoint::load(&opts.policy)?;
         let anchor = checkpoint::load(&opts.policy)?;
         let mut protos = Prototypes::new(cfg.prototype_cap);
@@ -621,6 +630,7 @@ mod tests {
             threads,
             progress: false,
             stop_after,
+            force: false,
         };
         finetune(tasks, &[], cfg, &opts).unwrap()
     }
@@ -687,6 +697,7 @@ mod tests {
             threads: 1,
             progress: false,
             stop_after: None,
+            force: false,
         };
         let e = finetune(&tasks, &[], &other, &opts).err().unwrap();
         assert_eq!(e.code, Code::CheckpointMismatch);

@@ -9,12 +9,16 @@
 //!   success-rate estimates (F64);
 //! - `finetune.json` ([`StateFile`]): the configuration, the task keys, the iteration
 //!   count, the optimisers' step counts, the names of the prototype and baseline keys,
-//!   and the file name and FNV-1a hash of the `rl-NNNN` file. It is written last and is the
-//!   commit point: a run killed at any moment resumes from the last iteration whose
-//!   `finetune.json` landed (older `rl-*` files are removed only after it did);
-//! - `finetune_log.jsonl`, one [`LogLine`] per iteration (rewritten whole, atomically;
-//!   lines past the committed iteration are dropped on resume);
+//!   and the file name and FNV-1a hash of the `rl-NNNN` file;
+//! - `finetune_log.jsonl`, one [`LogLine`] per iteration (rewritten whole; lines past the
+//!   committed iteration are dropped on resume);
 //! - `config.json` + `model.safetensors`: the current policy as a normal checkpoint.
+//!
+//! The files of `OUT/` (and those of `OUT/anchor/`) are one set each, written as a unit
+//! through the same code path as `train` ([`crate::files::begin_set`]): an iteration's files
+//! are staged and committed together, the previous `rl-*` file leaves the set with that
+//! commit, and a run killed at any moment resumes from the last committed iteration.
+//! `--resume` verifies the set against its manifest first (E0959).
 //!
 //! The run's RNG state is its seed and iteration counter (`sampling`'s derived seeds).
 
@@ -22,11 +26,12 @@ use super::rewards::Prototypes;
 use super::sampling::TaskStats;
 use super::update::{Baselines, Optimisers};
 use super::{FinetuneConfig, LogLine};
-use crate::files::write_atomic;
-use crate::policy::checkpoint::{self, load_tensors, save_tensors};
+use crate::files;
+use crate::policy::checkpoint::{self, load_tensors, stage_tensors};
 use crate::policy::Policy;
 use candle_core::{DType, Device, Tensor};
 use nsvla_compiler::diag::{Code, Diagnostic};
+use nsvla_support::unit::Mode;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::path::Path;
@@ -76,8 +81,12 @@ fn ce(e: candle_core::Error) -> Diagnostic {
     )
 }
 
-pub fn exists(out: &Path) -> bool {
-    out.join(STATE_FILE).is_file()
+/// Whether `out` holds a run (after finishing a commit that was interrupted there).
+pub fn exists(out: &Path) -> Result<bool, Diagnostic> {
+    if out.is_dir() {
+        files::recover_set(out)?;
+    }
+    Ok(out.join(STATE_FILE).is_file())
 }
 
 fn mkdir(dir: &Path) -> Result<(), Diagnostic> {
@@ -135,14 +144,16 @@ pub fn save(out: &Path, st: &RunState) -> Result<(), Diagnostic> {
         Tensor::from_vec(st.stats.sr.clone(), n, &Device::Cpu).map_err(ce)?,
     );
     let name = state_name(st.iteration);
-    let hash = save_tensors(&out.join(&name), &t)?;
-    checkpoint::save(&st.policy, out, "model.safetensors")?;
+    // The set is exactly this iteration's files: the previous `rl-*` leaves it.
+    let w = files::begin_set(out, Mode::Replace)?;
+    let hash = stage_tensors(&w, &name, &t)?;
+    checkpoint::stage(&st.policy, &w, "model.safetensors")?;
     let mut log = String::new();
     for l in &st.log {
         log.push_str(&serde_json::to_string(l).unwrap_or_default());
         log.push('\n');
     }
-    write_atomic(&out.join(LOG_FILE), log.as_bytes())?;
+    files::stage(&w, LOG_FILE, log.as_bytes())?;
     let file = StateFile {
         format: FORMAT.into(),
         config: st.config.clone(),
@@ -158,17 +169,8 @@ pub fn save(out: &Path, st: &RunState) -> Result<(), Diagnostic> {
     };
     let text = serde_json::to_string_pretty(&file)
         .map_err(|e| Diagnostic::new(Code::Internal, e.to_string()))?;
-    write_atomic(&out.join(STATE_FILE), text.as_bytes())?;
-    // Older states are garbage once the commit point names the new one.
-    if let Ok(entries) = std::fs::read_dir(out) {
-        for e in entries.flatten() {
-            let f = e.file_name().to_string_lossy().into_owned();
-            if f.starts_with("rl-") && f.ends_with(".safetensors") && f != name {
-                let _ = std::fs::remove_file(e.path());
-            }
-        }
-    }
-    Ok(())
+    files::stage(&w, STATE_FILE, text.as_bytes())?;
+    files::commit(w).map(drop)
 }
 
 fn corrupt(out: &Path, what: impl std::fmt::Display) -> Diagnostic {
@@ -210,6 +212,7 @@ pub fn read_log(out: &Path) -> Result<Vec<LogLine>, Diagnostic> {
 
 /// Loads a run from `out` (written by [`save`]) for `--resume`.
 pub fn load(out: &Path, tasks: &[String]) -> Result<RunState, Diagnostic> {
+    files::verify_set(out, "fine-tuning run")?;
     let path = out.join(STATE_FILE);
     let text = std::fs::read_to_string(&path).map_err(|e| {
         Diagnostic::new(

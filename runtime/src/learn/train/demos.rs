@@ -12,17 +12,33 @@ use std::path::{Path, PathBuf};
 /// `*.json` (one [`Episode`]) and `*.jsonl` (one per line); other JSON files (such as the
 /// manifest `index.json`) are skipped. Malformed files are errors (E0906 for `.nsvdemo`,
 /// E0953 for JSON); unsuccessful episodes are dropped.
+///
+/// A directory written by `nsvlac demos` is a set with a `MANIFEST`
+/// ([`nsvla_support::unit`]): then exactly the files it names are read, after checking
+/// every one against it (E0959 for a missing or altered file).
 pub fn load_demos(dir: &Path) -> Result<(Vec<Episode>, Vec<Diagnostic>), Diagnostic> {
     let mut files = Vec::new();
-    collect_files(dir, &mut files).map_err(|e| {
-        Diagnostic::new(
-            Code::DemosMissing,
-            format!(
-                "cannot read the demonstration directory `{}`: {e}",
-                dir.display()
-            ),
-        )
-    })?;
+    if dir.is_dir()
+        && (nsvla_support::unit::exists(dir) || dir.join(nsvla_support::unit::STAGING).exists())
+    {
+        let manifest = crate::files::verify_set(dir, "demonstration set")?;
+        files.extend(
+            manifest
+                .keys()
+                .map(|n| dir.join(n))
+                .filter(|p| is_demo_file(p)),
+        );
+    } else {
+        collect_files(dir, &mut files).map_err(|e| {
+            Diagnostic::new(
+                Code::DemosMissing,
+                format!(
+                    "cannot read the demonstration directory `{}`: {e}",
+                    dir.display()
+                ),
+            )
+        })?;
+    }
     files.sort();
     let mut kept = Kept::default();
     for f in &files {
@@ -145,14 +161,16 @@ fn collect_files(dir: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
         let p = e?.path();
         if p.is_dir() {
             collect_files(&p, out)?;
-        } else if p
-            .extension()
-            .is_some_and(|e| e == "json" || e == "jsonl" || e == demo::EXTENSION)
-        {
+        } else if is_demo_file(&p) {
             out.push(p);
         }
     }
     Ok(())
+}
+
+fn is_demo_file(p: &Path) -> bool {
+    p.extension()
+        .is_some_and(|e| e == "json" || e == "jsonl" || e == demo::EXTENSION)
 }
 
 fn check_episode(ep: &Episode) -> Result<(), String> {

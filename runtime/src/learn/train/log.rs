@@ -1,9 +1,9 @@
-//! The training log: one JSON line per training period in `train_log.jsonl` (appended, so
-//! that a resumed run continues its log), and the progress bar on a terminal.
+//! The training log: one JSON line per training period in `train_log.jsonl` (a member of
+//! the run's set, rewritten whole with each period's commit, so that a resumed run
+//! continues its log from the last committed period), and the progress bar on a terminal.
 
 use nsvla_compiler::diag::{Code, Diagnostic};
 use serde::{Deserialize, Serialize};
-use std::path::Path;
 
 pub const LOG_FILE: &str = "train_log.jsonl";
 
@@ -49,23 +49,11 @@ impl LogLine {
     }
 }
 
-/// Appends `line` to the log at `path`.
-pub fn append_log(path: &Path, line: &LogLine) -> Result<(), Diagnostic> {
-    use std::io::Write;
-    let text =
-        serde_json::to_string(line).map_err(|e| Diagnostic::new(Code::Internal, e.to_string()))?;
-    let cannot = |e: std::io::Error| {
-        Diagnostic::new(
-            Code::IoWrite,
-            format!("cannot write `{}`: {e}", path.display()),
-        )
-    };
-    let mut f = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(path)
-        .map_err(cannot)?;
-    writeln!(f, "{text}").map_err(cannot)
+/// `line` as a line of the log (with its newline).
+pub fn log_line(line: &LogLine) -> Result<String, Diagnostic> {
+    serde_json::to_string(line)
+        .map(|t| t + "\n")
+        .map_err(|e| Diagnostic::new(Code::Internal, e.to_string()))
 }
 
 /// A progress bar over `epochs` (hidden unless `visible`).

@@ -18,6 +18,12 @@
 //! - [`resume`]: the resume state written after every period;
 //! - [`log`]: `train_log.jsonl` and the progress bar.
 //!
+//! The output directory is one set of files ([`crate::files::begin_set`]): each period's
+//! files (log, resume state, best checkpoint when it improved) are staged and committed
+//! together, so a run killed at any moment leaves the previous period's set or the new one,
+//! and `--resume` continues from it to the uninterrupted run's bytes. A new run into a
+//! directory that holds one is refused (E0960) unless `--force`.
+//!
 //! This file runs them in order. The two networks are independent and train on two threads
 //! (candle itself stays single-threaded). Outputs (in `--out`): `config.json` +
 //! `model.safetensors` (best held-out solver loss), `last.safetensors` +
@@ -45,6 +51,7 @@ pub use resume::{TrainState, STATE_FILE};
 pub use rows::{build_rows, class_weights, episode_rows, Rows};
 pub use split::{split, Split, StepSelection, HELDOUT_BLOCK_CHUNKS};
 
+use crate::files;
 use crate::learn::demo::Episode;
 use crate::policy::checkpoint;
 use crate::policy::features::{Featurizer, OpVocab, Variant};
@@ -54,7 +61,8 @@ use candle_core::Var;
 use epochs::{run_epochs, ClassifierObjective, SolverObjective};
 use examples::{tensor_error, Normalisation, TrainingSet};
 use nsvla_compiler::diag::{Code, Diagnostic};
-use resume::{resume_into, save_resume, Optimisers};
+use nsvla_support::unit::Mode;
+use resume::{resume_into, stage_resume, Optimisers};
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet};
 use std::ops::Range;
@@ -69,6 +77,8 @@ pub struct TrainOptions {
     pub threads: usize,
     /// Stop (as if interrupted) once this many epochs are done; `--resume` continues.
     pub stop_after: Option<usize>,
+    /// Replace a run already in `out` (without it, a fresh run there is refused: E0960).
+    pub force: bool,
 }
 
 /// A summary of a finished run.
@@ -101,6 +111,10 @@ struct Run<'a> {
     heldout_source: Vec<&'a Episode>,
     block_heldout: bool,
     started: Instant,
+    /// `train_log.jsonl` so far.
+    log: String,
+    /// The next commit replaces the directory's set (the first one of a fresh run).
+    replace: bool,
 }
 
 /// Trains a policy from `episodes` and writes it to `opts.out`.
@@ -171,6 +185,8 @@ pub fn train(
         heldout_source,
         block_heldout: sp.block_heldout,
         started,
+        log: String::new(),
+        replace: false,
     };
     let mut state = run.start(&data_fp)?;
     let last = run.periods(&mut state)?;
@@ -270,12 +286,20 @@ impl Run<'_> {
             )
         })?;
         if self.opts.resume {
-            return resume_into(out, &self.policy, &mut self.opt, self.cfg, data_fp);
+            let state = resume_into(out, &self.policy, &mut self.opt, self.cfg, data_fp)?;
+            // Verified with the set by `resume_into`.
+            self.log = std::fs::read_to_string(out.join(LOG_FILE)).unwrap_or_default();
+            return Ok(state);
         }
-        if out.join(STATE_FILE).exists() {
-            // A fresh run replaces an old log.
-            let _ = std::fs::remove_file(out.join(LOG_FILE));
-        }
+        files::recover_set(out)?;
+        files::refuse_overwrite(
+            out,
+            &[STATE_FILE, checkpoint::CONFIG_FILE],
+            self.opts.force,
+            "training run",
+            "pass --resume to continue it, --force to replace it, or choose another --out",
+        )?;
+        self.replace = true;
         Ok(TrainState::fresh(self.cfg, data_fp))
     }
 
@@ -298,9 +322,18 @@ impl Run<'_> {
             state.epochs_done = to;
             state.solver_steps = self.opt.solver.step_t;
             state.classifier_steps = self.opt.classifier.step_t;
-            let line = self.measure(state, train_s, train_c)?;
-            log::append_log(&self.opts.out.join(LOG_FILE), &line)?;
-            save_resume(&self.opts.out, &self.policy, &self.opt, state)?;
+            let mode = if self.replace {
+                Mode::Replace
+            } else {
+                Mode::Update
+            };
+            let w = files::begin_set(&self.opts.out, mode)?;
+            let line = self.measure(state, train_s, train_c, &w)?;
+            self.log.push_str(&log::log_line(&line)?);
+            files::stage(&w, LOG_FILE, self.log.as_bytes())?;
+            stage_resume(&w, &self.policy, &self.opt, state)?;
+            files::commit(w)?;
+            self.replace = false;
             bar.set_position(to as u64);
             bar.set_message(line.progress_message());
             last_line = Some(line);
@@ -348,14 +381,15 @@ impl Run<'_> {
         Ok((rs.map_err(diverged)?, rc.transpose().map_err(diverged)?))
     }
 
-    /// Measures the policy after a period, saves it as `model.safetensors` when its
-    /// held-out solver loss is the best so far (or when nothing is held out), and returns
-    /// the log line.
+    /// Measures the policy after a period, stages it into `w` as `model.safetensors` when
+    /// its held-out solver loss is the best so far (or when nothing is held out), and
+    /// returns the log line.
     fn measure(
         &self,
         state: &mut TrainState,
         train_s: f64,
         train_c: Option<f64>,
+        w: &nsvla_support::unit::Writer,
     ) -> Result<LogLine, Diagnostic> {
         let policy = &self.policy;
         let held_s = self
@@ -383,7 +417,7 @@ impl Run<'_> {
         if best {
             state.best_heldout = Some(score);
             state.best_epoch = state.epochs_done;
-            checkpoint::save(policy, &self.opts.out, "model.safetensors")?;
+            checkpoint::stage(policy, w, "model.safetensors")?;
         }
         Ok(LogLine {
             epoch: state.epochs_done,

@@ -1,17 +1,21 @@
 //! Checkpoint and resume state: after every training period the current weights
 //! (`last.safetensors`), both optimisers' moments (`optim.safetensors`) and [`TrainState`]
-//! (`state.json`) are written atomically, so that `--resume` continues to exactly the bytes
-//! an uninterrupted run would have written. A resumption is refused (E0952) when the
-//! configuration (all but `epochs`) or the demonstrations differ from the first run's.
+//! (`state.json`) are staged into the period's commit of the run directory (one unit with
+//! the log and, when it improved, the best checkpoint: see [`crate::files::begin_set`]), so
+//! that `--resume` continues to exactly the bytes an uninterrupted run would have written.
+//! A resumption is refused when the directory's set does not verify against its manifest
+//! (E0959), or (E0952) when the configuration (all but `epochs`) or the demonstrations
+//! differ from the first run's.
 
 use super::config::TrainConfig;
 use super::examples::tensor_error;
-use crate::files::write_atomic;
-use crate::policy::checkpoint::{load_tensors, save_tensors};
+use crate::files;
+use crate::policy::checkpoint::{load_tensors, stage_tensors};
 use crate::policy::nn::AdamW;
 use crate::policy::{Policy, FORMAT};
 use candle_core::Tensor;
 use nsvla_compiler::diag::{Code, Diagnostic};
+use nsvla_support::unit::Writer;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::path::Path;
@@ -60,9 +64,9 @@ fn mismatch(msg: String) -> Diagnostic {
     Diagnostic::new(Code::CheckpointMismatch, msg)
 }
 
-/// Writes the resume files of `dir`.
-pub fn save_resume(
-    dir: &Path,
+/// Stages the resume files into the period's commit `w`.
+pub fn stage_resume(
+    w: &Writer,
     policy: &Policy,
     opt: &Optimisers,
     state: &TrainState,
@@ -72,19 +76,27 @@ pub fn save_resume(
         .iter()
         .map(|(k, v)| (k.clone(), v.as_tensor().clone()))
         .collect();
-    save_tensors(&dir.join("last.safetensors"), &tensors)?;
+    stage_tensors(w, "last.safetensors", &tensors)?;
     let mut ot = opt.solver.state_tensors("solver_opt.");
     ot.extend(opt.classifier.state_tensors("classifier_opt."));
-    save_tensors(&dir.join("optim.safetensors"), &ot)?;
+    stage_tensors(w, "optim.safetensors", &ot)?;
     let text = serde_json::to_string_pretty(state)
         .map_err(|e| Diagnostic::new(Code::Internal, e.to_string()))?;
-    write_atomic(&dir.join(STATE_FILE), text.as_bytes())
+    files::stage(w, STATE_FILE, text.as_bytes()).map(drop)
 }
 
 /// Reads the state of the run in `dir` and checks that it may continue with `cfg` on the
 /// data of fingerprint `data_fp`.
 fn read_state(dir: &Path, cfg: &TrainConfig, data_fp: &str) -> Result<TrainState, Diagnostic> {
     let path = dir.join(STATE_FILE);
+    if !path.exists() && !nsvla_support::unit::exists(dir) {
+        return Err(Diagnostic::new(
+            Code::CheckpointRead,
+            format!("cannot resume: `{}` holds no training run", dir.display()),
+        )
+        .with_help("start a fresh run without --resume"));
+    }
+    files::verify_set(dir, "training run")?;
     let text = std::fs::read_to_string(&path).map_err(|e| {
         Diagnostic::new(
             Code::CheckpointRead,

@@ -43,6 +43,7 @@ fn opts(dir: &Path) -> TrainOptions {
         progress: false,
         threads: 2,
         stop_after: None,
+        force: false,
     }
 }
 
