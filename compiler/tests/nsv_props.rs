@@ -8,17 +8,8 @@ use nsvla_compiler::nsv::{self, fmt};
 use nsvla_compiler::stdlib;
 use proptest::prelude::*;
 
-fn check_span(text: &str, s: &std::ops::Range<usize>, what: &str) {
-    assert!(
-        s.start <= s.end && s.end <= text.len(),
-        "{what} span {s:?} outside 0..{}",
-        text.len()
-    );
-    assert!(
-        text.is_char_boundary(s.start) && text.is_char_boundary(s.end),
-        "{what} span {s:?} not on char boundaries"
-    );
-}
+mod support;
+use support::spans::check_span;
 
 fn check_term(text: &str, t: &Term) {
     check_span(text, &t.span, "term");
