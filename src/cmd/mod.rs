@@ -6,6 +6,7 @@ pub mod bench_compile;
 pub mod check;
 pub mod check_nsv;
 pub mod compile;
+pub mod compile_batch;
 pub mod demos;
 pub mod devset;
 pub mod eval;
@@ -14,13 +15,14 @@ pub mod finetune;
 pub mod fmt;
 pub mod lsp;
 pub mod run;
+pub mod semantic;
 pub mod test;
 pub mod train;
 
 use std::process::ExitCode;
 
 /// The documented exit codes of `nsvlac`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Exit {
     Ok = 0,
     InputErrors = 1,
