@@ -42,6 +42,8 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
+mod support;
+
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
@@ -113,7 +115,8 @@ fn instruction_corpus() -> Vec<Vec<u8>> {
     out
 }
 
-/// The plans of the compile fixtures, and an IR document per LIBERO instruction.
+/// The plans of the compile fixtures, and per LIBERO instruction its IR document and its
+/// strict list.
 fn plan_corpus(session: &mut Session, scenes: &[Scene]) -> Vec<Vec<u8>> {
     let mut out = Vec::new();
     for p in files(&root().join("compiler/tests/fixtures"), "case") {
@@ -127,6 +130,13 @@ fn plan_corpus(session: &mut Session, scenes: &[Scene]) -> Vec<Vec<u8>> {
             let c = session.compile(&lang, scene);
             if let Some(plan) = c.plan {
                 out.push(serde_json::to_vec_pretty(&plan).unwrap());
+                // The same plan in the strict list form a VLM emits.
+                let strict: Vec<serde_json::Value> = plan
+                    .steps
+                    .iter()
+                    .map(|s| serde_json::json!({"op": s.op, "args": s.args}))
+                    .collect();
+                out.push(serde_json::to_vec(&strict).unwrap());
             }
         }
     }
@@ -158,6 +168,12 @@ const COMMON_TOKENS: &[&str] = &[
     "NaN",
     "1e999",
     "-0",
+    "18446744073709551616",
+    "-9223372036854775809",
+    "0.000000000000000000000000000000000000000000001",
+    "\u{7f}",
+    "\u{85}",
+    "\u{2028}",
     "@",
     "#",
 ];
@@ -353,16 +369,7 @@ fn fuzz(
 }
 
 fn check_span(sources: &Sources, id: SourceId, s: &std::ops::Range<usize>, what: &str) {
-    let text = sources.text(id);
-    assert!(
-        s.start <= s.end && s.end <= text.len(),
-        "{what} span {s:?} outside 0..{}",
-        text.len()
-    );
-    assert!(
-        text.is_char_boundary(s.start) && text.is_char_boundary(s.end),
-        "{what} span {s:?} not on char boundaries"
-    );
+    support::spans::check_span(sources.text(id), s, what);
 }
 
 /// The oracles every target shares: honest spans, escaped and linear text output, JSON.
@@ -514,8 +521,13 @@ fn nsv_parser_and_formatter() {
     corpus.extend(read_all(&files(&root().join("examples"), "nsv")));
     corpus.extend(read_all(&files(&root().join("compiler/tests/nsv"), "nsv")));
     let std = nsvla_compiler::stdlib::get();
+    // The session's table holds stdlib's files: a label on a stdlib declaration (the first
+    // of a duplicate, a predicate's signature) points there.
+    let mut session = Session::new();
+    let base = session.sources.len();
     fuzz("nsv_parser_and_formatter", corpus, NSV_TOKENS, |text| {
-        let mut sources = Sources::new();
+        session.sources.truncate(base);
+        let sources = &mut session.sources;
         let id = sources.add("fuzz.nsv", text);
         let (file, mut diags) = nsv::parse(text, id);
         let (module, d) = nsv::lower(&file, id);
@@ -544,18 +556,7 @@ fn nsv_parser_and_formatter() {
                 "formatting lost comments"
             );
         }
-        // Labels into stdlib (a duplicate's first declaration) are not in this table.
-        let located: Vec<Diagnostic> = diags
-            .iter()
-            .cloned()
-            .map(|mut d| {
-                d.primary = d.primary.filter(|p| p.source == id);
-                d.secondary.retain(|l| l.source == id);
-                d.fixes.retain(|f| f.source == id);
-                d
-            })
-            .collect();
-        check_diagnostics(&located, &sources, text.len());
+        check_diagnostics(&diags, &session.sources, text.len());
         diags
     });
 }
