@@ -2,10 +2,17 @@
 //!
 //! Exit codes (stable): 0 success; 1 the input has errors (diagnostics were printed);
 //! 2 usage or I/O error; 101 internal error (a bug: please report it).
+//!
+//! Conventions every sub-command keeps: `--format json` prints one JSON document on stdout
+//! (`cmd::output`), a bad command line included; a closed stdout (`nsvlac ... | head`)
+//! ends the program quietly with status 0, as grep does; `--color auto|always|never`,
+//! `NO_COLOR` and `CLICOLOR_FORCE` decide colours; worker counts are `--jobs`; `-` reads a
+//! file argument from standard input.
 
 mod cmd;
 
 use clap::{Parser, Subcommand};
+use std::io::IsTerminal;
 use std::process::ExitCode;
 
 /// mimalloc instead of the system allocator: the compiler's phases allocate many small,
@@ -23,6 +30,10 @@ static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// When to colour output: `auto` (on a terminal, unless NO_COLOR is set or
+    /// CLICOLOR_FORCE forces it), `always`, `never`
+    #[arg(long, global = true, value_enum, default_value_t, value_name = "WHEN")]
+    color: cmd::ColorChoice,
 }
 
 #[derive(Subcommand)]
@@ -52,6 +63,17 @@ enum Command {
     Bench(cmd::bench::Args),
     /// Run the language server for .nsv files (LSP over standard input and output)
     Lsp(cmd::lsp::Args),
+    /// Print the JSON Schemas of the `--format json` documents, or write them to a directory
+    Schema(cmd::schema::Args),
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell)
+    Completions(cmd::generate::CompletionsArgs),
+    /// Print the man page (roff), or write one page per sub-command to a directory
+    Man(cmd::generate::ManArgs),
+}
+
+/// The clap command of `nsvlac` (completions and man pages are generated from it).
+pub fn command() -> clap::Command {
+    <Cli as clap::CommandFactory>::command()
 }
 
 fn main() -> ExitCode {
@@ -63,12 +85,31 @@ fn main() -> ExitCode {
             std::env::set_var(var, "1");
         }
     }
-    // A panic is a bug in nsvla: report it as an internal error with exit code 101.
+    // A panic is a bug in nsvla: report it as an internal error with exit code 101. A
+    // closed stdout is not: printing to it panics with a broken pipe, which ends the
+    // program quietly with status 0.
     std::panic::set_hook(Box::new(|info| {
+        if cmd::is_broken_pipe(info) {
+            return;
+        }
         eprintln!("error[E0099]: internal error: {info}");
         eprintln!("  note: this is a bug in nsvlac; please report it with the command line that caused it");
     }));
-    let cli = Cli::parse();
+    let argv: Vec<std::ffi::OsString> = std::env::args_os().collect();
+    let color = cmd::color_from_args(&argv);
+    cmd::set_color(color);
+    let matches = command()
+        .color(if cmd::color(std::io::stderr().is_terminal()) {
+            clap::ColorChoice::Always
+        } else {
+            clap::ColorChoice::Never
+        })
+        .try_get_matches_from(&argv)
+        .and_then(|m| <Cli as clap::FromArgMatches>::from_arg_matches(&m));
+    let cli = match matches {
+        Ok(cli) => cli,
+        Err(e) => return cmd::usage_error(e, &argv).into(),
+    };
     let result = std::panic::catch_unwind(|| match cli.command {
         Command::Compile(a) => cmd::compile::run(a),
         Command::Check(a) => cmd::check::run(a),
@@ -82,9 +123,13 @@ fn main() -> ExitCode {
         Command::Bench(a) => cmd::bench::run(a),
         Command::Lsp(a) => cmd::lsp::run(a),
         Command::Test(a) => cmd::test::run(a),
+        Command::Schema(a) => cmd::schema::run(a),
+        Command::Completions(a) => cmd::generate::completions(a, command()),
+        Command::Man(a) => cmd::generate::man(a, command()),
     });
     match result {
         Ok(code) => code.into(),
+        Err(_) if cmd::stdout_closed() => ExitCode::SUCCESS,
         Err(_) => ExitCode::from(101),
     }
 }

@@ -1,6 +1,8 @@
 //! `nsvlac check FILE.nsv ...` through the real binary: declaration checks and every plan
 //! checked against its scene by the driver's checker (`src/cmd/check_nsv.rs`).
 
+mod common;
+
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
@@ -50,7 +52,7 @@ fn a_plan_that_breaks_a_precondition_is_an_error_at_its_step() {
     assert!(err.contains("open it first"), "{err}");
 
     let out = check(&["--format", "json", "drawer.nsv"], &dir);
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let v = common::json_stdout(&out.stdout);
     assert_eq!(v["files"][0]["ok"], false);
     assert_eq!(v["files"][0]["plans"][0]["valid"], false);
     assert_eq!(v["files"][0]["diagnostics"][0]["code"], "E0401");

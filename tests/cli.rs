@@ -1,6 +1,9 @@
 //! `nsvlac compile` and `nsvlac check` through the real binary: exit codes (0 ok, 1 input
-//! errors, 2 usage or unreadable files), the JSON contract (`{"plan": null, "diagnostics"}`
-//! on failure, the plan IR document on success), standard input as `-`.
+//! errors, 2 usage or unreadable files), the JSON contract (one `nsvlac.compilation/1`
+//! document: the plan IR document or `null`, every diagnostic; validated against its
+//! schema), standard input as `-`, completions and the man page.
+
+mod common;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -31,8 +34,7 @@ fn text(o: &[u8]) -> String {
 }
 
 fn json(o: &Output) -> serde_json::Value {
-    serde_json::from_slice(&o.stdout)
-        .unwrap_or_else(|e| panic!("stdout is not JSON ({e}): {}", text(&o.stdout)))
+    common::json_stdout(&o.stdout)
 }
 
 fn codes(v: &serde_json::Value) -> Vec<String> {
@@ -68,24 +70,103 @@ fn compile_the_readme_instruction() {
 }
 
 #[test]
-fn compile_json_is_a_plan_document() {
+fn compile_json_is_one_document_with_the_plan_and_its_notes() {
     let o = nsvlac(
         &["compile", "--format", "json", "put the mug on the plate"],
         None,
     );
     assert_eq!(o.status.code(), Some(0));
     let v = json(&o);
-    assert_eq!(v["version"], "nsvla.plan/1");
-    let ops: Vec<&str> = v["steps"]
+    assert_eq!((&v["format"], &v["ok"]), (&"nsvlac.compilation/1".into(), &true.into()));
+    assert_eq!(v["plan"]["version"], "nsvla.plan/1");
+    let ops: Vec<&str> = v["plan"]["steps"]
         .as_array()
         .unwrap()
         .iter()
         .map(|s| s["op"].as_str().unwrap())
         .collect();
     assert_eq!(ops, ["pick", "place_on"]);
-    // Notes still reach the caller, as JSON on stderr.
-    let notes: serde_json::Value = serde_json::from_slice(&o.stderr).expect("stderr JSON");
-    assert_eq!(notes[0]["code"], "N0402");
+    // Notes reach the caller in the same document; stderr stays empty.
+    assert_eq!(codes(&v), ["N0402"]);
+    assert_eq!(text(&o.stderr), "");
+    // The plan inside validates against the published plan IR schema.
+    let errors = nsvla_compiler::ir::schema::validate(&v["plan"], nsvla_compiler::ir::schema::Form::Document);
+    assert!(errors.is_empty(), "{errors:?}");
+}
+
+#[test]
+fn what_compile_prints_in_json_can_be_run_and_checked() {
+    let o = nsvlac(&["compile", "--format", "json", "open the microwave"], None);
+    assert_eq!(o.status.code(), Some(0));
+    let doc = text(&o.stdout);
+    let o = nsvlac(&["check", "--format", "json", "--plan", "-"], Some(&doc));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stdout));
+    assert_eq!(json(&o)["plan"]["steps"][0]["op"], "open");
+    // Errors in it still point at the right line of the file.
+    let broken = doc.replace("\"microwave_1\"", "\"microwave_9\"");
+    let o = nsvlac(&["check", "--format", "json", "--plan", "-"], Some(&broken));
+    assert_eq!(o.status.code(), Some(1));
+    let v = json(&o);
+    let line = broken.lines().position(|l| l.contains("microwave_9")).unwrap() + 1;
+    assert_eq!(v["diagnostics"][0]["line"], line, "{v}");
+}
+
+#[test]
+fn a_scene_can_come_from_standard_input() {
+    let bddl = std::fs::read_to_string(repo().join("tests/libero/libero_goal/put_the_bowl_on_the_plate.bddl")).unwrap();
+    let o = nsvlac(&["compile", "--format", "json", "--scene", "-"], Some(&bddl));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stdout));
+    assert!(json(&o)["plan"]["goal"].to_string().contains("plate_1"));
+    let nsv = "scene s {\n  fixture main_table: kitchen_table\n  object plate_1: plate\n  region r on main_table ranges (0.0, 0.0, 0.1, 0.1)\n  init On(plate_1, main_table_r)\n}\n";
+    let o = nsvlac(&["compile", "--scene", "-", "pick up the plate"], Some(nsv));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(text(&o.stdout).contains("plate_1"));
+}
+
+#[test]
+fn completions_and_the_man_page_are_generated_from_the_command_line() {
+    let o = nsvlac(&["completions", "bash"], None);
+    assert_eq!(o.status.code(), Some(0));
+    let script = text(&o.stdout);
+    assert!(script.contains("complete -F") && script.contains("nsvlac"), "{script}");
+    for sub in ["compile", "check", "fmt", "lsp", "schema", "--jobs", "--filter"] {
+        assert!(script.contains(sub), "{sub} missing from the bash completions");
+    }
+    let o = nsvlac(&["man"], None);
+    assert_eq!(o.status.code(), Some(0));
+    let page = text(&o.stdout);
+    assert!(page.starts_with(".ie") || page.contains(".TH nsvlac"), "{page}");
+    assert!(page.contains("compile") && page.contains("\\-\\-color"), "{page}");
+    let dir = std::env::temp_dir().join(format!("nsvlac-man-{}", std::process::id()));
+    let o = nsvlac(&["man", "--out", dir.to_str().unwrap()], None);
+    assert_eq!(o.status.code(), Some(0));
+    for page in ["nsvlac.1", "nsvlac-compile.1", "nsvlac-test.1", "nsvlac-lsp.1"] {
+        assert!(dir.join(page).is_file(), "{page}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn colours_follow_color_no_color_and_clicolor_force() {
+    let run = |args: &[&str], env: &[(&str, &str)]| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_nsvlac"));
+        c.args(args).current_dir(repo()).env_remove("NO_COLOR").env_remove("CLICOLOR_FORCE");
+        for (k, v) in env {
+            c.env(k, v);
+        }
+        text(&c.output().unwrap().stderr)
+    };
+    let esc = |s: &str| s.contains('\u{1b}');
+    let bad = ["compile", "plase the mug on the plate"];
+    assert!(!esc(&run(&bad, &[])), "not a terminal: no colour");
+    assert!(esc(&run(&bad, &[("CLICOLOR_FORCE", "1")])));
+    assert!(!esc(&run(&bad, &[("CLICOLOR_FORCE", "1"), ("NO_COLOR", "1")])));
+    assert!(esc(&run(&["--color", "always", "compile", "plase the mug on the plate"], &[("NO_COLOR", "1")])));
+    assert!(!esc(&run(&["compile", "--color=never", "plase the mug on the plate"], &[("CLICOLOR_FORCE", "1")])));
+    // fmt's syntax errors too.
+    let p = scratch("color", "bad.nsv", "type A: (\n");
+    assert!(esc(&run(&["fmt", "--color", "always", p.to_str().unwrap()], &[])));
+    assert!(!esc(&run(&["fmt", p.to_str().unwrap()], &[("NO_COLOR", "1"), ("CLICOLOR_FORCE", "1")])));
 }
 
 #[test]
@@ -127,7 +208,7 @@ fn compile_a_bddl_task_from_its_own_language() {
     );
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let v = json(&o);
-    assert!(v["goal"].to_string().contains("plate_1"), "{}", v["goal"]);
+    assert!(v["plan"]["goal"].to_string().contains("plate_1"), "{}", v["plan"]["goal"]);
 }
 
 #[test]
@@ -231,7 +312,7 @@ fn check_a_plan_in_json_mode_on_success_prints_the_document() {
         None,
     );
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
-    assert_eq!(json(&o)["steps"][0]["args"]["object"], "microwave_1");
+    assert_eq!(json(&o)["plan"]["steps"][0]["args"]["object"], "microwave_1");
 }
 
 #[test]

@@ -5,6 +5,8 @@
 //! every failing line, exit codes (0 all exact, 1 some line not, 2 a suite that is not
 //! well-formed, with `E0001` at the offending lines).
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -28,8 +30,7 @@ fn text(o: &[u8]) -> String {
 }
 
 fn json(o: &Output) -> serde_json::Value {
-    serde_json::from_slice(&o.stdout)
-        .unwrap_or_else(|e| panic!("stdout is not JSON ({e}): {}", text(&o.stdout)))
+    common::json_stdout(&o.stdout)
 }
 
 fn scratch(name: &str, content: &str) -> PathBuf {

@@ -1,5 +1,7 @@
 //! `nsvlac fmt` through the real binary.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
@@ -110,10 +112,32 @@ fn io_errors_exit_2() {
     let o = nsvlac(&["fmt", "missing.nsv"], &d);
     assert_eq!(o.status.code(), Some(2));
     assert!(
-        text(&o.stderr).contains("error[E0001]: cannot read `missing.nsv`"),
+        text(&o.stderr).contains("[E0001] Error: cannot read `missing.nsv`"),
         "{}",
         text(&o.stderr)
     );
+}
+
+/// `--format json`: one `nsvlac.fmt/1` document, valid against its schema, with what
+/// happened to each file.
+#[test]
+fn json_reports_each_file() {
+    let d = scratch("json");
+    std::fs::write(d.join("ugly.nsv"), "type  A :Thing\n").unwrap();
+    std::fs::write(d.join("bad.nsv"), "type A: (\n").unwrap();
+    let o = nsvlac(&["fmt", "--format", "json", "ugly.nsv", "bad.nsv", "missing.nsv"], &d);
+    assert_eq!(o.status.code(), Some(2));
+    let v = common::json_stdout(&o.stdout);
+    assert_eq!(v["ok"], false);
+    let files = v["files"].as_array().unwrap();
+    let row = |i: usize| (files[i]["file"].as_str().unwrap(), files[i]["changed"].as_bool().unwrap(), files[i]["written"].as_bool().unwrap(), files[i]["diagnostics"].as_array().unwrap().len());
+    assert_eq!(row(0), ("ugly.nsv", true, true, 0));
+    assert_eq!(row(1).0, "bad.nsv");
+    assert!(row(1).3 > 0);
+    assert_eq!(row(2), ("missing.nsv", false, false, 1));
+    assert_eq!(files[2]["diagnostics"][0]["code"], "E0001");
+    assert_eq!(std::fs::read_to_string(d.join("ugly.nsv")).unwrap(), "type A: Thing\n");
+    assert_eq!(text(&o.stderr), "", "nothing on stderr in JSON mode");
 }
 
 #[test]

@@ -2,6 +2,8 @@
 //! `nsvlac demos` -> `nsvlac train` -> `nsvlac eval` / `nsvlac run --policy`, plus the
 //! diagnostics for a missing demonstration directory and a corrupt checkpoint.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -24,14 +26,16 @@ fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
+/// The `--format json` document of a run, validated against its kind's schema.
 fn json(o: &Output) -> serde_json::Value {
-    serde_json::from_slice(&o.stdout).unwrap_or_else(|e| {
+    if serde_json::from_slice::<serde_json::Value>(&o.stdout).is_err() {
         panic!(
-            "stdout is not JSON ({e}):\n{}\nstderr:\n{}",
+            "stdout is not JSON:\n{}\nstderr:\n{}",
             String::from_utf8_lossy(&o.stdout),
             String::from_utf8_lossy(&o.stderr)
         )
-    })
+    }
+    common::json_stdout(&o.stdout)
 }
 
 const TASK: &str = "tests/libero/libero_spatial/pick_up_the_black_bowl_from_table_center_and_place_it_on_the_plate.bddl";
@@ -92,7 +96,7 @@ fn demos_train_eval_and_run_end_to_end() {
         "train failed: {}",
         String::from_utf8_lossy(&o.stderr)
     );
-    let r = json(&o);
+    let r = json(&o)["report"].clone();
     assert_eq!(r["train_episodes"], 1);
     assert_eq!(r["heldout_episodes"], 1);
     assert_eq!(r["epochs"], 6);
@@ -139,7 +143,7 @@ fn demos_train_eval_and_run_end_to_end() {
         "eval failed: {}",
         String::from_utf8_lossy(&o.stderr)
     );
-    let e = json(&o);
+    let e = json(&o)["report"].clone();
     assert_eq!(e["agent"], "nsvla");
     assert_eq!(e["tasks"].as_array().unwrap().len(), 1);
     let eps = e["tasks"][0]["episodes"].as_array().unwrap();
@@ -173,7 +177,7 @@ fn demos_train_eval_and_run_end_to_end() {
         "--format",
         "json",
     ]);
-    let e2 = json(&o2);
+    let e2 = json(&o2)["report"].clone();
     assert_eq!(e["tasks"][0]["episodes"], e2["tasks"][0]["episodes"]);
 
     let o = nsvlac(&[

@@ -1,6 +1,8 @@
 //! A real editor as the client: headless Neovim (Debian's 0.7.2 works) opens a `.nsv`
 //! file with an error through `nsvlac lsp`, and the diagnostic must arrive with the right
-//! range. Skipped, with a notice, when `nvim` is not installed (CI installs it).
+//! range; through the plugin in `editors/nvim` (filetype, syntax, LSP set-up), the quick
+//! fix is applied and the buffer formatted. Skipped, with a notice, when `nvim` is not
+//! installed (CI installs it and sets `NSVLA_REQUIRE_NVIM`, so there it cannot skip).
 
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -23,12 +25,24 @@ vim.cmd("qa!")
 /// Open `text` as `name` in headless Neovim with `nsvlac lsp` attached; the probe's line
 /// (`DIAGNOSTICS ...` or `NONE`), or `None` when nvim is not installed.
 fn probe(name: &str, text: &str) -> Option<String> {
+    run_nvim(name, text, PROBE, &[], &["DIAGNOSTICS", "NONE"])
+}
+
+/// Run headless Neovim on `text` saved as `name` with `script` (Lua) and `extra` arguments
+/// before `-c`; the first stdout line starting with one of `markers`, or `None` when nvim
+/// is not installed.
+fn run_nvim(name: &str, text: &str, script: &str, extra: &[&str], markers: &[&str]) -> Option<String> {
     if Command::new("nvim")
         .arg("--version")
         .stdout(Stdio::null())
         .status()
         .is_err()
     {
+        // CI sets NSVLA_REQUIRE_NVIM: there a missing editor fails instead of skipping.
+        assert!(
+            std::env::var_os("NSVLA_REQUIRE_NVIM").is_none(),
+            "NSVLA_REQUIRE_NVIM is set but nvim is not installed"
+        );
         eprintln!("NOTICE: nvim is not installed; skipping the Neovim LSP test (`apt-get install neovim`)");
         return None;
     }
@@ -39,9 +53,11 @@ fn probe(name: &str, text: &str) -> Option<String> {
     ));
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join(name), text).unwrap();
-    std::fs::write(dir.join("probe.lua"), PROBE).unwrap();
+    std::fs::write(dir.join("probe.lua"), script).unwrap();
     let mut child = Command::new("nvim")
-        .args(["--headless", "--clean", "-c", "luafile probe.lua", name])
+        .args(["--headless", "--clean"])
+        .args(extra)
+        .args(["-c", "luafile probe.lua", name])
         .current_dir(&dir)
         .env("LSP_CMD", format!("{} lsp", env!("CARGO_BIN_EXE_nsvlac")))
         .env("XDG_CACHE_HOME", dir.join("cache"))
@@ -62,7 +78,7 @@ fn probe(name: &str, text: &str) -> Option<String> {
     let stdout = String::from_utf8_lossy(&out.stdout);
     let line = stdout
         .lines()
-        .find(|l| l.starts_with("DIAGNOSTICS") || l.starts_with("NONE"))
+        .find(|l| markers.iter().any(|m| l.starts_with(m)))
         .map(str::to_string)
         .unwrap_or_else(|| {
             format!(
@@ -142,5 +158,57 @@ fn neovim_shows_a_failing_test_on_its_expectation() {
         line.matches(" | ").count(),
         0,
         "one diagnostic expected: {line}"
+    );
+}
+
+/// The plugin's test: filetype and syntax from `editors/nvim`, its `setup()` attaching the
+/// server, then what a user does: wait for the diagnostic, ask for the code actions at it,
+/// apply the preferred quick fix, format the buffer (`formatting_sync`), and read the text.
+const PLUGIN_SESSION: &str = r#"
+local function out(s) io.stdout:write(s .. "\n") end
+require('nsvla').setup({ cmd = vim.split(os.getenv("LSP_CMD"), " ") })
+local ft, syn = vim.bo.filetype, vim.b.current_syntax
+local ok = vim.wait(15000, function() return #vim.diagnostic.get(0) > 0 end, 50)
+if not ok then out("RESULT no diagnostic; filetype=" .. ft); vim.cmd("qa!") end
+local d = vim.diagnostic.get(0)[1]
+local code = d.code or (d.user_data and d.user_data.lsp and d.user_data.lsp.code)
+vim.api.nvim_win_set_cursor(0, { d.lnum + 1, d.col })
+local params = vim.lsp.util.make_range_params()
+params.context = { diagnostics = vim.lsp.diagnostic.get_line_diagnostics() }
+local responses = vim.lsp.buf_request_sync(0, "textDocument/codeAction", params, 10000) or {}
+local titles, applied = {}, 0
+for _, r in pairs(responses) do
+  for _, a in ipairs(r.result or {}) do
+    table.insert(titles, a.title)
+    if a.isPreferred and a.edit then
+      vim.lsp.util.apply_workspace_edit(a.edit, "utf-16")
+      applied = applied + 1
+    end
+  end
+end
+if vim.lsp.buf.format then vim.lsp.buf.format({ timeout_ms = 10000 }) else vim.lsp.buf.formatting_sync(nil, 10000) end
+local text = table.concat(vim.api.nvim_buf_get_lines(0, 0, -1, false), "\\n")
+out("RESULT filetype=" .. ft .. " syntax=" .. tostring(syn) .. " code=" .. tostring(code)
+  .. " actions=" .. table.concat(titles, ";") .. " applied=" .. applied .. " text=" .. text)
+vim.cmd("qa!")
+"#;
+
+#[test]
+fn neovim_applies_the_quick_fix_and_formats_the_buffer_through_the_plugin() {
+    let plugin = concat!(env!("CARGO_MANIFEST_DIR"), "/editors/nvim");
+    let rtp = format!("set runtimepath^={plugin}");
+    let Some(line) = run_nvim(
+        "toy.nsv",
+        "type  Mug :Thing\ncategory mug_toy: Grasable {\n    noun \"toy mug\"\n}\n",
+        PLUGIN_SESSION,
+        &["--cmd", &rtp],
+        &["RESULT"],
+    ) else {
+        return;
+    };
+    assert_eq!(
+        line,
+        "RESULT filetype=nsv syntax=nsv code=E0803 actions=did you mean: `Graspable` applied=1 \
+         text=type Mug: Thing\\ncategory mug_toy: Graspable {\\n  noun \"toy mug\"\\n}",
     );
 }

@@ -1,6 +1,7 @@
-//! `nsvlac lsp` driven over stdio with JSON-RPC, as an editor would: initialize, open a
-//! file with an error, diagnostics with the right range, hover, definition (in the file and
-//! into stdlib), completion, formatting, a fix, shutdown and exit.
+//! `nsvlac lsp --stdio` driven over stdio with JSON-RPC, as an editor would: initialize,
+//! open a file with an error, diagnostics with the right range, its quick fix, hover,
+//! definition (in the file and into stdlib), completion, references, rename, the outline,
+//! semantic tokens, folding, formatting, an incremental fix, shutdown and exit.
 
 use serde_json::{json, Value};
 use std::io::{BufRead, BufReader, Read, Write};
@@ -18,7 +19,7 @@ struct Client {
 impl Client {
     fn start(cache: &std::path::Path) -> Client {
         let mut child = Command::new(env!("CARGO_BIN_EXE_nsvlac"))
-            .arg("lsp")
+            .args(["lsp", "--stdio"])
             .env("XDG_CACHE_HOME", cache)
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
@@ -140,11 +141,27 @@ fn a_full_editing_session() {
         json!({"processId": null, "rootUri": null, "capabilities": {}}),
     );
     let caps = &init["result"]["capabilities"];
-    assert_eq!(caps["textDocumentSync"], 1, "{init}");
+    assert_eq!(
+        caps["textDocumentSync"],
+        json!({"openClose": true, "change": 2, "save": {"includeText": false}}),
+        "{init}"
+    );
     assert_eq!(caps["positionEncoding"], "utf-16");
     assert_eq!(caps["hoverProvider"], true);
     assert_eq!(caps["definitionProvider"], true);
     assert_eq!(caps["documentFormattingProvider"], true);
+    assert_eq!(caps["codeActionProvider"], json!({"codeActionKinds": ["quickfix"]}));
+    assert_eq!(caps["referencesProvider"], true);
+    assert_eq!(caps["renameProvider"], json!({"prepareProvider": true}));
+    assert_eq!(caps["documentSymbolProvider"], true);
+    assert_eq!(caps["foldingRangeProvider"], true);
+    assert_eq!(caps["semanticTokensProvider"]["full"], true);
+    let legend: Vec<String> = caps["semanticTokensProvider"]["legend"]["tokenTypes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t.as_str().unwrap().to_string())
+        .collect();
     c.notify("initialized", json!({}));
 
     c.notify(
@@ -173,6 +190,115 @@ fn a_full_editing_session() {
             .contains("did you mean: `Openable`"),
         "{d:#}"
     );
+
+    // The quick fix of the diagnostic: its one suggestion, preferred.
+    let (a, _) = c.request(
+        "textDocument/codeAction",
+        json!({"textDocument": {"uri": URI}, "range": {"start": pos(5, 50), "end": pos(5, 50)},
+               "context": {"diagnostics": [d]}}),
+    );
+    assert_eq!(
+        a["result"],
+        json!([{
+            "title": "did you mean: `Openable`",
+            "kind": "quickfix",
+            "diagnostics": [d],
+            "edit": {"changes": {URI: [{"range": {"start": pos(5, 46), "end": pos(5, 54)}, "newText": "Openable"}]}},
+            "isPreferred": true
+        }])
+    );
+
+    // References of `mug_1` (declared on line 9, used by the plan on lines 12 and 13).
+    let (r, _) = c.request(
+        "textDocument/references",
+        json!({"textDocument": {"uri": URI}, "position": pos(9, 10), "context": {"includeDeclaration": true}}),
+    );
+    let lines: Vec<u64> = r["result"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|l| l["range"]["start"]["line"].as_u64().unwrap())
+        .collect();
+    assert_eq!(lines, [9, 12, 13], "{r}");
+    // Rename it: every occurrence, in one edit of this document.
+    let (p, _) = c.request(
+        "textDocument/prepareRename",
+        json!({"textDocument": {"uri": URI}, "position": pos(12, 8)}),
+    );
+    assert_eq!(p["result"], json!({"start": pos(12, 7), "end": pos(12, 12)}));
+    let (e, _) = c.request(
+        "textDocument/rename",
+        json!({"textDocument": {"uri": URI}, "position": pos(12, 8), "newName": "tin_mug_1"}),
+    );
+    let edits = e["result"]["changes"][URI].as_array().unwrap();
+    assert_eq!(edits.len(), 3, "{e}");
+    assert!(edits.iter().all(|x| x["newText"] == "tin_mug_1"));
+    // A stdlib primitive cannot be renamed: an error the editor shows.
+    let (e, _) = c.request(
+        "textDocument/rename",
+        json!({"textDocument": {"uri": URI}, "position": pos(12, 3), "newName": "grab"}),
+    );
+    assert!(e["error"]["message"].as_str().unwrap().contains("can be renamed"), "{e}");
+
+    // The outline: categories, the primitive, the scene with its entities, plan, test.
+    let (o, _) = c.request(
+        "textDocument/documentSymbol",
+        json!({"textDocument": {"uri": URI}}),
+    );
+    let names: Vec<&str> = o["result"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["tin_mug", "desk", "wipe", "kitchen", "p", "t"], "{o}");
+    let scene = &o["result"][3];
+    assert_eq!(scene["kind"], 3, "a namespace");
+    let children: Vec<&str> = scene["children"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(children, ["main_table", "mug_1"]);
+
+    // Semantic tokens: the first is `category` (a keyword), the plan's `pick` a method.
+    let (t, _) = c.request(
+        "textDocument/semanticTokens/full",
+        json!({"textDocument": {"uri": URI}}),
+    );
+    let data: Vec<u64> = t["result"]["data"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap())
+        .collect();
+    assert_eq!(data.len() % 5, 0);
+    assert_eq!(&data[..3], &[0, 0, 8]);
+    assert_eq!(legend[data[3] as usize], "keyword");
+    let (mut line, mut col) = (0, 0);
+    let mut pick = None;
+    for tok in data.chunks(5) {
+        if tok[0] > 0 {
+            col = 0;
+        }
+        line += tok[0];
+        col += tok[1];
+        if (line, col) == (12, 2) {
+            pick = Some(legend[tok[3] as usize].clone());
+        }
+    }
+    assert_eq!(pick.as_deref(), Some("method"));
+
+    // Folds: the blocks of the category, the primitive, the scene, the plan and the test.
+    let (f, _) = c.request("textDocument/foldingRange", json!({"textDocument": {"uri": URI}}));
+    let folds: Vec<(u64, u64)> = f["result"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| (r["startLine"].as_u64().unwrap(), r["endLine"].as_u64().unwrap()))
+        .collect();
+    assert_eq!(folds, [(0, 1), (4, 5), (7, 9), (11, 13), (15, 16)], "{f}");
 
     // Hover on `place_on` (line 13): the primitive's signature and doc.
     let (h, _) = c.request(
@@ -307,7 +433,7 @@ fn a_full_editing_session() {
 
     // A request the server does not know gets an error, not a crash.
     let (u, _) = c.request(
-        "textDocument/references",
+        "textDocument/inlayHint",
         json!({"textDocument": {"uri": URI}, "position": pos(0, 0)}),
     );
     assert!(u["error"].is_object());

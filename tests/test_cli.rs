@@ -1,6 +1,8 @@
 //! `nsvlac test` through the real binary: the examples pass (so CI keeps them true), a
 //! failing test file fails with diffs and exit 1, `--format json`, usage errors.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -110,7 +112,7 @@ fn a_failing_test_fails_with_a_diff() {
 
     let out = nsvlac(&["test", "--format", "json", "."], &dir);
     assert_eq!(out.status.code(), Some(1));
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let v = common::json_stdout(&out.stdout);
     assert_eq!(v["passed"], 1);
     assert_eq!(v["failed"], 2);
     let t = &v["files"][0]["tests"][1];
@@ -170,5 +172,52 @@ fn usage_errors_exit_2() {
     assert_eq!(out.status.code(), Some(2));
     let out = nsvlac(&["test", "."], &dir);
     assert_eq!(out.status.code(), Some(2), "no .nsv files");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `--filter` runs only the tests whose name contains the pattern; `--format junit` is a
+/// JUnit report CI systems read; `-` is a file read from standard input.
+#[test]
+fn filter_junit_and_standard_input() {
+    let out = nsvlac(&["test", "--filter", "drawer", "examples/"], &root());
+    let text = stdout(&out);
+    assert_eq!(out.status.code(), Some(0), "{text}");
+    let ran: Vec<&str> = text.lines().filter(|l| l.starts_with("ok ")).collect();
+    assert!(!ran.is_empty() && ran.iter().all(|l| l.contains("drawer")), "{text}");
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(lines[lines.len() - 2].ends_with(" filtered out"), "{text}");
+    assert_eq!(lines.last().unwrap(), &format!("{} passed, 0 failed", ran.len()));
+
+    let dir = tmp("junit");
+    std::fs::write(
+        dir.join("t.nsv"),
+        "test \"fine\" {\n  compile \"open the microwave\"\n  expect ops open\n}\ntest \"a <wrong> one\" {\n  compile \"open the microwave\"\n  expect ops close\n}\n",
+    )
+    .unwrap();
+    let out = nsvlac(&["test", "--format", "junit", "t.nsv"], &dir);
+    assert_eq!(out.status.code(), Some(1));
+    let xml = stdout(&out);
+    assert!(xml.starts_with("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites name=\"nsvlac test\" tests=\"2\" failures=\"1\">"), "{xml}");
+    assert!(xml.contains("<testsuite name=\"t.nsv\" tests=\"2\" failures=\"1\">"), "{xml}");
+    assert!(xml.contains("<testcase name=\"fine\" classname=\"t.nsv\" file=\"t.nsv\" line=\"1\"/>"), "{xml}");
+    assert!(xml.contains("<testcase name=\"a &lt;wrong&gt; one\""), "{xml}");
+    assert!(xml.contains("<failure message=\"the ops differ (- expected, + actual)\">"), "{xml}");
+    assert!(xml.trim_end().ends_with("</testsuites>"), "{xml}");
+
+    let text = std::fs::read_to_string(dir.join("t.nsv")).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_nsvlac"))
+        .args(["test", "--filter", "fine", "-"])
+        .current_dir(&dir)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    use std::io::Write;
+    child.stdin.take().unwrap().write_all(text.as_bytes()).unwrap();
+    let out = child.wait_with_output().unwrap();
+    let text = stdout(&out);
+    assert_eq!(out.status.code(), Some(0), "{text}");
+    assert!(text.contains("ok     <stdin>:1  fine"), "{text}");
+    assert!(text.ends_with("1 filtered out\n1 passed, 0 failed\n"), "{text}");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -200,7 +200,40 @@ impl Session {
                 )
             }
         };
-        let id = self.sources.add(path.display().to_string(), text.clone());
+        let dir = path.parent().unwrap_or(Path::new("."));
+        self.load_nsv_scene(&path.display().to_string(), &text, dir)
+    }
+
+    /// [`Session::load_scene`] for a text that is not a file (standard input): a BDDL task
+    /// when its first token is `(` (after `;` comments), else a `.nsv` file whose imports
+    /// are relative to `dir`. `name` names the source in diagnostics.
+    pub fn load_scene_text(
+        &mut self,
+        name: &str,
+        text: &str,
+        dir: &Path,
+    ) -> (Option<Scene>, Vec<Diagnostic>) {
+        let bddl = text
+            .lines()
+            .map(str::trim)
+            .find(|l| !l.is_empty() && !l.starts_with(';'))
+            .is_some_and(|l| l.starts_with('('));
+        if bddl {
+            let id = self.sources.add(name, text);
+            let (scene, diags) = bddl::import(text, id, "stdin");
+            return (Some(scene), diags);
+        }
+        self.load_nsv_scene(name, text, dir)
+    }
+
+    fn load_nsv_scene(
+        &mut self,
+        name: &str,
+        text: &str,
+        dir: &Path,
+    ) -> (Option<Scene>, Vec<Diagnostic>) {
+        let path = Path::new(name);
+        let id = self.sources.add(name, text.to_string());
         let (tree, mut diags) = nsv::parse(&text, id);
         let (module, d) = nsv::lower(&tree, id);
         diags.extend(d);
@@ -209,7 +242,6 @@ impl Session {
         if has_errors(&diags) {
             return (None, diags);
         }
-        let dir = path.parent().unwrap_or(Path::new("."));
         // The first scene of the file, in source order, declared or imported.
         let declared = module
             .scenes

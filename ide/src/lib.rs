@@ -8,6 +8,13 @@
 //! - [`Analysis::hover`] ([`hover`]), [`Analysis::definition`] ([`definition`]),
 //!   [`Analysis::completions`] ([`completion`]) answer the editor's requests;
 //!   [`signature`] prints declarations for them.
+//! - [`Analysis::code_actions`] ([`actions`]): quick fixes from the diagnostics' fixes.
+//! - [`Analysis::references`], [`Analysis::prepare_rename`], [`Analysis::rename`]
+//!   ([`references`]): the occurrences of a plan, scene or scene-entity name, and the
+//!   edits that rename it.
+//! - [`Analysis::outline`] ([`outline`]), [`Analysis::highlights`] ([`highlight`]) and
+//!   [`Analysis::folding_ranges`] ([`folding`]): document symbols, semantic token
+//!   classes and folds.
 //! - [`LineIndex`] ([`position`]): byte offsets <-> (line, UTF-16 column).
 //!
 //! API boundary: the library speaks in byte offsets into the document's text, [`Span`]s of
@@ -18,18 +25,29 @@
 //! [`Span`]: nsvla_compiler::diag::Span
 //! [`Sources`]: nsvla_compiler::diag::Sources
 
+pub mod actions;
 pub mod analysis;
 pub mod completion;
 pub mod definition;
 pub mod diagnostics;
+pub mod folding;
+pub mod highlight;
 pub mod hover;
+pub mod outline;
 pub mod position;
+pub mod references;
 pub mod signature;
 pub mod symbols;
+
+pub use actions::CodeAction;
 
 pub use analysis::{analyze, Analysis};
 pub use completion::{Completion, CompletionKind};
 pub use definition::Definition;
+pub use folding::{Fold, FoldKind};
+pub use highlight::{Highlight, HighlightClass};
 pub use hover::HoverResult;
+pub use outline::{OutlineItem, OutlineKind};
 pub use position::{LineCol, LineIndex};
+pub use references::{Edit, Occurrence, References, RenameError, Target};
 pub use symbols::{Hit, Symbol};

@@ -69,7 +69,7 @@ impl Analysis {
             .find(|p| p.name == n)
     }
 
-    fn primitive(&self, n: &str) -> Option<&Primitive> {
+    pub(crate) fn primitive(&self, n: &str) -> Option<&Primitive> {
         self.module()
             .primitives
             .iter()

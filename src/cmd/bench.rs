@@ -14,7 +14,9 @@
 //! solver (row building, normalisation, forward of the H-step chunk), at batch size 1 on
 //! one candle thread, on real observations of a LIBERO task in the simulator.
 
-use super::{eprint_diagnostics, exit_for, fail, print_json, Exit, Format};
+use super::output::{Body, Document};
+use super::{eprint_diagnostics, fail, fail_with, Exit, Format};
+use nsvla_compiler::diag::Sources;
 use nsvla_compiler::diag::{Code, Diagnostic};
 use nsvla_compiler::driver::Session;
 use nsvla_runtime::policy::features::{ArchConfig, OpVocab};
@@ -58,8 +60,8 @@ pub struct ExpertArgs {
     /// First seed
     #[arg(long, default_value_t = 0)]
     pub first_seed: u64,
-    /// Worker threads
-    #[arg(long, default_value_t = 2)]
+    /// Worker threads (default: the available cores)
+    #[arg(long, alias = "threads", default_value_t = nsvla_support::par::default_jobs())]
     pub jobs: usize,
     /// Only task files whose path contains this text
     #[arg(long)]
@@ -95,6 +97,29 @@ pub struct PolicyArgs {
     pub format: Format,
 }
 
+/// `nsvlac.bench/1`: a measurement. `results` has the shape of the benchmark named by
+/// `benchmark` (`policy`, `sim`, `expert`, `compile`); the figures are measurements, not a
+/// contract, so its schema is left open.
+#[derive(serde::Serialize, schemars::JsonSchema, Default)]
+pub struct Benchmark {
+    pub benchmark: Option<String>,
+    pub results: Option<serde_json::Value>,
+}
+
+impl Body for Benchmark {
+    const KIND: &'static str = "bench";
+    const ABOUT: &'static str = "`nsvlac bench ...`: the measurements of one benchmark.";
+}
+
+/// Print a benchmark's `--format json` document.
+pub fn print_benchmark(what: &str, results: &impl serde::Serialize) {
+    let body = Benchmark {
+        benchmark: Some(what.to_string()),
+        results: serde_json::to_value(results).ok(),
+    };
+    Document::new(true, &[], &Sources::new(), body).print();
+}
+
 fn stats(mut v: Vec<f64>) -> serde_json::Value {
     v.sort_by(|a, b| a.total_cmp(b));
     let n = v.len().max(1);
@@ -120,20 +145,22 @@ fn policy(a: PolicyArgs) -> Exit {
     let mut session = Session::new();
     let (scene, diags) = session.load_scene(&a.task);
     let Some(scene) = scene else {
-        eprint_diagnostics(&diags, &session.sources);
-        return exit_for(&diags);
+        return fail_with::<Benchmark>(&diags, &session.sources, a.format);
     };
     let instruction = scene.language.clone().unwrap_or_default();
     let Some(plan) = session.compile(&instruction, &scene).plan else {
-        return fail(Diagnostic::new(
-            Code::EvalSuite,
-            format!("the instruction of `{}` does not compile", a.task.display()),
-        ));
+        return fail::<Benchmark>(
+            Diagnostic::new(
+                Code::EvalSuite,
+                format!("the instruction of `{}` does not compile", a.task.display()),
+            ),
+            a.format,
+        );
     };
     let policy = match &a.policy {
         Some(dir) => match checkpoint::load(dir) {
             Ok(p) => p,
-            Err(d) => return fail(d),
+            Err(d) => return fail::<Benchmark>(d, a.format),
         },
         None => Policy::untrained(
             ArchConfig::default(),
@@ -143,7 +170,7 @@ fn policy(a: PolicyArgs) -> Exit {
     };
     let mut world = match World::new(&scene, 0, SimConfig::default()) {
         Ok(w) => w,
-        Err(d) => return fail(d),
+        Err(d) => return fail::<Benchmark>(d, a.format),
     };
     // A pool of real observations along a short random-free trajectory (the arm holds).
     let mut pool = Vec::new();
@@ -203,7 +230,7 @@ fn policy(a: PolicyArgs) -> Exit {
         "decision": stats(total),
     });
     match a.format {
-        Format::Json => print_json(&report),
+        Format::Json => print_benchmark("policy", &report),
         Format::Text => {
             let g = |k: &str, f: &str| report[k][f].as_f64().unwrap_or(0.0);
             println!(
@@ -243,23 +270,23 @@ fn policy(a: PolicyArgs) -> Exit {
     Exit::Ok
 }
 
-fn sim_config(set: Option<&str>) -> Result<SimConfig, Exit> {
+fn sim_config(set: Option<&str>, format: Format) -> Result<SimConfig, Exit> {
     match set
         .map(|s| SimConfig::default().with_overrides(s))
         .transpose()
     {
         Ok(c) => Ok(c.unwrap_or_default()),
-        Err(e) => {
-            eprintln!("error[E0003]: --set: {e}");
-            Err(Exit::Usage)
-        }
+        Err(e) => Err(fail::<Benchmark>(
+            Diagnostic::new(Code::Usage, format!("--set: {e}")),
+            format,
+        )),
     }
 }
 
 fn sim(a: SimArgs) -> Exit {
     use nsvla_runtime::expert::ScriptedExpert;
     use nsvla_runtime::run::episode::{run_episode, NoObserver};
-    let cfg = match sim_config(a.set.as_deref()) {
+    let cfg = match sim_config(a.set.as_deref(), a.format) {
         Ok(c) => c,
         Err(e) => return e,
     };
@@ -267,11 +294,12 @@ fn sim(a: SimArgs) -> Exit {
     let mut session = Session::new();
     let out = session.compile(scene.language.as_deref().unwrap_or_default(), &scene);
     let Some(plan) = out.plan else {
-        eprint_diagnostics(&out.diagnostics, &session.sources);
-        return fail(Diagnostic::new(
+        let mut diags = out.diagnostics.clone();
+        diags.push(Diagnostic::new(
             Code::EvalSuite,
             "the bench scene's instruction does not compile",
         ));
+        return fail_with::<Benchmark>(&diags, &session.sources, a.format);
     };
     // Expert-driven: repeated episodes until the step budget is used.
     let mut expert_steps = 0u32;
@@ -280,7 +308,7 @@ fn sim(a: SimArgs) -> Exit {
     while expert_steps < a.steps {
         let mut world = match World::new(&scene, seed, cfg) {
             Ok(w) => w,
-            Err(d) => return fail(d),
+            Err(d) => return fail::<Benchmark>(d, a.format),
         };
         let mut ex = ScriptedExpert::new(&scene);
         let t0 = Instant::now();
@@ -298,7 +326,7 @@ fn sim(a: SimArgs) -> Exit {
     // Smooth random actions (an Ornstein-Uhlenbeck-like walk), the gripper toggling.
     let mut world = match World::new(&scene, 0, cfg) {
         Ok(w) => w,
-        Err(d) => return fail(d),
+        Err(d) => return fail::<Benchmark>(d, a.format),
     };
     let mut state = [0f32; 6];
     let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
@@ -352,7 +380,7 @@ fn sim(a: SimArgs) -> Exit {
         "random": {"control_steps": random_steps, "seconds": random_secs, "control_steps_per_s": random_steps as f64 / random_secs, "physics_steps_per_s": (random_steps as f64 * cfg.substeps as f64) / random_secs, "error": random_error.as_ref().map(|d| d.message.clone())},
     });
     match a.format {
-        Format::Json => print_json(&report),
+        Format::Json => print_benchmark("sim", &report),
         Format::Text => {
             println!(
                 "scene: arm + wooden_cabinet + 8 objects; dt {:.4} s ({} physics steps per control step), {} solver x {} PGS iterations{}",
@@ -384,17 +412,20 @@ fn expert(a: ExpertArgs) -> Exit {
     use nsvla_runtime::expert::ScriptedExpert;
     use nsvla_runtime::run::episode::{run_episode, NoObserver};
     use std::sync::atomic::Ordering;
-    let cfg = match sim_config(a.set.as_deref()) {
+    let cfg = match sim_config(a.set.as_deref(), a.format) {
         Ok(c) => c,
         Err(e) => return e,
     };
     let files = match nsvla_runtime::run::tasks::list(&a.suite) {
         Ok(f) => f,
         Err(e) => {
-            return fail(Diagnostic::new(
-                Code::IoRead,
-                format!("cannot read `{}`: {e}", a.suite.display()),
-            ))
+            return fail::<Benchmark>(
+                Diagnostic::new(
+                    Code::IoRead,
+                    format!("cannot read `{}`: {e}", a.suite.display()),
+                ),
+                a.format,
+            )
         }
     };
     let files: Vec<PathBuf> = files
@@ -411,7 +442,9 @@ fn expert(a: ExpertArgs) -> Exit {
         match nsvla_runtime::run::tasks::load(f, None) {
             Ok(t) => tasks.push(t),
             Err((d, sources)) => {
-                eprint_diagnostics(&d, &sources);
+                if a.format == Format::Text {
+                    eprint_diagnostics(&d, &sources);
+                }
                 not_compiled.push(f.display().to_string());
             }
         }
@@ -478,7 +511,8 @@ fn expert(a: ExpertArgs) -> Exit {
         .count();
     let steps = steps_total.load(Ordering::Relaxed);
     match a.format {
-        Format::Json => print_json(
+        Format::Json => print_benchmark(
+            "expert",
             &serde_json::json!({"tasks": rows, "episodes": eps, "successes": ok, "tasks_at_90": good, "not_compiled": not_compiled, "seconds": secs, "control_steps": steps}),
         ),
         Format::Text => {

@@ -8,7 +8,8 @@
 //! shared machine disturb less. The criterion bench `cargo bench -p nsvla-compiler --bench
 //! compile` measures the same loops.
 
-use super::{eprint_diagnostics, exit_for, print_json, Exit, Format};
+use super::bench::{print_benchmark, Benchmark};
+use super::{fail_with, Exit, Format};
 use nsvla_compiler::diag::{Code, Diagnostic, Sources};
 use nsvla_compiler::driver::Session;
 use std::path::PathBuf;
@@ -58,8 +59,7 @@ pub fn compile(a: CompileArgs) -> Exit {
     for path in nsvla_compiler::devset::task_files(&a.suite) {
         let (scene, diags) = session.load_scene(&path);
         let Some(scene) = scene else {
-            eprint_diagnostics(&diags, &session.sources);
-            return exit_for(&diags);
+            return fail_with::<Benchmark>(&diags, &session.sources, a.format);
         };
         if let Some(text) = scene.language.clone() {
             tasks.push((text, scene));
@@ -73,8 +73,7 @@ pub fn compile(a: CompileArgs) -> Exit {
                 a.suite.display()
             ),
         );
-        eprint_diagnostics(std::slice::from_ref(&d), &Sources::new());
-        return exit_for(&[d]);
+        return fail_with::<Benchmark>(std::slice::from_ref(&d), &Sources::new(), a.format);
     }
     let base = session.sources.len();
     let passes = a.passes.max(1);
@@ -120,7 +119,7 @@ pub fn compile(a: CompileArgs) -> Exit {
         "prepare_scene": figure(prep_wall, prep_cpu),
     });
     match a.format {
-        Format::Json => print_json(&report),
+        Format::Json => print_benchmark("compile", &report),
         Format::Text => {
             println!(
                 "{} instructions x {} passes, one thread{}",

@@ -5,7 +5,9 @@
 //! scene and runs the same VAL-style symbolic execution as `compile`: schema violations,
 //! unknown names and unmet preconditions come back as diagnostics with spans into the JSON.
 
-use super::{emit_compilation, load_scene, print_failure, read_input, Exit, Format};
+use super::check_nsv::Checked;
+use super::{emit_compilation, fail, fail_with, load_scene, one_stdin, read_input, Compilation};
+use super::{Exit, Format};
 use nsvla_compiler::diag::{Code, Diagnostic};
 use nsvla_compiler::driver::Session;
 
@@ -17,9 +19,12 @@ pub struct Args {
     /// (`-` reads standard input)
     #[arg(long)]
     pub plan: Option<std::path::PathBuf>,
-    /// Scene for --plan (default: the stdlib scene named in the plan, else stdlib's kitchen)
+    /// Scene for --plan (default: the stdlib scene named in the plan, else stdlib's
+    /// kitchen); `-` reads it from standard input
     #[arg(long)]
     pub scene: Option<std::path::PathBuf>,
+    /// Output format: text, or one JSON document (`nsvlac.compilation/1` for `--plan`,
+    /// `nsvlac.check/1` for .nsv files)
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
 }
@@ -27,17 +32,17 @@ pub struct Args {
 pub fn run(args: Args) -> Exit {
     match (&args.plan, args.files.is_empty()) {
         (Some(plan), true) => check_plan(plan, args.scene.as_deref(), args.format),
-        (Some(_), false) => usage(
+        (Some(_), false) => usage::<Compilation>(
             "give either .nsv files or `--plan FILE`, not both",
             args.format,
         ),
-        (None, true) => usage(
+        (None, true) => usage::<Checked>(
             "nothing to check: give .nsv files or `--plan FILE.json`",
             args.format,
         ),
         (None, false) => {
             if args.scene.is_some() {
-                return usage(
+                return usage::<Checked>(
                     "`--scene` applies to `--plan`; a .nsv file declares its own scenes",
                     args.format,
                 );
@@ -47,39 +52,34 @@ pub fn run(args: Args) -> Exit {
     }
 }
 
-fn usage(message: &str, format: Format) -> Exit {
+fn usage<B: super::output::Body>(message: &str, format: Format) -> Exit {
     let d = Diagnostic::new(Code::Usage, message)
         .with_help("nsvlac check --plan plan.json --scene task.bddl, or nsvlac check plans.nsv");
-    report_alone(&[d], format);
-    Exit::Usage
-}
-
-/// Diagnostics that are not about any plan (usage, unreadable files).
-fn report_alone(diags: &[Diagnostic], format: Format) {
-    print_failure(diags, &nsvla_compiler::diag::Sources::new(), format);
+    fail::<B>(d, format)
 }
 
 fn check_plan(path: &std::path::Path, scene: Option<&std::path::Path>, format: Format) -> Exit {
     let mut session = Session::new();
-    let scene = match scene {
-        Some(p) => match load_scene(&mut session, Some(p), format) {
-            Ok(s) => Some(s),
+    if let Err(d) = one_stdin(&[Some(path), scene]) {
+        return fail::<Compilation>(d, format);
+    }
+    let (scene, scene_warnings) = match scene {
+        Some(p) => match load_scene::<Compilation>(&mut session, Some(p), format) {
+            Ok((s, w)) => (Some(s), w),
             Err(e) => return e,
         },
-        None => None,
+        None => (None, Vec::new()),
     };
     let text = match read_input(path) {
         Ok(t) => t,
-        Err(d) => {
-            report_alone(&[d], format);
-            return Exit::Usage;
-        }
+        Err(d) => return fail_with::<Compilation>(&[d], &session.sources, format),
     };
     let name = if path.as_os_str() == "-" {
         "<stdin>".to_string()
     } else {
         path.display().to_string()
     };
-    let out = session.check_plan(&name, &text, scene.as_ref());
+    let mut out = session.check_plan(&name, &super::plan_input(&text), scene.as_ref());
+    out.diagnostics.splice(0..0, scene_warnings);
     emit_compilation(&out, &session.sources, format)
 }

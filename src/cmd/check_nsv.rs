@@ -6,16 +6,46 @@
 //! the driver's checker (`E0812`/`E0301` for arguments, `E0401` with the failing step, the
 //! unmet precondition and the repair hint, `E0404` for a scene goal not reached). Plans a
 //! test checks while expecting an error are left to `nsvlac test`. Text goes to stderr
-//! (ariadne), followed by one summary line per file on stdout; `--format json` prints
-//! `{"files": [{"file", "ok", "plans": [{"name", "valid", "steps"}], "diagnostics"}]}`.
-//! `-` reads a file from standard input. Exit codes: 0 no errors; 1 errors; 2 a file
-//! cannot be read.
+//! (ariadne), followed by one summary line per file on stdout; `--format json` prints one
+//! `nsvlac.check/1` document (`{files: [{file, ok, plans: [{name, valid, steps}],
+//! diagnostics}]}`). `-` reads a file from standard input. Exit codes: 0 no errors; 1
+//! errors; 2 a file cannot be read.
 
-use super::{eprint_diagnostics, exit_for, print_json, read_input, Exit, Format};
-use nsvla_compiler::diag::{render, Diagnostic};
+use super::output::{Body, Document};
+use super::{eprint_diagnostics, exit_for, fail, read_input, write_stdout, Exit, Format};
+use nsvla_compiler::diag::render::{to_json_diagnostics, JsonDiagnostic};
+use nsvla_compiler::diag::{Diagnostic, Sources};
 use nsvla_compiler::driver::Session;
 use nsvla_compiler::nsvtest;
-use serde_json::json;
+
+/// `nsvlac.check/1`: the `.nsv` files checked by `nsvlac check FILE.nsv...`.
+#[derive(serde::Serialize, schemars::JsonSchema, Default)]
+pub struct Checked {
+    pub files: Vec<CheckedFile>,
+}
+
+impl Body for Checked {
+    const KIND: &'static str = "check";
+    const ABOUT: &'static str = "`nsvlac check FILE.nsv...`: every file with its plans (checked against their scenes) and its diagnostics.";
+}
+
+#[derive(serde::Serialize, schemars::JsonSchema)]
+pub struct CheckedFile {
+    pub file: String,
+    /// No error in the file or its plans.
+    pub ok: bool,
+    pub plans: Vec<CheckedPlan>,
+    pub diagnostics: Vec<JsonDiagnostic>,
+}
+
+#[derive(serde::Serialize, schemars::JsonSchema)]
+pub struct CheckedPlan {
+    pub name: String,
+    /// The checker ran and found no error.
+    pub valid: bool,
+    /// The steps as checked, `op arg...` (inserted steps included).
+    pub steps: Vec<String>,
+}
 
 /// Called by `check.rs` for `nsvlac check FILE.nsv ...` (`-`: standard input).
 pub fn run(files: &[std::path::PathBuf], format: Format) -> Exit {
@@ -28,14 +58,14 @@ pub fn run(files: &[std::path::PathBuf], format: Format) -> Exit {
         .collect();
     let mut files = match super::test::files_of(&named) {
         Ok(f) => f,
-        Err(e) => return e,
+        Err(d) => return fail::<Checked>(d, format),
     };
     if stdin {
         files.insert(0, std::path::PathBuf::from("-"));
     }
     if files.is_empty() {
-        eprintln!("error[E0003]: no .nsv files to check");
-        return Exit::Usage;
+        let d = Diagnostic::new(nsvla_compiler::diag::Code::Usage, "no .nsv files to check");
+        return fail::<Checked>(d, format);
     }
     let mut all: Vec<Diagnostic> = Vec::new();
     let mut docs = Vec::new();
@@ -46,8 +76,16 @@ pub fn run(files: &[std::path::PathBuf], format: Format) -> Exit {
             match read_input(f) {
                 Ok(text) => nsvtest::load_text(&mut session, "<stdin>", &text, Some(".".into())),
                 Err(d) => {
-                    all.push(d.clone());
-                    eprint_diagnostics(&[d], &session.sources);
+                    if format == Format::Text {
+                        eprint_diagnostics(std::slice::from_ref(&d), &session.sources);
+                    }
+                    docs.push(CheckedFile {
+                        file: "<stdin>".into(),
+                        ok: false,
+                        plans: Vec::new(),
+                        diagnostics: to_json_diagnostics(std::slice::from_ref(&d), &session.sources),
+                    });
+                    all.push(d);
                     continue;
                 }
             }
@@ -59,36 +97,42 @@ pub fn run(files: &[std::path::PathBuf], format: Format) -> Exit {
         let mut plans = Vec::new();
         for (name, c) in &checks {
             diags.extend(c.diagnostics.iter().cloned());
-            plans.push(json!({
-                "name": name,
-                "valid": c.ran && !nsvla_compiler::diag::has_errors(&c.diagnostics),
-                "steps": c.steps,
-            }));
+            plans.push(CheckedPlan {
+                name: name.clone(),
+                valid: c.ran && !nsvla_compiler::diag::has_errors(&c.diagnostics),
+                steps: c.steps.clone(),
+            });
         }
         let errors = diags.iter().filter(|d| d.is_error()).count();
         match format {
             Format::Text => {
                 eprint_diagnostics(&diags, &session.sources);
-                let valid = plans.iter().filter(|p| p["valid"] == true).count();
-                println!(
-                    "{}: {} plan{} checked, {valid} valid; {errors} error{}",
-                    f.display(),
-                    plans.len(),
-                    if plans.len() == 1 { "" } else { "s" },
-                    if errors == 1 { "" } else { "s" }
+                let valid = plans.iter().filter(|p| p.valid).count();
+                write_stdout(
+                    format!(
+                        "{}: {} plan{} checked, {valid} valid; {errors} error{}\n",
+                        f.display(),
+                        plans.len(),
+                        if plans.len() == 1 { "" } else { "s" },
+                        if errors == 1 { "" } else { "s" }
+                    )
+                    .as_bytes(),
                 );
             }
-            Format::Json => docs.push(json!({
-                "file": f.display().to_string(),
-                "ok": errors == 0,
-                "plans": plans,
-                "diagnostics": render::to_json(&diags, &session.sources),
-            })),
+            Format::Json => docs.push(CheckedFile {
+                file: f.display().to_string(),
+                ok: errors == 0,
+                plans,
+                diagnostics: to_json_diagnostics(&diags, &session.sources),
+            }),
         }
         all.extend(diags);
     }
+    let exit = exit_for(&all);
     if format == Format::Json {
-        print_json(&json!({ "files": docs }));
+        // The files carry their diagnostics; the document's own list is for problems
+        // outside any file (none here).
+        Document::new(exit == Exit::Ok, &[], &Sources::new(), Checked { files: docs }).print();
     }
-    exit_for(&all)
+    exit
 }

@@ -2,7 +2,9 @@
 //! directory; only successful episodes are kept (format: `nsvla_runtime::learn::demo`), with a
 //! manifest `index.json`.
 
-use super::{eprint_diagnostics, print_json, Exit, Format};
+use super::output::{Body, Document};
+use super::{eprint_diagnostics, fail, Exit, Format};
+use nsvla_compiler::diag::render::{to_json_diagnostics, JsonDiagnostic};
 use nsvla_compiler::diag::{Code, Diagnostic, Sources};
 use nsvla_runtime::learn::demo;
 use nsvla_runtime::learn::record::record_episode;
@@ -30,30 +32,58 @@ pub struct Args {
     /// Give up on a task after this many episodes per kept one
     #[arg(long, default_value_t = 3)]
     pub tries_per_demo: usize,
-    /// Worker threads (episodes are independent and deterministic per seed)
-    #[arg(long, default_value_t = 2)]
+    /// Worker threads (episodes are independent and deterministic per seed; default: the
+    /// available cores)
+    #[arg(long, alias = "threads", default_value_t = nsvla_support::par::default_jobs())]
     pub jobs: usize,
     /// Only task files whose path contains this text
     #[arg(long)]
     pub filter: Option<String>,
+    /// Output format: text, or one `nsvlac.demos/1` JSON document
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
 }
 
-#[derive(serde::Serialize, Clone)]
-struct TaskReport {
-    suite: String,
-    task: String,
-    kept: usize,
-    tried: usize,
-    files: Vec<String>,
-    failures: Vec<u64>,
+/// `nsvlac.demos/1`: the demonstrations recorded (what `index.json` in `--out` lists).
+#[derive(serde::Serialize, schemars::JsonSchema, Default)]
+pub struct Recorded {
+    /// The output directory.
+    pub out: Option<String>,
+    pub seed: Option<u64>,
+    pub noise: Option<f64>,
+    pub per_task: Option<usize>,
+    /// Successful episodes kept, of `tried`.
+    pub kept: Option<usize>,
+    pub tried: Option<usize>,
+    /// Task files that did not compile (their errors are in `diagnostics`).
+    pub did_not_compile: Option<usize>,
+    pub tasks: Option<Vec<TaskReport>>,
+}
+
+impl Body for Recorded {
+    const KIND: &'static str = "demos";
+    const ABOUT: &'static str = "`nsvlac demos`: per task the successful episodes kept and the seeds that failed.";
+}
+
+#[derive(serde::Serialize, schemars::JsonSchema, Clone)]
+pub struct TaskReport {
+    pub suite: String,
+    pub task: String,
+    pub kept: usize,
+    pub tried: usize,
+    /// The `.nsvdemo` files written.
+    pub files: Vec<String>,
+    /// Seeds whose episode failed.
+    pub failures: Vec<u64>,
 }
 
 pub fn run(args: Args) -> Exit {
     if !(args.noise >= 0.0 && args.noise.is_finite()) || args.per_task == 0 {
-        eprintln!("error[E0003]: --noise must be a finite number >= 0 and --per-task at least 1");
-        return Exit::Usage;
+        let d = Diagnostic::new(
+            Code::Usage,
+            "--noise must be a finite number >= 0 and --per-task at least 1",
+        );
+        return fail::<Recorded>(d, args.format);
     }
     let files = match tasks::list(&args.scenes) {
         Ok(f) => f,
@@ -62,8 +92,7 @@ pub fn run(args: Args) -> Exit {
                 Code::IoRead,
                 format!("cannot read `{}`: {e}", args.scenes.display()),
             );
-            eprint_diagnostics(std::slice::from_ref(&d), &Sources::new());
-            return Exit::Usage;
+            return fail::<Recorded>(d, args.format);
         }
     };
     let files: Vec<PathBuf> = files
@@ -75,25 +104,32 @@ pub fn run(args: Args) -> Exit {
         })
         .collect();
     if files.is_empty() {
-        eprintln!(
-            "error[E0001]: no .bddl task files under `{}`",
-            args.scenes.display()
+        let d = Diagnostic::new(
+            Code::IoRead,
+            format!("no .bddl task files under `{}`", args.scenes.display()),
         );
-        return Exit::Usage;
+        return fail::<Recorded>(d, args.format);
     }
     if let Err(e) = std::fs::create_dir_all(&args.out) {
-        eprintln!("error[E0002]: cannot create `{}`: {e}", args.out.display());
-        return Exit::Usage;
+        let d = Diagnostic::new(
+            Code::IoWrite,
+            format!("cannot create `{}`: {e}", args.out.display()),
+        );
+        return fail::<Recorded>(d, args.format);
     }
     // Compile every task first (errors are reported, those tasks skipped).
     let mut compiled = Vec::new();
     let mut failed = 0;
+    let mut json: Vec<JsonDiagnostic> = Vec::new();
     for f in &files {
         match tasks::load(f, None) {
             Ok(t) => compiled.push(t),
             Err((d, sources)) => {
                 failed += 1;
-                eprint_diagnostics(&d, &sources);
+                match args.format {
+                    Format::Text => eprint_diagnostics(&d, &sources),
+                    Format::Json => json.extend(to_json_diagnostics(&d, &sources)),
+                }
             }
         }
     }
@@ -163,11 +199,29 @@ pub fn run(args: Args) -> Exit {
             .unwrap_or_default()
             .as_bytes(),
     ) {
-        eprint_diagnostics(std::slice::from_ref(&d), &Sources::new());
-        return Exit::Usage;
+        return fail::<Recorded>(d, args.format);
     }
+    let exit = if failed > 0 || reports.iter().any(|r| r.kept < args.per_task) {
+        Exit::InputErrors
+    } else {
+        Exit::Ok
+    };
     match args.format {
-        Format::Json => print_json(&manifest),
+        Format::Json => {
+            json.extend(to_json_diagnostics(&errs, &Sources::new()));
+            let body = Recorded {
+                out: Some(args.out.display().to_string()),
+                seed: Some(args.seed),
+                noise: Some(args.noise),
+                per_task: Some(args.per_task),
+                kept: Some(kept),
+                tried: Some(tried),
+                did_not_compile: Some(failed),
+                tasks: Some(reports),
+            };
+            Document::from_json(exit == Exit::Ok, json, body).print();
+            return exit;
+        }
         Format::Text => {
             for r in &reports {
                 println!("{:3}/{:<3} {}/{}", r.kept, r.tried, r.suite, r.task);
@@ -176,9 +230,5 @@ pub fn run(args: Args) -> Exit {
         }
     }
     eprint_diagnostics(&errs, &Sources::new());
-    if failed > 0 || reports.iter().any(|r| r.kept < args.per_task) {
-        Exit::InputErrors
-    } else {
-        Exit::Ok
-    }
+    exit
 }

@@ -1,6 +1,7 @@
-use super::{eprint_diagnostics, print_json, read_input, Exit, Format};
+use super::output::{Body, Document};
+use super::{fail, fail_with, read_input, Exit, Format};
 use nsvla_compiler::devset::{self, CaseResult, LevelRow, Outcome};
-use nsvla_compiler::diag::{render, Diagnostic};
+use nsvla_compiler::diag::{Code, Diagnostic, Sources};
 use nsvla_compiler::driver::Session;
 use std::path::{Path, PathBuf};
 
@@ -24,27 +25,113 @@ pub struct Args {
     pub format: Format,
 }
 
+/// `nsvlac.devset/1`: the development set's score (task mode: `passed`, `total`,
+/// `tasks`), or a language suite's (`--suite`: `suite`, `total`, `exact`, `refused`,
+/// `wrong`, `levels`, `failures`).
+#[derive(serde::Serialize, schemars::JsonSchema, Default)]
+pub struct Devset {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub passed: Option<usize>,
+    pub total: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tasks: Option<Vec<DevTask>>,
+    /// The suite file (`--suite`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub suite: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub exact: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub refused: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wrong: Option<usize>,
+    /// One row per level, then the row over all levels (`level: null`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub levels: Option<Vec<LevelScore>>,
+    /// Every line that is not an exact match.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub failures: Option<Vec<SuiteFailure>>,
+}
+
+impl Body for Devset {
+    const KIND: &'static str = "devset";
+    const ABOUT: &'static str = "`nsvlac devset`: every development task compiled from its own instruction, or (`--suite`) a language suite scored by level.";
+}
+
+#[derive(serde::Serialize, schemars::JsonSchema)]
+pub struct DevTask {
+    pub task: String,
+    pub instruction: String,
+    pub passed: bool,
+    pub ops: Vec<String>,
+    pub expected_ops: Option<Vec<String>>,
+    pub missing_goal: Vec<String>,
+    pub errors: Vec<String>,
+}
+
+#[derive(serde::Serialize, schemars::JsonSchema)]
+pub struct LevelScore {
+    /// `null` for the row over all levels.
+    pub level: Option<u8>,
+    pub total: usize,
+    pub exact: usize,
+    pub refused: usize,
+    pub wrong: usize,
+    pub exact_pct: f64,
+    pub refused_pct: f64,
+    pub wrong_pct: f64,
+    /// Refusal codes and the lines they refused, most frequent first.
+    pub codes: serde_json::Map<String, serde_json::Value>,
+}
+
+#[derive(serde::Serialize, schemars::JsonSchema)]
+pub struct SuiteFailure {
+    pub id: String,
+    pub level: u8,
+    pub scene: String,
+    pub instruction: String,
+    /// `refused` or `wrong`.
+    pub outcome: String,
+    pub expected: Vec<String>,
+    pub alternatives: Vec<Vec<String>>,
+    pub got: Option<Vec<String>>,
+    pub codes: Vec<String>,
+    pub errors: Vec<String>,
+}
+
 pub fn run(args: Args) -> Exit {
     if let Some(suite) = &args.suite {
         return run_suite(suite, &args.root, args.failures, args.format);
     }
     if !args.dir.is_dir() {
-        eprintln!("error[E0001]: `{}` is not a directory", args.dir.display());
-        return Exit::Usage;
+        let d = Diagnostic::new(
+            Code::IoRead,
+            format!("`{}` is not a directory", args.dir.display()),
+        );
+        return fail::<Devset>(d, args.format);
     }
     let results = devset::run(&args.dir);
     let passed = results.iter().filter(|r| r.passed()).count();
     match args.format {
         Format::Json => {
-            let rows: Vec<_> = results
+            let tasks = results
                 .iter()
-                .map(|r| {
-                    serde_json::json!({"task": r.task, "instruction": r.instruction, "passed": r.passed(),
-                        "ops": r.ops, "expected_ops": r.expected_ops, "missing_goal": r.missing_goal, "errors": r.errors})
+                .map(|r| DevTask {
+                    task: r.task.clone(),
+                    instruction: r.instruction.clone(),
+                    passed: r.passed(),
+                    ops: r.ops.clone(),
+                    expected_ops: r.expected_ops.clone(),
+                    missing_goal: r.missing_goal.clone(),
+                    errors: r.errors.clone(),
                 })
                 .collect();
-            let v = serde_json::json!({"passed": passed, "total": results.len(), "tasks": rows});
-            print_json(&v);
+            let body = Devset {
+                passed: Some(passed),
+                total: Some(results.len()),
+                tasks: Some(tasks),
+                ..Devset::default()
+            };
+            Document::new(passed == results.len(), &[], &Sources::new(), body).print();
         }
         Format::Text => {
             for r in &results {
@@ -98,23 +185,36 @@ fn run_suite(path: &Path, root: &Path, failures: bool, format: Format) -> Exit {
         .collect();
     match format {
         Format::Json => {
-            let levels: Vec<_> = table.iter().map(level_json).collect();
-            let fails: Vec<_> = failing
+            let fails = failing
                 .iter()
-                .map(|r| {
-                    serde_json::json!({"id": r.case.id, "level": r.case.level, "scene": r.case.scene,
-                        "instruction": r.case.instruction, "outcome": r.outcome,
-                        "expected": r.case.expect, "alternatives": r.case.alternatives,
-                        "got": r.got, "codes": r.codes, "errors": r.errors})
+                .map(|r| SuiteFailure {
+                    id: r.case.id.clone(),
+                    level: r.case.level,
+                    scene: r.case.scene.clone(),
+                    instruction: r.case.instruction.clone(),
+                    outcome: serde_json::to_value(r.outcome)
+                        .ok()
+                        .and_then(|v| v.as_str().map(str::to_string))
+                        .unwrap_or_default(),
+                    expected: r.case.expect.clone(),
+                    alternatives: r.case.alternatives.clone(),
+                    got: r.got.clone(),
+                    codes: r.codes.clone(),
+                    errors: r.errors.clone(),
                 })
                 .collect();
-            let all = table.last().map(level_json);
-            print_json(&serde_json::json!({"suite": path.display().to_string(),
-                "total": all.as_ref().map(|a| a["total"].clone()),
-                "exact": all.as_ref().map(|a| a["exact"].clone()),
-                "refused": all.as_ref().map(|a| a["refused"].clone()),
-                "wrong": all.as_ref().map(|a| a["wrong"].clone()),
-                "levels": levels, "failures": fails}));
+            let all = table.last();
+            let body = Devset {
+                suite: Some(path.display().to_string()),
+                total: all.map(|a| a.total),
+                exact: all.map(|a| a.exact),
+                refused: all.map(|a| a.refused),
+                wrong: all.map(|a| a.wrong),
+                levels: Some(table.iter().map(level_score).collect()),
+                failures: Some(fails),
+                ..Devset::default()
+            };
+            Document::new(failing.is_empty(), &[], &session.sources, body).print();
         }
         Format::Text => {
             if failures {
@@ -133,16 +233,22 @@ fn run_suite(path: &Path, root: &Path, failures: bool, format: Format) -> Exit {
     }
 }
 
-fn level_json(r: &LevelRow) -> serde_json::Value {
-    let codes: serde_json::Map<String, serde_json::Value> = r
-        .codes
-        .iter()
-        .map(|(c, n)| (c.clone(), serde_json::Value::from(*n)))
-        .collect();
-    serde_json::json!({"level": r.level, "total": r.total, "exact": r.exact,
-        "refused": r.refused, "wrong": r.wrong,
-        "exact_pct": r.percent(r.exact), "refused_pct": r.percent(r.refused),
-        "wrong_pct": r.percent(r.wrong), "codes": codes})
+fn level_score(r: &LevelRow) -> LevelScore {
+    LevelScore {
+        level: r.level,
+        total: r.total,
+        exact: r.exact,
+        refused: r.refused,
+        wrong: r.wrong,
+        exact_pct: r.percent(r.exact),
+        refused_pct: r.percent(r.refused),
+        wrong_pct: r.percent(r.wrong),
+        codes: r
+            .codes
+            .iter()
+            .map(|(c, n)| (c.clone(), serde_json::Value::from(*n)))
+            .collect(),
+    }
 }
 
 /// How many refusal codes a table row names.
@@ -192,13 +298,17 @@ fn print_failing(r: &CaseResult) {
     }
 }
 
-/// Report a suite that cannot be scored: diagnostics on stderr (text), or
-/// `{"suite", "diagnostics"}` on stdout (JSON); exit 2.
+/// Report a suite that cannot be scored: diagnostics on stderr (text), or a failed
+/// `nsvlac.devset/1` document naming the suite (JSON); exit 2.
 fn suite_failure(path: &Path, diags: &[Diagnostic], session: &Session, format: Format) -> Exit {
-    match format {
-        Format::Text => eprint_diagnostics(diags, &session.sources),
-        Format::Json => print_json(&serde_json::json!({"suite": path.display().to_string(),
-            "diagnostics": render::to_json(diags, &session.sources)})),
+    if format == Format::Text {
+        fail_with::<Devset>(diags, &session.sources, format);
+        return Exit::Usage;
     }
+    let body = Devset {
+        suite: Some(path.display().to_string()),
+        ..Devset::default()
+    };
+    Document::new(false, diags, &session.sources, body).print();
     Exit::Usage
 }

@@ -1,8 +1,10 @@
 //! `nsvlac eval`: success rate, PSCR and episode length of a learned policy (or of the
 //! scripted expert, for reference) on a suite of LIBERO task files.
 
-use super::{fail, print_json, Exit, Format};
-use nsvla_runtime::learn::eval::{self, Agent, EvalConfig};
+use super::output::{Body, Document};
+use super::{fail, Exit, Format};
+use nsvla_compiler::diag::{Diagnostic, Sources};
+use nsvla_runtime::learn::eval::{self, Agent, EvalConfig, EvalReport};
 use nsvla_runtime::policy::checkpoint;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -25,53 +27,81 @@ pub struct Args {
     /// Base seed of the episodes' initial states
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Parallel episodes (results do not depend on it)
-    #[arg(long, default_value_t = 2)]
-    pub threads: usize,
+    /// Parallel episodes (results do not depend on it; default: the available cores)
+    #[arg(long, alias = "threads", default_value_t = nsvla_support::par::default_jobs())]
+    pub jobs: usize,
     /// Override the per-suite episode horizons (control steps)
     #[arg(long)]
     pub horizon: Option<u32>,
     /// Write a PNG plot of SR and PSCR here
     #[arg(long)]
     pub plot: Option<PathBuf>,
+    /// Output format: the table, or one `nsvlac.eval/1` JSON document
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
+}
+
+/// `nsvlac.eval/1`: an evaluation (the runtime's `EvalReport`).
+#[derive(serde::Serialize, schemars::JsonSchema, Default)]
+pub struct Evaluated {
+    pub report: Option<EvalReport>,
+}
+
+impl Body for Evaluated {
+    const KIND: &'static str = "eval";
+    const ABOUT: &'static str = "`nsvlac eval`: success rate, PSCR and episode length per task, per suite and overall.";
 }
 
 pub fn run(args: Args) -> Exit {
     let agent = match &args.policy {
         Some(dir) => match checkpoint::load(dir) {
             Ok(p) => Agent::Learned(Arc::new(p)),
-            Err(d) => return fail(d),
+            Err(d) => return fail::<Evaluated>(d, args.format),
         },
         None => Agent::Expert,
     };
     let tasks = match nsvla_runtime::run::tasks::load_suite(&args.suite) {
         Ok(t) => t,
-        Err(d) => return fail(d),
+        Err(d) => return fail::<Evaluated>(d, args.format),
     };
-    for t in tasks.iter().filter(|t| t.plan.is_err()) {
-        eprintln!(
-            "warning: `{}` does not compile; its episodes count as failures: {}",
-            t.path.display(),
-            t.plan.as_ref().err().cloned().unwrap_or_default()
-        );
+    // The report carries each task's compile error too (`compile_error`).
+    if args.format == Format::Text {
+        for t in tasks.iter().filter(|t| t.plan.is_err()) {
+            eprintln!(
+                "warning: `{}` does not compile; its episodes count as failures: {}",
+                t.path.display(),
+                t.plan.as_ref().err().cloned().unwrap_or_default()
+            );
+        }
     }
+    let mut warnings: Vec<Diagnostic> = Vec::new();
     let cfg = EvalConfig {
         episodes: args.episodes.max(1),
         seed: args.seed,
-        threads: args.threads.max(1),
+        threads: args.jobs.max(1),
         horizon: args.horizon,
     };
     let report = eval::evaluate(&agent, &tasks, &cfg, std::io::stderr().is_terminal());
-    match args.format {
-        Format::Json => print_json(&report),
-        Format::Text => print!("{}", eval::table(&report)),
-    }
+    let mut exit = Exit::Ok;
     if let Some(p) = &args.plot {
         if let Err(d) = eval::plot(&report, p) {
-            return fail(d);
+            exit = super::exit_for(std::slice::from_ref(&d)).max_severity();
+            warnings.push(d);
         }
     }
-    Exit::Ok
+    match args.format {
+        Format::Json => {
+            let body = Evaluated {
+                report: Some(report),
+            };
+            Document::new(exit == Exit::Ok, &warnings, &Sources::new(), body).print();
+        }
+        Format::Text => {
+            super::write_stdout(eval::table(&report).as_bytes());
+            if exit != Exit::Ok {
+                super::eprint_diagnostics(&warnings[warnings.len() - 1..], &Sources::new());
+            }
+        }
+    }
+    exit
 }

@@ -4,15 +4,17 @@
 //! Directories are searched recursively for `*.nsv` files (in sorted order); `-` formats
 //! standard input to standard output. Files are rewritten atomically (a temporary file
 //! beside the original, then a rename) and only when they change. A file with syntax
-//! errors is left alone and its errors are printed. Exit codes: 0 all formatted (or, with
-//! `--check`, nothing to change); 1 syntax errors, or with `--check` some file would
-//! change; 2 an I/O error.
+//! errors is left alone and its errors are printed. `--format json` prints one
+//! `nsvlac.fmt/1` document instead (per file: changed, written, its diagnostics; for `-`
+//! the formatted text). Exit codes: 0 all formatted (or, with `--check`, nothing to
+//! change); 1 syntax errors, or with `--check` some file would change; 2 an I/O error.
 
-use super::Exit;
-use nsvla_compiler::diag::render::{to_text, TextOptions};
+use super::output::{Body, Document};
+use super::{color_stderr, write_stdout, Exit, Format};
+use nsvla_compiler::diag::render::{to_json_diagnostics, to_text, JsonDiagnostic, TextOptions};
 use nsvla_compiler::diag::{Code, Diagnostic, Sources};
 use nsvla_compiler::nsv::fmt;
-use std::io::{IsTerminal, Read, Write};
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
@@ -23,25 +25,116 @@ pub struct Args {
     /// Change nothing: print the files that are not formatted and exit 1 if there are any
     #[arg(long)]
     pub check: bool,
+    /// Output format: text, or one `nsvlac.fmt/1` JSON document
+    #[arg(long, value_enum, default_value_t)]
+    pub format: Format,
 }
 
-#[derive(Default)]
-struct Outcome {
+/// `nsvlac.fmt/1`: what `nsvlac fmt` did to each file.
+#[derive(serde::Serialize, schemars::JsonSchema, Default)]
+pub struct Formatted {
+    pub files: Vec<FormattedFile>,
+    /// `--check`: nothing was written.
+    pub check: bool,
+}
+
+impl Body for Formatted {
+    const KIND: &'static str = "fmt";
+    const ABOUT: &'static str = "`nsvlac fmt`: per file whether it was not formatted (`changed`), whether it was rewritten, its syntax or I/O errors, and for standard input the formatted text.";
+}
+
+#[derive(serde::Serialize, schemars::JsonSchema)]
+pub struct FormattedFile {
+    /// The path, or `<stdin>`.
+    pub file: String,
+    /// The file was not in the canonical format.
+    pub changed: bool,
+    /// The file was rewritten (never with `--check`, never for standard input).
+    pub written: bool,
+    /// Standard input formatted (without `--check`); `null` otherwise.
+    pub text: Option<String>,
+    /// Syntax errors (the file is left alone) or I/O errors.
+    pub diagnostics: Vec<JsonDiagnostic>,
+}
+
+struct Run {
+    format: Format,
+    check: bool,
     io_error: bool,
     syntax_error: bool,
     would_change: bool,
+    files: Vec<FormattedFile>,
+}
+
+impl Run {
+    fn entry(&mut self, name: &str) -> &mut FormattedFile {
+        self.files.push(FormattedFile {
+            file: name.to_string(),
+            changed: false,
+            written: false,
+            text: None,
+            diagnostics: Vec::new(),
+        });
+        self.files.last_mut().expect("just pushed")
+    }
+
+    /// An I/O error: text on stderr, or on the file's entry.
+    fn io_error(&mut self, code: Code, path: &Path, e: &std::io::Error) {
+        self.io_error = true;
+        let what = if code == Code::IoRead { "read" } else { "write" };
+        let d = Diagnostic::new(code, format!("cannot {what} `{}`: {e}", path.display()));
+        self.report(&path.display().to_string(), "", &[d]);
+    }
+
+    /// Diagnostics of `name` (text: rendered on stderr against `text`).
+    fn report(&mut self, name: &str, text: &str, diags: &[Diagnostic]) {
+        let mut sources = Sources::new();
+        let id = sources.add(name, text);
+        let diags: Vec<Diagnostic> = diags
+            .iter()
+            .cloned()
+            .map(|mut d| {
+                // `format` parses with source 0; re-point the labels at the table built here.
+                if let Some(p) = d.primary.as_mut() {
+                    p.source = id;
+                }
+                d.secondary.iter_mut().for_each(|l| l.source = id);
+                d.fixes.iter_mut().for_each(|f| f.source = id);
+                d
+            })
+            .collect();
+        match self.format {
+            Format::Text => {
+                let color = color_stderr();
+                eprint!("{}", to_text(&diags, &sources, TextOptions { color }));
+            }
+            Format::Json => {
+                let json = to_json_diagnostics(&diags, &sources);
+                match self.files.last_mut().filter(|f| f.file == name) {
+                    Some(f) => f.diagnostics.extend(json),
+                    None => self.entry(name).diagnostics.extend(json),
+                }
+            }
+        }
+    }
 }
 
 pub fn run(args: Args) -> Exit {
-    let mut out = Outcome::default();
+    let mut run = Run {
+        format: args.format,
+        check: args.check,
+        io_error: false,
+        syntax_error: false,
+        would_change: false,
+        files: Vec::new(),
+    };
     let mut files = Vec::new();
     for p in &args.files {
         if p.as_os_str() == "-" {
             files.push(p.clone());
         } else if p.is_dir() {
             if let Err(e) = collect(p, &mut files) {
-                io_error(Code::IoRead, p, &e);
-                out.io_error = true;
+                run.io_error(Code::IoRead, p, &e);
             }
         } else {
             files.push(p.clone());
@@ -49,18 +142,26 @@ pub fn run(args: Args) -> Exit {
     }
     for f in &files {
         if f.as_os_str() == "-" {
-            stdin(args.check, &mut out);
+            stdin(&mut run);
         } else {
-            one(f, args.check, &mut out);
+            one(f, &mut run);
         }
     }
-    if out.io_error {
+    let exit = if run.io_error {
         Exit::Usage
-    } else if out.syntax_error || (args.check && out.would_change) {
+    } else if run.syntax_error || (args.check && run.would_change) {
         Exit::InputErrors
     } else {
         Exit::Ok
+    };
+    if args.format == Format::Json {
+        let body = Formatted {
+            files: run.files,
+            check: args.check,
+        };
+        Document::new(exit == Exit::Ok, &[], &Sources::new(), body).print();
     }
+    exit
 }
 
 /// `*.nsv` files under `dir`, sorted, recursively (hidden directories skipped).
@@ -84,93 +185,73 @@ fn collect(dir: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
     Ok(())
 }
 
-fn io_error(code: Code, path: &Path, e: &std::io::Error) {
-    let what = if code == Code::IoRead {
-        "read"
-    } else {
-        "write"
-    };
-    eprintln!("error[{code}]: cannot {what} `{}`: {e}", path.display());
-}
-
-fn report(name: &str, text: &str, diags: &[Diagnostic]) {
-    let mut sources = Sources::new();
-    let id = sources.add(name, text);
-    let diags: Vec<Diagnostic> = diags
-        .iter()
-        .cloned()
-        .map(|mut d| {
-            // `format` parses with source 0; re-point the labels at the table built here.
-            if let Some(p) = d.primary.as_mut() {
-                p.source = id;
-            }
-            d.secondary.iter_mut().for_each(|l| l.source = id);
-            d.fixes.iter_mut().for_each(|f| f.source = id);
-            d
-        })
-        .collect();
-    let color = std::io::stderr().is_terminal();
-    eprint!("{}", to_text(&diags, &sources, TextOptions { color }));
-}
-
-fn one(path: &Path, check: bool, out: &mut Outcome) {
+fn one(path: &Path, run: &mut Run) {
     let text = match std::fs::read_to_string(path) {
         Ok(t) => t,
-        Err(e) => {
-            io_error(Code::IoRead, path, &e);
-            out.io_error = true;
-            return;
-        }
+        Err(e) => return run.io_error(Code::IoRead, path, &e),
     };
     let name = path.display().to_string();
+    run.entry(&name);
     let formatted = match fmt::format(&text) {
         Ok(f) => f,
         Err(diags) => {
-            report(&name, &text, &diags);
-            out.syntax_error = true;
+            run.report(&name, &text, &diags);
+            run.syntax_error = true;
             return;
         }
     };
     if formatted == text {
         return;
     }
-    out.would_change = true;
-    if check {
-        println!("{name}");
+    run.would_change = true;
+    if let Some(f) = run.files.last_mut() {
+        f.changed = true;
+    }
+    if run.check {
+        if run.format == Format::Text {
+            write_stdout(format!("{name}\n").as_bytes());
+        }
         return;
     }
-    if let Err(e) = nsvla_support::fs::write_atomic(path, formatted.as_bytes()) {
-        io_error(Code::IoWrite, path, &e);
-        out.io_error = true;
+    match nsvla_support::fs::write_atomic(path, formatted.as_bytes()) {
+        Ok(()) => {
+            if let Some(f) = run.files.last_mut() {
+                f.written = true;
+            }
+        }
+        Err(e) => run.io_error(Code::IoWrite, path, &e),
     }
 }
 
-/// Standard input to standard output; with `--check`, print `<stdin>` instead if it is
-/// not formatted.
-fn stdin(check: bool, out: &mut Outcome) {
+/// Standard input to standard output (JSON: into the document); with `--check`, print
+/// `<stdin>` instead if it is not formatted.
+fn stdin(run: &mut Run) {
     let mut text = String::new();
     if let Err(e) = std::io::stdin().read_to_string(&mut text) {
-        io_error(Code::IoRead, Path::new("<stdin>"), &e);
-        out.io_error = true;
-        return;
+        return run.io_error(Code::IoRead, Path::new("<stdin>"), &e);
     }
+    run.entry("<stdin>");
     match fmt::format(&text) {
         Ok(f) => {
-            out.would_change |= f != text;
-            if check {
-                if f != text {
-                    println!("<stdin>");
-                }
-                return;
+            let changed = f != text;
+            run.would_change |= changed;
+            if let Some(e) = run.files.last_mut() {
+                e.changed = changed;
             }
-            let mut so = std::io::stdout().lock();
-            if so.write_all(f.as_bytes()).and_then(|_| so.flush()).is_err() {
-                out.io_error = true;
+            match (run.check, run.format) {
+                (true, Format::Text) if changed => write_stdout(b"<stdin>\n"),
+                (true, _) => {}
+                (false, Format::Text) => write_stdout(f.as_bytes()),
+                (false, Format::Json) => {
+                    if let Some(e) = run.files.last_mut() {
+                        e.text = Some(f);
+                    }
+                }
             }
         }
         Err(diags) => {
-            report("<stdin>", &text, &diags);
-            out.syntax_error = true;
+            run.report("<stdin>", &text, &diags);
+            run.syntax_error = true;
         }
     }
 }

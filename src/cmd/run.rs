@@ -2,8 +2,11 @@
 //! expert (or, with `--policy DIR`, the learned policy) in the simulator, report success, PSCR, steps and wall time; optionally render
 //! frames and a contact sheet of the episode.
 
-use super::{eprint_diagnostics, exit_for, load_scene, print_json, Exit, Format};
-use nsvla_compiler::diag::{render, Code, Diagnostic, Sources};
+use super::output::{Body, Document};
+use super::{eprint_diagnostics, exit_for, fail_with, load_scene, one_stdin, read_input};
+use super::{Exit, Format};
+use nsvla_compiler::diag::{Code, Diagnostic, Sources};
+use nsvla_runtime::run::episode::PrimitiveStatus;
 use nsvla_compiler::driver::Session;
 use nsvla_runtime::control::Controller;
 use nsvla_runtime::expert::ScriptedExpert;
@@ -24,10 +27,12 @@ pub enum SolverKind {
 pub struct Args {
     /// The instruction to execute (default: the scene's own `(:language ...)`)
     pub instruction: Option<String>,
-    /// Execute this plan IR document instead of compiling an instruction
+    /// Execute this plan IR document (or what `compile --format json` printed) instead of
+    /// compiling an instruction; `-` reads it from standard input
     #[arg(long, conflicts_with = "instruction")]
     pub plan: Option<PathBuf>,
-    /// Scene: a LIBERO .bddl task file or a .nsv file (default: stdlib's kitchen)
+    /// Scene: a LIBERO .bddl task file or a .nsv file (default: stdlib's kitchen); `-`
+    /// reads it from standard input
     #[arg(long)]
     pub scene: Option<PathBuf>,
     /// Seed of the initial state (object placement, joint states)
@@ -53,8 +58,44 @@ pub struct Args {
     /// Simulator settings `key=value,...` (substeps, iters, pgs, hz, ...), for experiments
     #[arg(long)]
     pub set: Option<String>,
+    /// Output format: text, or one `nsvlac.run/1` JSON document
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
+}
+
+/// `nsvlac.run/1`: one episode in the simulator (the fields are `null` when no episode
+/// ran: the instruction or plan did not compile, the scene or checkpoint did not load).
+#[derive(serde::Serialize, schemars::JsonSchema, Default)]
+pub struct RunOutcome {
+    pub scene: Option<String>,
+    pub instruction: Option<String>,
+    pub seed: Option<u64>,
+    /// `scripted`, or the learned policy's variant.
+    pub controller: Option<String>,
+    pub success: Option<bool>,
+    /// Plan-stage completion rate in [0, 1].
+    pub pscr: Option<f64>,
+    /// Control steps.
+    pub steps: Option<u32>,
+    pub wall_seconds: Option<f64>,
+    pub episode_seconds: Option<f64>,
+    pub primitives: Option<Vec<PrimitiveStatus>>,
+    pub goal: Option<Vec<GoalAtom>>,
+    /// The simulator failure that stopped the episode early.
+    pub error: Option<String>,
+    /// Frames written with `--render`.
+    pub frames: Option<Vec<String>>,
+}
+
+impl Body for RunOutcome {
+    const KIND: &'static str = "run";
+    const ABOUT: &'static str = "`nsvlac run`: one episode of a plan in the simulator: success, PSCR, per-primitive status, the goal atoms.";
+}
+
+#[derive(serde::Serialize, schemars::JsonSchema)]
+pub struct GoalAtom {
+    pub atom: String,
+    pub holds: bool,
 }
 
 /// Records frames of the episode.
@@ -111,21 +152,25 @@ fn write_frames(
 
 pub fn run(args: Args) -> Exit {
     let mut session = Session::new();
-    let scene = match load_scene(&mut session, args.scene.as_deref(), args.format) {
-        Ok(s) => s,
-        Err(e) => return e,
-    };
+    if let Err(d) = one_stdin(&[args.plan.as_deref(), args.scene.as_deref()]) {
+        return fail_with::<RunOutcome>(&[d], &Sources::new(), args.format);
+    }
+    let (scene, scene_warnings) =
+        match load_scene::<RunOutcome>(&mut session, args.scene.as_deref(), args.format) {
+            Ok(s) => s,
+            Err(e) => return e,
+        };
     let compiled = match &args.plan {
-        Some(path) => match std::fs::read_to_string(path) {
-            Ok(text) => session.check_plan(&path.display().to_string(), &text, Some(&scene)),
-            Err(e) => {
-                let d = Diagnostic::new(
-                    nsvla_compiler::diag::Code::IoRead,
-                    format!("cannot read `{}`: {e}", path.display()),
-                );
-                eprint_diagnostics(std::slice::from_ref(&d), &Sources::new());
-                return Exit::Usage;
+        Some(path) => match read_input(path) {
+            Ok(text) => {
+                let name = if path.as_os_str() == "-" {
+                    "<stdin>".to_string()
+                } else {
+                    path.display().to_string()
+                };
+                session.check_plan(&name, &super::plan_input(&text), Some(&scene))
             }
+            Err(d) => return fail_with::<RunOutcome>(&[d], &Sources::new(), args.format),
         },
         None => {
             let text = args
@@ -137,11 +182,14 @@ pub fn run(args: Args) -> Exit {
         }
     };
     let Some(plan) = compiled.plan.clone() else {
-        report_diags(&compiled.diagnostics, &session.sources, args.format);
-        return match exit_for(&compiled.diagnostics) {
-            Exit::Ok => Exit::InputErrors,
-            e => e,
-        };
+        let mut diags = scene_warnings;
+        diags.extend(compiled.diagnostics.iter().cloned());
+        return fail_with::<RunOutcome>(&diags, &session.sources, args.format);
+    };
+    let fail = |d: Diagnostic| {
+        let mut diags = scene_warnings.clone();
+        diags.push(d);
+        fail_with::<RunOutcome>(&diags, &session.sources, args.format)
     };
     let cfg = match args
         .set
@@ -150,10 +198,7 @@ pub fn run(args: Args) -> Exit {
         .transpose()
     {
         Ok(c) => c.unwrap_or_default(),
-        Err(e) => {
-            eprintln!("error[E0003]: --set: {e}");
-            return Exit::Usage;
-        }
+        Err(e) => return fail(Diagnostic::new(Code::Usage, format!("--set: {e}"))),
     };
     let suite = args
         .scene
@@ -164,10 +209,7 @@ pub fn run(args: Args) -> Exit {
     let t0 = std::time::Instant::now();
     let mut world = match World::new(&scene, args.seed, cfg) {
         Ok(w) => w,
-        Err(d) => {
-            report_diags(std::slice::from_ref(&d), &session.sources, args.format);
-            return exit_for(&[d]);
-        }
+        Err(d) => return fail(d),
     };
     let mut expert = ScriptedExpert::new(&scene);
     let solver = args.solver.unwrap_or(if args.policy.is_some() {
@@ -181,8 +223,7 @@ pub fn run(args: Args) -> Exit {
             "`--solver learned` needs a checkpoint: `--policy DIR`",
         )
         .with_help("train one with `nsvlac train --demos DIR --out DIR`");
-        report_diags(std::slice::from_ref(&d), &session.sources, args.format);
-        return exit_for(&[d]);
+        return fail(d);
     }
     let mut learned = match args
         .policy
@@ -193,10 +234,7 @@ pub fn run(args: Args) -> Exit {
             Ok(p) => Some(nsvla_runtime::policy::controller::NsController::new(
                 std::sync::Arc::new(p),
             )),
-            Err(d) => {
-                report_diags(std::slice::from_ref(&d), &session.sources, args.format);
-                return exit_for(&[d]);
-            }
+            Err(d) => return fail(d),
         },
         None => None,
     };
@@ -222,12 +260,8 @@ pub fn run(args: Args) -> Exit {
         )
     };
     let wall = t0.elapsed().as_secs_f64();
-    let mut diags: Vec<Diagnostic> = compiled
-        .diagnostics
-        .iter()
-        .filter(|d| !d.is_error())
-        .cloned()
-        .collect();
+    let mut diags: Vec<Diagnostic> = scene_warnings.clone();
+    diags.extend(compiled.diagnostics.iter().filter(|d| !d.is_error()).cloned());
     diags.extend(world.warnings.iter().cloned());
     diags.extend(result.warnings.iter().cloned());
     if learned.is_none() {
@@ -249,8 +283,36 @@ pub fn run(args: Args) -> Exit {
         .as_ref()
         .map(|c| c.name().to_string())
         .unwrap_or_else(|| "scripted".into());
+    let exit = exit_for(&diags);
+    if args.format == Format::Json {
+        let outcome = RunOutcome {
+            scene: Some(plan.scene.clone()),
+            instruction: Some(plan.instruction.clone()),
+            seed: Some(args.seed),
+            controller: Some(controller),
+            success: Some(result.success),
+            pscr: Some(result.pscr),
+            steps: Some(result.steps),
+            wall_seconds: Some(wall),
+            episode_seconds: Some(result.wall_seconds),
+            primitives: Some(result.primitives.clone()),
+            goal: Some(
+                result
+                    .goal
+                    .iter()
+                    .map(|(g, ok)| GoalAtom {
+                        atom: g.clone(),
+                        holds: *ok,
+                    })
+                    .collect(),
+            ),
+            error: result.error.as_ref().map(|d| d.message.clone()),
+            frames: Some(written.iter().map(|p| p.display().to_string()).collect()),
+        };
+        Document::new(exit == Exit::Ok, &diags, &session.sources, outcome).print();
+        return exit;
+    }
     print_result(
-        &args,
         &plan,
         &result,
         wall,
@@ -259,27 +321,12 @@ pub fn run(args: Args) -> Exit {
         &controller,
         args.seed,
     );
-    report_diags(&diags, &session.sources, args.format);
-    exit_for(&diags)
+    eprint_diagnostics(&diags, &session.sources);
+    exit
 }
 
-fn report_diags(diags: &[Diagnostic], sources: &Sources, format: Format) {
-    match format {
-        Format::Text => eprint_diagnostics(diags, sources),
-        Format::Json => {
-            if !diags.is_empty() {
-                eprintln!(
-                    "{}",
-                    serde_json::to_string(&render::to_json(diags, sources)).unwrap_or_default()
-                );
-            }
-        }
-    }
-}
-
-#[allow(clippy::too_many_arguments)]
+/// The episode as text on stdout.
 fn print_result(
-    args: &Args,
     plan: &nsvla_compiler::ir::Plan,
     r: &EpisodeResult,
     wall: f64,
@@ -289,26 +336,6 @@ fn print_result(
     seed: u64,
 ) {
     let done = r.primitives.iter().filter(|p| p.completed).count();
-    match args.format {
-        Format::Json => {
-            let v = serde_json::json!({
-                "scene": plan.scene,
-                "instruction": plan.instruction,
-                "seed": seed,
-                "controller": controller,
-                "success": r.success,
-                "pscr": r.pscr,
-                "steps": r.steps,
-                "wall_seconds": wall,
-                "episode_seconds": r.wall_seconds,
-                "primitives": r.primitives,
-                "goal": r.goal.iter().map(|(g, ok)| serde_json::json!({"atom": g, "holds": ok})).collect::<Vec<_>>(),
-                "error": r.error.as_ref().map(|d| d.message.clone()),
-                "frames": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
-            });
-            print_json(&v);
-        }
-        Format::Text => {
             println!(
                 "scene {} seed {} ({controller}): {:?}",
                 plan.scene, seed, plan.instruction
@@ -359,6 +386,4 @@ fn print_result(
                     p.display()
                 );
             }
-        }
-    }
 }

@@ -1,9 +1,10 @@
 //! `nsvlac train`: behaviour cloning of the solver and supervision of the pointer
 //! classifier from recorded demonstrations (`nsvla_runtime::learn::train`).
 
-use super::{eprint_diagnostics, fail, print_json, Exit, Format};
+use super::output::{Body, Document};
+use super::{eprint_diagnostics, fail, read_input, Exit, Format};
 use nsvla_compiler::diag::{Code, Diagnostic, Sources};
-use nsvla_runtime::learn::train::{self, TrainConfig, TrainOptions};
+use nsvla_runtime::learn::train::{self, TrainConfig, TrainOptions, TrainReport};
 use nsvla_runtime::policy::features::Variant;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -25,7 +26,8 @@ pub struct Args {
     /// Demonstrations per task used for training (1 = the paper's 1-shot setting)
     #[arg(long)]
     pub shots: Option<usize>,
-    /// Training configuration as JSON (fields of `TrainConfig`; absent fields default)
+    /// Training configuration as JSON (fields of `TrainConfig`; absent fields default);
+    /// `-` reads it from standard input
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Policy variant: the full model or one of the ablations
@@ -38,34 +40,43 @@ pub struct Args {
     /// Continue the run in --out from its last checkpoint
     #[arg(long)]
     pub resume: bool,
-    /// Worker threads for feature extraction and for training the two networks (max 2)
-    #[arg(long, default_value_t = 2)]
-    pub threads: usize,
+    /// Worker threads for feature extraction and for training the two networks (at most 2
+    /// are used; default: the available cores)
+    #[arg(long, alias = "threads", default_value_t = nsvla_support::par::default_jobs())]
+    pub jobs: usize,
+    /// Output format: text, or one `nsvlac.train/1` JSON document
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
+}
+
+/// `nsvlac.train/1`: a finished training run.
+#[derive(serde::Serialize, schemars::JsonSchema, Default)]
+pub struct Trained {
+    pub report: Option<TrainReport>,
+}
+
+impl Body for Trained {
+    const KIND: &'static str = "train";
+    const ABOUT: &'static str = "`nsvlac train`: the run's summary (data, epochs, best epoch, last losses, where the checkpoint is).";
 }
 
 pub fn run(args: Args) -> Exit {
     let mut cfg = match &args.config {
         Some(path) => {
-            let text = match std::fs::read_to_string(path) {
+            let text = match read_input(path) {
                 Ok(t) => t,
-                Err(e) => {
-                    return fail(Diagnostic::new(
-                        Code::IoRead,
-                        format!("cannot read `{}`: {e}", path.display()),
-                    ))
-                }
+                Err(d) => return fail::<Trained>(d, args.format),
             };
             match serde_json::from_str::<TrainConfig>(&text) {
                 Ok(c) => c,
                 Err(e) => {
-                    return fail(
+                    return fail::<Trained>(
                         Diagnostic::new(
                             Code::TrainConfig,
                             format!("`{}` is not a valid training configuration", path.display()),
                         )
                         .with_note(e.to_string()),
+                        args.format,
                     )
                 }
             }
@@ -89,20 +100,30 @@ pub fn run(args: Args) -> Exit {
     }
     let (episodes, warnings) = match train::load_demos(&args.demos) {
         Ok(x) => x,
-        Err(d) => return fail(d),
+        Err(d) => return fail::<Trained>(d, args.format),
     };
-    eprint_diagnostics(&warnings, &Sources::new());
+    if args.format == Format::Text {
+        eprint_diagnostics(&warnings, &Sources::new());
+    }
     let opts = TrainOptions {
         out: args.out.clone(),
         resume: args.resume,
         progress: std::io::stderr().is_terminal(),
-        threads: args.threads.clamp(1, 2),
+        threads: args.jobs.clamp(1, 2),
         stop_after: None,
     };
     match train::train(&episodes, &cfg, &opts) {
         Ok(report) => {
             match args.format {
-                Format::Json => print_json(&report),
+                Format::Json => Document::new(
+                    true,
+                    &warnings,
+                    &Sources::new(),
+                    Trained {
+                        report: Some(report),
+                    },
+                )
+                .print(),
                 Format::Text => {
                     println!(
                         "trained {} on {} demonstration(s) of {} task(s) ({} held out): {} solver rows, {} classifier rows, {} parameters",
@@ -150,6 +171,10 @@ pub fn run(args: Args) -> Exit {
             }
             Exit::Ok
         }
-        Err(d) => fail(d),
+        Err(d) => {
+            let mut diags = warnings;
+            diags.push(d);
+            super::fail_with::<Trained>(&diags, &Sources::new(), args.format)
+        }
     }
 }

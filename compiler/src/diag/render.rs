@@ -3,7 +3,9 @@
 
 use super::{Diagnostic, Severity, SourceId, Sources};
 use ariadne::{Config, IndexType, Label as ALabel, Report, ReportKind};
-use serde_json::{json, Value};
+use schemars::JsonSchema;
+use serde::Serialize;
+use serde_json::Value;
 
 /// Options for the terminal renderer.
 #[derive(Clone, Copy, Debug)]
@@ -97,58 +99,109 @@ fn write_one(d: &Diagnostic, sources: &Sources, opts: TextOptions, out: &mut Vec
     }
 }
 
-/// One diagnostic as JSON (the stable machine interface, `--format json`).
-///
-/// Shape: `{"code","severity","message","file","span":[s,e],"line","column",
-/// "labels":[{"file","span","line","column","message"}],"notes","help","fixes"}`;
-/// `line`/`column` are 1-based, columns count bytes.
-pub fn to_json_value(d: &Diagnostic, sources: &Sources) -> Value {
-    let loc = |id: SourceId, s: &std::ops::Range<usize>| {
-        let (line, col) = sources.line_col(id, s.start);
-        (
-            sources.name(id).to_string(),
-            json!([s.start, s.end]),
-            line + 1,
-            col + 1,
-        )
-    };
-    let (file, span, line, column) = match &d.primary {
-        Some(p) => {
-            let (f, s, l, c) = loc(p.source, &p.span);
-            (json!(f), s, json!(l), json!(c))
+/// One diagnostic as JSON: the stable machine interface of `--format json` (and of the
+/// plan IR's `diagnostics`). Positions are 1-based lines and columns (columns count bytes,
+/// as `Sources::line_col` does) besides the byte `span`; `file`, `span`, `line` and
+/// `column` are `null` for a diagnostic with no location. `labels` lists the primary label
+/// first.
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
+pub struct JsonDiagnostic {
+    /// The stable code, e.g. `E0401` (`nsvlac explain CODE`).
+    #[schemars(regex(pattern = r"^[ENW][0-9]{4}$"))]
+    pub code: String,
+    #[schemars(schema_with = "severity_schema")]
+    pub severity: Severity,
+    pub message: String,
+    pub file: Option<String>,
+    /// Byte range `[start, end)` in `file`.
+    pub span: Option<[usize; 2]>,
+    pub line: Option<usize>,
+    pub column: Option<usize>,
+    pub labels: Vec<JsonLabel>,
+    pub notes: Vec<String>,
+    pub help: Option<String>,
+    /// Machine-applicable edits.
+    pub fixes: Vec<JsonFix>,
+}
+
+/// A labelled span of a [`JsonDiagnostic`].
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
+pub struct JsonLabel {
+    pub file: String,
+    pub span: [usize; 2],
+    pub line: usize,
+    pub column: usize,
+    pub message: String,
+    pub primary: bool,
+}
+
+/// A machine-applicable edit: replace `span` of `file` by `replacement`.
+#[derive(Clone, Debug, PartialEq, Serialize, JsonSchema)]
+pub struct JsonFix {
+    pub file: String,
+    pub span: [usize; 2],
+    pub replacement: String,
+    pub message: String,
+}
+
+fn severity_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+    schemars::json_schema!({ "enum": ["error", "warning", "note"] })
+}
+
+impl JsonDiagnostic {
+    pub fn new(d: &Diagnostic, sources: &Sources) -> Self {
+        let label = |id: SourceId, s: &std::ops::Range<usize>, message: &str, primary: bool| {
+            let (line, col) = sources.line_col(id, s.start);
+            JsonLabel {
+                file: sources.name(id).to_string(),
+                span: [s.start, s.end],
+                line: line + 1,
+                column: col + 1,
+                message: message.to_string(),
+                primary,
+            }
+        };
+        let mut labels: Vec<JsonLabel> = Vec::new();
+        if let Some(p) = &d.primary {
+            labels.push(label(p.source, &p.span, &p.message, true));
         }
-        None => (Value::Null, Value::Null, Value::Null, Value::Null),
-    };
-    let mut labels = Vec::new();
-    if let Some(p) = &d.primary {
-        let (f, s, l, c) = loc(p.source, &p.span);
-        labels.push(json!({"file": f, "span": s, "line": l, "column": c, "message": p.message, "primary": true}));
+        for l in &d.secondary {
+            labels.push(label(l.source, &l.span, &l.message, false));
+        }
+        let primary = d.primary.as_ref().map(|_| &labels[0]);
+        JsonDiagnostic {
+            code: d.code.as_str().to_string(),
+            severity: d.severity,
+            message: d.message.clone(),
+            file: primary.map(|l| l.file.clone()),
+            span: primary.map(|l| l.span),
+            line: primary.map(|l| l.line),
+            column: primary.map(|l| l.column),
+            notes: d.notes.clone(),
+            help: d.help.clone(),
+            fixes: d
+                .fixes
+                .iter()
+                .map(|f| JsonFix {
+                    file: sources.name(f.source).to_string(),
+                    span: [f.span.start, f.span.end],
+                    replacement: f.replacement.clone(),
+                    message: f.message.clone(),
+                })
+                .collect(),
+            labels,
+        }
     }
-    for lab in &d.secondary {
-        let (f, s, l, c) = loc(lab.source, &lab.span);
-        labels.push(json!({"file": f, "span": s, "line": l, "column": c, "message": lab.message, "primary": false}));
-    }
-    let fixes: Vec<Value> = d
-        .fixes
-        .iter()
-        .map(|f| {
-            json!({"file": sources.name(f.source), "span": [f.span.start, f.span.end],
-                   "replacement": f.replacement, "message": f.message})
-        })
-        .collect();
-    json!({
-        "code": d.code.as_str(),
-        "severity": d.severity,
-        "message": d.message,
-        "file": file,
-        "span": span,
-        "line": line,
-        "column": column,
-        "labels": labels,
-        "notes": d.notes,
-        "help": d.help,
-        "fixes": fixes,
-    })
+}
+
+/// One diagnostic as a JSON value ([`JsonDiagnostic`]).
+pub fn to_json_value(d: &Diagnostic, sources: &Sources) -> Value {
+    serde_json::to_value(JsonDiagnostic::new(d, sources)).unwrap_or(Value::Null)
+}
+
+/// Diagnostics as [`JsonDiagnostic`]s.
+pub fn to_json_diagnostics(diags: &[Diagnostic], sources: &Sources) -> Vec<JsonDiagnostic> {
+    diags.iter().map(|d| JsonDiagnostic::new(d, sources)).collect()
 }
 
 pub fn to_json(diags: &[Diagnostic], sources: &Sources) -> Value {

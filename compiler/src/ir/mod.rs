@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 pub const VERSION: &str = "nsvla.plan/1";
 
 /// Why the compiler added a step the instruction did not state.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum InsertReason {
     /// A `pick` before a place of an object the hand does not hold.
@@ -30,7 +30,7 @@ pub enum InsertReason {
     SceneGoal,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Step {
     pub op: String,
     /// Parameter name -> scene name (or keyword), in the primitive's parameter order.
@@ -56,7 +56,9 @@ impl Step {
     }
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// The plan IR document (`nsvla.plan/1`). The published contract, with the rules this type
+/// cannot state (the version, the shape of names), is `compiler/schema/plan.schema.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Plan {
     pub version: String,
     pub instruction: String,

@@ -60,7 +60,7 @@ pub struct EvalConfig {
     pub horizon: Option<u32>,
 }
 
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, PartialEq, schemars::JsonSchema)]
 pub struct EpisodeOutcome {
     pub seed: u64,
     pub success: bool,
@@ -71,7 +71,7 @@ pub struct EpisodeOutcome {
     pub error: Option<String>,
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
 pub struct TaskResult {
     pub suite: String,
     pub task: String,
@@ -84,7 +84,7 @@ pub struct TaskResult {
     pub mean_steps: f64,
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
 pub struct SuiteResult {
     pub suite: String,
     pub tasks: usize,
@@ -94,7 +94,7 @@ pub struct SuiteResult {
     pub mean_steps: f64,
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
 pub struct EvalReport {
     pub format: &'static str,
     pub agent: String,

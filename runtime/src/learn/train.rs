@@ -527,7 +527,7 @@ pub fn class_weights(ops: &[usize], labels: &[u8]) -> Vec<f32> {
 }
 
 /// One line of `train_log.jsonl`.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, schemars::JsonSchema)]
 pub struct LogLine {
     pub epoch: usize,
     pub solver_steps: u64,
@@ -568,7 +568,7 @@ pub const STATE_FILE: &str = "state.json";
 pub const LOG_FILE: &str = "train_log.jsonl";
 
 /// A summary of a finished run.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
 pub struct TrainReport {
     pub out: PathBuf,
     pub variant: Variant,

@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 pub const PROPRIO_DIM: usize = 3 + 4 + 1 + crate::obs::ARM_DOF;
 
 /// Which policy is trained (the paper's model and the two ablations).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Variant {
     /// Plan pointer classifier + primitive-conditioned solver.

@@ -46,7 +46,7 @@ pub struct NoObserver;
 impl Observer for NoObserver {}
 
 /// Status of one primitive of the plan.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, schemars::JsonSchema)]
 pub struct PrimitiveStatus {
     pub index: usize,
     pub op: String,

@@ -1,47 +1,82 @@
 //! The server proper: the document store, the request handlers, and the conversion of
 //! the analysis library's answers (`nsvla_ide`: byte offsets, spans, its own result types)
 //! to LSP types (UTF-16 positions, URIs, Markdown contents). Transport-free:
-//! [`Server::handle`] takes one message and returns the messages to send, so tests drive
+//! [`Server::handle`] takes one message and returns the messages to send, and
+//! [`Server::flush_due`] the diagnostics of documents whose re-check is due, so tests drive
 //! it without a process.
+//!
+//! Re-checks: opening a document checks it at once; an edit only records the new text and
+//! schedules a check [`Server::debounce`] later (a later edit pushes it back), so typing
+//! does not re-run every plan check and test on each keystroke; a request about a document
+//! whose check is pending checks it first. When a file that open documents import is saved
+//! in the editor (`didSave`) or changes on disk (`workspace/didChangeWatchedFiles`,
+//! registered with the client when it supports dynamic registration), those documents are
+//! checked again.
 
 use lsp_server::{ErrorCode, Message, Notification, Request, RequestId, Response};
 use lsp_types::notification::Notification as _;
 use lsp_types::request::Request as _;
 use lsp_types::{
-    CompletionItem, CompletionItemKind, CompletionParams, CompletionResponse,
-    DiagnosticRelatedInformation, DiagnosticSeverity, DidChangeTextDocumentParams,
-    DidCloseTextDocumentParams, DidOpenTextDocumentParams, DocumentFormattingParams, Documentation,
-    GotoDefinitionParams, GotoDefinitionResponse, Hover, HoverContents, HoverParams, Location,
-    MarkupContent, MarkupKind, NumberOrString, Position, PublishDiagnosticsParams, Range,
-    TextDocumentContentChangeEvent, TextEdit, Uri,
+    CodeActionKind, CodeActionOrCommand, CodeActionParams, CompletionItem, CompletionItemKind,
+    CompletionParams, CompletionResponse, DiagnosticRelatedInformation, DiagnosticSeverity,
+    DidChangeTextDocumentParams, DidChangeWatchedFilesParams, DidCloseTextDocumentParams,
+    DidOpenTextDocumentParams, DidSaveTextDocumentParams, DocumentFormattingParams,
+    DocumentSymbol, DocumentSymbolParams, DocumentSymbolResponse, Documentation,
+    FoldingRange, FoldingRangeKind, FoldingRangeParams, GotoDefinitionParams,
+    GotoDefinitionResponse, Hover, HoverContents, HoverParams, Location, MarkupContent,
+    MarkupKind, NumberOrString, Position, PrepareRenameResponse, PublishDiagnosticsParams,
+    Range, ReferenceParams, RenameParams, SemanticToken, SemanticTokenModifier,
+    SemanticTokenType, SemanticTokens, SemanticTokensParams, SemanticTokensResult, SymbolKind,
+    TextDocumentContentChangeEvent, TextDocumentPositionParams, TextEdit, Uri, WorkspaceEdit,
 };
 use nsvla_compiler::diag::{Diagnostic, Severity, SourceId};
 use nsvla_compiler::nsv::fmt;
 use nsvla_compiler::stdlib;
-use nsvla_ide::{Analysis, CompletionKind, Definition, LineCol, LineIndex};
-use std::collections::BTreeMap;
+use nsvla_ide::{
+    Analysis, CompletionKind, Definition, FoldKind, HighlightClass, LineCol, LineIndex,
+    OutlineItem, OutlineKind,
+};
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
+use std::time::{Duration, Instant};
 
-/// An open document.
+/// How long after the last edit a document is checked again.
+pub const DEBOUNCE: Duration = Duration::from_millis(200);
+
+/// An open document: its current text, and the analysis of the text it had when it was
+/// last checked.
 pub struct Document {
     pub version: i32,
+    text: String,
     pub analysis: Analysis,
+    /// `analysis` is of an older text; a check is scheduled.
+    stale: bool,
 }
 
 impl Document {
+    /// The current text (what the editor shows).
     pub fn text(&self) -> &str {
-        self.analysis.text()
+        &self.text
     }
 }
 
-/// The server state: open documents by URI, and where stdlib's files were written so that
-/// go-to-definition can open them.
+/// The server state: open documents by URI, the pending re-checks, and where stdlib's
+/// files were written so that go-to-definition can open them.
 pub struct Server {
     pub docs: BTreeMap<String, Document>,
     /// `stdlib/FILE` -> `file://` URI of a copy in the cache directory (absent when the
     /// copy could not be written: definitions into stdlib are then not offered).
     stdlib_uris: BTreeMap<SourceId, Uri>,
+    /// Documents with an edit not yet checked, and when their check is due.
+    pending: BTreeMap<String, Instant>,
+    /// The delay between the last edit and the re-check ([`DEBOUNCE`]; zero: at once).
+    pub debounce: Duration,
+    /// Checks run so far (each is a parse, lowering, plan checks and test runs).
+    pub checks: usize,
+    /// The client registers file watchers for us (`workspace/didChangeWatchedFiles` with
+    /// dynamic registration).
+    watch_files: bool,
 }
 
 impl Server {
@@ -61,23 +96,76 @@ impl Server {
         Server {
             docs: BTreeMap::new(),
             stdlib_uris,
+            pending: BTreeMap::new(),
+            debounce: DEBOUNCE,
+            checks: 0,
+            watch_files: false,
         }
     }
 
-    /// Handle one message; returns what to send back (responses and notifications).
+    /// What the client said it can do (the `capabilities` of `initialize`).
+    pub fn set_client_capabilities(&mut self, caps: &serde_json::Value) {
+        self.watch_files = caps["workspace"]["didChangeWatchedFiles"]["dynamicRegistration"]
+            == serde_json::Value::Bool(true);
+    }
+
+    /// Handle one message; returns what to send back (responses, notifications, and
+    /// requests to the client).
     pub fn handle(&mut self, msg: Message) -> Vec<Message> {
         match msg {
-            Message::Request(req) => vec![Message::Response(self.request(req))],
+            Message::Request(req) => {
+                // A request about a document with a pending check sees the current text.
+                let uri = req.params["textDocument"]["uri"].as_str().map(str::to_string);
+                let mut out = match uri {
+                    Some(u) if self.pending.contains_key(&u) => self.check_now(&u),
+                    _ => Vec::new(),
+                };
+                out.insert(0, Message::Response(self.request(req)));
+                out
+            }
             Message::Notification(n) => self.notification(n),
             Message::Response(_) => Vec::new(),
         }
     }
 
+    /// When the next pending check is due, if any.
+    pub fn next_deadline(&self) -> Option<Instant> {
+        self.pending.values().min().copied()
+    }
+
+    /// Run the checks due at `now` and return their diagnostics.
+    pub fn flush_due(&mut self, now: Instant) -> Vec<Message> {
+        let due: Vec<String> = self
+            .pending
+            .iter()
+            .filter(|(_, t)| **t <= now)
+            .map(|(u, _)| u.clone())
+            .collect();
+        due.iter().flat_map(|u| self.check_now(u)).collect()
+    }
+
+    /// Check `uri` now (whatever is pending for it) and publish its diagnostics.
+    fn check_now(&mut self, uri: &str) -> Vec<Message> {
+        self.pending.remove(uri);
+        let Some(doc) = self.docs.get_mut(uri) else {
+            return Vec::new();
+        };
+        doc.analysis = Analysis::with_dir(&doc.text, dir_of(uri).as_deref());
+        doc.stale = false;
+        self.checks += 1;
+        match Uri::from_str(uri) {
+            Ok(u) => self.publish(&u),
+            Err(_) => Vec::new(),
+        }
+    }
+
     fn notification(&mut self, n: Notification) -> Vec<Message> {
         use lsp_types::notification::{
-            DidChangeTextDocument, DidCloseTextDocument, DidOpenTextDocument,
+            DidChangeTextDocument, DidChangeWatchedFiles, DidCloseTextDocument,
+            DidOpenTextDocument, DidSaveTextDocument, Initialized,
         };
         match n.method.as_str() {
+            Initialized::METHOD => self.register_watchers(),
             DidOpenTextDocument::METHOD => {
                 let Ok(p) = serde_json::from_value::<DidOpenTextDocumentParams>(n.params) else {
                     return vec![];
@@ -94,60 +182,126 @@ impl Server {
                 if !self.change(uri.as_str(), p.text_document.version, &p.content_changes) {
                     return vec![];
                 }
-                self.publish(&uri)
+                self.flush_due(Instant::now())
+            }
+            DidSaveTextDocument::METHOD => {
+                let Ok(p) = serde_json::from_value::<DidSaveTextDocumentParams>(n.params) else {
+                    return vec![];
+                };
+                let changed: Vec<PathBuf> = uri_to_path(&p.text_document.uri).into_iter().collect();
+                self.recheck_dependents(&changed)
+            }
+            DidChangeWatchedFiles::METHOD => {
+                let Ok(p) = serde_json::from_value::<DidChangeWatchedFilesParams>(n.params) else {
+                    return vec![];
+                };
+                let changed: Vec<PathBuf> =
+                    p.changes.iter().filter_map(|c| uri_to_path(&c.uri)).collect();
+                self.recheck_dependents(&changed)
             }
             DidCloseTextDocument::METHOD => {
                 let Ok(p) = serde_json::from_value::<DidCloseTextDocumentParams>(n.params) else {
                     return vec![];
                 };
                 self.docs.remove(p.text_document.uri.as_str());
+                self.pending.remove(p.text_document.uri.as_str());
                 vec![publish(p.text_document.uri, Vec::new(), None)]
             }
             _ => vec![],
         }
     }
 
-    /// Open (or replace) a document.
+    /// Ask the client to watch `.nsv` and `.bddl` files (what documents import), when it
+    /// can register watchers for us.
+    fn register_watchers(&self) -> Vec<Message> {
+        if !self.watch_files {
+            return Vec::new();
+        }
+        use lsp_types::request::RegisterCapability;
+        let watchers: Vec<_> = ["**/*.nsv", "**/*.bddl"]
+            .iter()
+            .map(|g| serde_json::json!({ "globPattern": g }))
+            .collect();
+        let params = lsp_types::RegistrationParams {
+            registrations: vec![lsp_types::Registration {
+                id: "nsvlac-imports".into(),
+                method: lsp_types::notification::DidChangeWatchedFiles::METHOD.into(),
+                register_options: Some(serde_json::json!({ "watchers": watchers })),
+            }],
+        };
+        vec![Message::Request(Request::new(
+            RequestId::from("nsvlac/register-watchers".to_string()),
+            RegisterCapability::METHOD.into(),
+            params,
+        ))]
+    }
+
+    /// The files (normalised paths) document `uri` imports.
+    pub fn imports_of(&self, uri: &str) -> BTreeSet<PathBuf> {
+        let (Some(doc), Some(dir)) = (self.docs.get(uri), dir_of(uri)) else {
+            return BTreeSet::new();
+        };
+        doc.analysis
+            .module()
+            .imports
+            .iter()
+            .map(|i| normalise(&dir.join(&i.path)))
+            .collect()
+    }
+
+    /// Check again, now, every open document that imports one of `changed`.
+    pub fn recheck_dependents(&mut self, changed: &[PathBuf]) -> Vec<Message> {
+        let changed: BTreeSet<PathBuf> = changed.iter().map(|p| normalise(p)).collect();
+        let dependents: Vec<String> = self
+            .docs
+            .keys()
+            .filter(|u| !self.imports_of(u).is_disjoint(&changed))
+            .cloned()
+            .collect();
+        dependents.iter().flat_map(|u| self.check_now(u)).collect()
+    }
+
+    /// Open (or replace) a document and check it.
     pub fn open(&mut self, uri: &str, version: i32, text: &str) {
+        self.pending.remove(uri);
+        self.checks += 1;
         self.docs.insert(
             uri.to_string(),
             Document {
                 version,
+                text: text.to_string(),
                 analysis: Analysis::with_dir(text, dir_of(uri).as_deref()),
+                stale: false,
             },
         );
     }
 
-    /// Apply content changes in order (a change without a range replaces the text). False
-    /// if the document is not open.
+    /// Apply content changes in order (a change without a range replaces the text) and
+    /// schedule the document's check. False if the document is not open.
     pub fn change(
         &mut self,
         uri: &str,
         version: i32,
         changes: &[TextDocumentContentChangeEvent],
     ) -> bool {
-        let Some(doc) = self.docs.get(uri) else {
+        let Some(doc) = self.docs.get_mut(uri) else {
             return false;
         };
-        let mut text = doc.text().to_string();
         for c in changes {
             match c.range {
-                None => text = c.text.clone(),
+                None => doc.text = c.text.clone(),
                 Some(r) => {
-                    let ix = LineIndex::new(&text);
-                    let s = ix.offset(&text, from_lsp(r.start));
-                    let e = ix.offset(&text, from_lsp(r.end)).max(s);
-                    text.replace_range(s..e, &c.text);
+                    let ix = LineIndex::new(&doc.text);
+                    let s = ix.offset(&doc.text, from_lsp(r.start));
+                    let e = ix.offset(&doc.text, from_lsp(r.end)).max(s);
+                    doc.text.replace_range(s..e, &c.text);
                 }
             }
         }
-        self.docs.insert(
-            uri.to_string(),
-            Document {
-                version,
-                analysis: Analysis::with_dir(&text, dir_of(uri).as_deref()),
-            },
-        );
+        doc.version = version;
+        doc.stale = true;
+        self.pending
+            .insert(uri.to_string(), Instant::now() + self.debounce);
         true
     }
 
@@ -236,7 +390,11 @@ impl Server {
     }
 
     fn request(&mut self, req: Request) -> Response {
-        use lsp_types::request::{Completion, Formatting, GotoDefinition, HoverRequest};
+        use lsp_types::request::{
+            CodeActionRequest, Completion, DocumentSymbolRequest, FoldingRangeRequest,
+            Formatting, GotoDefinition, HoverRequest, PrepareRenameRequest, References, Rename,
+            SemanticTokensFullRequest,
+        };
         let id = req.id.clone();
         let result = match req.method.as_str() {
             HoverRequest::METHOD => parse::<HoverParams>(&req).map(|p| {
@@ -253,6 +411,29 @@ impl Server {
             }),
             Formatting::METHOD => parse::<DocumentFormattingParams>(&req)
                 .map(|p| to_value(self.formatting(&p.text_document.uri))),
+            CodeActionRequest::METHOD => {
+                parse::<CodeActionParams>(&req).map(|p| to_value(self.code_actions(&p)))
+            }
+            References::METHOD => parse::<ReferenceParams>(&req).map(|p| {
+                let tp = p.text_document_position;
+                let decl = p.context.include_declaration;
+                to_value(self.references(&tp.text_document.uri, tp.position, decl))
+            }),
+            PrepareRenameRequest::METHOD => parse::<TextDocumentPositionParams>(&req)
+                .and_then(|p| self.prepare_rename(&p.text_document.uri, p.position))
+                .map(to_value),
+            Rename::METHOD => parse::<RenameParams>(&req)
+                .and_then(|p| {
+                    let tp = p.text_document_position;
+                    self.rename(&tp.text_document.uri, tp.position, &p.new_name)
+                })
+                .map(to_value),
+            DocumentSymbolRequest::METHOD => parse::<DocumentSymbolParams>(&req)
+                .map(|p| to_value(self.document_symbols(&p.text_document.uri))),
+            SemanticTokensFullRequest::METHOD => parse::<SemanticTokensParams>(&req)
+                .map(|p| to_value(self.semantic_tokens(&p.text_document.uri))),
+            FoldingRangeRequest::METHOD => parse::<FoldingRangeParams>(&req)
+                .map(|p| to_value(self.folding_ranges(&p.text_document.uri))),
             _ => Err((
                 ErrorCode::MethodNotFound,
                 format!("unknown method {}", req.method),
@@ -262,6 +443,181 @@ impl Server {
             Ok(v) => Response::new_ok(id, v),
             Err((code, message)) => Response::new_err(id, code as i32, message),
         }
+    }
+
+    /// The analysis of an open document.
+    fn analysis(&self, uri: &Uri) -> Option<&Analysis> {
+        self.docs.get(uri.as_str()).map(|d| &d.analysis)
+    }
+
+    /// One quick fix per machine-applicable fix of a diagnostic in the range.
+    pub fn code_actions(&self, p: &CodeActionParams) -> Option<Vec<CodeActionOrCommand>> {
+        let uri = &p.text_document.uri;
+        let a = self.analysis(uri)?;
+        if let Some(only) = &p.context.only {
+            if !only.iter().any(|k| CodeActionKind::QUICKFIX.as_str().starts_with(k.as_str())) {
+                return Some(Vec::new());
+            }
+        }
+        let range = offset_of(a, p.range.start)..offset_of(a, p.range.end);
+        let actions = a
+            .code_actions(range)
+            .into_iter()
+            .map(|c| {
+                let d = self.to_lsp(uri, a, &a.diagnostics()[c.diagnostic]);
+                CodeActionOrCommand::CodeAction(lsp_types::CodeAction {
+                    title: c.title,
+                    kind: Some(CodeActionKind::QUICKFIX),
+                    diagnostics: Some(vec![d]),
+                    edit: Some(workspace_edit(uri, a, &c.edits)),
+                    is_preferred: Some(c.preferred),
+                    ..Default::default()
+                })
+            })
+            .collect();
+        Some(actions)
+    }
+
+    pub fn references(&self, uri: &Uri, pos: Position, declaration: bool) -> Option<Vec<Location>> {
+        let a = self.analysis(uri)?;
+        let r = a.references(offset_of(a, pos))?;
+        Some(
+            r.occurrences
+                .iter()
+                .filter(|o| declaration || !o.declaration)
+                .map(|o| Location {
+                    uri: uri.clone(),
+                    range: range_of(a, &o.span),
+                })
+                .collect(),
+        )
+    }
+
+    pub fn prepare_rename(
+        &self,
+        uri: &Uri,
+        pos: Position,
+    ) -> Result<Option<PrepareRenameResponse>, (ErrorCode, String)> {
+        let Some(a) = self.analysis(uri) else {
+            return Ok(None);
+        };
+        match a.prepare_rename(offset_of(a, pos)) {
+            Ok(span) => Ok(Some(PrepareRenameResponse::Range(range_of(a, &span)))),
+            Err(e) => Err((ErrorCode::RequestFailed, e.to_string())),
+        }
+    }
+
+    pub fn rename(
+        &self,
+        uri: &Uri,
+        pos: Position,
+        new_name: &str,
+    ) -> Result<Option<WorkspaceEdit>, (ErrorCode, String)> {
+        let Some(a) = self.analysis(uri) else {
+            return Ok(None);
+        };
+        match a.rename(offset_of(a, pos), new_name) {
+            Ok(edits) => Ok(Some(workspace_edit(uri, a, &edits))),
+            Err(e) => Err((ErrorCode::RequestFailed, e.to_string())),
+        }
+    }
+
+    pub fn document_symbols(&self, uri: &Uri) -> Option<DocumentSymbolResponse> {
+        let a = self.analysis(uri)?;
+        #[allow(deprecated)] // `deprecated` is a required field of the struct
+        fn convert(a: &Analysis, i: &OutlineItem) -> DocumentSymbol {
+            DocumentSymbol {
+                name: i.name.clone(),
+                detail: i.detail.clone(),
+                kind: match i.kind {
+                    OutlineKind::Scene => SymbolKind::NAMESPACE,
+                    OutlineKind::Import => SymbolKind::MODULE,
+                    OutlineKind::Fixture => SymbolKind::STRUCT,
+                    OutlineKind::Object => SymbolKind::OBJECT,
+                    OutlineKind::Region => SymbolKind::FIELD,
+                    OutlineKind::Plan => SymbolKind::FUNCTION,
+                    OutlineKind::Test => SymbolKind::EVENT,
+                    OutlineKind::Type => SymbolKind::INTERFACE,
+                    OutlineKind::Predicate => SymbolKind::FUNCTION,
+                    OutlineKind::Primitive => SymbolKind::METHOD,
+                    OutlineKind::Category => SymbolKind::CLASS,
+                    OutlineKind::WordClass => SymbolKind::ENUM,
+                },
+                tags: None,
+                deprecated: None,
+                range: range_of(a, &i.span),
+                selection_range: range_of(a, &i.name_span),
+                children: if i.children.is_empty() {
+                    None
+                } else {
+                    Some(i.children.iter().map(|c| convert(a, c)).collect())
+                },
+            }
+        }
+        Some(DocumentSymbolResponse::Nested(
+            a.outline().iter().map(|i| convert(a, i)).collect(),
+        ))
+    }
+
+    /// The document's highlights, delta-encoded in UTF-16 units with [`semantic_legend`].
+    pub fn semantic_tokens(&self, uri: &Uri) -> Option<SemanticTokensResult> {
+        let a = self.analysis(uri)?;
+        let mut data = Vec::new();
+        let (mut line, mut col) = (0u32, 0u32);
+        for h in a.highlights() {
+            let start = a.line_index().position(a.text(), h.span.start);
+            let length: usize = a.text()[h.span.clone()].chars().map(char::len_utf16).sum();
+            let (token_type, mut modifiers) = token_type(h.class);
+            if h.declaration {
+                modifiers |= MOD_DECLARATION;
+            }
+            if h.stdlib {
+                modifiers |= MOD_DEFAULT_LIBRARY;
+            }
+            data.push(SemanticToken {
+                delta_line: start.line - line,
+                delta_start: if start.line == line { start.col - col } else { start.col },
+                length: length as u32,
+                token_type,
+                token_modifiers_bitset: modifiers,
+            });
+            (line, col) = (start.line, start.col);
+        }
+        Some(SemanticTokensResult::Tokens(SemanticTokens {
+            result_id: None,
+            data,
+        }))
+    }
+
+    /// Folds by line. A block's fold ends on the line before its `}` (clients that fold
+    /// whole lines would hide the brace otherwise, as rust-analyzer does for them).
+    pub fn folding_ranges(&self, uri: &Uri) -> Option<Vec<FoldingRange>> {
+        let a = self.analysis(uri)?;
+        let line = |o: usize| a.line_index().position(a.text(), o).line;
+        let folds = a
+            .folding_ranges()
+            .into_iter()
+            .filter_map(|f| {
+                let start_line = line(f.span.start);
+                let mut end_line = line(f.span.end);
+                let kind = match f.kind {
+                    FoldKind::Block => {
+                        if a.text()[..f.span.end].ends_with('}') {
+                            end_line = end_line.saturating_sub(1);
+                        }
+                        FoldingRangeKind::Region
+                    }
+                    FoldKind::Comment => FoldingRangeKind::Comment,
+                };
+                (end_line > start_line).then_some(FoldingRange {
+                    start_line,
+                    end_line,
+                    kind: Some(kind),
+                    ..Default::default()
+                })
+            })
+            .collect();
+        Some(folds)
     }
 
     pub fn hover(&self, uri: &Uri, pos: Position) -> Option<Hover> {
@@ -455,12 +811,21 @@ pub fn uri_to_path(uri: &Uri) -> Option<PathBuf> {
     Some(PathBuf::from(String::from_utf8(out).ok()?))
 }
 
-/// The server's capabilities (UTF-16 positions, full text sync).
+/// The server's capabilities: exactly what [`Server::handle`] answers. UTF-16 positions;
+/// incremental sync (range changes are applied in order); open, close and save
+/// notifications (save: to re-check the documents that import the saved file).
 pub fn capabilities() -> lsp_types::ServerCapabilities {
     use lsp_types::*;
     ServerCapabilities {
         position_encoding: Some(PositionEncodingKind::UTF16),
-        text_document_sync: Some(TextDocumentSyncCapability::Kind(TextDocumentSyncKind::FULL)),
+        text_document_sync: Some(TextDocumentSyncCapability::Options(TextDocumentSyncOptions {
+            open_close: Some(true),
+            change: Some(TextDocumentSyncKind::INCREMENTAL),
+            save: Some(TextDocumentSyncSaveOptions::SaveOptions(SaveOptions {
+                include_text: Some(false),
+            })),
+            ..Default::default()
+        })),
         hover_provider: Some(HoverProviderCapability::Simple(true)),
         definition_provider: Some(OneOf::Left(true)),
         completion_provider: Some(CompletionOptions {
@@ -468,8 +833,121 @@ pub fn capabilities() -> lsp_types::ServerCapabilities {
             ..Default::default()
         }),
         document_formatting_provider: Some(OneOf::Left(true)),
+        code_action_provider: Some(CodeActionProviderCapability::Options(CodeActionOptions {
+            code_action_kinds: Some(vec![CodeActionKind::QUICKFIX]),
+            ..Default::default()
+        })),
+        references_provider: Some(OneOf::Left(true)),
+        rename_provider: Some(OneOf::Right(RenameOptions {
+            prepare_provider: Some(true),
+            work_done_progress_options: Default::default(),
+        })),
+        document_symbol_provider: Some(OneOf::Left(true)),
+        semantic_tokens_provider: Some(SemanticTokensServerCapabilities::SemanticTokensOptions(
+            SemanticTokensOptions {
+                legend: semantic_legend(),
+                full: Some(SemanticTokensFullOptions::Bool(true)),
+                range: None,
+                ..Default::default()
+            },
+        )),
+        folding_range_provider: Some(FoldingRangeProviderCapability::Simple(true)),
         ..Default::default()
     }
+}
+
+/// The LSP token type of each highlight class, in [`HighlightClass::ALL`] order (several
+/// classes share a type), and the modifier a doc comment carries.
+const TOKEN_TYPES: [(HighlightClass, SemanticTokenType); 17] = [
+    (HighlightClass::Keyword, SemanticTokenType::KEYWORD),
+    (HighlightClass::Comment, SemanticTokenType::COMMENT),
+    (HighlightClass::DocComment, SemanticTokenType::COMMENT),
+    (HighlightClass::String, SemanticTokenType::STRING),
+    (HighlightClass::Number, SemanticTokenType::NUMBER),
+    (HighlightClass::Type, SemanticTokenType::TYPE),
+    (HighlightClass::Predicate, SemanticTokenType::FUNCTION),
+    (HighlightClass::Primitive, SemanticTokenType::METHOD),
+    (HighlightClass::Parameter, SemanticTokenType::PARAMETER),
+    (HighlightClass::Category, SemanticTokenType::CLASS),
+    (HighlightClass::WordClass, SemanticTokenType::ENUM),
+    (HighlightClass::KeywordValue, SemanticTokenType::ENUM_MEMBER),
+    (HighlightClass::Code, SemanticTokenType::ENUM_MEMBER),
+    (HighlightClass::Scene, SemanticTokenType::NAMESPACE),
+    (HighlightClass::Entity, SemanticTokenType::VARIABLE),
+    (HighlightClass::Region, SemanticTokenType::PROPERTY),
+    (HighlightClass::Plan, SemanticTokenType::FUNCTION),
+];
+
+const MOD_DECLARATION: u32 = 1;
+const MOD_DEFAULT_LIBRARY: u32 = 2;
+const MOD_DOCUMENTATION: u32 = 4;
+
+/// The token types (each once, in first-use order) and modifiers the server uses.
+pub fn semantic_legend() -> lsp_types::SemanticTokensLegend {
+    let mut token_types: Vec<SemanticTokenType> = Vec::new();
+    for (_, t) in &TOKEN_TYPES {
+        if !token_types.contains(t) {
+            token_types.push(t.clone());
+        }
+    }
+    lsp_types::SemanticTokensLegend {
+        token_types,
+        token_modifiers: vec![
+            SemanticTokenModifier::DECLARATION,
+            SemanticTokenModifier::DEFAULT_LIBRARY,
+            SemanticTokenModifier::DOCUMENTATION,
+        ],
+    }
+}
+
+/// The legend index of a class's token type, and the modifiers the class implies.
+fn token_type(class: HighlightClass) -> (u32, u32) {
+    let legend = semantic_legend().token_types;
+    let ty = TOKEN_TYPES
+        .iter()
+        .find(|(c, _)| *c == class)
+        .and_then(|(_, t)| legend.iter().position(|l| l == t))
+        .unwrap_or(0);
+    let modifiers = if class == HighlightClass::DocComment {
+        MOD_DOCUMENTATION
+    } else {
+        0
+    };
+    (ty as u32, modifiers)
+}
+
+/// Edits of one document as a workspace edit.
+fn workspace_edit(uri: &Uri, a: &Analysis, edits: &[nsvla_ide::Edit]) -> WorkspaceEdit {
+    let edits = edits
+        .iter()
+        .map(|e| TextEdit {
+            range: range_of(a, &e.span),
+            new_text: e.text.clone(),
+        })
+        .collect();
+    WorkspaceEdit {
+        changes: Some(std::iter::once((uri.clone(), edits)).collect()),
+        ..Default::default()
+    }
+}
+
+/// A path made absolute and canonical where it exists; otherwise with `.` and `..`
+/// resolved by hand (a deleted file is still compared by its path).
+fn normalise(p: &Path) -> PathBuf {
+    if let Ok(c) = std::fs::canonicalize(p) {
+        return c;
+    }
+    let mut out = PathBuf::new();
+    for c in p.components() {
+        match c {
+            std::path::Component::ParentDir => {
+                out.pop();
+            }
+            std::path::Component::CurDir => {}
+            c => out.push(c),
+        }
+    }
+    out
 }
 
 /// A response for a request whose handler panicked (the server keeps running).
@@ -536,6 +1014,7 @@ mod tests {
     fn incremental_changes_apply_in_order() {
         let mut s = Server::new(None);
         s.open("u", 1, "type A\n");
+        s.debounce = Duration::ZERO;
         let r = |l1, c1, l2, c2| {
             Some(Range {
                 start: Position::new(l1, c1),
@@ -564,6 +1043,139 @@ mod tests {
         assert!(!s.change("not-open", 2, &changes));
     }
 
+    fn did_change(uri: &str, version: i32, text: &str) -> Message {
+        Message::Notification(Notification::new(
+            "textDocument/didChange".into(),
+            serde_json::json!({"textDocument": {"uri": uri, "version": version},
+                               "contentChanges": [{"text": text}]}),
+        ))
+    }
+
+    fn published(out: &[Message]) -> Vec<(String, Option<i32>, usize)> {
+        out.iter()
+            .filter_map(|m| match m {
+                Message::Notification(n) if n.method == "textDocument/publishDiagnostics" => {
+                    let p: PublishDiagnosticsParams = serde_json::from_value(n.params.clone()).ok()?;
+                    Some((p.uri.as_str().to_string(), p.version, p.diagnostics.len()))
+                }
+                _ => None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn edits_in_quick_succession_are_checked_once_when_typing_pauses() {
+        let mut s = Server::new(None);
+        s.debounce = Duration::from_secs(3600);
+        s.open("file:///d.nsv", 1, "type A: Thing\n");
+        assert_eq!(s.checks, 1);
+        for (v, text) in [(2, "type A: Thin\n"), (3, "type A: Thi\n"), (4, "type A: Thingg\n")] {
+            assert!(published(&s.handle(did_change("file:///d.nsv", v, text))).is_empty());
+        }
+        assert_eq!(s.checks, 1, "no check while the edits come");
+        assert!(s.flush_due(Instant::now()).is_empty(), "not due yet");
+        let out = s.flush_due(Instant::now() + Duration::from_secs(7200));
+        assert_eq!(published(&out), [("file:///d.nsv".to_string(), Some(4), 1)]);
+        assert_eq!(s.checks, 2);
+        assert!(s.next_deadline().is_none());
+    }
+
+    #[test]
+    fn a_request_about_an_edited_document_sees_its_current_text() {
+        let mut s = Server::new(None);
+        s.debounce = Duration::from_secs(3600);
+        s.open("file:///d.nsv", 1, "type A: Thing\n");
+        s.handle(did_change("file:///d.nsv", 2, "type A: Thign\n"));
+        let req = Request::new(
+            RequestId::from(7),
+            "textDocument/codeAction".into(),
+            serde_json::json!({"textDocument": {"uri": "file:///d.nsv"},
+                "range": {"start": {"line": 0, "character": 9}, "end": {"line": 0, "character": 9}},
+                "context": {"diagnostics": []}}),
+        );
+        let out = s.handle(Message::Request(req));
+        let Message::Response(r) = &out[0] else { panic!("{out:?}") };
+        let actions = r.result.as_ref().unwrap().as_array().unwrap();
+        assert_eq!(actions.len(), 1, "{actions:?}");
+        assert_eq!(actions[0]["title"], "did you mean: `Thing`");
+        assert_eq!(actions[0]["isPreferred"], true);
+        assert_eq!(actions[0]["kind"], "quickfix");
+        assert_eq!(published(&out), [("file:///d.nsv".to_string(), Some(2), 1)]);
+        assert!(s.next_deadline().is_none());
+    }
+
+    #[test]
+    fn documents_importing_a_saved_file_are_checked_again() {
+        let dir = std::env::temp_dir().join(format!("nsvlac-srv-deps-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let bddl = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/libero/libero_goal/put_the_bowl_on_the_stove.bddl");
+        let task = dir.join("task.bddl");
+        std::fs::write(&task, "(define (problem broken)").unwrap();
+        let doc = path_to_uri(&dir.join("plans.nsv")).unwrap();
+        let other = path_to_uri(&dir.join("other.nsv")).unwrap();
+        let mut s = Server::new(None);
+        s.open(doc.as_str(), 1, "scene t = \"task.bddl\"\n");
+        s.open(other.as_str(), 1, "type A: Thing\n");
+        let before = s.docs[doc.as_str()].analysis.diagnostics().len();
+        assert!(before > 0, "the broken import is reported");
+        std::fs::copy(&bddl, &task).unwrap();
+        let saved = Message::Notification(Notification::new(
+            "textDocument/didSave".into(),
+            serde_json::json!({"textDocument": {"uri": path_to_uri(&task).unwrap().as_str()}}),
+        ));
+        let out = s.handle(saved);
+        assert_eq!(published(&out), [(doc.as_str().to_string(), Some(1), 0)], "only the importer");
+        // A change on disk reported by the client's file watcher does the same.
+        std::fs::write(&task, "(define (problem broken)").unwrap();
+        let watched = Message::Notification(Notification::new(
+            "workspace/didChangeWatchedFiles".into(),
+            serde_json::json!({"changes": [{"uri": path_to_uri(&task).unwrap().as_str(), "type": 2}]}),
+        ));
+        let out = s.handle(watched);
+        assert_eq!(published(&out).len(), 1);
+        assert!(published(&out)[0].2 > 0);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn file_watchers_are_registered_only_with_clients_that_can() {
+        let initialized = || Message::Notification(Notification::new("initialized".into(), serde_json::json!({})));
+        let mut s = Server::new(None);
+        assert!(s.handle(initialized()).is_empty());
+        s.set_client_capabilities(&serde_json::json!({"workspace": {"didChangeWatchedFiles": {"dynamicRegistration": true}}}));
+        let out = s.handle(initialized());
+        let Message::Request(r) = &out[0] else { panic!("{out:?}") };
+        assert_eq!(r.method, "client/registerCapability");
+        assert_eq!(r.params["registrations"][0]["method"], "workspace/didChangeWatchedFiles");
+    }
+
+    #[test]
+    fn semantic_tokens_are_delta_encoded_in_utf16_units() {
+        let mut s = Server::new(None);
+        s.open("file:///d.nsv", 1, "category c: Graspable {\n  noun \"😀\", \"x\"\n}\n");
+        let Some(SemanticTokensResult::Tokens(t)) = s.semantic_tokens(&uri("file:///d.nsv")) else {
+            panic!()
+        };
+        let legend = semantic_legend().token_types;
+        let rows: Vec<(u32, u32, u32, &str)> = t
+            .data
+            .iter()
+            .map(|d| (d.delta_line, d.delta_start, d.length, legend[d.token_type as usize].as_str()))
+            .collect();
+        assert_eq!(
+            rows,
+            [
+                (0, 0, 8, "keyword"),
+                (0, 9, 1, "class"),
+                (0, 3, 9, "type"),
+                (1, 2, 4, "keyword"),
+                (0, 5, 4, "string"),
+                (0, 6, 3, "string"),
+            ]
+        );
+    }
+
     const VALID: &str = include_str!("../../../compiler/tests/nsv/spec_examples.nsv");
 
     fn position_strategy() -> impl Strategy<Value = Position> {
@@ -590,7 +1202,9 @@ mod tests {
                 let (start, end) = if (a.line, a.character) <= (b.line, b.character) { (*a, *b) } else { (*b, *a) };
                 let change = TextDocumentContentChangeEvent { range: Some(Range { start, end }), range_length: None, text: t.to_string() };
                 prop_assert!(s.change(u.as_str(), i as i32 + 1, &[change]));
+                let _ = s.flush_due(Instant::now() + Duration::from_secs(3600));
                 let text = s.docs[u.as_str()].text().to_string();
+                prop_assert_eq!(s.docs[u.as_str()].analysis.text(), text.as_str());
                 // Through `analyze` directly as well.
                 let _ = nsvla_ide::analyze(&text);
                 let lines = LineIndex::new(&text).line_count() as u32;
@@ -606,8 +1220,22 @@ mod tests {
                     let _ = s.hover(&u, *pos);
                     let _ = s.definition(&u, *pos);
                     let _ = s.completion(&u, *pos);
+                    let _ = s.references(&u, *pos, true);
+                    let _ = s.prepare_rename(&u, *pos);
+                    let _ = s.rename(&u, *pos, "renamed_name");
+                    let p = CodeActionParams {
+                        text_document: lsp_types::TextDocumentIdentifier { uri: u.clone() },
+                        range: Range { start: *pos, end: *pos },
+                        context: Default::default(),
+                        work_done_progress_params: Default::default(),
+                        partial_result_params: Default::default(),
+                    };
+                    let _ = s.code_actions(&p);
                 }
                 let _ = s.formatting(&u);
+                let _ = s.document_symbols(&u);
+                let _ = s.semantic_tokens(&u);
+                let _ = s.folding_ranges(&u);
             }
         }
     }

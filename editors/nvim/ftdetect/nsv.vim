@@ -1,0 +1,2 @@
+" .nsv files (nsvla scenes, plans, plan tests and vocabulary).
+autocmd BufRead,BufNewFile *.nsv setfiletype nsv
