@@ -77,7 +77,10 @@ fn compile_json_is_one_document_with_the_plan_and_its_notes() {
     );
     assert_eq!(o.status.code(), Some(0));
     let v = json(&o);
-    assert_eq!((&v["format"], &v["ok"]), (&"nsvlac.compilation/1".into(), &true.into()));
+    assert_eq!(
+        (&v["format"], &v["ok"]),
+        (&"nsvlac.compilation/1".into(), &true.into())
+    );
     assert_eq!(v["plan"]["version"], "nsvla.plan/1");
     let ops: Vec<&str> = v["plan"]["steps"]
         .as_array()
@@ -90,7 +93,10 @@ fn compile_json_is_one_document_with_the_plan_and_its_notes() {
     assert_eq!(codes(&v), ["N0402"]);
     assert_eq!(text(&o.stderr), "");
     // The plan inside validates against the published plan IR schema.
-    let errors = nsvla_compiler::ir::schema::validate(&v["plan"], nsvla_compiler::ir::schema::Form::Document);
+    let errors = nsvla_compiler::ir::schema::validate(
+        &v["plan"],
+        nsvla_compiler::ir::schema::Form::Document,
+    );
     assert!(errors.is_empty(), "{errors:?}");
 }
 
@@ -107,14 +113,24 @@ fn what_compile_prints_in_json_can_be_run_and_checked() {
     let o = nsvlac(&["check", "--format", "json", "--plan", "-"], Some(&broken));
     assert_eq!(o.status.code(), Some(1));
     let v = json(&o);
-    let line = broken.lines().position(|l| l.contains("microwave_9")).unwrap() + 1;
+    let line = broken
+        .lines()
+        .position(|l| l.contains("microwave_9"))
+        .unwrap()
+        + 1;
     assert_eq!(v["diagnostics"][0]["line"], line, "{v}");
 }
 
 #[test]
 fn a_scene_can_come_from_standard_input() {
-    let bddl = std::fs::read_to_string(repo().join("tests/libero/libero_goal/put_the_bowl_on_the_plate.bddl")).unwrap();
-    let o = nsvlac(&["compile", "--format", "json", "--scene", "-"], Some(&bddl));
+    let bddl = std::fs::read_to_string(
+        repo().join("tests/libero/libero_goal/put_the_bowl_on_the_plate.bddl"),
+    )
+    .unwrap();
+    let o = nsvlac(
+        &["compile", "--format", "json", "--scene", "-"],
+        Some(&bddl),
+    );
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stdout));
     assert!(json(&o)["plan"]["goal"].to_string().contains("plate_1"));
     let nsv = "scene s {\n  fixture main_table: kitchen_table\n  object plate_1: plate\n  region r on main_table ranges (0.0, 0.0, 0.1, 0.1)\n  init On(plate_1, main_table_r)\n}\n";
@@ -128,19 +144,38 @@ fn completions_and_the_man_page_are_generated_from_the_command_line() {
     let o = nsvlac(&["completions", "bash"], None);
     assert_eq!(o.status.code(), Some(0));
     let script = text(&o.stdout);
-    assert!(script.contains("complete -F") && script.contains("nsvlac"), "{script}");
-    for sub in ["compile", "check", "fmt", "lsp", "schema", "--jobs", "--filter"] {
-        assert!(script.contains(sub), "{sub} missing from the bash completions");
+    assert!(
+        script.contains("complete -F") && script.contains("nsvlac"),
+        "{script}"
+    );
+    for sub in [
+        "compile", "check", "fmt", "lsp", "schema", "--jobs", "--filter",
+    ] {
+        assert!(
+            script.contains(sub),
+            "{sub} missing from the bash completions"
+        );
     }
     let o = nsvlac(&["man"], None);
     assert_eq!(o.status.code(), Some(0));
     let page = text(&o.stdout);
-    assert!(page.starts_with(".ie") || page.contains(".TH nsvlac"), "{page}");
-    assert!(page.contains("compile") && page.contains("\\-\\-color"), "{page}");
+    assert!(
+        page.starts_with(".ie") || page.contains(".TH nsvlac"),
+        "{page}"
+    );
+    assert!(
+        page.contains("compile") && page.contains("\\-\\-color"),
+        "{page}"
+    );
     let dir = std::env::temp_dir().join(format!("nsvlac-man-{}", std::process::id()));
     let o = nsvlac(&["man", "--out", dir.to_str().unwrap()], None);
     assert_eq!(o.status.code(), Some(0));
-    for page in ["nsvlac.1", "nsvlac-compile.1", "nsvlac-test.1", "nsvlac-lsp.1"] {
+    for page in [
+        "nsvlac.1",
+        "nsvlac-compile.1",
+        "nsvlac-test.1",
+        "nsvlac-lsp.1",
+    ] {
         assert!(dir.join(page).is_file(), "{page}");
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -150,7 +185,10 @@ fn completions_and_the_man_page_are_generated_from_the_command_line() {
 fn colours_follow_color_no_color_and_clicolor_force() {
     let run = |args: &[&str], env: &[(&str, &str)]| {
         let mut c = Command::new(env!("CARGO_BIN_EXE_nsvlac"));
-        c.args(args).current_dir(repo()).env_remove("NO_COLOR").env_remove("CLICOLOR_FORCE");
+        c.args(args)
+            .current_dir(repo())
+            .env_remove("NO_COLOR")
+            .env_remove("CLICOLOR_FORCE");
         for (k, v) in env {
             c.env(k, v);
         }
@@ -160,13 +198,28 @@ fn colours_follow_color_no_color_and_clicolor_force() {
     let bad = ["compile", "plase the mug on the plate"];
     assert!(!esc(&run(&bad, &[])), "not a terminal: no colour");
     assert!(esc(&run(&bad, &[("CLICOLOR_FORCE", "1")])));
-    assert!(!esc(&run(&bad, &[("CLICOLOR_FORCE", "1"), ("NO_COLOR", "1")])));
-    assert!(esc(&run(&["--color", "always", "compile", "plase the mug on the plate"], &[("NO_COLOR", "1")])));
-    assert!(!esc(&run(&["compile", "--color=never", "plase the mug on the plate"], &[("CLICOLOR_FORCE", "1")])));
+    assert!(!esc(&run(
+        &bad,
+        &[("CLICOLOR_FORCE", "1"), ("NO_COLOR", "1")]
+    )));
+    assert!(esc(&run(
+        &["--color", "always", "compile", "plase the mug on the plate"],
+        &[("NO_COLOR", "1")]
+    )));
+    assert!(!esc(&run(
+        &["compile", "--color=never", "plase the mug on the plate"],
+        &[("CLICOLOR_FORCE", "1")]
+    )));
     // fmt's syntax errors too.
     let p = scratch("color", "bad.nsv", "type A: (\n");
-    assert!(esc(&run(&["fmt", "--color", "always", p.to_str().unwrap()], &[])));
-    assert!(!esc(&run(&["fmt", p.to_str().unwrap()], &[("NO_COLOR", "1"), ("CLICOLOR_FORCE", "1")])));
+    assert!(esc(&run(
+        &["fmt", "--color", "always", p.to_str().unwrap()],
+        &[]
+    )));
+    assert!(!esc(&run(
+        &["fmt", p.to_str().unwrap()],
+        &[("NO_COLOR", "1"), ("CLICOLOR_FORCE", "1")]
+    )));
 }
 
 #[test]
@@ -208,7 +261,11 @@ fn compile_a_bddl_task_from_its_own_language() {
     );
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let v = json(&o);
-    assert!(v["plan"]["goal"].to_string().contains("plate_1"), "{}", v["plan"]["goal"]);
+    assert!(
+        v["plan"]["goal"].to_string().contains("plate_1"),
+        "{}",
+        v["plan"]["goal"]
+    );
 }
 
 #[test]
@@ -312,7 +369,10 @@ fn check_a_plan_in_json_mode_on_success_prints_the_document() {
         None,
     );
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
-    assert_eq!(json(&o)["plan"]["steps"][0]["args"]["object"], "microwave_1");
+    assert_eq!(
+        json(&o)["plan"]["steps"][0]["args"]["object"],
+        "microwave_1"
+    );
 }
 
 #[test]
@@ -333,6 +393,66 @@ fn run_the_readme_instruction_with_the_scripted_expert() {
         text(&o.stdout).contains("success: true"),
         "{}",
         text(&o.stdout)
+    );
+}
+
+#[test]
+fn run_with_trace_expert_prints_the_expert_s_phases_and_plans() {
+    let o = nsvlac(
+        &[
+            "run",
+            "--seed",
+            "1",
+            "--trace-expert",
+            "put the mug on the plate",
+        ],
+        None,
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    assert!(out.contains(": phase pick:approach (plan step 1)"), "{out}");
+    assert!(out.contains(": place plan point "), "{out}");
+    assert!(out.contains("success: true"), "{out}");
+    let o = nsvlac(
+        &[
+            "run",
+            "--seed",
+            "1",
+            "--trace-expert",
+            "--format",
+            "json",
+            "put the mug on the plate",
+        ],
+        None,
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let v = json(&o);
+    let trace = v["expert_trace"].as_array().expect("expert_trace array");
+    assert!(trace
+        .iter()
+        .any(|e| e["event"] == "phase" && e["phase"] == "place:lower"));
+    assert!(trace.iter().all(|e| e["step"].is_u64()));
+    let o = nsvlac(
+        &["run", "--format", "json", "put the mug on the plate"],
+        None,
+    );
+    assert!(json(&o).get("expert_trace").is_none());
+    // The learned policy has no expert trace to print.
+    let o = nsvlac(
+        &[
+            "run",
+            "--policy",
+            "no-such-dir",
+            "--trace-expert",
+            "put the mug on the plate",
+        ],
+        None,
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o.stderr).contains("--trace-expert"),
+        "{}",
+        text(&o.stderr)
     );
 }
 

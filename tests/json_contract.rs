@@ -37,7 +37,12 @@ fn scratch(name: &str) -> std::path::PathBuf {
 fn the_committed_schemas_are_the_generated_ones() {
     let dir = scratch("schemas");
     let o = nsvlac(&["schema", "--out", dir.to_str().unwrap()], "");
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let mut generated: Vec<String> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
@@ -53,7 +58,10 @@ fn the_committed_schemas_are_the_generated_ones() {
     for f in &generated {
         let want = std::fs::read_to_string(dir.join(f)).unwrap();
         let have = std::fs::read_to_string(repo().join("schema").join(f)).unwrap();
-        assert!(want == have, "schema/{f} is out of date: run `nsvlac schema --out schema`");
+        assert!(
+            want == have,
+            "schema/{f} is out of date: run `nsvlac schema --out schema`"
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -102,32 +110,94 @@ fn every_sub_command_prints_one_valid_document_on_its_error_paths() {
         case(&["check", "--scene", "--format=json"], "", 2, "usage"),
         case(&["test", "--format", "json", "--filter"], "", 2, "usage"),
         case(&["fmt", "--format", "json"], "", 2, "usage"),
-        case(&["explain", "--format", "json", "E0401", "E0402"], "", 2, "usage"),
-        case(&["devset", "--format", "json", "--root", "."], "", 2, "usage"),
+        case(
+            &["explain", "--format", "json", "E0401", "E0402"],
+            "",
+            2,
+            "usage",
+        ),
+        case(
+            &["devset", "--format", "json", "--root", "."],
+            "",
+            2,
+            "usage",
+        ),
         case(&["run", "--seed", "x", "--format", "json"], "", 2, "usage"),
         case(&["demos", "--format", "json"], "", 2, "usage"),
         case(&["train", "--format", "json"], "", 2, "usage"),
         case(&["eval", "--format", "json"], "", 2, "usage"),
-        case(&["bench", "sim", "--steps", "-1", "--format", "json"], "", 2, "usage"),
+        case(
+            &["bench", "sim", "--steps", "-1", "--format", "json"],
+            "",
+            2,
+            "usage",
+        ),
         case(&["nonsense", "--format", "json"], "", 2, "usage"),
         // compile
-        case(&["compile", "--format", "json", "plase the mug on the plate"], "", 1, "compilation"),
-        case(&["compile", "--format", "json", "--scene", missing, "open it"], "", 2, "compilation"),
+        case(
+            &["compile", "--format", "json", "plase the mug on the plate"],
+            "",
+            1,
+            "compilation",
+        ),
+        case(
+            &["compile", "--format", "json", "--scene", missing, "open it"],
+            "",
+            2,
+            "compilation",
+        ),
         case(&["compile", "--format", "json"], "", 2, "compilation"),
-        case(&["compile", "--format", "json", "-", "--scene", "-"], "", 2, "compilation"),
-        case(&["compile", "--format", "json", "--scene", "-", "pick up the bowl"], "(define", 1, "compilation"),
+        case(
+            &["compile", "--format", "json", "-", "--scene", "-"],
+            "",
+            2,
+            "compilation",
+        ),
+        case(
+            &[
+                "compile",
+                "--format",
+                "json",
+                "--scene",
+                "-",
+                "pick up the bowl",
+            ],
+            "(define",
+            1,
+            "compilation",
+        ),
         // check
         case(&["check", "--format", "json"], "", 2, "check"),
         case(&["check", "--format", "json", missing], "", 2, "check"),
         case(&["check", "--format", "json", bad_nsv], "", 1, "check"),
-        case(&["check", "--format", "json", "--plan", "-"], "{ not json", 1, "compilation"),
-        case(&["check", "--format", "json", "--plan", missing], "", 2, "compilation"),
-        case(&["check", "--format", "json", "--plan", "-", bad_nsv], "", 2, "compilation"),
+        case(
+            &["check", "--format", "json", "--plan", "-"],
+            "{ not json",
+            1,
+            "compilation",
+        ),
+        case(
+            &["check", "--format", "json", "--plan", missing],
+            "",
+            2,
+            "compilation",
+        ),
+        case(
+            &["check", "--format", "json", "--plan", "-", bad_nsv],
+            "",
+            2,
+            "compilation",
+        ),
         // test
         case(&["test", "--format", "json", missing], "", 2, "test"),
         case(&["test", "--format", "json", empty], "", 2, "test"),
         case(&["test", "--format", "json", bad_nsv], "", 1, "test"),
-        case(&["test", "--format", "json", "-"], "test \"t\" {\n  compile \"open the microwave\"\n  expect ops close\n}\n", 1, "test"),
+        case(
+            &["test", "--format", "json", "-"],
+            "test \"t\" {\n  compile \"open the microwave\"\n  expect ops close\n}\n",
+            1,
+            "test",
+        ),
         // fmt
         case(&["fmt", "--format", "json", missing], "", 2, "fmt"),
         case(&["fmt", "--format", "json", syntax], "", 1, "fmt"),
@@ -135,30 +205,175 @@ fn every_sub_command_prints_one_valid_document_on_its_error_paths() {
         case(&["explain", "--format", "json", "E9999"], "", 2, "explain"),
         // devset
         case(&["devset", "--format", "json", missing], "", 2, "devset"),
-        case(&["devset", "--format", "json", "--suite", "-"], "{ not a suite", 2, "devset"),
+        case(
+            &["devset", "--format", "json", "--suite", "-"],
+            "{ not a suite",
+            2,
+            "devset",
+        ),
         // run
-        case(&["run", "--format", "json", "--scene", missing], "", 2, "run"),
-        case(&["run", "--format", "json", "plase the mug on the plate"], "", 1, "run"),
-        case(&["run", "--format", "json", "--plan", missing], "", 2, "run"),
-        case(&["run", "--format", "json", "--set", "nonsense=1", "open the microwave"], "", 2, "run"),
-        case(&["run", "--format", "json", "--solver", "learned", "open the microwave"], "", 2, "run"),
-        case(&["run", "--format", "json", "--policy", missing, "open the microwave"], "", 1, "run"),
+        case(
+            &["run", "--format", "json", "--scene", missing],
+            "",
+            2,
+            "run",
+        ),
+        case(
+            &["run", "--format", "json", "plase the mug on the plate"],
+            "",
+            1,
+            "run",
+        ),
+        case(
+            &["run", "--format", "json", "--plan", missing],
+            "",
+            2,
+            "run",
+        ),
+        case(
+            &[
+                "run",
+                "--format",
+                "json",
+                "--set",
+                "nonsense=1",
+                "open the microwave",
+            ],
+            "",
+            2,
+            "run",
+        ),
+        case(
+            &[
+                "run",
+                "--format",
+                "json",
+                "--solver",
+                "learned",
+                "open the microwave",
+            ],
+            "",
+            2,
+            "run",
+        ),
+        case(
+            &[
+                "run",
+                "--format",
+                "json",
+                "--policy",
+                missing,
+                "open the microwave",
+            ],
+            "",
+            1,
+            "run",
+        ),
         // demos
-        case(&with(&["demos", "--scenes", missing, "--out", out]).iter().map(String::as_str).collect::<Vec<_>>(), "", 2, "demos"),
-        case(&with(&["demos", "--scenes", empty, "--out", out]).iter().map(String::as_str).collect::<Vec<_>>(), "", 2, "demos"),
-        case(&["demos", "--format", "json", "--scenes", "tests/libero", "--out", out, "--noise=-1"], "", 2, "demos"),
+        case(
+            &with(&["demos", "--scenes", missing, "--out", out])
+                .iter()
+                .map(String::as_str)
+                .collect::<Vec<_>>(),
+            "",
+            2,
+            "demos",
+        ),
+        case(
+            &with(&["demos", "--scenes", empty, "--out", out])
+                .iter()
+                .map(String::as_str)
+                .collect::<Vec<_>>(),
+            "",
+            2,
+            "demos",
+        ),
+        case(
+            &[
+                "demos",
+                "--format",
+                "json",
+                "--scenes",
+                "tests/libero",
+                "--out",
+                out,
+                "--noise=-1",
+            ],
+            "",
+            2,
+            "demos",
+        ),
         // train
-        case(&["train", "--format", "json", "--demos", missing, "--out", out], "", 1, "train"),
-        case(&["train", "--format", "json", "--demos", empty, "--out", out, "--config", missing], "", 2, "train"),
-        case(&["train", "--format", "json", "--demos", empty, "--out", out, "--config", "-"], "{\"epochs\": \"many\"}", 1, "train"),
+        case(
+            &[
+                "train", "--format", "json", "--demos", missing, "--out", out,
+            ],
+            "",
+            1,
+            "train",
+        ),
+        case(
+            &[
+                "train", "--format", "json", "--demos", empty, "--out", out, "--config", missing,
+            ],
+            "",
+            2,
+            "train",
+        ),
+        case(
+            &[
+                "train", "--format", "json", "--demos", empty, "--out", out, "--config", "-",
+            ],
+            "{\"epochs\": \"many\"}",
+            1,
+            "train",
+        ),
         // eval
-        case(&["eval", "--format", "json", "--suite", missing, "--expert"], "", 2, "eval"),
-        case(&["eval", "--format", "json", "--suite", "tests/libero", "--policy", missing], "", 1, "eval"),
+        case(
+            &["eval", "--format", "json", "--suite", missing, "--expert"],
+            "",
+            2,
+            "eval",
+        ),
+        case(
+            &[
+                "eval",
+                "--format",
+                "json",
+                "--suite",
+                "tests/libero",
+                "--policy",
+                missing,
+            ],
+            "",
+            1,
+            "eval",
+        ),
         // bench
-        case(&["bench", "policy", "--format", "json", "--task", missing], "", 2, "bench"),
-        case(&["bench", "expert", "--format", "json", "--suite", missing], "", 2, "bench"),
-        case(&["bench", "compile", "--format", "json", "--suite", empty], "", 2, "bench"),
-        case(&["bench", "sim", "--format", "json", "--set", "nonsense=1"], "", 2, "bench"),
+        case(
+            &["bench", "policy", "--format", "json", "--task", missing],
+            "",
+            2,
+            "bench",
+        ),
+        case(
+            &["bench", "expert", "--format", "json", "--suite", missing],
+            "",
+            2,
+            "bench",
+        ),
+        case(
+            &["bench", "compile", "--format", "json", "--suite", empty],
+            "",
+            2,
+            "bench",
+        ),
+        case(
+            &["bench", "sim", "--format", "json", "--set", "nonsense=1"],
+            "",
+            2,
+            "bench",
+        ),
     ];
     let mut failures = Vec::new();
     for c in &cases {
@@ -177,12 +392,18 @@ fn every_sub_command_prints_one_valid_document_on_its_error_paths() {
         let doc = match std::panic::catch_unwind(|| json_stdout(&o.stdout)) {
             Ok(d) => d,
             Err(_) => {
-                failures.push(format!("{shown}: stdout is not a valid document: {}", String::from_utf8_lossy(&o.stdout)));
+                failures.push(format!(
+                    "{shown}: stdout is not a valid document: {}",
+                    String::from_utf8_lossy(&o.stdout)
+                ));
                 continue;
             }
         };
         if doc["format"] != format!("nsvlac.{}/1", c.kind) {
-            failures.push(format!("{shown}: format {}, expected nsvlac.{}/1", doc["format"], c.kind));
+            failures.push(format!(
+                "{shown}: format {}, expected nsvlac.{}/1",
+                doc["format"], c.kind
+            ));
         }
         if doc["ok"] != false {
             failures.push(format!("{shown}: ok is {}", doc["ok"]));
@@ -192,7 +413,13 @@ fn every_sub_command_prints_one_valid_document_on_its_error_paths() {
             failures.push(format!("{shown}: no error diagnostic in {doc}"));
         }
     }
-    assert!(failures.is_empty(), "{} of {} cases:\n{}", failures.len(), cases.len(), failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} of {} cases:\n{}",
+        failures.len(),
+        cases.len(),
+        failures.join("\n")
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -217,10 +444,20 @@ fn successful_documents_validate_and_say_ok() {
     assert_eq!(doc["files"][0]["changed"], true);
     // `--check` of an unformatted input fails without an error diagnostic: the file is
     // listed as changed.
-    let o = nsvlac(&["fmt", "--format", "json", "--check", "-"], "type  A: Thing\n");
+    let o = nsvlac(
+        &["fmt", "--format", "json", "--check", "-"],
+        "type  A: Thing\n",
+    );
     assert_eq!(o.status.code(), Some(1));
     let doc = json_stdout(&o.stdout);
-    assert_eq!((&doc["ok"], &doc["files"][0]["changed"], &doc["files"][0]["text"]), (&false.into(), &true.into(), &serde_json::Value::Null));
+    assert_eq!(
+        (
+            &doc["ok"],
+            &doc["files"][0]["changed"],
+            &doc["files"][0]["text"]
+        ),
+        (&false.into(), &true.into(), &serde_json::Value::Null)
+    );
 }
 
 #[test]
@@ -242,8 +479,16 @@ fn a_closed_stdout_ends_a_command_quietly() {
         drop(child.stdout.take());
         let o = child.wait_with_output().unwrap();
         let stderr = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(0), "nsvlac {}: {stderr}", args.join(" "));
-        assert!(!stderr.contains("E0099") && !stderr.contains("Broken pipe"), "{stderr}");
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "nsvlac {}: {stderr}",
+            args.join(" ")
+        );
+        assert!(
+            !stderr.contains("E0099") && !stderr.contains("Broken pipe"),
+            "{stderr}"
+        );
     }
 }
 
@@ -260,5 +505,8 @@ fn head_c_1_of_the_readme_compile_prints_no_internal_error() {
         .unwrap();
     assert_eq!(String::from_utf8_lossy(&o.stdout), "{");
     let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(!stderr.contains("E0099") && !stderr.contains("internal error"), "{stderr}");
+    assert!(
+        !stderr.contains("E0099") && !stderr.contains("internal error"),
+        "{stderr}"
+    );
 }

@@ -31,7 +31,13 @@ fn probe(name: &str, text: &str) -> Option<String> {
 /// Run headless Neovim on `text` saved as `name` with `script` (Lua) and `extra` arguments
 /// before `-c`; the first stdout line starting with one of `markers`, or `None` when nvim
 /// is not installed.
-fn run_nvim(name: &str, text: &str, script: &str, extra: &[&str], markers: &[&str]) -> Option<String> {
+fn run_nvim(
+    name: &str,
+    text: &str,
+    script: &str,
+    extra: &[&str],
+    markers: &[&str],
+) -> Option<String> {
     if Command::new("nvim")
         .arg("--version")
         .stdout(Stdio::null())

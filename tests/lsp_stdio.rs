@@ -150,7 +150,10 @@ fn a_full_editing_session() {
     assert_eq!(caps["hoverProvider"], true);
     assert_eq!(caps["definitionProvider"], true);
     assert_eq!(caps["documentFormattingProvider"], true);
-    assert_eq!(caps["codeActionProvider"], json!({"codeActionKinds": ["quickfix"]}));
+    assert_eq!(
+        caps["codeActionProvider"],
+        json!({"codeActionKinds": ["quickfix"]})
+    );
     assert_eq!(caps["referencesProvider"], true);
     assert_eq!(caps["renameProvider"], json!({"prepareProvider": true}));
     assert_eq!(caps["documentSymbolProvider"], true);
@@ -225,7 +228,10 @@ fn a_full_editing_session() {
         "textDocument/prepareRename",
         json!({"textDocument": {"uri": URI}, "position": pos(12, 8)}),
     );
-    assert_eq!(p["result"], json!({"start": pos(12, 7), "end": pos(12, 12)}));
+    assert_eq!(
+        p["result"],
+        json!({"start": pos(12, 7), "end": pos(12, 12)})
+    );
     let (e, _) = c.request(
         "textDocument/rename",
         json!({"textDocument": {"uri": URI}, "position": pos(12, 8), "newName": "tin_mug_1"}),
@@ -238,7 +244,13 @@ fn a_full_editing_session() {
         "textDocument/rename",
         json!({"textDocument": {"uri": URI}, "position": pos(12, 3), "newName": "grab"}),
     );
-    assert!(e["error"]["message"].as_str().unwrap().contains("can be renamed"), "{e}");
+    assert!(
+        e["error"]["message"]
+            .as_str()
+            .unwrap()
+            .contains("can be renamed"),
+        "{e}"
+    );
 
     // The outline: categories, the primitive, the scene with its entities, plan, test.
     let (o, _) = c.request(
@@ -251,7 +263,11 @@ fn a_full_editing_session() {
         .iter()
         .map(|s| s["name"].as_str().unwrap())
         .collect();
-    assert_eq!(names, ["tin_mug", "desk", "wipe", "kitchen", "p", "t"], "{o}");
+    assert_eq!(
+        names,
+        ["tin_mug", "desk", "wipe", "kitchen", "p", "t"],
+        "{o}"
+    );
     let scene = &o["result"][3];
     assert_eq!(scene["kind"], 3, "a namespace");
     let children: Vec<&str> = scene["children"]
@@ -291,12 +307,20 @@ fn a_full_editing_session() {
     assert_eq!(pick.as_deref(), Some("method"));
 
     // Folds: the blocks of the category, the primitive, the scene, the plan and the test.
-    let (f, _) = c.request("textDocument/foldingRange", json!({"textDocument": {"uri": URI}}));
+    let (f, _) = c.request(
+        "textDocument/foldingRange",
+        json!({"textDocument": {"uri": URI}}),
+    );
     let folds: Vec<(u64, u64)> = f["result"]
         .as_array()
         .unwrap()
         .iter()
-        .map(|r| (r["startLine"].as_u64().unwrap(), r["endLine"].as_u64().unwrap()))
+        .map(|r| {
+            (
+                r["startLine"].as_u64().unwrap(),
+                r["endLine"].as_u64().unwrap(),
+            )
+        })
         .collect();
     assert_eq!(folds, [(0, 1), (4, 5), (7, 9), (11, 13), (15, 16)], "{f}");
 

@@ -183,10 +183,16 @@ fn filter_junit_and_standard_input() {
     let text = stdout(&out);
     assert_eq!(out.status.code(), Some(0), "{text}");
     let ran: Vec<&str> = text.lines().filter(|l| l.starts_with("ok ")).collect();
-    assert!(!ran.is_empty() && ran.iter().all(|l| l.contains("drawer")), "{text}");
+    assert!(
+        !ran.is_empty() && ran.iter().all(|l| l.contains("drawer")),
+        "{text}"
+    );
     let lines: Vec<&str> = text.lines().collect();
     assert!(lines[lines.len() - 2].ends_with(" filtered out"), "{text}");
-    assert_eq!(lines.last().unwrap(), &format!("{} passed, 0 failed", ran.len()));
+    assert_eq!(
+        lines.last().unwrap(),
+        &format!("{} passed, 0 failed", ran.len())
+    );
 
     let dir = tmp("junit");
     std::fs::write(
@@ -198,10 +204,22 @@ fn filter_junit_and_standard_input() {
     assert_eq!(out.status.code(), Some(1));
     let xml = stdout(&out);
     assert!(xml.starts_with("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites name=\"nsvlac test\" tests=\"2\" failures=\"1\">"), "{xml}");
-    assert!(xml.contains("<testsuite name=\"t.nsv\" tests=\"2\" failures=\"1\">"), "{xml}");
-    assert!(xml.contains("<testcase name=\"fine\" classname=\"t.nsv\" file=\"t.nsv\" line=\"1\"/>"), "{xml}");
-    assert!(xml.contains("<testcase name=\"a &lt;wrong&gt; one\""), "{xml}");
-    assert!(xml.contains("<failure message=\"the ops differ (- expected, + actual)\">"), "{xml}");
+    assert!(
+        xml.contains("<testsuite name=\"t.nsv\" tests=\"2\" failures=\"1\">"),
+        "{xml}"
+    );
+    assert!(
+        xml.contains("<testcase name=\"fine\" classname=\"t.nsv\" file=\"t.nsv\" line=\"1\"/>"),
+        "{xml}"
+    );
+    assert!(
+        xml.contains("<testcase name=\"a &lt;wrong&gt; one\""),
+        "{xml}"
+    );
+    assert!(
+        xml.contains("<failure message=\"the ops differ (- expected, + actual)\">"),
+        "{xml}"
+    );
     assert!(xml.trim_end().ends_with("</testsuites>"), "{xml}");
 
     let text = std::fs::read_to_string(dir.join("t.nsv")).unwrap();
@@ -213,11 +231,19 @@ fn filter_junit_and_standard_input() {
         .spawn()
         .unwrap();
     use std::io::Write;
-    child.stdin.take().unwrap().write_all(text.as_bytes()).unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(text.as_bytes())
+        .unwrap();
     let out = child.wait_with_output().unwrap();
     let text = stdout(&out);
     assert_eq!(out.status.code(), Some(0), "{text}");
     assert!(text.contains("ok     <stdin>:1  fine"), "{text}");
-    assert!(text.ends_with("1 filtered out\n1 passed, 0 failed\n"), "{text}");
+    assert!(
+        text.ends_with("1 filtered out\n1 passed, 0 failed\n"),
+        "{text}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

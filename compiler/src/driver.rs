@@ -1,7 +1,7 @@
 //! The compile driver: runs the phases in order and owns the table of sources.
 //!
 //! ```text
-//! instruction ─ instr::parse ─ instr::lower ─ ground::ground ─ check::check ─ ir::emit
+//! instruction ─ Parser::parse ─ Parser::lower ─ ground::ground ─ check::check ─ ir::emit
 //! plan file   ─ ir::external::parse ─ ground::resolve_name ──┘
 //! ```
 //!
@@ -11,7 +11,7 @@
 //! the published schema (tested); the session's `Sources` starts as a copy of stdlib's, so
 //! labels pointing into stdlib render.
 
-use crate::check::{self, CheckOptions, CheckedPlan, PlanStep, SceneGoal};
+use crate::check::{self, BoundStep, CheckOptions, CheckedPlan, SceneGoal};
 use crate::diag::{has_errors, render, Code, Diagnostic, SourceId, Sources};
 use crate::ground::{self, GroundStep};
 use crate::instr::{self, ast::DraftStep};
@@ -76,8 +76,9 @@ impl std::fmt::Debug for Session {
     }
 }
 
-/// The parser for stdlib's lexicon, compiled once per process.
-fn stdlib_parser() -> Arc<instr::Parser> {
+/// The parser for stdlib's lexicon, compiled once per process (what a [`Session`] over
+/// stdlib parses with; tests and benches that parse against stdlib share it too).
+pub fn stdlib_parser() -> Arc<instr::Parser> {
     static PARSER: OnceLock<Arc<instr::Parser>> = OnceLock::new();
     PARSER
         .get_or_init(|| Arc::new(instr::Parser::new(&stdlib::get().vocab.lexicon)))
@@ -305,7 +306,7 @@ impl Session {
         &mut self,
         source: SourceId,
         instruction: &str,
-        steps: &[PlanStep],
+        steps: &[BoundStep],
         scene: &Scene,
         goal: SceneGoal,
     ) -> Compilation {
@@ -342,18 +343,17 @@ impl Session {
         let (draft, d) = self.parser.lower(&syntax, &self.vocab, source);
         out.diagnostics.extend(d);
         // Ground what was understood even if some clause failed: every error is reported.
-        let (grounded, d) =
-            ground::ground_indexed(&draft, scene, &self.vocab, &prepared.index, source);
+        let (grounded, d) = ground::ground(&draft, scene, &self.vocab, &prepared.index, source);
         out.diagnostics.extend(d);
         out.draft = draft;
         out.grounded = grounded;
         if out.has_errors() {
             return out;
         }
-        let steps: Vec<PlanStep> = out
+        let steps: Vec<BoundStep> = out
             .grounded
             .iter()
-            .map(|g| PlanStep {
+            .map(|g| BoundStep {
                 op: g.op.clone(),
                 args: g
                     .args
@@ -421,7 +421,7 @@ impl Session {
                 let value = match param {
                     Some(p) if p.keyword.is_some() => a.value.clone(),
                     Some(p) => {
-                        match ground::resolve_name_indexed(
+                        match ground::resolve_name(
                             &a.value,
                             &p.types,
                             &scene,
@@ -449,7 +449,7 @@ impl Session {
                 };
                 args.push((a.key.clone(), value));
             }
-            steps.push(PlanStep {
+            steps.push(BoundStep {
                 op: st.op.clone(),
                 args,
                 span: Some(st.span.clone()),
@@ -475,7 +475,7 @@ impl Session {
         out: &mut Compilation,
         instruction: &str,
         prepared: &PreparedScene,
-        steps: &[PlanStep],
+        steps: &[BoundStep],
         goal: SceneGoal,
         spans: bool,
     ) {
@@ -486,8 +486,7 @@ impl Session {
             source: out.source,
             scene_goal: goal,
         };
-        let (checked, d) =
-            check::check_from(steps, scene, vocab, &types_of, &opts, &prepared.initial);
+        let (checked, d) = check::check(steps, scene, vocab, &types_of, &opts, &prepared.initial);
         out.diagnostics.extend(d);
         if !out.has_errors() {
             let notes = out

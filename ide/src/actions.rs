@@ -35,7 +35,11 @@ impl Analysis {
             if !touches(&p.span, &range) {
                 continue;
             }
-            let fixes: Vec<_> = d.fixes.iter().filter(|f| f.source == self.source()).collect();
+            let fixes: Vec<_> = d
+                .fixes
+                .iter()
+                .filter(|f| f.source == self.source())
+                .collect();
             for f in &fixes {
                 let span = self.sources().clamp(self.source(), &f.span);
                 let title = if f.replacement.is_empty() {

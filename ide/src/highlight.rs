@@ -81,7 +81,10 @@ const TERM_KEYWORDS: &[&str] = &["hint", "when", "on", "ranges", "yaw", "at"];
 /// Keyword and code tokens found in the statement tree: heads, structuring words, the
 /// kind after `expect` and the code after `expect error|warning|note`.
 fn structural(s: &Statement, out: &mut BTreeMap<usize, (Span, HighlightClass)>) {
-    out.insert(s.head.span.start, (s.head.span.clone(), HighlightClass::Keyword));
+    out.insert(
+        s.head.span.start,
+        (s.head.span.clone(), HighlightClass::Keyword),
+    );
     let expect = s.head.name == "expect";
     for (i, t) in s.terms.iter().enumerate() {
         let TermKind::Ident(name) = &t.kind else {

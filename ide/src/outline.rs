@@ -68,9 +68,8 @@ impl Analysis {
 
     fn outline_item(&self, s: &Statement) -> Option<OutlineItem> {
         let m = self.module();
-        let here = |site: &DeclSite| {
-            site.source == Some(self.source()) && within(&site.span, &s.span)
-        };
+        let here =
+            |site: &DeclSite| site.source == Some(self.source()) && within(&site.span, &s.span);
         let named = |name: &str, kind, site: &DeclSite| Some(item(name, kind, &s.span, &site.span));
         match s.head.name.as_str() {
             "scene" if s.block.is_some() => {

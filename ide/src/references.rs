@@ -34,9 +34,15 @@ pub enum Target {
     /// Named import `index` of `Module::imports`.
     Import(usize),
     /// An object or fixture of inline scene `scene`.
-    Entity { scene: usize, name: String },
+    Entity {
+        scene: usize,
+        name: String,
+    },
     /// A region of inline scene `scene`, by its full name.
-    Region { scene: usize, name: String },
+    Region {
+        scene: usize,
+        name: String,
+    },
 }
 
 /// One occurrence of a name.
@@ -143,7 +149,10 @@ impl Analysis {
 
     /// The index of an inline scene of the document (by identity, not by name).
     fn scene_index(&self, sc: &Scene) -> Option<usize> {
-        self.module().scenes.iter().position(|s| std::ptr::eq(s, sc))
+        self.module()
+            .scenes
+            .iter()
+            .position(|s| std::ptr::eq(s, sc))
     }
 
     /// Every occurrence of the name under `offset` (see the module docs).
@@ -196,7 +205,10 @@ impl Analysis {
             }
             Target::Scene(_) | Target::Import(_) => {
                 let (id, site) = match t {
-                    Target::Scene(i) => (m.scenes[*i].id.clone(), m.scene_sites.get(*i).map(|s| s.span.clone())),
+                    Target::Scene(i) => (
+                        m.scenes[*i].id.clone(),
+                        m.scene_sites.get(*i).map(|s| s.span.clone()),
+                    ),
                     Target::Import(i) => (m.imports[*i].id(), m.imports[*i].name_span.clone()),
                     _ => unreachable!("a scene target"),
                 };
@@ -332,11 +344,17 @@ impl Analysis {
             return Err(RenameError::Clash(new_name.to_string()));
         }
         let mut edits = Vec::new();
-        let occurrences = self.references(offset).map(|r| r.occurrences).unwrap_or_default();
+        let occurrences = self
+            .references(offset)
+            .map(|r| r.occurrences)
+            .unwrap_or_default();
         match &target {
             Target::Region { scene, name } => {
                 let sc = &m.scenes[*scene];
-                let target_entity = sc.region(name).map(|r| r.target.clone()).unwrap_or_default();
+                let target_entity = sc
+                    .region(name)
+                    .map(|r| r.target.clone())
+                    .unwrap_or_default();
                 if let Some((r, c)) = sc.region(name).zip(
                     sc.entity(&target_entity)
                         .and_then(|e| self.category(&e.category)),
@@ -379,10 +397,14 @@ impl Analysis {
                     text: new_name.to_string(),
                 }));
                 for (full, renamed) in &regions {
-                    edits.extend(self.scene_name_uses(*scene, full).into_iter().map(|span| Edit {
-                        span,
-                        text: renamed.clone(),
-                    }));
+                    edits.extend(
+                        self.scene_name_uses(*scene, full)
+                            .into_iter()
+                            .map(|span| Edit {
+                                span,
+                                text: renamed.clone(),
+                            }),
+                    );
                 }
             }
             _ => edits.extend(occurrences.into_iter().map(|o| Edit {

@@ -109,7 +109,8 @@ fn definition(path: &Path) -> String {
 /// `line:col-line:col `text``, 1-based, columns in bytes, in the document.
 fn at(a: &Analysis, span: &std::ops::Range<usize>) -> String {
     let p = place(a, a.source(), span);
-    p.split_once(' ').map_or(p.clone(), |(_, rest)| rest.to_string())
+    p.split_once(' ')
+        .map_or(p.clone(), |(_, rest)| rest.to_string())
 }
 
 /// `text` with `edits` (sorted, not overlapping) applied.
@@ -165,7 +166,15 @@ fn rename(path: &Path) -> String {
                 .iter()
                 .map(|d| d.code.as_str())
                 .collect();
-            let _ = writeln!(out, "diagnostics after: {}", if codes.is_empty() { "(none)".to_string() } else { codes.join(", ") });
+            let _ = writeln!(
+                out,
+                "diagnostics after: {}",
+                if codes.is_empty() {
+                    "(none)".to_string()
+                } else {
+                    codes.join(", ")
+                }
+            );
             out.push_str(&after);
         }
         Err(e) => {
@@ -201,11 +210,23 @@ fn outline(path: &Path) -> String {
     out.push_str("----- outline -----\n");
     fn walk(a: &Analysis, items: &[nsvla_ide::OutlineItem], depth: usize, out: &mut String) {
         for i in items {
-            let _ = write!(out, "{:width$}{:?} {}", "", i.kind, i.name, width = depth * 2);
+            let _ = write!(
+                out,
+                "{:width$}{:?} {}",
+                "",
+                i.kind,
+                i.name,
+                width = depth * 2
+            );
             if let Some(d) = &i.detail {
                 let _ = write!(out, " -- {d}");
             }
-            let _ = writeln!(out, " [{}; name {}]", at(a, &i.span).split(' ').next().unwrap_or(""), at(a, &i.name_span));
+            let _ = writeln!(
+                out,
+                " [{}; name {}]",
+                at(a, &i.span).split(' ').next().unwrap_or(""),
+                at(a, &i.name_span)
+            );
             walk(a, &i.children, depth + 1, out);
         }
     }

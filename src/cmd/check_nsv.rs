@@ -83,7 +83,10 @@ pub fn run(files: &[std::path::PathBuf], format: Format) -> Exit {
                         file: "<stdin>".into(),
                         ok: false,
                         plans: Vec::new(),
-                        diagnostics: to_json_diagnostics(std::slice::from_ref(&d), &session.sources),
+                        diagnostics: to_json_diagnostics(
+                            std::slice::from_ref(&d),
+                            &session.sources,
+                        ),
                     });
                     all.push(d);
                     continue;
@@ -132,7 +135,13 @@ pub fn run(files: &[std::path::PathBuf], format: Format) -> Exit {
     if format == Format::Json {
         // The files carry their diagnostics; the document's own list is for problems
         // outside any file (none here).
-        Document::new(exit == Exit::Ok, &[], &Sources::new(), Checked { files: docs }).print();
+        Document::new(
+            exit == Exit::Ok,
+            &[],
+            &Sources::new(),
+            Checked { files: docs },
+        )
+        .print();
     }
     exit
 }

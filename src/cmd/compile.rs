@@ -19,7 +19,10 @@ pub struct Args {
 
 pub fn run(args: Args) -> Exit {
     let mut session = Session::new();
-    if let Err(d) = one_stdin(&[args.instruction.as_deref().map(Path::new), args.scene.as_deref()]) {
+    if let Err(d) = one_stdin(&[
+        args.instruction.as_deref().map(Path::new),
+        args.scene.as_deref(),
+    ]) {
         return fail::<Compilation>(d, args.format);
     }
     let (scene, scene_warnings) =

@@ -62,7 +62,8 @@ pub struct Recorded {
 
 impl Body for Recorded {
     const KIND: &'static str = "demos";
-    const ABOUT: &'static str = "`nsvlac demos`: per task the successful episodes kept and the seeds that failed.";
+    const ABOUT: &'static str =
+        "`nsvlac demos`: per task the successful episodes kept and the seeds that failed.";
 }
 
 #[derive(serde::Serialize, schemars::JsonSchema, Clone)]

@@ -49,7 +49,8 @@ pub struct Evaluated {
 
 impl Body for Evaluated {
     const KIND: &'static str = "eval";
-    const ABOUT: &'static str = "`nsvlac eval`: success rate, PSCR and episode length per task, per suite and overall.";
+    const ABOUT: &'static str =
+        "`nsvlac eval`: success rate, PSCR and episode length per task, per suite and overall.";
 }
 
 pub fn run(args: Args) -> Exit {

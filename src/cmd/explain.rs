@@ -28,7 +28,8 @@ pub struct Explained {
 
 impl Body for Explained {
     const KIND: &'static str = "explain";
-    const ABOUT: &'static str = "`nsvlac explain`: the code asked about, or every code with --list.";
+    const ABOUT: &'static str =
+        "`nsvlac explain`: the code asked about, or every code with --list.";
 }
 
 #[derive(serde::Serialize, schemars::JsonSchema)]

@@ -81,7 +81,11 @@ impl Run {
     /// An I/O error: text on stderr, or on the file's entry.
     fn io_error(&mut self, code: Code, path: &Path, e: &std::io::Error) {
         self.io_error = true;
-        let what = if code == Code::IoRead { "read" } else { "write" };
+        let what = if code == Code::IoRead {
+            "read"
+        } else {
+            "write"
+        };
         let d = Diagnostic::new(code, format!("cannot {what} `{}`: {e}", path.display()));
         self.report(&path.display().to_string(), "", &[d]);
     }

@@ -37,7 +37,10 @@ fn page(cmd: clap::Command) -> std::io::Result<Vec<u8>> {
 
 pub fn man(args: ManArgs, cmd: clap::Command) -> Exit {
     let io = |what: String, e: std::io::Error| {
-        fail::<super::UsageError>(Diagnostic::new(Code::IoWrite, format!("{what}: {e}")), Format::Text)
+        fail::<super::UsageError>(
+            Diagnostic::new(Code::IoWrite, format!("{what}: {e}")),
+            Format::Text,
+        )
     };
     let Some(dir) = args.out else {
         return match page(cmd) {
@@ -55,7 +58,11 @@ pub fn man(args: ManArgs, cmd: clap::Command) -> Exit {
     let mut pages = vec![("nsvlac.1".to_string(), cmd.clone())];
     for sub in cmd.get_subcommands() {
         let name = format!("nsvlac-{}", sub.get_name());
-        pages.push((format!("{name}.1"), sub.clone().name(name)));
+        let page = sub
+            .clone()
+            .display_name(name.clone())
+            .bin_name(format!("nsvlac {}", sub.get_name()));
+        pages.push((format!("{name}.1"), page));
     }
     for (file, c) in pages {
         let path = dir.join(&file);

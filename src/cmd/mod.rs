@@ -107,7 +107,11 @@ pub fn color(is_terminal: bool) -> bool {
         x if x == ColorChoice::Always as u8 => true,
         x if x == ColorChoice::Never as u8 => false,
         _ if set("NO_COLOR") => false,
-        _ if set("CLICOLOR_FORCE") && std::env::var_os("CLICOLOR_FORCE").is_some_and(|x| x != "0") => true,
+        _ if set("CLICOLOR_FORCE")
+            && std::env::var_os("CLICOLOR_FORCE").is_some_and(|x| x != "0") =>
+        {
+            true
+        }
         _ => is_terminal,
     }
 }
@@ -158,9 +162,14 @@ pub fn write_stdout(text: &[u8]) {
 /// The format a command line asks for (`--format json` or `--format=json`), read without
 /// clap (for command lines clap rejects).
 fn wants_json(argv: &[std::ffi::OsString]) -> bool {
-    let args: Vec<String> = argv.iter().map(|a| a.to_string_lossy().into_owned()).collect();
+    let args: Vec<String> = argv
+        .iter()
+        .map(|a| a.to_string_lossy().into_owned())
+        .collect();
     args.iter().any(|a| a == "--format=json")
-        || args.windows(2).any(|w| w[0] == "--format" && w[1] == "json")
+        || args
+            .windows(2)
+            .any(|w| w[0] == "--format" && w[1] == "json")
 }
 
 /// A command-line error from clap: `--help` and `--version` print as usual; otherwise the
@@ -168,7 +177,12 @@ fn wants_json(argv: &[std::ffi::OsString]) -> bool {
 /// `nsvlac.usage/1` document to stdout. Exit 2.
 pub fn usage_error(e: clap::Error, argv: &[std::ffi::OsString]) -> Exit {
     use clap::error::ErrorKind;
-    if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand) {
+    if matches!(
+        e.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
         let _ = e.print();
         return if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
             Exit::Usage
@@ -179,7 +193,11 @@ pub fn usage_error(e: clap::Error, argv: &[std::ffi::OsString]) -> Exit {
     let _ = e.print();
     if wants_json(argv) {
         let text = e.render().to_string();
-        let first = text.lines().next().unwrap_or("").trim_start_matches("error: ");
+        let first = text
+            .lines()
+            .next()
+            .unwrap_or("")
+            .trim_start_matches("error: ");
         let mut d = Diagnostic::new(Code::Usage, first.to_string());
         if let Some(usage) = text.lines().find(|l| l.starts_with("Usage:")) {
             d = d.with_help(usage.to_string());

@@ -118,7 +118,10 @@ pub fn schema_of<B: Body>() -> serde_json::Value {
     let schema = generator.into_root_schema_for::<Document<B>>();
     let mut v = serde_json::to_value(schema).unwrap_or_default();
     if let Some(o) = v.as_object_mut() {
-        o.insert("$id".into(), format!("nsvlac.{}.schema.json", B::KIND).into());
+        o.insert(
+            "$id".into(),
+            format!("nsvlac.{}.schema.json", B::KIND).into(),
+        );
         o.insert("title".into(), Tag::<B>::name().into());
         o.insert("description".into(), B::ABOUT.into());
     }

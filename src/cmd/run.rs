@@ -1,15 +1,17 @@
 //! `nsvlac run`: compile an instruction (or load a plan), execute it with the scripted
-//! expert (or, with `--policy DIR`, the learned policy) in the simulator, report success, PSCR, steps and wall time; optionally render
-//! frames and a contact sheet of the episode.
+//! expert (or, with `--policy DIR`, the learned policy) in the simulator, report success,
+//! PSCR, steps and wall time; optionally render frames and a contact sheet of the episode,
+//! and (`--trace-expert`) print the scripted expert's trace.
 
 use super::output::{Body, Document};
 use super::{eprint_diagnostics, exit_for, fail_with, load_scene, one_stdin, read_input};
 use super::{Exit, Format};
 use nsvla_compiler::diag::{Code, Diagnostic, Sources};
-use nsvla_runtime::run::episode::PrimitiveStatus;
 use nsvla_compiler::driver::Session;
 use nsvla_runtime::control::Controller;
+use nsvla_runtime::expert::trace::TraceLevel;
 use nsvla_runtime::expert::ScriptedExpert;
+use nsvla_runtime::run::episode::PrimitiveStatus;
 use nsvla_runtime::run::episode::{horizon_for_suite, run_episode, EpisodeResult, Observer};
 use nsvla_runtime::sim::render::{self as img, Camera, Image};
 use nsvla_runtime::sim::{SimConfig, World};
@@ -21,6 +23,15 @@ pub enum SolverKind {
     Scripted,
     /// The learned classifier and chunked solver loaded from `--policy`
     Learned,
+}
+
+/// What `--trace-expert` records.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum TraceKind {
+    /// Phase changes and what the skills plan (grasps, release points, pushes, joints)
+    Skills,
+    /// That, and every object's observed pose at every control step
+    Objects,
 }
 
 #[derive(clap::Args)]
@@ -55,6 +66,17 @@ pub struct Args {
     /// (default: learned when `--policy` is given, else scripted)
     #[arg(long, value_enum)]
     pub solver: Option<SolverKind>,
+    /// Print the scripted expert's trace: one line per event before the summary, or the
+    /// `expert_trace` array with `--format json` (`--trace-expert=objects`: also every
+    /// object's pose at every step)
+    #[arg(
+        long,
+        value_enum,
+        num_args = 0..=1,
+        require_equals = true,
+        default_missing_value = "skills"
+    )]
+    pub trace_expert: Option<TraceKind>,
     /// Simulator settings `key=value,...` (substeps, iters, pgs, hz, ...), for experiments
     #[arg(long)]
     pub set: Option<String>,
@@ -85,6 +107,9 @@ pub struct RunOutcome {
     pub error: Option<String>,
     /// Frames written with `--render`.
     pub frames: Option<Vec<String>>,
+    /// The scripted expert's trace with `--trace-expert`: one record per event.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub expert_trace: Option<Vec<serde_json::Value>>,
 }
 
 impl Body for RunOutcome {
@@ -211,18 +236,39 @@ pub fn run(args: Args) -> Exit {
         Ok(w) => w,
         Err(d) => return fail(d),
     };
-    let mut expert = ScriptedExpert::new(&scene);
+    let trace = match args.trace_expert {
+        None => TraceLevel::Off,
+        Some(TraceKind::Skills) => TraceLevel::Skills,
+        Some(TraceKind::Objects) => TraceLevel::Objects,
+    };
+    let mut expert = ScriptedExpert::traced(&scene, trace);
     let solver = args.solver.unwrap_or(if args.policy.is_some() {
         SolverKind::Learned
     } else {
         SolverKind::Scripted
     });
-    if solver == SolverKind::Learned && args.policy.is_none() {
-        let d = Diagnostic::new(
-            Code::Usage,
-            "`--solver learned` needs a checkpoint: `--policy DIR`",
+    let usage = if solver != SolverKind::Learned {
+        None
+    } else if args.policy.is_none() {
+        Some(
+            Diagnostic::new(
+                Code::Usage,
+                "`--solver learned` needs a checkpoint: `--policy DIR`",
+            )
+            .with_help("train one with `nsvlac train --demos DIR --out DIR`"),
         )
-        .with_help("train one with `nsvlac train --demos DIR --out DIR`");
+    } else if args.trace_expert.is_some() {
+        Some(
+            Diagnostic::new(
+                Code::Usage,
+                "`--trace-expert` traces the scripted expert, but the learned policy acts here",
+            )
+            .with_help("add `--solver scripted`, or leave out `--trace-expert`"),
+        )
+    } else {
+        None
+    };
+    if let Some(d) = usage {
         return fail(d);
     }
     let mut learned = match args
@@ -261,7 +307,13 @@ pub fn run(args: Args) -> Exit {
     };
     let wall = t0.elapsed().as_secs_f64();
     let mut diags: Vec<Diagnostic> = scene_warnings.clone();
-    diags.extend(compiled.diagnostics.iter().filter(|d| !d.is_error()).cloned());
+    diags.extend(
+        compiled
+            .diagnostics
+            .iter()
+            .filter(|d| !d.is_error())
+            .cloned(),
+    );
     diags.extend(world.warnings.iter().cloned());
     diags.extend(result.warnings.iter().cloned());
     if learned.is_none() {
@@ -308,6 +360,14 @@ pub fn run(args: Args) -> Exit {
             ),
             error: result.error.as_ref().map(|d| d.message.clone()),
             frames: Some(written.iter().map(|p| p.display().to_string()).collect()),
+            expert_trace: (learned.is_none() && expert.trace().on()).then(|| {
+                expert
+                    .trace()
+                    .records()
+                    .iter()
+                    .map(|r| serde_json::to_value(r).unwrap_or_default())
+                    .collect()
+            }),
         };
         Document::new(exit == Exit::Ok, &diags, &session.sources, outcome).print();
         return exit;
@@ -336,54 +396,59 @@ fn print_result(
     seed: u64,
 ) {
     let done = r.primitives.iter().filter(|p| p.completed).count();
-            println!(
-                "scene {} seed {} ({controller}): {:?}",
-                plan.scene, seed, plan.instruction
-            );
-            for p in &r.primitives {
-                let args: Vec<String> = plan.steps[p.index]
-                    .args
-                    .iter()
-                    .map(|(k, v)| format!("{k}={}", v.as_str().unwrap_or_default()))
-                    .collect();
-                let status = match p.completed_at {
-                    Some(t) => format!("done at step {t}"),
-                    None => "not done".to_string(),
-                };
-                println!(
-                    "  {}. {}({}) [{}]: {}",
-                    p.index + 1,
-                    p.op,
-                    args.join(", "),
-                    p.condition.join(" & "),
-                    status
-                );
-            }
-            for (g, ok) in &r.goal {
-                println!(
-                    "  goal {g}: {}",
-                    if *ok { "holds" } else { "does not hold" }
-                );
-            }
-            println!(
-                "success: {}  PSCR: {:.2} ({}/{})  steps: {}  wall: {:.2} s",
-                r.success,
-                r.pscr,
-                done,
-                r.primitives.len(),
-                r.steps,
-                wall
-            );
-            if !r.success {
-                if let Some(k) = expert.and_then(|e| e.status.gave_up) {
-                    println!("  the expert gave up on step {}", k + 1);
-                }
-            }
-            if let Some(p) = written.last() {
-                println!(
-                    "  frames: {} files, contact sheet {}",
-                    written.len(),
-                    p.display()
-                );
-            }
+    if let Some(t) = expert.map(|e| e.trace()).filter(|t| t.on()) {
+        for record in t.records() {
+            println!("{record}");
+        }
+    }
+    println!(
+        "scene {} seed {} ({controller}): {:?}",
+        plan.scene, seed, plan.instruction
+    );
+    for p in &r.primitives {
+        let args: Vec<String> = plan.steps[p.index]
+            .args
+            .iter()
+            .map(|(k, v)| format!("{k}={}", v.as_str().unwrap_or_default()))
+            .collect();
+        let status = match p.completed_at {
+            Some(t) => format!("done at step {t}"),
+            None => "not done".to_string(),
+        };
+        println!(
+            "  {}. {}({}) [{}]: {}",
+            p.index + 1,
+            p.op,
+            args.join(", "),
+            p.condition.join(" & "),
+            status
+        );
+    }
+    for (g, ok) in &r.goal {
+        println!(
+            "  goal {g}: {}",
+            if *ok { "holds" } else { "does not hold" }
+        );
+    }
+    println!(
+        "success: {}  PSCR: {:.2} ({}/{})  steps: {}  wall: {:.2} s",
+        r.success,
+        r.pscr,
+        done,
+        r.primitives.len(),
+        r.steps,
+        wall
+    );
+    if !r.success {
+        if let Some(k) = expert.and_then(|e| e.status.gave_up) {
+            println!("  the expert gave up on step {}", k + 1);
+        }
+    }
+    if let Some(p) = written.last() {
+        println!(
+            "  frames: {} files, contact sheet {}",
+            written.len(),
+            p.display()
+        );
+    }
 }

@@ -59,11 +59,17 @@ pub fn run(args: Args) -> Exit {
     match &args.out {
         None if args.kind.is_some() => print_json(&schemas[0].1),
         None => print_json(&serde_json::Value::Object(
-            schemas.into_iter().map(|(k, v)| (k.to_string(), v)).collect(),
+            schemas
+                .into_iter()
+                .map(|(k, v)| (k.to_string(), v))
+                .collect(),
         )),
         Some(dir) => {
             if let Err(e) = std::fs::create_dir_all(dir) {
-                let d = Diagnostic::new(Code::IoWrite, format!("cannot create `{}`: {e}", dir.display()));
+                let d = Diagnostic::new(
+                    Code::IoWrite,
+                    format!("cannot create `{}`: {e}", dir.display()),
+                );
                 return fail::<super::UsageError>(d, Format::Text);
             }
             for (kind, schema) in schemas {
@@ -71,7 +77,10 @@ pub fn run(args: Args) -> Exit {
                 let mut text = serde_json::to_string_pretty(&schema).unwrap_or_default();
                 text.push('\n');
                 if let Err(e) = nsvla_support::fs::write_atomic(&path, text.as_bytes()) {
-                    let d = Diagnostic::new(Code::IoWrite, format!("cannot write `{}`: {e}", path.display()));
+                    let d = Diagnostic::new(
+                        Code::IoWrite,
+                        format!("cannot write `{}`: {e}", path.display()),
+                    );
                     return fail::<super::UsageError>(d, Format::Text);
                 }
             }

@@ -187,7 +187,11 @@ pub fn run(args: Args) -> Exit {
         let d = Diagnostic::new(Code::Usage, "`-` (standard input) is named twice");
         return fail::<TestRun>(d, json);
     }
-    let named: Vec<PathBuf> = paths.iter().filter(|p| p.as_os_str() != "-").cloned().collect();
+    let named: Vec<PathBuf> = paths
+        .iter()
+        .filter(|p| p.as_os_str() != "-")
+        .cloned()
+        .collect();
     let mut files = match files_of(&named) {
         Ok(f) => f,
         Err(d) => return fail::<TestRun>(d, json),
@@ -240,7 +244,11 @@ pub fn run(args: Args) -> Exit {
                 if !file_errors.is_empty() {
                     text.push_str(&format!("FAILED {name} (the file has errors)\n"));
                     failure_text.push_str(&format!("---- {name} ----\n"));
-                    failure_text.push_str(&render::to_text(&file_errors, sources, TextOptions { color }));
+                    failure_text.push_str(&render::to_text(
+                        &file_errors,
+                        sources,
+                        TextOptions { color },
+                    ));
                     failure_text.push('\n');
                 }
                 for t in &report.tests {
@@ -252,7 +260,9 @@ pub fn run(args: Args) -> Exit {
                     }
                 }
             }
-            TestFormat::Json => run.files.push(json_file(sources, &report, file_errors.is_empty())),
+            TestFormat::Json => run
+                .files
+                .push(json_file(sources, &report, file_errors.is_empty())),
             TestFormat::Junit => junit.push_str(&junit_suite(sources, &report, &file_errors)),
         }
     }
@@ -292,7 +302,12 @@ pub fn run(args: Args) -> Exit {
 
 /// The text block of a failed test: each failure with its diff, then what the action
 /// reported (notes left out).
-fn failure_details(sources: &Sources, report: &FileReport, t: &nsvtest::TestResult, color: bool) -> String {
+fn failure_details(
+    sources: &Sources,
+    report: &FileReport,
+    t: &nsvtest::TestResult,
+    color: bool,
+) -> String {
     let name = &report.loaded.name;
     let line = line_of(sources, report, t.name_span.start);
     let mut out = format!("---- {name}:{line}  {} ----\n", t.name);
@@ -373,9 +388,11 @@ fn xml(s: &str) -> String {
 /// One `<testsuite>` per file; the file's own errors are one more failing test case.
 fn junit_suite(sources: &Sources, report: &FileReport, file_errors: &[Diagnostic]) -> String {
     let name = xml(&report.loaded.name);
-    let failures = report.tests.iter().filter(|t| !t.passed()).count() + usize::from(!file_errors.is_empty());
+    let failures =
+        report.tests.iter().filter(|t| !t.passed()).count() + usize::from(!file_errors.is_empty());
     let tests = report.tests.len() + usize::from(!file_errors.is_empty());
-    let mut out = format!("  <testsuite name=\"{name}\" tests=\"{tests}\" failures=\"{failures}\">\n");
+    let mut out =
+        format!("  <testsuite name=\"{name}\" tests=\"{tests}\" failures=\"{failures}\">\n");
     if !file_errors.is_empty() {
         let text = render::to_text(file_errors, sources, TextOptions { color: false });
         out.push_str(&format!(
@@ -393,7 +410,11 @@ fn junit_suite(sources: &Sources, report: &FileReport, file_errors: &[Diagnostic
             out.push_str("/>\n");
             continue;
         }
-        let message = t.failures.first().map(|f| f.message.as_str()).unwrap_or("failed");
+        let message = t
+            .failures
+            .first()
+            .map(|f| f.message.as_str())
+            .unwrap_or("failed");
         out.push_str(&format!(
             ">\n      <failure message=\"{}\">{}</failure>\n    </testcase>\n",
             xml(message),

@@ -15,7 +15,9 @@ pub fn repo() -> &'static Path {
 
 /// The schema of `kind` as committed in `schema/`.
 pub fn schema(kind: &str) -> Value {
-    let path = repo().join("schema").join(format!("nsvlac.{kind}.schema.json"));
+    let path = repo()
+        .join("schema")
+        .join(format!("nsvlac.{kind}.schema.json"));
     let text = std::fs::read_to_string(&path)
         .unwrap_or_else(|e| panic!("no schema for kind `{kind}` ({}): {e}", path.display()));
     serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
@@ -47,6 +49,9 @@ pub fn json_stdout(stdout: &[u8]) -> Value {
     let v: Value = serde_json::from_str(&text)
         .unwrap_or_else(|e| panic!("stdout is not one JSON document ({e}): {text}"));
     let errors = violations(&v);
-    assert!(errors.is_empty(), "stdout violates its schema: {errors:#?}\n{text}");
+    assert!(
+        errors.is_empty(),
+        "stdout violates its schema: {errors:#?}\n{text}"
+    );
     v
 }

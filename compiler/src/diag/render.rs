@@ -201,7 +201,10 @@ pub fn to_json_value(d: &Diagnostic, sources: &Sources) -> Value {
 
 /// Diagnostics as [`JsonDiagnostic`]s.
 pub fn to_json_diagnostics(diags: &[Diagnostic], sources: &Sources) -> Vec<JsonDiagnostic> {
-    diags.iter().map(|d| JsonDiagnostic::new(d, sources)).collect()
+    diags
+        .iter()
+        .map(|d| JsonDiagnostic::new(d, sources))
+        .collect()
 }
 
 pub fn to_json(diags: &[Diagnostic], sources: &Sources) -> Value {

@@ -20,14 +20,14 @@ use lsp_types::{
     CodeActionKind, CodeActionOrCommand, CodeActionParams, CompletionItem, CompletionItemKind,
     CompletionParams, CompletionResponse, DiagnosticRelatedInformation, DiagnosticSeverity,
     DidChangeTextDocumentParams, DidChangeWatchedFilesParams, DidCloseTextDocumentParams,
-    DidOpenTextDocumentParams, DidSaveTextDocumentParams, DocumentFormattingParams,
-    DocumentSymbol, DocumentSymbolParams, DocumentSymbolResponse, Documentation,
-    FoldingRange, FoldingRangeKind, FoldingRangeParams, GotoDefinitionParams,
-    GotoDefinitionResponse, Hover, HoverContents, HoverParams, Location, MarkupContent,
-    MarkupKind, NumberOrString, Position, PrepareRenameResponse, PublishDiagnosticsParams,
-    Range, ReferenceParams, RenameParams, SemanticToken, SemanticTokenModifier,
-    SemanticTokenType, SemanticTokens, SemanticTokensParams, SemanticTokensResult, SymbolKind,
-    TextDocumentContentChangeEvent, TextDocumentPositionParams, TextEdit, Uri, WorkspaceEdit,
+    DidOpenTextDocumentParams, DidSaveTextDocumentParams, DocumentFormattingParams, DocumentSymbol,
+    DocumentSymbolParams, DocumentSymbolResponse, Documentation, FoldingRange, FoldingRangeKind,
+    FoldingRangeParams, GotoDefinitionParams, GotoDefinitionResponse, Hover, HoverContents,
+    HoverParams, Location, MarkupContent, MarkupKind, NumberOrString, Position,
+    PrepareRenameResponse, PublishDiagnosticsParams, Range, ReferenceParams, RenameParams,
+    SemanticToken, SemanticTokenModifier, SemanticTokenType, SemanticTokens, SemanticTokensParams,
+    SemanticTokensResult, SymbolKind, TextDocumentContentChangeEvent, TextDocumentPositionParams,
+    TextEdit, Uri, WorkspaceEdit,
 };
 use nsvla_compiler::diag::{Diagnostic, Severity, SourceId};
 use nsvla_compiler::nsv::fmt;
@@ -115,7 +115,9 @@ impl Server {
         match msg {
             Message::Request(req) => {
                 // A request about a document with a pending check sees the current text.
-                let uri = req.params["textDocument"]["uri"].as_str().map(str::to_string);
+                let uri = req.params["textDocument"]["uri"]
+                    .as_str()
+                    .map(str::to_string);
                 let mut out = match uri {
                     Some(u) if self.pending.contains_key(&u) => self.check_now(&u),
                     _ => Vec::new(),
@@ -195,8 +197,11 @@ impl Server {
                 let Ok(p) = serde_json::from_value::<DidChangeWatchedFilesParams>(n.params) else {
                     return vec![];
                 };
-                let changed: Vec<PathBuf> =
-                    p.changes.iter().filter_map(|c| uri_to_path(&c.uri)).collect();
+                let changed: Vec<PathBuf> = p
+                    .changes
+                    .iter()
+                    .filter_map(|c| uri_to_path(&c.uri))
+                    .collect();
                 self.recheck_dependents(&changed)
             }
             DidCloseTextDocument::METHOD => {
@@ -391,8 +396,8 @@ impl Server {
 
     fn request(&mut self, req: Request) -> Response {
         use lsp_types::request::{
-            CodeActionRequest, Completion, DocumentSymbolRequest, FoldingRangeRequest,
-            Formatting, GotoDefinition, HoverRequest, PrepareRenameRequest, References, Rename,
+            CodeActionRequest, Completion, DocumentSymbolRequest, FoldingRangeRequest, Formatting,
+            GotoDefinition, HoverRequest, PrepareRenameRequest, References, Rename,
             SemanticTokensFullRequest,
         };
         let id = req.id.clone();
@@ -455,7 +460,10 @@ impl Server {
         let uri = &p.text_document.uri;
         let a = self.analysis(uri)?;
         if let Some(only) = &p.context.only {
-            if !only.iter().any(|k| CodeActionKind::QUICKFIX.as_str().starts_with(k.as_str())) {
+            if !only
+                .iter()
+                .any(|k| CodeActionKind::QUICKFIX.as_str().starts_with(k.as_str()))
+            {
                 return Some(Vec::new());
             }
         }
@@ -576,7 +584,11 @@ impl Server {
             }
             data.push(SemanticToken {
                 delta_line: start.line - line,
-                delta_start: if start.line == line { start.col - col } else { start.col },
+                delta_start: if start.line == line {
+                    start.col - col
+                } else {
+                    start.col
+                },
                 length: length as u32,
                 token_type,
                 token_modifiers_bitset: modifiers,
@@ -818,14 +830,16 @@ pub fn capabilities() -> lsp_types::ServerCapabilities {
     use lsp_types::*;
     ServerCapabilities {
         position_encoding: Some(PositionEncodingKind::UTF16),
-        text_document_sync: Some(TextDocumentSyncCapability::Options(TextDocumentSyncOptions {
-            open_close: Some(true),
-            change: Some(TextDocumentSyncKind::INCREMENTAL),
-            save: Some(TextDocumentSyncSaveOptions::SaveOptions(SaveOptions {
-                include_text: Some(false),
-            })),
-            ..Default::default()
-        })),
+        text_document_sync: Some(TextDocumentSyncCapability::Options(
+            TextDocumentSyncOptions {
+                open_close: Some(true),
+                change: Some(TextDocumentSyncKind::INCREMENTAL),
+                save: Some(TextDocumentSyncSaveOptions::SaveOptions(SaveOptions {
+                    include_text: Some(false),
+                })),
+                ..Default::default()
+            },
+        )),
         hover_provider: Some(HoverProviderCapability::Simple(true)),
         definition_provider: Some(OneOf::Left(true)),
         completion_provider: Some(CompletionOptions {
@@ -1055,7 +1069,8 @@ mod tests {
         out.iter()
             .filter_map(|m| match m {
                 Message::Notification(n) if n.method == "textDocument/publishDiagnostics" => {
-                    let p: PublishDiagnosticsParams = serde_json::from_value(n.params.clone()).ok()?;
+                    let p: PublishDiagnosticsParams =
+                        serde_json::from_value(n.params.clone()).ok()?;
                     Some((p.uri.as_str().to_string(), p.version, p.diagnostics.len()))
                 }
                 _ => None,
@@ -1069,7 +1084,11 @@ mod tests {
         s.debounce = Duration::from_secs(3600);
         s.open("file:///d.nsv", 1, "type A: Thing\n");
         assert_eq!(s.checks, 1);
-        for (v, text) in [(2, "type A: Thin\n"), (3, "type A: Thi\n"), (4, "type A: Thingg\n")] {
+        for (v, text) in [
+            (2, "type A: Thin\n"),
+            (3, "type A: Thi\n"),
+            (4, "type A: Thingg\n"),
+        ] {
             assert!(published(&s.handle(did_change("file:///d.nsv", v, text))).is_empty());
         }
         assert_eq!(s.checks, 1, "no check while the edits come");
@@ -1094,8 +1113,10 @@ mod tests {
                 "context": {"diagnostics": []}}),
         );
         let out = s.handle(Message::Request(req));
-        let Message::Response(r) = &out[0] else { panic!("{out:?}") };
-        let actions = r.result.as_ref().unwrap().as_array().unwrap();
+        let Message::Response(r) = &out[0] else {
+            panic!("{out:?}")
+        };
+        let actions = r.response_result.as_ref().unwrap().as_array().unwrap();
         assert_eq!(actions.len(), 1, "{actions:?}");
         assert_eq!(actions[0]["title"], "did you mean: `Thing`");
         assert_eq!(actions[0]["isPreferred"], true);
@@ -1125,7 +1146,11 @@ mod tests {
             serde_json::json!({"textDocument": {"uri": path_to_uri(&task).unwrap().as_str()}}),
         ));
         let out = s.handle(saved);
-        assert_eq!(published(&out), [(doc.as_str().to_string(), Some(1), 0)], "only the importer");
+        assert_eq!(
+            published(&out),
+            [(doc.as_str().to_string(), Some(1), 0)],
+            "only the importer"
+        );
         // A change on disk reported by the client's file watcher does the same.
         std::fs::write(&task, "(define (problem broken)").unwrap();
         let watched = Message::Notification(Notification::new(
@@ -1140,20 +1165,34 @@ mod tests {
 
     #[test]
     fn file_watchers_are_registered_only_with_clients_that_can() {
-        let initialized = || Message::Notification(Notification::new("initialized".into(), serde_json::json!({})));
+        let initialized = || {
+            Message::Notification(Notification::new(
+                "initialized".into(),
+                serde_json::json!({}),
+            ))
+        };
         let mut s = Server::new(None);
         assert!(s.handle(initialized()).is_empty());
         s.set_client_capabilities(&serde_json::json!({"workspace": {"didChangeWatchedFiles": {"dynamicRegistration": true}}}));
         let out = s.handle(initialized());
-        let Message::Request(r) = &out[0] else { panic!("{out:?}") };
+        let Message::Request(r) = &out[0] else {
+            panic!("{out:?}")
+        };
         assert_eq!(r.method, "client/registerCapability");
-        assert_eq!(r.params["registrations"][0]["method"], "workspace/didChangeWatchedFiles");
+        assert_eq!(
+            r.params["registrations"][0]["method"],
+            "workspace/didChangeWatchedFiles"
+        );
     }
 
     #[test]
     fn semantic_tokens_are_delta_encoded_in_utf16_units() {
         let mut s = Server::new(None);
-        s.open("file:///d.nsv", 1, "category c: Graspable {\n  noun \"😀\", \"x\"\n}\n");
+        s.open(
+            "file:///d.nsv",
+            1,
+            "category c: Graspable {\n  noun \"😀\", \"x\"\n}\n",
+        );
         let Some(SemanticTokensResult::Tokens(t)) = s.semantic_tokens(&uri("file:///d.nsv")) else {
             panic!()
         };
@@ -1161,7 +1200,14 @@ mod tests {
         let rows: Vec<(u32, u32, u32, &str)> = t
             .data
             .iter()
-            .map(|d| (d.delta_line, d.delta_start, d.length, legend[d.token_type as usize].as_str()))
+            .map(|d| {
+                (
+                    d.delta_line,
+                    d.delta_start,
+                    d.length,
+                    legend[d.token_type as usize].as_str(),
+                )
+            })
             .collect();
         assert_eq!(
             rows,
