@@ -3,7 +3,7 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Output};
 
 fn nsvlac(args: &[&str], dir: &Path) -> Output {
     Command::new(env!("CARGO_BIN_EXE_nsvlac"))
@@ -162,36 +162,11 @@ fn json_reports_each_file() {
 
 #[test]
 fn standard_input_to_standard_output() {
-    use std::io::Write;
-    let mut child = Command::new(env!("CARGO_BIN_EXE_nsvlac"))
-        .args(["fmt", "-"])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(UGLY.as_bytes())
-        .unwrap();
-    let o = child.wait_with_output().unwrap();
+    let o = common::nsvlac(&["fmt", "-"], UGLY);
     assert_eq!(o.status.code(), Some(0));
     assert_eq!(text(&o.stdout), PRETTY);
 
-    let mut child = Command::new(env!("CARGO_BIN_EXE_nsvlac"))
-        .args(["fmt", "--check", "-"])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(UGLY.as_bytes())
-        .unwrap();
-    let o = child.wait_with_output().unwrap();
+    let o = common::nsvlac(&["fmt", "--check", "-"], UGLY);
     assert_eq!(o.status.code(), Some(1));
     assert_eq!(text(&o.stdout), "<stdin>\n");
 }

@@ -6,25 +6,8 @@
 
 mod common;
 
-use common::{json_stdout, repo};
-use std::io::Write;
-use std::process::{Command, Output, Stdio};
-
-fn nsvlac(args: &[&str], stdin: &str) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_nsvlac"))
-        .args(args)
-        .current_dir(repo())
-        .env("NO_COLOR", "1")
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("runs");
-    let mut input = child.stdin.take().unwrap();
-    let _ = input.write_all(stdin.as_bytes());
-    drop(input);
-    child.wait_with_output().expect("finishes")
-}
+use common::{json_stdout, nsvlac, repo};
+use std::process::{Command, Stdio};
 
 fn scratch(name: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("nsvlac-contract-{name}-{}", std::process::id()));
@@ -100,10 +83,6 @@ fn every_sub_command_prints_one_valid_document_on_its_error_paths() {
     let empty = empty.to_str().unwrap();
     let out = dir.join("out");
     let out = out.to_str().unwrap();
-    let j = ["--format", "json"];
-    let with = |args: &[&str]| -> Vec<String> {
-        args.iter().chain(j.iter()).map(|s| s.to_string()).collect()
-    };
     let cases = vec![
         // Command lines clap rejects, in every sub-command.
         case(&["compile", "--bogus", "--format", "json"], "", 2, "usage"),
@@ -271,19 +250,15 @@ fn every_sub_command_prints_one_valid_document_on_its_error_paths() {
         ),
         // demos
         case(
-            &with(&["demos", "--scenes", missing, "--out", out])
-                .iter()
-                .map(String::as_str)
-                .collect::<Vec<_>>(),
+            &[
+                "demos", "--scenes", missing, "--out", out, "--format", "json",
+            ],
             "",
             2,
             "demos",
         ),
         case(
-            &with(&["demos", "--scenes", empty, "--out", out])
-                .iter()
-                .map(String::as_str)
-                .collect::<Vec<_>>(),
+            &["demos", "--scenes", empty, "--out", out, "--format", "json"],
             "",
             2,
             "demos",

@@ -223,21 +223,7 @@ fn filter_junit_and_standard_input() {
     assert!(xml.trim_end().ends_with("</testsuites>"), "{xml}");
 
     let text = std::fs::read_to_string(dir.join("t.nsv")).unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_nsvlac"))
-        .args(["test", "--filter", "fine", "-"])
-        .current_dir(&dir)
-        .stdin(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    use std::io::Write;
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(text.as_bytes())
-        .unwrap();
-    let out = child.wait_with_output().unwrap();
+    let out = common::nsvlac_in(&dir, &["test", "--filter", "fine", "-"], &text);
     let text = stdout(&out);
     assert_eq!(out.status.code(), Some(0), "{text}");
     assert!(text.contains("ok     <stdin>:1  fine"), "{text}");

@@ -6,11 +6,36 @@
 #![allow(dead_code)]
 
 use serde_json::Value;
+use std::io::Write as _;
 use std::path::Path;
+use std::process::{Command, Output, Stdio};
 
 /// The repository root.
 pub fn repo() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Run `nsvlac ARGS` in `dir` with `stdin` as its standard input (`NO_COLOR` set).
+pub fn nsvlac_in(dir: &Path, args: &[&str], stdin: &str) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_nsvlac"))
+        .args(args)
+        .current_dir(dir)
+        .env("NO_COLOR", "1")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("runs");
+    let mut input = child.stdin.take().expect("stdin is piped");
+    // A command that does not read its input closes the pipe early: not an error here.
+    let _ = input.write_all(stdin.as_bytes());
+    drop(input);
+    child.wait_with_output().expect("finishes")
+}
+
+/// [`nsvlac_in`] at the repository root.
+pub fn nsvlac(args: &[&str], stdin: &str) -> Output {
+    nsvlac_in(repo(), args, stdin)
 }
 
 /// The schema of `kind` as committed in `schema/`.

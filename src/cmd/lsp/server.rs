@@ -54,13 +54,6 @@ pub struct Document {
     stale: bool,
 }
 
-impl Document {
-    /// The current text (what the editor shows).
-    pub fn text(&self) -> &str {
-        &self.text
-    }
-}
-
 /// The server state: open documents by URI, the pending re-checks, and where stdlib's
 /// files were written so that go-to-definition can open them.
 pub struct Server {
@@ -1053,7 +1046,7 @@ mod tests {
             },
         ];
         assert!(s.change("u", 2, &changes));
-        assert_eq!(s.docs["u"].text(), "type Béx: Thing\n");
+        assert_eq!(s.docs["u"].text, "type Béx: Thing\n");
         assert!(!s.change("not-open", 2, &changes));
     }
 
@@ -1249,7 +1242,7 @@ mod tests {
                 let change = TextDocumentContentChangeEvent { range: Some(Range { start, end }), range_length: None, text: t.to_string() };
                 prop_assert!(s.change(u.as_str(), i as i32 + 1, &[change]));
                 let _ = s.flush_due(Instant::now() + Duration::from_secs(3600));
-                let text = s.docs[u.as_str()].text().to_string();
+                let text = s.docs[u.as_str()].text.clone();
                 prop_assert_eq!(s.docs[u.as_str()].analysis.text(), text.as_str());
                 // Through `analyze` directly as well.
                 let _ = nsvla_ide::analyze(&text);
