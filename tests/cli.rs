@@ -93,14 +93,15 @@ fn what_compile_prints_in_json_can_be_run_and_checked() {
     let o = nsvlac(&["check", "--format", "json", "--plan", "-"], Some(&doc));
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stdout));
     assert_eq!(json(&o)["plan"]["steps"][0]["op"], "open");
-    // Errors in it still point at the right line of the file.
-    let broken = doc.replace("\"microwave_1\"", "\"microwave_9\"");
+    // Errors in it still point at the right line of the file (`microwave_9` would be
+    // grounded as the scene's one microwave: a name nothing in the scene is).
+    let broken = doc.replace("\"microwave_1\"", "\"toaster_9\"");
     let o = nsvlac(&["check", "--format", "json", "--plan", "-"], Some(&broken));
     assert_eq!(o.status.code(), Some(1));
     let v = json(&o);
     let line = broken
         .lines()
-        .position(|l| l.contains("microwave_9"))
+        .position(|l| l.contains("toaster_9"))
         .unwrap()
         + 1;
     assert_eq!(v["diagnostics"][0]["line"], line, "{v}");

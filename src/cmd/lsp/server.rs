@@ -1139,9 +1139,13 @@ mod tests {
             serde_json::json!({"textDocument": {"uri": path_to_uri(&task).unwrap().as_str()}}),
         ));
         let out = s.handle(saved);
+        // What a fresh check of the importer finds now (the task file's own warnings).
+        let fresh = Analysis::with_dir("scene t = \"task.bddl\"\n", Some(&dir));
+        assert!(fresh.diagnostics().iter().all(|d| !d.is_error()));
+        assert!(fresh.diagnostics().len() < before);
         assert_eq!(
             published(&out),
-            [(doc.as_str().to_string(), Some(1), 0)],
+            [(doc.as_str().to_string(), Some(1), fresh.diagnostics().len())],
             "only the importer"
         );
         // A change on disk reported by the client's file watcher does the same.
