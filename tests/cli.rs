@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::repo;
+use common::{codes, json, repo, text};
 
 use std::path::PathBuf;
 use std::process::{Command, Output};
@@ -14,30 +14,8 @@ fn nsvlac(args: &[&str], stdin: Option<&str>) -> Output {
     common::nsvlac(args, stdin.unwrap_or(""))
 }
 
-fn text(o: &[u8]) -> String {
-    String::from_utf8_lossy(o).into_owned()
-}
-
-fn json(o: &Output) -> serde_json::Value {
-    common::json_stdout(&o.stdout)
-}
-
-fn codes(v: &serde_json::Value) -> Vec<String> {
-    v["diagnostics"]
-        .as_array()
-        .map(|a| {
-            a.iter()
-                .map(|d| d["code"].as_str().unwrap_or("").to_string())
-                .collect()
-        })
-        .unwrap_or_default()
-}
-
 fn scratch(name: &str, file: &str, content: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("nsvlac-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    let p = d.join(file);
+    let p = common::scratch(&format!("cli-{name}")).join(file);
     std::fs::write(&p, content).unwrap();
     p
 }

@@ -2,33 +2,22 @@
 
 mod common;
 
+use common::text;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn nsvlac(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_nsvlac"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("runs")
+    common::nsvlac_in(dir, args, "")
 }
 
-/// A fresh scratch directory for one test.
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("nsvlac-fmt-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::scratch(&format!("fmt-{name}"))
 }
 
 const UGLY: &str =
     "// kept\ntype  Cup :Thing\n\n\n\ncategory cup:Graspable{noun \"cup\" ,\"mug\"}\n";
 const PRETTY: &str =
     "// kept\ntype Cup: Thing\n\ncategory cup: Graspable {\n  noun \"cup\", \"mug\"\n}\n";
-
-fn text(o: &[u8]) -> String {
-    String::from_utf8_lossy(o).into_owned()
-}
 
 #[test]
 fn check_then_rewrite_then_check() {
@@ -112,7 +101,7 @@ fn io_errors_exit_2() {
     let o = nsvlac(&["fmt", "missing.nsv"], &d);
     assert_eq!(o.status.code(), Some(2));
     assert!(
-        text(&o.stderr).contains("[E0001] Error: cannot read `missing.nsv`"),
+        text(&o.stderr).contains("E0001") && text(&o.stderr).contains("cannot read `missing.nsv`"),
         "{}",
         text(&o.stderr)
     );

@@ -10,10 +10,7 @@ use common::{json_stdout, nsvlac, repo};
 use std::process::{Command, Stdio};
 
 fn scratch(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("nsvlac-contract-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::scratch(&format!("contract-{name}"))
 }
 
 #[test]
@@ -66,6 +63,9 @@ fn case(args: &[&str], stdin: &'static str, exit: i32, kind: &'static str) -> Ca
         kind,
     }
 }
+
+/// One LIBERO task file (a suite of one).
+const ONE_TASK: &str = "tests/libero/libero_goal/put_the_bowl_on_the_plate.bddl";
 
 #[test]
 fn every_sub_command_prints_one_valid_document_on_its_error_paths() {
@@ -301,6 +301,50 @@ fn every_sub_command_prints_one_valid_document_on_its_error_paths() {
             "{\"epochs\": \"many\"}",
             1,
             "train",
+        ),
+        // finetune
+        case(
+            &["finetune", "--format", "json", "--out", out],
+            "",
+            2,
+            "usage",
+        ),
+        case(
+            &[
+                "finetune", "--format", "json", "--suite", missing, "--policy", missing, "--out",
+                out,
+            ],
+            "",
+            // E0958, as eval's.
+            1,
+            "finetune",
+        ),
+        case(
+            &[
+                "finetune", "--format", "json", "--suite", ONE_TASK, "--policy", missing, "--out",
+                out,
+            ],
+            "",
+            1,
+            "finetune",
+        ),
+        case(
+            &[
+                "finetune", "--format", "json", "--suite", ONE_TASK, "--policy", missing, "--out",
+                out, "--config", missing,
+            ],
+            "",
+            2,
+            "finetune",
+        ),
+        case(
+            &[
+                "finetune", "--format", "json", "--suite", ONE_TASK, "--policy", missing, "--out",
+                out, "--config", "-",
+            ],
+            "{\"group\": \"many\"}",
+            1,
+            "finetune",
         ),
         // eval
         case(

@@ -5,37 +5,20 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
+
+use common::json;
 
 fn nsvlac(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_nsvlac"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("nsvlac runs")
+    common::nsvlac(args, "")
 }
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("nsvla_learn_cli_{name}_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::scratch(&format!("learn-cli-{name}"))
 }
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
-}
-
-/// The `--format json` document of a run, validated against its kind's schema.
-fn json(o: &Output) -> serde_json::Value {
-    if serde_json::from_slice::<serde_json::Value>(&o.stdout).is_err() {
-        panic!(
-            "stdout is not JSON:\n{}\nstderr:\n{}",
-            String::from_utf8_lossy(&o.stdout),
-            String::from_utf8_lossy(&o.stderr)
-        )
-    }
-    common::json_stdout(&o.stdout)
 }
 
 const TASK: &str = "tests/libero/libero_spatial/pick_up_the_black_bowl_from_table_center_and_place_it_on_the_plate.bddl";

@@ -3,18 +3,21 @@
 //!
 //! Directories are searched recursively for `*.nsv` files (in sorted order); `-` formats
 //! standard input to standard output. Files are rewritten atomically (a temporary file
-//! beside the original, then a rename) and only when they change. A file with syntax
-//! errors is left alone and its errors are printed. `--format json` prints one
-//! `nsvlac.fmt/1` document instead (per file: changed, written, its diagnostics; for `-`
-//! the formatted text). Exit codes: 0 all formatted (or, with `--check`, nothing to
-//! change); 1 syntax errors, or with `--check` some file would change; 2 an I/O error.
+//! beside the original, then a rename) and only when they change, through
+//! `nsvla_support::fs::write_atomic`: a symbolic link is written through to its target,
+//! mode and owner are kept, read-only and hard-linked files are refused (`E0002`).
+//! A file that is not UTF-8 is a bad input (`E0004`); a leading byte-order mark is
+//! dropped. A file with syntax errors is left alone and its errors are printed.
+//! `--format json` prints one `nsvlac.fmt/1` document instead (per file: changed,
+//! written, its diagnostics; for `-` the formatted text). Exit codes: 0 all formatted
+//! (or, with `--check`, nothing to change); 1 syntax errors or a file that is not UTF-8,
+//! or with `--check` some file would change; 2 an I/O error.
 
 use super::output::{Body, Document};
 use super::{color_stderr, write_stdout, Exit, Format};
 use nsvla_compiler::diag::render::{to_json_diagnostics, to_text, JsonDiagnostic, TextOptions};
 use nsvla_compiler::diag::{Code, Diagnostic, Sources};
 use nsvla_compiler::nsv::fmt;
-use std::io::Read;
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
@@ -88,6 +91,16 @@ impl Run {
         };
         let d = Diagnostic::new(code, format!("cannot {what} `{}`: {e}", path.display()));
         self.report(&path.display().to_string(), "", &[d]);
+    }
+
+    /// A file that could not be read (exit 2) or is not UTF-8 text (bad input, exit 1).
+    fn bad_read(&mut self, name: &str, d: Diagnostic) {
+        if d.code == Code::IoRead {
+            self.io_error = true;
+        } else {
+            self.syntax_error = true;
+        }
+        self.report(name, "", &[d]);
     }
 
     /// Diagnostics of `name` (text: rendered on stderr against `text`).
@@ -190,9 +203,9 @@ fn collect(dir: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
 }
 
 fn one(path: &Path, run: &mut Run) {
-    let text = match std::fs::read_to_string(path) {
+    let text = match nsvla_compiler::diag::input::read_source(path) {
         Ok(t) => t,
-        Err(e) => return run.io_error(Code::IoRead, path, &e),
+        Err(d) => return run.bad_read(&path.display().to_string(), d),
     };
     let name = path.display().to_string();
     run.entry(&name);
@@ -230,10 +243,10 @@ fn one(path: &Path, run: &mut Run) {
 /// Standard input to standard output (JSON: into the document); with `--check`, print
 /// `<stdin>` instead if it is not formatted.
 fn stdin(run: &mut Run) {
-    let mut text = String::new();
-    if let Err(e) = std::io::stdin().read_to_string(&mut text) {
-        return run.io_error(Code::IoRead, Path::new("<stdin>"), &e);
-    }
+    let text = match super::read_input(Path::new("-")) {
+        Ok(t) => t,
+        Err(d) => return run.bad_read("<stdin>", d),
+    };
     run.entry("<stdin>");
     match fmt::format(&text) {
         Ok(f) => {

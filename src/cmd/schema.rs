@@ -11,7 +11,7 @@ use std::path::PathBuf;
 #[derive(clap::Args)]
 pub struct Args {
     /// One kind (`compilation`, `check`, `test`, `fmt`, `explain`, `devset`, `run`,
-    /// `demos`, `train`, `eval`, `bench`, `usage`); default: every kind
+    /// `demos`, `train`, `finetune`, `eval`, `bench`, `usage`); default: every kind
     pub kind: Option<String>,
     /// Write `nsvlac.<kind>.schema.json` files to this directory instead of printing
     #[arg(long, value_name = "DIR")]
@@ -34,6 +34,7 @@ pub fn all() -> Vec<(&'static str, serde_json::Value)> {
         entry::<super::run::RunOutcome>(),
         entry::<super::demos::Recorded>(),
         entry::<super::train::Trained>(),
+        entry::<super::finetune::Finetuned>(),
         entry::<super::eval::Evaluated>(),
         entry::<super::bench::Benchmark>(),
         entry::<super::UsageError>(),

@@ -1,5 +1,6 @@
-//! Shared by the CLI tests: the one way to read a `--format json` output. The output must
-//! be exactly one JSON document, and it is validated against the schema of its kind
+//! Shared by the CLI tests: the one way to run the binary ([`nsvlac_in`]), scratch
+//! directories, and the one way to read a `--format json` output. The output must be
+//! exactly one JSON document, and it is validated against the schema of its kind
 //! (`schema/nsvlac.<kind>.schema.json`, chosen by the document's `format`), so every test
 //! that runs a command with `--format json` checks the contract.
 
@@ -7,7 +8,7 @@
 
 use serde_json::Value;
 use std::io::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
 /// The repository root.
@@ -16,7 +17,7 @@ pub fn repo() -> &'static Path {
 }
 
 /// Run `nsvlac ARGS` in `dir` with `stdin` as its standard input (`NO_COLOR` set).
-pub fn nsvlac_in(dir: &Path, args: &[&str], stdin: &str) -> Output {
+pub fn nsvlac_in(dir: &Path, args: &[&str], stdin: impl AsRef<[u8]>) -> Output {
     let mut child = Command::new(env!("CARGO_BIN_EXE_nsvlac"))
         .args(args)
         .current_dir(dir)
@@ -28,14 +29,52 @@ pub fn nsvlac_in(dir: &Path, args: &[&str], stdin: &str) -> Output {
         .expect("runs");
     let mut input = child.stdin.take().expect("stdin is piped");
     // A command that does not read its input closes the pipe early: not an error here.
-    let _ = input.write_all(stdin.as_bytes());
+    let _ = input.write_all(stdin.as_ref());
     drop(input);
     child.wait_with_output().expect("finishes")
 }
 
 /// [`nsvlac_in`] at the repository root.
-pub fn nsvlac(args: &[&str], stdin: &str) -> Output {
+pub fn nsvlac(args: &[&str], stdin: impl AsRef<[u8]>) -> Output {
     nsvlac_in(repo(), args, stdin)
+}
+
+/// Output bytes as text (lossy).
+pub fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+/// A fresh, empty scratch directory for one test: `nsvlac-NAME-PID` in the temporary
+/// directory (NAME unique among the tests of the workspace).
+pub fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("nsvlac-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The codes of a document's own `diagnostics`, in order.
+pub fn codes(doc: &Value) -> Vec<String> {
+    doc["diagnostics"]
+        .as_array()
+        .map(|a| {
+            a.iter()
+                .map(|d| d["code"].as_str().unwrap_or("").to_string())
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// [`json_stdout`] of a run; stderr is shown when stdout is not JSON at all.
+pub fn json(o: &Output) -> Value {
+    if serde_json::from_slice::<Value>(&o.stdout).is_err() {
+        panic!(
+            "stdout is not JSON:\n{}\nstderr:\n{}",
+            text(&o.stdout),
+            text(&o.stderr)
+        )
+    }
+    json_stdout(&o.stdout)
 }
 
 /// The schema of `kind` as committed in `schema/`.

@@ -1,0 +1,303 @@
+//! Evaluation: run a controller (the learned policy, an ablation, or the scripted expert
+//! for reference) on every task of a suite directory, several episodes each, and report
+//! success rate (SR) per task and per suite, PSCR (plan-stage completion rate, computed by
+//! the episode runner from each primitive's terminal condition) and mean episode length.
+//!
+//! - Tasks: every `.bddl` file under the directory (sorted by path); the suite is the
+//!   file's parent directory name. Each task's instruction (its `(:language ...)`) is
+//!   compiled by the real compiler (`nsvla_compiler::driver`); a task whose instruction does
+//!   not compile counts as failed in every episode and says why.
+//! - Episodes: episode `j` of task `t` uses the world seed `fnv1a("eval", seed, t, j)`, so
+//!   results do not depend on the thread count or scheduling; episodes run on `threads`
+//!   worker threads (one candle thread each). Horizons are LIBERO's per-suite limits.
+//! - [`table`] renders the report as text, [`plot`] as a PNG.
+
+mod plot;
+mod table;
+
+pub use plot::plot;
+pub use table::table;
+
+use crate::control::Controller;
+use crate::expert::ScriptedExpert;
+use crate::policy::controller::NsController;
+use crate::policy::features::OpVocab;
+use crate::policy::Policy;
+use crate::run::episode::{horizon_for_suite, run_episode, NoObserver};
+use crate::run::tasks::TaskSpec;
+use crate::sim::{SimConfig, World};
+use nsvla_compiler::ir::Plan;
+use nsvla_compiler::scene::model::Scene;
+use nsvla_support::hash::fnv1a;
+use serde::Serialize;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
+
+/// Which controller is evaluated.
+#[derive(Clone)]
+pub enum Agent {
+    Learned(Arc<Policy>),
+    /// The privileged scripted expert (a reference, not a learned result).
+    Expert,
+}
+
+impl Agent {
+    pub fn name(&self) -> String {
+        match self {
+            Agent::Learned(p) => p.variant().as_str().to_string(),
+            Agent::Expert => "scripted".into(),
+        }
+    }
+    fn controller(&self, scene: &Scene) -> Box<dyn Controller> {
+        match self {
+            Agent::Learned(p) => Box::new(NsController::new(Arc::clone(p))),
+            Agent::Expert => Box::new(ScriptedExpert::new(scene)),
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct EvalConfig {
+    pub episodes: usize,
+    pub seed: u64,
+    pub threads: usize,
+    /// Overrides the per-suite horizons (for quick checks).
+    pub horizon: Option<u32>,
+}
+
+#[derive(Clone, Debug, Serialize, PartialEq, schemars::JsonSchema)]
+pub struct EpisodeOutcome {
+    pub seed: u64,
+    pub success: bool,
+    pub steps: u32,
+    pub pscr: f64,
+    /// Primitives completed, in plan order.
+    pub completed: Vec<bool>,
+    pub error: Option<String>,
+}
+
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
+pub struct TaskResult {
+    pub suite: String,
+    pub task: String,
+    pub instruction: String,
+    pub plan: Vec<String>,
+    pub compile_error: Option<String>,
+    pub episodes: Vec<EpisodeOutcome>,
+    pub success_rate: f64,
+    pub pscr: f64,
+    pub mean_steps: f64,
+}
+
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
+pub struct SuiteResult {
+    pub suite: String,
+    pub tasks: usize,
+    pub episodes: usize,
+    pub success_rate: f64,
+    pub pscr: f64,
+    pub mean_steps: f64,
+}
+
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
+pub struct EvalReport {
+    pub format: &'static str,
+    pub agent: String,
+    pub seed: u64,
+    pub episodes_per_task: usize,
+    pub threads: usize,
+    pub tasks: Vec<TaskResult>,
+    pub suites: Vec<SuiteResult>,
+    pub overall: SuiteResult,
+    /// Primitives of the evaluated plans the policy never saw in training.
+    pub unseen_primitives: Vec<String>,
+    pub wall_s: f64,
+}
+
+/// World seed of episode `j` of task `t`.
+pub fn episode_seed(seed: u64, task: &str, j: usize) -> u64 {
+    fnv1a(format!("eval|{seed}|{task}|{j}").as_bytes())
+}
+
+fn run_one(agent: &Agent, spec: &TaskSpec, plan: &Plan, seed: u64, horizon: u32) -> EpisodeOutcome {
+    let mut world = match World::new(&spec.scene, seed, SimConfig::default()) {
+        Ok(w) => w,
+        Err(d) => {
+            return EpisodeOutcome {
+                seed,
+                success: false,
+                steps: 0,
+                pscr: 0.0,
+                completed: vec![false; plan.steps.len()],
+                error: Some(format!("{}: {}", d.code, d.message)),
+            }
+        }
+    };
+    let mut ctrl = agent.controller(&spec.scene);
+    let r = run_episode(&mut world, plan, ctrl.as_mut(), horizon, &mut NoObserver);
+    EpisodeOutcome {
+        seed,
+        success: r.success,
+        steps: r.steps,
+        pscr: r.pscr,
+        completed: r.primitives.iter().map(|p| p.completed).collect(),
+        error: r.error.map(|d| format!("{}: {}", d.code, d.message)),
+    }
+}
+
+fn summarise(name: &str, tasks: &[&TaskResult]) -> SuiteResult {
+    let eps: Vec<&EpisodeOutcome> = tasks.iter().flat_map(|t| t.episodes.iter()).collect();
+    let n = eps.len().max(1) as f64;
+    SuiteResult {
+        suite: name.to_string(),
+        tasks: tasks.len(),
+        episodes: eps.len(),
+        success_rate: eps.iter().filter(|e| e.success).count() as f64 / n,
+        pscr: eps.iter().map(|e| e.pscr).sum::<f64>() / n,
+        mean_steps: eps.iter().map(|e| e.steps as f64).sum::<f64>() / n,
+    }
+}
+
+/// Runs every (task, episode) job on the worker threads; outcomes in job order.
+fn run_jobs(
+    agent: &Agent,
+    tasks: &[TaskSpec],
+    cfg: &EvalConfig,
+    progress: bool,
+) -> Vec<EpisodeOutcome> {
+    let jobs: Vec<(usize, usize)> = (0..tasks.len())
+        .flat_map(|t| (0..cfg.episodes).map(move |j| (t, j)))
+        .collect();
+    let bar = crate::learn::progress::bar(
+        progress,
+        jobs.len() as u64,
+        "{spinner} eval [{bar:30}] {pos}/{len} episodes {elapsed_precise} eta {eta} {msg}",
+    );
+    let successes = AtomicUsize::new(0);
+    let outcomes = nsvla_support::par::map(cfg.threads, &jobs, |&(t, j)| {
+        let spec = &tasks[t];
+        let seed = episode_seed(cfg.seed, &format!("{}/{}", spec.suite, spec.task), j);
+        let out = match &spec.plan {
+            Ok(plan) => run_one(
+                agent,
+                spec,
+                plan,
+                seed,
+                cfg.horizon
+                    .unwrap_or_else(|| horizon_for_suite(&spec.suite)),
+            ),
+            Err(e) => EpisodeOutcome {
+                seed,
+                success: false,
+                steps: 0,
+                pscr: 0.0,
+                completed: vec![],
+                error: Some(format!("the instruction does not compile: {e}")),
+            },
+        };
+        if out.success {
+            successes.fetch_add(1, Ordering::SeqCst);
+        }
+        bar.inc(1);
+        let done = bar.position().max(1);
+        bar.set_message(format!(
+            "SR {:.1}%",
+            100.0 * successes.load(Ordering::SeqCst) as f64 / done as f64
+        ));
+        out
+    });
+    bar.finish_and_clear();
+    outcomes
+}
+
+/// A plan as `op(arg, ...)` lines.
+fn plan_text(plan: &Plan) -> Vec<String> {
+    plan.steps
+        .iter()
+        .map(|s| {
+            let args: Vec<&str> = s.args.values().filter_map(|v| v.as_str()).collect();
+            format!("{}({})", s.op, args.join(", "))
+        })
+        .collect()
+}
+
+fn task_result(spec: &TaskSpec, episodes: Vec<EpisodeOutcome>) -> TaskResult {
+    let n = episodes.len().max(1) as f64;
+    TaskResult {
+        suite: spec.suite.clone(),
+        task: spec.task.clone(),
+        instruction: spec.instruction.clone(),
+        plan: spec.plan.as_ref().map(plan_text).unwrap_or_default(),
+        compile_error: spec.plan.as_ref().err().cloned(),
+        success_rate: episodes.iter().filter(|e| e.success).count() as f64 / n,
+        pscr: episodes.iter().map(|e| e.pscr).sum::<f64>() / n,
+        mean_steps: episodes.iter().map(|e| e.steps as f64).sum::<f64>() / n,
+        episodes,
+    }
+}
+
+/// Evaluates `agent` on `tasks`.
+pub fn evaluate(agent: &Agent, tasks: &[TaskSpec], cfg: &EvalConfig, progress: bool) -> EvalReport {
+    let started = std::time::Instant::now();
+    let mut results = run_jobs(agent, tasks, cfg, progress).into_iter();
+    let task_results: Vec<TaskResult> = tasks
+        .iter()
+        .map(|spec| {
+            let episodes = (0..cfg.episodes)
+                .map(|_| results.next().expect("one outcome per job"))
+                .collect();
+            task_result(spec, episodes)
+        })
+        .collect();
+    let mut suite_names: Vec<String> = task_results.iter().map(|t| t.suite.clone()).collect();
+    suite_names.sort();
+    suite_names.dedup();
+    let suites = suite_names
+        .iter()
+        .map(|s| {
+            let of: Vec<&TaskResult> = task_results.iter().filter(|t| &t.suite == s).collect();
+            summarise(s, &of)
+        })
+        .collect();
+    let overall = summarise("all", &task_results.iter().collect::<Vec<_>>());
+    let unseen_primitives = match agent {
+        Agent::Learned(p) => unseen_ops(&p.config.vocab, tasks),
+        Agent::Expert => Vec::new(),
+    };
+    EvalReport {
+        format: "nsvla.eval/1",
+        agent: agent.name(),
+        seed: cfg.seed,
+        episodes_per_task: cfg.episodes,
+        threads: cfg.threads,
+        tasks: task_results,
+        suites,
+        overall,
+        unseen_primitives,
+        wall_s: started.elapsed().as_secs_f64(),
+    }
+}
+
+fn unseen_ops(vocab: &OpVocab, tasks: &[TaskSpec]) -> Vec<String> {
+    let mut out: Vec<String> = tasks
+        .iter()
+        .filter_map(|t| t.plan.as_ref().ok())
+        .flat_map(|p| p.steps.iter().map(|s| s.op.clone()))
+        .filter(|op| vocab.index(op) == 0)
+        .collect();
+    out.sort();
+    out.dedup();
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn episode_seeds_are_stable_and_distinct() {
+        assert_eq!(episode_seed(0, "a/b", 0), episode_seed(0, "a/b", 0));
+        assert_ne!(episode_seed(0, "a/b", 0), episode_seed(0, "a/b", 1));
+        assert_ne!(episode_seed(0, "a/b", 0), episode_seed(1, "a/b", 0));
+    }
+}
