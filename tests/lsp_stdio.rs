@@ -3,104 +3,10 @@
 //! definition (in the file and into stdlib), completion, references, rename, the outline,
 //! semantic tokens, folding, formatting, an incremental fix, shutdown and exit.
 
+mod common;
+
+use common::lsp::Client;
 use serde_json::{json, Value};
-use std::io::{BufRead, BufReader, Read, Write};
-use std::process::{Child, ChildStdin, Command, Stdio};
-use std::sync::mpsc::{channel, Receiver};
-use std::time::Duration;
-
-struct Client {
-    child: Child,
-    stdin: ChildStdin,
-    rx: Receiver<Value>,
-    next_id: i64,
-}
-
-impl Client {
-    fn start(cache: &std::path::Path) -> Client {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_nsvlac"))
-            .args(["lsp", "--stdio"])
-            .env("XDG_CACHE_HOME", cache)
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
-            .spawn()
-            .expect("starts");
-        let stdin = child.stdin.take().unwrap();
-        let stdout = child.stdout.take().unwrap();
-        let (tx, rx) = channel();
-        std::thread::spawn(move || {
-            let mut r = BufReader::new(stdout);
-            loop {
-                let mut len = None;
-                loop {
-                    let mut line = String::new();
-                    if r.read_line(&mut line).unwrap_or(0) == 0 {
-                        return;
-                    }
-                    let line = line.trim_end();
-                    if line.is_empty() {
-                        break;
-                    }
-                    if let Some(v) = line.strip_prefix("Content-Length: ") {
-                        len = v.parse::<usize>().ok();
-                    }
-                }
-                let mut buf = vec![0; len.expect("Content-Length")];
-                r.read_exact(&mut buf).unwrap();
-                if tx.send(serde_json::from_slice(&buf).unwrap()).is_err() {
-                    return;
-                }
-            }
-        });
-        Client {
-            child,
-            stdin,
-            rx,
-            next_id: 1,
-        }
-    }
-
-    fn send(&mut self, v: Value) {
-        let body = v.to_string();
-        write!(self.stdin, "Content-Length: {}\r\n\r\n{body}", body.len()).unwrap();
-        self.stdin.flush().unwrap();
-    }
-
-    fn notify(&mut self, method: &str, params: Value) {
-        self.send(json!({"jsonrpc": "2.0", "method": method, "params": params}));
-    }
-
-    /// Send a request and wait for its response (notifications on the way are returned too).
-    fn request(&mut self, method: &str, params: Value) -> (Value, Vec<Value>) {
-        let id = self.next_id;
-        self.next_id += 1;
-        self.send(json!({"jsonrpc": "2.0", "id": id, "method": method, "params": params}));
-        let mut others = Vec::new();
-        loop {
-            let m = self
-                .rx
-                .recv_timeout(Duration::from_secs(20))
-                .expect("a response in time");
-            if m["id"] == json!(id) {
-                return (m, others);
-            }
-            others.push(m);
-        }
-    }
-
-    fn next_notification(&mut self, method: &str) -> Value {
-        loop {
-            let m = self
-                .rx
-                .recv_timeout(Duration::from_secs(20))
-                .expect("a notification in time");
-            if m["method"] == method {
-                return m;
-            }
-        }
-    }
-}
 
 const URI: &str = "file:///project/kitchen.nsv";
 

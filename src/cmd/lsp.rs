@@ -18,7 +18,14 @@
 //! - document symbols (the outline), semantic tokens and folding ranges.
 //!
 //! `--stdio` is accepted (clients such as vscode-languageclient pass it); standard input
-//! and output are the only transport.
+//! and output are the only transport ([`transport`]: its own framing, so that a malformed
+//! frame, a bad `Content-Length`, an empty batch or a body without `method` gets a
+//! JSON-RPC error, -32700 or -32600, and the server goes on).
+//!
+//! Lifecycle: requests before `initialize` get ServerNotInitialized (-32002), a second
+//! `initialize` and requests after `shutdown` get InvalidRequest; `exit` ends the server
+//! with status 0 after `shutdown`, 1 without (as LSP specifies); the end of input ends it
+//! with 0.
 //!
 //! What a document means (diagnostics, hover, definition, completion, ...) is computed by the
 //! `nsvla_ide` library, in byte offsets; [`server`] keeps the documents and converts to
@@ -26,9 +33,10 @@
 //! carries on.
 
 pub mod server;
+pub mod transport;
 
 use super::Exit;
-use lsp_server::{Connection, Message};
+use lsp_server::{ErrorCode, Message, RequestId, Response};
 use std::panic::AssertUnwindSafe;
 use std::time::Instant;
 
@@ -52,32 +60,85 @@ fn cache_dir() -> std::path::PathBuf {
     std::env::temp_dir().join("nsvlac")
 }
 
-pub fn run(_args: Args) -> Exit {
-    let (connection, io_threads) = Connection::stdio();
-    let caps = match serde_json::to_value(server::capabilities()) {
-        Ok(c) => c,
-        Err(_) => return Exit::Internal,
+/// Where the session is in the LSP lifecycle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Phase {
+    /// Before `initialize`: other requests get ServerNotInitialized.
+    Starting,
+    Running,
+    /// After `shutdown`: requests get InvalidRequest; `exit` ends with 0.
+    ShuttingDown,
+}
+
+/// What the lifecycle does with a message before (or instead of) the server.
+enum Step {
+    /// Send this and handle nothing.
+    Reply(Message),
+    /// Hand the message to the server.
+    Handle(Message),
+    /// Ignore it.
+    Drop,
+    /// `exit`: end with this code (0 after `shutdown`, else 1, as LSP says).
+    Exit(Exit),
+}
+
+fn lifecycle(phase: &mut Phase, srv: &mut server::Server, msg: Message) -> Step {
+    let refuse = |id: RequestId, code: ErrorCode, what: &str| {
+        Step::Reply(Message::Response(Response::new_err(
+            id,
+            code as i32,
+            what.to_string(),
+        )))
     };
-    let init = serde_json::json!({
-        "capabilities": caps,
-        "serverInfo": { "name": "nsvlac", "version": env!("CARGO_PKG_VERSION") },
-    });
-    // `initialize_start` + `initialize_finish` (not `initialize`, which would nest the
-    // result under a second `capabilities` key).
-    let started = connection.initialize_start().and_then(|(id, params)| {
-        connection.initialize_finish(id, init)?;
-        Ok(params)
-    });
-    let params = match started {
-        Ok(p) => p,
-        Err(e) => {
-            eprintln!("error[E0003]: nsvlac lsp: the client did not initialise: {e}");
-            return Exit::Usage;
+    match (msg, *phase) {
+        (Message::Notification(n), _) if n.method == "exit" => {
+            Step::Exit(if *phase == Phase::ShuttingDown {
+                Exit::Ok
+            } else {
+                Exit::InputErrors
+            })
         }
-    };
+        (Message::Request(r), Phase::Starting) if r.method == "initialize" => {
+            srv.set_client_capabilities(&r.params["capabilities"]);
+            *phase = Phase::Running;
+            let init = serde_json::json!({
+                "capabilities": serde_json::to_value(server::capabilities()).unwrap_or_default(),
+                "serverInfo": { "name": "nsvlac", "version": env!("CARGO_PKG_VERSION") },
+            });
+            Step::Reply(Message::Response(Response::new_ok(r.id, init)))
+        }
+        (Message::Request(r), Phase::Starting) => refuse(
+            r.id,
+            ErrorCode::ServerNotInitialized,
+            "the server is not initialised: send `initialize` first",
+        ),
+        (Message::Request(r), Phase::Running) if r.method == "initialize" => refuse(
+            r.id,
+            ErrorCode::InvalidRequest,
+            "`initialize` was already received",
+        ),
+        (Message::Request(r), Phase::Running) if r.method == "shutdown" => {
+            *phase = Phase::ShuttingDown;
+            Step::Reply(Message::Response(Response::new_ok(
+                r.id,
+                serde_json::Value::Null,
+            )))
+        }
+        (Message::Request(r), Phase::ShuttingDown) => refuse(
+            r.id,
+            ErrorCode::InvalidRequest,
+            "the server is shutting down",
+        ),
+        (Message::Notification(_), Phase::Starting | Phase::ShuttingDown) => Step::Drop,
+        (msg, _) => Step::Handle(msg),
+    }
+}
+
+pub fn run(_args: Args) -> Exit {
+    let (connection, writer) = transport::stdio();
     let mut srv = server::Server::new(Some(&cache_dir()));
-    srv.set_client_capabilities(&params["capabilities"]);
-    loop {
+    let mut phase = Phase::Starting;
+    let exit = loop {
         // Wait for a message, or until the next debounced re-check is due.
         let msg = match srv.next_deadline() {
             Some(due) => {
@@ -85,54 +146,57 @@ pub fn run(_args: Args) -> Exit {
                 match connection.receiver.recv_timeout(wait) {
                     Ok(m) => Some(m),
                     Err(e) if e.is_timeout() => None,
-                    Err(_) => break,
+                    Err(_) => break Exit::Ok,
                 }
             }
             None => match connection.receiver.recv() {
                 Ok(m) => Some(m),
-                Err(_) => break,
+                // The client closed its end.
+                Err(_) => break Exit::Ok,
             },
         };
         let mut replies = Vec::new();
-        if let Some(msg) = msg {
-            if let Message::Request(req) = &msg {
-                match connection.handle_shutdown(req) {
-                    Ok(true) => break,
-                    Ok(false) => {}
-                    Err(_) => break,
-                }
+        match msg.map(|m| lifecycle(&mut phase, &mut srv, m)) {
+            None | Some(Step::Drop) => {}
+            Some(Step::Exit(code)) => break code,
+            Some(Step::Reply(r)) => replies.push(r),
+            Some(Step::Handle(msg)) => {
+                let id = match &msg {
+                    Message::Request(r) => Some(r.id.clone()),
+                    _ => None,
+                };
+                replies = match std::panic::catch_unwind(AssertUnwindSafe(|| srv.handle(msg))) {
+                    Ok(r) => r,
+                    Err(_) => id
+                        .map(|id| {
+                            vec![Message::Response(server::internal_error(
+                                id,
+                                "a handler panicked",
+                            ))]
+                        })
+                        .unwrap_or_default(),
+                };
             }
-            let id = match &msg {
-                Message::Request(r) => Some(r.id.clone()),
-                _ => None,
-            };
-            replies = match std::panic::catch_unwind(AssertUnwindSafe(|| srv.handle(msg))) {
-                Ok(r) => r,
-                Err(_) => id
-                    .map(|id| {
-                        vec![Message::Response(server::internal_error(
-                            id,
-                            "a handler panicked",
-                        ))]
-                    })
-                    .unwrap_or_default(),
-            };
         }
         // A panicking check loses its diagnostics, not the server.
-        if let Ok(due) =
-            std::panic::catch_unwind(AssertUnwindSafe(|| srv.flush_due(Instant::now())))
-        {
-            replies.extend(due);
+        if phase == Phase::Running {
+            if let Ok(due) =
+                std::panic::catch_unwind(AssertUnwindSafe(|| srv.flush_due(Instant::now())))
+            {
+                replies.extend(due);
+            }
         }
         for r in replies {
             if connection.sender.send(r).is_err() {
                 return Exit::Usage;
             }
         }
-    }
+    };
+    // The writer ends once it has written what was sent; the reader may be blocked on
+    // standard input and ends with the process.
     drop(connection);
-    match io_threads.join() {
-        Ok(()) => Exit::Ok,
-        Err(_) => Exit::Usage,
+    match writer.join() {
+        Ok(()) => exit,
+        Err(_) => Exit::Internal,
     }
 }

@@ -6,6 +6,8 @@
 
 #![allow(dead_code)]
 
+pub mod lsp;
+
 use serde_json::Value;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
