@@ -302,6 +302,8 @@ fn every_sub_command_prints_one_valid_document_on_its_error_paths() {
             1,
             "train",
         ),
+        // compile --batch: an unreadable batch file is one failed document (its one line)
+        case(&["compile", "--batch", missing], "", 2, "compilation"),
         // finetune
         case(
             &["finetune", "--format", "json", "--out", out],

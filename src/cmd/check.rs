@@ -60,6 +60,7 @@ fn usage<B: super::output::Body>(message: &str, format: Format) -> Exit {
 
 fn check_plan(path: &std::path::Path, scene: Option<&std::path::Path>, format: Format) -> Exit {
     let mut session = Session::new();
+    session.set_route(super::semantic::route_state());
     if let Err(d) = one_stdin(&[Some(path), scene]) {
         return fail::<Compilation>(d, format);
     }

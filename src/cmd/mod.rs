@@ -9,6 +9,7 @@ pub mod bench_compile;
 pub mod check;
 pub mod check_nsv;
 pub mod compile;
+pub mod compile_batch;
 pub mod demos;
 pub mod devset;
 pub mod eval;
@@ -20,6 +21,7 @@ pub mod lsp;
 pub mod output;
 pub mod run;
 pub mod schema;
+pub mod semantic;
 pub mod test;
 pub mod train;
 
@@ -27,7 +29,7 @@ use std::io::IsTerminal;
 use std::process::ExitCode;
 
 /// The documented exit codes of `nsvlac`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Exit {
     Ok = 0,
     InputErrors = 1,

@@ -177,6 +177,7 @@ fn write_frames(
 
 pub fn run(args: Args) -> Exit {
     let mut session = Session::new();
+    session.set_route(super::semantic::route_state());
     if let Err(d) = one_stdin(&[args.plan.as_deref(), args.scene.as_deref()]) {
         return fail_with::<RunOutcome>(&[d], &Sources::new(), args.format);
     }

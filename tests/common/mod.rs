@@ -18,12 +18,15 @@ pub fn repo() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// Run `nsvlac ARGS` in `dir` with `stdin` as its standard input (`NO_COLOR` set).
+/// Run `nsvlac ARGS` in `dir` with `stdin` as its standard input (`NO_COLOR` set, and
+/// `NSVLA_SEMANTIC=off`: the grammar route only; the semantic route is tested in
+/// `tests/semantic_route.rs`).
 pub fn nsvlac_in(dir: &Path, args: &[&str], stdin: impl AsRef<[u8]>) -> Output {
     let mut child = Command::new(env!("CARGO_BIN_EXE_nsvlac"))
         .args(args)
         .current_dir(dir)
         .env("NO_COLOR", "1")
+        .env("NSVLA_SEMANTIC", "off")
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())

@@ -20,6 +20,18 @@ pub struct WordFit {
 }
 
 impl WordFit {
+    /// The fit of a referent chosen by something other than its words (a place's name,
+    /// the semantic route): no word is accounted for.
+    pub(super) fn none() -> WordFit {
+        WordFit {
+            noun: vec![],
+            noun_text: String::new(),
+            attrs: vec![],
+            spatial: vec![],
+            unexplained: vec![],
+            colour_extra: 0,
+        }
+    }
     pub(super) fn key(&self) -> (usize, usize, usize) {
         (
             self.unexplained.len(),
@@ -63,7 +75,8 @@ pub fn split_of(d: &Description) -> Words<'_> {
 }
 
 impl<'a> World<'a> {
-    /// How `r` fits the words, or `None` if it does not (no noun, or a colour it lacks).
+    /// How `r` fits the words, or `None` if it does not (no noun, a colour it lacks, or a
+    /// word saying the hand holds it when it does not).
     pub fn fit_words(&self, r: &Referent, words: &[&Word]) -> Option<WordFit> {
         let hay: Vec<&str> = words.iter().map(|w| w.text.as_str()).collect();
         self.fit_hay(r, &hay)
@@ -111,7 +124,7 @@ impl<'a> World<'a> {
             }
             if contains_word(&r.attrs, w) {
                 fit.attrs.push(i);
-            } else if colour {
+            } else if colour || self.words.is_held(w) {
                 return None;
             } else if self.words.is_position(w) {
                 fit.spatial.push(i);

@@ -4,7 +4,7 @@
 //! none of it.
 
 use super::lexer::{self, Kind, Lexed};
-use crate::vocab::{FrameItem, Lexicon, WordClass};
+use crate::vocab::{FrameItem, Lexicon, Vocabulary, WordClass};
 use foldhash::fast::FixedState;
 use std::collections::HashMap;
 
@@ -36,6 +36,14 @@ pub mod tag {
     pub const CONDITION: u8 = b'c';
     pub const OR: u8 = b'h';
     pub const SUBJECT: u8 = b'y';
+    /// A copula of verb class `be` ("is", "are"): states what holds.
+    pub const COPULA: u8 = b'z';
+    /// A copula of verb class `end_up` ("should be", "needs to be", "goes"): asks for it.
+    pub const MODAL: u8 = b'w';
+    /// A verb right after a copula, read as the state it names ("closed", "put").
+    pub const STATE: u8 = b'p';
+    /// "make sure", "ensure (that)": a goal stated as a state follows.
+    pub const ENSURE: u8 = b'm';
     pub const COMMA: u8 = b',';
     pub const STOP: u8 = b'.';
     /// Fillers: dropped before parsing.
@@ -59,6 +67,12 @@ pub mod class {
     pub const NEGATION: &str = "negation";
     pub const CONDITION: &str = "condition";
     pub const SUBJECT: &str = "subject";
+    /// "make sure (that)", "ensure": the clause after it states a goal.
+    pub const ENSURE: &str = "ensure";
+    /// The verb class of copulas that state ("the drawer is shut").
+    pub const BE: &str = "be";
+    /// The verb class of copulas that ask ("the bowl should be put", "the bowl goes").
+    pub const END_UP: &str = "end_up";
     /// The relation class that nests descriptions: "the top drawer of the cabinet".
     pub const OF: &str = "of";
 }
@@ -105,6 +119,7 @@ pub struct Entry {
     pub negation: bool,
     pub condition: bool,
     pub subject: bool,
+    pub ensure: bool,
     pub decomp: Option<Decomp>,
     /// The tag symbol of the grammar ([`tag`]).
     pub tag: u8,
@@ -115,8 +130,16 @@ pub struct Entry {
 pub enum Item {
     /// The direct object fills this parameter.
     Obj(String),
-    /// A complement of this relation class; its noun phrase fills the parameter.
-    Rel { class: String, param: String },
+    /// A complement of this relation class; its noun phrase fills the parameter. `place`:
+    /// the parameter takes a place (a type in [`PLACE_TYPES`]), so a re-read complex
+    /// relation ("to" + "the front of the stove", which names a part of the stove) may fill
+    /// it; a container parameter never takes one ("slide the plate in front of the stove" is
+    /// not `push_in` into "front of the stove").
+    Rel {
+        class: String,
+        param: String,
+        place: bool,
+    },
     /// A particle (or a bare relation) of this class must appear.
     Bare(String),
     /// A complement whose relation is the keyword parameter `kw`; its noun phrase fills
@@ -152,7 +175,8 @@ pub struct Index {
 }
 
 impl Index {
-    pub fn new(lex: &Lexicon) -> Index {
+    pub fn new(vocab: &Vocabulary) -> Index {
+        let lex = &vocab.lexicon;
         let mut ix = Index {
             word_ids: Map::default(),
             edges: Map::default(),
@@ -172,7 +196,7 @@ impl Index {
         ix.add_words(lex, &mut scratch);
         ix.add_decompositions(lex, &mut scratch);
         ix.assign_tags();
-        ix.add_frames(lex);
+        ix.add_frames(vocab);
         ix
     }
 
@@ -197,11 +221,17 @@ impl Index {
 
     /// Verb phrases in base form, and their gerunds ("opening").
     fn add_verbs(&mut self, lex: &Lexicon, scratch: &mut Lexed) {
-        for (cid, _, words) in self.class_phrases(&lex.verbs, scratch) {
+        for (cid, class, words) in self.class_phrases(&lex.verbs, scratch) {
+            let copula = class == class::BE || class == class::END_UP;
             let e = self.entry_for(&words);
             if self.entries[e].verb.is_none() {
                 self.entries[e].verb = Some((cid, Form::Base));
-                self.verb_phrases.push((words.join(" "), cid));
+                if !copula {
+                    self.verb_phrases.push((words.join(" "), cid));
+                }
+            }
+            if copula {
+                continue;
             }
             for g in gerunds(&words[0]) {
                 let mut gw = words.clone();
@@ -275,6 +305,7 @@ impl Index {
                     class::NEGATION => en.negation = true,
                     class::CONDITION => en.condition = true,
                     class::SUBJECT => en.subject = true,
+                    class::ENSURE => en.ensure = true,
                     _ => {} // other classes (position, ...) are for grounding
                 }
             }
@@ -302,18 +333,38 @@ impl Index {
             .iter()
             .position(|c| c == class::OF)
             .map(|i| i as u16);
+        let id = |name: &str| {
+            self.classes
+                .iter()
+                .position(|c| c == name)
+                .map(|i| i as u16)
+        };
+        let classes = TagClasses {
+            of,
+            be: id(class::BE),
+            end_up: id(class::END_UP),
+        };
         for e in &mut self.entries {
-            e.tag = tag_of(e, of);
+            e.tag = tag_of(e, &classes);
         }
     }
 
     /// The frames' shapes, by verb class.
-    fn add_frames(&mut self, lex: &Lexicon) {
-        for f in &lex.frames {
+    fn add_frames(&mut self, vocab: &Vocabulary) {
+        for f in &vocab.lexicon.frames {
+            let mut items = shape_of(&f.pattern);
+            for item in &mut items {
+                if let Item::Rel { param, place, .. } = item {
+                    *place = vocab
+                        .primitive(&f.op)
+                        .and_then(|p| p.params.iter().find(|q| q.name == *param))
+                        .is_some_and(|q| q.types.iter().any(|t| PLACE_TYPES.contains(&t.as_str())));
+                }
+            }
             let shape = FrameShape {
                 op: f.op.clone(),
                 verb: f.verb.clone(),
-                items: shape_of(&f.pattern),
+                items,
             };
             self.frames_by_verb
                 .entry(f.verb.clone())
@@ -455,9 +506,23 @@ impl Index {
 }
 
 /// The tag symbol of an entry, by the precedence the grammar needs.
-fn tag_of(e: &Entry, of: Option<u16>) -> u8 {
+/// The class ids [`tag_of`] tells apart: the relation `of` and the two copula verb classes.
+struct TagClasses {
+    of: Option<u16>,
+    be: Option<u16>,
+    end_up: Option<u16>,
+}
+
+fn tag_of(e: &Entry, classes: &TagClasses) -> u8 {
+    let of = classes.of;
     if e.filler {
         tag::FILLER
+    } else if e.ensure {
+        tag::ENSURE
+    } else if e.verb.is_some_and(|(c, _)| Some(c) == classes.be) {
+        tag::COPULA
+    } else if e.verb.is_some_and(|(c, _)| Some(c) == classes.end_up) {
+        tag::MODAL
     } else if e.sequence {
         tag::SEQUENCE
     } else if e.before {
@@ -506,6 +571,11 @@ fn tag_of(e: &Entry, of: Option<u16>) -> u8 {
 }
 
 /// The shape of a frame pattern (see [`Item`]).
+/// The types of a parameter that names a place: a part of a thing ("the front of the
+/// stove", "the top of the cabinet") can fill it.
+pub const PLACE_TYPES: &[&str] = &["Surface", "Region"];
+
+/// A frame pattern as items (the `place` flags are set by [`Index::new`]).
 pub fn shape_of(pattern: &[FrameItem]) -> Vec<Item> {
     let mut items = Vec::new();
     let mut i = 0;
@@ -516,6 +586,7 @@ pub fn shape_of(pattern: &[FrameItem]) -> Vec<Item> {
                 items.push(Item::Rel {
                     class: c.clone(),
                     param: p.clone(),
+                    place: false,
                 });
                 i += 2;
             }
