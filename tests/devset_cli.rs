@@ -5,40 +5,20 @@
 //! every failing line, exit codes (0 all exact, 1 some line not, 2 a suite that is not
 //! well-formed, with `E0001` at the offending lines).
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+
+use common::{json, repo, text};
+use std::path::PathBuf;
+use std::process::Output;
 
 const MINI: &str = "tests/language/fixtures/mini.jsonl";
 
-fn repo() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
 fn nsvlac(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_nsvlac"))
-        .args(args)
-        .current_dir(repo())
-        .env("NO_COLOR", "1")
-        // The grammar route only: the semantic route is tested in tests/semantic_route.rs.
-        .env("NSVLA_SEMANTIC", "off")
-        .output()
-        .expect("runs")
-}
-
-fn text(o: &[u8]) -> String {
-    String::from_utf8_lossy(o).into_owned()
-}
-
-fn json(o: &Output) -> serde_json::Value {
-    serde_json::from_slice(&o.stdout)
-        .unwrap_or_else(|e| panic!("stdout is not JSON ({e}): {}", text(&o.stdout)))
+    common::nsvlac(args, "")
 }
 
 fn scratch(name: &str, content: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("nsvlac-devset-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    let p = d.join("suite.jsonl");
+    let p = common::scratch(&format!("devset-{name}")).join("suite.jsonl");
     std::fs::write(&p, content).unwrap();
     p
 }

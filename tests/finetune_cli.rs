@@ -3,37 +3,23 @@
 //! checkpoint files and the plot, `eval` of the result, `--resume` with more iterations,
 //! and the diagnostics of a bad configuration and a missing policy.
 
+mod common;
+
+use common::{codes, json, nsvlac, text};
 use nsvla_runtime::policy::checkpoint;
 use nsvla_runtime::policy::features::{ArchConfig, OpVocab};
 use nsvla_runtime::policy::Policy;
-use std::path::PathBuf;
-use std::process::Command;
+use std::process::Output;
 
 const SUITE: &str = "tests/libero/libero_goal/put_the_bowl_on_the_plate.bddl";
 
-fn finetune_dir() -> PathBuf {
-    let d = std::env::temp_dir().join(format!("nsvla_finetune_cli_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
-/// Runs the binary; returns (exit code, stdout, stderr).
-fn cli(args: &[&str]) -> (i32, String, String) {
-    let o = Command::new(env!("CARGO_BIN_EXE_nsvlac"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("nsvlac runs");
-    (
-        o.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&o.stdout).into_owned(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
+fn cli(args: &[&str]) -> Output {
+    nsvlac(args, "")
 }
 
 #[test]
 fn a_policy_is_fine_tuned_evaluated_and_resumed_through_the_cli() {
-    let root = finetune_dir();
+    let root = common::scratch("finetune-cli");
     let bc = root.join("bc");
     let arch = ArchConfig {
         horizon: 4,
@@ -68,11 +54,14 @@ fn a_policy_is_fine_tuned_evaluated_and_resumed_through_the_cli() {
         args.extend_from_slice(extra);
         cli(&args)
     };
-    let (code, stdout, stderr) = run(&[
+    let o = run(&[
         "--policy", bc_s, "--out", out_s, "--group", "2", "--iters", "1", "--plot", png_s,
     ]);
-    assert_eq!(code, 0, "{stderr}");
-    let report: serde_json::Value = serde_json::from_str(&stdout).expect("JSON on stdout");
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let doc = json(&o);
+    assert_eq!(doc["format"], "nsvlac.finetune/1");
+    assert_eq!(doc["ok"], true);
+    let report = &doc["report"];
     assert_eq!(report["format"], "nsvla.finetune/1");
     assert_eq!(report["iterations"], 1);
     assert_eq!(report["log"][0]["rollouts"], 2);
@@ -88,7 +77,7 @@ fn a_policy_is_fine_tuned_evaluated_and_resumed_through_the_cli() {
     }
     assert!(std::fs::metadata(&png).unwrap().len() > 0);
 
-    let (code, stdout, stderr) = cli(&[
+    let o = cli(&[
         "eval",
         "--suite",
         SUITE,
@@ -101,12 +90,13 @@ fn a_policy_is_fine_tuned_evaluated_and_resumed_through_the_cli() {
         "--format",
         "json",
     ]);
-    assert_eq!(code, 0, "{stderr}");
-    assert!(stdout.contains("\"success_rate\""));
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert!(json(&o)["report"]["overall"]["success_rate"].is_number());
 
-    let (code, stdout, stderr) = run(&["--out", out_s, "--group", "2", "--resume", "--iters", "2"]);
-    assert_eq!(code, 0, "{stderr}");
-    let report: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let o = run(&["--out", out_s, "--group", "2", "--resume", "--iters", "2"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let doc = json(&o);
+    let report = &doc["report"];
     assert_eq!(report["iterations"], 2);
     assert_eq!(report["log"].as_array().unwrap().len(), 2);
     assert!(
@@ -117,13 +107,48 @@ fn a_policy_is_fine_tuned_evaluated_and_resumed_through_the_cli() {
     // A group of one has no group-relative advantage: a configuration error (exit 1).
     let other = root.join("other");
     let other_s = other.to_str().unwrap();
-    let (code, _, stderr) = run(&["--policy", bc_s, "--out", other_s, "--group", "1"]);
-    assert_eq!(code, 1, "{stderr}");
-    assert!(stderr.contains("E0955"), "{stderr}");
-    // A missing policy is E0950.
+    // In JSON the diagnostics are in the document, and `ok` is false.
+    let o = run(&["--policy", bc_s, "--out", other_s, "--group", "1"]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+    let doc = json(&o);
+    assert_eq!(
+        (&doc["ok"], &doc["report"]),
+        (&false.into(), &serde_json::Value::Null)
+    );
+    assert_eq!(codes(&doc), ["E0955"]);
+    // A missing policy is E0950, an unreadable configuration E0001 (exit 2), in text too.
     let missing = root.join("nothing");
-    let (code, _, stderr) = run(&["--policy", missing.to_str().unwrap(), "--out", other_s]);
-    assert_ne!(code, 0);
-    assert!(stderr.contains("E0950"), "{stderr}");
+    let o = cli(&[
+        "finetune",
+        "--suite",
+        SUITE,
+        "--policy",
+        missing.to_str().unwrap(),
+        "--out",
+        other_s,
+    ]);
+    assert_ne!(o.status.code(), Some(0));
+    assert!(text(&o.stderr).contains("E0950"), "{}", text(&o.stderr));
+    let o = run(&[
+        "--policy",
+        bc_s,
+        "--out",
+        other_s,
+        "--config",
+        missing.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
+    assert_eq!(codes(&json(&o)), ["E0001"]);
+    // `--config -` reads the configuration from standard input.
+    let o = nsvlac(
+        &[
+            &base[..],
+            &["--policy", bc_s, "--out", other_s, "--config", "-"],
+        ]
+        .concat(),
+        r#"{"group": 1}"#,
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+    assert_eq!(codes(&json(&o)), ["E0955"]);
     let _ = std::fs::remove_dir_all(&root);
 }

@@ -1,32 +1,23 @@
 //! `nsvlac fmt` through the real binary.
 
+mod common;
+
+use common::text;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::Output;
 
 fn nsvlac(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_nsvlac"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("runs")
+    common::nsvlac_in(dir, args, "")
 }
 
-/// A fresh scratch directory for one test.
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("nsvlac-fmt-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::scratch(&format!("fmt-{name}"))
 }
 
 const UGLY: &str =
     "// kept\ntype  Cup :Thing\n\n\n\ncategory cup:Graspable{noun \"cup\" ,\"mug\"}\n";
 const PRETTY: &str =
     "// kept\ntype Cup: Thing\n\ncategory cup: Graspable {\n  noun \"cup\", \"mug\"\n}\n";
-
-fn text(o: &[u8]) -> String {
-    String::from_utf8_lossy(o).into_owned()
-}
 
 #[test]
 fn check_then_rewrite_then_check() {
@@ -116,38 +107,55 @@ fn io_errors_exit_2() {
     );
 }
 
+/// `--format json`: one `nsvlac.fmt/1` document, valid against its schema, with what
+/// happened to each file.
+#[test]
+fn json_reports_each_file() {
+    let d = scratch("json");
+    std::fs::write(d.join("ugly.nsv"), "type  A :Thing\n").unwrap();
+    std::fs::write(d.join("bad.nsv"), "type A: (\n").unwrap();
+    let o = nsvlac(
+        &[
+            "fmt",
+            "--format",
+            "json",
+            "ugly.nsv",
+            "bad.nsv",
+            "missing.nsv",
+        ],
+        &d,
+    );
+    assert_eq!(o.status.code(), Some(2));
+    let v = common::json_stdout(&o.stdout);
+    assert_eq!(v["ok"], false);
+    let files = v["files"].as_array().unwrap();
+    let row = |i: usize| {
+        (
+            files[i]["file"].as_str().unwrap(),
+            files[i]["changed"].as_bool().unwrap(),
+            files[i]["written"].as_bool().unwrap(),
+            files[i]["diagnostics"].as_array().unwrap().len(),
+        )
+    };
+    assert_eq!(row(0), ("ugly.nsv", true, true, 0));
+    assert_eq!(row(1).0, "bad.nsv");
+    assert!(row(1).3 > 0);
+    assert_eq!(row(2), ("missing.nsv", false, false, 1));
+    assert_eq!(files[2]["diagnostics"][0]["code"], "E0001");
+    assert_eq!(
+        std::fs::read_to_string(d.join("ugly.nsv")).unwrap(),
+        "type A: Thing\n"
+    );
+    assert_eq!(text(&o.stderr), "", "nothing on stderr in JSON mode");
+}
+
 #[test]
 fn standard_input_to_standard_output() {
-    use std::io::Write;
-    let mut child = Command::new(env!("CARGO_BIN_EXE_nsvlac"))
-        .args(["fmt", "-"])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(UGLY.as_bytes())
-        .unwrap();
-    let o = child.wait_with_output().unwrap();
+    let o = common::nsvlac(&["fmt", "-"], UGLY);
     assert_eq!(o.status.code(), Some(0));
     assert_eq!(text(&o.stdout), PRETTY);
 
-    let mut child = Command::new(env!("CARGO_BIN_EXE_nsvlac"))
-        .args(["fmt", "--check", "-"])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(UGLY.as_bytes())
-        .unwrap();
-    let o = child.wait_with_output().unwrap();
+    let o = common::nsvlac(&["fmt", "--check", "-"], UGLY);
     assert_eq!(o.status.code(), Some(1));
     assert_eq!(text(&o.stdout), "<stdin>\n");
 }

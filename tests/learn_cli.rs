@@ -2,38 +2,23 @@
 //! `nsvlac demos` -> `nsvlac train` -> `nsvlac eval` / `nsvlac run --policy`, plus the
 //! diagnostics for a missing demonstration directory and a corrupt checkpoint.
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
+
+use common::json;
 
 fn nsvlac(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_nsvlac"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        // The grammar route only: the semantic route is tested in tests/semantic_route.rs.
-        .env("NSVLA_SEMANTIC", "off")
-        .output()
-        .expect("nsvlac runs")
+    common::nsvlac(args, "")
 }
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("nsvla_learn_cli_{name}_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::scratch(&format!("learn-cli-{name}"))
 }
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
-}
-
-fn json(o: &Output) -> serde_json::Value {
-    serde_json::from_slice(&o.stdout).unwrap_or_else(|e| {
-        panic!(
-            "stdout is not JSON ({e}):\n{}\nstderr:\n{}",
-            String::from_utf8_lossy(&o.stdout),
-            String::from_utf8_lossy(&o.stderr)
-        )
-    })
 }
 
 const TASK: &str = "tests/libero/libero_spatial/pick_up_the_black_bowl_from_table_center_and_place_it_on_the_plate.bddl";
@@ -94,7 +79,7 @@ fn demos_train_eval_and_run_end_to_end() {
         "train failed: {}",
         String::from_utf8_lossy(&o.stderr)
     );
-    let r = json(&o);
+    let r = json(&o)["report"].clone();
     assert_eq!(r["train_episodes"], 1);
     assert_eq!(r["heldout_episodes"], 1);
     assert_eq!(r["epochs"], 6);
@@ -141,7 +126,7 @@ fn demos_train_eval_and_run_end_to_end() {
         "eval failed: {}",
         String::from_utf8_lossy(&o.stderr)
     );
-    let e = json(&o);
+    let e = json(&o)["report"].clone();
     assert_eq!(e["agent"], "nsvla");
     assert_eq!(e["tasks"].as_array().unwrap().len(), 1);
     let eps = e["tasks"][0]["episodes"].as_array().unwrap();
@@ -175,7 +160,7 @@ fn demos_train_eval_and_run_end_to_end() {
         "--format",
         "json",
     ]);
-    let e2 = json(&o2);
+    let e2 = json(&o2)["report"].clone();
     assert_eq!(e["tasks"][0]["episodes"], e2["tasks"][0]["episodes"]);
 
     let o = nsvlac(&[

@@ -3,58 +3,14 @@
 //! terminal escapes in the input (4), `fmt` and the files it replaces (6), files that are
 //! not UTF-8 and byte-order marks (8).
 
-use std::io::Write;
+mod common;
+
+use common::{codes, json, nsvlac, nsvlac_in, repo, text};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-fn repo() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn nsvlac_in(dir: &Path, args: &[&str], stdin: &[u8]) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_nsvlac"))
-        .args(args)
-        .current_dir(dir)
-        .env("NO_COLOR", "1")
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("runs");
-    let mut input = child.stdin.take().unwrap();
-    // A child that exits early closes its end: a broken pipe is not the test's failure.
-    let _ = input.write_all(stdin);
-    drop(input);
-    child.wait_with_output().expect("finishes")
-}
-
-fn nsvlac(args: &[&str], stdin: &[u8]) -> Output {
-    nsvlac_in(repo(), args, stdin)
-}
-
-fn text(o: &[u8]) -> String {
-    String::from_utf8_lossy(o).into_owned()
-}
-
-fn codes(o: &Output) -> Vec<String> {
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout)
-        .unwrap_or_else(|e| panic!("stdout is not JSON ({e}): {}", text(&o.stdout)));
-    v["diagnostics"]
-        .as_array()
-        .map(|a| {
-            a.iter()
-                .map(|d| d["code"].as_str().unwrap_or("").to_string())
-                .collect()
-        })
-        .unwrap_or_default()
-}
-
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("nsvlac-rel-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::scratch(&format!("rel-{name}"))
 }
 
 /// The ill-typed steps the issue found accepted: (op, args as JSON, .nsv step).
@@ -93,7 +49,7 @@ fn ill_typed_plans_are_refused_with_e0301_in_every_form_as_in_nsv() {
                 plan.as_bytes(),
             );
             assert_eq!(o.status.code(), Some(1), "{plan}: {}", text(&o.stdout));
-            assert_eq!(codes(&o), ["E0301"], "{plan}");
+            assert_eq!(codes(&json(&o)), ["E0301"], "{plan}");
         }
         let d = scratch("typed");
         let file = d.join("p.nsv");
@@ -158,7 +114,11 @@ fn deeply_nested_bddl_is_refused_with_e0611_not_a_stack_overflow() {
             b"",
         );
         assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
-        assert!(codes(&o).contains(&"E0611".to_string()), "{:?}", codes(&o));
+        assert!(
+            codes(&json(&o)).contains(&"E0611".to_string()),
+            "{:?}",
+            codes(&json(&o))
+        );
     }
     let o = nsvlac(
         &[

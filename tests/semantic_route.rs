@@ -7,12 +7,11 @@
 //! - without the model (`NSVLA_MODEL_DIR` pointing at an empty directory): the grammar
 //!   route's result, plus one `N0203` saying the route is off.
 
+mod common;
+
+use common::repo;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-
-fn repo() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
 
 fn model_dir() -> PathBuf {
     match std::env::var_os("NSVLA_MODEL_DIR") {
@@ -41,6 +40,7 @@ fn have_model() -> bool {
     ok
 }
 
+/// `compile --format json` with the route on (the common runner turns it off).
 fn compile(instruction: &str, scene: &str, model: Option<&Path>) -> Output {
     Command::new(env!("CARGO_BIN_EXE_nsvlac"))
         .args(["compile", instruction, "--scene", scene, "--format", "json"])
@@ -52,9 +52,9 @@ fn compile(instruction: &str, scene: &str, model: Option<&Path>) -> Output {
         .expect("runs")
 }
 
+/// The `nsvlac.compilation/1` document, validated against its schema.
 fn json(bytes: &[u8]) -> serde_json::Value {
-    serde_json::from_slice(bytes)
-        .unwrap_or_else(|e| panic!("not JSON ({e}): {}", String::from_utf8_lossy(bytes)))
+    common::json_stdout(bytes)
 }
 
 /// Steps of a plan document as `op arg...`.
@@ -102,9 +102,9 @@ fn a_noun_phrase_nothing_fits_by_its_words_is_grounded_by_the_route_with_a_warni
         "{}",
         String::from_utf8_lossy(&out.stdout)
     );
-    let plan = json(&out.stdout);
-    assert_eq!(steps(&plan)[0], "pick chefmate_8_frypan_1");
-    let warnings = json(&out.stderr);
+    let doc = json(&out.stdout);
+    assert_eq!(steps(&doc["plan"])[0], "pick chefmate_8_frypan_1");
+    let warnings = &doc["diagnostics"];
     let w = warnings
         .as_array()
         .unwrap()
@@ -199,6 +199,7 @@ fn without_the_model_compile_behaves_as_the_grammar_route_and_says_once_that_the
     // A compile the grammar resolves says nothing about the route.
     let out = compile("put the moka pot on the stove", KITCHEN3, Some(&empty));
     assert!(out.status.success());
-    assert!(!String::from_utf8_lossy(&out.stderr).contains("N0203"));
+    let c = codes(&json(&out.stdout)["diagnostics"]);
+    assert!(!c.contains(&"N0203".to_string()), "{c:?}");
     std::fs::remove_dir_all(&empty).unwrap();
 }

@@ -4,22 +4,24 @@
 //! default scene; else a path to a `.bddl` or `.nsv` file, relative to the working
 //! directory, as `--scene` takes it). Each output line, in input order, is exactly what `nsvlac
 //! compile --format json [--scene PATH] INSTRUCTION` prints on stdout, compacted to one
-//! line: the plan IR document, or `{"plan": null, "diagnostics": [...]}`. A line that is
-//! not such an object, or names a scene that does not load, gets the second form with the
-//! `E0001` (or the loader's) diagnostics. Each distinct scene is loaded and prepared once;
+//! line: an `nsvlac.compilation/1` document (`ok`, `diagnostics`, `plan`; the scene's
+//! warnings first, as `compile` reports them). A line that is not such an object, or names
+//! a scene that does not load, gets a failed document (`plan` null) with the `E0001` (or
+//! the loader's) diagnostics; its `ok` is false like every failed line's. Each distinct scene is loaded and prepared once;
 //! the lines are compiled on all cores (`nsvla_support::par::map` over contiguous chunks,
 //! one session per chunk), so the output does not depend on the number of threads. The
 //! declarations of a `.nsv` scene extend the vocabulary of the whole batch (as they would
 //! extend one session), which a batch of LIBERO or stdlib-only scenes never notices.
 //! Exit code: the worst of the lines (0 all compiled, 1 some line has errors, including a
 //! line whose scene file cannot be read: that is the line's fault, not the batch's), 2 when
-//! the batch file itself cannot be read.
+//! the batch file itself cannot be read (then the one line is that failed document).
 
-use super::{exit_for, fail, Exit};
-use nsvla_compiler::diag::{render, Code, Diagnostic, SourceId, Sources};
+use super::output::Document;
+use super::{exit_for, write_stdout, Compilation as Doc, Exit};
+use nsvla_compiler::diag::{Code, Diagnostic, SourceId, Sources};
 use nsvla_compiler::driver::{Compilation, PreparedScene, Session};
 use nsvla_compiler::scene::Scene;
-use serde_json::{json, Value};
+use serde_json::Value;
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -31,16 +33,21 @@ enum Line {
     Bad(Diagnostic),
 }
 
-/// A scene of the batch: loaded once, or the diagnostics of its failure.
+/// A scene of the batch: loaded once (with its warnings), or the diagnostics of its
+/// failure.
 enum Loaded {
-    Scene(Box<Scene>),
+    Scene(Box<Scene>, Vec<Diagnostic>),
     Failed(Vec<Diagnostic>),
 }
 
 pub fn run(path: &Path, jobs: usize) -> Exit {
     let text = match super::read_input(path) {
         Ok(t) => t,
-        Err(d) => return fail(d),
+        Err(d) => {
+            let (line, _) = failure(std::slice::from_ref(&d), &Sources::new());
+            write_stdout(format!("{line}\n").as_bytes());
+            return exit_for(std::slice::from_ref(&d));
+        }
     };
     let mut session = Session::new();
     let source = session
@@ -60,7 +67,7 @@ pub fn run(path: &Path, jobs: usize) -> Exit {
     let prepared: BTreeMap<&Option<String>, PreparedScene> = loaded
         .iter()
         .filter_map(|(k, l)| match l {
-            Loaded::Scene(s) => Some((k, session.prepare(s))),
+            Loaded::Scene(s, _) => Some((k, session.prepare(s))),
             Loaded::Failed(_) => None,
         })
         .collect();
@@ -83,7 +90,7 @@ pub fn run(path: &Path, jobs: usize) -> Exit {
         stdout.push('\n');
         exit = exit.max(e);
     }
-    print!("{stdout}");
+    write_stdout(stdout.as_bytes());
     exit
 }
 
@@ -97,8 +104,9 @@ fn one(
     match line {
         Line::Bad(d) => failure(std::slice::from_ref(d), &session.sources),
         Line::Compile(instruction, key) => match (prepared.get(key), loaded.get(key)) {
-            (Some(p), _) => {
-                let out = session.compile_in(instruction, p);
+            (Some(p), Some(Loaded::Scene(_, warnings))) => {
+                let mut out = session.compile_in(instruction, p);
+                out.diagnostics.splice(0..0, warnings.iter().cloned());
                 compiled(&out, &session.sources)
             }
             (None, Some(Loaded::Failed(diags))) => failure(diags, &session.sources),
@@ -113,19 +121,19 @@ fn compiled(out: &Compilation, sources: &Sources) -> (String, Exit) {
         Exit::Ok if out.plan.is_none() => Exit::InputErrors,
         e => e,
     };
-    match &out.plan {
-        Some(plan) => (serde_json::to_string(plan).unwrap_or_default(), exit),
-        None => (failure(&out.diagnostics, sources).0, exit),
-    }
+    let plan = out.plan.clone();
+    let doc = Document::new(exit == Exit::Ok, &out.diagnostics, sources, Doc { plan });
+    (serde_json::to_string(&doc).unwrap_or_default(), exit)
 }
 
+/// A failed line's document (`plan` null) and its exit code (never 0).
 fn failure(diags: &[Diagnostic], sources: &Sources) -> (String, Exit) {
-    let v = json!({"plan": null, "diagnostics": render::to_json(diags, sources)});
+    let doc = Document::<Doc>::failure(diags, sources);
     let exit = match line_exit(diags) {
         Exit::Ok => Exit::InputErrors,
         e => e,
     };
-    (v.to_string(), exit)
+    (serde_json::to_string(&doc).unwrap_or_default(), exit)
 }
 
 /// The exit code a line contributes: as `compile` would exit, except that an I/O error
@@ -140,11 +148,11 @@ fn line_exit(diags: &[Diagnostic]) -> Exit {
 /// A scene as `compile --scene` loads it (the default scene for `None`).
 fn load(session: &mut Session, key: Option<&str>) -> Loaded {
     let Some(key) = key else {
-        return Loaded::Scene(Box::new(session.default_scene()));
+        return Loaded::Scene(Box::new(session.default_scene()), Vec::new());
     };
     let (scene, diags) = session.load_scene(Path::new(key));
     match scene {
-        Some(s) if !nsvla_compiler::diag::has_errors(&diags) => Loaded::Scene(Box::new(s)),
+        Some(s) if !nsvla_compiler::diag::has_errors(&diags) => Loaded::Scene(Box::new(s), diags),
         _ => Loaded::Failed(diags),
     }
 }

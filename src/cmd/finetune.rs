@@ -2,9 +2,10 @@
 //! behaviour-cloned checkpoint: rollouts on a suite, H-GRPO on the pointer, AWR on the
 //! solver, KL-anchored to the BC policy; a checkpoint and a log line every iteration.
 
-use super::{eprint_diagnostics, fail, print_json, Exit, Format};
+use super::output::{Body, Document};
+use super::{eprint_diagnostics, fail, read_input, Exit, Format};
 use nsvla_compiler::diag::{Code, Diagnostic, Sources};
-use nsvla_runtime::learn::finetune::{self, plot, FinetuneConfig, FinetuneOptions};
+use nsvla_runtime::learn::finetune::{self, plot, FinetuneConfig, FinetuneOptions, FinetuneReport};
 use nsvla_runtime::learn::train;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -47,32 +48,40 @@ pub struct Args {
     /// Replace a run already in --out (without it, a new run there is refused)
     #[arg(long, conflicts_with = "resume")]
     pub force: bool,
-    /// Configuration as JSON (fields of `FinetuneConfig`; absent fields default)
+    /// Configuration as JSON (fields of `FinetuneConfig`; absent fields default); `-`
+    /// reads it from standard input
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Override the per-suite episode horizons (control steps)
     #[arg(long)]
     pub horizon: Option<u32>,
-    /// Parallel rollouts (results do not depend on it)
-    #[arg(long, default_value_t = 2)]
-    pub threads: usize,
+    /// Parallel rollouts (results do not depend on it; default: the available cores)
+    #[arg(long, alias = "threads", default_value_t = nsvla_support::par::default_jobs())]
+    pub jobs: usize,
     /// Write a PNG of SR and KL per iteration here
     #[arg(long)]
     pub plot: Option<PathBuf>,
     /// Other run directories drawn beside this one in --plot (e.g. the flat baseline)
     #[arg(long)]
     pub compare: Vec<PathBuf>,
+    /// Output format: text, or one `nsvlac.finetune/1` JSON document
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
 }
 
+/// `nsvlac.finetune/1`: a finished fine-tuning run.
+#[derive(serde::Serialize, schemars::JsonSchema, Default)]
+pub struct Finetuned {
+    pub report: Option<FinetuneReport>,
+}
+
+impl Body for Finetuned {
+    const KIND: &'static str = "finetune";
+    const ABOUT: &'static str = "`nsvlac finetune`: the run's log (one line per iteration: SR, rewards, KL to the BC policy, timings) and where the checkpoint is.";
+}
+
 fn read_config(path: &PathBuf) -> Result<FinetuneConfig, Diagnostic> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        Diagnostic::new(
-            Code::IoRead,
-            format!("cannot read `{}`: {e}", path.display()),
-        )
-    })?;
+    let text = read_input(path)?;
     serde_json::from_str(&text).map_err(|e| {
         Diagnostic::new(
             Code::TrainConfig,
@@ -86,6 +95,7 @@ fn read_config(path: &PathBuf) -> Result<FinetuneConfig, Diagnostic> {
 }
 
 pub fn run(args: Args) -> Exit {
+    let fail = |d: Diagnostic| fail::<Finetuned>(d, args.format);
     let mut cfg = match &args.config {
         Some(p) => match read_config(p) {
             Ok(c) => c,
@@ -129,26 +139,31 @@ pub fn run(args: Args) -> Exit {
     }
     let demos = match &args.demos {
         Some(dir) => match train::load_demos(dir) {
-            Ok((eps, warnings)) => {
-                eprint_diagnostics(&warnings, &Sources::new());
-                eps
-            }
+            Ok(x) => x,
             Err(d) => return fail(d),
         },
-        None => Vec::new(),
+        None => (Vec::new(), Vec::new()),
     };
+    let (demos, warnings) = demos;
+    if args.format == Format::Text {
+        eprint_diagnostics(&warnings, &Sources::new());
+    }
     let opts = FinetuneOptions {
         policy: args.policy.clone().unwrap_or_default(),
         out: args.out.clone(),
         resume: args.resume,
-        threads: args.threads.max(1),
+        threads: args.jobs.max(1),
         progress: std::io::stderr().is_terminal() && args.format == Format::Text,
         stop_after: None,
         force: args.force,
     };
     let report = match finetune::finetune(&tasks, &demos, &cfg, &opts) {
         Ok(r) => r,
-        Err(d) => return fail(d),
+        Err(d) => {
+            let mut diags = warnings;
+            diags.push(d);
+            return super::fail_with::<Finetuned>(&diags, &Sources::new(), args.format);
+        }
     };
     if let Some(png) = &args.plot {
         let mut runs = vec![(
@@ -166,7 +181,15 @@ pub fn run(args: Args) -> Exit {
         }
     }
     match args.format {
-        Format::Json => print_json(&report),
+        Format::Json => Document::new(
+            true,
+            &warnings,
+            &Sources::new(),
+            Finetuned {
+                report: Some(report),
+            },
+        )
+        .print(),
         Format::Text => {
             for l in &report.log {
                 println!(

@@ -122,7 +122,7 @@ impl FinetuneConfig {
 }
 
 /// One line of `finetune_log.jsonl`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct LogLine {
     pub iteration: usize,
     pub tasks: Vec<String>,
@@ -173,7 +173,7 @@ pub struct FinetuneOptions {
 }
 
 /// What a run returns.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
 pub struct FinetuneReport {
     pub format: &'static str,
     pub out: PathBuf,

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 pub const LOG_FILE: &str = "train_log.jsonl";
 
 /// One line of `train_log.jsonl`.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, schemars::JsonSchema)]
 pub struct LogLine {
     pub epoch: usize,
     pub solver_steps: u64,

@@ -82,7 +82,7 @@ pub struct TrainOptions {
 }
 
 /// A summary of a finished run.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
 pub struct TrainReport {
     pub out: PathBuf,
     pub variant: Variant,
