@@ -132,13 +132,14 @@ fn an_unknown_verb_the_route_is_sure_of_is_read_as_that_verb_class_with_a_warnin
         String::from_utf8_lossy(&out.stdout)
     );
     // The instruction's own step; the task file's goal adds the rest (W0401).
-    let s = steps(&json(&out.stdout));
+    let doc = json(&out.stdout);
+    let s = steps(&doc["plan"]);
     assert_eq!(
         s.first().map(String::as_str),
         Some("pick moka_pot_1"),
         "{s:?}"
     );
-    assert!(codes(&json(&out.stderr)).contains(&"W0203".to_string()));
+    assert!(codes(&doc["diagnostics"]).contains(&"W0203".to_string()));
 }
 
 #[test]
