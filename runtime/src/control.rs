@@ -23,4 +23,9 @@ pub trait Controller {
     fn act(&mut self, obs: &Observation) -> Decision;
     /// A short name for reports (`scripted`, `nsvla`, `flat`, ...).
     fn name(&self) -> &str;
+    /// Called every control step before [`Controller::act`] with, per plan step, whether
+    /// its terminal condition holds now (evaluated by the episode runner in the simulator).
+    /// Controllers ignore it, except for diagnostics such as the learned policy's oracle
+    /// pointer (`eval --oracle-pointer`), which advances on it instead of the classifier.
+    fn conditions(&mut self, _held: &[bool]) {}
 }

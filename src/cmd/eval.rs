@@ -2,8 +2,10 @@
 //! scripted expert, for reference) on a suite of LIBERO task files.
 
 use super::{fail, print_json, Exit, Format};
+use nsvla_compiler::diag::{Code, Diagnostic};
 use nsvla_runtime::learn::eval::{self, Agent, EvalConfig};
 use nsvla_runtime::policy::checkpoint;
+use nsvla_runtime::policy::controller::Execution;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -34,8 +36,48 @@ pub struct Args {
     /// Write a PNG plot of SR and PSCR here
     #[arg(long)]
     pub plot: Option<PathBuf>,
+    /// Advance the learned policy's pointer on each step's terminal condition (evaluated in
+    /// the simulator) instead of its classifier: splits failures between pointer and solver
+    #[arg(long, conflicts_with = "expert")]
+    pub oracle_pointer: bool,
+    /// Execution of the learned policy: control steps executed per decision (1..=H;
+    /// default H, the paper's open-loop chunks)
+    #[arg(long, conflicts_with = "expert")]
+    pub replan: Option<usize>,
+    /// Execution of the learned policy: temporal ensembling of the overlapping chunks
+    /// (ACT), the i-th oldest weighted exp(-M·i); `off` (the default) executes the newest
+    #[arg(long, conflicts_with = "expert", value_name = "M")]
+    pub ensemble: Option<String>,
+    /// Execution of the learned policy: control steps between pointer updates (0, the
+    /// default: at every decision)
+    #[arg(long, conflicts_with = "expert")]
+    pub pointer_every: Option<usize>,
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
+}
+
+/// The execution the flags ask for, from the paper's open loop over `h` steps.
+fn execution(args: &Args, h: usize) -> Result<Execution, Diagnostic> {
+    let mut e = Execution::open_loop(h);
+    if let Some(r) = args.replan {
+        e.replan_every = r.clamp(1, h.max(1));
+    }
+    if let Some(p) = args.pointer_every {
+        e.pointer_every = p;
+    }
+    match args.ensemble.as_deref() {
+        None | Some("off") => {}
+        Some(v) => match v.parse::<f32>() {
+            Ok(k) if k >= 0.0 && k.is_finite() => e.ensemble = Some(k),
+            _ => {
+                return Err(Diagnostic::new(
+                    Code::Usage,
+                    format!("`--ensemble {v}` is not a non-negative number or `off`"),
+                ))
+            }
+        },
+    }
+    Ok(e)
 }
 
 pub fn run(args: Args) -> Exit {
@@ -57,11 +99,20 @@ pub fn run(args: Args) -> Exit {
             t.plan.as_ref().err().cloned().unwrap_or_default()
         );
     }
+    let execution = match &agent {
+        Agent::Learned(p) => match execution(&args, p.config.arch.horizon) {
+            Ok(e) => Some(e),
+            Err(d) => return fail(d),
+        },
+        Agent::Expert => None,
+    };
     let cfg = EvalConfig {
         episodes: args.episodes.max(1),
         seed: args.seed,
         threads: args.threads.max(1),
         horizon: args.horizon,
+        oracle_pointer: args.oracle_pointer,
+        execution,
     };
     let report = eval::evaluate(&agent, &tasks, &cfg, std::io::stderr().is_terminal());
     match args.format {

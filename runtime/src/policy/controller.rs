@@ -1,7 +1,14 @@
 //! The learned-policy [`Controller`]: interprets a plan IR with the pointer classifier and
-//! the chunked solver. Every `H` control steps it takes one decision: encode the
-//! observation, update the pointer under the monotone mask (Eq. 5), and emit a chunk of `H`
-//! actions (Eq. 7) that is then executed open-loop.
+//! the chunked solver. At each decision it encodes the observation, updates the pointer
+//! under the monotone mask (Eq. 5) and emits a chunk of `H` actions (Eq. 7).
+//!
+//! How chunks become actions is the controller's [`Execution`]: the paper's open-loop
+//! chunks (`replan_every = H`), receding-horizon execution (a new decision every
+//! `replan_every` control steps, the rest of the chunk dropped), or ACT-style temporal
+//! ensembling of every chunk that covers the current step. The pointer is updated at most
+//! every `pointer_every` control steps. `with_oracle_pointer` replaces the classifier by
+//! the step's terminal condition (told by the episode runner): a diagnostic that splits
+//! failures between the pointer and the solver.
 
 use super::encode::Tokens;
 use super::features::{StepFeatures, Variant};
@@ -12,8 +19,45 @@ use crate::obs::{Action, Observation, ACTION_DIM};
 use nsvla_compiler::ir::Plan;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
 use std::collections::VecDeque;
 use std::sync::Arc;
+
+/// How decisions become actions. The default of a controller is the paper's open-loop
+/// execution ([`Execution::open_loop`]); `eval --replan/--ensemble/--pointer-every` try
+/// the others on a trained checkpoint.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Execution {
+    /// Control steps executed from each chunk before the next decision (clamped to
+    /// `1..=H`; `H` = the paper's open-loop chunks).
+    pub replan_every: usize,
+    /// Temporal ensembling (ACT): the action of a step is the mean of every chunk's action
+    /// for it, the `i`-th oldest chunk weighted `exp(-ensemble · i)`; `None`: the newest
+    /// chunk only.
+    pub ensemble: Option<f32>,
+    /// Control steps between pointer updates (0: at every decision).
+    pub pointer_every: usize,
+}
+
+impl Execution {
+    /// The paper's execution: one decision (pointer and chunk) every `H` steps, open loop.
+    pub fn open_loop(h: usize) -> Execution {
+        Execution {
+            replan_every: h,
+            ensemble: None,
+            pointer_every: 0,
+        }
+    }
+}
+
+/// Which signal moves the pointer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PointerSource {
+    /// The classifier g_φ (the policy).
+    Classifier,
+    /// The active step's terminal condition, evaluated in the simulator (a diagnostic).
+    Oracle,
+}
 
 /// One decision, for traces and reward shaping.
 #[derive(Clone, Debug, PartialEq)]
@@ -28,7 +72,17 @@ pub struct NsController {
     policy: Arc<Policy>,
     plan: Option<Plan>,
     pointer: PlanPointer,
-    queue: VecDeque<Action>,
+    execution: Execution,
+    source: PointerSource,
+    /// Control steps since the episode started.
+    t: usize,
+    /// Chunks still covering future steps: (first control step, actions), oldest first.
+    chunks: VecDeque<(usize, Vec<Action>)>,
+    /// Control step of the last decision and of the last pointer update.
+    last_decision: Option<usize>,
+    last_pointer: Option<usize>,
+    /// Whether each plan step's terminal condition holds (oracle pointer only).
+    held: Vec<bool>,
     /// Sample chunks from the Gaussian (for RL) instead of taking the mean.
     sampler: Option<ChaCha8Rng>,
     pub trace: Vec<DecisionRecord>,
@@ -37,17 +91,19 @@ pub struct NsController {
 
 impl NsController {
     pub fn new(policy: Arc<Policy>) -> Self {
-        let name = match policy.variant() {
-            Variant::NsVla => "nsvla",
-            Variant::Flat => "flat",
-            Variant::NoPrimCond => "no_prim_cond",
-        }
-        .to_string();
+        let name = policy.variant().as_str().to_string();
+        let execution = Execution::open_loop(policy.config.arch.horizon.max(1));
         NsController {
             policy,
             plan: None,
             pointer: PlanPointer::new(0),
-            queue: VecDeque::new(),
+            execution,
+            source: PointerSource::Classifier,
+            t: 0,
+            chunks: VecDeque::new(),
+            last_decision: None,
+            last_pointer: None,
+            held: Vec::new(),
             sampler: None,
             trace: Vec::new(),
             name,
@@ -58,8 +114,64 @@ impl NsController {
         self.sampler = Some(ChaCha8Rng::seed_from_u64(seed));
         self
     }
+    /// Execute with `execution` instead of the checkpoint's.
+    pub fn with_execution(mut self, execution: Execution) -> Self {
+        self.execution = execution;
+        self
+    }
+    /// Advance the pointer on the terminal conditions instead of the classifier.
+    pub fn with_oracle_pointer(mut self) -> Self {
+        self.source = PointerSource::Oracle;
+        self
+    }
     pub fn pointer(&self) -> usize {
         self.pointer.get()
+    }
+
+    fn horizon(&self) -> usize {
+        self.policy.config.arch.horizon.max(1)
+    }
+
+    /// Whether a decision is due at this control step.
+    fn decision_due(&self) -> bool {
+        let every = self.execution.replan_every.clamp(1, self.horizon());
+        self.last_decision.is_none_or(|d| self.t >= d + every)
+    }
+
+    fn pointer_due(&self) -> bool {
+        let every = self.execution.pointer_every;
+        every == 0 || self.last_pointer.is_none_or(|p| self.t >= p + every)
+    }
+
+    /// Updates the pointer (when due) and returns the record of this decision.
+    fn update_pointer(&mut self, tokens: &Tokens, obs: &Observation, steps: &[StepFeatures]) {
+        let policy = Arc::clone(&self.policy);
+        let mut logits = None;
+        let due = self.pointer_due();
+        if due {
+            self.last_pointer = Some(self.t);
+        }
+        let m = self.pointer.get();
+        let pstep = if !due || !policy.variant().uses_pointer() || !self.pointer.can_advance() {
+            self.pointer.update([1.0, 0.0])
+        } else if self.source == PointerSource::Oracle {
+            let done = self.held.get(m).copied().unwrap_or(false);
+            self.pointer
+                .update(if done { [0.0, 1.0] } else { [1.0, 0.0] })
+        } else {
+            match policy.pointer_logits(tokens, obs, &steps[m], steps.get(m + 1)) {
+                Ok(l) => {
+                    logits = Some(l);
+                    self.pointer.update(l)
+                }
+                Err(_) => self.pointer.update([1.0, 0.0]),
+            }
+        };
+        self.trace.push(DecisionRecord {
+            step: obs.step,
+            pointer: pstep,
+            logits,
+        });
     }
 
     fn decide(&mut self, obs: &Observation) -> Vec<Action> {
@@ -72,27 +184,9 @@ impl NsController {
             Some(p) if policy.variant() != Variant::Flat => f.plan_steps(p, &tokens, obs),
             _ => Vec::new(),
         };
-        let mut logits = None;
-        let pstep = if policy.variant().uses_pointer() && self.pointer.can_advance() {
-            let m = self.pointer.get();
-            match policy.pointer_logits(&tokens, obs, &steps[m], steps.get(m + 1)) {
-                Ok(l) => {
-                    logits = Some(l);
-                    self.pointer.update(l)
-                }
-                Err(_) => self.pointer.update([1.0, 0.0]),
-            }
-        } else {
-            self.pointer.update([1.0, 0.0])
-        };
-        self.trace.push(DecisionRecord {
-            step: obs.step,
-            pointer: pstep,
-            logits,
-        });
+        self.update_pointer(&tokens, obs, &steps);
         let m = self.pointer.get();
-        let chunk = policy.chunk_normalised(&tokens, obs, steps.get(m), m, self.pointer.len());
-        match chunk {
+        match policy.chunk_normalised(&tokens, obs, steps.get(m), m, self.pointer.len()) {
             Ok((mut mean, log_std)) => {
                 if let Some(rng) = &mut self.sampler {
                     sample_in_place(&mut mean, &log_std, rng);
@@ -101,8 +195,28 @@ impl NsController {
             }
             // A failed forward pass holds still (zero motion, gripper unchanged is not
             // knowable here, so keep it open) for one chunk rather than panicking.
-            Err(_) => vec![[0.0; ACTION_DIM]; policy.config.arch.horizon.max(1)],
+            Err(_) => vec![[0.0; ACTION_DIM]; self.horizon()],
         }
+    }
+
+    /// The action of the current step from the chunks that cover it.
+    fn current_action(&mut self) -> Action {
+        let t = self.t;
+        self.chunks.retain(|(start, a)| t < start + a.len());
+        let Some(k) = self.execution.ensemble else {
+            let (start, a) = self.chunks.back().expect("a decision was taken");
+            return a[t - start];
+        };
+        let covering: Vec<&Action> = self.chunks.iter().map(|(start, a)| &a[t - start]).collect();
+        let w: Vec<f32> = (0..covering.len()).map(|i| (-k * i as f32).exp()).collect();
+        let total: f32 = w.iter().sum();
+        let mut out = [0f32; ACTION_DIM];
+        for (a, wi) in covering.iter().zip(&w) {
+            for (o, v) in out.iter_mut().zip(a.iter()) {
+                *o += wi * v / total;
+            }
+        }
+        out
     }
 }
 
@@ -126,15 +240,24 @@ impl Controller for NsController {
             plan.steps.len()
         };
         self.pointer = PlanPointer::new(len);
-        self.queue.clear();
+        self.t = 0;
+        self.chunks.clear();
+        self.last_decision = None;
+        self.last_pointer = None;
+        self.held.clear();
         self.trace.clear();
     }
     fn act(&mut self, obs: &Observation) -> Decision {
-        if self.queue.is_empty() {
+        if self.decision_due() {
             let chunk = self.decide(obs);
-            self.queue.extend(chunk);
+            self.last_decision = Some(self.t);
+            if self.execution.ensemble.is_none() {
+                self.chunks.clear();
+            }
+            self.chunks.push_back((self.t, chunk));
         }
-        let action = self.queue.pop_front().unwrap_or([0.0; ACTION_DIM]);
+        let action = self.current_action();
+        self.t += 1;
         Decision {
             action,
             pointer: self.pointer.get(),
@@ -142,6 +265,10 @@ impl Controller for NsController {
     }
     fn name(&self) -> &str {
         &self.name
+    }
+    fn conditions(&mut self, held: &[bool]) {
+        self.held.clear();
+        self.held.extend_from_slice(held);
     }
 }
 
@@ -255,6 +382,46 @@ mod tests {
                 prop_assert_eq!(d.action, expected.pop_front().unwrap());
             }
             prop_assert!(c.trace.iter().all(|r| !r.pointer.boundary && r.logits.is_none()));
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+
+        /// Receding-horizon and ensembled execution keep Proposition 1: the pointer moves
+        /// at most one slot, only at pointer updates, never back.
+        #[test]
+        fn closed_loop_execution_keeps_the_pointer_monotone(seed in 0u64..1000, replan in 1usize..4, ensemble in prop::option::of(0.0f32..1.0), every in 0usize..7, vals in prop::collection::vec(-3.0f32..3.0, 19..40)) {
+            let mut plan = toy::plan();
+            plan.steps.push(plan.steps[0].clone());
+            let exec = Execution { replan_every: replan, ensemble, pointer_every: every };
+            let mut c = NsController::new(policy(seed)).with_execution(exec);
+            c.reset(&plan, &obs_from(&vals, 0));
+            let mut prev = 0;
+            for t in 0..40 {
+                let mut shifted = vals.clone();
+                shifted.rotate_left(t % vals.len());
+                let d = c.act(&obs_from(&shifted, t as u32));
+                prop_assert!(d.pointer >= prev && d.pointer - prev <= 1);
+                prop_assert!(d.action.iter().all(|a| a.is_finite() && a.abs() <= 1.0));
+                prev = d.pointer;
+            }
+            prop_assert!(c.trace.windows(2).all(|w| w[1].step > w[0].step));
+        }
+    }
+
+    #[test]
+    fn the_oracle_pointer_advances_exactly_when_the_condition_holds() {
+        let plan = toy::plan();
+        let p = policy(4);
+        let mut c = NsController::new(p).with_oracle_pointer();
+        let obs = toy::ToyWorld::new(5).observe();
+        c.reset(&plan, &obs);
+        for t in 0..9 {
+            c.conditions(&[t >= 4, false]);
+            let d = c.act(&obs);
+            // Decisions at 0, 3, 6: the condition holds from 4 on, so the pointer moves at 6.
+            assert_eq!(d.pointer, usize::from(t >= 6), "step {t}");
         }
     }
 

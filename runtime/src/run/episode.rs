@@ -8,6 +8,11 @@
 //! also if its condition's scene atoms hold at the end (`HandEmpty()` is not waited for: the
 //! episode stops the moment the goal holds, before the last release). PSCR (plan-stage
 //! completion rate) is the fraction of completed primitives.
+//!
+//! For diagnostics every primitive also records when the controller's pointer first
+//! reached it (`reached_at`) and when its condition first held whatever the pointer
+//! (`first_held`); the controller is told every step which conditions hold
+//! ([`Controller::conditions`]).
 
 use crate::control::{Controller, Decision};
 use crate::obs::{Action, Observation};
@@ -57,6 +62,12 @@ pub struct PrimitiveStatus {
     pub completed: bool,
     /// First control step at which the condition held with the pointer at or past it.
     pub completed_at: Option<u32>,
+    /// First control step at which the condition held, wherever the pointer was (0: in the
+    /// initial state).
+    pub first_held: Option<u32>,
+    /// First control step at which the controller's pointer was at or past this primitive
+    /// (the step the decision was taken at; 0 for the first primitive).
+    pub reached_at: Option<u32>,
 }
 
 #[derive(Clone, Debug, serde::Serialize)]
@@ -82,6 +93,26 @@ fn positive_effects(step: &nsvla_compiler::ir::Step) -> Vec<String> {
         .iter()
         .filter(|e| !e.trim_start().starts_with('!'))
         .map(|e| e.trim().to_string())
+        .collect()
+}
+
+/// Whether each primitive's (non-empty) condition holds in `world` at control step `step`;
+/// records the first step it did.
+fn conditions_held(
+    world: &World,
+    prims: &mut [(PrimitiveStatus, Vec<Atom>)],
+    step: u32,
+    holds_all: &dyn Fn(&World, &[Atom]) -> bool,
+) -> Vec<bool> {
+    prims
+        .iter_mut()
+        .map(|(status, atoms)| {
+            let h = !atoms.is_empty() && holds_all(world, atoms);
+            if h {
+                status.first_held.get_or_insert(step);
+            }
+            h
+        })
         .collect()
 }
 
@@ -156,6 +187,8 @@ pub fn run_episode(
                     unevaluated,
                     completed: false,
                     completed_at: None,
+                    first_held: None,
+                    reached_at: None,
                 },
                 atoms,
             )
@@ -181,9 +214,14 @@ pub fn run_episode(
     let mut error = None;
     let mut pointer = 0usize;
     let mut steps = 0u32;
+    let mut held = conditions_held(world, &mut prims, 0, &holds_all);
     while !success && steps < horizon {
+        controller.conditions(&held);
         let decision = controller.act(&obs);
         pointer = pointer.max(decision.pointer);
+        for (status, _) in prims.iter_mut().take(pointer + 1) {
+            status.reached_at.get_or_insert(steps);
+        }
         let executed = observer.execute(&obs, &decision);
         observer.record(&obs, &decision, &executed);
         if let Err(d) = world.step(&executed) {
@@ -193,12 +231,9 @@ pub fn run_episode(
         steps += 1;
         observer.after_step(world);
         obs = world.observe();
-        for (status, atoms) in prims.iter_mut() {
-            if !status.completed
-                && status.index <= pointer
-                && !atoms.is_empty()
-                && holds_all(world, atoms)
-            {
+        held = conditions_held(world, &mut prims, steps, &holds_all);
+        for ((status, _), &h) in prims.iter_mut().zip(&held) {
+            if !status.completed && status.index <= pointer && h {
                 status.completed = true;
                 status.completed_at = Some(steps);
             }

@@ -1,7 +1,8 @@
 //! Evaluation: run a controller (the learned policy, an ablation, or the scripted expert
 //! for reference) on every task of a suite directory, several episodes each, and report
 //! success rate (SR) per task and per suite, PSCR (plan-stage completion rate, computed by
-//! the episode runner from each primitive's terminal condition) and mean episode length.
+//! the episode runner from each primitive's terminal condition), mean episode length, and
+//! why each failed episode failed ([`diagnose`]).
 //!
 //! - Tasks: every `.bddl` file under the directory (sorted by path); the suite is the
 //!   file's parent directory name. Each task's instruction (its `(:language ...)`) is
@@ -10,8 +11,11 @@
 //! - Episodes: episode `j` of task `t` uses the world seed `fnv1a("eval", seed, t, j)`, so
 //!   results do not depend on the thread count or scheduling; episodes run on `threads`
 //!   worker threads (one candle thread each). Horizons are LIBERO's per-suite limits.
+//! - `oracle_pointer`: the learned policy's pointer advances on the active step's terminal
+//!   condition instead of the classifier, which splits failures between pointer and solver.
 //! - [`table`] renders the report as text, [`plot`] as a PNG.
 
+pub mod diagnose;
 mod plot;
 mod table;
 
@@ -20,16 +24,18 @@ pub use table::table;
 
 use crate::control::Controller;
 use crate::expert::ScriptedExpert;
-use crate::policy::controller::NsController;
+use crate::policy::controller::{Execution, NsController};
 use crate::policy::features::OpVocab;
 use crate::policy::Policy;
 use crate::run::episode::{horizon_for_suite, run_episode, NoObserver};
 use crate::run::tasks::TaskSpec;
 use crate::sim::{SimConfig, World};
+use diagnose::{Diagnosis, StepTrace};
 use nsvla_compiler::ir::Plan;
 use nsvla_compiler::scene::model::Scene;
 use nsvla_support::hash::fnv1a;
 use serde::Serialize;
+use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 
@@ -48,21 +54,41 @@ impl Agent {
             Agent::Expert => "scripted".into(),
         }
     }
-    fn controller(&self, scene: &Scene) -> Box<dyn Controller> {
+    fn controller(&self, scene: &Scene, cfg: &EvalConfig) -> Box<dyn Controller> {
         match self {
-            Agent::Learned(p) => Box::new(NsController::new(Arc::clone(p))),
+            Agent::Learned(p) => {
+                let mut c = NsController::new(Arc::clone(p));
+                if let Some(e) = &cfg.execution {
+                    c = c.with_execution(e.clone());
+                }
+                if cfg.oracle_pointer {
+                    c = c.with_oracle_pointer();
+                }
+                Box::new(c)
+            }
             Agent::Expert => Box::new(ScriptedExpert::new(scene)),
+        }
+    }
+    /// The pointer's stuck window in control steps (`w·H`, w = 3 decisions).
+    fn window(&self) -> u32 {
+        match self {
+            Agent::Learned(p) => 3 * p.config.arch.horizon as u32,
+            Agent::Expert => 24,
         }
     }
 }
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct EvalConfig {
     pub episodes: usize,
     pub seed: u64,
     pub threads: usize,
     /// Overrides the per-suite horizons (for quick checks).
     pub horizon: Option<u32>,
+    /// Advance the learned policy's pointer on the terminal conditions.
+    pub oracle_pointer: bool,
+    /// How the learned policy executes its chunks (`None`: the paper's open loop).
+    pub execution: Option<Execution>,
 }
 
 #[derive(Clone, Debug, Serialize, PartialEq)]
@@ -74,6 +100,9 @@ pub struct EpisodeOutcome {
     /// Primitives completed, in plan order.
     pub completed: Vec<bool>,
     pub error: Option<String>,
+    /// Per plan step: pointer arrival, first time its condition held, completion.
+    pub trace: Vec<StepTrace>,
+    pub diagnosis: Diagnosis,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -87,6 +116,10 @@ pub struct TaskResult {
     pub success_rate: f64,
     pub pscr: f64,
     pub mean_steps: f64,
+    /// Failed episodes by cause (`solver@pick`, `pointer_premature@pick`, ...).
+    pub causes: BTreeMap<String, usize>,
+    pub premature_advances: usize,
+    pub stuck_steps: usize,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -97,6 +130,7 @@ pub struct SuiteResult {
     pub success_rate: f64,
     pub pscr: f64,
     pub mean_steps: f64,
+    pub causes: BTreeMap<String, usize>,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -106,6 +140,9 @@ pub struct EvalReport {
     pub seed: u64,
     pub episodes_per_task: usize,
     pub threads: usize,
+    pub oracle_pointer: bool,
+    /// The execution settings used (learned policies).
+    pub execution: Option<Execution>,
     pub tasks: Vec<TaskResult>,
     pub suites: Vec<SuiteResult>,
     pub overall: SuiteResult,
@@ -119,22 +156,41 @@ pub fn episode_seed(seed: u64, task: &str, j: usize) -> u64 {
     fnv1a(format!("eval|{seed}|{task}|{j}").as_bytes())
 }
 
-fn run_one(agent: &Agent, spec: &TaskSpec, plan: &Plan, seed: u64, horizon: u32) -> EpisodeOutcome {
+fn not_run(seed: u64, steps: usize, why: String, cause: &str) -> EpisodeOutcome {
+    EpisodeOutcome {
+        seed,
+        success: false,
+        steps: 0,
+        pscr: 0.0,
+        completed: vec![false; steps],
+        error: Some(why),
+        trace: Vec::new(),
+        diagnosis: Diagnosis::not_run(cause),
+    }
+}
+
+fn run_one(
+    agent: &Agent,
+    spec: &TaskSpec,
+    plan: &Plan,
+    seed: u64,
+    horizon: u32,
+    cfg: &EvalConfig,
+) -> EpisodeOutcome {
     let mut world = match World::new(&spec.scene, seed, SimConfig::default()) {
         Ok(w) => w,
         Err(d) => {
-            return EpisodeOutcome {
-                seed,
-                success: false,
-                steps: 0,
-                pscr: 0.0,
-                completed: vec![false; plan.steps.len()],
-                error: Some(format!("{}: {}", d.code, d.message)),
-            }
+            let why = format!("{}: {}", d.code, d.message);
+            return not_run(seed, plan.steps.len(), why, "sim_error");
         }
     };
-    let mut ctrl = agent.controller(&spec.scene);
+    let mut ctrl = agent.controller(&spec.scene, cfg);
     let r = run_episode(&mut world, plan, ctrl.as_mut(), horizon, &mut NoObserver);
+    let trace = diagnose::trace(&r.primitives);
+    let mut diagnosis = diagnose::diagnose(&trace, r.success, r.steps, agent.window());
+    if r.error.is_some() && !r.success {
+        diagnosis.cause = "sim_error".into();
+    }
     EpisodeOutcome {
         seed,
         success: r.success,
@@ -142,7 +198,17 @@ fn run_one(agent: &Agent, spec: &TaskSpec, plan: &Plan, seed: u64, horizon: u32)
         pscr: r.pscr,
         completed: r.primitives.iter().map(|p| p.completed).collect(),
         error: r.error.map(|d| format!("{}: {}", d.code, d.message)),
+        trace,
+        diagnosis,
     }
+}
+
+fn causes<'a>(eps: impl Iterator<Item = &'a EpisodeOutcome>) -> BTreeMap<String, usize> {
+    let mut out = BTreeMap::new();
+    for e in eps.filter(|e| !e.success) {
+        *out.entry(e.diagnosis.key()).or_default() += 1;
+    }
+    out
 }
 
 fn summarise(name: &str, tasks: &[&TaskResult]) -> SuiteResult {
@@ -155,6 +221,7 @@ fn summarise(name: &str, tasks: &[&TaskResult]) -> SuiteResult {
         success_rate: eps.iter().filter(|e| e.success).count() as f64 / n,
         pscr: eps.iter().map(|e| e.pscr).sum::<f64>() / n,
         mean_steps: eps.iter().map(|e| e.steps as f64).sum::<f64>() / n,
+        causes: causes(eps.iter().copied()),
     }
 }
 
@@ -178,22 +245,18 @@ fn run_jobs(
         let spec = &tasks[t];
         let seed = episode_seed(cfg.seed, &format!("{}/{}", spec.suite, spec.task), j);
         let out = match &spec.plan {
-            Ok(plan) => run_one(
-                agent,
-                spec,
-                plan,
+            Ok(plan) => {
+                let horizon = cfg
+                    .horizon
+                    .unwrap_or_else(|| horizon_for_suite(&spec.suite));
+                run_one(agent, spec, plan, seed, horizon, cfg)
+            }
+            Err(e) => not_run(
                 seed,
-                cfg.horizon
-                    .unwrap_or_else(|| horizon_for_suite(&spec.suite)),
+                0,
+                format!("the instruction does not compile: {e}"),
+                "compile_error",
             ),
-            Err(e) => EpisodeOutcome {
-                seed,
-                success: false,
-                steps: 0,
-                pscr: 0.0,
-                completed: vec![],
-                error: Some(format!("the instruction does not compile: {e}")),
-            },
         };
         if out.success {
             successes.fetch_add(1, Ordering::SeqCst);
@@ -210,7 +273,6 @@ fn run_jobs(
     outcomes
 }
 
-/// A plan as `op(arg, ...)` lines.
 fn plan_text(plan: &Plan) -> Vec<String> {
     plan.steps
         .iter()
@@ -232,6 +294,12 @@ fn task_result(spec: &TaskSpec, episodes: Vec<EpisodeOutcome>) -> TaskResult {
         success_rate: episodes.iter().filter(|e| e.success).count() as f64 / n,
         pscr: episodes.iter().map(|e| e.pscr).sum::<f64>() / n,
         mean_steps: episodes.iter().map(|e| e.steps as f64).sum::<f64>() / n,
+        causes: causes(episodes.iter()),
+        premature_advances: episodes
+            .iter()
+            .map(|e| e.diagnosis.premature_advances)
+            .sum(),
+        stuck_steps: episodes.iter().map(|e| e.diagnosis.stuck_steps).sum(),
         episodes,
     }
 }
@@ -260,16 +328,25 @@ pub fn evaluate(agent: &Agent, tasks: &[TaskSpec], cfg: &EvalConfig, progress: b
         })
         .collect();
     let overall = summarise("all", &task_results.iter().collect::<Vec<_>>());
-    let unseen_primitives = match agent {
-        Agent::Learned(p) => unseen_ops(&p.config.vocab, tasks),
-        Agent::Expert => Vec::new(),
+    let (unseen_primitives, execution) = match agent {
+        Agent::Learned(p) => (
+            unseen_ops(&p.config.vocab, tasks),
+            Some(
+                cfg.execution
+                    .clone()
+                    .unwrap_or_else(|| Execution::open_loop(p.config.arch.horizon)),
+            ),
+        ),
+        Agent::Expert => (Vec::new(), None),
     };
     EvalReport {
-        format: "nsvla.eval/1",
+        format: "nsvla.eval/2",
         agent: agent.name(),
         seed: cfg.seed,
         episodes_per_task: cfg.episodes,
         threads: cfg.threads,
+        oracle_pointer: cfg.oracle_pointer,
+        execution,
         tasks: task_results,
         suites,
         overall,

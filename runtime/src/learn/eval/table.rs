@@ -1,5 +1,5 @@
-//! The evaluation report as a text table: SR, PSCR and length per task and per suite, and
-//! primitives never seen in training (W0957).
+//! The evaluation report as a text table: SR, PSCR and length per task and per suite, the
+//! failure causes per suite, and primitives never seen in training (W0957).
 
 use super::EvalReport;
 
@@ -43,6 +43,25 @@ pub fn table(r: &EvalReport) -> String {
             100.0 * x.pscr,
             x.mean_steps
         ));
+    }
+    for x in r.suites.iter().chain(std::iter::once(&r.overall)) {
+        if x.causes.is_empty() {
+            continue;
+        }
+        let list: Vec<String> = x.causes.iter().map(|(k, n)| format!("{k} {n}")).collect();
+        s.push_str(&format!("\nfailures {:<14} {}", x.suite, list.join(", ")));
+    }
+    s.push('\n');
+    if let Some(e) = &r.execution {
+        s.push_str(&format!(
+            "(execution: a decision every {} control steps, ensemble {}, pointer every {})\n",
+            e.replan_every,
+            e.ensemble.map_or("off".to_string(), |k| k.to_string()),
+            e.pointer_every
+        ));
+    }
+    if r.oracle_pointer {
+        s.push_str("(oracle pointer: the pointer advanced on the terminal conditions)\n");
     }
     if !r.unseen_primitives.is_empty() {
         s.push_str(&format!(
