@@ -3,12 +3,19 @@
 //! under the monotone mask (Eq. 5) and emits a chunk of `H` actions (Eq. 7).
 //!
 //! How chunks become actions is the controller's [`Execution`]: the paper's open-loop
-//! chunks (`replan_every = H`), receding-horizon execution (a new decision every
-//! `replan_every` control steps, the rest of the chunk dropped), or ACT-style temporal
-//! ensembling of every chunk that covers the current step. The pointer is updated at most
-//! every `pointer_every` control steps. `with_oracle_pointer` replaces the classifier by
-//! the step's terminal condition (told by the episode runner): a diagnostic that splits
-//! failures between the pointer and the solver.
+//! chunks (`replan_every = H`, the default), receding-horizon execution (a new decision
+//! every `replan_every` control steps, the rest of the chunk dropped), or ACT-style
+//! temporal ensembling of every chunk that covers the current step. The pointer is updated
+//! at most every `pointer_every` control steps. `with_oracle_pointer` replaces the
+//! classifier by the step's terminal condition (told by the episode runner): a diagnostic
+//! that splits failures between the pointer and the solver.
+//!
+//! Three sampling modes: the mean chunk and the argmax pointer (evaluation, the default);
+//! [`NsController::with_sampling`] (Gaussian noise on every dimension, argmax pointer);
+//! [`NsController::with_rl`] (the RL stage's collector: the pointer sampled from its masked
+//! {stay, advance} softmax at a temperature, the solver from its Gaussian with a clamped
+//! log-std and no noise on the gripper dimension, every decision recorded as an
+//! [`RlDecision`] with the rows and log-probabilities the update needs).
 
 use super::encode::Tokens;
 use super::features::{StepFeatures, Variant};
@@ -17,9 +24,9 @@ use super::Policy;
 use crate::control::{Controller, Decision};
 use crate::obs::{Action, Observation, ACTION_DIM};
 use nsvla_compiler::ir::Plan;
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 use std::sync::Arc;
 
@@ -68,6 +75,47 @@ pub struct DecisionRecord {
     pub logits: Option<[f32; 2]>,
 }
 
+/// How the RL stage samples decisions.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RlSampling {
+    pub seed: u64,
+    /// Temperature of the pointer's masked {stay, advance} softmax.
+    pub pointer_temperature: f32,
+    /// The solver's log-std is clamped to `[log_std_min, log_std_max]` when sampling.
+    pub log_std_min: f32,
+    pub log_std_max: f32,
+}
+
+/// The index of the gripper in an action: executed as decided, never perturbed.
+pub const GRIPPER_DIM: usize = ACTION_DIM - 1;
+
+/// One decision sampled in RL mode, with what the update needs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RlDecision {
+    pub step: u32,
+    pub pointer: PointerStep,
+    /// The standardised classifier row, when the pointer had a choice (`K(m)` has two
+    /// slots); `None` otherwise (no probability to learn).
+    pub cls_row: Option<Vec<f32>>,
+    /// `log π^h(decision)` under the sampling temperature (0 without a choice).
+    pub logp_pointer: f32,
+    /// The standardised solver row.
+    pub solver_row: Vec<f32>,
+    /// The sampled chunk in normalised action space (before the action box clip); the
+    /// gripper dimensions are the mean.
+    pub sample: Vec<f32>,
+    /// The clamped log-std the chunk was sampled with.
+    pub log_std: Vec<f32>,
+    /// `log π^l(sample)` over the non-gripper dimensions.
+    pub logp_chunk: f32,
+}
+
+struct RlState {
+    cfg: RlSampling,
+    rng: ChaCha8Rng,
+    trace: Vec<RlDecision>,
+}
+
 pub struct NsController {
     policy: Arc<Policy>,
     plan: Option<Plan>,
@@ -85,6 +133,7 @@ pub struct NsController {
     held: Vec<bool>,
     /// Sample chunks from the Gaussian (for RL) instead of taking the mean.
     sampler: Option<ChaCha8Rng>,
+    rl: Option<RlState>,
     pub trace: Vec<DecisionRecord>,
     name: String,
 }
@@ -105,6 +154,7 @@ impl NsController {
             last_pointer: None,
             held: Vec::new(),
             sampler: None,
+            rl: None,
             trace: Vec::new(),
             name,
         }
@@ -123,6 +173,22 @@ impl NsController {
     pub fn with_oracle_pointer(mut self) -> Self {
         self.source = PointerSource::Oracle;
         self
+    }
+    /// The RL stage's sampling mode (see the module docs); decisions are recorded.
+    pub fn with_rl(mut self, cfg: RlSampling) -> Self {
+        self.rl = Some(RlState {
+            cfg,
+            rng: ChaCha8Rng::seed_from_u64(cfg.seed),
+            trace: Vec::new(),
+        });
+        self
+    }
+    /// The decisions recorded in RL mode since the last reset, taken out.
+    pub fn take_rl_trace(&mut self) -> Vec<RlDecision> {
+        self.rl
+            .as_mut()
+            .map(|r| std::mem::take(&mut r.trace))
+            .unwrap_or_default()
     }
     pub fn pointer(&self) -> usize {
         self.pointer.get()
@@ -143,10 +209,19 @@ impl NsController {
         every == 0 || self.last_pointer.is_none_or(|p| self.t >= p + every)
     }
 
-    /// Updates the pointer (when due) and returns the record of this decision.
-    fn update_pointer(&mut self, tokens: &Tokens, obs: &Observation, steps: &[StepFeatures]) {
+    /// Updates the pointer (when due), records the decision, and returns the pointer step
+    /// with (in RL mode, where the classifier had a choice) its standardised row and the
+    /// log-probability of the sampled move.
+    fn update_pointer(
+        &mut self,
+        tokens: &Tokens,
+        obs: &Observation,
+        steps: &[StepFeatures],
+    ) -> (PointerStep, Option<Vec<f32>>, f32) {
         let policy = Arc::clone(&self.policy);
         let mut logits = None;
+        let mut cls_row = None;
+        let mut logp_pointer = 0f32;
         let due = self.pointer_due();
         if due {
             self.last_pointer = Some(self.t);
@@ -159,10 +234,23 @@ impl NsController {
             self.pointer
                 .update(if done { [0.0, 1.0] } else { [1.0, 0.0] })
         } else {
-            match policy.pointer_logits(tokens, obs, &steps[m], steps.get(m + 1)) {
+            let row = policy.classifier_input(tokens, obs, &steps[m], steps.get(m + 1));
+            match policy.logits_of_row(&row) {
                 Ok(l) => {
                     logits = Some(l);
-                    self.pointer.update(l)
+                    match &mut self.rl {
+                        // Sample from the masked softmax; the pointer still moves only
+                        // through `update`, fed the sampled one-hot.
+                        Some(rl) => {
+                            let p = advance_probability(l, rl.cfg.pointer_temperature);
+                            let advance = rl.rng.random_range(0.0f32..1.0) < p;
+                            logp_pointer = if advance { p.ln() } else { (1.0 - p).ln() };
+                            cls_row = Some(row);
+                            self.pointer
+                                .update(if advance { [0.0, 1.0] } else { [1.0, 0.0] })
+                        }
+                        None => self.pointer.update(l),
+                    }
                 }
                 Err(_) => self.pointer.update([1.0, 0.0]),
             }
@@ -172,6 +260,7 @@ impl NsController {
             pointer: pstep,
             logits,
         });
+        (pstep, cls_row, logp_pointer)
     }
 
     fn decide(&mut self, obs: &Observation) -> Vec<Action> {
@@ -184,11 +273,25 @@ impl NsController {
             Some(p) if policy.variant() != Variant::Flat => f.plan_steps(p, &tokens, obs),
             _ => Vec::new(),
         };
-        self.update_pointer(&tokens, obs, &steps);
+        let (pstep, cls_row, logp_pointer) = self.update_pointer(&tokens, obs, &steps);
         let m = self.pointer.get();
-        match policy.chunk_normalised(&tokens, obs, steps.get(m), m, self.pointer.len()) {
+        let row = policy.solver_input(&tokens, obs, steps.get(m), m, self.pointer.len());
+        match policy.chunk_of_row(&row) {
             Ok((mut mean, log_std)) => {
-                if let Some(rng) = &mut self.sampler {
+                if let Some(rl) = &mut self.rl {
+                    let (sample, ls, logp) = sample_chunk(&mean, &log_std, &rl.cfg, &mut rl.rng);
+                    rl.trace.push(RlDecision {
+                        step: obs.step,
+                        pointer: pstep,
+                        cls_row,
+                        logp_pointer,
+                        solver_row: row,
+                        sample: sample.clone(),
+                        log_std: ls,
+                        logp_chunk: logp,
+                    });
+                    mean = sample;
+                } else if let Some(rng) = &mut self.sampler {
                     sample_in_place(&mut mean, &log_std, rng);
                 }
                 policy.actions_from_normalised(&mean)
@@ -220,14 +323,58 @@ impl NsController {
     }
 }
 
+/// `P(advance)` of the masked {stay, advance} softmax at `temperature`.
+pub fn advance_probability(logits: [f32; 2], temperature: f32) -> f32 {
+    let t = temperature.max(1e-6);
+    let d = (logits[1] - logits[0]) / t;
+    if !d.is_finite() {
+        return if d > 0.0 { 1.0 } else { 0.0 };
+    }
+    // Kept away from 0 and 1 so that the recorded log-probability is finite.
+    (1.0 / (1.0 + (-d).exp())).clamp(1e-6, 1.0 - 1e-6)
+}
+
+/// One standard normal draw (Box-Muller on the ChaCha stream).
+fn standard_normal(rng: &mut ChaCha8Rng) -> f32 {
+    let u1: f32 = rng.random_range(f32::EPSILON..1.0);
+    let u2: f32 = rng.random_range(0.0..1.0);
+    (-2.0 * u1.ln()).sqrt() * (2.0 * std::f32::consts::PI * u2).cos()
+}
+
+/// Samples a chunk from `N(mean, exp(clamp(log_std))²)` with the gripper dimensions left
+/// at the mean; returns the sample, the clamped log-std and the log-density of the sample
+/// over the non-gripper dimensions.
+fn sample_chunk(
+    mean: &[f32],
+    log_std: &[f32],
+    cfg: &RlSampling,
+    rng: &mut ChaCha8Rng,
+) -> (Vec<f32>, Vec<f32>, f32) {
+    let half_log_2pi = 0.5 * (2.0 * std::f32::consts::PI).ln();
+    let mut sample = mean.to_vec();
+    let mut ls = Vec::with_capacity(mean.len());
+    let mut logp = 0f32;
+    for (i, v) in sample.iter_mut().enumerate() {
+        let l = log_std
+            .get(i)
+            .copied()
+            .unwrap_or(0.0)
+            .clamp(cfg.log_std_min, cfg.log_std_max);
+        ls.push(l);
+        if i % ACTION_DIM == GRIPPER_DIM {
+            continue;
+        }
+        let z = standard_normal(rng);
+        *v += l.exp() * z;
+        logp += -0.5 * z * z - l - half_log_2pi;
+    }
+    (sample, ls, logp)
+}
+
 /// Adds Gaussian noise `exp(log_std) * z` (Box-Muller on the ChaCha stream).
 pub fn sample_in_place(mean: &mut [f32], log_std: &[f32], rng: &mut ChaCha8Rng) {
-    use rand::Rng;
     for (i, v) in mean.iter_mut().enumerate() {
-        let u1: f32 = rng.random_range(f32::EPSILON..1.0);
-        let u2: f32 = rng.random_range(0.0..1.0);
-        let z = (-2.0 * u1.ln()).sqrt() * (2.0 * std::f32::consts::PI * u2).cos();
-        *v += log_std.get(i).copied().unwrap_or(0.0).exp() * z;
+        *v += log_std.get(i).copied().unwrap_or(0.0).exp() * standard_normal(rng);
     }
 }
 
@@ -246,6 +393,9 @@ impl Controller for NsController {
         self.last_pointer = None;
         self.held.clear();
         self.trace.clear();
+        if let Some(rl) = &mut self.rl {
+            rl.trace.clear();
+        }
     }
     fn act(&mut self, obs: &Observation) -> Decision {
         if self.decision_due() {
@@ -442,5 +592,52 @@ mod tests {
         let obs = toy::ToyWorld::new(5).observe();
         mean.reset(&toy::plan(), &obs);
         assert_ne!(mean.act(&obs).action, run(3));
+    }
+
+    #[test]
+    fn rl_mode_samples_the_pointer_and_the_solver_but_not_the_gripper() {
+        let p = policy(2);
+        let cfg = RlSampling {
+            seed: 9,
+            pointer_temperature: 1.0,
+            log_std_min: -2.0,
+            log_std_max: -1.0,
+        };
+        let run = || {
+            let mut c = NsController::new(p.clone()).with_rl(cfg);
+            let _ = toy::rollout(&mut c, 5, 24);
+            c.take_rl_trace()
+        };
+        let trace = run();
+        assert_eq!(trace, run(), "seeded");
+        assert!(!trace.is_empty());
+        for d in &trace {
+            let (mean, log_std) = p.chunk_of_row(&d.solver_row).unwrap();
+            let mut logp = 0f32;
+            for (i, (s, m)) in d.sample.iter().zip(&mean).enumerate() {
+                let l = log_std[i].clamp(-2.0, -1.0);
+                assert_eq!(d.log_std[i], l);
+                if i % ACTION_DIM == GRIPPER_DIM {
+                    assert_eq!(s, m, "the gripper is executed as decided");
+                } else {
+                    let z = (s - m) / l.exp();
+                    logp += -0.5 * z * z - l - 0.5 * (2.0 * std::f32::consts::PI).ln();
+                }
+            }
+            assert!((logp - d.logp_chunk).abs() < 1e-2 * logp.abs().max(1.0));
+            match &d.cls_row {
+                Some(row) => {
+                    let pa = advance_probability(p.logits_of_row(row).unwrap(), 1.0);
+                    let want = if d.pointer.boundary {
+                        pa.ln()
+                    } else {
+                        (1.0 - pa).ln()
+                    };
+                    assert!((want - d.logp_pointer).abs() < 1e-4);
+                }
+                None => assert_eq!(d.logp_pointer, 0.0),
+            }
+        }
+        assert!(trace.iter().any(|d| d.cls_row.is_some()));
     }
 }
