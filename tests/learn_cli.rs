@@ -176,6 +176,58 @@ fn demos_train_eval_and_run_end_to_end() {
     let e2 = json(&o2);
     assert_eq!(e["tasks"][0]["episodes"], e2["tasks"][0]["episodes"]);
 
+    // The diagnostics: every episode keeps its pointer trace and a cause; with the
+    // oracle pointer a failure is never the pointer's premature advance.
+    let o = nsvlac(&[
+        "eval",
+        "--suite",
+        TASK,
+        "--policy",
+        s(&ckpt),
+        "--episodes",
+        "2",
+        "--seed",
+        "5",
+        "--horizon",
+        "60",
+        "--oracle-pointer",
+        "--replan",
+        "2",
+        "--ensemble",
+        "0.5",
+        "--grip-close-above",
+        "0.5",
+        "--format",
+        "json",
+    ]);
+    assert!(
+        o.status.success(),
+        "eval --oracle-pointer failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let e = json(&o);
+    assert_eq!(e["format"], "nsvla.eval/2");
+    assert_eq!(e["oracle_pointer"], true);
+    assert_eq!(e["execution"]["replan_every"], 2);
+    assert_eq!(e["execution"]["grip_close_above"], 0.5);
+    for ep in e["tasks"][0]["episodes"].as_array().unwrap() {
+        assert_eq!(ep["trace"].as_array().unwrap().len(), 2, "{ep}");
+        let cause = ep["diagnosis"]["cause"].as_str().unwrap();
+        assert_ne!(cause, "pointer_premature", "{ep}");
+        assert_eq!(ep["success"] == true, cause == "success", "{ep}");
+    }
+    let o = nsvlac(&[
+        "eval",
+        "--suite",
+        TASK,
+        "--policy",
+        s(&ckpt),
+        "--ensemble",
+        "lots",
+    ]);
+    assert!(!o.status.success());
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("panicked"));
+
     let o = nsvlac(&[
         "run",
         "--scene",

@@ -52,6 +52,10 @@ pub struct Args {
     /// default: at every decision)
     #[arg(long, conflicts_with = "expert")]
     pub pointer_every: Option<usize>,
+    /// Execution of the learned policy: a gripper command above this value is executed as
+    /// fully closed (+1) instead of a partial finger target (default: as regressed)
+    #[arg(long, conflicts_with = "expert", value_name = "G")]
+    pub grip_close_above: Option<f32>,
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
 }
@@ -64,6 +68,15 @@ fn execution(args: &Args, h: usize) -> Result<Execution, Diagnostic> {
     }
     if let Some(p) = args.pointer_every {
         e.pointer_every = p;
+    }
+    if let Some(g) = args.grip_close_above {
+        if !(-1.0..=1.0).contains(&g) {
+            return Err(Diagnostic::new(
+                Code::Usage,
+                format!("`--grip-close-above {g}` is not in [-1, 1]"),
+            ));
+        }
+        e.grip_close_above = Some(g);
     }
     match args.ensemble.as_deref() {
         None | Some("off") => {}

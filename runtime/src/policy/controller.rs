@@ -44,6 +44,10 @@ pub struct Execution {
     pub ensemble: Option<f32>,
     /// Control steps between pointer updates (0: at every decision).
     pub pointer_every: usize,
+    /// A gripper command above this is executed as fully closed (+1): the expert closes
+    /// with +1 only, and a regressed value short of it is a partial finger target. `None`:
+    /// executed as regressed.
+    pub grip_close_above: Option<f32>,
 }
 
 impl Execution {
@@ -53,6 +57,7 @@ impl Execution {
             replan_every: h,
             ensemble: None,
             pointer_every: 0,
+            grip_close_above: None,
         }
     }
 }
@@ -406,7 +411,12 @@ impl Controller for NsController {
             }
             self.chunks.push_back((self.t, chunk));
         }
-        let action = self.current_action();
+        let mut action = self.current_action();
+        if let Some(th) = self.execution.grip_close_above {
+            if action[GRIPPER_DIM] > th {
+                action[GRIPPER_DIM] = 1.0;
+            }
+        }
         self.t += 1;
         Decision {
             action,
@@ -544,7 +554,7 @@ mod tests {
         fn closed_loop_execution_keeps_the_pointer_monotone(seed in 0u64..1000, replan in 1usize..4, ensemble in prop::option::of(0.0f32..1.0), every in 0usize..7, vals in prop::collection::vec(-3.0f32..3.0, 19..40)) {
             let mut plan = toy::plan();
             plan.steps.push(plan.steps[0].clone());
-            let exec = Execution { replan_every: replan, ensemble, pointer_every: every };
+            let exec = Execution { replan_every: replan, ensemble, pointer_every: every, grip_close_above: None };
             let mut c = NsController::new(policy(seed)).with_execution(exec);
             c.reset(&plan, &obs_from(&vals, 0));
             let mut prev = 0;
@@ -572,6 +582,34 @@ mod tests {
             let d = c.act(&obs);
             // Decisions at 0, 3, 6: the condition holds from 4 on, so the pointer moves at 6.
             assert_eq!(d.pointer, usize::from(t >= 6), "step {t}");
+        }
+    }
+
+    #[test]
+    fn a_gripper_command_above_the_threshold_is_executed_fully_closed() {
+        let p = policy(6);
+        let plan = toy::plan();
+        let snap = Execution {
+            grip_close_above: Some(0.0),
+            ..Execution::open_loop(3)
+        };
+        let mut plain = NsController::new(p.clone());
+        let mut snapped = NsController::new(p).with_execution(snap);
+        let obs = toy::ToyWorld::new(5).observe();
+        plain.reset(&plan, &obs);
+        snapped.reset(&plan, &obs);
+        for t in 0..12 {
+            let mut o = obs.clone();
+            o.step = t;
+            o.proprio.ee_pos[0] += 0.01 * t as f32;
+            let (a, b) = (plain.act(&o).action, snapped.act(&o).action);
+            assert_eq!(a[..GRIPPER_DIM], b[..GRIPPER_DIM]);
+            let want = if a[GRIPPER_DIM] > 0.0 {
+                1.0
+            } else {
+                a[GRIPPER_DIM]
+            };
+            assert_eq!(b[GRIPPER_DIM], want, "step {t}");
         }
     }
 

@@ -109,6 +109,15 @@ pub trait Encoder: Send + Sync {
     fn symbol(&self, symbol: &str) -> Vec<f32>;
 }
 
+/// The fixed embedding of `symbol`: uniform in `[-1, 1]`, drawn from a ChaCha8 stream seeded
+/// by `seed ^ fnv1a(symbol)`.
+pub fn hashed_symbol(seed: u64, symbol: &str) -> Vec<f32> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ fnv1a(symbol.as_bytes()));
+    (0..SYMBOL_DIM)
+        .map(|_| rng.random_range(-1.0f32..1.0))
+        .collect()
+}
+
 /// Width of the fixed symbol embeddings.
 pub const SYMBOL_DIM: usize = 16;
 /// Layout of an [`ObjectCentricEncoder`] token (see [`ObjectCentricEncoder`]).
@@ -224,10 +233,7 @@ impl Encoder for ObjectCentricEncoder {
         }
     }
     fn symbol(&self, symbol: &str) -> Vec<f32> {
-        let mut rng = ChaCha8Rng::seed_from_u64(self.seed ^ fnv1a(symbol.as_bytes()));
-        (0..SYMBOL_DIM)
-            .map(|_| rng.random_range(-1.0f32..1.0))
-            .collect()
+        hashed_symbol(self.seed, symbol)
     }
 }
 

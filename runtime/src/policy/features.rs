@@ -19,6 +19,44 @@ use serde::{Deserialize, Serialize};
 
 /// Width of the proprioceptive vector S_t: ee_pos 3, ee_quat 4, gripper 1, joints 7.
 pub const PROPRIO_DIM: usize = 3 + 4 + 1 + crate::obs::ARM_DOF;
+/// Width of the hand-only proprioceptive vector: ee height 1, ee_quat 4, gripper 1.
+pub const HAND_PROPRIO_DIM: usize = 1 + 4 + 1;
+
+/// Which proprioception S_t the networks see.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ProprioMode {
+    /// The hand's world position and orientation, the gripper opening and the 7 joint
+    /// angles (the first policies', and what older checkpoints read as).
+    #[default]
+    Full,
+    /// What does not change when the layout moves on the table: the hand's height and
+    /// orientation and the gripper opening.
+    Hand,
+}
+
+impl ProprioMode {
+    pub fn width(self) -> usize {
+        match self {
+            ProprioMode::Full => PROPRIO_DIM,
+            ProprioMode::Hand => HAND_PROPRIO_DIM,
+        }
+    }
+}
+
+/// S_t in `mode`.
+pub fn proprio_for(p: &Proprio, mode: ProprioMode) -> Vec<f32> {
+    let full = proprio_vec(p);
+    match mode {
+        ProprioMode::Full => full.to_vec(),
+        ProprioMode::Hand => {
+            let mut v = Vec::with_capacity(HAND_PROPRIO_DIM);
+            v.push(full[2]);
+            v.extend_from_slice(&full[3..8]);
+            v
+        }
+    }
+}
 
 /// Which policy is trained (the paper's model and the two ablations).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -83,6 +121,11 @@ pub struct ArchConfig {
     /// Whether the solver's context includes ψ̄ (the pooled scene and instruction) next to
     /// the selected tokens c_t.
     pub solver_pooled: bool,
+    /// Whether the solver decides the gripper with a binary head (see [`super::solver`]);
+    /// absent in older checkpoints, which read as `false`.
+    pub gripper_head: bool,
+    /// The proprioception S_t of both networks (absent in older checkpoints: `full`).
+    pub proprio: ProprioMode,
 }
 
 impl Default for ArchConfig {
@@ -99,6 +142,8 @@ impl Default for ArchConfig {
             solver_blocks: 2,
             cls_hidden: 256,
             solver_pooled: true,
+            gripper_head: false,
+            proprio: ProprioMode::Full,
         }
     }
 }
@@ -264,13 +309,13 @@ impl<'a> Featurizer<'a> {
 
     pub fn classifier_width(&self) -> usize {
         let (d, e, a, v) = (self.d(), self.e(), self.arch.max_args, self.vocab.len());
-        2 * d + PROPRIO_DIM + 2 * v + a * 2 * e + a * d
+        2 * d + self.arch.proprio.width() + 2 * v + a * 2 * e + a * d
     }
 
     /// Which classifier columns are standardised (continuous features).
     pub fn classifier_standardise(&self) -> Vec<bool> {
         let (d, e, a, v) = (self.d(), self.e(), self.arch.max_args, self.vocab.len());
-        let mut m = vec![true; 2 * d + PROPRIO_DIM];
+        let mut m = vec![true; 2 * d + self.arch.proprio.width()];
         m.extend(std::iter::repeat_n(false, 2 * v + a * 2 * e));
         m.extend(std::iter::repeat_n(true, a * d));
         m
@@ -291,7 +336,7 @@ impl<'a> Featurizer<'a> {
         };
         let sym = (0, sym_w);
         let ctx = (sym.1, sym.1 + ctx_w);
-        let proprio = (ctx.1, ctx.1 + PROPRIO_DIM);
+        let proprio = (ctx.1, ctx.1 + self.arch.proprio.width());
         let ptr = (proprio.1, proprio.1 + ptr_w);
         SolverLayout {
             sym,
@@ -419,7 +464,7 @@ impl<'a> Featurizer<'a> {
     ) -> Vec<f32> {
         let mut row = Vec::with_capacity(self.classifier_width());
         row.extend(tokens.pooled());
-        row.extend_from_slice(&proprio_vec(&obs.proprio));
+        row.extend(proprio_for(&obs.proprio, self.arch.proprio));
         self.onehot(&mut row, Some(cur.op));
         self.onehot(&mut row, next.map(|n| n.op));
         row.extend_from_slice(&cur.arg_symbols);
@@ -456,7 +501,7 @@ impl<'a> Featurizer<'a> {
         if self.arch.solver_pooled {
             row.extend(tokens.pooled());
         }
-        row.extend_from_slice(&proprio_vec(&obs.proprio));
+        row.extend(proprio_for(&obs.proprio, self.arch.proprio));
         if self.arch.variant == Variant::NoPrimCond {
             let slots = self.arch.max_plan;
             let start = row.len();

@@ -17,6 +17,7 @@ pub mod encode;
 pub mod features;
 pub mod nn;
 pub mod pointer;
+pub mod relative;
 pub mod solver;
 /// Test fixture only (a synthetic kinematic world), not part of the public API.
 #[cfg(test)]
@@ -66,11 +67,15 @@ pub struct EncoderConfig {
 }
 
 pub const OBJECT_CENTRIC: &str = "object-centric-state/v1";
+/// The layout-invariant encoder ([`relative::RelativeEncoder`]): entities relative to the
+/// hand, no world positions.
+pub const RELATIVE: &str = "object-centric-relative/v1";
 
 impl EncoderConfig {
     pub fn build(&self) -> Option<Box<dyn Encoder>> {
         match self.kind.as_str() {
             OBJECT_CENTRIC => Some(Box::new(ObjectCentricEncoder { seed: self.seed })),
+            RELATIVE => Some(Box::new(relative::RelativeEncoder { seed: self.seed })),
             _ => None,
         }
     }
@@ -131,6 +136,7 @@ impl Policy {
             a.d_embed,
             a.solver_hidden,
             a.solver_blocks,
+            a.gripper_head,
         )
         .map_err(err)?;
         let (vars, mut errors) = b.finish();
@@ -263,14 +269,31 @@ impl Policy {
         self.chunk_of_row(&self.solver_input(tokens, obs, step, m, plan_len))
     }
 
-    /// The mean chunk and the log-std of one standardised solver row.
+    /// The mean chunk and the log-std of one standardised solver row. With a gripper
+    /// head its decision is written into the mean's gripper dimensions: closed (+1) where
+    /// its logit is positive, otherwise the regressed opening, at most
+    /// [`GRIPPER_OPEN_MAX`].
     pub fn chunk_of_row(&self, row: &[f32]) -> candle_core::Result<(Vec<f32>, Vec<f32>)> {
         let x = Tensor::from_vec(row.to_vec(), (1, row.len()), &Device::Cpu)?;
         let d = self.solver.forward(&x)?;
-        Ok((
-            d.mean.flatten_all()?.to_vec1::<f32>()?,
-            d.log_std.to_vec1::<f32>()?,
-        ))
+        let mut mean = d.mean.flatten_all()?.to_vec1::<f32>()?;
+        if let Some(l) = &d.close_logits {
+            self.apply_gripper_decision(&mut mean, &l.flatten_all()?.to_vec1::<f32>()?);
+        }
+        Ok((mean, d.log_std.to_vec1::<f32>()?))
+    }
+
+    /// Sets the gripper dimension of each step of a normalised chunk from the head's
+    /// close logits (see [`Policy::chunk_of_row`]).
+    fn apply_gripper_decision(&self, mean: &mut [f32], close_logits: &[f32]) {
+        let g = ACTION_DIM - 1;
+        let stats = &self.config.action_stats;
+        let (m, s) = (stats.mean[g], stats.std[g]);
+        let closed = (1.0 - m) / s;
+        let open_max = (GRIPPER_OPEN_MAX - m) / s;
+        for (a, l) in mean.chunks_exact_mut(ACTION_DIM).zip(close_logits) {
+            a[g] = if *l > 0.0 { closed } else { a[g].min(open_max) };
+        }
     }
 
     /// The parameters whose names start with `prefix` (`classifier.`, `solver.`).
@@ -314,6 +337,10 @@ impl Policy {
             .collect()
     }
 }
+
+/// The largest gripper command taken from the regression when the gripper head says
+/// "open" (a regressed value near +1 would otherwise close it part of the way).
+pub const GRIPPER_OPEN_MAX: f32 = 0.5;
 
 impl Policy {
     /// A policy with freshly initialised weights and identity normalisation (for tests and

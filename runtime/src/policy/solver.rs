@@ -10,7 +10,13 @@
 //! e_t = W_u [onehot(u); arg symbols] + W_ψ [c_t; ψ̄_t] + W_S S_t (+ W_m ptr)   ∈ R^{d_e}
 //! h   = e_t + Σ_blocks  W2 GELU(W1 LN(h))                                     (residual MLP)
 //! μ   = W_o LN(h) ∈ R^{H·7},   log σ ∈ R^{H·7} (a free parameter)
+//! g   = W_g LN(h) ∈ R^H          (with a gripper head: logits of "close the gripper")
 //! ```
+//!
+//! The gripper head (`arch.gripper_head`) makes closing the gripper a binary decision,
+//! trained with a binary cross-entropy on the expert's commands (it closes with +1 only),
+//! so that a grasp is never executed with a half-closed finger target; the regressed
+//! gripper value then only gives the opening ([`super::Policy::chunk_of_row`]).
 //!
 //! An MLP rather than the paper's 4-layer causal transformer: with 1-40 demonstrations and a
 //! 2-core CPU budget, a ~0.7M-parameter MLP trains in minutes and decides in tens of µs;
@@ -27,6 +33,8 @@ pub struct ChunkDist {
     pub mean: Tensor,
     /// `(H·7)`.
     pub log_std: Tensor,
+    /// `(B, H)` logits of closing the gripper, with a gripper head.
+    pub close_logits: Option<Tensor>,
 }
 
 /// A chunked low-level policy over the solver rows.
@@ -54,6 +62,7 @@ pub struct MlpChunkSolver {
     ln_out: Ln,
     head: Lin,
     log_std: Tensor,
+    grip: Option<Lin>,
 }
 
 impl MlpChunkSolver {
@@ -64,6 +73,7 @@ impl MlpChunkSolver {
         d_embed: usize,
         hidden: usize,
         blocks: usize,
+        gripper_head: bool,
     ) -> Result<Self> {
         b.push("solver");
         let width = |r: (usize, usize)| r.1 - r.0;
@@ -92,6 +102,11 @@ impl MlpChunkSolver {
         let ln_out = Ln::new(b, "ln_out", d_embed)?;
         let head = Lin::new(b, "head", d_embed, horizon * ACTION_DIM, true)?;
         let log_std = b.param("log_std", &[horizon * ACTION_DIM], Init::Const(0.0))?;
+        let grip = if gripper_head {
+            Some(Lin::new(b, "grip", d_embed, horizon, true)?)
+        } else {
+            None
+        };
         b.pop();
         Ok(MlpChunkSolver {
             layout,
@@ -104,6 +119,7 @@ impl MlpChunkSolver {
             ln_out,
             head,
             log_std,
+            grip,
         })
     }
 
@@ -137,10 +153,13 @@ impl Solver for MlpChunkSolver {
                 .forward(&blk.fc1.forward(&blk.ln.forward(&h)?)?.gelu()?)?;
             h = (h + y)?;
         }
-        let mean = self.head.forward(&self.ln_out.forward(&h)?)?;
+        let z = self.ln_out.forward(&h)?;
+        let mean = self.head.forward(&z)?;
+        let close_logits = self.grip.as_ref().map(|g| g.forward(&z)).transpose()?;
         Ok(ChunkDist {
             mean,
             log_std: self.log_std.clone(),
+            close_logits,
         })
     }
 }
@@ -162,17 +181,18 @@ mod tests {
     #[test]
     fn emits_one_chunk_per_row() {
         let mut b = Builder::init(3);
-        let s = MlpChunkSolver::new(&mut b, layout(), 8, 16, 32, 2).unwrap();
+        let s = MlpChunkSolver::new(&mut b, layout(), 8, 16, 32, 2, true).unwrap();
         let x = Tensor::ones((5, 10), DType::F32, &Device::Cpu).unwrap();
         let d = s.forward(&x).unwrap();
         assert_eq!(d.mean.dims(), &[5, 8 * ACTION_DIM]);
         assert_eq!(d.log_std.dims(), &[8 * ACTION_DIM]);
+        assert_eq!(d.close_logits.unwrap().dims(), &[5, 8]);
     }
 
     #[test]
     fn the_symbolic_stream_reaches_the_output() {
         let mut b = Builder::init(3);
-        let s = MlpChunkSolver::new(&mut b, layout(), 2, 16, 32, 1).unwrap();
+        let s = MlpChunkSolver::new(&mut b, layout(), 2, 16, 32, 1, false).unwrap();
         let x0 = Tensor::zeros((1, 10), DType::F32, &Device::Cpu).unwrap();
         let mut v = vec![0f32; 10];
         v[1] = 1.0; // another primitive, same context and state

@@ -377,4 +377,90 @@ mod tests {
         assert_ne!(episode_seed(0, "a/b", 0), episode_seed(0, "a/b", 1));
         assert_ne!(episode_seed(0, "a/b", 0), episode_seed(1, "a/b", 0));
     }
+
+    fn task() -> Vec<TaskSpec> {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(
+            "../tests/libero/libero_spatial/pick_up_the_black_bowl_from_table_center_and_place_it_on_the_plate.bddl",
+        );
+        crate::run::tasks::load_suite(&path).unwrap()
+    }
+
+    fn untrained() -> Agent {
+        let arch = crate::policy::features::ArchConfig {
+            horizon: 4,
+            d_embed: 32,
+            solver_hidden: 32,
+            solver_blocks: 1,
+            cls_hidden: 16,
+            ..Default::default()
+        };
+        Agent::Learned(Arc::new(Policy::untrained(
+            arch,
+            OpVocab::new(["pick", "place_on"]),
+            7,
+        )))
+    }
+
+    #[test]
+    fn an_oracle_pointer_eval_attributes_a_failure_to_the_solver() {
+        let cfg = EvalConfig {
+            episodes: 2,
+            seed: 3,
+            threads: 2,
+            horizon: Some(24),
+            oracle_pointer: true,
+            execution: None,
+        };
+        let r = evaluate(&untrained(), &task(), &cfg, false);
+        assert!(r.oracle_pointer);
+        assert_eq!(r.format, "nsvla.eval/2");
+        let t = &r.tasks[0];
+        assert_eq!(t.episodes.len(), 2);
+        for e in &t.episodes {
+            // An untrained solver never grasps the bowl; the oracle keeps the pointer on
+            // the pick, so the failure is the solver's, on the pick.
+            assert!(!e.success);
+            assert_eq!(e.diagnosis.key(), "solver@pick", "{e:?}");
+            assert_eq!(e.trace.len(), 2);
+            assert_eq!(e.trace[0].reached_at, Some(0));
+            assert_eq!(e.trace[1].reached_at, None, "never advanced past the pick");
+            assert_eq!(e.diagnosis.premature_advances, 0);
+        }
+        assert_eq!(t.causes.get("solver@pick"), Some(&2));
+        assert_eq!(r.overall.causes, t.causes);
+    }
+
+    #[test]
+    fn a_classifier_that_leaves_an_unfinished_pick_is_blamed_on_the_pointer() {
+        // The same untrained policy with its own (random) classifier over a long enough
+        // horizon: wherever it advanced past the pick before holding, the cause is the
+        // pointer's, and the per-task tally counts exactly the failed episodes.
+        let cfg = EvalConfig {
+            episodes: 2,
+            seed: 3,
+            threads: 2,
+            horizon: Some(24),
+            oracle_pointer: false,
+            execution: Some(Execution {
+                replan_every: 2,
+                ensemble: Some(0.5),
+                pointer_every: 0,
+                grip_close_above: Some(0.5),
+            }),
+        };
+        let r = evaluate(&untrained(), &task(), &cfg, false);
+        let t = &r.tasks[0];
+        for e in &t.episodes {
+            let advanced = e.trace[1].reached_at.is_some();
+            let held = e.trace[0].completed_at.is_some();
+            if advanced && !held {
+                assert_eq!(e.diagnosis.key(), "pointer_premature@pick", "{e:?}");
+            } else if !advanced {
+                assert_eq!(e.diagnosis.key(), "solver@pick", "{e:?}");
+            }
+        }
+        let failed = t.episodes.iter().filter(|e| !e.success).count();
+        assert_eq!(t.causes.values().sum::<usize>(), failed);
+        assert_eq!(r.execution.as_ref().unwrap().replan_every, 2);
+    }
 }

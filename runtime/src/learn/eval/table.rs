@@ -54,10 +54,11 @@ pub fn table(r: &EvalReport) -> String {
     s.push('\n');
     if let Some(e) = &r.execution {
         s.push_str(&format!(
-            "(execution: a decision every {} control steps, ensemble {}, pointer every {})\n",
+            "(execution: a decision every {} control steps, ensemble {}, pointer every {}, gripper closed above {})\n",
             e.replan_every,
             e.ensemble.map_or("off".to_string(), |k| k.to_string()),
-            e.pointer_every
+            e.pointer_every,
+            e.grip_close_above.map_or("off".to_string(), |g| g.to_string())
         ));
     }
     if r.oracle_pointer {

@@ -46,6 +46,8 @@ pub struct TrainConfig {
     /// Standard deviation of Gaussian noise added to the standardised solver and
     /// classifier inputs during training (0 disables).
     pub input_noise: f64,
+    /// Weight of the gripper head's binary cross-entropy (with `arch.gripper_head`).
+    pub gripper_loss: f64,
 }
 
 impl Default for TrainConfig {
@@ -67,6 +69,7 @@ impl Default for TrainConfig {
             heldout_fraction: 0.1,
             std_loss: 0.1,
             input_noise: 0.0,
+            gripper_loss: 0.5,
         }
     }
 }
@@ -94,8 +97,11 @@ impl TrainConfig {
         }
         if !(self.input_noise >= 0.0 && self.input_noise.is_finite())
             || !(self.std_loss >= 0.0 && self.std_loss.is_finite())
+            || !(self.gripper_loss >= 0.0 && self.gripper_loss.is_finite())
         {
-            return bad("`input_noise` and `std_loss` must be finite and non-negative");
+            return bad(
+                "`input_noise`, `std_loss` and `gripper_loss` must be finite and non-negative",
+            );
         }
         if !(0.0..0.5).contains(&self.heldout_fraction) {
             return bad("`heldout_fraction` must be in [0, 0.5)");

@@ -41,6 +41,18 @@ pub struct Salts {
 pub struct SolverObjective<'a> {
     pub solver: &'a dyn Solver,
     pub std_loss: f64,
+    /// Weight of the gripper head's masked binary cross-entropy (with a gripper head:
+    /// the targets then carry `H` close labels after the chunk).
+    pub gripper_loss: f64,
+}
+
+/// Mean binary cross-entropy of `logits` against 0/1 `targets` over the entries where
+/// `mask` is 1 (softplus form, stable for any logit).
+pub fn masked_bce(logits: &Tensor, targets: &Tensor, mask: &Tensor) -> candle_core::Result<Tensor> {
+    let softplus = (logits.relu()? + (logits.abs()?.neg()?.exp()? + 1.0)?.log()?)?;
+    let per = (softplus - (targets * logits)?)?;
+    let denom = mask.sum_all()?.to_scalar::<f32>()?.max(1.0) as f64;
+    (per * mask)?.sum_all()? / denom
 }
 
 impl Objective for SolverObjective<'_> {
@@ -55,6 +67,19 @@ impl Objective for SolverObjective<'_> {
     }
     fn loss(&self, x: &Tensor, y: &Tensor, mask: &Tensor) -> candle_core::Result<(Tensor, Tensor)> {
         let dist = self.solver.forward(x)?;
+        let chunk = dist.mean.dim(1)?;
+        let bce = match &dist.close_logits {
+            Some(l) => {
+                let h = l.dim(1)?;
+                Some(masked_bce(
+                    l,
+                    &y.narrow(1, chunk, h)?,
+                    &mask.narrow(1, chunk, h)?,
+                )?)
+            }
+            None => None,
+        };
+        let (y, mask) = (&y.narrow(1, 0, chunk)?, &mask.narrow(1, 0, chunk)?);
         let denom = mask.sum_all()?.to_scalar::<f32>()?.max(1.0) as f64;
         let err = (&dist.mean - y)?;
         let l2 = ((err.sqr()? * mask)?.sum_all()? / denom)?;
@@ -62,7 +87,10 @@ impl Objective for SolverObjective<'_> {
             .sqr()?
             .broadcast_mul(&(&dist.log_std * -2.0)?.exp()?)?;
         let nll = (((z2 * 0.5)?.broadcast_add(&dist.log_std)? * mask)?.sum_all()? / denom)?;
-        let loss = (&l2 + (nll * self.std_loss)?)?;
+        let mut loss = (&l2 + (nll * self.std_loss)?)?;
+        if let Some(bce) = bce {
+            loss = (loss + (bce * self.gripper_loss)?)?;
+        }
         Ok((loss, l2))
     }
 }

@@ -79,7 +79,9 @@ impl Normalisation {
         }
     }
 
-    /// Takes the solver rows out of `rows`, standardised.
+    /// Takes the solver rows out of `rows`, standardised. Targets are `(N, H·7)` chunks,
+    /// followed by `H` gripper-close labels when the rows have them; the weights are the
+    /// matching masks.
     pub fn solver_examples(&self, rows: &mut Rows, h: usize) -> candle_core::Result<Examples> {
         let sw = self.solver.mean.len();
         self.solver.apply_rows(&mut rows.solver_x);
@@ -89,10 +91,28 @@ impl Normalisation {
             }
         }
         let len = rows.solver_x.len() / sw;
+        let chunk = h * ACTION_DIM;
+        let (targets, weights, width) = if rows.solver_close.is_empty() {
+            (
+                std::mem::take(&mut rows.solver_y),
+                std::mem::take(&mut rows.solver_mask),
+                chunk,
+            )
+        } else {
+            let join = |a: &[f32], b: &[f32]| -> Vec<f32> {
+                a.chunks_exact(chunk)
+                    .zip(b.chunks_exact(h))
+                    .flat_map(|(x, y)| x.iter().chain(y).copied())
+                    .collect()
+            };
+            let t = join(&rows.solver_y, &rows.solver_close);
+            let w = join(&rows.solver_mask, &rows.solver_close_mask);
+            (t, w, chunk + h)
+        };
         Ok(Examples {
             inputs: tensor2(std::mem::take(&mut rows.solver_x), sw)?,
-            targets: tensor2(std::mem::take(&mut rows.solver_y), h * ACTION_DIM)?,
-            weights: tensor2(std::mem::take(&mut rows.solver_mask), h * ACTION_DIM)?,
+            targets: tensor2(targets, width)?,
+            weights: tensor2(weights, width)?,
             len,
         })
     }

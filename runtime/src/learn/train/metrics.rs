@@ -17,8 +17,10 @@ pub fn solver_loss(policy: &Policy, data: &Examples) -> candle_core::Result<f64>
     while s < data.len {
         let len = 1024.min(data.len - s);
         let d = policy.solver.forward(&data.inputs.narrow(0, s, len)?)?;
-        let mask = data.weights.narrow(0, s, len)?;
-        sum += ((&d.mean - data.targets.narrow(0, s, len)?)?.sqr()? * &mask)?
+        let chunk = d.mean.dim(1)?;
+        let mask = data.weights.narrow(0, s, len)?.narrow(1, 0, chunk)?;
+        let y = data.targets.narrow(0, s, len)?.narrow(1, 0, chunk)?;
+        sum += ((&d.mean - y)?.sqr()? * &mask)?
             .sum_all()?
             .to_scalar::<f32>()? as f64;
         denom += mask.sum_all()?.to_scalar::<f32>()? as f64;

@@ -338,6 +338,7 @@ impl Run<'_> {
             let objective = SolverObjective {
                 solver: policy.solver.as_ref(),
                 std_loss: cfg.std_loss,
+                gripper_loss: cfg.gripper_loss,
             };
             let rs = run_epochs(&objective, opt_s, solver_data, cfg, epochs, total_s);
             (

@@ -8,6 +8,9 @@
 //!   `m` are `stay` (all of them by default, or only its last `w·H` with
 //!   `negatives = "window"`). [`class_weights`] makes every (primitive, label) pair weigh
 //!   the same in the loss.
+//! - **Gripper** (with `arch.gripper_head`): per chunk step, whether the expert commands
+//!   the gripper closed (above [`CLOSE_THRESHOLD`]; its "close" is +1); the regressed
+//!   gripper value is then only fit where it does not (the opening it commands).
 
 use super::config::{Negatives, TrainConfig};
 use super::split::{block_key, StepSelection};
@@ -16,6 +19,9 @@ use crate::obs::ACTION_DIM;
 use crate::policy::encode::Tokens;
 use crate::policy::features::{Featurizer, StepFeatures, Variant};
 use std::collections::BTreeMap;
+
+/// A gripper command above this closes the gripper (the expert's "close" is +1).
+pub const CLOSE_THRESHOLD: f32 = 0.75;
 
 /// Raw (unnormalised) rows.
 #[derive(Default)]
@@ -28,6 +34,10 @@ pub struct Rows {
     pub cls_y: Vec<u8>,
     /// Primitive index of the pointer context (for class weights).
     pub cls_op: Vec<usize>,
+    /// With a gripper head: per chunk step, 1 where the gripper is commanded closed, and
+    /// the mask of the steps inside the episode.
+    pub solver_close: Vec<f32>,
+    pub solver_close_mask: Vec<f32>,
 }
 
 impl Rows {
@@ -38,23 +48,29 @@ impl Rows {
         self.cls_x.extend(o.cls_x);
         self.cls_y.extend(o.cls_y);
         self.cls_op.extend(o.cls_op);
+        self.solver_close.extend(o.solver_close);
+        self.solver_close_mask.extend(o.solver_close_mask);
     }
 
-    /// Appends the chunk target of step `t`: the next `h` actions, masked past the end.
-    fn push_chunk_target(&mut self, steps: &[DemoStep], t: usize, h: usize) {
+    /// Appends the chunk target of step `t`: the next `h` actions, masked past the end
+    /// (the last action repeated), with the gripper labels when `gripper_head`.
+    fn push_chunk_target(&mut self, steps: &[DemoStep], t: usize, h: usize, gripper_head: bool) {
         for j in 0..h {
-            match steps.get(t + j) {
-                Some(n) => {
-                    self.solver_y.extend_from_slice(&n.action);
-                    self.solver_mask
-                        .extend(std::iter::repeat_n(1.0, ACTION_DIM));
-                }
-                None => {
-                    self.solver_y
-                        .extend_from_slice(&steps[steps.len() - 1].action);
-                    self.solver_mask
-                        .extend(std::iter::repeat_n(0.0, ACTION_DIM));
-                }
+            let (a, m) = match steps.get(t + j) {
+                Some(n) => (&n.action, 1.0),
+                None => (&steps[steps.len() - 1].action, 0.0),
+            };
+            self.solver_y.extend_from_slice(a);
+            self.solver_mask
+                .extend(std::iter::repeat_n(m, ACTION_DIM - 1));
+            if gripper_head {
+                // The regression only fits the opening; the head decides closing.
+                let close = a[ACTION_DIM - 1] > CLOSE_THRESHOLD;
+                self.solver_mask.push(if close { 0.0 } else { m });
+                self.solver_close.push(if close { 1.0 } else { 0.0 });
+                self.solver_close_mask.push(m);
+            } else {
+                self.solver_mask.push(m);
             }
         }
     }
@@ -109,7 +125,7 @@ pub fn episode_rows(
         let p = s.primitive;
         rows.solver_x
             .extend(f.solver_row(&tokens, &s.obs, steps.get(p), p, m_len));
-        rows.push_chunk_target(&ep.steps, t, h);
+        rows.push_chunk_target(&ep.steps, t, h, cfg.arch.gripper_head);
         if variant.uses_pointer() && m_len >= 2 {
             let at = WindowStep {
                 t,

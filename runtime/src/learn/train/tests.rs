@@ -325,3 +325,71 @@ fn held_out_blocks_reach_short_episodes_at_the_requested_rate() {
     let rate = held as f64 / total as f64;
     assert!((0.08..0.12).contains(&rate), "held-out rate {rate}");
 }
+
+#[test]
+fn the_gripper_head_learns_from_close_labels_and_the_regression_only_from_openings() {
+    let ep = ToyWorld::demo(3, 200);
+    let enc = crate::policy::encode::ObjectCentricEncoder::default();
+    let vocab = OpVocab::new(["pick", "place_on"]);
+    let mut cfg = tiny(Variant::NsVla, 1);
+    cfg.arch.gripper_head = true;
+    let f = Featurizer {
+        encoder: &enc,
+        arch: &cfg.arch,
+        vocab: &vocab,
+    };
+    let rows = episode_rows(&f, &cfg, &ep, StepSelection::All);
+    let h = cfg.arch.horizon;
+    assert_eq!(rows.solver_close.len(), ep.steps.len() * h);
+    let closed = |t: usize| ep.steps[t].action[ACTION_DIM - 1] > super::rows::CLOSE_THRESHOLD;
+    assert!((0..ep.steps.len()).any(closed) && !(0..ep.steps.len()).all(closed));
+    for t in 0..ep.steps.len() {
+        let j0 = t * h;
+        assert_eq!(rows.solver_close[j0], closed(t) as u8 as f32);
+        assert_eq!(rows.solver_close_mask[j0], 1.0);
+        assert_eq!(
+            rows.solver_mask[j0 * ACTION_DIM + ACTION_DIM - 1],
+            if closed(t) { 0.0 } else { 1.0 }
+        );
+        assert_eq!(rows.solver_mask[j0 * ACTION_DIM], 1.0);
+    }
+    // Without the head, no labels and the gripper is regressed everywhere.
+    cfg.arch.gripper_head = false;
+    let f = Featurizer {
+        encoder: &enc,
+        arch: &cfg.arch,
+        vocab: &vocab,
+    };
+    let rows = episode_rows(&f, &cfg, &ep, StepSelection::All);
+    assert!(rows.solver_close.is_empty());
+    assert_eq!(rows.solver_mask[ACTION_DIM - 1], 1.0);
+}
+
+#[test]
+fn a_policy_with_a_gripper_head_and_relative_inputs_trains_and_reloads() {
+    let dir = tmp("gripper-head");
+    let eps = demos(3);
+    let mut cfg = tiny(Variant::NsVla, 10);
+    cfg.shots = 3;
+    cfg.arch.gripper_head = true;
+    cfg.arch.proprio = crate::policy::features::ProprioMode::Hand;
+    cfg.encoder.kind = crate::policy::RELATIVE.into();
+    let r = train(&eps, &cfg, &opts(&dir)).unwrap();
+    assert!(r.last.as_ref().unwrap().train_solver_l2.is_finite());
+    let p = checkpoint::load(&dir).unwrap();
+    assert!(p.config.arch.gripper_head);
+    assert!(p.vars.keys().any(|k| k.starts_with("solver.grip")));
+    let mut c = NsController::new(Arc::new(p));
+    let mut w = ToyWorld::new(5);
+    c.reset(&toy::plan(), &w.observe());
+    for _ in 0..16 {
+        let a = c.act(&w.observe()).action;
+        let g = a[ACTION_DIM - 1];
+        assert!(
+            g == 1.0 || g <= crate::policy::GRIPPER_OPEN_MAX,
+            "the gripper is closed fully or opened, never half: {g}"
+        );
+        w.apply(&a);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
