@@ -19,6 +19,8 @@ fn nsvlac(args: &[&str]) -> Output {
         .args(args)
         .current_dir(repo())
         .env("NO_COLOR", "1")
+        // The grammar route only: the semantic route is tested in tests/semantic_route.rs.
+        .env("NSVLA_SEMANTIC", "off")
         .output()
         .expect("runs")
 }
@@ -86,10 +88,7 @@ fn the_json_report_lists_every_failing_line_with_what_was_expected_and_got() {
     assert_eq!(refused["outcome"], "refused");
     assert_eq!(refused["got"], serde_json::Value::Null);
     assert_eq!(refused["codes"], serde_json::json!(["E0102"]));
-    assert_eq!(
-        refused["instruction"],
-        "the bowl should be put on the plate"
-    );
+    assert_eq!(refused["instruction"], "the bowl and the plate please");
     let wrong = &fails[1];
     assert_eq!(wrong["outcome"], "wrong");
     assert_eq!(
@@ -114,7 +113,7 @@ fn failing_lines_are_listed_in_text_only_when_asked() {
     assert!(!quiet.contains("REFUSED"), "{quiet}");
     let loud = text(&nsvlac(&["devset", "--suite", MINI, "--failures"]).stdout);
     assert!(
-        loud.contains("REFUSED plate.refused [level 1] the bowl should be put on the plate"),
+        loud.contains("REFUSED plate.refused [level 1] the bowl and the plate please"),
         "{loud}"
     );
     assert!(
