@@ -2,6 +2,7 @@
 
 use super::split::block_is_heldout;
 use super::*;
+use crate::control::Controller;
 use crate::obs::ACTION_DIM;
 use crate::policy::checkpoint;
 use crate::policy::controller::NsController;
