@@ -3,9 +3,10 @@
 
 use super::output::{Body, Document};
 use super::{fail, Exit, Format};
-use nsvla_compiler::diag::{Diagnostic, Sources};
+use nsvla_compiler::diag::{Code, Diagnostic, Sources};
 use nsvla_runtime::learn::eval::{self, Agent, EvalConfig, EvalReport};
 use nsvla_runtime::policy::checkpoint;
+use nsvla_runtime::policy::controller::Execution;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -36,6 +37,26 @@ pub struct Args {
     /// Write a PNG plot of SR and PSCR here
     #[arg(long)]
     pub plot: Option<PathBuf>,
+    /// Advance the learned policy's pointer on each step's terminal condition (evaluated in
+    /// the simulator) instead of its classifier: splits failures between pointer and solver
+    #[arg(long, conflicts_with = "expert")]
+    pub oracle_pointer: bool,
+    /// Execution of the learned policy: control steps executed per decision (1..=H;
+    /// default H, the paper's open-loop chunks)
+    #[arg(long, conflicts_with = "expert")]
+    pub replan: Option<usize>,
+    /// Execution of the learned policy: temporal ensembling of the overlapping chunks
+    /// (ACT), the i-th oldest weighted exp(-M·i); `off` (the default) executes the newest
+    #[arg(long, conflicts_with = "expert", value_name = "M")]
+    pub ensemble: Option<String>,
+    /// Execution of the learned policy: control steps between pointer updates (0, the
+    /// default: at every decision)
+    #[arg(long, conflicts_with = "expert")]
+    pub pointer_every: Option<usize>,
+    /// Execution of the learned policy: a gripper command above this value is executed as
+    /// fully closed (+1) instead of a partial finger target (default: as regressed)
+    #[arg(long, conflicts_with = "expert", value_name = "G")]
+    pub grip_close_above: Option<f32>,
     /// Output format: the table, or one `nsvlac.eval/1` JSON document
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
@@ -51,6 +72,39 @@ impl Body for Evaluated {
     const KIND: &'static str = "eval";
     const ABOUT: &'static str =
         "`nsvlac eval`: success rate, PSCR and episode length per task, per suite and overall.";
+}
+
+/// The execution the flags ask for, from the paper's open loop over `h` steps.
+fn execution(args: &Args, h: usize) -> Result<Execution, Diagnostic> {
+    let mut e = Execution::open_loop(h);
+    if let Some(r) = args.replan {
+        e.replan_every = r.clamp(1, h.max(1));
+    }
+    if let Some(p) = args.pointer_every {
+        e.pointer_every = p;
+    }
+    if let Some(g) = args.grip_close_above {
+        if !(-1.0..=1.0).contains(&g) {
+            return Err(Diagnostic::new(
+                Code::Usage,
+                format!("`--grip-close-above {g}` is not in [-1, 1]"),
+            ));
+        }
+        e.grip_close_above = Some(g);
+    }
+    match args.ensemble.as_deref() {
+        None | Some("off") => {}
+        Some(v) => match v.parse::<f32>() {
+            Ok(k) if k >= 0.0 && k.is_finite() => e.ensemble = Some(k),
+            _ => {
+                return Err(Diagnostic::new(
+                    Code::Usage,
+                    format!("`--ensemble {v}` is not a non-negative number or `off`"),
+                ))
+            }
+        },
+    }
+    Ok(e)
 }
 
 pub fn run(args: Args) -> Exit {
@@ -75,12 +129,21 @@ pub fn run(args: Args) -> Exit {
             );
         }
     }
+    let execution = match &agent {
+        Agent::Learned(p) => match execution(&args, p.config.arch.horizon) {
+            Ok(e) => Some(e),
+            Err(d) => return fail::<Evaluated>(d, args.format),
+        },
+        Agent::Expert => None,
+    };
     let mut warnings: Vec<Diagnostic> = Vec::new();
     let cfg = EvalConfig {
         episodes: args.episodes.max(1),
         seed: args.seed,
         threads: args.jobs.max(1),
         horizon: args.horizon,
+        oracle_pointer: args.oracle_pointer,
+        execution,
     };
     let report = eval::evaluate(&agent, &tasks, &cfg, std::io::stderr().is_terminal());
     let mut exit = Exit::Ok;
