@@ -192,7 +192,9 @@ fn demos_train_eval_and_run_end_to_end() {
         "eval --oracle-pointer failed: {}",
         String::from_utf8_lossy(&o.stderr)
     );
-    let e = json(&o);
+    let doc = json(&o);
+    assert_eq!(doc["format"], "nsvlac.eval/1");
+    let e = doc["report"].clone();
     assert_eq!(e["format"], "nsvla.eval/2");
     assert_eq!(e["oracle_pointer"], true);
     assert_eq!(e["execution"]["replan_every"], 2);
