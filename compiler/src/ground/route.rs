@@ -120,13 +120,7 @@ impl<'a> World<'a> {
                 &d.span,
                 format!("grounded by the semantic route to `{}`", r.name),
             )
-            .with_note(format!(
-                "{}; accepted at a score of at least {:.2} and a lead of at least {:.2} ({})",
-                decision.explain(),
-                decision.thresholds.accept,
-                decision.thresholds.margin,
-                route.model()
-            ))
+            .with_note(decision.accepted_note(&route.model()))
             .with_help(format!(
                 "say `{}` to ground it by its words",
                 self.words_for(r)

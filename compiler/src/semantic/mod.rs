@@ -225,6 +225,16 @@ impl Decision {
         }
         s
     }
+
+    /// The note of an accepted decision: why, the bars it cleared, and the model.
+    pub fn accepted_note(&self, model: &str) -> String {
+        format!(
+            "{}; accepted at a score of at least {:.2} and a lead of at least {:.2} ({model})",
+            self.explain(),
+            self.thresholds.accept,
+            self.thresholds.margin,
+        )
+    }
 }
 
 impl Route {

@@ -169,13 +169,7 @@ pub fn verb_route(
             format!("assumed `{word}` means `{example}` (verb class `{class}`)"),
         )
         .at(source, span.clone(), "read by the semantic route")
-        .with_note(format!(
-            "{}; accepted at a score of at least {:.2} and a lead of at least {:.2} ({})",
-            decision.explain(),
-            decision.thresholds.accept,
-            decision.thresholds.margin,
-            route.model()
-        ))
+        .with_note(decision.accepted_note(&route.model()))
         .with_fix(source, span.clone(), example.clone(), "say");
         new_diags.insert(0, d);
     }
