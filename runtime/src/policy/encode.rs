@@ -34,6 +34,28 @@ pub struct Tokens {
 }
 
 impl Tokens {
+    /// Tokens from their rows, with every non-finite value zeroed: non-finite simulator
+    /// state must not reach the networks silently. Every encoder builds its tokens here.
+    pub fn new(
+        dim: usize,
+        mut data: Vec<f32>,
+        kinds: Vec<TokenKind>,
+        names: Vec<Option<String>>,
+        positions: Vec<Option<[f32; 3]>>,
+    ) -> Tokens {
+        for v in &mut data {
+            if !v.is_finite() {
+                *v = 0.0;
+            }
+        }
+        Tokens {
+            dim,
+            data,
+            kinds,
+            names,
+            positions,
+        }
+    }
     pub fn len(&self) -> usize {
         self.kinds.len()
     }
@@ -218,19 +240,7 @@ impl Encoder for ObjectCentricEncoder {
             names.push(None);
             positions.push(None);
         }
-        // Non-finite simulator state must not reach the networks silently.
-        for v in &mut data {
-            if !v.is_finite() {
-                *v = 0.0;
-            }
-        }
-        Tokens {
-            dim: TOKEN_DIM,
-            data,
-            kinds,
-            names,
-            positions,
-        }
+        Tokens::new(TOKEN_DIM, data, kinds, names, positions)
     }
     fn symbol(&self, symbol: &str) -> Vec<f32> {
         hashed_symbol(self.seed, symbol)

@@ -156,18 +156,7 @@ impl Encoder for RelativeEncoder {
             names.push(None);
             positions.push(None);
         }
-        for v in &mut data {
-            if !v.is_finite() {
-                *v = 0.0;
-            }
-        }
-        Tokens {
-            dim: REL_TOKEN_DIM,
-            data,
-            kinds,
-            names,
-            positions,
-        }
+        Tokens::new(REL_TOKEN_DIM, data, kinds, names, positions)
     }
     fn symbol(&self, symbol: &str) -> Vec<f32> {
         hashed_symbol(self.seed, symbol)
