@@ -67,11 +67,7 @@ impl<'a> World<'a> {
         resolve_rel: &mut RelResolver<'_, 'a>,
     ) -> Result<Matched, ()> {
         for reading in self.pseudo_partitive(d) {
-            let mut scratch = Reporter {
-                source: rep.source,
-                spans: rep.spans,
-                diags: Vec::new(),
-            };
+            let mut scratch = rep.scratch();
             if let Ok(m) = self.match_as_written(&reading, &mut scratch, resolve_rel) {
                 rep.diags.extend(scratch.diags);
                 return Ok(m);

@@ -60,11 +60,7 @@ impl<'a> Grounder<'a> {
     /// resolved through it says so in its evidence.
     pub(super) fn remember_context(&mut self, mentions: &[NounPhrase]) {
         for np in mentions {
-            let mut scratch = Reporter {
-                source: self.rep.source,
-                spans: self.rep.spans,
-                diags: Vec::new(),
-            };
+            let mut scratch = self.rep.scratch();
             let sets = rel_sets(&self.world, np, &mut scratch, &Discourse::default());
             if scratch.diags.iter().any(|d| d.severity != Severity::Note) {
                 continue;

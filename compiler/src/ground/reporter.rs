@@ -13,6 +13,15 @@ pub struct Reporter {
 }
 
 impl Reporter {
+    /// An empty reporter for the same source: for a reading that is tried and kept only
+    /// if it succeeds (its diagnostics are then moved into this one, or dropped).
+    pub fn scratch(&self) -> Reporter {
+        Reporter {
+            source: self.source,
+            spans: self.spans,
+            diags: Vec::new(),
+        }
+    }
     pub fn diag(
         &self,
         code: Code,

@@ -281,12 +281,8 @@ impl<'a> TreeBuilder<'a> {
     /// A complement of a stated goal's subject ("the bowl *next to the plate* should go on
     /// the plate"): a relative of the subject, not of the clause.
     fn subject_comp(&mut self, p: Pair<'_, Rule>, rc: &mut PendingClause) {
-        let rel = p.as_span().start();
-        let np = p
-            .into_inner()
-            .find(|c| c.as_rule() == Rule::cnp)
-            .map(|c| self.np(c));
-        let comp = self.complement(PendingComplement { rel, np });
+        let pending = self.pending_comp(p);
+        let comp = self.complement(pending);
         if let Some(subject) = rc.object.as_mut() {
             super::phrases::attach_to(subject, comp);
         }
@@ -309,12 +305,17 @@ impl<'a> TreeBuilder<'a> {
     }
 
     pub(super) fn comp(&mut self, p: Pair<'_, Rule>, rc: &mut PendingClause) {
-        // A complement starts with its relation token.
+        let c = self.pending_comp(p);
+        rc.comps.push(c);
+    }
+
+    /// A `comp` or `scomp` pair: its relation token (where it starts) and noun phrase.
+    fn pending_comp(&mut self, p: Pair<'_, Rule>) -> PendingComplement {
         let rel = p.as_span().start();
         let np = p
             .into_inner()
             .find(|c| c.as_rule() == Rule::cnp)
             .map(|c| self.np(c));
-        rc.comps.push(PendingComplement { rel, np });
+        PendingComplement { rel, np }
     }
 }
