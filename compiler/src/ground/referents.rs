@@ -10,8 +10,9 @@ use crate::scene::model::HOLDING;
 use crate::scene::{Atom, Scene};
 use crate::semantic::Route;
 use crate::vocab::Vocabulary;
+use foldhash::fast::FixedState;
 use std::borrow::Cow;
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::sync::Arc;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -46,6 +47,59 @@ impl Noun {
                 head: words,
             },
         }
+    }
+}
+
+/// The nouns and attribute words of a category or region declaration, as a referent of
+/// it gets them.
+#[derive(Clone, Debug, Default)]
+pub struct DeclaredWords {
+    pub nouns: Vec<Noun>,
+    pub attrs: BTreeSet<String>,
+}
+
+impl DeclaredWords {
+    fn of(nouns: &[String], attrs: &[String]) -> Self {
+        DeclaredWords {
+            nouns: nouns.iter().map(|n| Noun::new(n)).collect(),
+            attrs: attrs.iter().flat_map(|a| split_words(a)).collect(),
+        }
+    }
+}
+
+/// [`DeclaredWords`] of every category of a vocabulary and of its regions, computed once
+/// per vocabulary (in [`WordClasses::from_vocab`]) instead of once per scene. Looked up by
+/// name as `Vocabulary::category` and `Category::region` look up (the first of a name).
+#[derive(Clone, Debug, Default)]
+pub struct DeclWords {
+    categories: HashMap<String, (DeclaredWords, Vec<(String, DeclaredWords)>), FixedState>,
+}
+
+impl DeclWords {
+    pub fn of(vocab: &Vocabulary) -> Self {
+        let mut categories = HashMap::with_hasher(FixedState::default());
+        for c in &vocab.categories {
+            categories.entry(c.name.clone()).or_insert_with(|| {
+                let regions = c
+                    .regions
+                    .iter()
+                    .map(|r| (r.name.clone(), DeclaredWords::of(&r.nouns, &r.attrs)))
+                    .collect();
+                (DeclaredWords::of(&c.nouns, &c.attrs), regions)
+            });
+        }
+        DeclWords { categories }
+    }
+
+    /// The words of category `name`.
+    pub fn category(&self, name: &str) -> Option<&DeclaredWords> {
+        self.categories.get(name).map(|(w, _)| w)
+    }
+
+    /// The words of the region `local` that category `category` declares.
+    pub fn region(&self, category: &str, local: &str) -> Option<&DeclaredWords> {
+        let (_, regions) = self.categories.get(category)?;
+        regions.iter().find(|(n, _)| n == local).map(|(_, w)| w)
     }
 }
 
@@ -145,9 +199,8 @@ impl SceneIndex {
         let mut refs = Vec::new();
         for e in scene.entities() {
             let cat = vocab.category(&e.category);
-            let mut nouns: Vec<Noun> = cat
-                .map(|c| c.nouns.iter().map(|n| Noun::new(n)).collect())
-                .unwrap_or_default();
+            let declared = cat.and_then(|c| words.decls.category(&c.name));
+            let mut nouns: Vec<Noun> = declared.map(|d| d.nouns.clone()).unwrap_or_default();
             let cat_words = name_words(&e.category);
             if cat.is_none() {
                 // Unknown category: its last word is the head noun, the whole name a noun too.
@@ -158,9 +211,7 @@ impl SceneIndex {
                     nouns.push(Noun::new(last));
                 }
             }
-            let mut attrs: BTreeSet<String> = cat
-                .map(|c| c.attrs.iter().flat_map(|a| split_words(a)).collect())
-                .unwrap_or_default();
+            let mut attrs: BTreeSet<String> = declared.map(|d| d.attrs.clone()).unwrap_or_default();
             attrs.extend(cat_words.iter().cloned());
             attrs.extend(name_words(&e.name));
             // Held at the start (`Holding(e)` in the init): "the held block" fits it.
@@ -193,6 +244,7 @@ impl SceneIndex {
                 .entity(&r.target)
                 .and_then(|e| vocab.category(&e.category));
             let decl = owner_cat.and_then(|c| c.region(&r.local));
+            let declared = owner_cat.and_then(|c| words.decls.region(&c.name, &r.local));
             let local_words: Vec<String> = split_words(&r.local);
             let significant: BTreeSet<String> = local_words
                 .iter()
@@ -204,9 +256,7 @@ impl SceneIndex {
             } else {
                 RefKind::TableRegion
             };
-            let mut nouns: Vec<Noun> = decl
-                .map(|d| d.nouns.iter().map(|n| Noun::new(n)).collect())
-                .unwrap_or_default();
+            let mut nouns: Vec<Noun> = declared.map(|d| d.nouns.clone()).unwrap_or_default();
             if kind == RefKind::SubRegion && decl.is_none() {
                 let w: Vec<&str> = local_words
                     .iter()
@@ -217,9 +267,7 @@ impl SceneIndex {
                     nouns.push(Noun::new(&w.join(" ")));
                 }
             }
-            let mut attrs: BTreeSet<String> = decl
-                .map(|d| d.attrs.iter().flat_map(|a| split_words(a)).collect())
-                .unwrap_or_default();
+            let mut attrs: BTreeSet<String> = declared.map(|d| d.attrs.clone()).unwrap_or_default();
             if kind == RefKind::SubRegion {
                 attrs.extend(significant.iter().cloned());
             }

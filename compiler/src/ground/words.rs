@@ -2,6 +2,7 @@
 //! comparison, and the closed classes grounding reads from the vocabulary (colours,
 //! position words, generic head nouns).
 
+use super::referents::DeclWords;
 use crate::vocab::Vocabulary;
 use std::collections::BTreeSet;
 
@@ -219,6 +220,8 @@ pub struct WordClasses {
     /// Relation classes some category's region declares it is named by (`relation under`):
     /// said of an entity, they mean that region of it.
     pub region_relations: BTreeSet<String>,
+    /// The nouns and attributes of every category and region declaration.
+    pub decls: DeclWords,
 }
 
 impl WordClasses {
@@ -254,6 +257,7 @@ impl WordClasses {
                 .flat_map(|c| &c.regions)
                 .flat_map(|r| r.relations.iter().cloned())
                 .collect(),
+            decls: DeclWords::of(v),
         }
     }
     pub fn is_position(&self, w: &str) -> bool {

@@ -14,6 +14,8 @@ impl Vocabulary {
     /// the parameter's name, any other item a [`FrameItem::Word`] (`check_against`
     /// reports items that are neither).
     pub fn extend(&mut self, module: &Module) -> Vec<Diagnostic> {
+        // The lookup tables are rebuilt on the next lookup, over the extended lists.
+        self.positions = Default::default();
         let src = module.source;
         let mut out = Vec::new();
         let dup = |what: &str, name: &str, at: &DeclSite, first: &DeclSite| {

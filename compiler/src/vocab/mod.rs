@@ -12,7 +12,10 @@ mod extend;
 pub mod print;
 
 use crate::diag::{SourceId, Span};
+use foldhash::fast::FixedState;
 use serde::Serialize;
+use std::collections::HashMap;
+use std::sync::OnceLock;
 
 /// Where a declaration was written (for diagnostics and go-to-definition).
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize)]
@@ -260,21 +263,89 @@ pub struct Vocabulary {
     pub lexicon: Lexicon,
     /// Lexical knowledge of categories and verb classes (at most one per name and kind).
     pub knowledge: Vec<Knowledge>,
+    /// Where each name is in `primitives`, `categories` and `types` (a lookup cache).
+    #[serde(skip)]
+    pub(crate) positions: Positions,
+}
+
+/// Positions by name in the vocabulary's lists, built on the first lookup: names are unique
+/// in each list ([`Vocabulary::extend`] refuses a second declaration), so a name's position
+/// is the one a search from the front finds. A cache, not part of the vocabulary's value
+/// (equality ignores it). Invariant: a lookup answers as a search from the front would,
+/// however the public lists were changed since: a hit is checked against the list, and a
+/// miss is trusted only while the list has the length the table was built for.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Positions {
+    primitives: OnceLock<NameTable>,
+    categories: OnceLock<NameTable>,
+    types: OnceLock<NameTable>,
+}
+
+impl PartialEq for Positions {
+    fn eq(&self, _: &Positions) -> bool {
+        true
+    }
+}
+
+#[derive(Clone, Debug)]
+struct NameTable {
+    len: usize,
+    at: HashMap<String, usize, FixedState>,
+}
+
+impl NameTable {
+    fn find<'v, T>(
+        cell: &OnceLock<NameTable>,
+        list: &'v [T],
+        name_of: impl Fn(&T) -> &str,
+        name: &str,
+    ) -> Option<&'v T> {
+        let table = cell.get_or_init(|| {
+            let mut at = HashMap::with_capacity_and_hasher(list.len(), FixedState::default());
+            for (i, x) in list.iter().enumerate() {
+                at.entry(name_of(x).to_string()).or_insert(i);
+            }
+            NameTable {
+                len: list.len(),
+                at,
+            }
+        });
+        match table.at.get(name).and_then(|&i| list.get(i)) {
+            Some(x) if name_of(x) == name => Some(x),
+            None if table.len == list.len() => None,
+            _ => list.iter().find(|x| name_of(*x) == name),
+        }
+    }
 }
 
 impl Vocabulary {
     pub fn primitive(&self, name: &str) -> Option<&Primitive> {
-        self.primitives.iter().find(|p| p.name == name)
+        NameTable::find(
+            &self.positions.primitives,
+            &self.primitives,
+            |p| p.name.as_str(),
+            name,
+        )
     }
     pub fn category(&self, name: &str) -> Option<&Category> {
-        self.categories.iter().find(|c| c.name == name)
+        NameTable::find(
+            &self.positions.categories,
+            &self.categories,
+            |c| c.name.as_str(),
+            name,
+        )
     }
     /// The lexical knowledge of a category or verb class, if any.
     pub fn knowledge(&self, of: KnowledgeOf, name: &str) -> Option<&Knowledge> {
         self.knowledge.iter().find(|k| k.of == of && k.name == name)
     }
     pub fn type_decl(&self, name: &str) -> Option<&TypeDecl> {
-        self.types.iter().find(|t| t.name == name)
+        NameTable::find(
+            &self.positions.types,
+            &self.types,
+            |t| t.name.as_str(),
+            name,
+        )
     }
     /// True if type `sub` is `sup` or one of its (transitive) subtypes.
     pub fn is_subtype(&self, sub: &str, sup: &str) -> bool {
