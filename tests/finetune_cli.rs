@@ -1,7 +1,8 @@
 //! `nsvlac finetune` through the real binary on one LIBERO task with a tiny untrained
 //! network (the machinery, not the policy's quality, is tested): the JSON report, the
-//! checkpoint files and the plot, `eval` of the result, `--resume` with more iterations,
-//! and the diagnostics of a bad configuration and a missing policy.
+//! checkpoint files and the plot, `eval` of the result, `--resume` with more iterations (to
+//! the same bytes as an uninterrupted run), and the diagnostics of a bad configuration and a
+//! missing policy.
 
 mod common;
 
@@ -103,6 +104,33 @@ fn a_policy_is_fine_tuned_evaluated_and_resumed_through_the_cli() {
         !out.join("rl-0001.safetensors").exists(),
         "the old state is removed"
     );
+    // The resumed run ends where an uninterrupted two-iteration run does, byte for byte
+    // (weights, optimiser, prototypes, baselines, sampler state) and line for line in the
+    // log except its wall times.
+    let whole = root.join("whole");
+    let whole_s = whole.to_str().unwrap();
+    let o = run(&[
+        "--policy", bc_s, "--out", whole_s, "--group", "2", "--iters", "2",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    for f in ["model.safetensors", "rl-0002.safetensors", "config.json"] {
+        let (a, b) = (std::fs::read(out.join(f)), std::fs::read(whole.join(f)));
+        assert!(a.unwrap() == b.unwrap(), "{f} of the resumed run differs");
+    }
+    let timeless = |dir: &std::path::Path| -> Vec<serde_json::Value> {
+        let log = std::fs::read_to_string(dir.join("finetune_log.jsonl")).unwrap();
+        log.lines()
+            .map(|l| {
+                let mut v: serde_json::Value = serde_json::from_str(l).unwrap();
+                for k in ["collect_s", "update_s", "wall_s", "rollout_s"] {
+                    v.as_object_mut().unwrap().remove(k);
+                }
+                v
+            })
+            .collect()
+    };
+    assert_eq!(timeless(&out), timeless(&whole));
+    assert_eq!(timeless(&whole).len(), 2);
 
     // A group of one has no group-relative advantage: a configuration error (exit 1).
     let other = root.join("other");
