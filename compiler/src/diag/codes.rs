@@ -124,6 +124,9 @@ codes! {
     GroundRelation = ("E0205", Error, "a relation in a description cannot be evaluated in this scene");
     /// Two arguments of one step are plural: it is not clear how to distribute the step.
     GroundTwoPlurals = ("E0206", Error, "more than one argument of a step refers to several things");
+    /// The last noun of a phrase is not what a candidate is: "the butter knife" is a knife,
+    /// not the butter its modifier names.
+    GroundForeignHead = ("E0207", Error, "the head noun of a noun phrase names nothing in the scene");
     /// A word of a noun phrase describes none of the candidates and was ignored.
     GroundIgnoredWord = ("W0201", Warning, "a word of a noun phrase does not describe the thing it grounds to");
     /// A category unknown to stdlib was grounded by the words of its own name.

@@ -17,6 +17,12 @@ pub struct WordFit {
     pub unexplained: Vec<usize>,
     /// Colours of the referent the description did not mention (when it mentions any).
     pub colour_extra: usize,
+    /// The index of the phrase's last word when it is an unexplained noun after the noun
+    /// that matched, and a noun that heads some category ("knife" in "butter knife", a
+    /// stdlib category): English compounds are headed on the right, so the phrase names a
+    /// kind of that last word, and the referent does not fit. A word no category is named
+    /// by ("closest", "instead") stays an ignored word (`W0201`).
+    pub foreign_head: Option<usize>,
 }
 
 impl WordFit {
@@ -30,6 +36,7 @@ impl WordFit {
             spatial: vec![],
             unexplained: vec![],
             colour_extra: 0,
+            foreign_head: None,
         }
     }
     pub(super) fn key(&self) -> (usize, usize, usize) {
@@ -112,6 +119,7 @@ impl<'a> World<'a> {
             spatial: vec![],
             unexplained: vec![],
             colour_extra: 0,
+            foreign_head: None,
         };
         let mut mentioned: Vec<&str> = Vec::new();
         for (i, w) in hay.iter().enumerate() {
@@ -131,6 +139,15 @@ impl<'a> World<'a> {
             } else {
                 fit.unexplained.push(i);
             }
+        }
+        let last = hay.len().saturating_sub(1);
+        if fit.unexplained.last() == Some(&last)
+            && fit.noun.iter().all(|&n| n < last)
+            && !self.words.generic.contains(hay[last])
+            && !self.words.is_package(hay[last])
+            && self.words.is_category_head(hay[last])
+        {
+            fit.foreign_head = Some(last);
         }
         if !mentioned.is_empty() {
             fit.colour_extra = r

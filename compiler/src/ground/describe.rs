@@ -128,8 +128,22 @@ impl<'a> World<'a> {
     ) -> Result<Matched, ()> {
         let ws = split_of(d);
         let rel_sets = self.resolve_relatives(d, &ws, rep, resolve_rel)?;
-        // 1. Words, tier 1 (objects, fixtures, sub-regions).
-        let mut cands = self.word_candidates(&ws);
+        // 1. Words, tier 1 (objects, fixtures, sub-regions). A referent named only by a
+        // modifier of the phrase's head ("butter" in "the butter knife") does not fit.
+        let (mut cands, foreign): (Vec<Candidate>, Vec<Candidate>) = self
+            .word_candidates(&ws)
+            .into_iter()
+            .partition(|c| c.fit.foreign_head.is_none());
+        if cands.is_empty() && !foreign.is_empty() && ws.of_tail.is_empty() {
+            if let Some(places) = self.match_places(&ws, &rel_sets) {
+                return Ok(Matched {
+                    cands: places,
+                    set_aside: vec![],
+                });
+            }
+            self.report_foreign_head(rep, d, &ws, &foreign);
+            return Err(());
+        }
         let word_fitting = cands.len();
         // 2. Relatives.
         for (rel, sets, span, _) in &rel_sets {
@@ -440,7 +454,8 @@ impl<'a> World<'a> {
                     Some(p) => {
                         matched.insert(p.clone());
                     }
-                    None if contains_word(&target_nouns, t) => {}
+                    None if contains_word(&target_nouns, t)
+                        || self.words.place_nouns.contains(t) => {}
                     None => continue 'regions,
                 }
             }
@@ -597,6 +612,66 @@ impl<'a> World<'a> {
         dg = dg.with_help(format!("the scene has: {}", things.join(", ")));
         if let Some(r) = rejected {
             dg = self.suggest_from_route(rep, d, r, dg);
+        }
+        rep.push(dg);
+    }
+
+    /// `E0207`: the phrase's head noun is nothing in the scene; the referents its modifiers
+    /// name are offered as fixes ("the butter knife" -> "the butter").
+    fn report_foreign_head(
+        &self,
+        rep: &mut Reporter,
+        d: &Description,
+        ws: &Words,
+        foreign: &[Candidate],
+    ) {
+        let Some(h) = foreign[0].fit.foreign_head.map(|i| ws.words[i]) else {
+            return;
+        };
+        let phrase = phrase_of(d);
+        let modifier = &foreign[0].fit.noun_text;
+        let mut dg = rep
+            .diag(
+                Code::GroundForeignHead,
+                format!("nothing in the scene is a `{}`", h.text),
+                &h.span,
+                format!("`{phrase}` is a kind of `{}`", h.text),
+            )
+            .with_note(format!(
+                "`{modifier}` names {}, but here it only describes the `{}`",
+                foreign
+                    .iter()
+                    .map(|c| format!("`{}`", self.refs[c.idx].name))
+                    .collect::<Vec<_>>()
+                    .join(" or "),
+                h.text
+            ));
+        // The fix replaces the words up to the head; relatives after it stay.
+        let start = d
+            .determiner
+            .as_ref()
+            .map_or(ws.words[0].span.start, |w| w.span.start);
+        let words_span = start..h.span.end;
+        let mut offered: Vec<String> = Vec::new();
+        for c in foreign {
+            let say = self.words_for(&self.refs[c.idx]);
+            if offered.contains(&say) || offered.len() >= 3 {
+                continue;
+            }
+            dg = if rep.spans {
+                dg.with_fix(
+                    rep.source,
+                    words_span.clone(),
+                    say.clone(),
+                    "if you meant it, say",
+                )
+            } else {
+                dg.with_help(format!(
+                    "if you meant {}, say `{say}`",
+                    self.refs[c.idx].label()
+                ))
+            };
+            offered.push(say);
         }
         rep.push(dg);
     }

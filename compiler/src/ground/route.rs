@@ -142,7 +142,7 @@ impl<'a> World<'a> {
     }
 
     /// A phrase of stdlib's words for `r`: "the black bowl", "the top drawer".
-    fn words_for(&self, r: &Referent) -> String {
+    pub(super) fn words_for(&self, r: &Referent) -> String {
         let noun = r.noun();
         let colours: Vec<&str> = r
             .colours

@@ -210,6 +210,11 @@ pub struct WordClasses {
     pub positions: BTreeSet<String>,
     /// `word generic_noun = ...`: head nouns that fit anything ("one", "thing").
     pub generic: BTreeSet<String>,
+    /// `word place_noun = ...`: head nouns of a place ("the area in front of the stove").
+    pub place_nouns: BTreeSet<String>,
+    /// The last word of every noun of every category ("knife", "glass"): a word that can
+    /// head a noun phrase naming a thing.
+    pub category_heads: BTreeSet<String>,
     /// `word held = ...`: words that fit only what the hand holds at the start ("held",
     /// "in your hand"), read against the scene's `Holding` atoms.
     pub held: BTreeSet<String>,
@@ -246,6 +251,13 @@ impl WordClasses {
             colours: class("colour"),
             positions,
             generic: class("generic_noun"),
+            place_nouns: class("place_noun"),
+            category_heads: v
+                .categories
+                .iter()
+                .flat_map(|c| &c.nouns)
+                .filter_map(|n| split_words(n).pop())
+                .collect(),
             held: class("held"),
             packages: class("package"),
             region_relations: v
@@ -266,6 +278,11 @@ impl WordClasses {
                 .is_some_and(|s| self.packages.contains(s))
             || w.strip_suffix('s')
                 .is_some_and(|s| self.packages.contains(s))
+    }
+    /// A noun that heads some category's name ("knife" of "butter knife"), singular or
+    /// plural.
+    pub fn is_category_head(&self, w: &str) -> bool {
+        contains_word(&self.category_heads, w)
     }
     pub fn is_colour(&self, w: &str) -> bool {
         self.colours.contains(w)
