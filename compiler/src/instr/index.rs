@@ -75,6 +75,10 @@ pub mod class {
     pub const END_UP: &str = "end_up";
     /// The relation class that nests descriptions: "the top drawer of the cabinet".
     pub const OF: &str = "of";
+    /// The verb class of prohibitions said as a command ("leave the mug alone", "leave the
+    /// bowl on the stove"): the clause asks for no step, like a negated one, and its object
+    /// (with the complements, which say where it is) is a mention.
+    pub const LEAVE_ALONE: &str = "leave_alone";
 }
 
 /// The form of a verb phrase.
@@ -142,6 +146,11 @@ pub enum Item {
     },
     /// A particle (or a bare relation) of this class must appear.
     Bare(String),
+    /// A relation class written between the object and a complement item, without a slot
+    /// of its own (`move object from to support`): the object must carry a relative of this
+    /// class ("move the bowl *from the stove* to the plate"), which stays in its
+    /// description; a stated source makes the clause a transport rather than a push.
+    ObjRel(String),
     /// A complement whose relation is the keyword parameter `kw`; its noun phrase fills
     /// `np` ("place object relation reference").
     KwRel { kw: String, np: String },
@@ -354,6 +363,13 @@ impl Index {
         for f in &vocab.lexicon.frames {
             let mut items = shape_of(&f.pattern);
             for item in &mut items {
+                // Only a relation can be the object's relative: a particle there ("place
+                // object down on support") must appear as itself.
+                if let Item::ObjRel(c) = item {
+                    if !vocab.lexicon.relations.iter().any(|r| r.class == *c) {
+                        *item = Item::Bare(std::mem::take(c));
+                    }
+                }
                 if let Item::Rel { param, place, .. } = item {
                     *place = vocab
                         .primitive(&f.op)
@@ -589,6 +605,14 @@ pub fn shape_of(pattern: &[FrameItem]) -> Vec<Item> {
                     place: false,
                 });
                 i += 2;
+            }
+            // Right after the object and before a complement item: the object's relative.
+            (FrameItem::Word(c), Some(FrameItem::Word(_)))
+                if matches!(items.last(), Some(Item::Obj(_)))
+                    && matches!(pattern.get(i + 2), Some(FrameItem::Slot(_))) =>
+            {
+                items.push(Item::ObjRel(c.clone()));
+                i += 1;
             }
             (FrameItem::Word(c), _) => {
                 items.push(Item::Bare(c.clone()));

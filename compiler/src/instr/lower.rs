@@ -234,6 +234,15 @@ where
                     ci += 1;
                 }
             }
+            Item::ObjRel(class) => {
+                if !clause
+                    .object
+                    .as_ref()
+                    .is_some_and(|np| has_relative(np, class))
+                {
+                    return None;
+                }
+            }
             Item::KwRel { kw, np } => {
                 let allowed = keywords(prim, kw)?;
                 prim.param(np)?;
@@ -276,6 +285,18 @@ where
     Some(b)
 }
 
+/// Does the noun phrase (the last conjunct of a coordination, which carries the relatives
+/// said after it) have a relative of relation class `class`?
+fn has_relative(np: &NounPhrase, class: &str) -> bool {
+    match np {
+        NounPhrase::Description(d) => d.relatives.iter().any(|c| c.relation == class),
+        NounPhrase::Conjunction { items, .. } => {
+            items.last().is_some_and(|i| has_relative(i, class))
+        }
+        NounPhrase::Pronoun { .. } => false,
+    }
+}
+
 /// How a frame reads to a person: `put <object> on <support>`.
 fn render_frame(ix: &Index, verb: &str, f: &FrameShape) -> String {
     let mut s = verb.to_string();
@@ -286,7 +307,7 @@ fn render_frame(ix: &Index, verb: &str, f: &FrameShape) -> String {
             Item::Rel { class, param, .. } => {
                 s.push_str(&format!("{} <{param}>", phrase(ix, class)))
             }
-            Item::Bare(class) => s.push_str(&phrase(ix, class)),
+            Item::Bare(class) | Item::ObjRel(class) => s.push_str(&phrase(ix, class)),
             Item::KwRel { kw, np } => s.push_str(&format!("<{kw}> <{np}>")),
         }
     }

@@ -28,6 +28,10 @@ impl<'a> TreeBuilder<'a> {
             text: self.text_of(raw.verb),
             span: self.span(raw.verb),
         };
+        if verb.class == class::LEAVE_ALONE {
+            self.leave_alone(raw, &verb);
+            return None;
+        }
         let mut particles: Vec<(usize, Word)> =
             raw.particles.iter().map(|&i| (i, self.word(i))).collect();
         let mut comps = Vec::new();
@@ -54,6 +58,38 @@ impl<'a> TreeBuilder<'a> {
             complements,
             particles: particles.into_iter().map(|(_, w)| w).collect(),
         })
+    }
+
+    /// "leave the bowl on the stove", "leave the mug alone": a prohibition said as a
+    /// command. It is reported as a negated action (an error alone, `W0103` beside what to
+    /// do instead), and its object, described by the complements (where it is), becomes a
+    /// mention.
+    fn leave_alone(&mut self, raw: PendingClause, verb: &Verb) {
+        self.diags.push(
+            Diagnostic::new(
+                Code::NegatedAction,
+                format!("`{}` asks the robot not to move something", verb.text),
+            )
+            .at(self.source, verb.span.clone(), "a prohibition")
+            .with_label(
+                self.source,
+                self.span_of(raw.start, raw.end),
+                "this clause is left out",
+            )
+            .with_help(
+                "say what the robot should do instead; a plan cannot contain an action not to take",
+            ),
+        );
+        let Some(mut object) = raw.object else {
+            return;
+        };
+        for c in raw.comps {
+            if c.np.is_some() {
+                let comp = self.complement(c);
+                attach_to(&mut object, comp);
+            }
+        }
+        self.mentions.push(object);
     }
 
     /// Decide which complements belong to the clause and which describe a noun phrase.
@@ -251,6 +287,19 @@ impl<'a> TreeBuilder<'a> {
                             return None;
                         }
                         ci += 1;
+                    }
+                }
+                // A complement of this class left to describe the object (no noun phrase
+                // with a complement before it to take it instead).
+                Item::ObjRel(class) => {
+                    let on_object = (0..comps.len().min(8)).any(|k| {
+                        mask & (1 << k) == 0
+                            && comps[k].np.is_some()
+                            && self.relation_class(comps[k].rel) == class
+                            && (0..k).all(|j| comps[j].np.is_none())
+                    });
+                    if !on_object {
+                        return None;
                     }
                 }
                 Item::KwRel { .. } => {

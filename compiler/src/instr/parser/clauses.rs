@@ -210,6 +210,12 @@ impl<'a> TreeBuilder<'a> {
                         mains.push(g);
                     }
                 }
+                Rule::gapped_obj => {
+                    if let Some(prev) = mains.last() {
+                        let g = self.gapped_object(c, prev);
+                        mains.push(g);
+                    }
+                }
                 Rule::post_sub => {
                     for d in c.into_inner() {
                         match d.as_rule() {
@@ -299,6 +305,29 @@ impl<'a> TreeBuilder<'a> {
                 }
                 Rule::comp => self.comp(c, &mut rc),
                 _ => {}
+            }
+        }
+        rc
+    }
+
+    /// "..., then the cheese": a new object for the verb, complements and particles of
+    /// the clause before.
+    fn gapped_object(&mut self, p: Pair<'_, Rule>, prev: &PendingClause) -> PendingClause {
+        let s = p.as_span();
+        let mut rc = PendingClause::new(s.start()..s.end(), prev.verb);
+        rc.comps = prev
+            .comps
+            .iter()
+            .map(|c| PendingComplement {
+                rel: c.rel,
+                np: c.np.clone(),
+            })
+            .collect();
+        rc.particles = prev.particles.clone();
+        for c in p.into_inner() {
+            if c.as_rule() == Rule::np {
+                rc.start = c.as_span().start();
+                rc.object = Some(self.np(c));
             }
         }
         rc

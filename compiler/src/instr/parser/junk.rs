@@ -187,6 +187,10 @@ impl<'a> TreeBuilder<'a> {
     pub(super) fn verb_examples(&self) -> String {
         let mut seen = Vec::new();
         for (p, c) in &self.ix.verb_phrases {
+            // A prohibition ("leave") asks for no step: not an example of an action verb.
+            if self.ix.class_name(*c) == crate::instr::index::class::LEAVE_ALONE {
+                continue;
+            }
             if !seen.iter().any(|(_, k)| k == c) {
                 seen.push((p.as_str(), *c));
             }
