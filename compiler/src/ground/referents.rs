@@ -4,15 +4,14 @@
 
 use super::affordance::types_of;
 use super::words::{
-    dir_of_word, name_words, noun_words, same_word, split_words, WordClasses, REGION_NAME_FILLER,
+    dir_of_word, name_words, same_word, split_words, Noun, WordClasses, REGION_NAME_FILLER,
 };
 use crate::scene::model::HOLDING;
 use crate::scene::{Atom, Scene};
 use crate::semantic::Route;
 use crate::vocab::Vocabulary;
-use foldhash::fast::FixedState;
 use std::borrow::Cow;
-use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::collections::{BTreeMap, BTreeSet};
 use std::sync::Arc;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -23,84 +22,6 @@ pub enum RefKind {
     SubRegion,
     /// A region with ranges on a table (or another fixture): a place.
     TableRegion,
-}
-
-/// A noun phrase that names a referent. A noun with "of" ("top of the cabinet") keeps
-/// only its head (`top`): what follows "of" names the owner, which a description's `of`
-/// relative checks against the region's target.
-#[derive(Clone, Debug)]
-pub struct Noun {
-    pub text: String,
-    pub head: Vec<String>,
-}
-
-impl Noun {
-    pub fn new(text: &str) -> Self {
-        let words = noun_words(text);
-        match words.iter().position(|w| w == "of") {
-            Some(i) if i > 0 => Noun {
-                text: text.to_string(),
-                head: words[..i].to_vec(),
-            },
-            _ => Noun {
-                text: text.to_string(),
-                head: words,
-            },
-        }
-    }
-}
-
-/// The nouns and attribute words of a category or region declaration, as a referent of
-/// it gets them.
-#[derive(Clone, Debug, Default)]
-pub struct DeclaredWords {
-    pub nouns: Vec<Noun>,
-    pub attrs: BTreeSet<String>,
-}
-
-impl DeclaredWords {
-    fn of(nouns: &[String], attrs: &[String]) -> Self {
-        DeclaredWords {
-            nouns: nouns.iter().map(|n| Noun::new(n)).collect(),
-            attrs: attrs.iter().flat_map(|a| split_words(a)).collect(),
-        }
-    }
-}
-
-/// [`DeclaredWords`] of every category of a vocabulary and of its regions, computed once
-/// per vocabulary (in [`WordClasses::from_vocab`]) instead of once per scene. Looked up by
-/// name as `Vocabulary::category` and `Category::region` look up (the first of a name).
-#[derive(Clone, Debug, Default)]
-pub struct DeclWords {
-    categories: HashMap<String, (DeclaredWords, Vec<(String, DeclaredWords)>), FixedState>,
-}
-
-impl DeclWords {
-    pub fn of(vocab: &Vocabulary) -> Self {
-        let mut categories = HashMap::with_hasher(FixedState::default());
-        for c in &vocab.categories {
-            categories.entry(c.name.clone()).or_insert_with(|| {
-                let regions = c
-                    .regions
-                    .iter()
-                    .map(|r| (r.name.clone(), DeclaredWords::of(&r.nouns, &r.attrs)))
-                    .collect();
-                (DeclaredWords::of(&c.nouns, &c.attrs), regions)
-            });
-        }
-        DeclWords { categories }
-    }
-
-    /// The words of category `name`.
-    pub fn category(&self, name: &str) -> Option<&DeclaredWords> {
-        self.categories.get(name).map(|(w, _)| w)
-    }
-
-    /// The words of the region `local` that category `category` declares.
-    pub fn region(&self, category: &str, local: &str) -> Option<&DeclaredWords> {
-        let (_, regions) = self.categories.get(category)?;
-        regions.iter().find(|(n, _)| n == local).map(|(_, w)| w)
-    }
 }
 
 #[derive(Clone, Debug)]

@@ -1,10 +1,12 @@
 //! Word-level helpers of grounding: tokenising names and nouns, plural-insensitive word
 //! comparison, and the closed classes grounding reads from the vocabulary (colours,
-//! position words, generic head nouns).
+//! position words, generic head nouns), with the nouns and attribute words of every
+//! category and region declaration (`Noun`, `DeclWords`), computed once per vocabulary.
+//! Lower layer of grounding: it imports nothing from the other grounding modules.
 
-use super::referents::DeclWords;
 use crate::vocab::Vocabulary;
-use std::collections::BTreeSet;
+use foldhash::fast::FixedState;
+use std::collections::{BTreeSet, HashMap};
 
 /// Words that carry no meaning inside a noun or a name ("top of the cabinet").
 pub const STOP_WORDS: [&str; 3] = ["the", "a", "an"];
@@ -293,6 +295,84 @@ impl WordClasses {
     }
     pub fn is_held(&self, w: &str) -> bool {
         self.held.contains(w)
+    }
+}
+
+/// A noun phrase that names a referent. A noun with "of" ("top of the cabinet") keeps
+/// only its head (`top`): what follows "of" names the owner, which a description's `of`
+/// relative checks against the region's target.
+#[derive(Clone, Debug)]
+pub struct Noun {
+    pub text: String,
+    pub head: Vec<String>,
+}
+
+impl Noun {
+    pub fn new(text: &str) -> Self {
+        let words = noun_words(text);
+        match words.iter().position(|w| w == "of") {
+            Some(i) if i > 0 => Noun {
+                text: text.to_string(),
+                head: words[..i].to_vec(),
+            },
+            _ => Noun {
+                text: text.to_string(),
+                head: words,
+            },
+        }
+    }
+}
+
+/// The nouns and attribute words of a category or region declaration, as a referent of
+/// it gets them.
+#[derive(Clone, Debug, Default)]
+pub struct DeclaredWords {
+    pub nouns: Vec<Noun>,
+    pub attrs: BTreeSet<String>,
+}
+
+impl DeclaredWords {
+    fn of(nouns: &[String], attrs: &[String]) -> Self {
+        DeclaredWords {
+            nouns: nouns.iter().map(|n| Noun::new(n)).collect(),
+            attrs: attrs.iter().flat_map(|a| split_words(a)).collect(),
+        }
+    }
+}
+
+/// [`DeclaredWords`] of every category of a vocabulary and of its regions, computed once
+/// per vocabulary (in [`WordClasses::from_vocab`]) instead of once per scene. Looked up by
+/// name as `Vocabulary::category` and `Category::region` look up (the first of a name).
+#[derive(Clone, Debug, Default)]
+pub struct DeclWords {
+    categories: HashMap<String, (DeclaredWords, Vec<(String, DeclaredWords)>), FixedState>,
+}
+
+impl DeclWords {
+    pub fn of(vocab: &Vocabulary) -> Self {
+        let mut categories = HashMap::with_hasher(FixedState::default());
+        for c in &vocab.categories {
+            categories.entry(c.name.clone()).or_insert_with(|| {
+                let regions = c
+                    .regions
+                    .iter()
+                    .map(|r| (r.name.clone(), DeclaredWords::of(&r.nouns, &r.attrs)))
+                    .collect();
+                (DeclaredWords::of(&c.nouns, &c.attrs), regions)
+            });
+        }
+        DeclWords { categories }
+    }
+
+    /// The words of category `name`.
+    pub fn category(&self, name: &str) -> Option<&DeclaredWords> {
+        self.categories.get(name).map(|(w, _)| w)
+    }
+
+    /// The words of the region `local` that category `category` declares.
+    pub fn region(&self, category: &str, local: &str) -> Option<&DeclaredWords> {
+        let (_, regions) = self.categories.get(category)?;
+        regions.iter().find(|(n, _)| n == local).map(|(_, w)| w)
     }
 }
 
