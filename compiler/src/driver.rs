@@ -377,6 +377,12 @@ impl Session {
             source,
         );
         out.diagnostics.extend(d);
+        let mut grounded = grounded;
+        out.diagnostics.extend(ground::merge_purposes(
+            &mut grounded,
+            &syntax.clauses,
+            source,
+        ));
         out.draft = draft;
         out.grounded = grounded;
         if out.has_errors() {
@@ -394,6 +400,7 @@ impl Session {
                     .collect(),
                 span: Some(g.span.clone()),
                 inserted: None,
+                alternatives: g.alternatives.clone(),
             })
             .collect();
         let goal_mode = if scene.goal.is_empty() {
@@ -498,6 +505,7 @@ impl Session {
                 args,
                 span: Some(st.span.clone()),
                 inserted: None,
+                alternatives: Vec::new(),
             });
         }
         if out.has_errors() {

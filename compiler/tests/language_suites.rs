@@ -90,6 +90,7 @@ fn plan_problems(
             args,
             span: None,
             inserted: None,
+            alternatives: Vec::new(),
         });
     }
     if !problems.is_empty() {

@@ -241,3 +241,62 @@ test "t" {
     let r = &nsvtest::run_tests(&mut s, &l)[0];
     assert!(r.passed(), "{:#?}", r.failures);
 }
+
+#[test]
+fn a_frame_whose_alternatives_both_fit_is_refused_with_the_candidates() {
+    // Two primitives over one object, neither with a precondition the state decides: a
+    // clause that may be either is E0405, never a guess.
+    let text = r#"
+predicate Tapped(Graspable)
+predicate Knocked(Graspable)
+primitive tap(object: Graspable) {
+  eff Tapped(object)
+  goal Tapped(object)
+}
+primitive knock(object: Graspable) {
+  eff Knocked(object)
+  goal Knocked(object)
+}
+verb rap = "rap"
+frame tap | knock = rap object
+test "t" {
+  compile "rap the mug"
+  expect error E0405
+}
+"#;
+    first_test_passes(text);
+}
+
+#[test]
+fn a_frame_alternative_the_state_rules_out_is_not_taken() {
+    let text = r#"
+predicate Tapped(Graspable)
+primitive tap(object: Graspable) {
+  pre !Tapped(object)
+  eff Tapped(object)
+  goal Tapped(object)
+}
+predicate Untapped(Graspable)
+primitive untap(object: Graspable) {
+  pre Tapped(object)
+  eff !Tapped(object), Untapped(object)
+  goal Untapped(object)
+}
+verb rap = "rap"
+frame tap | untap = rap object
+test "t" {
+  compile "rap the mug"
+  expect ops tap
+  expect note N0403
+}
+"#;
+    first_test_passes(text);
+}
+
+/// Load `text` without diagnostics and run its first test, which must pass.
+fn first_test_passes(text: &str) {
+    let (mut s, l) = load(text);
+    assert!(!l.has_errors(), "{:#?}", l.diagnostics);
+    let r = &nsvtest::run_tests(&mut s, &l)[0];
+    assert!(r.passed(), "{:#?}", r.failures);
+}

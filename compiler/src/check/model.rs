@@ -20,6 +20,10 @@ pub struct BoundStep {
     /// Where the step comes from, in the checked source (instruction or plan file).
     pub span: Option<Span>,
     pub inserted: Option<InsertReason>,
+    /// Other primitives the step may be, with the same arguments: the one whose
+    /// preconditions hold when the step is reached is taken (`N0403`); the state must
+    /// decide (`E0405` otherwise).
+    pub alternatives: Vec<String>,
 }
 
 /// A checked step: arguments in parameter order, instantiated preconditions and effects.

@@ -51,7 +51,20 @@ pub fn check<'a>(
             continue;
         };
         if let Some(env) = ck.bind(prim, step) {
-            bound.push((step, prim, env));
+            let mut alts = Vec::new();
+            for op in &step.alternatives {
+                let alt = BoundStep {
+                    op: op.clone(),
+                    alternatives: Vec::new(),
+                    ..step.clone()
+                };
+                if let Some(ap) = ck.primitive(&alt) {
+                    if let Some(aenv) = ck.bind(ap, &alt) {
+                        alts.push((ap, aenv));
+                    }
+                }
+            }
+            bound.push((step, prim, env, alts));
         }
     }
     if has_errors(&ck.diags) {
@@ -59,7 +72,11 @@ pub fn check<'a>(
         return (run.plan, ck.diags);
     }
     let mut failed = false;
-    for (step, prim, env) in bound {
+    for (step, prim, env, alts) in bound {
+        let Some((prim, env)) = run.choose(&mut ck, step, (prim, env), alts) else {
+            failed = true;
+            break;
+        };
         if run.skip_if_achieved(&mut ck, step, prim, &env) {
             continue;
         }
@@ -99,6 +116,89 @@ struct Run {
 }
 
 impl Run {
+    /// A step with alternatives ("press the button": `turn_on` or `turn_off` of the lamp it
+    /// drives) becomes the one primitive whose preconditions hold in the current state and
+    /// whose goal does not hold yet, with an `N0403` that says why. When none does, the
+    /// step stays its first primitive (and the run reports what is unmet); when several
+    /// do, the state does not decide: `E0405` with the candidates, and `None`.
+    fn choose<'a>(
+        &self,
+        ck: &mut Checker,
+        step: &BoundStep,
+        first: (&'a Primitive, Bindings),
+        alts: Vec<(&'a Primitive, Bindings)>,
+    ) -> Option<(&'a Primitive, Bindings)> {
+        if alts.is_empty() {
+            return Some(first);
+        }
+        let mut all = vec![first];
+        all.extend(alts);
+        let achieved = |ck: &Checker, p: &Primitive, e: &Bindings| {
+            let goal = goal_atoms(ck, p, e);
+            !goal.is_empty() && goal.iter().all(|g| self.state.contains(g))
+        };
+        let fitting: Vec<usize> = (0..all.len())
+            .filter(|&i| ck.unmet(all[i].0, &all[i].1, &self.state).is_none())
+            .filter(|&i| !achieved(&*ck, all[i].0, &all[i].1))
+            .collect();
+        let shown = |i: usize| {
+            let (p, e) = &all[i];
+            let c = checked_step(p, e, None, None, Vec::new(), Vec::new());
+            let args: Vec<&str> = c.args.iter().map(|(_, v)| v.as_str()).collect();
+            format!("`{} {}`", p.name, args.join(" "))
+        };
+        match fitting.as_slice() {
+            [] => Some(all.swap_remove(0)),
+            [one] => {
+                let others: Vec<String> = (0..all.len())
+                    .filter(|i| i != one)
+                    .map(|i| {
+                        let (p, e) = &all[i];
+                        let why = match ck.unmet(p, e, &self.state) {
+                            Some(k) => {
+                                let c = &p.pre[k];
+                                let text = print::instantiated(
+                                    &c.literal.pred,
+                                    &ck.inst(&c.literal, e),
+                                    c.literal.negated,
+                                );
+                                format!("it needs {text}")
+                            }
+                            None => "its goal already holds".to_string(),
+                        };
+                        format!("not {}: {why}", shown(i))
+                    })
+                    .collect();
+                let mut d = Diagnostic::new(
+                    Code::AlternativeChosen,
+                    format!("the step is {} in the state it is reached in", shown(*one)),
+                )
+                .with_note(others.join("; "));
+                if let Some(span) = &step.span {
+                    d = d.at(ck.opts.source, span.clone(), "the state decides");
+                }
+                ck.diags.push(d);
+                Some(all.swap_remove(*one))
+            }
+            many => {
+                let names: Vec<String> = many.iter().map(|&i| shown(i)).collect();
+                let mut d = Diagnostic::new(
+                    Code::AlternativesUndecided,
+                    format!(
+                        "the state does not decide which step this is: {}",
+                        names.join(" or ")
+                    ),
+                )
+                .with_help("say which one, e.g. with `on` or `off`");
+                if let Some(span) = &step.span {
+                    d = d.at(ck.opts.source, span.clone(), "which one?");
+                }
+                ck.diags.push(d);
+                None
+            }
+        }
+    }
+
     /// A step whose goal atoms all hold already and whose preconditions do not ("close the
     /// microwave" when it is closed) is a no-op: `W0404`, the step is left out, its goal
     /// atoms stay in the plan's goal. Returns whether the step was skipped.

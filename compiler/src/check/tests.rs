@@ -232,6 +232,7 @@ fn step(op: &str, args: &[(&str, &str)]) -> BoundStep {
             .collect(),
         span: Some(0..1),
         inserted: None,
+        alternatives: Vec::new(),
     }
 }
 

@@ -90,6 +90,11 @@ codes! {
     AssumedInitialState = ("N0401", Note, "initial facts the scene does not state were assumed");
     /// The compiler inserted a step (flagged `inserted` in the IR).
     InsertedStep = ("N0402", Note, "the compiler inserted a step");
+    /// A step that may be one of several primitives ("press the button": the lamp's
+    /// `turn_on` or `turn_off`) is the one the state allows when it is reached.
+    AlternativeChosen = ("N0403", Note, "the state decided which primitive a step is");
+    /// Several of a step's alternatives can run when it is reached: the state does not decide.
+    AlternativesUndecided = ("E0405", Error, "the state does not decide which primitive a step is");
     // ---- E01xx: instruction lexing, parsing and lowering (instr) ---------------------
     UnknownVerb = ("E0101", Error, "a clause starts with a word that is not a verb of the lexicon");
     NoVerb = ("E0102", Error, "a clause has no action verb");
@@ -110,6 +115,15 @@ codes! {
     /// step, so it is left out, and the plan does only what the rest asks.
     ProhibitionLeftOut = ("W0103", Warning, "a prohibition next to an action asks for no step and was left out");
     ContextSentence = ("N0101", Note, "a leading sentence without an action was read as context");
+    /// Two verbs coordinated over one object name the same primitive ("grab and raise the
+    /// cube"): one step.
+    OneActionTwoVerbs = ("N0102", Note, "two coordinated verbs name one action: one step");
+    /// An approach verb ("head over to the cube", "reach for the cube") asks for no step;
+    /// what it names is remembered for the pronouns after it.
+    ApproachOnly = ("N0103", Note, "an approach verb asks for no step of its own");
+    /// A purpose clause ("so the lamp comes on", "to turn it off", "until it drops into
+    /// the drawer") decided, confirmed or completed the step before it, or became a step.
+    PurposeRead = ("N0104", Note, "a purpose clause decided or completed the step before it");
 
     // ---- E02xx: grounding noun phrases in a scene -------------------------------------
     /// A noun phrase fits more than one thing in the scene.
@@ -136,6 +150,9 @@ codes! {
     SemanticVerb = ("W0203", Warning, "the semantic route assumed what an unknown verb means");
     /// The route could have addressed an error, but it is off (no sentence encoder).
     SemanticOff = ("N0203", Note, "the semantic route is off");
+    /// A control ("the button") filled a slot for the device it drives (its category's
+    /// `drives`): the step acts on the device.
+    ControlStandsForDevice = ("N0204", Note, "a control stands for the device it drives");
 
     // ---- E03xx: typing and affordances ------------------------------------------------
     /// An argument lacks the affordance its parameter needs.

@@ -301,6 +301,7 @@ impl<'a> Grounder<'a> {
                 span: step.span.clone(),
                 clause: step.clause,
                 args,
+                alternatives: step.alternatives.clone(),
             });
         }
         self.remember(prim, &values.into_iter().map(Some).collect::<Vec<_>>());
@@ -406,8 +407,8 @@ impl<'a> Grounder<'a> {
         };
         match fit(&one.name, types, &self.world) {
             Fit::Direct | Fit::No => Ok(one.name.clone()),
-            Fit::Refined(r) | Fit::Lifted(r) => Ok(r),
-            Fit::RefineAmbiguous(rs) => Err(Diagnostic::new(
+            Fit::Refined(r) | Fit::Lifted(r) | Fit::Driven(r) => Ok(r),
+            Fit::RefineAmbiguous(rs) | Fit::DrivenAmbiguous(rs) => Err(Diagnostic::new(
                 Code::GroundAmbiguous,
                 format!("`{text}` could be any of {}", rs.join(", ")),
             )),

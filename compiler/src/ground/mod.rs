@@ -37,6 +37,7 @@ mod discourse;
 mod grounder;
 mod model;
 mod phrase;
+mod purpose;
 mod referents;
 mod reporter;
 mod route;
@@ -49,6 +50,7 @@ mod words;
 
 pub use affordance::{satisfies, types_of};
 pub use model::{GroundArg, GroundStep, Resolution};
+pub use purpose::merge_purposes;
 pub use referents::SceneIndex;
 pub use words::WordClasses;
 

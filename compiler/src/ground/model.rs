@@ -40,6 +40,9 @@ pub struct GroundStep {
     pub span: Span,
     pub clause: usize,
     pub args: Vec<GroundArg>,
+    /// Other primitives the step may be (see [`crate::instr::ast::DraftStep`]).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub alternatives: Vec<String>,
 }
 
 impl GroundStep {

@@ -46,6 +46,47 @@ impl Grounder<'_> {
                     b.name = o;
                     out.push(b);
                 }
+                Fit::Driven(d) => {
+                    let why = format!(
+                        "`{}` drives `{d}`, which is {}",
+                        b.name,
+                        p.types.join(" or ")
+                    );
+                    let span = b.span.clone().unwrap_or_else(|| np.span());
+                    let dg = self
+                        .rep
+                        .diag(
+                            Code::ControlStandsForDevice,
+                            format!("`{}` acts on `{d}`: {why}", prim.name),
+                            &span,
+                            format!("means `{d}` here"),
+                        )
+                        .with_note("a plan names the device a control drives, never the control");
+                    self.rep.push(dg);
+                    b.evidence.push(why);
+                    b.name = d;
+                    out.push(b);
+                }
+                Fit::DrivenAmbiguous(ds) => {
+                    ok = false;
+                    let span = b.span.clone().unwrap_or_else(|| np.span());
+                    let dg = self
+                        .rep
+                        .diag(
+                            Code::GroundAmbiguous,
+                            format!(
+                                "`{}` drives {} things of this scene that are {}: {}",
+                                b.name,
+                                ds.len(),
+                                p.types.join(" or "),
+                                ds.join(", ")
+                            ),
+                            &span,
+                            "which one?",
+                        )
+                        .with_help("name the device itself");
+                    self.rep.push(dg);
+                }
                 Fit::RefineAmbiguous(rs) => {
                     ok = false;
                     let span = b.span.clone().unwrap_or_else(|| np.span());

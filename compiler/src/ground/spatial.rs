@@ -125,6 +125,22 @@ pub fn filter_relation(
             }
         }
         "between" => between_refs(w, cands, sets, &refs),
+        // "the button that controls the lamp": a control whose category drives one of the
+        // references' categories.
+        "drives" => keep_if(
+            w,
+            cands,
+            |n| refs.iter().any(|r| drives(w, n, r)),
+            |n| format!("`{n}` drives the device named"),
+        ),
+        // "turn on the bulb with the switch": the device the named control drives (what
+        // the instrument works; a control that drives none of the candidates fits nothing).
+        "with" => keep_if(
+            w,
+            cands,
+            |n| refs.iter().any(|r| drives(w, r, n)),
+            |n| format!("the control named drives `{n}`"),
+        ),
         r => {
             let dir = Dir::of_relation(r)?;
             let named = keep_if(
@@ -146,6 +162,15 @@ pub fn filter_relation(
         }
     };
     Some(out)
+}
+
+/// Does the control `control` drive `device` (its category's `drives` lists the device's)?
+fn drives(w: &World, control: &str, device: &str) -> bool {
+    let cat = |n: &str| w.scene.entity(n).map(|e| e.category.clone());
+    let (Some(c), Some(d)) = (cat(control), cat(device)) else {
+        return false;
+    };
+    w.vocab.category(&c).is_some_and(|c| c.drives.contains(&d))
 }
 
 /// The candidates whose name passes `pred`, each with the evidence `why` gives for it.

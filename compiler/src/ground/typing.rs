@@ -3,7 +3,9 @@
 //! `cook_region`), or to its only fitting region, or by lifting a region to its owner
 //! ("close it" after putting a mug in the microwave's `heating_region` closes the
 //! microwave). Several fitting regions and no default is ambiguous (`E0201`, "which
-//! compartment of the caddy?").
+//! compartment of the caddy?"). A control stands for the one device of the scene that its
+//! category `drives` ("press the button" acts on the lamp); several such devices are
+//! ambiguous too.
 
 use super::affordance::satisfies;
 use super::referents::World;
@@ -21,6 +23,11 @@ pub enum Fit {
     RefineAmbiguous(Vec<String>),
     /// A region was named; its owner has the type.
     Lifted(String),
+    /// A control was named ("the button"); the one device of the scene it drives (its
+    /// category's `drives`) has the type.
+    Driven(String),
+    /// A control was named and several devices of the scene it drives fit.
+    DrivenAmbiguous(Vec<String>),
     /// Nothing fits.
     No,
 }
@@ -32,6 +39,19 @@ pub fn fit(name: &str, want: &[String], w: &World) -> Fit {
         return Fit::Direct;
     }
     if let Some(e) = scene.entity(name) {
+        if let Some(c) = vocab.category(&e.category).filter(|c| !c.drives.is_empty()) {
+            let devices: Vec<String> = scene
+                .entities()
+                .filter(|d| c.drives.contains(&d.category))
+                .filter(|d| satisfies(&w.types_of(&d.name), want, vocab))
+                .map(|d| d.name.clone())
+                .collect();
+            match devices.as_slice() {
+                [] => {}
+                [one] => return Fit::Driven(one.clone()),
+                _ => return Fit::DrivenAmbiguous(devices),
+            }
+        }
         let fitting: Vec<&Region> = scene
             .regions_of(&e.name)
             .filter(|r| satisfies(&w.types_of(&r.name), want, vocab))

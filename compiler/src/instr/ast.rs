@@ -40,6 +40,13 @@ pub struct Clause {
     /// and a preposition left without its noun phrase ("on" in "turn the stove on"). The
     /// text is the normalised phrase ("to the left").
     pub particles: Vec<Word>,
+    /// The verb shares its object with the next clause's ("*grab* and raise the cube").
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub shares_object: bool,
+    /// The clause says what the one before it is for ("press the button *so the lamp
+    /// comes on*"): its step decides or confirms the one before (see `ground::purpose`).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub purpose: bool,
 }
 
 /// The verb of a clause, classified by the lexicon.
@@ -158,4 +165,8 @@ pub struct DraftStep {
     /// Index of the clause in [`Instruction::clauses`].
     pub clause: usize,
     pub args: Vec<DraftArg>,
+    /// Other primitives the step may be, with the same arguments: the state decides when
+    /// the plan is checked ("press the button" turns the lamp on or off).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub alternatives: Vec<String>,
 }

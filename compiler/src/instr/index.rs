@@ -44,6 +44,8 @@ pub mod tag {
     pub const STATE: u8 = b'p';
     /// "make sure", "ensure (that)": a goal stated as a state follows.
     pub const ENSURE: u8 = b'm';
+    /// "so (that)", "in order to", "until", and `to` before a verb: a purpose clause follows.
+    pub const PURPOSE: u8 = b'u';
     pub const COMMA: u8 = b',';
     pub const STOP: u8 = b'.';
     /// Fillers: dropped before parsing.
@@ -66,6 +68,12 @@ pub mod class {
     pub const AFTER: &str = "after";
     pub const NEGATION: &str = "negation";
     pub const CONDITION: &str = "condition";
+    /// "so (that)", "in order to", "until": the clause after it says what the one before
+    /// it is for ("press the button so the lamp comes on").
+    pub const PURPOSE: &str = "purpose";
+    /// The relation class that, before a verb, starts a purpose ("push the button to turn
+    /// the lamp off").
+    pub const TO: &str = "to";
     pub const SUBJECT: &str = "subject";
     /// "make sure (that)", "ensure": the clause after it states a goal.
     pub const ENSURE: &str = "ensure";
@@ -75,6 +83,9 @@ pub mod class {
     pub const END_UP: &str = "end_up";
     /// The relation class that nests descriptions: "the top drawer of the cabinet".
     pub const OF: &str = "of";
+    /// The verb class of approach verbs ("head over to", "reach for"): a clause with one
+    /// asks for no step; its object is a mention later pronouns may refer to.
+    pub const APPROACH: &str = "approach";
 }
 
 /// The form of a verb phrase.
@@ -118,6 +129,7 @@ pub struct Entry {
     pub after: bool,
     pub negation: bool,
     pub condition: bool,
+    pub purpose: bool,
     pub subject: bool,
     pub ensure: bool,
     pub decomp: Option<Decomp>,
@@ -152,6 +164,8 @@ pub enum Item {
 #[derive(Clone, Debug)]
 pub struct FrameShape {
     pub op: String,
+    /// Other primitives the frame may select (see [`crate::vocab::Frame`]).
+    pub alternatives: Vec<String>,
     pub verb: String,
     pub items: Vec<Item>,
 }
@@ -304,6 +318,7 @@ impl Index {
                     class::AFTER => en.after = true,
                     class::NEGATION => en.negation = true,
                     class::CONDITION => en.condition = true,
+                    class::PURPOSE => en.purpose = true,
                     class::SUBJECT => en.subject = true,
                     class::ENSURE => en.ensure = true,
                     _ => {} // other classes (position, ...) are for grounding
@@ -363,6 +378,7 @@ impl Index {
             }
             let shape = FrameShape {
                 op: f.op.clone(),
+                alternatives: f.alternatives.clone(),
                 verb: f.verb.clone(),
                 items,
             };
@@ -533,6 +549,8 @@ fn tag_of(e: &Entry, classes: &TagClasses) -> u8 {
         tag::NEGATION
     } else if e.condition {
         tag::CONDITION
+    } else if e.purpose {
+        tag::PURPOSE
     } else if e.or {
         tag::OR
     } else if e.and {

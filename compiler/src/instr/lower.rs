@@ -122,7 +122,30 @@ pub fn lower(
             span: clause.span.clone(),
             clause: ci,
             args,
+            alternatives: frame.alternatives.clone(),
         });
+        // "grab and raise the cube": two verbs of one primitive over one object, one step.
+        let n = steps.len();
+        if n >= 2
+            && ci > 0
+            && ins.clauses[ci - 1].shares_object
+            && steps[n - 2].clause == ci - 1
+            && steps[n - 2].op == steps[n - 1].op
+        {
+            let first = steps.remove(n - 2);
+            diags.push(
+                Diagnostic::new(
+                    Code::OneActionTwoVerbs,
+                    format!(
+                        "`{}` and `{}` name one action here: one `{}` step",
+                        ins.clauses[ci - 1].verb.text,
+                        clause.verb.text,
+                        first.op
+                    ),
+                )
+                .at(source, first.span.clone(), "the same action"),
+            );
+        }
     }
     (steps, diags)
 }

@@ -76,6 +76,7 @@ pub fn check_plan(
             args,
             span: Some(st.span.clone()),
             inserted: None,
+            alternatives: Vec::new(),
         });
     }
     if has_errors(&diags) {

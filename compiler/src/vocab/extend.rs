@@ -107,16 +107,17 @@ impl Vocabulary {
                 .collect();
             let frame = Frame {
                 op: f.op.clone(),
+                alternatives: f.alternatives.clone(),
                 verb: f.verb.clone(),
                 pattern,
                 site: f.site.clone(),
             };
-            match self
-                .lexicon
-                .frames
-                .iter()
-                .find(|x| x.op == frame.op && x.verb == frame.verb && x.pattern == frame.pattern)
-            {
+            match self.lexicon.frames.iter().find(|x| {
+                x.op == frame.op
+                    && x.alternatives == frame.alternatives
+                    && x.verb == frame.verb
+                    && x.pattern == frame.pattern
+            }) {
                 Some(prev) => out.push(dup("frame", &f.op, &f.site, &prev.site)),
                 None => self.lexicon.frames.push(frame),
             }

@@ -161,6 +161,10 @@ pub struct Category {
     /// Visual and material attributes ("white", "porcelain").
     pub attrs: Vec<String>,
     pub regions: Vec<RegionDecl>,
+    /// Categories of the devices a control drives (`drives led_lamp`): a sentence about the
+    /// control ("press the button") acts on the scene's one such device.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub drives: Vec<String>,
     pub doc: Option<String>,
     pub site: DeclSite,
 }
@@ -194,6 +198,9 @@ pub enum FrameItem {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Frame {
     pub op: String,
+    /// Other primitives the frame may select; the state decides ([`crate::check`]).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub alternatives: Vec<String>,
     pub verb: String,
     pub pattern: Vec<FrameItem>,
     pub site: DeclSite,

@@ -300,6 +300,7 @@ pub fn parse_steps(lines: &[&str], instruction: &str) -> Vec<DraftStep> {
             span: s..e.max(s),
             clause,
             args,
+            alternatives: Vec::new(),
         });
         prev_end = e;
     }

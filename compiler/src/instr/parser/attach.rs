@@ -28,6 +28,18 @@ impl<'a> TreeBuilder<'a> {
             text: self.text_of(raw.verb),
             span: self.span(raw.verb),
         };
+        if verb.class == class::APPROACH {
+            self.diags.push(
+                Diagnostic::new(
+                    Code::ApproachOnly,
+                    format!("`{}` asks for no step of its own", verb.text),
+                )
+                .at(self.source, self.span_of(raw.start, raw.end), "no step")
+                .with_note("the arm moves to what it acts on as part of the step that acts on it"),
+            );
+            self.mentions.extend(raw.object);
+            return None;
+        }
         let mut particles: Vec<(usize, Word)> =
             raw.particles.iter().map(|&i| (i, self.word(i))).collect();
         let mut comps = Vec::new();
@@ -53,6 +65,8 @@ impl<'a> TreeBuilder<'a> {
             object,
             complements,
             particles: particles.into_iter().map(|(_, w)| w).collect(),
+            shares_object: raw.shares_object,
+            purpose: raw.purpose,
         })
     }
 

@@ -5,7 +5,7 @@
 
 use super::builder::{TaggedToken, TreeBuilder};
 use crate::diag::{Code, Diagnostic};
-use crate::instr::index::{tag, NONE};
+use crate::instr::index::{class, tag, NONE};
 use crate::instr::lexer::Kind;
 
 /// The most classified tokens one instruction may have; the rest is reported (E0112).
@@ -94,6 +94,19 @@ impl<'a> TreeBuilder<'a> {
             } else {
                 tag
             };
+            // `to` right before a verb starts a purpose: "push the button to turn it off".
+            if matches!(tag, tag::VERB) {
+                if let Some(p) = self.toks.last_mut() {
+                    let is_to = p.tag == tag::RELATION
+                        && self.ix.entries.get(p.entry as usize).is_some_and(|e| {
+                            e.relation
+                                .is_some_and(|r| self.ix.class_name(r) == class::TO)
+                        });
+                    if is_to {
+                        p.tag = tag::PURPOSE;
+                    }
+                }
+            }
             let last = toks[i + len - 1];
             if tag != tag::FILLER {
                 self.toks.push(TaggedToken {

@@ -7,6 +7,7 @@ use super::builder::{Rule, Tags, TreeBuilder};
 use super::junk::JunkContext;
 use crate::diag::{Code, Diagnostic};
 use crate::instr::ast::{Clause, NounPhrase};
+
 use crate::instr::index::tag;
 use pest::iterators::Pair;
 use pest::Parser as _;
@@ -21,6 +22,13 @@ pub(super) struct PendingClause {
     pub(super) start: usize,
     pub(super) end: usize,
     pub(super) verb: usize,
+    /// The second verb of "grab and raise the cube": it takes the clause's object and
+    /// complements, `verb` the object alone.
+    pub(super) coverb: Option<usize>,
+    /// Set on the first clause of such a pair.
+    pub(super) shares_object: bool,
+    /// The clause says what the one before it is for ("so the lamp comes on").
+    pub(super) purpose: bool,
     pub(super) neg: Option<usize>,
     pub(super) object: Option<NounPhrase>,
     pub(super) comps: Vec<PendingComplement>,
@@ -34,6 +42,9 @@ impl PendingClause {
             start: range.start,
             end: range.end,
             verb,
+            coverb: None,
+            shares_object: false,
+            purpose: false,
             neg: None,
             object: None,
             comps: Vec::new(),
@@ -199,11 +210,24 @@ impl<'a> TreeBuilder<'a> {
         let mut order = tag::AFTER;
         let mut sub = Vec::new();
         let mut mains: Vec<PendingClause> = Vec::new();
+        let mut purposes: Vec<PendingClause> = Vec::new();
         for c in inner.into_inner() {
             match c.as_rule() {
+                Rule::purpose => {
+                    for d in c.into_inner() {
+                        if d.as_rule() == Rule::clause {
+                            let mut pc = self.clause(d);
+                            pc.purpose = true;
+                            purposes.push(pc);
+                        }
+                    }
+                }
                 Rule::order => order = self.toks[c.as_span().start()].tag,
                 Rule::sub => sub.push(self.clause(c)),
-                Rule::clause => mains.push(self.clause(c)),
+                Rule::clause => {
+                    let c = self.clause(c);
+                    mains.extend(split_coverb(c));
+                }
                 Rule::gapped => {
                     if let Some(v) = mains.last().map(|m| m.verb) {
                         let g = self.gapped(c, v);
@@ -223,13 +247,56 @@ impl<'a> TreeBuilder<'a> {
             }
         }
         // "X before Y", "before Y, X": X first. "X after Y", "after Y, X": Y first.
-        if order == tag::BEFORE {
+        let mut out = if order == tag::BEFORE {
             mains.extend(sub);
             mains
         } else {
             sub.extend(mains);
             sub
+        };
+        for pc in purposes {
+            if let Some(pc) = self.complete_by_purpose(out.last_mut(), pc) {
+                out.push(pc);
+            }
         }
+        out
+    }
+
+    /// "nudge the cube until it drops into the drawer": a stated result about the means'
+    /// own object (a pronoun) whose complements the means lacks says where the means takes
+    /// it, as "nudge the cube into the drawer" does; the purpose clause goes into the means
+    /// (`N0104`). Any other purpose clause is returned, to be compiled after its means.
+    fn complete_by_purpose(
+        &mut self,
+        means: Option<&mut PendingClause>,
+        pc: PendingClause,
+    ) -> Option<PendingClause> {
+        let Some(m) = means else {
+            return Some(pc);
+        };
+        let stated = matches!(self.toks[pc.verb].tag, tag::MODAL | tag::STATE);
+        let about_it = matches!(pc.object, Some(NounPhrase::Pronoun { plural: false, .. }));
+        if !(stated && about_it && m.object.is_some() && m.comps.is_empty() && !pc.comps.is_empty())
+        {
+            return Some(pc);
+        }
+        let said = self.text[self.span_of(pc.start, pc.end)].to_string();
+        let verb = self.text_of(m.verb);
+        self.diags.push(
+            Diagnostic::new(
+                Code::PurposeRead,
+                format!("`{said}` says where `{verb}` takes its object"),
+            )
+            .at(
+                self.source,
+                self.span_of(pc.start, pc.end),
+                "read as the destination",
+            ),
+        );
+        m.comps = pc.comps;
+        m.particles.extend(pc.particles);
+        m.end = pc.end;
+        None
     }
 
     pub(super) fn clause(&mut self, p: Pair<'_, Rule>) -> PendingClause {
@@ -238,6 +305,7 @@ impl<'a> TreeBuilder<'a> {
         for c in p.into_inner() {
             match c.as_rule() {
                 Rule::neg => rc.neg = Some(c.as_span().start()),
+                Rule::coverb => rc.coverb = Some(c.as_span().end() - 1),
                 Rule::verb | Rule::gerund => {
                     rc.verb = c.as_span().start();
                     rc.start = rc.verb;
@@ -318,4 +386,27 @@ impl<'a> TreeBuilder<'a> {
             .map(|c| self.np(c));
         PendingComplement { rel, np }
     }
+}
+
+/// "grab and raise the cube": the first verb's clause with the object alone, then the
+/// second verb's with the object and everything after it.
+fn split_coverb(mut c: PendingClause) -> Vec<PendingClause> {
+    let Some(second) = c.coverb.take() else {
+        return vec![c];
+    };
+    let first = PendingClause {
+        start: c.start,
+        end: second,
+        verb: c.verb,
+        coverb: None,
+        shares_object: true,
+        purpose: false,
+        neg: c.neg,
+        object: c.object.clone(),
+        comps: Vec::new(),
+        particles: Vec::new(),
+    };
+    c.start = second;
+    c.verb = second;
+    vec![first, c]
 }

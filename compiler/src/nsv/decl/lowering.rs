@@ -287,6 +287,7 @@ impl Lowering {
 
 pub(super) fn same_frame(a: &FrameDecl, b: &FrameDecl) -> bool {
     a.op == b.op
+        && a.alternatives == b.alternatives
         && a.verb == b.verb
         && a.items.len() == b.items.len()
         && a.items.iter().zip(&b.items).all(|(x, y)| x.0 == y.0)

@@ -29,7 +29,7 @@ pub const TOP_KEYWORDS: &[&str] = &[
 /// Head keywords inside `primitive { }`.
 pub const PRIMITIVE_KEYWORDS: &[&str] = &["alias", "pre", "eff", "goal"];
 /// Head keywords inside `category { }`.
-pub const CATEGORY_KEYWORDS: &[&str] = &["noun", "attr", "region"];
+pub const CATEGORY_KEYWORDS: &[&str] = &["noun", "attr", "region", "drives"];
 /// Statements of a `knowledge category NAME { ... }` or `knowledge verb CLASS { ... }` block.
 pub const KNOWLEDGE_KEYWORDS: &[&str] =
     &["sense", "kind_of", "synonym", "hypernym", "part", "gloss"];
@@ -78,6 +78,9 @@ pub struct Module {
 pub struct FrameDecl {
     pub op: String,
     pub op_span: Span,
+    /// Other primitives the frame may select (`frame turn_on | turn_off = press object`):
+    /// the checker takes the one the state allows when the step is reached.
+    pub alternatives: Vec<String>,
     pub verb: String,
     pub verb_span: Span,
     pub items: Vec<(String, Span)>,

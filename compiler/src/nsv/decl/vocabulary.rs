@@ -6,7 +6,7 @@
 use super::cursor::TermCursor;
 use super::lowering::{same_frame, site, Lowering};
 use super::model::{FrameDecl, UseKind, CATEGORY_KEYWORDS, REGION_KEYWORDS};
-use crate::diag::{Code, Diagnostic};
+use crate::diag::{Code, Diagnostic, Span};
 use crate::nsv::syntax::{span_of, split_commas, Punct, Statement, Term, TermKind};
 use crate::vocab::{Category, CategoryKind, PredicateDecl, RegionDecl, TypeDecl, WordClass};
 
@@ -131,12 +131,21 @@ impl Lowering {
             nouns: Vec::new(),
             attrs: Vec::new(),
             regions: Vec::new(),
+            drives: Vec::new(),
             doc: s.doc(),
             site: site(self.source, &span),
         };
         for c in s.children() {
             match c.head.name.as_str() {
                 "noun" | "attr" => self.nouns_or_attrs(c, &mut cat.nouns, &mut cat.attrs),
+                "drives" => {
+                    self.no_block(c);
+                    let mut cur = TermCursor::new(c);
+                    for (n, sp) in self.name_list(&mut cur, "a category") {
+                        self.use_(UseKind::AnyCategory, &n, &sp);
+                        cat.drives.push(n);
+                    }
+                }
                 "region" => {
                     if let Some(r) = self.category_region(c) {
                         if let Some(prev) = cat.regions.iter().find(|p| p.name == r.name) {
@@ -291,6 +300,15 @@ impl Lowering {
         else {
             return;
         };
+        // `frame turn_on | turn_off = press object`: the state decides between them.
+        let mut alternatives: Vec<(String, Span)> = Vec::new();
+        while cur.peek().is_some_and(|t| t.is_punct(Punct::Pipe)) {
+            cur.next();
+            match self.expect_ident(&mut cur, "another primitive the frame may select") {
+                Some((alt, alt_span)) => alternatives.push((alt.to_string(), alt_span.clone())),
+                None => return,
+            }
+        }
         if !self.expect_punct(
             &mut cur,
             Punct::Eq,
@@ -302,12 +320,19 @@ impl Lowering {
             return;
         };
         self.use_(UseKind::Primitive, op, &op_span);
+        for (alt, alt_span) in &alternatives {
+            self.use_(UseKind::Primitive, alt, alt_span);
+        }
         self.use_(UseKind::VerbClass, verb, &verb_span);
         let mut items = Vec::new();
         while let Some(t) = cur.peek() {
             match t.ident() {
                 Some(item) => {
-                    self.use_(UseKind::FrameItem { op: op.to_string() }, item, &t.span);
+                    // Every item must be a parameter (or word class) of each alternative.
+                    for o in std::iter::once(op).chain(alternatives.iter().map(|(a, _)| a.as_str()))
+                    {
+                        self.use_(UseKind::FrameItem { op: o.to_string() }, item, &t.span);
+                    }
                     items.push((item.to_string(), t.span.clone()));
                     cur.next();
                 }
@@ -320,6 +345,7 @@ impl Lowering {
         let decl = FrameDecl {
             op: op.to_string(),
             op_span: op_span.clone(),
+            alternatives: alternatives.into_iter().map(|(a, _)| a).collect(),
             verb: verb.to_string(),
             verb_span,
             items,
