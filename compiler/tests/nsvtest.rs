@@ -246,6 +246,8 @@ test "t" {
 fn a_frame_whose_alternatives_both_fit_is_refused_with_the_candidates() {
     // Two primitives over one object, neither with a precondition the state decides: a
     // clause that may be either is E0405, never a guess.
+    let code = "E0405";
+    assert_eq!(Code::parse(code), Some(Code::AlternativesUndecided));
     let text = r#"
 predicate Tapped(Graspable)
 predicate Knocked(Graspable)
@@ -261,10 +263,11 @@ verb rap = "rap"
 frame tap | knock = rap object
 test "t" {
   compile "rap the mug"
-  expect error E0405
+  expect error CODE
 }
-"#;
-    first_test_passes(text);
+"#
+    .replace("CODE", code);
+    first_test_passes(&text);
 }
 
 #[test]
