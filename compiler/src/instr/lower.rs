@@ -330,7 +330,9 @@ fn render_frame(ix: &Index, verb: &str, f: &FrameShape) -> String {
             Item::Rel { class, param, .. } => {
                 s.push_str(&format!("{} <{param}>", phrase(ix, class)))
             }
-            Item::Bare(class) | Item::ObjRel(class) => s.push_str(&phrase(ix, class)),
+            Item::Bare(class) => s.push_str(&phrase(ix, class)),
+            // The object's own relative: "move <object> from <place> to <support>".
+            Item::ObjRel(class) => s.push_str(&format!("{} <place>", phrase(ix, class))),
             Item::KwRel { kw, np } => s.push_str(&format!("<{kw}> <{np}>")),
         }
     }

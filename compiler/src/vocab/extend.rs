@@ -150,7 +150,8 @@ mod tests {
         let m = lower_ok(FILE);
         let mut v = std.vocab.clone();
         assert!(check_against(&m, &v).is_empty());
-        assert!(v.extend(&m).is_empty());
+        let first = v.extend(&m);
+        assert!(first.is_empty(), "{first:#?}");
         let f = v.lexicon.frames.iter().find(|f| f.op == "wipe").unwrap();
         assert_eq!(
             f.pattern,
