@@ -42,11 +42,13 @@ pub struct Args {
     #[arg(long, conflicts_with = "expert")]
     pub oracle_pointer: bool,
     /// Execution of the learned policy: control steps executed per decision (1..=H;
-    /// default H, the paper's open-loop chunks)
+    /// default: the checkpoint's `execution` in its config.json, else H, the paper's
+    /// open-loop chunks)
     #[arg(long, conflicts_with = "expert")]
     pub replan: Option<usize>,
     /// Execution of the learned policy: temporal ensembling of the overlapping chunks
-    /// (ACT), the i-th oldest weighted exp(-M·i); `off` (the default) executes the newest
+    /// (ACT), the i-th oldest weighted exp(-M·i); `off` executes the newest (default: the
+    /// checkpoint's `execution`, else off)
     #[arg(long, conflicts_with = "expert", value_name = "M")]
     pub ensemble: Option<String>,
     /// Execution of the learned policy: control steps between pointer updates (0, the
@@ -74,9 +76,10 @@ impl Body for Evaluated {
         "`nsvlac eval`: success rate, PSCR and episode length per task, per suite and overall.";
 }
 
-/// The execution the flags ask for, from the paper's open loop over `h` steps.
-fn execution(args: &Args, h: usize) -> Result<Execution, Diagnostic> {
-    let mut e = Execution::open_loop(h);
+/// The execution the flags ask for, from the checkpoint's default (`default`, whose
+/// chunks have `h` steps).
+fn execution(args: &Args, default: Execution, h: usize) -> Result<Execution, Diagnostic> {
+    let mut e = default;
     if let Some(r) = args.replan {
         e.replan_every = r.clamp(1, h.max(1));
     }
@@ -93,7 +96,8 @@ fn execution(args: &Args, h: usize) -> Result<Execution, Diagnostic> {
         e.grip_close_above = Some(g);
     }
     match args.ensemble.as_deref() {
-        None | Some("off") => {}
+        None => {}
+        Some("off") => e.ensemble = None,
         Some(v) => match v.parse::<f32>() {
             Ok(k) if k >= 0.0 && k.is_finite() => e.ensemble = Some(k),
             _ => {
@@ -130,7 +134,7 @@ pub fn run(args: Args) -> Exit {
         }
     }
     let execution = match &agent {
-        Agent::Learned(p) => match execution(&args, p.config.arch.horizon) {
+        Agent::Learned(p) => match execution(&args, p.execution(), p.config.arch.horizon) {
             Ok(e) => Some(e),
             Err(d) => return fail::<Evaluated>(d, args.format),
         },

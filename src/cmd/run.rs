@@ -1,7 +1,9 @@
 //! `nsvlac run`: compile an instruction (or load a plan), execute it with the scripted
 //! expert (or, with `--policy DIR`, the learned policy) in the simulator, report success,
 //! PSCR, steps and wall time; optionally render frames and a contact sheet of the episode,
-//! and (`--trace-expert`) print the scripted expert's trace.
+//! and (`--trace-expert`) print the scripted expert's trace; `--record FILE` writes every
+//! step's observation and action as one JSON episode (the demonstration format's fields),
+//! for comparing a policy's path with the expert's from the same initial state.
 
 use super::output::{Body, Document};
 use super::{eprint_diagnostics, exit_for, fail_with, load_scene, one_stdin, read_input};
@@ -9,8 +11,12 @@ use super::{Exit, Format};
 use nsvla_compiler::diag::{Code, Diagnostic, Sources};
 use nsvla_compiler::driver::Session;
 use nsvla_runtime::control::Controller;
+use nsvla_runtime::control::Decision;
 use nsvla_runtime::expert::trace::TraceLevel;
 use nsvla_runtime::expert::ScriptedExpert;
+use nsvla_runtime::learn::demo::Episode;
+use nsvla_runtime::learn::record::Recorder;
+use nsvla_runtime::obs::{Action, Observation};
 use nsvla_runtime::run::episode::PrimitiveStatus;
 use nsvla_runtime::run::episode::{horizon_for_suite, run_episode, EpisodeResult, Observer};
 use nsvla_runtime::sim::render::{self as img, Camera, Image};
@@ -80,6 +86,10 @@ pub struct Args {
     /// Simulator settings `key=value,...` (substeps, iters, pgs, hz, ...), for experiments
     #[arg(long)]
     pub set: Option<String>,
+    /// Write the episode (every step's observation, action and active primitive) to this
+    /// JSON file: an `Episode` of the demonstration format, whoever acts
+    #[arg(long)]
+    pub record: Option<PathBuf>,
     /// Output format: text, or one `nsvlac.run/1` JSON document
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
@@ -129,6 +139,25 @@ struct Frames {
     size: u32,
     step: u32,
     frames: Vec<(u32, Image, Image)>,
+}
+
+/// What the episode records: frames with `--render`, steps with `--record`.
+struct Recording {
+    frames: Option<Frames>,
+    steps: Option<Recorder>,
+}
+
+impl Observer for Recording {
+    fn record(&mut self, obs: &Observation, decision: &Decision, executed: &Action) {
+        if let Some(r) = &mut self.steps {
+            r.record(obs, decision, executed);
+        }
+    }
+    fn after_step(&mut self, world: &World) {
+        if let Some(f) = &mut self.frames {
+            f.after_step(world);
+        }
+    }
 }
 
 impl Observer for Frames {
@@ -289,23 +318,16 @@ pub fn run(args: Args) -> Exit {
         Some(c) => c,
         None => &mut expert,
     };
-    let mut frames = Frames {
-        every: 4,
-        size: args.size.clamp(16, 1024),
-        step: 0,
-        frames: Vec::new(),
+    let mut recording = Recording {
+        frames: args.render.is_some().then(|| Frames {
+            every: 4,
+            size: args.size.clamp(16, 1024),
+            step: 0,
+            frames: Vec::new(),
+        }),
+        steps: args.record.is_some().then(|| Recorder::new(0.0, 0)),
     };
-    let result = if args.render.is_some() {
-        run_episode(&mut world, &plan, ctrl, horizon, &mut frames)
-    } else {
-        run_episode(
-            &mut world,
-            &plan,
-            ctrl,
-            horizon,
-            &mut nsvla_runtime::run::episode::NoObserver,
-        )
-    };
+    let result = run_episode(&mut world, &plan, ctrl, horizon, &mut recording);
     let wall = t0.elapsed().as_secs_f64();
     let mut diags: Vec<Diagnostic> = scene_warnings.clone();
     diags.extend(
@@ -324,12 +346,27 @@ pub fn run(args: Args) -> Exit {
         diags.push(e.clone());
     }
     let mut written = Vec::new();
-    if let Some(dir) = &args.render {
+    if let (Some(dir), Some(frames)) = (&args.render, &recording.frames) {
         let a = img::render(&world, &Camera::agentview(&world), frames.size, frames.size);
         let b = img::render(&world, &Camera::topdown(&world), frames.size, frames.size);
-        match write_frames(dir, &frames, (a, b)) {
+        match write_frames(dir, frames, (a, b)) {
             Ok(w) => written = w,
             Err(d) => diags.push(d),
+        }
+    }
+    if let (Some(path), Some(rec)) = (&args.record, recording.steps.take()) {
+        let ep = Episode {
+            suite: suite.clone(),
+            task: plan.scene.clone(),
+            instruction: plan.instruction.clone(),
+            plan: plan.clone(),
+            seed: args.seed,
+            success: result.success,
+            steps: rec.steps,
+        };
+        let bytes = serde_json::to_vec(&ep).unwrap_or_default();
+        if let Err(d) = nsvla_runtime::files::write_atomic(path, &bytes) {
+            diags.push(d);
         }
     }
     let controller = learned

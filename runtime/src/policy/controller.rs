@@ -30,10 +30,11 @@ use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 use std::sync::Arc;
 
-/// How decisions become actions. The default of a controller is the paper's open-loop
-/// execution ([`Execution::open_loop`]); `eval --replan/--ensemble/--pointer-every` try
-/// the others on a trained checkpoint.
-#[derive(Clone, Debug, PartialEq, Serialize, schemars::JsonSchema)]
+/// How decisions become actions. A controller executes its checkpoint's `execution`
+/// (the settings it was validated with, [`super::Policy::execution`]), the paper's
+/// open-loop execution ([`Execution::open_loop`]) where the checkpoint names none;
+/// `eval/run --replan/--ensemble/--pointer-every/--grip-close-above` override it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Execution {
     /// Control steps executed from each chunk before the next decision (clamped to
     /// `1..=H`; `H` = the paper's open-loop chunks).
@@ -146,7 +147,7 @@ pub struct NsController {
 impl NsController {
     pub fn new(policy: Arc<Policy>) -> Self {
         let name = policy.variant().as_str().to_string();
-        let execution = Execution::open_loop(policy.config.arch.horizon.max(1));
+        let execution = policy.execution();
         NsController {
             policy,
             plan: None,
@@ -180,7 +181,11 @@ impl NsController {
         self
     }
     /// The RL stage's sampling mode (see the module docs); decisions are recorded.
+    /// RL mode executes the paper's open-loop chunks whatever the checkpoint's execution:
+    /// every executed action is then the sampled chunk's, as the update's
+    /// log-probabilities assume.
     pub fn with_rl(mut self, cfg: RlSampling) -> Self {
+        self.execution = Execution::open_loop(self.horizon());
         self.rl = Some(RlState {
             cfg,
             rng: ChaCha8Rng::seed_from_u64(cfg.seed),
@@ -441,6 +446,10 @@ mod tests {
     use proptest::prelude::*;
 
     fn policy(seed: u64) -> Arc<Policy> {
+        Arc::new(untrained(seed))
+    }
+
+    fn untrained(seed: u64) -> Policy {
         let arch = ArchConfig {
             horizon: 3,
             d_embed: 32,
@@ -449,11 +458,7 @@ mod tests {
             cls_hidden: 16,
             ..Default::default()
         };
-        Arc::new(Policy::untrained(
-            arch,
-            OpVocab::new(["pick", "place_on", "open"]),
-            seed,
-        ))
+        Policy::untrained(arch, OpVocab::new(["pick", "place_on", "open"]), seed)
     }
 
     fn obs_from(vals: &[f32], step: u32) -> Observation {
@@ -611,6 +616,51 @@ mod tests {
             };
             assert_eq!(b[GRIPPER_DIM], want, "step {t}");
         }
+    }
+
+    #[test]
+    fn a_checkpoint_names_the_execution_its_controller_runs_and_rl_mode_runs_open_loop() {
+        let base = policy(8);
+        let ensembled = Execution {
+            replan_every: 1,
+            ensemble: Some(0.1),
+            ..Execution::open_loop(3)
+        };
+        let mut with = untrained(8);
+        with.config.execution = Some(ensembled.clone());
+        let with = Arc::new(with);
+        let plan = toy::plan();
+        let obs = toy::ToyWorld::new(2).observe();
+        let run = |mut c: NsController| -> Vec<Action> {
+            c.reset(&plan, &obs);
+            (0..9)
+                .map(|t| {
+                    let mut o = obs.clone();
+                    o.step = t;
+                    o.proprio.ee_pos[1] += 0.02 * t as f32;
+                    c.act(&o).action
+                })
+                .collect()
+        };
+        assert_eq!(with.execution(), ensembled);
+        assert_eq!(base.execution(), Execution::open_loop(3));
+        let default = run(NsController::new(with.clone()));
+        let explicit = run(NsController::new(base.clone()).with_execution(ensembled));
+        let open = run(NsController::new(base.clone()));
+        assert_eq!(
+            default, explicit,
+            "the checkpoint's execution is the default"
+        );
+        assert_ne!(default, open, "ensembling changes the executed actions");
+        let rl = RlSampling {
+            seed: 3,
+            pointer_temperature: 1.0,
+            log_std_min: -20.0,
+            log_std_max: -19.0,
+        };
+        let rl_with = run(NsController::new(with).with_rl(rl));
+        let rl_base = run(NsController::new(base).with_rl(rl));
+        assert_eq!(rl_with, rl_base, "RL mode executes open-loop chunks");
     }
 
     #[test]

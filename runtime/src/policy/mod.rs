@@ -57,6 +57,10 @@ pub struct PolicyConfig {
     /// Free-form training record (seed, shots, epochs, losses, demo fingerprint).
     #[serde(default)]
     pub training: serde_json::Value,
+    /// How the checkpoint executes by default (`eval` and `run` without execution flags):
+    /// the settings it was validated with. Absent: the paper's open-loop chunks.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub execution: Option<controller::Execution>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -182,6 +186,19 @@ impl Policy {
 
     pub fn variant(&self) -> Variant {
         self.config.arch.variant
+    }
+
+    /// The checkpoint's default execution (its config's `execution`, the paper's open-loop
+    /// chunks where it names none), with `replan_every` clamped to `1..=H`.
+    pub fn execution(&self) -> controller::Execution {
+        let h = self.config.arch.horizon.max(1);
+        let mut e = self
+            .config
+            .execution
+            .clone()
+            .unwrap_or_else(|| controller::Execution::open_loop(h));
+        e.replan_every = e.replan_every.clamp(1, h);
+        e
     }
 
     /// The classifier's input row, standardised, for the pointer at the step `cur` (next
@@ -368,6 +385,7 @@ impl Policy {
             weights: String::new(),
             weights_fnv1a: String::new(),
             training: serde_json::Value::Null,
+            execution: None,
         };
         let (p, errors) =
             Policy::build(config, Builder::init(seed)).expect("default encoder exists");

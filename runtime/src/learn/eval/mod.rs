@@ -331,11 +331,7 @@ pub fn evaluate(agent: &Agent, tasks: &[TaskSpec], cfg: &EvalConfig, progress: b
     let (unseen_primitives, execution) = match agent {
         Agent::Learned(p) => (
             unseen_ops(&p.config.vocab, tasks),
-            Some(
-                cfg.execution
-                    .clone()
-                    .unwrap_or_else(|| Execution::open_loop(p.config.arch.horizon)),
-            ),
+            Some(cfg.execution.clone().unwrap_or_else(|| p.execution())),
         ),
         Agent::Expert => (Vec::new(), None),
     };

@@ -1,6 +1,7 @@
 //! The training configuration (`nsvlac train --config FILE` reads it as JSON) and its
 //! validation. Every field has a default; unknown fields are refused.
 
+use crate::policy::controller::Execution;
 use crate::policy::features::ArchConfig;
 use crate::policy::EncoderConfig;
 use nsvla_compiler::diag::{Code, Diagnostic};
@@ -48,6 +49,10 @@ pub struct TrainConfig {
     pub input_noise: f64,
     /// Weight of the gripper head's binary cross-entropy (with `arch.gripper_head`).
     pub gripper_loss: f64,
+    /// The execution written into the checkpoint as its default (`eval`/`run` without
+    /// execution flags); absent: the paper's open-loop chunks. Not used by training.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub execution: Option<Execution>,
 }
 
 impl Default for TrainConfig {
@@ -70,6 +75,7 @@ impl Default for TrainConfig {
             std_loss: 0.1,
             input_noise: 0.0,
             gripper_loss: 0.5,
+            execution: None,
         }
     }
 }
@@ -105,6 +111,19 @@ impl TrainConfig {
         }
         if !(0.0..0.5).contains(&self.heldout_fraction) {
             return bad("`heldout_fraction` must be in [0, 0.5)");
+        }
+        if let Some(e) = &self.execution {
+            if e.replan_every == 0 || e.replan_every > a.horizon {
+                return bad("`execution.replan_every` must be between 1 and `arch.horizon`");
+            }
+            if e.ensemble.is_some_and(|k| !(k >= 0.0 && k.is_finite())) {
+                return bad("`execution.ensemble` must be finite and non-negative");
+            }
+            if e.grip_close_above
+                .is_some_and(|g| !(-1.0..=1.0).contains(&g))
+            {
+                return bad("`execution.grip_close_above` must be in [-1, 1]");
+            }
         }
         Ok(())
     }

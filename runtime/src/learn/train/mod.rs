@@ -249,6 +249,7 @@ fn fresh_policy(
         weights: "model.safetensors".into(),
         weights_fnv1a: String::new(),
         training,
+        execution: cfg.execution.clone(),
     };
     let (policy, errs) = Policy::build(config, Builder::init(cfg.seed))
         .map_err(|e| Diagnostic::new(Code::TrainConfig, e))?;
