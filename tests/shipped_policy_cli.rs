@@ -1,7 +1,8 @@
 //! The shipped 1-shot checkpoint (`models/nsvla-1shot/`, rebuilt by the commands in
 //! `runtime/LEARNING.md`) works from a clone: `nsvlac run --policy models/nsvla-1shot`
 //! executes it with the execution its config names, `--record` writes the episode's
-//! steps, and the directory holds weights and config only (no optimiser state).
+//! steps, and the directory holds weights and config only (no optimiser state); the same
+//! for the RL fine-tuned `models/nsvla-1shot-rl30/`.
 
 mod common;
 
@@ -30,17 +31,15 @@ fn the_shipped_checkpoint_holds_weights_and_config_only() {
     );
 }
 
-#[test]
-fn the_shipped_checkpoint_runs_an_episode_and_records_its_steps() {
-    let scratch = common::scratch("shipped-run");
-    let record: PathBuf = scratch.join("episode.json");
-    let o = common::nsvlac(
+/// `nsvlac run` of checkpoint `policy` on [`TASK`] (seed 3, 20 steps), recording to `record`.
+fn run_recorded(policy: &str, record: &std::path::Path) -> std::process::Output {
+    common::nsvlac(
         &[
             "run",
             "--scene",
             TASK,
             "--policy",
-            SHIPPED,
+            policy,
             "--seed",
             "3",
             "--horizon",
@@ -51,7 +50,14 @@ fn the_shipped_checkpoint_runs_an_episode_and_records_its_steps() {
             "json",
         ],
         "",
-    );
+    )
+}
+
+#[test]
+fn the_shipped_checkpoint_runs_an_episode_and_records_its_steps() {
+    let scratch = common::scratch("shipped-run");
+    let record: PathBuf = scratch.join("episode.json");
+    let o = run_recorded(SHIPPED, &record);
     let doc = json(&o);
     assert!(o.status.success(), "{}", common::text(&o.stderr));
     assert_eq!(doc["controller"], "nsvla");
@@ -70,27 +76,25 @@ fn the_shipped_checkpoint_runs_an_episode_and_records_its_steps() {
     }
     // The same seed gives the same episode, bit for bit.
     let again = scratch.join("again.json");
-    let o2 = common::nsvlac(
-        &[
-            "run",
-            "--scene",
-            TASK,
-            "--policy",
-            SHIPPED,
-            "--seed",
-            "3",
-            "--horizon",
-            "20",
-            "--record",
-            again.to_str().unwrap(),
-            "--format",
-            "json",
-        ],
-        "",
-    );
+    let o2 = run_recorded(SHIPPED, &again);
     assert!(o2.status.success());
     assert_eq!(
         std::fs::read(&record).unwrap(),
         std::fs::read(&again).unwrap()
     );
+}
+
+#[test]
+fn the_shipped_fine_tuned_checkpoint_runs_from_the_repository() {
+    let dir = common::repo().join("models/nsvla-1shot-rl30");
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["config.json", "model.safetensors"]);
+    let scratch = common::scratch("shipped-rl-run");
+    let o = run_recorded("models/nsvla-1shot-rl30", &scratch.join("episode.json"));
+    assert!(o.status.success(), "{}", common::text(&o.stderr));
+    assert_eq!(json(&o)["controller"], "nsvla");
 }
