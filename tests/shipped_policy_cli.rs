@@ -10,18 +10,26 @@ use common::json;
 use std::path::PathBuf;
 
 const SHIPPED: &str = "models/nsvla-1shot";
+const RL: &str = "models/nsvla-1shot-rl30";
 const TASK: &str =
     "tests/libero/libero_object/pick_up_the_tomato_sauce_and_place_it_in_the_basket.bddl";
 
-#[test]
-fn the_shipped_checkpoint_holds_weights_and_config_only() {
-    let dir = common::repo().join(SHIPPED);
+/// The checkpoint directory `rel` (from the repository root) holds exactly its config and
+/// weights; returns its path.
+fn holds_weights_and_config_only(rel: &str) -> PathBuf {
+    let dir = common::repo().join(rel);
     let mut names: Vec<String> = std::fs::read_dir(&dir)
         .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     names.sort();
-    assert_eq!(names, ["config.json", "model.safetensors"]);
+    assert_eq!(names, ["config.json", "model.safetensors"], "{rel}");
+    dir
+}
+
+#[test]
+fn the_shipped_checkpoint_holds_weights_and_config_only() {
+    let dir = holds_weights_and_config_only(SHIPPED);
     let config: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("config.json")).unwrap()).unwrap();
     assert_eq!(config["format"], "nsvla.policy/1");
@@ -86,15 +94,9 @@ fn the_shipped_checkpoint_runs_an_episode_and_records_its_steps() {
 
 #[test]
 fn the_shipped_fine_tuned_checkpoint_runs_from_the_repository() {
-    let dir = common::repo().join("models/nsvla-1shot-rl30");
-    let mut names: Vec<String> = std::fs::read_dir(&dir)
-        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    assert_eq!(names, ["config.json", "model.safetensors"]);
+    holds_weights_and_config_only(RL);
     let scratch = common::scratch("shipped-rl-run");
-    let o = run_recorded("models/nsvla-1shot-rl30", &scratch.join("episode.json"));
+    let o = run_recorded(RL, &scratch.join("episode.json"));
     assert!(o.status.success(), "{}", common::text(&o.stderr));
     assert_eq!(json(&o)["controller"], "nsvla");
 }
