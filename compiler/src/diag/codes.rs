@@ -124,6 +124,9 @@ codes! {
     /// A purpose clause ("so the lamp comes on", "to turn it off", "until it drops into
     /// the drawer") decided, confirmed or completed the step before it, or became a step.
     PurposeRead = ("N0104", Note, "a purpose clause decided or completed the step before it");
+    /// A clause closed by "first" ("..., but open the drawer first") was moved before the
+    /// clauses said before it.
+    DoneFirst = ("N0105", Note, "a clause said to come first was moved before the ones said before it");
 
     // ---- E02xx: grounding noun phrases in a scene -------------------------------------
     /// A noun phrase fits more than one thing in the scene.

@@ -90,6 +90,11 @@ pub mod class {
     /// The verb class of approach verbs ("head over to", "reach for"): a clause with one
     /// asks for no step; its object is a mention later pronouns may refer to.
     pub const APPROACH: &str = "approach";
+    /// The verb class of wishes ("i need", "i would like"): with a destination it asks for
+    /// the thing there, like `carry` ("i need the bowl on the plate"); with an object
+    /// alone it says what the speaker wants ("i'd like some espresso"), context that asks
+    /// for no step, and its object is a mention.
+    pub const WANT: &str = "want";
 }
 
 /// The form of a verb phrase.

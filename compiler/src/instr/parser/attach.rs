@@ -56,6 +56,32 @@ impl<'a> TreeBuilder<'a> {
             }
         }
         particles.sort_by_key(|(i, _)| *i);
+        // "i'd like some espresso": a wish no frame reads as a request (no place for the
+        // thing) says what the speaker wants; context, and its object a mention.
+        if verb.class == class::WANT
+            && particles.is_empty()
+            && self
+                .reading(&verb.class, &raw.object, &comps, &particles)
+                .is_none()
+        {
+            let span = self.span_of(raw.start, raw.end);
+            let said = &self.text[span.clone()];
+            self.diags.push(
+                Diagnostic::new(
+                    Code::ContextSentence,
+                    format!("`{said}` says what is wanted, not where: read as context"),
+                )
+                .at(self.source, span, "context, not an action"),
+            );
+            if let Some(mut object) = raw.object {
+                for c in comps.into_iter().filter(|c| c.np.is_some()) {
+                    let comp = self.complement(c);
+                    attach_to(&mut object, comp);
+                }
+                self.mentions.push(object);
+            }
+            return None;
+        }
         let (object, complements) = self.attach(&verb.class, raw.object, comps, &particles);
         let start = self.span(raw.start).start;
         let end = if raw.end > raw.start {
@@ -126,61 +152,10 @@ impl<'a> TreeBuilder<'a> {
         particles: &[(usize, Word)],
     ) -> (Option<NounPhrase>, Vec<Complement>) {
         let n = comps.len();
-        let frames: Vec<&FrameShape> = self.ix.frames_for(verb).collect();
-        let pinfo: Vec<(Option<&str>, Option<&str>)> = particles
-            .iter()
-            .map(|(i, _)| {
-                let e = self.entry(*i);
-                (
-                    e.and_then(|e| e.particle).map(|c| self.ix.class_name(c)),
-                    e.and_then(|e| e.relation).map(|c| self.ix.class_name(c)),
-                )
-            })
-            .collect();
-        // Readings: (mask of clause-level complements, re-read complements).
-        let mut choice: Option<(u32, u32)> = None;
-        if n <= 8 && !frames.is_empty() {
-            // A repeated preposition ("the bowl on the stove on the plate") makes the first
-            // describe the object; otherwise a phrase describes the noun just before it
-            // ("in the drawer on the left").
-            let dup = (0..n).any(|i| {
-                (0..i)
-                    .any(|j| self.relation_class(comps[i].rel) == self.relation_class(comps[j].rel))
-            });
-            'search: for reanalyse in [false, true] {
-                for count in (0..=n).rev() {
-                    // (specific items used, index sum) -> best reading
-                    let mut best: Option<((usize, i64), u32, u32)> = None;
-                    for mask in 0..(1u32 << n) {
-                        if mask.count_ones() as usize != count
-                            || !self.targets_ok(mask, &object, &comps)
-                        {
-                            continue;
-                        }
-                        for f in &frames {
-                            if let Some((re, specific)) =
-                                self.loose_match(f, mask, &comps, &pinfo, reanalyse)
-                            {
-                                let sum: i64 = (0..n)
-                                    .filter(|&i| mask & (1 << i) != 0)
-                                    .map(|i| i as i64)
-                                    .sum();
-                                let key = (specific, if dup { sum } else { -sum });
-                                if best.as_ref().is_none_or(|(k, _, _)| key > *k) {
-                                    best = Some((key, mask, re));
-                                }
-                            }
-                        }
-                    }
-                    if let Some((_, mask, re)) = best {
-                        choice = Some((mask, re));
-                        break 'search;
-                    }
-                }
-            }
-        }
         let all = if n >= 32 { u32::MAX } else { (1u32 << n) - 1 };
-        let (mask, re) = choice.unwrap_or((all, 0));
+        let (mask, re) = self
+            .reading(verb, &object, &comps, particles)
+            .unwrap_or((all, 0));
         let at_clause = |i: usize| i >= 32 || mask & (1 << i) != 0;
         let mut slots: Vec<Option<PendingComplement>> = comps.into_iter().map(Some).collect();
         let mut relatives: Vec<Option<Complement>> = (0..n).map(|_| None).collect();
@@ -217,6 +192,72 @@ impl<'a> TreeBuilder<'a> {
             }
         }
         (object, out)
+    }
+
+    /// The reading [`Self::attach`] keeps: (mask of clause-level complements, re-read
+    /// complements), or `None` when no frame of `verb` accepts any reading.
+    pub(super) fn reading(
+        &self,
+        verb: &str,
+        object: &Option<NounPhrase>,
+        comps: &[PendingComplement],
+        particles: &[(usize, Word)],
+    ) -> Option<(u32, u32)> {
+        let n = comps.len();
+        let frames: Vec<&FrameShape> = self.ix.frames_for(verb).collect();
+        let pinfo: Vec<(Option<&str>, Option<&str>)> = particles
+            .iter()
+            .map(|(i, _)| {
+                let e = self.entry(*i);
+                (
+                    e.and_then(|e| e.particle).map(|c| self.ix.class_name(c)),
+                    e.and_then(|e| e.relation).map(|c| self.ix.class_name(c)),
+                )
+            })
+            .collect();
+        // Readings: (mask of clause-level complements, re-read complements).
+        let mut choice: Option<(u32, u32)> = None;
+        if n <= 8 && !frames.is_empty() {
+            // A repeated preposition ("the bowl on the stove on the plate") makes the first
+            // describe the object; otherwise a phrase describes the noun just before it
+            // ("in the drawer on the left").
+            let dup = (0..n).any(|i| {
+                (0..i)
+                    .any(|j| self.relation_class(comps[i].rel) == self.relation_class(comps[j].rel))
+            });
+            'search: for reanalyse in [false, true] {
+                for count in (0..=n).rev() {
+                    // (specific items used, index sum) -> best reading
+                    let mut best: Option<((usize, i64), u32, u32)> = None;
+                    for mask in 0..(1u32 << n) {
+                        if mask.count_ones() as usize != count
+                            || !self.targets_ok(mask, object, comps)
+                        {
+                            continue;
+                        }
+                        for f in &frames {
+                            if let Some((re, specific)) =
+                                self.loose_match(f, mask, comps, &pinfo, reanalyse)
+                            {
+                                let sum: i64 = (0..n)
+                                    .filter(|&i| mask & (1 << i) != 0)
+                                    .map(|i| i as i64)
+                                    .sum();
+                                let key = (specific, if dup { sum } else { -sum });
+                                if best.as_ref().is_none_or(|(k, _, _)| key > *k) {
+                                    best = Some((key, mask, re));
+                                }
+                            }
+                        }
+                    }
+                    if let Some((_, mask, re)) = best {
+                        choice = Some((mask, re));
+                        break 'search;
+                    }
+                }
+            }
+        }
+        choice
     }
 
     pub(super) fn targets_ok(

@@ -5,8 +5,8 @@
 
 use super::builder::{TaggedToken, TreeBuilder};
 use crate::diag::{Code, Diagnostic};
-use crate::instr::index::{class, tag, NONE};
-use crate::instr::lexer::Kind;
+use crate::instr::index::{class, tag, Index, NONE};
+use crate::instr::lexer::{Kind, Token};
 
 /// The most classified tokens one instruction may have; the rest is reported (E0112).
 pub const MAX_TOKENS: usize = 1000;
@@ -95,16 +95,12 @@ impl<'a> TreeBuilder<'a> {
                 tag
             };
             // `to` right before a verb starts a purpose: "push the button to turn it off".
-            if matches!(tag, tag::VERB) {
+            // A longer phrase of the class that ends in a `to` of its own ("up to") gives
+            // its words before that `to` back: "move the switch up to turn the bulb on".
+            if matches!(tag, tag::VERB) && self.toks.last().is_some_and(|p| is_to(self.ix, p)) {
+                split_purpose_to(self.ix, toks, &mut self.toks, &ids);
                 if let Some(p) = self.toks.last_mut() {
-                    let is_to = p.tag == tag::RELATION
-                        && self.ix.entries.get(p.entry as usize).is_some_and(|e| {
-                            e.relation
-                                .is_some_and(|r| self.ix.class_name(r) == class::TO)
-                        });
-                    if is_to {
-                        p.tag = tag::PURPOSE;
-                    }
+                    p.tag = tag::PURPOSE;
                 }
             }
             let last = toks[i + len - 1];
@@ -139,4 +135,59 @@ impl<'a> TreeBuilder<'a> {
         self.tags.clear();
         self.tags.extend(self.toks.iter().map(|t| t.tag as char));
     }
+}
+
+/// Is `p` a relation of class `to`?
+fn is_to(ix: &Index, p: &TaggedToken) -> bool {
+    p.tag == tag::RELATION
+        && ix
+            .entries
+            .get(p.entry as usize)
+            .is_some_and(|e| e.relation.is_some_and(|r| ix.class_name(r) == class::TO))
+}
+
+/// The last token of `out` is a `to` phrase of several words ("up to") before a verb: when
+/// its last word alone is a `to` phrase too, the words before it are classified again on
+/// their own (longest match, fillers dropped) and the last token keeps only that word.
+fn split_purpose_to(ix: &Index, toks: &[Token], out: &mut Vec<TaggedToken>, ids: &[u32]) {
+    let Some(&p) = out.last() else {
+        return;
+    };
+    let (first, last) = (p.first as usize, p.last as usize);
+    if last - first < 2 {
+        return;
+    }
+    let Some((e, 1)) = ix.longest(&ids[last - 1..last]) else {
+        return;
+    };
+    let alone = TaggedToken { entry: e, ..p };
+    if !is_to(ix, &alone) {
+        return;
+    }
+    out.pop();
+    let mut k = first;
+    while k < last - 1 {
+        let (tag, len, entry) = match ix.longest(&ids[k..last - 1]) {
+            Some((e, len)) => (ix.entries[e as usize].tag, len, e),
+            None => (tag::WORD, 1, NONE),
+        };
+        if tag != tag::FILLER {
+            out.push(TaggedToken {
+                tag,
+                first: k as u32,
+                last: (k + len) as u32,
+                entry,
+                value: 0,
+                start: toks[k].start,
+                end: toks[k + len - 1].end,
+            });
+        }
+        k += len;
+    }
+    let t = toks[last - 1];
+    out.push(TaggedToken {
+        first: (last - 1) as u32,
+        start: t.start,
+        ..alone
+    });
 }

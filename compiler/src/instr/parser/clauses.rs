@@ -29,6 +29,9 @@ pub(super) struct PendingClause {
     pub(super) shares_object: bool,
     /// The clause says what the one before it is for ("so the lamp comes on").
     pub(super) purpose: bool,
+    /// Said with a trailing "first" ("open the drawer first"): done before the clauses
+    /// said before it.
+    pub(super) first: bool,
     pub(super) neg: Option<usize>,
     pub(super) object: Option<NounPhrase>,
     pub(super) comps: Vec<PendingComplement>,
@@ -45,6 +48,7 @@ impl PendingClause {
             coverb: None,
             shares_object: false,
             purpose: false,
+            first: false,
             neg: None,
             object: None,
             comps: Vec::new(),
@@ -156,14 +160,17 @@ impl<'a> TreeBuilder<'a> {
                 .with_help("finish the instruction, or remove the connective"),
             );
         }
-        let mut out = Vec::new();
+        let mut pending: Vec<PendingClause> = Vec::new();
         for p in pieces {
             if let Piece::Unit(cls) = p {
-                for c in cls {
-                    if let Some(c) = self.finish(c) {
-                        out.push(c);
-                    }
-                }
+                pending.extend(cls);
+            }
+        }
+        self.do_first(&mut pending);
+        let mut out = Vec::new();
+        for c in pending {
+            if let Some(c) = self.finish(c) {
+                out.push(c);
             }
         }
         // A prohibition beside a positive alternative ("don't touch the plate, just put the
@@ -190,6 +197,36 @@ impl<'a> TreeBuilder<'a> {
             );
         }
         out
+    }
+
+    /// Clauses said with a trailing "first" move, in the order said, before every clause
+    /// said before them (`N0105` for each one that moves).
+    fn do_first(&mut self, pending: &mut Vec<PendingClause>) {
+        let mut front = 0;
+        for k in 0..pending.len() {
+            if !pending[k].first {
+                continue;
+            }
+            if k > front {
+                let c = pending.remove(k);
+                let span = self.span_of(c.start, c.end);
+                let before = self.span_of(pending[front].start, pending[front].end);
+                self.diags.push(
+                    Diagnostic::new(
+                        Code::DoneFirst,
+                        format!(
+                            "`{}` is said to come first: it is done before `{}`",
+                            &self.text[span.clone()],
+                            &self.text[before.clone()]
+                        ),
+                    )
+                    .at(self.source, span, "done first")
+                    .with_label(self.source, before, "done after it"),
+                );
+                pending.insert(front, c);
+            }
+            front += 1;
+        }
     }
 
     pub(super) fn example(&self) -> String {
@@ -322,10 +359,29 @@ impl<'a> TreeBuilder<'a> {
                 Rule::np => rc.object = Some(self.np(c)),
                 Rule::comp => self.comp(c, &mut rc),
                 Rule::scomp => self.subject_comp(c, &mut rc),
+                Rule::trail => self.trail(c.as_span().start(), &mut rc),
                 _ => {}
             }
         }
         rc
+    }
+
+    /// "open the drawer first": the clause goes before the ones said before it. Another
+    /// ordinal closing a clause ("open the drawer second") is reported.
+    fn trail(&mut self, i: usize, rc: &mut PendingClause) {
+        if self.number(i) == 1 {
+            rc.first = true;
+            return;
+        }
+        let w = self.text_of(i);
+        self.diags.push(
+            Diagnostic::new(
+                Code::UnexpectedWords,
+                format!("cannot place `{w}` in the clause before it"),
+            )
+            .at(self.source, self.span(i), "not understood here")
+            .with_help("say the order with `first`, `then`, `before` or `after`"),
+        );
     }
 
     /// The noun phrase (with its relatives) a context sentence starting at token `a`
@@ -430,6 +486,7 @@ fn split_coverb(mut c: PendingClause) -> Vec<PendingClause> {
         coverb: None,
         shares_object: true,
         purpose: false,
+        first: false,
         neg: c.neg,
         object: c.object.clone(),
         comps: Vec::new(),

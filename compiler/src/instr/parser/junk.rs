@@ -6,7 +6,7 @@
 
 use super::builder::TreeBuilder;
 use crate::diag::{Code, Diagnostic, Span};
-use crate::instr::index::tag;
+use crate::instr::index::{class, tag};
 
 /// Constructs the language does not have: the first marker word explains the run.
 /// (marker, code, message with `{w}` for the word, label, help, whether the rest of the run
@@ -187,8 +187,10 @@ impl<'a> TreeBuilder<'a> {
     pub(super) fn verb_examples(&self) -> String {
         let mut seen = Vec::new();
         for (p, c) in &self.ix.verb_phrases {
-            // A prohibition ("leave") asks for no step: not an example of an action verb.
-            if self.ix.class_name(*c) == crate::instr::index::class::LEAVE_ALONE {
+            // A prohibition ("leave") or an approach ("head over to") asks for no step:
+            // not an example of an action verb.
+            let name = self.ix.class_name(*c);
+            if name == class::LEAVE_ALONE || name == class::APPROACH {
                 continue;
             }
             if !seen.iter().any(|(_, k)| k == c) {
