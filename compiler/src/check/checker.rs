@@ -14,38 +14,53 @@ use std::collections::BTreeMap;
 /// Bindings of a primitive's parameters.
 pub(super) type Bindings = BTreeMap<String, String>;
 
-pub(super) fn instantiate(lit: &Literal, env: &Bindings) -> Vec<Option<String>> {
+/// An instantiated literal's arguments: a scene name or constant, `None` for `_`. Borrowed
+/// from the bindings, the literal and the scene (instantiating allocates one vector).
+pub(super) type Pattern<'e> = Vec<Option<&'e str>>;
+
+pub(super) fn instantiate<'e>(lit: &'e Literal, env: &'e Bindings) -> Pattern<'e> {
     lit.args
         .iter()
         .map(|t| match t {
-            Term::Param(p) => Some(env.get(p).cloned().unwrap_or_else(|| p.clone())),
-            Term::Const(c) => Some(c.clone()),
+            Term::Param(p) => Some(env.get(p).map_or(p.as_str(), String::as_str)),
+            Term::Const(c) => Some(c.as_str()),
             Term::Wildcard => None,
         })
         .collect()
 }
 
-pub(super) fn matches(atom: &Atom, pred: &str, pattern: &[Option<String>]) -> bool {
+pub(super) fn matches(atom: &Atom, pred: &str, pattern: &[Option<&str>]) -> bool {
     atom.pred == pred
         && atom.args.len() == pattern.len()
         && atom
             .args
             .iter()
             .zip(pattern)
-            .all(|(a, p)| p.as_ref().is_none_or(|p| p == a))
+            .all(|(a, p)| p.is_none_or(|p| p == a))
 }
 
 /// Does the literal hold in `state`? Positive: some atom matches; negative: none does.
-pub(super) fn holds(state: &State, pred: &str, pattern: &[Option<String>], negated: bool) -> bool {
+pub(super) fn holds(state: &State, pred: &str, pattern: &[Option<&str>], negated: bool) -> bool {
     let any = state.iter().any(|a| matches(a, pred, pattern));
     any != negated
 }
 
+/// The atom a positive effect or goal literal makes true (`_` for a wildcard).
+fn ground_atom(pred: &str, pattern: &[Option<&str>]) -> Atom {
+    Atom {
+        pred: pred.to_string(),
+        args: pattern
+            .iter()
+            .map(|p| p.unwrap_or("_").to_string())
+            .collect(),
+    }
+}
+
 /// What happened to an atom over the plan: the step that last made it true or false.
 #[derive(Default)]
-pub(super) struct History {
-    /// atom text -> (step index, op, was it added)
-    pub(super) last_change: BTreeMap<Atom, (usize, String, bool)>,
+pub(super) struct History<'a> {
+    /// atom -> (step index, op, was it added)
+    pub(super) last_change: BTreeMap<Atom, (usize, &'a str, bool)>,
 }
 
 /// One checking run: what it reads, and what it has reported.
@@ -61,34 +76,37 @@ impl<'a> Checker<'a> {
     /// Does `name` have type `ty`, or is it a region enclosed by an owner of that type?
     /// (Owner coercion: the heating region of a microwave is reached through the
     /// microwave's door, so `Open(container)` of that region means `Open(microwave_1)`.)
-    pub(super) fn coerce(&self, name: &str, ty: &str) -> Option<String> {
+    pub(super) fn coerce<'n>(&self, name: &'n str, ty: &str) -> Option<&'n str>
+    where
+        'a: 'n,
+    {
         if (self.types_of)(name).iter().any(|t| t == ty) {
-            return Some(name.to_string());
+            return Some(name);
         }
         let region = self.scene.region(name)?;
         (self.types_of)(&region.target)
             .iter()
             .any(|t| t == ty)
-            .then(|| region.target.clone())
+            .then_some(region.target.as_str())
     }
 
     /// Instantiate a literal under `env`. A name whose type does not fit the predicate's
     /// declared parameter type is replaced by its enclosing owner when that fits.
-    pub(super) fn inst(&self, lit: &Literal, env: &Bindings) -> Vec<Option<String>> {
+    pub(super) fn inst<'e>(&self, lit: &'e Literal, env: &'e Bindings) -> Pattern<'e>
+    where
+        'a: 'e,
+    {
         let decl = self.vocab.predicates.iter().find(|p| p.name == lit.pred);
-        instantiate(lit, env)
-            .into_iter()
-            .enumerate()
-            .map(|(i, v)| {
-                let ty = decl.and_then(|d| d.params.get(i));
-                match (v, ty) {
-                    (Some(v), Some(ty)) if self.vocab.type_decl(ty).is_some() && ty != "Thing" => {
-                        Some(self.coerce(&v, ty).unwrap_or(v))
-                    }
-                    (v, _) => v,
+        let mut pat = instantiate(lit, env);
+        for (i, v) in pat.iter_mut().enumerate() {
+            let ty = decl.and_then(|d| d.params.get(i));
+            if let (Some(name), Some(ty)) = (*v, ty) {
+                if ty != "Thing" && self.vocab.type_decl(ty).is_some() {
+                    *v = Some(self.coerce(name, ty).unwrap_or(name));
                 }
-            })
-            .collect()
+            }
+        }
+        pat
     }
 
     pub(super) fn primitive(&mut self, step: &BoundStep) -> Option<&'a Primitive> {
@@ -235,16 +253,25 @@ impl<'a> Checker<'a> {
     }
 }
 
-/// Apply effects in order; returns the effect strings as they changed the state.
-pub(super) fn apply(
-    ck: &Checker,
-    prim: &Primitive,
+/// Apply effects in order; returns the effect strings as they changed the state, and
+/// whether the state is different afterwards (effects that remove an atom and add it back
+/// leave it as it was).
+pub(super) fn apply<'a>(
+    ck: &Checker<'a>,
+    prim: &'a Primitive,
     env: &Bindings,
     state: &mut State,
-    hist: &mut History,
+    hist: &mut History<'a>,
     index: usize,
-) -> Vec<String> {
-    let mut out = Vec::new();
+) -> (Vec<String>, bool) {
+    let mut out = Vec::with_capacity(prim.effects.len());
+    // Every atom an effect touched, with whether it held before the first touch.
+    let mut touched: Vec<(Atom, bool)> = Vec::new();
+    let mut touch = |a: &Atom, held: bool| {
+        if !touched.iter().any(|(t, _)| t == a) {
+            touched.push((a.clone(), held));
+        }
+    };
     for eff in &prim.effects {
         let pat = ck.inst(eff, env);
         if eff.negated {
@@ -255,36 +282,29 @@ pub(super) fn apply(
                 .collect();
             for a in gone {
                 state.remove(&a);
-                out.push(format!("!{a}"));
+                touch(&a, true);
+                out.push(a.text_negated());
                 hist.last_change
-                    .insert(a, (index, prim.name.clone(), false));
+                    .insert(a, (index, prim.name.as_str(), false));
             }
         } else {
-            let atom = Atom::new(
-                eff.pred.clone(),
-                pat.into_iter().map(|p| p.unwrap_or_else(|| "_".into())),
-            );
-            out.push(atom.to_string());
-            state.insert(atom.clone());
+            let atom = ground_atom(&eff.pred, &pat);
+            out.push(atom.text());
+            let added = state.insert(atom.clone());
+            touch(&atom, !added);
             hist.last_change
-                .insert(atom, (index, prim.name.clone(), true));
+                .insert(atom, (index, prim.name.as_str(), true));
         }
     }
-    out
+    let changed = touched.iter().any(|(a, held)| state.contains(a) != *held);
+    (out, changed)
 }
 
 pub(super) fn goal_atoms(ck: &Checker, prim: &Primitive, env: &Bindings) -> Vec<Atom> {
     prim.goal
         .iter()
         .filter(|g| !g.negated)
-        .map(|g| {
-            Atom::new(
-                g.pred.clone(),
-                ck.inst(g, env)
-                    .into_iter()
-                    .map(|p| p.unwrap_or_else(|| "_".into())),
-            )
-        })
+        .map(|g| ground_atom(&g.pred, &ck.inst(g, env)))
         .collect()
 }
 

@@ -107,23 +107,23 @@ pub fn check<'a>(
 }
 
 /// Where a run over the steps stands.
-struct Run {
+struct Run<'a> {
     state: State,
-    hist: History,
+    hist: History<'a>,
     plan: CheckedPlan,
     /// Goal atoms produced so far, in order (a later step producing one again moves it).
     goal: Vec<Atom>,
 }
 
-impl Run {
+impl<'a> Run<'a> {
     /// A step with alternatives ("press the button": `turn_on` or `turn_off` of the lamp it
     /// drives) becomes the one primitive whose preconditions hold in the current state and
     /// whose goal does not hold yet, with an `N0403` that says why. When none does, the
     /// step stays its first primitive (and the run reports what is unmet); when several
     /// do, the state does not decide: `E0405` with the candidates, and `None`.
-    fn choose<'a>(
+    fn choose(
         &self,
-        ck: &mut Checker,
+        ck: &mut Checker<'a>,
         step: &BoundStep,
         first: (&'a Primitive, Bindings),
         alts: Vec<(&'a Primitive, Bindings)>,
@@ -248,9 +248,9 @@ impl Run {
     /// while they can run, and the step reports what is still unmet.
     fn insert_repairs(
         &mut self,
-        ck: &mut Checker,
+        ck: &mut Checker<'a>,
         step: &BoundStep,
-        prim: &Primitive,
+        prim: &'a Primitive,
         env: &Bindings,
     ) {
         let unmet: Vec<usize> = (0..prim.pre.len())
@@ -284,7 +284,7 @@ impl Run {
             }
             let index = self.plan.steps.len();
             let pre = ck.applied_pre(rprim, &renv, &self.state);
-            let effects = apply(ck, rprim, &renv, &mut self.state, &mut self.hist, index);
+            let (effects, _) = apply(ck, rprim, &renv, &mut self.state, &mut self.hist, index);
             let reason = if cond.literal.pred == HOLDING {
                 InsertReason::ImplicitPick
             } else {
@@ -355,9 +355,9 @@ impl Run {
     /// Run one step; `false` (after an `E0401`) when a precondition does not hold.
     fn step(
         &mut self,
-        ck: &mut Checker,
+        ck: &mut Checker<'a>,
         step: &BoundStep,
-        prim: &Primitive,
+        prim: &'a Primitive,
         env: &Bindings,
         total: usize,
     ) -> bool {
@@ -389,9 +389,9 @@ impl Run {
             self.plan.steps.push(checked);
             return false;
         }
-        let before = self.state.clone();
-        checked.effects = apply(ck, prim, env, &mut self.state, &mut self.hist, index);
-        if before == self.state {
+        let (effects, changed) = apply(ck, prim, env, &mut self.state, &mut self.hist, index);
+        checked.effects = effects;
+        if !changed {
             let mut d = Diagnostic::new(
                 Code::StepWithoutEffect,
                 format!("{} changes nothing", describe(&checked, index)),
@@ -416,7 +416,7 @@ fn unmet_diagnostic(
     index: usize,
     text: &str,
     cond: &Condition,
-    pat: &[Option<String>],
+    pat: &[Option<&str>],
     state: &State,
     hist: &History,
     opts: &CheckOptions,
@@ -466,7 +466,7 @@ fn unmet_diagnostic(
         }
     }
     // The subject of the hint: the first argument of the literal.
-    let subject = pat.first().and_then(|p| p.clone()).unwrap_or_default();
+    let subject = pat.first().copied().flatten().unwrap_or_default();
     let hint = cond
         .hint
         .clone()

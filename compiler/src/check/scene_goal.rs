@@ -11,11 +11,11 @@ use crate::vocab::{Primitive, RepairCall, Term};
 use std::collections::BTreeSet;
 
 /// Reach the task file's goal atoms that the plan leaves out.
-pub(super) fn complete_scene_goal(
-    ck: &mut Checker,
+pub(super) fn complete_scene_goal<'a>(
+    ck: &mut Checker<'a>,
     scene: &Scene,
     state: &mut State,
-    hist: &mut History,
+    hist: &mut History<'a>,
     plan: &mut CheckedPlan,
     goal: &mut Vec<Atom>,
 ) {
@@ -56,7 +56,7 @@ pub(super) fn complete_scene_goal(
                 for (p, e) in repair.into_iter().chain([(prim, env)]) {
                     let index = plan.steps.len();
                     let pre = ck.applied_pre(p, &e, state);
-                    let effects = apply(ck, p, &e, state, hist, index);
+                    let (effects, _) = apply(ck, p, &e, state, hist, index);
                     let step = checked_step(p, &e, None, Some(InsertReason::SceneGoal), pre, effects);
                     appended.push(describe(&step, index));
                     plan.steps.push(step);
@@ -150,7 +150,8 @@ pub(super) fn bind_repair<'a>(
                         .types
                         .iter()
                         .find_map(|ty| ck.coerce(v, ty))
-                        .unwrap_or_else(|| v.clone()),
+                        .unwrap_or(v)
+                        .to_string(),
                 };
                 (p.name.clone(), v)
             }),

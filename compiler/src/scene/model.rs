@@ -98,10 +98,50 @@ impl Atom {
     }
 }
 
+impl Atom {
+    /// The [`Display`](std::fmt::Display) form, `On(a, b)`, built without the formatting
+    /// machinery (the checker writes one per effect).
+    pub fn text(&self) -> String {
+        self.text_with("")
+    }
+
+    /// `!On(a, b)`: the text of the atom's deletion.
+    pub fn text_negated(&self) -> String {
+        self.text_with("!")
+    }
+
+    fn text_with(&self, prefix: &str) -> String {
+        let len = prefix.len()
+            + self.pred.len()
+            + 2
+            + self.args.iter().map(|a| a.len() + 2).sum::<usize>();
+        let mut out = String::with_capacity(len);
+        out.push_str(prefix);
+        out.push_str(&self.pred);
+        out.push('(');
+        for (i, a) in self.args.iter().enumerate() {
+            if i > 0 {
+                out.push_str(", ");
+            }
+            out.push_str(a);
+        }
+        out.push(')');
+        out
+    }
+}
+
 impl std::fmt::Display for Atom {
     /// `On(a, b)`: the textual form used in the plan IR and in `.nsv` files.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}({})", self.pred, self.args.join(", "))
+        f.write_str(&self.pred)?;
+        f.write_str("(")?;
+        for (i, a) in self.args.iter().enumerate() {
+            if i > 0 {
+                f.write_str(", ")?;
+            }
+            f.write_str(a)?;
+        }
+        f.write_str(")")
     }
 }
 

@@ -57,11 +57,13 @@ pub fn literal(l: &Literal) -> String {
 
 /// A literal with its terms replaced by values (`None`: a wildcard, printed `_`):
 /// `!On(porcelain_mug_1, _)`, as the checker reports preconditions.
-pub fn instantiated(pred: &str, values: &[Option<String>], negated: bool) -> String {
+pub fn instantiated<S: AsRef<str>>(pred: &str, values: &[Option<S>], negated: bool) -> String {
     applied(
         negated,
         pred,
-        values.iter().map(|v| v.as_deref().unwrap_or("_")),
+        values
+            .iter()
+            .map(|v| v.as_ref().map_or("_", |s| s.as_ref())),
     )
 }
 
@@ -155,7 +157,7 @@ mod tests {
     fn an_instantiated_literal_prints_its_wildcards_as_underscores() {
         let values = [Some("mug_1".to_string()), None];
         assert_eq!(instantiated("On", &values, true), "!On(mug_1, _)");
-        assert_eq!(instantiated("HandEmpty", &[], false), "HandEmpty()");
+        assert_eq!(instantiated::<&str>("HandEmpty", &[], false), "HandEmpty()");
     }
 
     #[test]
