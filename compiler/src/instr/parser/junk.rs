@@ -187,10 +187,10 @@ impl<'a> TreeBuilder<'a> {
     pub(super) fn verb_examples(&self) -> String {
         let mut seen = Vec::new();
         for (p, c) in &self.ix.verb_phrases {
-            // A prohibition ("leave") or an approach ("head over to") asks for no step:
-            // not an example of an action verb.
+            // A prohibition ("leave"), an approach ("head over to") or a wish ("i need")
+            // is not an example of an action verb.
             let name = self.ix.class_name(*c);
-            if name == class::LEAVE_ALONE || name == class::APPROACH {
+            if name == class::LEAVE_ALONE || name == class::APPROACH || name == class::WANT {
                 continue;
             }
             if !seen.iter().any(|(_, k)| k == c) {
