@@ -285,7 +285,7 @@ pub fn finetune(
             "fine-tuning run",
             "pass --resume to continue it, --force to replace it, or choose another --out",
         )?;
-        let policy = checkpoint::load(&opts.policy)?;
+        let policy = state::trained(checkpoint::load(&opts.policy)?);
         let anchor = checkpoint::load(&opts.policy)?;
         let mut protos = Prototypes::new(cfg.prototype_cap);
         seed_prototypes(&mut protos, tasks, demos);
@@ -566,6 +566,7 @@ pub fn read_log(out: &Path) -> Result<Vec<LogLine>, Diagnostic> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::policy::controller::Execution;
     use crate::policy::features::{ArchConfig, OpVocab};
     use crate::policy::Policy;
     use crate::run::tasks::load_suite;
@@ -713,6 +714,35 @@ mod tests {
             None,
         );
         assert!(bytes(&a, "model.safetensors") != bytes(&d, "model.safetensors"));
+        let _ = std::fs::remove_dir_all(&root);
+    }
+
+    #[test]
+    fn the_fine_tuned_checkpoint_executes_open_loop_whatever_its_start_names() {
+        let (bc, tasks) = fixture("execution");
+        let root = bc.parent().unwrap().to_path_buf();
+        let ensembled = Execution {
+            replan_every: 1,
+            ensemble: Some(0.1),
+            pointer_every: 0,
+            grip_close_above: None,
+        };
+        let mut start = checkpoint::load(&bc).unwrap();
+        start.config.execution = Some(ensembled.clone());
+        let p = root.join("ensembled");
+        checkpoint::save(&start, &p, "model.safetensors").unwrap();
+        let out = root.join("out");
+        let cfg = FinetuneConfig { iters: 2, ..tiny() };
+        run(&p, &tasks, &out, &cfg, 1, false, Some(1));
+        let h = start.config.arch.horizon;
+        let after_one = checkpoint::load(&out).unwrap();
+        assert_eq!(after_one.config.execution, None);
+        assert_eq!(after_one.execution(), Execution::open_loop(h));
+        // The anchor keeps the start's config; a resumed run writes open loop too.
+        let anchor = checkpoint::load(&out.join(state::ANCHOR_DIR)).unwrap();
+        assert_eq!(anchor.config.execution, Some(ensembled));
+        run(&p, &tasks, &out, &cfg, 1, true, None);
+        assert_eq!(checkpoint::load(&out).unwrap().config.execution, None);
         let _ = std::fs::remove_dir_all(&root);
     }
 }

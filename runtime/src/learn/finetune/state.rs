@@ -98,6 +98,16 @@ fn mkdir(dir: &Path) -> Result<(), Diagnostic> {
     })
 }
 
+/// The policy the run trains, from its start checkpoint: the same weights and config, less
+/// the config's `execution`. The collector executes the paper's open-loop chunks whatever
+/// the checkpoint names (RL mode), so the fine-tuned checkpoint's default execution is
+/// open loop too: an ensembled or receding-horizon default chosen for the BC start would
+/// otherwise carry over to weights that were never trained under it. The anchor keeps it.
+pub fn trained(mut start: Policy) -> Policy {
+    start.config.execution = None;
+    start
+}
+
 /// Writes the frozen anchor to `OUT/anchor/`.
 pub fn save_anchor(out: &Path, anchor: &Policy) -> Result<(), Diagnostic> {
     mkdir(out)?;
@@ -246,7 +256,7 @@ pub fn load(out: &Path, tasks: &[String]) -> Result<RunState, Diagnostic> {
         .iter()
         .filter_map(|(k, v)| k.strip_prefix("w.").map(|k| (k.to_string(), v.clone())))
         .collect();
-    let policy = checkpoint::from_parts(anchor.config.clone(), weights, out)?;
+    let policy = trained(checkpoint::from_parts(anchor.config.clone(), weights, out)?);
     let mut opt = Optimisers::new(&policy, &file.config.update).map_err(ce)?;
     let mut errors = Vec::new();
     if let Some(p) = opt.pointer.as_mut() {
