@@ -58,12 +58,8 @@ impl<'a> TreeBuilder<'a> {
         particles.sort_by_key(|(i, _)| *i);
         // "i'd like some espresso": a wish no frame reads as a request (no place for the
         // thing) says what the speaker wants; context, and its object a mention.
-        if verb.class == class::WANT
-            && particles.is_empty()
-            && self
-                .reading(&verb.class, &raw.object, &comps, &particles)
-                .is_none()
-        {
+        let reading = self.reading(&verb.class, &raw.object, &comps, &particles);
+        if verb.class == class::WANT && particles.is_empty() && reading.is_none() {
             let span = self.span_of(raw.start, raw.end);
             let said = &self.text[span.clone()];
             self.diags.push(
@@ -73,16 +69,10 @@ impl<'a> TreeBuilder<'a> {
                 )
                 .at(self.source, span, "context, not an action"),
             );
-            if let Some(mut object) = raw.object {
-                for c in comps.into_iter().filter(|c| c.np.is_some()) {
-                    let comp = self.complement(c);
-                    attach_to(&mut object, comp);
-                }
-                self.mentions.push(object);
-            }
+            self.mention_described(raw.object, comps);
             return None;
         }
-        let (object, complements) = self.attach(&verb.class, raw.object, comps, &particles);
+        let (object, complements) = self.attach(reading, raw.object, comps);
         let start = self.span(raw.start).start;
         let end = if raw.end > raw.start {
             self.span(raw.end - 1).end
@@ -120,14 +110,18 @@ impl<'a> TreeBuilder<'a> {
                 "say what the robot should do instead; a plan cannot contain an action not to take",
             ),
         );
-        let Some(mut object) = raw.object else {
+        self.mention_described(raw.object, raw.comps);
+    }
+
+    /// The object of a clause that asks for no step becomes a mention later pronouns may
+    /// refer to, described by the complements that carry a noun phrase (where it is).
+    fn mention_described(&mut self, object: Option<NounPhrase>, comps: Vec<PendingComplement>) {
+        let Some(mut object) = object else {
             return;
         };
-        for c in raw.comps {
-            if c.np.is_some() {
-                let comp = self.complement(c);
-                attach_to(&mut object, comp);
-            }
+        for c in comps.into_iter().filter(|c| c.np.is_some()) {
+            let comp = self.complement(c);
+            attach_to(&mut object, comp);
         }
         self.mentions.push(object);
     }
@@ -144,18 +138,16 @@ impl<'a> TreeBuilder<'a> {
     /// on the stove] on the plate"). If no reading is valid, complex relations are re-read as
     /// a relation plus a description ("to the front of the stove" = "to" + "the front of the
     /// stove"); if still none, all complements stay with the clause and lowering reports it.
+    /// `reading` is [`Self::reading`] of these complements.
     pub(super) fn attach(
         &self,
-        verb: &str,
+        reading: Option<(u32, u32)>,
         mut object: Option<NounPhrase>,
         comps: Vec<PendingComplement>,
-        particles: &[(usize, Word)],
     ) -> (Option<NounPhrase>, Vec<Complement>) {
         let n = comps.len();
         let all = if n >= 32 { u32::MAX } else { (1u32 << n) - 1 };
-        let (mask, re) = self
-            .reading(verb, &object, &comps, particles)
-            .unwrap_or((all, 0));
+        let (mask, re) = reading.unwrap_or((all, 0));
         let at_clause = |i: usize| i >= 32 || mask & (1 << i) != 0;
         let mut slots: Vec<Option<PendingComplement>> = comps.into_iter().map(Some).collect();
         let mut relatives: Vec<Option<Complement>> = (0..n).map(|_| None).collect();
