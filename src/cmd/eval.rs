@@ -1,10 +1,12 @@
 //! `nsvlac eval`: success rate, PSCR and episode length of a learned policy (or of the
-//! scripted expert, for reference) on a suite of LIBERO task files.
+//! scripted expert, for reference) on a suite of LIBERO task files; with `--perturb`, the
+//! robustness report (the clean suite and each perturbation on the same episode seeds).
 
 use super::output::{Body, Document};
 use super::{fail, Exit, Format};
 use nsvla_compiler::diag::{Code, Diagnostic, Sources};
-use nsvla_runtime::learn::eval::{self, Agent, EvalConfig, EvalReport};
+use nsvla_runtime::learn::eval::robust::RobustnessReport;
+use nsvla_runtime::learn::eval::{self, perturb, Agent, EvalConfig, EvalReport};
 use nsvla_runtime::policy::checkpoint;
 use nsvla_runtime::policy::controller::Execution;
 use std::io::IsTerminal;
@@ -59,6 +61,16 @@ pub struct Args {
     /// fully closed (+1) instead of a partial finger target (default: as regressed)
     #[arg(long, conflicts_with = "expert", value_name = "G")]
     pub grip_close_above: Option<f32>,
+    /// Robustness suite: also evaluate under KIND[=LEVEL] (robot, layout, distractors,
+    /// noise, language; LEVEL 1-3, without one all three; `all`: every kind and level) on
+    /// the same episode seeds, and report SR per kind and level and the robustness ratio
+    /// (perturbed SR / clean SR). Repeatable
+    #[arg(long, value_name = "KIND[=LEVEL]")]
+    pub perturb: Vec<String>,
+    /// Instruction rewrites for `--perturb language` (JSON lines with scene, level 1-5,
+    /// instruction)
+    #[arg(long, default_value = "tests/language/libero_paraphrase.jsonl")]
+    pub paraphrases: PathBuf,
     /// Output format: the table, or one `nsvlac.eval/1` JSON document
     #[arg(long, value_enum, default_value_t)]
     pub format: Format,
@@ -67,7 +79,11 @@ pub struct Args {
 /// `nsvlac.eval/1`: an evaluation (the runtime's `EvalReport`).
 #[derive(serde::Serialize, schemars::JsonSchema, Default)]
 pub struct Evaluated {
+    /// The evaluation (with `--perturb`: the clean one).
     pub report: Option<EvalReport>,
+    /// With `--perturb`: every cell's SR, the ratios to the clean SR, per kind.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub robustness: Option<RobustnessReport>,
 }
 
 impl Body for Evaluated {
@@ -112,6 +128,10 @@ fn execution(args: &Args, default: Execution, h: usize) -> Result<Execution, Dia
 }
 
 pub fn run(args: Args) -> Exit {
+    let perts = match perturb::parse_specs(&args.perturb) {
+        Ok(p) => p,
+        Err(d) => return fail::<Evaluated>(d, args.format),
+    };
     let agent = match &args.policy {
         Some(dir) => match checkpoint::load(dir) {
             Ok(p) => Agent::Learned(Arc::new(p)),
@@ -148,8 +168,17 @@ pub fn run(args: Args) -> Exit {
         horizon: args.horizon,
         oracle_pointer: args.oracle_pointer,
         execution,
+        ..Default::default()
     };
-    let report = eval::evaluate(&agent, &tasks, &cfg, std::io::stderr().is_terminal());
+    let progress = std::io::stderr().is_terminal();
+    let (report, robustness) = if perts.is_empty() {
+        (eval::evaluate(&agent, &tasks, &cfg, progress), None)
+    } else {
+        match eval::robust::robustness(&agent, &tasks, &cfg, &perts, &args.paraphrases, progress) {
+            Ok((r, rb)) => (r, Some(rb)),
+            Err(d) => return fail::<Evaluated>(d, args.format),
+        }
+    };
     let mut exit = Exit::Ok;
     if let Some(p) = &args.plot {
         if let Err(d) = eval::plot(&report, p) {
@@ -161,11 +190,17 @@ pub fn run(args: Args) -> Exit {
         Format::Json => {
             let body = Evaluated {
                 report: Some(report),
+                robustness,
             };
             Document::new(exit == Exit::Ok, &warnings, &Sources::new(), body).print();
         }
         Format::Text => {
-            super::write_stdout(eval::table(&report).as_bytes());
+            let mut text = eval::table(&report);
+            if let Some(rb) = &robustness {
+                text.push('\n');
+                text.push_str(&eval::robust_table(rb));
+            }
+            super::write_stdout(text.as_bytes());
             if exit != Exit::Ok {
                 super::eprint_diagnostics(&warnings[warnings.len() - 1..], &Sources::new());
             }

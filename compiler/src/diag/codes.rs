@@ -285,6 +285,9 @@ codes! {
     SetIncomplete = ("E0959", Error, "a checkpoint or demonstration set is incomplete: a file is missing or differs from its MANIFEST");
     /// `train`, `finetune` or `demos` without `--resume` into a directory holding a run.
     OutputExists = ("E0960", Error, "the output directory already holds a run or a demonstration set (pass --force to replace it)");
+    /// `eval --perturb`: an unknown kind, a level out of range, or a task the instruction
+    /// rewrites file has no rewrite of at the requested level.
+    EvalPerturb = ("E0961", Error, "a robustness perturbation is unknown or malformed, or has no data for a task");
 }
 
 impl std::fmt::Display for Code {

@@ -345,7 +345,7 @@ pub fn advance_probability(logits: [f32; 2], temperature: f32) -> f32 {
 }
 
 /// One standard normal draw (Box-Muller on the ChaCha stream).
-fn standard_normal(rng: &mut ChaCha8Rng) -> f32 {
+pub(crate) fn standard_normal(rng: &mut ChaCha8Rng) -> f32 {
     let u1: f32 = rng.random_range(f32::EPSILON..1.0);
     let u2: f32 = rng.random_range(0.0..1.0);
     (-2.0 * u1.ln()).sqrt() * (2.0 * std::f32::consts::PI * u2).cos()

@@ -105,17 +105,7 @@ pub fn load_suite(dir: &Path) -> Result<Vec<TaskSpec>, Diagnostic> {
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
         let instruction = scene.language.clone().unwrap_or_default();
-        let c = session.compile(&instruction, &scene);
-        let plan = match c.plan {
-            Some(p) => Ok(p),
-            None => Err(c
-                .diagnostics
-                .iter()
-                .filter(|d| d.severity == Severity::Error)
-                .map(|d| format!("{}: {}", d.code, d.message))
-                .collect::<Vec<_>>()
-                .join("; ")),
-        };
+        let plan = compile_instruction(&mut session, &instruction, &scene);
         tasks.push(TaskSpec {
             suite,
             task,
@@ -126,6 +116,26 @@ pub fn load_suite(dir: &Path) -> Result<Vec<TaskSpec>, Diagnostic> {
         });
     }
     Ok(tasks)
+}
+
+/// Compiles `instruction` in `scene`: the plan, or the compiler's errors (`CODE: message`,
+/// joined by `; `) when it refuses.
+pub fn compile_instruction(
+    session: &mut Session,
+    instruction: &str,
+    scene: &Scene,
+) -> Result<Plan, String> {
+    let c = session.compile(instruction, scene);
+    match c.plan {
+        Some(p) => Ok(p),
+        None => Err(c
+            .diagnostics
+            .iter()
+            .filter(|d| d.severity == Severity::Error)
+            .map(|d| format!("{}: {}", d.code, d.message))
+            .collect::<Vec<_>>()
+            .join("; ")),
+    }
 }
 
 /// Load a task file and compile `instruction` (default: the file's own language) in it.

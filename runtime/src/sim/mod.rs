@@ -226,7 +226,19 @@ pub const REF_LEAD_ROT: f64 = 0.15;
 impl World {
     /// Build the world for `scene`, sample its initial state with `seed`, and let it settle.
     pub fn new(scene: &Scene, seed: u64, cfg: SimConfig) -> Result<World, Diagnostic> {
-        build::build(scene, seed, cfg)
+        build::build(scene, seed, cfg, 0)
+    }
+
+    /// Like [`World::new`], but the last `late` objects of `scene` are placed after all the
+    /// others, from the same stream: every other entity starts where it starts in the world
+    /// of the scene without them (the robustness suite's distractors, `eval --perturb`).
+    pub fn with_late_objects(
+        scene: &Scene,
+        seed: u64,
+        cfg: SimConfig,
+        late: usize,
+    ) -> Result<World, Diagnostic> {
+        build::build(scene, seed, cfg, late)
     }
 
     pub fn bodies(&self) -> &RigidBodySet {

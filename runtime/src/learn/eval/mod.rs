@@ -13,14 +13,21 @@
 //!   worker threads (one candle thread each). Horizons are LIBERO's per-suite limits.
 //! - `oracle_pointer`: the learned policy's pointer advances on the active step's terminal
 //!   condition instead of the classifier, which splits failures between pointer and solver.
+//! - `perturb`: one robustness perturbation ([`perturb`]; instruction rewrites from
+//!   [`rewrite`]) applied to every episode; [`robust`] runs the clean suite and each
+//!   perturbation on the same episode seeds and reports SR per kind and level and the
+//!   robustness ratio.
 //! - [`table`] renders the report as text, [`plot`] as a PNG.
 
 pub mod diagnose;
+pub mod perturb;
 mod plot;
+pub mod rewrite;
+pub mod robust;
 mod table;
 
 pub use plot::plot;
-pub use table::table;
+pub use table::{robust_table, table};
 
 use crate::control::Controller;
 use crate::expert::ScriptedExpert;
@@ -31,6 +38,7 @@ use crate::run::episode::{horizon_for_suite, run_episode, NoObserver};
 use crate::run::tasks::TaskSpec;
 use crate::sim::{SimConfig, World};
 use diagnose::{Diagnosis, StepTrace};
+use nsvla_compiler::diag::Diagnostic;
 use nsvla_compiler::ir::Plan;
 use nsvla_compiler::scene::model::Scene;
 use nsvla_support::hash::fnv1a;
@@ -89,6 +97,10 @@ pub struct EvalConfig {
     pub oracle_pointer: bool,
     /// How the learned policy executes its chunks (`None`: the paper's open loop).
     pub execution: Option<Execution>,
+    /// A robustness perturbation applied to every episode.
+    pub perturb: Option<perturb::Perturbation>,
+    /// The compiled instruction rewrites of a `language` perturbation, per task.
+    pub rewrites: Option<Arc<rewrite::Rewrites>>,
 }
 
 #[derive(Clone, Debug, Serialize, PartialEq, schemars::JsonSchema)]
@@ -103,6 +115,9 @@ pub struct EpisodeOutcome {
     /// Per plan step: pointer arrival, first time its condition held, completion.
     pub trace: Vec<StepTrace>,
     pub diagnosis: Diagnosis,
+    /// What the perturbation did in this episode (perturbed evaluations only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub perturbation: Option<String>,
 }
 
 #[derive(Clone, Debug, Serialize, schemars::JsonSchema)]
@@ -143,6 +158,9 @@ pub struct EvalReport {
     pub oracle_pointer: bool,
     /// The execution settings used (learned policies).
     pub execution: Option<Execution>,
+    /// The robustness perturbation applied (`robot=2`, ...), if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub perturbation: Option<String>,
     pub tasks: Vec<TaskResult>,
     pub suites: Vec<SuiteResult>,
     pub overall: SuiteResult,
@@ -166,6 +184,7 @@ fn not_run(seed: u64, steps: usize, why: String, cause: &str) -> EpisodeOutcome 
         error: Some(why),
         trace: Vec::new(),
         diagnosis: Diagnosis::not_run(cause),
+        perturbation: None,
     }
 }
 
@@ -177,14 +196,27 @@ fn run_one(
     horizon: u32,
     cfg: &EvalConfig,
 ) -> EpisodeOutcome {
-    let mut world = match World::new(&spec.scene, seed, SimConfig::default()) {
-        Ok(w) => w,
-        Err(d) => {
-            let why = format!("{}: {}", d.code, d.message);
-            return not_run(seed, plan.steps.len(), why, "sim_error");
-        }
+    let sim_error = |d: Diagnostic| {
+        let why = format!("{}: {}", d.code, d.message);
+        not_run(seed, plan.steps.len(), why, "sim_error")
     };
-    let mut ctrl = agent.controller(&spec.scene, cfg);
+    let (scene, late) = match &cfg.perturb {
+        Some(p) => p.scene(&spec.scene, seed),
+        None => (std::borrow::Cow::Borrowed(&spec.scene), 0),
+    };
+    let mut world = match World::with_late_objects(&scene, seed, SimConfig::default(), late) {
+        Ok(w) => w,
+        Err(d) => return sim_error(d),
+    };
+    let mut note = None;
+    let mut ctrl = agent.controller(&scene, cfg);
+    if let Some(p) = &cfg.perturb {
+        match p.apply(&mut world, seed) {
+            Ok(n) => note = Some(n),
+            Err(d) => return sim_error(d),
+        }
+        ctrl = p.wrap(ctrl, seed);
+    }
     let r = run_episode(&mut world, plan, ctrl.as_mut(), horizon, &mut NoObserver);
     let trace = diagnose::trace(&r.primitives);
     let mut diagnosis = diagnose::diagnose(&trace, r.success, r.steps, agent.window());
@@ -200,6 +232,7 @@ fn run_one(
         error: r.error.map(|d| format!("{}: {}", d.code, d.message)),
         trace,
         diagnosis,
+        perturbation: note,
     }
 }
 
@@ -244,7 +277,9 @@ fn run_jobs(
     let outcomes = nsvla_support::par::map(cfg.threads, &jobs, |&(t, j)| {
         let spec = &tasks[t];
         let seed = episode_seed(cfg.seed, &format!("{}/{}", spec.suite, spec.task), j);
-        let out = match &spec.plan {
+        let rewrite = cfg.rewrites.as_ref().map(|r| r.pick(t, j));
+        let plan = rewrite.map(|r| &r.plan).unwrap_or(&spec.plan);
+        let mut out = match plan {
             Ok(plan) => {
                 let horizon = cfg
                     .horizon
@@ -258,6 +293,9 @@ fn run_jobs(
                 "compile_error",
             ),
         };
+        if let Some(r) = rewrite {
+            out.perturbation = Some(format!("rewrite {}: {}", r.id, r.instruction));
+        }
         if out.success {
             successes.fetch_add(1, Ordering::SeqCst);
         }
@@ -343,6 +381,7 @@ pub fn evaluate(agent: &Agent, tasks: &[TaskSpec], cfg: &EvalConfig, progress: b
         threads: cfg.threads,
         oracle_pointer: cfg.oracle_pointer,
         execution,
+        perturbation: cfg.perturb.map(|p| p.spec()),
         tasks: task_results,
         suites,
         overall,
@@ -406,6 +445,7 @@ mod tests {
             horizon: Some(24),
             oracle_pointer: true,
             execution: None,
+            ..Default::default()
         };
         let r = evaluate(&untrained(), &task(), &cfg, false);
         assert!(r.oracle_pointer);
@@ -443,6 +483,7 @@ mod tests {
                 pointer_every: 0,
                 grip_close_above: Some(0.5),
             }),
+            ..Default::default()
         };
         let r = evaluate(&untrained(), &task(), &cfg, false);
         let t = &r.tasks[0];

@@ -1,6 +1,8 @@
 //! The evaluation report as a text table: SR, PSCR and length per task and per suite, the
-//! failure causes per suite, and primitives never seen in training (W0957).
+//! failure causes per suite, and primitives never seen in training (W0957); the
+//! robustness report as one row per perturbation cell and a row per kind.
 
+use super::robust::RobustnessReport;
 use super::EvalReport;
 
 /// The report as a text table.
@@ -70,5 +72,68 @@ pub fn table(r: &EvalReport) -> String {
             r.unseen_primitives.join(", ")
         ));
     }
+    s
+}
+
+fn pct(x: Option<f64>) -> String {
+    x.map_or("-".to_string(), |v| format!("{:.1}", 100.0 * v))
+}
+
+/// The robustness report as a text table: a row per cell (clean first), then per kind.
+pub fn robust_table(r: &RobustnessReport) -> String {
+    let mut s = format!(
+        "robustness  agent {}  episodes/task {}  seed {}  wall {:.1}s\n\n",
+        r.agent, r.episodes_per_task, r.seed, r.wall_s
+    );
+    s.push_str(&format!(
+        "{:<14} {:<36} {:>9} {:>6} {:>6} {:>7} {:>5} {:>5} {:>8} {:>6}\n",
+        "perturbation",
+        "meaning",
+        "episodes",
+        "SR%",
+        "PSCR%",
+        "ratio%",
+        "won",
+        "lost",
+        "refused",
+        "simerr"
+    ));
+    for c in std::iter::once(&r.clean).chain(&r.cells) {
+        s.push_str(&format!(
+            "{:<14} {:<36} {:>9} {:>6.1} {:>6.1} {:>7} {:>5} {:>5} {:>8} {:>6}\n",
+            c.spec,
+            c.meaning,
+            c.overall.episodes,
+            100.0 * c.overall.success_rate,
+            100.0 * c.overall.pscr,
+            pct(c.ratio),
+            c.won,
+            c.lost,
+            c.refused,
+            c.sim_errors
+        ));
+    }
+    s.push('\n');
+    s.push_str(&format!(
+        "{:<14} {:<8} {:>6} {:>7}\n",
+        "kind", "levels", "SR%", "ratio%"
+    ));
+    for k in &r.kinds {
+        let levels: Vec<String> = k.levels.iter().map(|l| l.to_string()).collect();
+        s.push_str(&format!(
+            "{:<14} {:<8} {:>6.1} {:>7}\n",
+            k.kind,
+            levels.join(","),
+            100.0 * k.success_rate,
+            pct(k.ratio)
+        ));
+    }
+    s.push_str(&format!(
+        "\nperturbed SR {:.1}% over {} cell(s), clean SR {:.1}%: robustness ratio {}%\n",
+        100.0 * r.perturbed_success_rate,
+        r.cells.len(),
+        100.0 * r.clean.overall.success_rate,
+        pct(r.robustness_ratio)
+    ));
     s
 }

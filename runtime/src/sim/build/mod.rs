@@ -98,8 +98,14 @@ pub fn seed_posture() -> Joints {
 }
 
 /// Build the world: the arena, every entity's shapes, the sampled initial state, the
-/// rapier bodies and joints, the arm at home; then let it settle.
-pub(super) fn build(scene: &Scene, seed: u64, cfg: SimConfig) -> Result<World, Diagnostic> {
+/// rapier bodies and joints, the arm at home; then let it settle. The last `late` objects
+/// of the scene are placed after all the others.
+pub(super) fn build(
+    scene: &Scene,
+    seed: u64,
+    cfg: SimConfig,
+    late: usize,
+) -> Result<World, Diagnostic> {
     let catalog = Catalog::get();
     let rng = ChaCha8Rng::seed_from_u64(seed);
     let mut warnings = Vec::new();
@@ -120,7 +126,17 @@ pub(super) fn build(scene: &Scene, seed: u64, cfg: SimConfig) -> Result<World, D
         })
         .collect();
 
-    let mut placement = Placement::new(scene, &entities, arena, &arena_spec, &shapes, seed, rng);
+    let late_from = entities.len().saturating_sub(late);
+    let mut placement = Placement::new(
+        scene,
+        &entities,
+        arena,
+        &arena_spec,
+        &shapes,
+        seed,
+        rng,
+        late_from,
+    );
     placement.place_fixtures(&mut warnings)?;
     placement.place_objects(&mut warnings)?;
     let mut spawns = placement.spawns;

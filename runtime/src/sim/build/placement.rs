@@ -185,6 +185,9 @@ pub struct Placement<'a> {
     shapes: &'a [Shapes],
     seed: u64,
     rng: ChaCha8Rng,
+    /// Objects from this entity index on are placed after all the others (robustness
+    /// distractors appended to a scene: the others draw what they draw without them).
+    late_from: usize,
     /// The workspace frame (LIBERO's table region ranges are in it).
     ws_frame: Iso,
     placed: Vec<Placed>,
@@ -202,6 +205,7 @@ impl<'a> Placement<'a> {
         shapes: &'a [Shapes],
         seed: u64,
         rng: ChaCha8Rng,
+        late_from: usize,
     ) -> Placement<'a> {
         let mut spawns: Vec<Option<Spawn>> = (0..entities.len()).map(|_| None).collect();
         spawns[arena] = Some(Spawn {
@@ -216,6 +220,7 @@ impl<'a> Placement<'a> {
             shapes,
             seed,
             rng,
+            late_from,
             ws_frame: arena_spec.workspace_frame(),
             placed: vec![Placed {
                 entity: arena,
@@ -351,7 +356,7 @@ impl<'a> Placement<'a> {
     }
 
     /// The objects in the order they are placed: each after the object it is on or in
-    /// (a cycle of supports: the rest in scene order).
+    /// (a cycle of supports: the rest in scene order); the late objects after all others.
     fn object_order(&self) -> Vec<usize> {
         let (scene, entities) = (self.scene, self.entities);
         let objects: Vec<usize> = (0..entities.len())
@@ -383,6 +388,8 @@ impl<'a> Placement<'a> {
                 order.append(&mut pending);
             }
         }
+        // Stable: the order of the scene's own objects is the order without late ones.
+        order.sort_by_key(|&i| i >= self.late_from);
         order
     }
 
