@@ -276,10 +276,19 @@ fn arena_of(scene: &Scene) -> Option<&str> {
         .map(|e| e.name.as_str())
 }
 
+/// Which entities the arm (links or fingers) touches.
+fn arm_contacts(world: &World) -> Vec<bool> {
+    (0..world.entities.len())
+        .map(|i| world.arm_touches(i) || world.finger_contacts(i).iter().any(|&c| c))
+        .collect()
+}
+
 /// The home posture offset by `a·u` (u uniform in [-1, 1] per joint, within the limits),
-/// redrawn while the arm would touch something or the TCP come within 10 cm of the table.
+/// redrawn while the arm would touch something it does not touch at home (its base stands
+/// on some arenas) or the TCP come within 10 cm of the table.
 fn offset_home(world: &mut World, rng: &mut ChaCha8Rng, a: f64) -> String {
     let home: Joints = world.arm.home;
+    let at_home = arm_contacts(world);
     for _ in 0..ROBOT_TRIES {
         let mut q = home;
         for (i, (lo, hi)) in LIMITS.iter().enumerate() {
@@ -288,8 +297,10 @@ fn offset_home(world: &mut World, rng: &mut ChaCha8Rng, a: f64) -> String {
         }
         world.set_arm_configuration(&q);
         let low = world.tcp().translation.vector.z < world.arena_spec.surface_z + ROBOT_MIN_HEIGHT;
-        let touches = (0..world.entities.len())
-            .any(|i| world.arm_touches(i) || world.finger_contacts(i).iter().any(|&c| c));
+        let touches = arm_contacts(world)
+            .iter()
+            .zip(&at_home)
+            .any(|(now, before)| *now && !*before);
         if !low && !touches {
             let d = (q - home).abs().max();
             return format!("home joints offset, largest {d:.3} rad");
@@ -564,6 +575,24 @@ mod tests {
             (planar - 0.04).abs() < 0.01 || note.contains("moved 0"),
             "{planar} ({note})"
         );
+    }
+
+    #[test]
+    fn a_robot_offset_is_made_on_the_floor_where_the_base_touches_the_arena_too() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(
+            "../tests/libero/libero_object/pick_up_the_tomato_sauce_and_place_it_in_the_basket.bddl",
+        );
+        let s = crate::run::tasks::load_suite(&path)
+            .unwrap()
+            .remove(0)
+            .scene;
+        let mut w = World::new(&s, 5, SimConfig::default()).unwrap();
+        let p = Perturbation {
+            kind: Kind::Robot,
+            level: 1,
+        };
+        let note = p.apply(&mut w, 5).unwrap();
+        assert!(note.starts_with("home joints offset"), "{note}");
     }
 
     #[test]
