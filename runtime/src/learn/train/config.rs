@@ -1,8 +1,9 @@
 //! The training configuration (`nsvlac train --config FILE` reads it as JSON) and its
 //! validation. Every field has a default; unknown fields are refused.
 
+use super::augment::AugmentConfig;
 use crate::policy::controller::Execution;
-use crate::policy::features::ArchConfig;
+use crate::policy::features::{ArchConfig, ProprioMode};
 use crate::policy::EncoderConfig;
 use nsvla_compiler::diag::{Code, Diagnostic};
 use nsvla_support::hash::fnv1a;
@@ -53,6 +54,9 @@ pub struct TrainConfig {
     /// execution flags); absent: the paper's open-loop chunks. Not used by training.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub execution: Option<Execution>,
+    /// Consistent layout augmentation of the training rows (absent: none).
+    #[serde(skip_serializing_if = "AugmentConfig::is_off")]
+    pub augment: AugmentConfig,
 }
 
 impl Default for TrainConfig {
@@ -76,6 +80,7 @@ impl Default for TrainConfig {
             input_noise: 0.0,
             gripper_loss: 0.5,
             execution: None,
+            augment: AugmentConfig::default(),
         }
     }
 }
@@ -108,6 +113,17 @@ impl TrainConfig {
             return bad(
                 "`input_noise`, `std_loss` and `gripper_loss` must be finite and non-negative",
             );
+        }
+        let g = &self.augment;
+        if g.copies == 0
+            || g.copies > 64
+            || !(g.shift >= 0.0 && g.shift.is_finite())
+            || !(g.yaw >= 0.0 && g.yaw.is_finite())
+        {
+            return bad("`augment.copies` must be between 1 and 64, `augment.shift` and `augment.yaw` finite and non-negative");
+        }
+        if !g.is_off() && a.proprio != ProprioMode::Hand {
+            return bad("`augment` moves the layout but not the arm's joint angles: it needs `arch.proprio = \"hand\"`");
         }
         if !(0.0..0.5).contains(&self.heldout_fraction) {
             return bad("`heldout_fraction` must be in [0, 0.5)");

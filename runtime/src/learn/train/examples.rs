@@ -147,8 +147,8 @@ impl TrainingSet {
         threads: usize,
     ) -> Result<(TrainingSet, Normalisation), Diagnostic> {
         let (train_sel, held_sel) = split.selections(cfg.heldout_fraction);
-        let mut rows = build_rows(f, cfg, &split.train, train_sel, threads);
-        let mut held = held_sel.map(|s| build_rows(f, cfg, heldout_source, s, threads));
+        let mut rows = build_rows(f, cfg, &split.train, train_sel, threads, true);
+        let mut held = held_sel.map(|s| build_rows(f, cfg, heldout_source, s, threads, false));
         let solver_rows = rows.solver_x.len() / f.solver_layout().width().max(1);
         if solver_rows == 0 {
             return Err(Diagnostic::new(

@@ -31,6 +31,7 @@
 //! seed: same demos, config and seed give the same bytes, whether or not the run was
 //! interrupted and resumed.
 
+mod augment;
 mod config;
 mod demos;
 mod epochs;
@@ -43,6 +44,7 @@ mod split;
 #[cfg(test)]
 mod tests;
 
+pub use augment::{AugmentConfig, LayoutMotion};
 pub use config::{Negatives, TrainConfig};
 pub use demos::load_demos;
 pub use log::{LogLine, LOG_FILE};

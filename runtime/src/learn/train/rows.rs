@@ -12,10 +12,11 @@
 //!   the gripper closed (above [`CLOSE_THRESHOLD`]; its "close" is +1); the regressed
 //!   gripper value is then only fit where it does not (the opening it commands).
 
+use super::augment::LayoutMotion;
 use super::config::{Negatives, TrainConfig};
 use super::split::{block_key, StepSelection};
 use crate::learn::demo::{DemoStep, Episode};
-use crate::obs::ACTION_DIM;
+use crate::obs::{Observation, ACTION_DIM};
 use crate::policy::encode::Tokens;
 use crate::policy::features::{Featurizer, StepFeatures, Variant};
 use std::collections::BTreeMap;
@@ -53,13 +54,22 @@ impl Rows {
     }
 
     /// Appends the chunk target of step `t`: the next `h` actions, masked past the end
-    /// (the last action repeated), with the gripper labels when `gripper_head`.
-    fn push_chunk_target(&mut self, steps: &[DemoStep], t: usize, h: usize, gripper_head: bool) {
+    /// (the last action repeated), with the gripper labels when `gripper_head`; in the
+    /// scene moved by `motion`, if any.
+    fn push_chunk_target(
+        &mut self,
+        steps: &[DemoStep],
+        t: usize,
+        h: usize,
+        gripper_head: bool,
+        motion: Option<&LayoutMotion>,
+    ) {
         for j in 0..h {
             let (a, m) = match steps.get(t + j) {
-                Some(n) => (&n.action, 1.0),
-                None => (&steps[steps.len() - 1].action, 0.0),
+                Some(n) => (n.action, 1.0),
+                None => (steps[steps.len() - 1].action, 0.0),
             };
+            let a = &motion.map_or(a, |mo| mo.action(&a));
             self.solver_y.extend_from_slice(a);
             self.solver_mask
                 .extend(std::iter::repeat_n(m, ACTION_DIM - 1));
@@ -99,12 +109,24 @@ fn segment_starts(ep: &Episode, m: usize) -> Vec<usize> {
         .collect()
 }
 
-/// The rows of one episode.
+/// The rows of one episode (never augmented: the held-out rows and the tests).
 pub fn episode_rows(
     f: &Featurizer,
     cfg: &TrainConfig,
     ep: &Episode,
     selection: StepSelection,
+) -> Rows {
+    rows_of_episode(f, cfg, ep, selection, false)
+}
+
+/// The rows of one episode; with `augment`, `cfg.augment.copies` rows per selected step
+/// (see [`super::augment`]).
+fn rows_of_episode(
+    f: &Featurizer,
+    cfg: &TrainConfig,
+    ep: &Episode,
+    selection: StepSelection,
+    augment: bool,
 ) -> Rows {
     let h = cfg.arch.horizon;
     let m_len = ep.plan.steps.len();
@@ -112,29 +134,41 @@ pub fn episode_rows(
     let variant = cfg.arch.variant;
     let mut rows = Rows::default();
     let key = block_key(ep);
+    let copies = if augment && !cfg.augment.is_off() {
+        cfg.augment.copies
+    } else {
+        1
+    };
     for (t, s) in ep.steps.iter().enumerate() {
         if !selection.takes(t, h, key) {
             continue;
         }
-        let tokens = f.encoder.encode(&s.obs, &ep.plan.instruction);
-        let steps: Vec<StepFeatures> = if variant == Variant::Flat {
-            Vec::new()
-        } else {
-            f.plan_steps(&ep.plan, &tokens, &s.obs)
-        };
-        let p = s.primitive;
-        rows.solver_x
-            .extend(f.solver_row(&tokens, &s.obs, steps.get(p), p, m_len));
-        rows.push_chunk_target(&ep.steps, t, h, cfg.arch.gripper_head);
-        if variant.uses_pointer() && m_len >= 2 {
-            let at = WindowStep {
-                t,
-                step: s,
-                tokens: &tokens,
-                steps: &steps,
-                starts: &starts,
+        for copy in 0..copies {
+            let motion =
+                LayoutMotion::draw(&cfg.augment, cfg.seed, key, t, copy, s.obs.proprio.ee_pos);
+            let moved = motion.map(|m| m.observation(&s.obs));
+            let obs = moved.as_ref().unwrap_or(&s.obs);
+            let tokens = f.encoder.encode(obs, &ep.plan.instruction);
+            let steps: Vec<StepFeatures> = if variant == Variant::Flat {
+                Vec::new()
+            } else {
+                f.plan_steps(&ep.plan, &tokens, obs)
             };
-            at.push_classifier_rows(f, cfg, &mut rows);
+            let p = s.primitive;
+            rows.solver_x
+                .extend(f.solver_row(&tokens, obs, steps.get(p), p, m_len));
+            rows.push_chunk_target(&ep.steps, t, h, cfg.arch.gripper_head, motion.as_ref());
+            if variant.uses_pointer() && m_len >= 2 {
+                let at = WindowStep {
+                    t,
+                    primitive: p,
+                    obs,
+                    tokens: &tokens,
+                    steps: &steps,
+                    starts: &starts,
+                };
+                at.push_classifier_rows(f, cfg, &mut rows);
+            }
         }
     }
     rows
@@ -143,7 +177,8 @@ pub fn episode_rows(
 /// One control step seen by the segment-end window supervision.
 struct WindowStep<'a> {
     t: usize,
-    step: &'a DemoStep,
+    primitive: usize,
+    obs: &'a Observation,
     tokens: &'a Tokens,
     steps: &'a [StepFeatures],
     starts: &'a [usize],
@@ -151,10 +186,9 @@ struct WindowStep<'a> {
 
 impl WindowStep<'_> {
     fn push_classifier_rows(&self, f: &Featurizer, cfg: &TrainConfig, rows: &mut Rows) {
-        let (t, p, steps) = (self.t, self.step.primitive, self.steps);
+        let (t, p, steps) = (self.t, self.primitive, self.steps);
         let win = cfg.window * cfg.arch.horizon;
-        let row =
-            |m: usize| f.classifier_row(self.tokens, &self.step.obs, &steps[m], steps.get(m + 1));
+        let row = |m: usize| f.classifier_row(self.tokens, self.obs, &steps[m], steps.get(m + 1));
         // Stay: the pointer at the active step p (which can still advance).
         if p + 1 < steps.len() {
             let in_window = t + win >= self.starts[p + 1];
@@ -172,13 +206,15 @@ impl WindowStep<'_> {
     }
 }
 
-/// Rows of many episodes, built on `threads` threads, concatenated in episode order.
+/// Rows of many episodes, built on `threads` threads, concatenated in episode order;
+/// augmented as `cfg.augment` says when `augment` (the training rows).
 pub fn build_rows(
     f: &Featurizer,
     cfg: &TrainConfig,
     eps: &[&Episode],
     selection: StepSelection,
     threads: usize,
+    augment: bool,
 ) -> Rows {
     let threads = threads.max(1).min(eps.len().max(1));
     let chunk = eps.len().div_ceil(threads).max(1);
@@ -189,7 +225,7 @@ pub fn build_rows(
                 sc.spawn(move || {
                     let mut r = Rows::default();
                     for ep in part {
-                        r.extend(episode_rows(f, cfg, ep, selection));
+                        r.extend(rows_of_episode(f, cfg, ep, selection, augment));
                     }
                     r
                 })

@@ -395,3 +395,45 @@ fn a_policy_with_a_gripper_head_and_relative_inputs_trains_and_reloads() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn layout_augmentation_adds_moved_copies_of_the_training_rows_only() {
+    let ep = ToyWorld::demo(3, 200);
+    let enc = crate::policy::encode::ObjectCentricEncoder::default();
+    let vocab = OpVocab::new(["pick", "place_on"]);
+    let mut cfg = tiny(Variant::NsVla, 1);
+    cfg.arch.proprio = crate::policy::features::ProprioMode::Hand;
+    cfg.augment = AugmentConfig {
+        copies: 3,
+        shift: 0.1,
+        yaw: 0.0,
+    };
+    cfg.validate().unwrap();
+    let f = Featurizer {
+        encoder: &enc,
+        arch: &cfg.arch,
+        vocab: &vocab,
+    };
+    let w = f.solver_layout().width();
+    let plain = episode_rows(&f, &cfg, &ep, StepSelection::All);
+    let aug = build_rows(&f, &cfg, &[&ep], StepSelection::All, 1, true);
+    let n = ep.steps.len();
+    assert_eq!(
+        plain.solver_x.len(),
+        n * w,
+        "held-out rows are never augmented"
+    );
+    assert_eq!(aug.solver_x.len(), 3 * n * w);
+    assert_eq!(aug.cls_y.len(), 3 * plain.cls_y.len());
+    // Copy 0 of step 0 is the row itself; copy 1 differs in its world positions only,
+    // and a translation leaves the chunk target unchanged.
+    assert_eq!(&aug.solver_x[..w], &plain.solver_x[..w]);
+    assert_ne!(&aug.solver_x[w..2 * w], &plain.solver_x[..w]);
+    let chunk = cfg.arch.horizon * ACTION_DIM;
+    assert_eq!(&aug.solver_y[chunk..2 * chunk], &plain.solver_y[..chunk]);
+    let again = build_rows(&f, &cfg, &[&ep], StepSelection::All, 2, true);
+    assert_eq!(again.solver_x, aug.solver_x, "seeded: the same rows again");
+    // The joint angles are not moved with the layout: full proprioception is refused.
+    cfg.arch.proprio = crate::policy::features::ProprioMode::Full;
+    assert!(cfg.validate().is_err());
+}
