@@ -10,8 +10,10 @@
 //!
 //! then their supertypes, breadth first, each once.
 
+use super::decls::DeclTable;
 use crate::scene::{EntityKind, Scene};
 use crate::vocab::Vocabulary;
+use std::sync::Arc;
 
 /// An object of a category stdlib does not know is assumed graspable; a fixture, a fixture.
 pub const UNKNOWN_OBJECT_TYPES: [&str; 1] = ["Graspable"];
@@ -60,6 +62,58 @@ pub fn types_of(name: &str, scene: &Scene, vocab: &Vocabulary) -> Vec<String> {
     with_supertypes(declared, vocab)
 }
 
+/// [`types_of`] of every category and declared region of a vocabulary, supertypes
+/// included, computed once per vocabulary and shared (preparing a scene then copies no
+/// type list); [`TypeTable::types_of`] equals [`types_of`].
+#[derive(Clone, Debug, Default)]
+pub struct TypeTable {
+    declared: DeclTable<Arc<[String]>>,
+    unknown_object: Arc<[String]>,
+    unknown_fixture: Arc<[String]>,
+    place: Arc<[String]>,
+    undeclared_region: Arc<[String]>,
+}
+
+impl TypeTable {
+    pub fn of(vocab: &Vocabulary) -> Self {
+        let closed =
+            |types: &[String]| -> Arc<[String]> { with_supertypes(types.to_vec(), vocab).into() };
+        let fixed =
+            |types: &[&str]| closed(&types.iter().map(|t| t.to_string()).collect::<Vec<_>>());
+        TypeTable {
+            declared: DeclTable::of(vocab, |c| closed(&c.types), |r| closed(&r.types)),
+            unknown_object: fixed(&UNKNOWN_OBJECT_TYPES),
+            unknown_fixture: fixed(&UNKNOWN_FIXTURE_TYPES),
+            place: fixed(&PLACE_TYPES),
+            undeclared_region: fixed(&UNDECLARED_REGION_TYPES),
+        }
+    }
+
+    /// [`types_of`] `name` in `scene`, for the vocabulary the table was built from.
+    pub fn types_of(&self, name: &str, scene: &Scene) -> Arc<[String]> {
+        if let Some(e) = scene.entity(name) {
+            match self.declared.category(&e.category) {
+                Some(types) => types.clone(),
+                None => match e.kind {
+                    EntityKind::Object => self.unknown_object.clone(),
+                    EntityKind::Fixture => self.unknown_fixture.clone(),
+                },
+            }
+        } else if let Some(r) = scene.region(name) {
+            let declared = scene
+                .entity(&r.target)
+                .and_then(|e| self.declared.region(&e.category, &r.local));
+            match declared {
+                Some(types) => types.clone(),
+                None if !r.ranges.is_empty() => self.place.clone(),
+                None => self.undeclared_region.clone(),
+            }
+        } else {
+            Arc::from(Vec::new())
+        }
+    }
+}
+
 /// `types` followed by all their supertypes, breadth first, without repeats.
 pub fn with_supertypes(types: Vec<String>, vocab: &Vocabulary) -> Vec<String> {
     let mut out: Vec<String> = Vec::new();
@@ -83,4 +137,41 @@ pub fn satisfies(have: &[String], want: &[String], vocab: &Vocabulary) -> bool {
         || have
             .iter()
             .any(|h| want.iter().any(|w| h == w || vocab.is_subtype(h, w)))
+}
+
+#[cfg(test)]
+mod table_tests {
+    use super::*;
+    use crate::scene::{Entity, EntityKind};
+
+    /// The table computed once per vocabulary gives what `types_of` computes per name:
+    /// for every entity and region of every stdlib scene, an entity of an unknown
+    /// category, and a name the scene does not have.
+    #[test]
+    fn the_type_table_answers_as_types_of_does() {
+        let std = crate::stdlib::get();
+        let table = TypeTable::of(&std.vocab);
+        for scene in &std.scenes {
+            let mut scene = scene.clone();
+            scene.objects.push(Entity {
+                name: "gizmo_1".into(),
+                category: "gizmo".into(),
+                kind: EntityKind::Object,
+                span: None,
+            });
+            let names: Vec<String> = scene
+                .entities()
+                .map(|e| e.name.clone())
+                .chain(scene.regions.iter().map(|r| r.name.clone()))
+                .chain(["no_such_thing".to_string()])
+                .collect();
+            for n in names {
+                assert_eq!(
+                    &table.types_of(&n, &scene)[..],
+                    &types_of(&n, &scene, &std.vocab)[..],
+                    "{n}"
+                );
+            }
+        }
+    }
 }

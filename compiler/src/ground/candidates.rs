@@ -3,7 +3,7 @@
 //! the facts that keep each in the running ([`Candidate::evidence`]).
 
 use super::referents::{Referent, World};
-use super::words::{contains_word, find_run, STOP_WORDS};
+use super::words::{contains_word, each_form, find_run, form_hash, STOP_WORDS};
 use crate::instr::ast::{Description, Word};
 
 /// How a referent's words fit a description.
@@ -87,6 +87,26 @@ impl<'a> World<'a> {
     pub fn fit_words(&self, r: &Referent, words: &[&Word]) -> Option<WordFit> {
         let hay: Vec<&str> = words.iter().map(|w| w.text.as_str()).collect();
         self.fit_hay(r, &hay)
+    }
+
+    /// The referents (ascending indices) [`World::fit_hay`] can accept for `hay`: those with
+    /// a noun starting with one of its words, or all of them when a word fits anything
+    /// ("thing"). Every other referent has no noun to match, so `fit_hay` refuses it.
+    pub fn may_fit(&self, hay: &[&str]) -> Vec<usize> {
+        if hay.iter().any(|w| self.words.generic.contains(*w)) {
+            return (0..self.refs.len()).collect();
+        }
+        let mut forms = Vec::new();
+        let mut buf = String::new();
+        for w in hay {
+            each_form(w, &mut buf, |f| forms.push(form_hash(f)));
+        }
+        (0..self.refs.len())
+            .filter(|&i| {
+                let starts = &self.refs[i].starts;
+                forms.iter().any(|h| starts.binary_search(h).is_ok())
+            })
+            .collect()
     }
 
     /// [`World::fit_words`] over the words' texts (a description's, split once for all

@@ -308,7 +308,8 @@ impl<'a> World<'a> {
     fn word_candidates(&self, ws: &Words) -> Vec<Candidate> {
         let mut cands: Vec<Candidate> = Vec::new();
         let hay: Vec<&str> = ws.words.iter().map(|w| w.text.as_str()).collect();
-        for (i, r) in self.refs.iter().enumerate() {
+        for i in self.may_fit(&hay) {
+            let r = &self.refs[i];
             if r.kind == RefKind::TableRegion {
                 continue;
             }

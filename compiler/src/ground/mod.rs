@@ -19,8 +19,9 @@
 //!   cannot ground, when the [`SceneIndex`] has a route: `W0202` with the scores, or the
 //!   best candidates as fixes of the `E0202`;
 //! - `referents` ([`SceneIndex`] and the `World` of one call), `words` (tokenising,
-//!   plural-insensitive comparison, the vocabulary's word classes), `phrase` (descriptions
-//!   written back as text), `reporter`, `model` (the output types).
+//!   plural-insensitive comparison, the vocabulary's word classes), `decls` (a value per
+//!   category and region declaration, computed once per vocabulary), `phrase`
+//!   (descriptions written back as text), `reporter`, `model` (the output types).
 //!
 //! No primitive, category or word is named in the code: ops come from
 //! `vocab.primitives`, nouns and colours from categories, position words from the
@@ -32,6 +33,7 @@
 
 mod affordance;
 mod candidates;
+mod decls;
 mod describe;
 mod discourse;
 mod grounder;

@@ -4,7 +4,8 @@
 
 use super::affordance::types_of;
 use super::words::{
-    dir_of_word, name_words, same_word, split_words, Noun, WordClasses, REGION_NAME_FILLER,
+    dir_of_word, name_words, noun_starts, same_word, split_words, Noun, WordClasses,
+    REGION_NAME_FILLER,
 };
 use crate::scene::model::HOLDING;
 use crate::scene::{Atom, Scene};
@@ -33,7 +34,10 @@ pub struct Referent {
     pub category: Option<String>,
     /// The region's target entity.
     pub owner: Option<String>,
-    pub nouns: Vec<Noun>,
+    /// Shared with the declaration when the nouns are its.
+    pub nouns: Arc<[Noun]>,
+    /// [`noun_starts`] of `nouns` (shared with the declaration when the nouns are its).
+    pub starts: Arc<[u64]>,
     pub attrs: BTreeSet<String>,
     pub colours: BTreeSet<String>,
     /// For table regions: the significant words of the local name (`table_center` ->
@@ -71,7 +75,7 @@ pub struct SceneIndex {
     pub words: Arc<WordClasses>,
     pub refs: Vec<Referent>,
     /// The affordance types (with supertypes) of every entity and region.
-    pub types: BTreeMap<String, Vec<String>>,
+    pub types: BTreeMap<String, Arc<[String]>>,
     /// The semantic route, when the session has one (set by the driver's `prepare`).
     pub route: Option<Arc<Route>>,
 }
@@ -83,7 +87,7 @@ pub struct World<'a> {
     pub vocab: &'a Vocabulary,
     pub words: &'a WordClasses,
     pub refs: &'a [Referent],
-    pub types: &'a BTreeMap<String, Vec<String>>,
+    pub types: &'a BTreeMap<String, Arc<[String]>>,
     pub route: Option<&'a Route>,
 }
 
@@ -103,7 +107,7 @@ impl<'a> World<'a> {
     /// names, computed for any other.
     pub fn types_of(&self, name: &str) -> Cow<'a, [String]> {
         match self.types.get(name) {
-            Some(t) => Cow::Borrowed(t),
+            Some(t) => Cow::Borrowed(&t[..]),
             None => Cow::Owned(types_of(name, self.scene, self.vocab)),
         }
     }
@@ -121,17 +125,25 @@ impl SceneIndex {
         for e in scene.entities() {
             let cat = vocab.category(&e.category);
             let declared = cat.and_then(|c| words.decls.category(&c.name));
-            let mut nouns: Vec<Noun> = declared.map(|d| d.nouns.clone()).unwrap_or_default();
             let cat_words = name_words(&e.category);
-            if cat.is_none() {
-                // Unknown category: its last word is the head noun, the whole name a noun too.
-                if cat_words.len() > 1 {
-                    nouns.push(Noun::new(&cat_words.join(" ")));
+            let (nouns, starts): (Arc<[Noun]>, Arc<[u64]>) = match declared {
+                Some(d) => (d.nouns.clone(), d.starts.clone()),
+                None => {
+                    let mut nouns = Vec::new();
+                    if cat.is_none() {
+                        // Unknown category: its last word is the head noun, the whole name
+                        // a noun too.
+                        if cat_words.len() > 1 {
+                            nouns.push(Noun::new(&cat_words.join(" ")));
+                        }
+                        if let Some(last) = cat_words.last() {
+                            nouns.push(Noun::new(last));
+                        }
+                    }
+                    let starts = noun_starts(&nouns);
+                    (nouns.into(), starts)
                 }
-                if let Some(last) = cat_words.last() {
-                    nouns.push(Noun::new(last));
-                }
-            }
+            };
             let mut attrs: BTreeSet<String> = declared.map(|d| d.attrs.clone()).unwrap_or_default();
             attrs.extend(cat_words.iter().cloned());
             attrs.extend(name_words(&e.name));
@@ -154,6 +166,7 @@ impl SceneIndex {
                 category: cat.map(|c| c.name.clone()),
                 owner: None,
                 nouns,
+                starts,
                 attrs,
                 colours,
                 place_words: BTreeSet::new(),
@@ -177,17 +190,26 @@ impl SceneIndex {
             } else {
                 RefKind::TableRegion
             };
-            let mut nouns: Vec<Noun> = declared.map(|d| d.nouns.clone()).unwrap_or_default();
-            if kind == RefKind::SubRegion && decl.is_none() {
-                let w: Vec<&str> = local_words
-                    .iter()
-                    .map(String::as_str)
-                    .filter(|w| !REGION_NAME_FILLER.contains(w))
-                    .collect();
-                if !w.is_empty() {
-                    nouns.push(Noun::new(&w.join(" ")));
+            // A sub-region the category does not declare is named by its local name.
+            let own = (kind == RefKind::SubRegion && decl.is_none())
+                .then(|| {
+                    let w: Vec<&str> = local_words
+                        .iter()
+                        .map(String::as_str)
+                        .filter(|w| !REGION_NAME_FILLER.contains(w))
+                        .collect();
+                    w.join(" ")
+                })
+                .filter(|w| !w.is_empty());
+            let (nouns, starts): (Arc<[Noun]>, Arc<[u64]>) = match (declared, own) {
+                (Some(d), None) => (d.nouns.clone(), d.starts.clone()),
+                (d, own) => {
+                    let mut nouns: Vec<Noun> = d.map(|d| d.nouns.to_vec()).unwrap_or_default();
+                    nouns.extend(own.map(|w| Noun::new(&w)));
+                    let starts = noun_starts(&nouns);
+                    (nouns.into(), starts)
                 }
-            }
+            };
             let mut attrs: BTreeSet<String> = declared.map(|d| d.attrs.clone()).unwrap_or_default();
             if kind == RefKind::SubRegion {
                 attrs.extend(significant.iter().cloned());
@@ -203,6 +225,7 @@ impl SceneIndex {
                 category: owner_cat.map(|c| c.name.clone()),
                 owner: Some(r.target.clone()),
                 nouns,
+                starts,
                 attrs,
                 colours,
                 place_words: if kind == RefKind::TableRegion {
@@ -217,7 +240,7 @@ impl SceneIndex {
             .entities()
             .map(|e| e.name.as_str())
             .chain(scene.regions.iter().map(|r| r.name.as_str()))
-            .map(|n| (n.to_string(), types_of(n, scene, vocab)))
+            .map(|n| (n.to_string(), words.types.types_of(n, scene)))
             .collect();
         SceneIndex {
             words,
@@ -235,7 +258,7 @@ impl SceneIndex {
         vocab: &Vocabulary,
     ) -> Cow<'s, [String]> {
         match self.types.get(name) {
-            Some(t) => Cow::Borrowed(t),
+            Some(t) => Cow::Borrowed(&t[..]),
             None => Cow::Owned(types_of(name, scene, vocab)),
         }
     }
@@ -347,4 +370,34 @@ pub fn significant(local: &str) -> BTreeSet<String> {
         .into_iter()
         .filter(|w| !REGION_NAME_FILLER.contains(&w.as_str()))
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::stdlib;
+
+    /// `World::may_fit` only skips referents `World::fit_hay` would refuse: over every
+    /// stdlib scene, every referent is found by each of its nouns' heads, and a phrase of
+    /// no noun of the scene finds only what a generic word allows.
+    #[test]
+    fn a_referent_is_among_the_candidates_of_every_noun_it_has() {
+        let std = stdlib::get();
+        for scene in &std.scenes {
+            let index = SceneIndex::new(scene, &std.vocab);
+            let world = World::new(scene, &std.vocab, &index);
+            for (i, r) in index.refs.iter().enumerate() {
+                for n in r.nouns.iter() {
+                    let hay: Vec<&str> = n.head.iter().map(String::as_str).collect();
+                    assert!(world.may_fit(&hay).contains(&i), "{} {:?}", r.name, n.head);
+                }
+            }
+            for (i, r) in index.refs.iter().enumerate() {
+                let hay = ["zzyzx"];
+                if world.fit_hay(r, &hay).is_some() {
+                    assert!(world.may_fit(&hay).contains(&i));
+                }
+            }
+        }
+    }
 }

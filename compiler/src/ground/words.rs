@@ -4,9 +4,12 @@
 //! category and region declaration (`Noun`, `DeclWords`), computed once per vocabulary.
 //! Lower layer of grounding: it imports nothing from the other grounding modules.
 
+use super::decls::DeclTable;
 use crate::vocab::Vocabulary;
 use foldhash::fast::FixedState;
-use std::collections::{BTreeSet, HashMap};
+use std::collections::BTreeSet;
+use std::hash::BuildHasher;
+use std::sync::Arc;
 
 /// Words that carry no meaning inside a noun or a name ("top of the cabinet").
 pub const STOP_WORDS: [&str; 3] = ["the", "a", "an"];
@@ -152,6 +155,39 @@ fn variants(w: &str) -> ([(&str, &'static str); 7], usize) {
     (v, n)
 }
 
+/// Calls `f` with every singular form of `w` as one string (`w` itself first), built in
+/// `buf`: two words are [`same_word`] exactly when a form of one is a form of the other,
+/// so an index keyed by forms finds every word [`same_word`] would accept.
+pub fn each_form(w: &str, buf: &mut String, mut f: impl FnMut(&str)) {
+    let (v, n) = variants(w);
+    for (stem, suffix) in &v[..n] {
+        buf.clear();
+        buf.push_str(stem);
+        buf.push_str(suffix);
+        f(buf);
+    }
+}
+
+/// The hash of a word form, as [`noun_starts`] lists them.
+pub fn form_hash(form: &str) -> u64 {
+    FixedState::default().hash_one(form)
+}
+
+/// The hashes (sorted, distinct) of every form of the first word of each noun's head: a
+/// phrase can match one of the nouns only if one of its words has a form among them.
+pub fn noun_starts(nouns: &[Noun]) -> Arc<[u64]> {
+    let mut out = Vec::new();
+    let mut buf = String::new();
+    for n in nouns {
+        if let Some(first) = n.head.first() {
+            each_form(first, &mut buf, |f| out.push(form_hash(f)));
+        }
+    }
+    out.sort_unstable();
+    out.dedup();
+    out.into()
+}
+
 /// `a.0 + a.1 == b.0 + b.1`, without building the strings.
 fn same_form(a: (&str, &str), b: (&str, &str)) -> bool {
     if a.0.len() + a.1.len() != b.0.len() + b.1.len() {
@@ -204,7 +240,8 @@ pub fn find_run(hay: &[&str], needle: &[String]) -> Option<usize> {
     })
 }
 
-/// The closed word classes grounding reads from the vocabulary.
+/// The closed word classes grounding reads from the vocabulary (and, computed with them
+/// once per vocabulary, the declarations' nouns and affordance types).
 #[derive(Clone, Debug, Default)]
 pub struct WordClasses {
     /// `word colour = ...`: attributes that are colours (matched exhaustively).
@@ -229,6 +266,8 @@ pub struct WordClasses {
     pub region_relations: BTreeSet<String>,
     /// The nouns and attributes of every category and region declaration.
     pub decls: DeclWords,
+    /// The affordance types of every category and region declaration.
+    pub types: super::affordance::TypeTable,
 }
 
 impl WordClasses {
@@ -271,7 +310,12 @@ impl WordClasses {
                 .flat_map(|c| &c.regions)
                 .flat_map(|r| r.relations.iter().cloned())
                 .collect(),
-            decls: DeclWords::of(v),
+            decls: DeclTable::of(
+                v,
+                |c| DeclaredWords::of(&c.nouns, &c.attrs),
+                |r| DeclaredWords::of(&r.nouns, &r.attrs),
+            ),
+            types: super::affordance::TypeTable::of(v),
         }
     }
     pub fn is_position(&self, w: &str) -> bool {
@@ -327,54 +371,26 @@ impl Noun {
 /// it gets them.
 #[derive(Clone, Debug, Default)]
 pub struct DeclaredWords {
-    pub nouns: Vec<Noun>,
+    pub nouns: Arc<[Noun]>,
     pub attrs: BTreeSet<String>,
+    /// [`noun_starts`] of `nouns`, shared by every referent of the declaration.
+    pub starts: Arc<[u64]>,
 }
 
 impl DeclaredWords {
     fn of(nouns: &[String], attrs: &[String]) -> Self {
+        let nouns: Vec<Noun> = nouns.iter().map(|n| Noun::new(n)).collect();
         DeclaredWords {
-            nouns: nouns.iter().map(|n| Noun::new(n)).collect(),
+            starts: noun_starts(&nouns),
+            nouns: nouns.into(),
             attrs: attrs.iter().flat_map(|a| split_words(a)).collect(),
         }
     }
 }
 
 /// [`DeclaredWords`] of every category of a vocabulary and of its regions, computed once
-/// per vocabulary (in [`WordClasses::from_vocab`]) instead of once per scene. Looked up by
-/// name as `Vocabulary::category` and `Category::region` look up (the first of a name).
-#[derive(Clone, Debug, Default)]
-pub struct DeclWords {
-    categories: HashMap<String, (DeclaredWords, Vec<(String, DeclaredWords)>), FixedState>,
-}
-
-impl DeclWords {
-    pub fn of(vocab: &Vocabulary) -> Self {
-        let mut categories = HashMap::with_hasher(FixedState::default());
-        for c in &vocab.categories {
-            categories.entry(c.name.clone()).or_insert_with(|| {
-                let regions = c
-                    .regions
-                    .iter()
-                    .map(|r| (r.name.clone(), DeclaredWords::of(&r.nouns, &r.attrs)))
-                    .collect();
-                (DeclaredWords::of(&c.nouns, &c.attrs), regions)
-            });
-        }
-        DeclWords { categories }
-    }
-
-    /// The words of category `name`.
-    pub fn category(&self, name: &str) -> Option<&DeclaredWords> {
-        self.categories.get(name).map(|(w, _)| w)
-    }
-
-    /// The words of the region `local` that category `category` declares.
-    pub fn region(&self, category: &str, local: &str) -> Option<&DeclaredWords> {
-        let (_, regions) = self.categories.get(category)?;
-        regions.iter().find(|(n, _)| n == local).map(|(_, w)| w)
-    }
-}
+/// per vocabulary (in [`WordClasses::from_vocab`]) instead of once per scene.
+pub type DeclWords = DeclTable<DeclaredWords>;
 
 #[cfg(test)]
 mod tests {
@@ -394,6 +410,33 @@ mod tests {
         assert!(!same_word("glass", "gla"));
         assert!(!same_word("bowl", "bowls_x"));
     }
+    fn forms(w: &str) -> Vec<String> {
+        let mut out = Vec::new();
+        each_form(w, &mut String::new(), |f| out.push(f.to_string()));
+        out
+    }
+
+    #[test]
+    fn the_forms_of_a_word_start_with_the_word_and_include_its_singular() {
+        assert_eq!(forms("pot"), ["pot"]);
+        assert!(forms("knives").contains(&"knife".to_string()));
+        assert!(forms("berries").contains(&"berry".to_string()));
+        assert_eq!(forms("boxes")[0], "boxes");
+    }
+
+    proptest::proptest! {
+        /// The index of referents by noun forms finds exactly what `same_word` accepts.
+        #[test]
+        fn two_words_are_the_same_exactly_when_they_share_a_form(
+            a in "[a-c]{1,4}(ies|ves|es|s|y|ie|f|fe)?",
+            b in "[a-c]{1,4}(ies|ves|es|s|y|ie|f|fe)?",
+        ) {
+            let (fa, fb) = (forms(&a), forms(&b));
+            let share = fa.iter().any(|x| fb.contains(x));
+            proptest::prop_assert_eq!(same_word(&a, &b), share, "{} {}", a, b);
+        }
+    }
+
     #[test]
     fn runs() {
         let hay = ["cream", "cheese", "box"];
