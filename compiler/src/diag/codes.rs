@@ -127,6 +127,9 @@ codes! {
     /// A clause closed by "first" ("..., but open the drawer first") was moved before the
     /// clauses said before it.
     DoneFirst = ("N0105", Note, "a clause said to come first was moved before the ones said before it");
+    /// A sentence after the request repeats a phrase of it word for word ("put it in the
+    /// cabinet. not the drawer, the cabinet."): it asks for nothing more.
+    Restated = ("N0106", Note, "a sentence repeats a phrase said before: nothing more to do");
 
     // ---- E02xx: grounding noun phrases in a scene -------------------------------------
     /// A noun phrase fits more than one thing in the scene.
@@ -159,6 +162,12 @@ codes! {
     /// A control ("the button") filled a slot for the device it drives (its category's
     /// `drives`): the step acts on the device.
     ControlStandsForDevice = ("N0204", Note, "a control stands for the device it drives");
+    /// A part named for its whole ("the drawer handle", "its door", "the door of the
+    /// cabinet") that nothing in the scene is: the step acts on the whole.
+    PartForWhole = ("N0205", Note, "a part of a thing stands for the thing");
+    /// A step over a group that uses up what it needs ("take A and B", the hand) was
+    /// interleaved with the next step over the same group: pick A, place A, pick B, place B.
+    OneAtATime = ("N0206", Note, "things taken together are carried one at a time");
 
     // ---- E03xx: typing and affordances ------------------------------------------------
     /// An argument lacks the affordance its parameter needs.

@@ -59,21 +59,48 @@ impl<'a> Grounder<'a> {
     /// words and without any warning (no semantic-route guess), becomes one: a pronoun
     /// resolved through it says so in its evidence.
     pub(super) fn remember_context(&mut self, mentions: &[NounPhrase]) {
-        for np in mentions {
+        for said in mentions {
             let mut scratch = self.rep.scratch();
-            let sets = rel_sets(&self.world, np, &mut scratch, &Discourse::default());
+            let mut sets = rel_sets(&self.world, said, &mut scratch, &Discourse::default());
+            let mut np = said;
+            // "take hold of the drawer handle and pull it open": a part stands for its whole.
+            let owner = match said {
+                NounPhrase::Description(d) => part_owner(d, &self.world.words),
+                _ => None,
+            };
+            let unsure =
+                sets.is_err() || scratch.diags.iter().any(|d| d.severity != Severity::Note);
+            if let (true, Some(owner)) = (unsure, &owner) {
+                scratch = self.rep.scratch();
+                sets = rel_sets(&self.world, owner, &mut scratch, &Discourse::default());
+                np = owner;
+            }
             if scratch.diags.iter().any(|d| d.severity != Severity::Note) {
                 continue;
             }
-            if let Ok(sets) = sets {
-                if let [one] = sets.as_slice() {
-                    if let [name] = one.as_slice() {
-                        self.disc.mentions.push(Mention {
-                            name: name.clone(),
-                            opened: false,
-                        });
+            let Ok(sets) = sets else { continue };
+            if let (NounPhrase::Description(d), true) = (said, !std::ptr::eq(np, said)) {
+                let names: Vec<String> = sets.iter().flatten().cloned().collect();
+                self.part_note(d, &names);
+            }
+            match sets.as_slice() {
+                [one] => match one.as_slice() {
+                    [name] => self.disc.mentions.push(Mention {
+                        name: name.clone(),
+                        opened: false,
+                    }),
+                    // "both lights are on. turn them off": a quantified phrase names a group
+                    // the plural pronouns after it refer to.
+                    group if group.len() > 1 && is_quantified(np) => {
+                        self.disc.last_plural = Some(group.to_vec());
                     }
+                    _ => {}
+                },
+                // "the bulb and the led ...": one thing per conjunct is a group too.
+                many if many.len() > 1 && many.iter().all(|s| s.len() == 1) => {
+                    self.disc.last_plural = Some(many.iter().map(|s| s[0].clone()).collect());
                 }
+                _ => {}
             }
         }
     }
@@ -428,7 +455,10 @@ impl<'a> Grounder<'a> {
                 self.disc
                     .pronoun(word, *plural, want, exclude, &self.world, &mut self.rep)
             }
-            NounPhrase::Description(d) => self.description(d, want),
+            NounPhrase::Description(d) => match part_owner(d, &self.world.words) {
+                Some(owner) => self.part_or_whole(d, &owner, want, exclude),
+                None => self.description(d, want),
+            },
             NounPhrase::Conjunction { items, .. } => {
                 let mut out = Vec::new();
                 let mut ok = true;
@@ -456,4 +486,101 @@ fn keyword(word: String, span: crate::diag::Span) -> Bound {
         resolution: Resolution::Keyword,
         evidence: vec![],
     }
+}
+
+/// A description with a quantifier ("both lights", "all the blocks", "the two bowls").
+fn is_quantified(np: &NounPhrase) -> bool {
+    matches!(np, NounPhrase::Description(d) if d.quantifier.is_some())
+}
+
+impl<'a> Grounder<'a> {
+    /// "the drawer handle", "its door": the part as written when something in the scene
+    /// is it, else its owner, with `N0205`; when neither grounds, the errors of the phrase
+    /// as written.
+    fn part_or_whole(
+        &mut self,
+        d: &Description,
+        owner: &NounPhrase,
+        want: &[String],
+        exclude: &[String],
+    ) -> Result<Vec<Bound>, ()> {
+        let outer = {
+            let r = self.rep.scratch();
+            std::mem::replace(&mut self.rep, r)
+        };
+        let as_written = self.description(d, want);
+        let written = std::mem::replace(&mut self.rep, outer);
+        if as_written.is_ok() {
+            self.rep.diags.extend(written.diags);
+            return as_written;
+        }
+        let outer = {
+            let r = self.rep.scratch();
+            std::mem::replace(&mut self.rep, r)
+        };
+        let whole = self.np(owner, want, exclude);
+        let found = std::mem::replace(&mut self.rep, outer);
+        match whole {
+            Ok(bs) => {
+                self.rep.diags.extend(found.diags);
+                let names: Vec<String> = bs.iter().map(|b| b.name.clone()).collect();
+                self.part_note(d, &names);
+                Ok(bs)
+            }
+            Err(()) => {
+                self.rep.diags.extend(written.diags);
+                Err(())
+            }
+        }
+    }
+}
+
+impl<'a> Grounder<'a> {
+    /// `N0205`: the part phrase `d` was grounded as `names`, the thing it is part of.
+    fn part_note(&mut self, d: &Description, names: &[String]) {
+        let names: Vec<String> = names.iter().map(|n| format!("`{n}`")).collect();
+        let phrase = super::phrase::phrase_of(d);
+        let dg = self
+            .rep
+            .diag(
+                Code::PartForWhole,
+                format!(
+                    "`{phrase}` is read as {}, the thing it is part of",
+                    names.join(" and ")
+                ),
+                &d.span,
+                "a part standing for its whole",
+            )
+            .with_note("nothing in the scene is named by the part itself");
+        self.rep.push(dg);
+    }
+}
+
+/// The owner a part phrase names, when `d` is one: a description whose head is a part
+/// word (`word part`) with its owner said as an `of` relative ("the door of the
+/// cabinet"), a possessive determiner ("its door": the pronoun), or a noun before it ("the
+/// drawer handle": "the drawer").
+fn part_owner(d: &Description, words: &super::words::WordClasses) -> Option<NounPhrase> {
+    let head = d.words.last()?;
+    if !words.is_part(&head.text) {
+        return None;
+    }
+    if let Some(of) = d.relatives.iter().rev().find(|c| c.relation == "of") {
+        return of.np.clone();
+    }
+    if let Some(det) = &d.determiner {
+        if d.words.len() == 1 && matches!(det.text.as_str(), "its" | "their") {
+            return Some(NounPhrase::Pronoun {
+                word: det.clone(),
+                plural: det.text == "their",
+            });
+        }
+    }
+    if d.words.len() >= 2 {
+        let mut whole = d.clone();
+        whole.words.pop();
+        whole.span = d.span.start..whole.words.last()?.span.end;
+        return Some(NounPhrase::Description(whole));
+    }
+    None
 }

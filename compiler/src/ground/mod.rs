@@ -7,7 +7,10 @@
 //! typing, `N02xx`/`N03xx` notes on inferences).
 //!
 //! This file is the API; the implementation is private:
-//! - `grounder`: one run over the steps (parameters in order, distribution over plurals);
+//! - `grounder`: one run over the steps (parameters in order, distribution over plurals;
+//!   a part standing for its whole, "the drawer handle", `N0205`);
+//! - `one_at_a_time`: a group taken together and then put away is carried one thing at a
+//!   time when the first step uses up what it needs (`N0206`, read from the primitives);
 //! - `describe` (words, relatives, preferences, positions, ordinals) over `candidates`,
 //!   with `spatial` (relations, position words, ordinals, `place_rel` targets, the spatial
 //!   convention), then `select` (as many referents as the description asks for,
@@ -36,6 +39,7 @@ mod describe;
 mod discourse;
 mod grounder;
 mod model;
+mod one_at_a_time;
 mod phrase;
 mod purpose;
 mod referents;
@@ -77,10 +81,8 @@ pub fn ground(
 ) -> (Vec<GroundStep>, Vec<Diagnostic>) {
     let mut g = Grounder::new(scene, vocab, index, source, true);
     g.remember_context(mentions);
-    let mut out = Vec::new();
-    for s in steps {
-        out.extend(g.step(s));
-    }
+    let per_draft: Vec<Vec<GroundStep>> = steps.iter().map(|s| g.step(s)).collect();
+    let out = one_at_a_time::interleave(per_draft, vocab, &mut g.rep);
     (out, g.rep.diags)
 }
 

@@ -224,6 +224,9 @@ pub struct WordClasses {
     /// `word package = ...`: nouns of packaging and measure ("can", "box", "bottle"): "the
     /// can of alphabet soup" names the soup (see `World::match_description`).
     pub packages: BTreeSet<String>,
+    /// `word part = ...`: parts a thing is handled by ("handle", "door"): "the drawer
+    /// handle", "its door" stand for the thing when no referent is the part itself.
+    pub parts: BTreeSet<String>,
     /// Relation classes some category's region declares it is named by (`relation under`):
     /// said of an entity, they mean that region of it.
     pub region_relations: BTreeSet<String>,
@@ -265,6 +268,7 @@ impl WordClasses {
                 .collect(),
             held: class("held"),
             packages: class("package"),
+            parts: class("part"),
             region_relations: v
                 .categories
                 .iter()
@@ -289,6 +293,10 @@ impl WordClasses {
     /// plural.
     pub fn is_category_head(&self, w: &str) -> bool {
         contains_word(&self.category_heads, w)
+    }
+    /// A part noun, singular or plural ("handle", "doors").
+    pub fn is_part(&self, w: &str) -> bool {
+        contains_word(&self.parts, w)
     }
     pub fn is_colour(&self, w: &str) -> bool {
         self.colours.contains(w)

@@ -95,6 +95,9 @@ pub mod class {
     /// alone it says what the speaker wants ("i'd like some espresso"), context that asks
     /// for no step, and its object is a mention.
     pub const WANT: &str = "want";
+    /// "there is a bowl next to the ramekin", "you're holding the red block": a sentence
+    /// that says what there is; context, its noun phrase a mention.
+    pub const EXISTENTIAL: &str = "existential";
 }
 
 /// The form of a verb phrase.
@@ -141,6 +144,9 @@ pub struct Entry {
     pub purpose: bool,
     pub subject: bool,
     pub ensure: bool,
+    /// Opens a sentence that says what there is ("there is", "you are holding"): context,
+    /// its noun phrase a mention.
+    pub existential: bool,
     pub decomp: Option<Decomp>,
     /// The tag symbol of the grammar ([`tag`]).
     pub tag: u8,
@@ -335,6 +341,7 @@ impl Index {
                     class::PURPOSE => en.purpose = true,
                     class::SUBJECT => en.subject = true,
                     class::ENSURE => en.ensure = true,
+                    class::EXISTENTIAL => en.existential = true,
                     _ => {} // other classes (position, ...) are for grounding
                 }
             }

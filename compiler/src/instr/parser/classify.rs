@@ -55,13 +55,22 @@ impl<'a> TreeBuilder<'a> {
                     ),
                 },
             };
-            // A verb right after an article or a noun is a noun ("the light", "the led
-            // light", "the switch"): an imperative verb starts its clause.
-            let tag = if tag == tag::VERB
-                && self
-                    .toks
-                    .last()
-                    .is_some_and(|p| matches!(p.tag, tag::DETERMINER | tag::WORD))
+            // A verb right after an article, a quantifier or a noun is a noun ("the light",
+            // "the led light", "both lights", "the switch"): an imperative verb starts its
+            // clause. A copula after an article or a quantifier is a noun too ("both lights
+            // are on"). Right after a noun, a verb that is also a particle names the state
+            // the verb leaves its object in ("pull the drawer open", "push it shut").
+            let prev = self.toks.last().map(|p| p.tag);
+            let after_noun = matches!(prev, Some(tag::WORD | tag::PRONOUN))
+                && !(self.toks.len() >= 2
+                    && matches!(self.toks[self.toks.len() - 2].tag, tag::COPULA | tag::MODAL));
+            let resultative = entry != NONE && self.ix.entries[entry as usize].particle.is_some();
+            let tag = if tag == tag::VERB && after_noun && resultative {
+                tag::PARTICLE
+            } else if tag == tag::VERB
+                && matches!(prev, Some(tag::DETERMINER | tag::WORD | tag::QUANTIFIER))
+                || matches!(tag, tag::COPULA | tag::MODAL)
+                    && matches!(prev, Some(tag::DETERMINER | tag::QUANTIFIER))
             {
                 tag::WORD
             } else {

@@ -154,7 +154,17 @@ impl<'a> TreeBuilder<'a> {
             );
             return;
         }
-        if first == tag::WORD {
+        let existential = first == tag::WORD && self.entry(a).is_some_and(|e| e.existential);
+        if existential && at.unit_after {
+            // "there's a bowl next to the ramekin. put it on the plate."
+            self.context_mention(a + 1);
+            self.context_note(span);
+            return;
+        }
+        // A one-word sentence before the request ("too bright. flip the switch") is not an
+        // unknown verb: nothing follows it.
+        let one_word = tags.len() == 1 && at.leading && at.unit_after;
+        if first == tag::WORD && !one_word {
             let w = self.text_of(a);
             let suggestion = self.suggest(&w);
             let imperative = tags.get(1).is_some_and(|&t| is_np_start(t));
@@ -163,15 +173,20 @@ impl<'a> TreeBuilder<'a> {
                 return;
             }
         }
-        if at.leading && at.unit_after {
-            self.context_mention(a);
+        if !at.unit_after && at.any_unit && self.restates(a, tags.len()) {
+            // "slide the door to the left. not to the right, to the left."
             self.diags.push(
                 Diagnostic::new(
-                    Code::ContextSentence,
-                    format!("{quoted} asks for no action: read as context"),
+                    Code::Restated,
+                    format!("{quoted} repeats what the instruction said before"),
                 )
-                .at(self.source, span, "context, not an action"),
+                .at(self.source, span, "said again: nothing more to do"),
             );
+            return;
+        }
+        if at.leading && at.unit_after {
+            self.context_mention(a);
+            self.context_note(span);
             return;
         }
         self.diags.push(
@@ -182,6 +197,30 @@ impl<'a> TreeBuilder<'a> {
                     self.verb_examples()
                 )),
         );
+    }
+
+    /// `N0101` for the context sentence at `span`.
+    fn context_note(&mut self, span: Span) {
+        let quoted = format!("`{}`", &self.text[span.clone()]);
+        self.diags.push(
+            Diagnostic::new(
+                Code::ContextSentence,
+                format!("{quoted} asks for no action: read as context"),
+            )
+            .at(self.source, span, "context, not an action"),
+        );
+    }
+
+    /// Do the `n` tokens from `a` (a phrase: a noun phrase or a complement, at least two
+    /// tokens) repeat, word for word, tokens said before them?
+    fn restates(&self, a: usize, n: usize) -> bool {
+        let phrase = self.tags.as_bytes()[a];
+        let words = self.toks[a + n - 1].last - self.toks[a].first;
+        if words < 2 || !(is_np_start(phrase) || matches!(phrase, tag::RELATION | tag::PARTICLE)) {
+            return false;
+        }
+        let same = |j: usize| (0..n).all(|k| self.text_of(j + k) == self.text_of(a + k));
+        (0..a.saturating_sub(n - 1)).any(|j| j + n <= a && same(j))
     }
 
     pub(super) fn verb_examples(&self) -> String {
