@@ -149,6 +149,9 @@ codes! {
     GroundForeignHead = ("E0207", Error, "the head noun of a noun phrase names nothing in the scene");
     /// A word of a noun phrase describes none of the candidates and was ignored.
     GroundIgnoredWord = ("W0201", Warning, "a word of a noun phrase does not describe the thing it grounds to");
+    /// A word of a noun phrase was read as a near spelling of an attribute of the thing it
+    /// grounds to ("yelow" as "yellow").
+    GroundMisspelt = ("W0204", Warning, "a word of a noun phrase was read as a near spelling of an attribute");
     /// A category unknown to stdlib was grounded by the words of its own name.
     GroundUnknownCategory = ("N0201", Note, "a category stdlib does not know was grounded by the words of its name");
     /// A preference decided between candidates that all fit the words.

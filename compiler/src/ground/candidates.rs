@@ -23,6 +23,10 @@ pub struct WordFit {
     /// kind of that last word, and the referent does not fit. A word no category is named
     /// by ("closest", "instead") stays an ignored word (`W0201`).
     pub foreign_head: Option<usize>,
+    /// Words read as a near spelling of one of the referent's attributes ("yelow" for
+    /// "yellow": one edit, both at least four letters, the only such attribute), with it:
+    /// counted with `attrs`, always reported (`W0208`).
+    pub misspelt: Vec<(usize, String)>,
 }
 
 impl WordFit {
@@ -37,6 +41,7 @@ impl WordFit {
             unexplained: vec![],
             colour_extra: 0,
             foreign_head: None,
+            misspelt: vec![],
         }
     }
     pub(super) fn key(&self) -> (usize, usize, usize) {
@@ -78,6 +83,22 @@ pub fn split_of(d: &Description) -> Words<'_> {
             words: ws,
             of_tail: Vec::new(),
         },
+    }
+}
+
+/// The one attribute of `attrs` that `w` is a near spelling of: one edit apart (a letter
+/// added, dropped, changed or two swapped), both of at least four letters. `None` when no
+/// attribute or several are.
+fn near_spelling<'s>(attrs: &'s std::collections::BTreeSet<String>, w: &str) -> Option<&'s str> {
+    if w.len() < 4 {
+        return None;
+    }
+    let mut near = attrs
+        .iter()
+        .filter(|a| a.len() >= 4 && strsim::damerau_levenshtein(a, w) == 1);
+    match (near.next(), near.next()) {
+        (Some(a), None) => Some(a.as_str()),
+        _ => None,
     }
 }
 
@@ -140,6 +161,7 @@ impl<'a> World<'a> {
             unexplained: vec![],
             colour_extra: 0,
             foreign_head: None,
+            misspelt: vec![],
         };
         let mut mentioned: Vec<&str> = Vec::new();
         for (i, w) in hay.iter().enumerate() {
@@ -156,6 +178,12 @@ impl<'a> World<'a> {
                 return None;
             } else if self.words.is_position(w) {
                 fit.spatial.push(i);
+            } else if let Some(a) = near_spelling(&r.attrs, w) {
+                if self.words.is_colour(a) {
+                    mentioned.push(a);
+                }
+                fit.attrs.push(i);
+                fit.misspelt.push((i, a.to_string()));
             } else {
                 fit.unexplained.push(i);
             }
@@ -186,4 +214,25 @@ pub struct Matched {
     pub cands: Vec<Candidate>,
     /// Candidates a preference set aside, with the reason (for notes).
     pub set_aside: Vec<(usize, String)>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::near_spelling;
+    use std::collections::BTreeSet;
+
+    #[test]
+    fn a_near_spelling_is_one_edit_from_exactly_one_long_enough_attribute() {
+        let attrs: BTreeSet<String> = ["yellow", "white", "red", "wooden", "woolen"]
+            .map(String::from)
+            .into();
+        assert_eq!(near_spelling(&attrs, "yelow"), Some("yellow"));
+        assert_eq!(near_spelling(&attrs, "whtie"), Some("white"));
+        // Too short to tell a typo from another word.
+        assert_eq!(near_spelling(&attrs, "rad"), None);
+        // Two edits away.
+        assert_eq!(near_spelling(&attrs, "yllw"), None);
+        // One edit from two attributes: no reading is chosen.
+        assert_eq!(near_spelling(&attrs, "wooen"), None);
+    }
 }

@@ -372,11 +372,30 @@ impl<'a> World<'a> {
         (cands, set_aside)
     }
 
-    /// `W0201` for each word of the description that describes none of the candidates.
+    /// `W0201` for each word of the description that describes none of the candidates,
+    /// `W0204` for each word read as a near spelling of an attribute.
     fn warn_unexplained(&self, cands: &[Candidate], ws: &Words, rep: &mut Reporter) {
         let Some(c) = cands.first() else {
             return;
         };
+        for (i, attr) in &c.fit.misspelt {
+            let w = ws.words[*i];
+            let mut dg = rep
+                .diag(
+                    Code::GroundMisspelt,
+                    format!("`{}` is read as `{attr}`", w.text),
+                    &w.span,
+                    format!("read as `{attr}`"),
+                )
+                .with_note(format!(
+                    "`{}` is {attr}, one letter away from `{}`",
+                    self.refs[c.idx].name, w.text
+                ));
+            if rep.spans {
+                dg = dg.with_fix(rep.source, w.span.clone(), attr.clone(), "spell it");
+            }
+            rep.push(dg);
+        }
         for &i in &c.fit.unexplained {
             let w = ws.words[i];
             let names: Vec<String> = cands
