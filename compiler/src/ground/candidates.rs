@@ -25,7 +25,7 @@ pub struct WordFit {
     pub foreign_head: Option<usize>,
     /// Words read as a near spelling of one of the referent's attributes ("yelow" for
     /// "yellow": one edit, both at least four letters, the only such attribute), with it:
-    /// counted with `attrs`, always reported (`W0208`).
+    /// counted with `attrs`, always reported (`W0204`).
     pub misspelt: Vec<(usize, String)>,
 }
 

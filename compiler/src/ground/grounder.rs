@@ -504,22 +504,12 @@ impl<'a> Grounder<'a> {
         want: &[String],
         exclude: &[String],
     ) -> Result<Vec<Bound>, ()> {
-        let outer = {
-            let r = self.rep.scratch();
-            std::mem::replace(&mut self.rep, r)
-        };
-        let as_written = self.description(d, want);
-        let written = std::mem::replace(&mut self.rep, outer);
+        let (as_written, written) = self.on_scratch(|g| g.description(d, want));
         if as_written.is_ok() {
             self.rep.diags.extend(written.diags);
             return as_written;
         }
-        let outer = {
-            let r = self.rep.scratch();
-            std::mem::replace(&mut self.rep, r)
-        };
-        let whole = self.np(owner, want, exclude);
-        let found = std::mem::replace(&mut self.rep, outer);
+        let (whole, found) = self.on_scratch(|g| g.np(owner, want, exclude));
         match whole {
             Ok(bs) => {
                 self.rep.diags.extend(found.diags);
@@ -536,6 +526,17 @@ impl<'a> Grounder<'a> {
 }
 
 impl<'a> Grounder<'a> {
+    /// Run `f` with a scratch reporter in place of the grounder's; its result and what it
+    /// reported (for the caller to keep or drop).
+    fn on_scratch<T>(&mut self, f: impl FnOnce(&mut Self) -> T) -> (T, Reporter) {
+        let outer = {
+            let r = self.rep.scratch();
+            std::mem::replace(&mut self.rep, r)
+        };
+        let out = f(self);
+        (out, std::mem::replace(&mut self.rep, outer))
+    }
+
     /// `N0205`: the part phrase `d` was grounded as `names`, the thing it is part of.
     fn part_note(&mut self, d: &Description, names: &[String]) {
         let names: Vec<String> = names.iter().map(|n| format!("`{n}`")).collect();
