@@ -2,6 +2,7 @@
 //! validation. Every field has a default; unknown fields are refused.
 
 use super::augment::AugmentConfig;
+use super::corrective::{CorrectiveConfig, Displace};
 use crate::policy::controller::Execution;
 use crate::policy::features::{ArchConfig, ProprioMode};
 use crate::policy::EncoderConfig;
@@ -17,6 +18,23 @@ pub enum Negatives {
     All,
     /// Only the last `w·H` steps of the active segment (the paper's end window).
     Window,
+}
+
+/// Which weights of the run become `model.safetensors`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Keep {
+    /// The period with the lowest held-out solver L2 (the training L2 without held-out data).
+    #[default]
+    BestHeldout,
+    /// The weights after the last epoch (`last.safetensors` too).
+    Last,
+}
+
+impl Keep {
+    fn is_default(&self) -> bool {
+        *self == Keep::default()
+    }
 }
 
 /// Training hyper-parameters (`--config FILE` takes this as JSON; absent fields default).
@@ -57,6 +75,12 @@ pub struct TrainConfig {
     /// Consistent layout augmentation of the training rows (absent: none).
     #[serde(skip_serializing_if = "AugmentConfig::is_off")]
     pub augment: AugmentConfig,
+    /// Corrective rows off the demonstrated path (absent: none).
+    #[serde(skip_serializing_if = "CorrectiveConfig::is_off")]
+    pub corrective: CorrectiveConfig,
+    /// Which weights become `model.safetensors` (absent: the best held-out L2).
+    #[serde(skip_serializing_if = "Keep::is_default")]
+    pub keep: Keep,
 }
 
 impl Default for TrainConfig {
@@ -81,6 +105,8 @@ impl Default for TrainConfig {
             gripper_loss: 0.5,
             execution: None,
             augment: AugmentConfig::default(),
+            corrective: CorrectiveConfig::default(),
+            keep: Keep::default(),
         }
     }
 }
@@ -124,6 +150,24 @@ impl TrainConfig {
         }
         if !g.is_off() && a.proprio != ProprioMode::Hand {
             return bad("`augment` moves the layout but not the arm's joint angles: it needs `arch.proprio = \"hand\"`");
+        }
+        let c = &self.corrective;
+        if c.copies > 64
+            || !(c.shift >= 0.0 && c.shift.is_finite())
+            || !(c.lift >= 0.0 && c.lift.is_finite())
+            || c.steps == 0
+            || c.steps > a.horizon
+        {
+            return bad("`corrective.copies` must be at most 64, `corrective.shift` and `corrective.lift` finite and non-negative, `corrective.steps` between 1 and `arch.horizon`");
+        }
+        if !c.is_off() && c.displace == Displace::Hand && a.proprio != ProprioMode::Hand {
+            return bad("`corrective.displace = \"hand\"` moves the hand but not the arm's joint angles: it needs `arch.proprio = \"hand\"`");
+        }
+        if !c.is_off() && c.displace == Displace::Object && c.lift != 0.0 {
+            return bad("`corrective.lift` only applies to `corrective.displace = \"hand\"` (an object stays on its support)");
+        }
+        if !c.is_off() && a.variant == crate::policy::features::Variant::Flat {
+            return bad("`corrective` needs the plan's steps to find each step's goal entity: not with `arch.variant = \"flat\"`");
         }
         if !(0.0..0.5).contains(&self.heldout_fraction) {
             return bad("`heldout_fraction` must be in [0, 0.5)");

@@ -9,6 +9,8 @@
 //!   block of the training episodes when there is none);
 //! - [`rows`]: raw solver rows (teacher-forced pointer, next `H` expert actions) and
 //!   classifier rows (segment-end window supervision, class weights per (primitive, label));
+//! - [`corrective`]: corrective rows off the demonstrated path (CCIL-style), labelled with
+//!   the chunk that returns to it (`corrective` in the config);
 //! - [`examples`]: standardisation fit on the training split and the tensors built from it;
 //! - [`epochs`]: the one epoch loop (AdamW, global-norm clipping, cosine learning rate,
 //!   seeded batches and input noise), parameterised by each network's [`epochs::Objective`]:
@@ -26,13 +28,15 @@
 //!
 //! This file runs them in order. The two networks are independent and train on two threads
 //! (candle itself stays single-threaded). Outputs (in `--out`): `config.json` +
-//! `model.safetensors` (best held-out solver loss), `last.safetensors` +
+//! `model.safetensors` (best held-out solver loss, or the last epoch's weights with
+//! `keep = "last"`), `last.safetensors` +
 //! `optim.safetensors` + `state.json` (for `--resume`), `train_log.jsonl`. Deterministic per
 //! seed: same demos, config and seed give the same bytes, whether or not the run was
 //! interrupted and resumed.
 
 mod augment;
 mod config;
+mod corrective;
 mod demos;
 mod epochs;
 mod examples;
@@ -45,7 +49,8 @@ mod split;
 mod tests;
 
 pub use augment::{AugmentConfig, LayoutMotion};
-pub use config::{Negatives, TrainConfig};
+pub use config::{Keep, Negatives, TrainConfig};
+pub use corrective::{Correction, CorrectiveConfig, Displace};
 pub use demos::load_demos;
 pub use log::{LogLine, LOG_FILE};
 pub use metrics::pointer_rollout_accuracy;
@@ -421,6 +426,8 @@ impl Run<'_> {
         if best {
             state.best_heldout = Some(score);
             state.best_epoch = state.epochs_done;
+        }
+        if best || self.cfg.keep == Keep::Last {
             checkpoint::stage(policy, w, "model.safetensors")?;
         }
         Ok(LogLine {

@@ -14,9 +14,10 @@
 
 use super::augment::LayoutMotion;
 use super::config::{Negatives, TrainConfig};
+use super::corrective::{self, Correction};
 use super::split::{block_key, StepSelection};
 use crate::learn::demo::{DemoStep, Episode};
-use crate::obs::{Observation, ACTION_DIM};
+use crate::obs::{Action, Observation, ACTION_DIM};
 use crate::policy::encode::Tokens;
 use crate::policy::features::{Featurizer, StepFeatures, Variant};
 use std::collections::BTreeMap;
@@ -54,22 +55,22 @@ impl Rows {
     }
 
     /// Appends the chunk target of step `t`: the next `h` actions, masked past the end
-    /// (the last action repeated), with the gripper labels when `gripper_head`; in the
-    /// scene moved by `motion`, if any.
+    /// (the last action repeated), with the gripper labels when `gripper_head`; chunk step
+    /// `j`'s action `a` is given as `map(j, a)` (the moved scene's, the corrected one).
     fn push_chunk_target(
         &mut self,
         steps: &[DemoStep],
         t: usize,
         h: usize,
         gripper_head: bool,
-        motion: Option<&LayoutMotion>,
+        map: impl Fn(usize, Action) -> Action,
     ) {
         for j in 0..h {
             let (a, m) = match steps.get(t + j) {
                 Some(n) => (n.action, 1.0),
                 None => (steps[steps.len() - 1].action, 0.0),
             };
-            let a = &motion.map_or(a, |mo| mo.action(&a));
+            let a = &map(j, a);
             self.solver_y.extend_from_slice(a);
             self.solver_mask
                 .extend(std::iter::repeat_n(m, ACTION_DIM - 1));
@@ -120,7 +121,8 @@ pub fn episode_rows(
 }
 
 /// The rows of one episode; with `augment`, `cfg.augment.copies` rows per selected step
-/// (see [`super::augment`]).
+/// (see [`super::augment`]) and `cfg.corrective.copies` more solver rows per selected step
+/// before its segment's first gripper change (see [`super::corrective`]).
 fn rows_of_episode(
     f: &Featurizer,
     cfg: &TrainConfig,
@@ -139,6 +141,15 @@ fn rows_of_episode(
     } else {
         1
     };
+    let correct = augment && !cfg.corrective.is_off() && variant != Variant::Flat;
+    let eligible = corrective::before_grip_change(
+        &ep.steps.iter().map(|s| s.primitive).collect::<Vec<_>>(),
+        &ep.steps
+            .iter()
+            .map(|s| s.action[ACTION_DIM - 1])
+            .collect::<Vec<_>>(),
+        CLOSE_THRESHOLD,
+    );
     for (t, s) in ep.steps.iter().enumerate() {
         if !selection.takes(t, h, key) {
             continue;
@@ -157,7 +168,9 @@ fn rows_of_episode(
             let p = s.primitive;
             rows.solver_x
                 .extend(f.solver_row(&tokens, obs, steps.get(p), p, m_len));
-            rows.push_chunk_target(&ep.steps, t, h, cfg.arch.gripper_head, motion.as_ref());
+            rows.push_chunk_target(&ep.steps, t, h, cfg.arch.gripper_head, |_, a| {
+                motion.map_or(a, |mo| mo.action(&a))
+            });
             if variant.uses_pointer() && m_len >= 2 {
                 let at = WindowStep {
                     t,
@@ -170,8 +183,51 @@ fn rows_of_episode(
                 at.push_classifier_rows(f, cfg, &mut rows);
             }
         }
+        if correct && eligible[t] {
+            rows.push_corrective(f, cfg, ep, t, key);
+        }
     }
     rows
+}
+
+impl Rows {
+    /// The corrective solver rows of recorded step `t` (see [`super::corrective`]).
+    fn push_corrective(
+        &mut self,
+        f: &Featurizer,
+        cfg: &TrainConfig,
+        ep: &Episode,
+        t: usize,
+        key: u64,
+    ) {
+        let s = &ep.steps[t];
+        let m_len = ep.plan.steps.len();
+        let p = s.primitive;
+        let tokens = f.encoder.encode(&s.obs, &ep.plan.instruction);
+        let Some(step) = ep.plan.steps.get(p).map(|st| f.step(st, &tokens, &s.obs)) else {
+            return;
+        };
+        let goal = corrective::goal_entity(&step, &tokens);
+        let closed = s.action[ACTION_DIM - 1] > CLOSE_THRESHOLD;
+        let held = corrective::held_entity(&step, &tokens, closed);
+        for copy in 1..=cfg.corrective.copies {
+            let c = Correction::draw(&cfg.corrective, cfg.seed, key, t, copy);
+            let Some(obs) = c.observation(&s.obs, goal, held) else {
+                return;
+            };
+            let tokens = f.encoder.encode(&obs, &ep.plan.instruction);
+            let steps = f.plan_steps(&ep.plan, &tokens, &obs);
+            self.solver_x
+                .extend(f.solver_row(&tokens, &obs, steps.get(p), p, m_len));
+            self.push_chunk_target(
+                &ep.steps,
+                t,
+                cfg.arch.horizon,
+                cfg.arch.gripper_head,
+                |j, a| c.action(j, &a),
+            );
+        }
+    }
 }
 
 /// One control step seen by the segment-end window supervision.

@@ -437,3 +437,93 @@ fn layout_augmentation_adds_moved_copies_of_the_training_rows_only() {
     cfg.arch.proprio = crate::policy::features::ProprioMode::Full;
     assert!(cfg.validate().is_err());
 }
+
+#[test]
+fn corrective_rows_are_added_to_the_training_solver_rows_before_each_grip_change_only() {
+    let ep = ToyWorld::demo(3, 200);
+    let enc = crate::policy::encode::ObjectCentricEncoder::default();
+    let vocab = OpVocab::new(["pick", "place_on"]);
+    let mut cfg = tiny(Variant::NsVla, 1);
+    cfg.corrective = CorrectiveConfig {
+        copies: 2,
+        shift: 0.03,
+        steps: 2,
+        ..Default::default()
+    };
+    cfg.validate().unwrap();
+    let f = Featurizer {
+        encoder: &enc,
+        arch: &cfg.arch,
+        vocab: &vocab,
+    };
+    let w = f.solver_layout().width();
+    let chunk = cfg.arch.horizon * ACTION_DIM;
+    let plain = episode_rows(&f, &cfg, &ep, StepSelection::All);
+    let rows = build_rows(&f, &cfg, &[&ep], StepSelection::All, 1, true);
+    let close = |t: usize| ep.steps[t].action[ACTION_DIM - 1] > super::rows::CLOSE_THRESHOLD;
+    let eligible: Vec<usize> = (0..ep.steps.len())
+        .filter(|&t| {
+            let p = ep.steps[t].primitive;
+            let start = ep.steps.iter().position(|s| s.primitive == p).unwrap();
+            (start..=t).all(|u| close(u) == close(start))
+        })
+        .collect();
+    assert!(!eligible.is_empty() && eligible.len() < ep.steps.len());
+    assert_eq!(
+        plain.solver_x.len(),
+        ep.steps.len() * w,
+        "held-out rows stay as recorded"
+    );
+    assert_eq!(
+        rows.solver_x.len(),
+        (ep.steps.len() + 2 * eligible.len()) * w
+    );
+    assert_eq!(
+        rows.cls_y, plain.cls_y,
+        "the classifier sees the recorded rows only"
+    );
+    // Step 0 (eligible): its row, then two displaced copies whose first chunk action adds
+    // +δ / (steps · MAX_DPOS) and whose third one is the recorded action.
+    assert_eq!(eligible[0], 0);
+    assert_eq!(&rows.solver_x[..w], &plain.solver_x[..w]);
+    assert_ne!(&rows.solver_x[w..2 * w], &plain.solver_x[..w]);
+    let c = Correction::draw(
+        &cfg.corrective,
+        cfg.seed,
+        super::split::block_key(&ep),
+        0,
+        1,
+    );
+    let y = &rows.solver_y[chunk..2 * chunk];
+    let want = c.action(0, &ep.steps[0].action);
+    assert_eq!(&y[..ACTION_DIM], &want);
+    assert_eq!(&y[2 * ACTION_DIM..3 * ACTION_DIM], &ep.steps[2].action);
+    let again = build_rows(&f, &cfg, &[&ep], StepSelection::All, 2, true);
+    assert_eq!(again.solver_x, rows.solver_x, "seeded: the same rows again");
+    // Displacing the hand leaves the joint angles behind: full proprioception is refused.
+    cfg.corrective.displace = Displace::Hand;
+    assert!(cfg.validate().is_err());
+    cfg.arch.proprio = crate::policy::features::ProprioMode::Hand;
+    cfg.validate().unwrap();
+}
+
+#[test]
+fn keep_last_makes_the_last_epoch_the_model_and_records_it() {
+    let dir = tmp("keep-last");
+    let cfg = TrainConfig {
+        keep: Keep::Last,
+        ..tiny(Variant::NsVla, 10)
+    };
+    train(&demos(2), &cfg, &opts(&dir)).unwrap();
+    let bytes = |f: &str| std::fs::read(dir.join(f)).unwrap();
+    assert_eq!(bytes("model.safetensors"), bytes("last.safetensors"));
+    let config: serde_json::Value =
+        serde_json::from_slice(&bytes(checkpoint::CONFIG_FILE)).unwrap();
+    assert_eq!(config["training"]["config"]["keep"], "last");
+    assert_eq!(
+        config["weights_fnv1a"],
+        format!("{:016x}", fnv1a(&bytes("model.safetensors")))
+    );
+    checkpoint::load(&dir).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+}
