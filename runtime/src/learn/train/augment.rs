@@ -53,6 +53,19 @@ impl AugmentConfig {
     }
 }
 
+/// Successive draws, uniform in `±half` (0 when `half` is 0), from a ChaCha8 stream seeded by
+/// `mix`.
+pub(super) fn uniform_draws(mix: u64) -> impl FnMut(f64) -> f64 {
+    let mut rng = ChaCha8Rng::seed_from_u64(mix);
+    move |half: f64| {
+        if half > 0.0 {
+            rng.random_range(-half..half)
+        } else {
+            0.0
+        }
+    }
+}
+
 /// One rigid motion of the scene about the vertical axis through `pivot`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LayoutMotion {
@@ -80,14 +93,7 @@ impl LayoutMotion {
             ^ (t as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15)
             ^ (copy as u64).wrapping_mul(0xc2b2_ae3d_27d4_eb4f)
             ^ 0xa06_0e47;
-        let mut rng = ChaCha8Rng::seed_from_u64(mix);
-        let mut u = |half: f64| {
-            if half > 0.0 {
-                rng.random_range(-half..half)
-            } else {
-                0.0
-            }
-        };
+        let mut u = uniform_draws(mix);
         let offset = [u(cfg.shift), u(cfg.shift)];
         let yaw = u(cfg.yaw);
         Some(LayoutMotion {

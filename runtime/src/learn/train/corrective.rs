@@ -36,13 +36,12 @@
 //! from a ChaCha8 stream seeded by the run's seed, the episode's block key, `t` and `c`: the
 //! same run gives the same rows.
 
+use super::augment::uniform_draws;
 use crate::obs::{Action, Observation};
 use crate::policy::encode::{TokenKind, Tokens};
 use crate::policy::features::StepFeatures;
 use crate::sim::MAX_DPOS;
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 /// What a corrective row displaces.
@@ -145,14 +144,7 @@ impl Correction {
             ^ (t as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15)
             ^ (copy as u64).wrapping_mul(0xd6e8_feb8_6659_fd93)
             ^ 0xcc11_0c0e;
-        let mut rng = ChaCha8Rng::seed_from_u64(mix);
-        let mut u = |half: f64| {
-            if half > 0.0 {
-                rng.random_range(-half..half)
-            } else {
-                0.0
-            }
-        };
+        let mut u = uniform_draws(mix);
         let (x, y) = (u(cfg.shift), u(cfg.shift));
         let z = match cfg.displace {
             Displace::Hand => u(cfg.lift),

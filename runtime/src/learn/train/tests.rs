@@ -33,6 +33,19 @@ pub(crate) fn tiny(variant: Variant, epochs: usize) -> TrainConfig {
     }
 }
 
+/// The featurizer of `cfg` over `enc` and `vocab`.
+fn toy_featurizer<'a>(
+    enc: &'a crate::policy::encode::ObjectCentricEncoder,
+    cfg: &'a TrainConfig,
+    vocab: &'a OpVocab,
+) -> Featurizer<'a> {
+    Featurizer {
+        encoder: enc,
+        arch: &cfg.arch,
+        vocab,
+    }
+}
+
 fn demos(n: u64) -> Vec<Episode> {
     (0..n).map(|s| ToyWorld::demo(s, 200)).collect()
 }
@@ -409,11 +422,7 @@ fn layout_augmentation_adds_moved_copies_of_the_training_rows_only() {
         yaw: 0.0,
     };
     cfg.validate().unwrap();
-    let f = Featurizer {
-        encoder: &enc,
-        arch: &cfg.arch,
-        vocab: &vocab,
-    };
+    let f = toy_featurizer(&enc, &cfg, &vocab);
     let w = f.solver_layout().width();
     let plain = episode_rows(&f, &cfg, &ep, StepSelection::All);
     let aug = build_rows(&f, &cfg, &[&ep], StepSelection::All, 1, true);
@@ -451,11 +460,7 @@ fn corrective_rows_are_added_to_the_training_solver_rows_before_each_grip_change
         ..Default::default()
     };
     cfg.validate().unwrap();
-    let f = Featurizer {
-        encoder: &enc,
-        arch: &cfg.arch,
-        vocab: &vocab,
-    };
+    let f = toy_featurizer(&enc, &cfg, &vocab);
     let w = f.solver_layout().width();
     let chunk = cfg.arch.horizon * ACTION_DIM;
     let plain = episode_rows(&f, &cfg, &ep, StepSelection::All);
