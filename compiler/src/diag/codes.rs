@@ -152,6 +152,9 @@ codes! {
     /// A word of a noun phrase was read as a near spelling of an attribute of the thing it
     /// grounds to ("yelow" as "yellow").
     GroundMisspelt = ("W0204", Warning, "a word of a noun phrase was read as a near spelling of an attribute");
+    /// A word no declaration knows, in a noun phrase nothing fits as written, was read as
+    /// the one noun of the scene it is a near spelling of ("buter" as "butter").
+    GroundMisspeltNoun = ("W0205", Warning, "a word of a noun phrase was read as a near spelling of a noun");
     /// A category unknown to stdlib was grounded by the words of its own name.
     GroundUnknownCategory = ("N0201", Note, "a category stdlib does not know was grounded by the words of its name");
     /// A preference decided between candidates that all fit the words.

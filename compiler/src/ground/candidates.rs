@@ -87,19 +87,29 @@ pub fn split_of(d: &Description) -> Words<'_> {
 }
 
 /// The one attribute of `attrs` that `w` is a near spelling of: one edit apart (a letter
-/// added, dropped, changed or two swapped), both of at least four letters. `None` when no
-/// attribute or several are.
-fn near_spelling<'s>(attrs: &'s std::collections::BTreeSet<String>, w: &str) -> Option<&'s str> {
-    if w.len() < 4 {
+/// added, dropped, changed or two swapped), the attribute of at least four letters and `w`
+/// of at least four, or three with a letter dropped ("blu" for "blue"; "rad" is not read
+/// as "red"). `None` when no attribute or several are.
+pub(super) fn near_spelling<'s>(
+    attrs: impl IntoIterator<Item = &'s String>,
+    w: &str,
+) -> Option<&'s str> {
+    if w.len() < 3 {
         return None;
     }
-    let mut near = attrs
-        .iter()
-        .filter(|a| a.len() >= 4 && strsim::damerau_levenshtein(a, w) == 1);
+    let mut near = attrs.into_iter().filter(|a| is_near(a, w));
     match (near.next(), near.next()) {
         (Some(a), None) => Some(a.as_str()),
         _ => None,
     }
+}
+
+/// `w` is a near spelling of `a` by [`near_spelling`]'s rule.
+pub(super) fn is_near(a: &str, w: &str) -> bool {
+    a.len() >= 4
+        && w.len() >= 3
+        && (w.len() >= 4 || a.len() == w.len() + 1)
+        && strsim::damerau_levenshtein(a, w) == 1
 }
 
 impl<'a> World<'a> {
@@ -234,5 +244,10 @@ mod tests {
         assert_eq!(near_spelling(&attrs, "yllw"), None);
         // One edit from two attributes: no reading is chosen.
         assert_eq!(near_spelling(&attrs, "wooen"), None);
+        // Three letters: only a dropped letter of a longer attribute.
+        let blue: BTreeSet<String> = ["blue", "red"].map(String::from).into();
+        assert_eq!(near_spelling(&blue, "blu"), Some("blue"));
+        assert_eq!(near_spelling(&blue, "bleu"), Some("blue"));
+        assert_eq!(near_spelling(&blue, "bla"), None);
     }
 }

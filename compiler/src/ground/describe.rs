@@ -204,6 +204,9 @@ impl<'a> World<'a> {
         }
         if cands.is_empty() {
             if word_fitting == 0 {
+                if let Some(m) = self.match_respelt(d, rep, resolve_rel) {
+                    return Ok(m);
+                }
                 let rejected = match self.semantic_match(d, rep) {
                     Ok(m) => return Ok(m),
                     Err(rejected) => rejected,
@@ -241,6 +244,40 @@ impl<'a> World<'a> {
             cands = vec![self.select_ordinal(cands, *n as usize, span, rep)?];
         }
         Ok(Matched { cands, set_aside })
+    }
+
+    /// `d` matched with its near spellings of nouns read as the nouns (`W0205` each, with a
+    /// fix), when it has some and then fits; `None` (nothing reported) otherwise.
+    fn match_respelt(
+        &self,
+        d: &Description,
+        rep: &mut Reporter,
+        resolve_rel: &mut RelResolver<'_, 'a>,
+    ) -> Option<Matched> {
+        let (respelt, changes) = self.respelt(d)?;
+        let mut scratch = rep.scratch();
+        let m = self
+            .match_as_written(&respelt, &mut scratch, resolve_rel)
+            .ok()?;
+        for (w, noun) in changes {
+            let mut dg = rep
+                .diag(
+                    Code::GroundMisspeltNoun,
+                    format!("`{}` is read as `{noun}`", w.text),
+                    &w.span,
+                    format!("read as `{noun}`"),
+                )
+                .with_note(format!(
+                    "no word of the vocabulary is `{}`; the scene's `{noun}` is one letter away",
+                    w.text
+                ));
+            if rep.spans {
+                dg = dg.with_fix(rep.source, w.span.clone(), noun.clone(), "spell it");
+            }
+            rep.push(dg);
+        }
+        rep.diags.extend(scratch.diags);
+        Some(m)
     }
 
     /// The position words of the description's bare-position relatives ("in the middle").

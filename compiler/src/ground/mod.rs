@@ -17,6 +17,8 @@
 //!   ambiguity reports) and `discourse` (pronouns);
 //! - `slot_fit` and `typing` (fitting a referent to its parameter's types), `affordance`
 //!   ([`types_of`]);
+//! - `respell`: near spellings of the scene's nouns ("buter"), read as them when a
+//!   description fits nothing as written (`W0205`);
 //! - `template` (slots the sentence left empty);
 //! - `route`: the semantic second route (`crate::semantic`) for a description the words
 //!   cannot ground, when the [`SceneIndex`] has a route: `W0202` with the scores, or the
@@ -46,6 +48,7 @@ mod phrase;
 mod purpose;
 mod referents;
 mod reporter;
+mod respell;
 mod route;
 mod select;
 mod slot_fit;
