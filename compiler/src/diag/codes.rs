@@ -174,6 +174,12 @@ codes! {
     /// A step over a group that uses up what it needs ("take A and B", the hand) was
     /// interleaved with the next step over the same group: pick A, place A, pick B, place B.
     OneAtATime = ("N0206", Note, "things taken together are carried one at a time");
+    /// A demonstrative ("that compartment") whose words ground nothing as written was read
+    /// as the last thing mentioned that they fit, or that a noun with the same head named.
+    DemonstrativeBack = ("N0207", Note, "a demonstrative was read as a thing mentioned before");
+    /// Several things fit a noun phrase whose step needs its object held ("release the
+    /// block"): the one in the hand was meant.
+    HeldOneMeant = ("N0208", Note, "of several things that fit, the one in the hand was meant");
 
     // ---- E03xx: typing and affordances ------------------------------------------------
     /// An argument lacks the affordance its parameter needs.

@@ -3,8 +3,8 @@
 //! the facts that keep each in the running ([`Candidate::evidence`]).
 
 use super::referents::{Referent, World};
-use super::words::{contains_word, each_form, find_run, form_hash, STOP_WORDS};
-use crate::instr::ast::{Description, Word};
+use super::words::{contains_word, each_form, find_run, form_hash, same_word, STOP_WORDS};
+use crate::instr::ast::{Description, NounPhrase, Word};
 
 /// How a referent's words fit a description.
 #[derive(Clone, Debug)]
@@ -27,6 +27,9 @@ pub struct WordFit {
     /// "yellow": one edit, both at least four letters, the only such attribute), with it:
     /// counted with `attrs`, always reported (`W0204`).
     pub misspelt: Vec<(usize, String)>,
+    /// Negators and the attributes they deny, which the referent lacks ("neither red nor
+    /// blue" of the pink block): explained words, said as "not red" in the evidence.
+    pub denied: Vec<usize>,
 }
 
 impl WordFit {
@@ -42,6 +45,7 @@ impl WordFit {
             colour_extra: 0,
             foreign_head: None,
             misspelt: vec![],
+            denied: vec![],
         }
     }
     pub(super) fn key(&self) -> (usize, usize, usize) {
@@ -66,6 +70,23 @@ pub struct Words<'d> {
     pub words: Vec<&'d Word>,
     /// Words after an inner "of", as an implicit `of` relative.
     pub of_tail: Vec<&'d Word>,
+}
+
+impl Words<'_> {
+    /// The words after an inner "of" as the noun phrase of an implicit `of` relative
+    /// (`None` when there are none).
+    pub fn of_tail_phrase(&self) -> Option<NounPhrase> {
+        let (first, last) = (self.of_tail.first()?, self.of_tail.last()?);
+        Some(NounPhrase::Description(Description {
+            span: first.span.start..last.span.end,
+            determiner: None,
+            quantifier: None,
+            ordinal: None,
+            words: self.of_tail.iter().map(|w| (*w).clone()).collect(),
+            plural: false,
+            relatives: vec![],
+        }))
+    }
 }
 
 pub fn split_of(d: &Description) -> Words<'_> {
@@ -143,21 +164,25 @@ impl<'a> World<'a> {
     /// [`World::fit_words`] over the words' texts (a description's, split once for all
     /// referents).
     pub fn fit_hay(&self, r: &Referent, hay: &[&str]) -> Option<WordFit> {
-        let mut best: Option<(usize, usize, usize)> = None; // (start, len, noun)
+        let mut best: Option<(usize, usize, usize, Vec<usize>)> = None; // (start, len, noun, at)
         for (k, n) in r.nouns.iter().enumerate() {
-            if let Some(start) = find_run(hay, &n.head) {
-                let len = n.head.len();
+            let at = match find_run(hay, &n.head) {
+                Some(start) => Some((start..start + n.head.len()).collect()),
+                None => self.split_run(r, hay, &n.head),
+            };
+            if let Some(at) = at {
+                let (start, len) = (at[0], n.head.len());
                 let better = match &best {
                     None => true,
-                    Some((bs, bl, _)) => len > *bl || (len == *bl && start > *bs),
+                    Some((bs, bl, _, _)) => len > *bl || (len == *bl && start > *bs),
                 };
                 if better {
-                    best = Some((start, len, k));
+                    best = Some((start, len, k, at));
                 }
             }
         }
         let (noun, noun_text) = match best {
-            Some((s, l, k)) => ((s..s + l).collect::<Vec<_>>(), r.nouns[k].head.join(" ")),
+            Some((_, _, k, at)) => (at, r.nouns[k].head.join(" ")),
             None => match hay.iter().rposition(|w| self.words.generic.contains(*w)) {
                 Some(i) => (vec![i], hay[i].to_string()),
                 None => return None,
@@ -172,10 +197,27 @@ impl<'a> World<'a> {
             colour_extra: 0,
             foreign_head: None,
             misspelt: vec![],
+            denied: vec![],
         };
         let mut mentioned: Vec<&str> = Vec::new();
+        let mut denied = false;
         for (i, w) in hay.iter().enumerate() {
             if fit.noun.contains(&i) {
+                continue;
+            }
+            // "neither red nor blue": a negator and the attribute it denies are explained
+            // by a referent without the attribute; one with it does not fit.
+            let deny = std::mem::take(&mut denied);
+            if self.words.negators.contains(*w) {
+                fit.denied.push(i);
+                denied = true;
+                continue;
+            }
+            if deny && (self.words.is_colour(w) || self.decl_attr(w)) {
+                if contains_word(&r.attrs, w) {
+                    return None;
+                }
+                fit.denied.push(i);
                 continue;
             }
             let colour = self.words.is_colour(w);
@@ -215,6 +257,38 @@ impl<'a> World<'a> {
                 .count();
         }
         Some(fit)
+    }
+}
+
+impl<'a> World<'a> {
+    /// A noun of several words said with adjectives of `r` between them ("small porcelain
+    /// dish" for the porcelain ramekin's noun "small dish"): the indices of its words,
+    /// the head the last occurrence of its last word, every word between an attribute of
+    /// `r` or a position word. `None` when the noun is one word or not said so.
+    fn split_run(&self, r: &Referent, hay: &[&str], noun: &[String]) -> Option<Vec<usize>> {
+        let (head, mods) = noun.split_last()?;
+        if mods.is_empty() {
+            return None;
+        }
+        let end = hay.iter().rposition(|w| same_word(w, head))?;
+        let mut at = Vec::with_capacity(noun.len());
+        let mut i = 0;
+        for m in mods {
+            i += hay[i..end].iter().position(|w| same_word(w, m))?;
+            at.push(i);
+            i += 1;
+        }
+        at.push(end);
+        let between = (at[0]..end).filter(|k| !at.contains(k));
+        let adjectives = between
+            .clone()
+            .all(|k| contains_word(&r.attrs, hay[k]) || self.words.is_position(hay[k]));
+        (adjectives && between.count() > 0).then_some(at)
+    }
+
+    /// `w` is an attribute some referent of the scene has.
+    fn decl_attr(&self, w: &str) -> bool {
+        self.refs.iter().any(|r| contains_word(&r.attrs, w))
     }
 }
 

@@ -2,8 +2,11 @@
 //!
 //! A description is matched against every referent of the [`World`]:
 //! 1. **words**: a noun of the referent must occur in the words (longest match wins, so
-//!    "cream cheese box" beats "box"); every other word must be an attribute, a position
-//!    word, or it is "unexplained". A colour the referent lacks rules it out;
+//!    "cream cheese box" beats "box"; a noun of several words may have attributes of the
+//!    referent between its words: "small porcelain dish" is the porcelain "small dish");
+//!    every other word must be an attribute, a position word, or it is "unexplained". A
+//!    colour the referent lacks rules it out, and so does an attribute it has after a
+//!    negator ("neither red nor blue"); "open"/"closed" describe what the init says;
 //! 2. **relatives** ("on the stove", "next to the plate", "of the cabinet", "between the
 //!    plate and the ramekin", "from table center") filter the candidates by where they start
 //!    (see [`super::spatial`]);
@@ -29,7 +32,7 @@ use super::reporter::Reporter;
 use super::spatial;
 use super::words::{contains_word, dir_of_word, noun_words, same_word, Dir, WordClasses};
 use crate::diag::suggest::did_you_mean;
-use crate::diag::{Code, Span};
+use crate::diag::{Code, Severity, Span};
 use crate::instr::ast::{Complement, Description, NounPhrase, Word};
 use crate::semantic::Decision;
 use std::collections::BTreeSet;
@@ -40,7 +43,7 @@ pub type RelResolver<'r, 'a> =
     dyn FnMut(&World<'a>, &NounPhrase, &mut Reporter) -> Result<Vec<Vec<String>>, ()> + 'r;
 
 /// A relative with its resolved references: (relation, sets, span, its noun phrase's span).
-type RelSet<'d> = (&'d str, Vec<Vec<String>>, Span, Option<Span>);
+pub(super) type RelSet<'d> = (&'d str, Vec<Vec<String>>, Span, Option<Span>);
 
 /// "in the middle", "on the left", "at the back": a relative that is only position words
 /// selects by position, like "the middle bowl".
@@ -66,6 +69,16 @@ impl<'a> World<'a> {
         rep: &mut Reporter,
         resolve_rel: &mut RelResolver<'_, 'a>,
     ) -> Result<Matched, ()> {
+        // "the drawer in the middle of the cabinet", read by its words only (not when the
+        // owner would need the semantic route: "the bowl in the middle of the table").
+        if let Some(reading) = self.position_of(d) {
+            let mut scratch = rep.scratch();
+            let m = self.match_as_written(&reading, &mut scratch, resolve_rel);
+            if m.is_ok() && scratch.diags.iter().all(|x| x.severity == Severity::Note) {
+                rep.diags.extend(scratch.diags);
+                return m;
+            }
+        }
         for reading in self.pseudo_partitive(d) {
             let mut scratch = rep.scratch();
             if let Ok(m) = self.match_as_written(&reading, &mut scratch, resolve_rel) {
@@ -120,7 +133,7 @@ impl<'a> World<'a> {
     }
 
     /// [`Self::match_description`] of `d` read as written.
-    fn match_as_written(
+    pub(super) fn match_as_written(
         &self,
         d: &Description,
         rep: &mut Reporter,
@@ -207,6 +220,9 @@ impl<'a> World<'a> {
                 if let Some(m) = self.match_respelt(d, rep, resolve_rel) {
                     return Ok(m);
                 }
+                if let Some(m) = self.match_positions_named(d, rep, resolve_rel) {
+                    return Ok(m);
+                }
                 let rejected = match self.semantic_match(d, rep) {
                     Ok(m) => return Ok(m),
                     Err(rejected) => rejected,
@@ -246,40 +262,6 @@ impl<'a> World<'a> {
         Ok(Matched { cands, set_aside })
     }
 
-    /// `d` matched with its near spellings of nouns read as the nouns (`W0205` each, with a
-    /// fix), when it has some and then fits; `None` (nothing reported) otherwise.
-    fn match_respelt(
-        &self,
-        d: &Description,
-        rep: &mut Reporter,
-        resolve_rel: &mut RelResolver<'_, 'a>,
-    ) -> Option<Matched> {
-        let (respelt, changes) = self.respelt(d)?;
-        let mut scratch = rep.scratch();
-        let m = self
-            .match_as_written(&respelt, &mut scratch, resolve_rel)
-            .ok()?;
-        for (w, noun) in changes {
-            let mut dg = rep
-                .diag(
-                    Code::GroundMisspeltNoun,
-                    format!("`{}` is read as `{noun}`", w.text),
-                    &w.span,
-                    format!("read as `{noun}`"),
-                )
-                .with_note(format!(
-                    "no word of the vocabulary is `{}`; the scene's `{noun}` is one letter away",
-                    w.text
-                ));
-            if rep.spans {
-                dg = dg.with_fix(rep.source, w.span.clone(), noun.clone(), "spell it");
-            }
-            rep.push(dg);
-        }
-        rep.diags.extend(scratch.diags);
-        Some(m)
-    }
-
     /// The position words of the description's bare-position relatives ("in the middle").
     fn position_relatives<'d>(&self, d: &'d Description) -> Vec<&'d Word> {
         d.relatives
@@ -312,19 +294,7 @@ impl<'a> World<'a> {
             .filter(|c| !bare_position(c, self.words))
             .map(|c| (c.relation.as_str(), c.np.as_ref(), c.span.clone()))
             .collect();
-        let implicit_of = (!ws.of_tail.is_empty()).then(|| {
-            let start = ws.of_tail[0].span.start;
-            let end = ws.of_tail[ws.of_tail.len() - 1].span.end;
-            NounPhrase::Description(Description {
-                span: start..end,
-                determiner: None,
-                quantifier: None,
-                ordinal: None,
-                words: ws.of_tail.iter().map(|w| (*w).clone()).collect(),
-                plural: false,
-                relatives: vec![],
-            })
-        });
+        let implicit_of = ws.of_tail_phrase();
         if let Some(np) = &implicit_of {
             relatives.push(("of", Some(np), np.span()));
         }
@@ -358,6 +328,12 @@ impl<'a> World<'a> {
                 };
                 for a in &fit.attrs {
                     ev.push(format!("it is {}", ws.words[*a].text));
+                }
+                for &a in &fit.denied {
+                    let w = &ws.words[a].text;
+                    if !self.words.negators.contains(w) {
+                        ev.push(format!("it is not {w}"));
+                    }
                 }
                 cands.push(Candidate {
                     idx: i,
@@ -417,21 +393,11 @@ impl<'a> World<'a> {
         };
         for (i, attr) in &c.fit.misspelt {
             let w = ws.words[*i];
-            let mut dg = rep
-                .diag(
-                    Code::GroundMisspelt,
-                    format!("`{}` is read as `{attr}`", w.text),
-                    &w.span,
-                    format!("read as `{attr}`"),
-                )
-                .with_note(format!(
-                    "`{}` is {attr}, one letter away from `{}`",
-                    self.refs[c.idx].name, w.text
-                ));
-            if rep.spans {
-                dg = dg.with_fix(rep.source, w.span.clone(), attr.clone(), "spell it");
-            }
-            rep.push(dg);
+            let note = format!(
+                "`{}` is {attr}, one letter away from `{}`",
+                self.refs[c.idx].name, w.text
+            );
+            rep.misspelt(Code::GroundMisspelt, w, attr, note);
         }
         for &i in &c.fit.unexplained {
             let w = ws.words[i];

@@ -16,8 +16,9 @@ use super::words::split_words;
 use crate::diag::suggest::did_you_mean;
 use crate::diag::{Code, Diagnostic, Severity, SourceId};
 use crate::instr::ast::{ArgValue, Description, DraftStep, NounPhrase, Word};
+use crate::scene::model::HOLDING;
 use crate::scene::Scene;
-use crate::vocab::{Param, Primitive, Vocabulary};
+use crate::vocab::{Param, Primitive, Term, Vocabulary};
 use std::collections::BTreeSet;
 
 /// The state of one grounding run.
@@ -29,6 +30,16 @@ pub(super) struct Grounder<'a> {
     pub(super) noted_unknown: BTreeSet<String>,
     /// Things the current step's relatives named, remembered before its arguments.
     pub(super) relative_mentions: Vec<String>,
+    /// The head noun of the description grounded last ("block"): what a head `one`
+    /// stands for (see `anaphora`).
+    pub(super) last_head: Option<String>,
+    /// What the hand holds before the current step: the scene's `Holding` at the start,
+    /// then what the steps' effects say (a step with `Holding(param)` takes it, one with
+    /// `!Holding(param)` lets it go).
+    pub(super) in_hand: Option<String>,
+    /// The parameter being bound must be held (a precondition `Holding(param)`): of
+    /// several things that fit, the one in the hand is meant (`N0208`).
+    pub(super) held_slot: bool,
 }
 
 impl<'a> Grounder<'a> {
@@ -51,6 +62,13 @@ impl<'a> Grounder<'a> {
             disc: Discourse::default(),
             noted_unknown: BTreeSet::new(),
             relative_mentions: Vec::new(),
+            last_head: None,
+            in_hand: scene
+                .init
+                .iter()
+                .find(|a| a.pred == HOLDING && a.args.len() == 1)
+                .map(|a| a.args[0].clone()),
+            held_slot: false,
         }
     }
 
@@ -60,6 +78,8 @@ impl<'a> Grounder<'a> {
     /// resolved through it says so in its evidence.
     pub(super) fn remember_context(&mut self, mentions: &[NounPhrase]) {
         for said in mentions {
+            self.remember_relatives(said);
+            let bare = bare_head(said);
             let mut scratch = self.rep.scratch();
             let mut sets = rel_sets(&self.world, said, &mut scratch, &Discourse::default());
             let mut np = said;
@@ -68,18 +88,25 @@ impl<'a> Grounder<'a> {
                 NounPhrase::Description(d) => part_owner(d, &self.world.words),
                 _ => None,
             };
-            let unsure =
-                sets.is_err() || scratch.diags.iter().any(|d| d.severity != Severity::Note);
-            if let (true, Some(owner)) = (unsure, &owner) {
+            // Then the part's owner; then, "the bowl belongs in the top drawer": a relative
+            // that rules its head out says where the thing should go, not where it is, and
+            // the head alone is the mention.
+            for other in owner.iter().chain(&bare) {
+                let unsure =
+                    sets.is_err() || scratch.diags.iter().any(|d| d.severity != Severity::Note);
+                if !unsure {
+                    break;
+                }
                 scratch = self.rep.scratch();
-                sets = rel_sets(&self.world, owner, &mut scratch, &Discourse::default());
-                np = owner;
+                sets = rel_sets(&self.world, other, &mut scratch, &Discourse::default());
+                np = other;
             }
             if scratch.diags.iter().any(|d| d.severity != Severity::Note) {
                 continue;
             }
             let Ok(sets) = sets else { continue };
-            if let (NounPhrase::Description(d), true) = (said, !std::ptr::eq(np, said)) {
+            let via_owner = owner.as_ref().is_some_and(|o| std::ptr::eq(np, o));
+            if let (NounPhrase::Description(d), true) = (said, via_owner) {
                 let names: Vec<String> = sets.iter().flatten().cloned().collect();
                 self.part_note(d, &names);
             }
@@ -101,6 +128,29 @@ impl<'a> Grounder<'a> {
                     self.disc.last_plural = Some(many.iter().map(|s| s[0].clone()).collect());
                 }
                 _ => {}
+            }
+        }
+    }
+
+    /// The things the relatives of a context mention name on their own, one each ("in the
+    /// top drawer" of "the bowl belongs in the top drawer"): mentions too, older than it.
+    fn remember_relatives(&mut self, said: &NounPhrase) {
+        let NounPhrase::Description(d) = said else {
+            return;
+        };
+        for np in d.relatives.iter().filter_map(|c| c.np.as_ref()) {
+            let mut scratch = self.rep.scratch();
+            let sets = rel_sets(&self.world, np, &mut scratch, &Discourse::default());
+            if scratch.diags.iter().any(|d| d.severity != Severity::Note) {
+                continue;
+            }
+            if let Ok([one]) = sets.as_deref() {
+                if let [name] = one.as_slice() {
+                    self.disc.mentions.push(Mention {
+                        name: name.clone(),
+                        opened: false,
+                    });
+                }
             }
         }
     }
@@ -261,7 +311,13 @@ impl<'a> Grounder<'a> {
                     .flatten()
                     .map(|b| b.name.clone())
                     .collect();
-                let bound = self.np(np, &p.types, &exclude).and_then(|bs| match via {
+                self.held_slot = prim.pre.iter().any(|c| {
+                    let l = &c.literal;
+                    !l.negated && l.pred == HOLDING && l.args == [Term::Param(p.name.clone())]
+                });
+                let bound = self.np(np, &p.types, &exclude);
+                self.held_slot = false;
+                let bound = bound.and_then(|bs| match via {
                     Some(rel) if self.world.words.region_relations.contains(rel) => {
                         self.via_region(rel, bs, np)
                     }
@@ -340,6 +396,19 @@ impl<'a> Grounder<'a> {
         let scene = self.scene();
         let relatives = std::mem::take(&mut self.relative_mentions);
         self.disc.remember(prim, values, relatives, scene);
+        for l in prim.effects.iter().filter(|l| l.pred == HOLDING) {
+            let [Term::Param(param)] = l.args.as_slice() else {
+                continue;
+            };
+            let Some(pi) = prim.params.iter().position(|p| &p.name == param) else {
+                continue;
+            };
+            self.in_hand = match (l.negated, values[pi].as_deref()) {
+                (false, Some([b])) => Some(b.name.clone()),
+                (false, _) => None,
+                (true, _) => None,
+            };
+        }
     }
 
     /// A relation that names a region of the entity it is said of ("under the shelf": the
@@ -455,10 +524,21 @@ impl<'a> Grounder<'a> {
                 self.disc
                     .pronoun(word, *plural, want, exclude, &self.world, &mut self.rep)
             }
-            NounPhrase::Description(d) => match part_owner(d, &self.world.words) {
-                Some(owner) => self.part_or_whole(d, &owner, want, exclude),
-                None => self.description(d, want),
-            },
+            NounPhrase::Description(d) => {
+                if let Some(r) = self.there(d, want, exclude) {
+                    return r;
+                }
+                if let Some(r) = self.one_anaphora(d, want) {
+                    return r;
+                }
+                if let Some(r) = self.demonstrative(d, want, exclude) {
+                    return r;
+                }
+                match part_owner(d, &self.world.words) {
+                    Some(owner) => self.part_or_whole(d, &owner, want, exclude),
+                    None => self.description(d, want),
+                }
+            }
             NounPhrase::Conjunction { items, .. } => {
                 let mut out = Vec::new();
                 let mut ok = true;
@@ -528,7 +608,7 @@ impl<'a> Grounder<'a> {
 impl<'a> Grounder<'a> {
     /// Run `f` with a scratch reporter in place of the grounder's; its result and what it
     /// reported (for the caller to keep or drop).
-    fn on_scratch<T>(&mut self, f: impl FnOnce(&mut Self) -> T) -> (T, Reporter) {
+    pub(super) fn on_scratch<T>(&mut self, f: impl FnOnce(&mut Self) -> T) -> (T, Reporter) {
         let outer = {
             let r = self.rep.scratch();
             std::mem::replace(&mut self.rep, r)
@@ -554,6 +634,20 @@ impl<'a> Grounder<'a> {
             )
             .with_note("nothing in the scene is named by the part itself");
         self.rep.push(dg);
+    }
+}
+
+/// A description with relatives, without them (`None` for anything else).
+fn bare_head(np: &NounPhrase) -> Option<NounPhrase> {
+    match np {
+        NounPhrase::Description(d) if !d.relatives.is_empty() => {
+            let mut bare = d.clone();
+            bare.relatives.clear();
+            let end = bare.words.last()?.span.end;
+            bare.span = d.span.start..end;
+            Some(NounPhrase::Description(bare))
+        }
+        _ => None,
     }
 }
 

@@ -15,10 +15,14 @@
 //!   with `spatial` (relations, position words, ordinals, `place_rel` targets, the spatial
 //!   convention), then `select` (as many referents as the description asks for,
 //!   ambiguity reports) and `discourse` (pronouns);
+//! - `anaphora`: "there", a head "one" ("the left one": the noun said before) and
+//!   demonstratives ("that compartment": the thing mentioned before, `N0207`);
 //! - `slot_fit` and `typing` (fitting a referent to its parameter's types), `affordance`
 //!   ([`types_of`]);
-//! - `respell`: near spellings of the scene's nouns ("buter"), read as them when a
-//!   description fits nothing as written (`W0205`);
+//! - `respell`: other readings of a description: near spellings of the scene's nouns
+//!   ("buter", `W0205`) and position synonyms ("the rear slot": the back slot) when it fits
+//!   nothing as written, and "the drawer in the middle of the cabinet" as the middle
+//!   drawer of the cabinet;
 //! - `template` (slots the sentence left empty);
 //! - `route`: the semantic second route (`crate::semantic`) for a description the words
 //!   cannot ground, when the [`SceneIndex`] has a route: `W0202` with the scores, or the
@@ -37,6 +41,7 @@
 //! class); a step with an error in any argument is left out, and the error is reported.
 
 mod affordance;
+mod anaphora;
 mod candidates;
 mod decls;
 mod describe;

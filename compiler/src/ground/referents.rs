@@ -8,6 +8,10 @@ use super::words::{
     REGION_NAME_FILLER,
 };
 use crate::scene::model::HOLDING;
+
+/// The predicate of an open thing and the type of what can be opened (the vocabulary's).
+const OPEN: &str = "Open";
+const OPENABLE: &str = "Openable";
 use crate::scene::{Atom, Scene};
 use crate::semantic::Route;
 use crate::vocab::Vocabulary;
@@ -236,12 +240,24 @@ impl SceneIndex {
                 unknown_category: false,
             });
         }
-        let types = scene
+        let types: BTreeMap<String, Arc<[String]>> = scene
             .entities()
             .map(|e| e.name.as_str())
             .chain(scene.regions.iter().map(|r| r.name.as_str()))
             .map(|n| (n.to_string(), words.types.types_of(n, scene)))
             .collect();
+        // "the open drawer": what the init says is open, or an openable thing it does not.
+        let open = |n: &str| scene.init.iter().any(|a| a.pred == OPEN && a.args == [n]);
+        for r in refs.iter_mut().filter(|r| r.kind != RefKind::TableRegion) {
+            if open(&r.name) {
+                r.attrs.extend(words.open_state.iter().cloned());
+            } else if types
+                .get(&r.name)
+                .is_some_and(|t| t.iter().any(|t| t == OPENABLE))
+            {
+                r.attrs.extend(words.closed_state.iter().cloned());
+            }
+        }
         SceneIndex {
             words,
             refs,

@@ -2,6 +2,7 @@
 //! plan's loose names have none of their own: the caller places the error).
 
 use crate::diag::{Code, Diagnostic, SourceId, Span};
+use crate::instr::ast::Word;
 
 /// Everything the description grounder needs to report: the instruction's source, and
 /// the scene's source for secondary labels.
@@ -38,5 +39,21 @@ impl Reporter {
     }
     pub fn push(&mut self, d: Diagnostic) {
         self.diags.push(d);
+    }
+    /// `code` (`W0204`, `W0205`): `w` was read as its near spelling `as_word`, with `note`
+    /// and a fix that spells it.
+    pub fn misspelt(&mut self, code: Code, w: &Word, as_word: &str, note: String) {
+        let mut dg = self
+            .diag(
+                code,
+                format!("`{}` is read as `{as_word}`", w.text),
+                &w.span,
+                format!("read as `{as_word}`"),
+            )
+            .with_note(note);
+        if self.spans {
+            dg = dg.with_fix(self.source, w.span.clone(), as_word.to_string(), "spell it");
+        }
+        self.push(dg);
     }
 }

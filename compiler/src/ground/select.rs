@@ -52,6 +52,12 @@ impl<'a> Grounder<'a> {
         }
         // Notes for decisions made by preferences, and for unknown categories.
         self.note_preference(d, &cands, &set_aside);
+        if let Some(c) = cands.first() {
+            let head = c.fit.noun_text.split(' ').next_back().unwrap_or_default();
+            if !head.is_empty() && !self.world.words.generic.contains(head) {
+                self.last_head = Some(head.to_string());
+            }
+        }
         Ok(self.bound(d, cands))
     }
 
@@ -98,6 +104,26 @@ impl<'a> Grounder<'a> {
                 .collect());
         }
         let shown = if typed.len() > k { typed } else { cands };
+        // A thing the step needs held ("release the block into the drawer"): the one in
+        // the hand, when it is among them.
+        if let (1, true, Some(held)) = (k, self.held_slot, self.in_hand.clone()) {
+            if let Some(c) = shown.iter().find(|c| self.world.refs[c.idx].name == held) {
+                let mut c = c.clone();
+                c.evidence.push("the one in the hand".to_string());
+                let phrase = phrase_of(d);
+                let dg = self
+                    .rep
+                    .diag(
+                        Code::HeldOneMeant,
+                        format!("`{phrase}` is read as `{held}`, the one in the hand"),
+                        &d.span,
+                        format!("{} things fit; the step needs it held", shown.len()),
+                    )
+                    .with_help(format!("name it to say so: {}", self.world.label(&held)));
+                self.rep.push(dg);
+                return Ok(vec![c]);
+            }
+        }
         // A definite description of one thing prefers the one the instruction talked
         // about last ("open the bottom drawer ... then close the drawer").
         let salient = (k == 1)

@@ -258,6 +258,13 @@ pub struct WordClasses {
     /// `word held = ...`: words that fit only what the hand holds at the start ("held",
     /// "in your hand"), read against the scene's `Holding` atoms.
     pub held: BTreeSet<String>,
+    /// `word open_state = ...` and `word closed_state = ...`: what an open (closed) thing
+    /// is described as ("the open drawer"), read against the scene's `Open` atoms.
+    pub open_state: BTreeSet<String>,
+    /// `word negator = ...`: words that deny the attribute after them ("neither red nor
+    /// blue").
+    pub negators: BTreeSet<String>,
+    pub closed_state: BTreeSet<String>,
     /// `word package = ...`: nouns of packaging and measure ("can", "box", "bottle"): "the
     /// can of alphabet soup" names the soup (see `World::match_description`).
     pub packages: BTreeSet<String>,
@@ -306,6 +313,9 @@ impl WordClasses {
                 .filter_map(|n| split_words(n).pop())
                 .collect(),
             held: class("held"),
+            open_state: class("open_state"),
+            negators: class("negator"),
+            closed_state: class("closed_state"),
             packages: class("package"),
             parts: class("part"),
             region_relations: v
