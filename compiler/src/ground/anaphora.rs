@@ -7,6 +7,11 @@
 //!   The reading is kept only when it grounds to things the slot accepts ("put it on the
 //!   left one" after "the red mug" is still any left thing, the plate); the evidence says
 //!   which noun `one` stood for;
+//! - **a partitive "one of"** ("the left one of the two black bowls") is the words before
+//!   `one` said of the group the `of` phrase names, which must ground as said ("the left
+//!   black bowl" among those two);
+//! - **"one" in a relative** of a description stands for the description's own head ("the
+//!   upper block off the lower one": the lower block);
 //! - **a demonstrative** ("that compartment", "this plate") means what the words mean when
 //!   they ground as written; when they ground nothing, it is the last thing mentioned
 //!   that the words fit or that was named by a noun with the same head ("the bottom
@@ -19,7 +24,7 @@ use super::phrase::phrase_of;
 use super::typing::{fit, Fit};
 use super::words::same_word;
 use crate::diag::Code;
-use crate::instr::ast::{Description, Word};
+use crate::instr::ast::{Description, NounPhrase, Quantifier, Word};
 
 /// Determiners that point back at one thing mentioned before.
 const DEMONSTRATIVES: [&str; 2] = ["that", "this"];
@@ -55,6 +60,40 @@ impl<'a> Grounder<'a> {
             self.disc
                 .pronoun(word, false, want, exclude, &self.world, &mut self.rep),
         )
+    }
+
+    /// "the left one of the two black bowls": the words before `one` with the group's
+    /// words and relatives, when the group grounds as said (`None`: not a partitive, or the
+    /// group does not ground; `d` is then read otherwise).
+    pub(super) fn partitive(
+        &mut self,
+        d: &Description,
+        want: &[String],
+    ) -> Option<Result<Vec<Bound>, ()>> {
+        let last = d.words.last()?;
+        if !ONE.contains(&last.text.as_str()) {
+            return None;
+        }
+        let k = d.relatives.iter().position(|c| {
+            c.relation == "of"
+                && matches!(&c.np, Some(NounPhrase::Description(x)) if x.plural
+                    || matches!(x.quantifier, Some(Quantifier::Count(_) | Quantifier::Both | Quantifier::All)))
+        })?;
+        let Some(NounPhrase::Description(group)) = d.relatives[k].np.clone() else {
+            return None;
+        };
+        let (said, _) = self.on_scratch(|g| g.description(&group, &[]));
+        said.ok()?;
+        let mut read = d.clone();
+        read.relatives.remove(k);
+        read.words.pop();
+        read.words.extend(group.words.iter().cloned());
+        read.relatives.extend(group.relatives.iter().cloned());
+        read.ordinal = read.ordinal.or(group.ordinal.clone());
+        let (r, found) = self.on_scratch(|g| g.description(&read, want));
+        let bs = r.ok()?;
+        self.rep.diags.extend(found.diags);
+        Some(Ok(bs))
     }
 
     /// `d` with its head `one` read as the noun grounded last, when that reading grounds
@@ -153,4 +192,20 @@ impl<'a> Grounder<'a> {
             )],
         }]))
     }
+}
+
+/// `np` with a head `one` read as `head` (the head noun of the description it is a
+/// relative of: "the upper block off the lower one"); `None` when its head is not `one`.
+pub(super) fn one_as(np: &NounPhrase, head: &Word) -> Option<NounPhrase> {
+    let NounPhrase::Description(x) = np else {
+        return None;
+    };
+    let last = x.words.last()?;
+    if !ONE.contains(&last.text.as_str()) || ONE.contains(&head.text.as_str()) {
+        return None;
+    }
+    let mut read = x.clone();
+    let n = read.words.len();
+    read.words[n - 1].text = head.text.clone();
+    Some(NounPhrase::Description(read))
 }

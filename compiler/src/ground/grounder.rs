@@ -528,6 +528,9 @@ impl<'a> Grounder<'a> {
                 if let Some(r) = self.there(d, want, exclude) {
                     return r;
                 }
+                if let Some(r) = self.partitive(d, want) {
+                    return r;
+                }
                 if let Some(r) = self.one_anaphora(d, want) {
                     return r;
                 }

@@ -7,6 +7,7 @@
 //! ramekin"); too few is `E0204`. A preference that decided between candidates by colour
 //! is noted (`N0202`); a category stdlib does not know is noted once (`N0201`).
 
+use super::anaphora::one_as;
 use super::candidates::{split_of, Candidate, Matched};
 use super::discourse::rel_sets;
 use super::grounder::Grounder;
@@ -67,8 +68,14 @@ impl<'a> Grounder<'a> {
     fn matched(&mut self, d: &Description) -> Result<Matched, ()> {
         let disc = &self.disc;
         let mut named: Vec<String> = Vec::new();
+        let head = d
+            .words
+            .last()
+            .filter(|h| !self.world.words.generic.contains(&h.text));
         let mut rel = |w: &World<'a>, np: &NounPhrase, rep: &mut Reporter| {
-            let r = rel_sets(w, np, rep, disc);
+            // "the upper block off the lower one": `one` is the lower block.
+            let own = head.and_then(|h| one_as(np, h));
+            let r = rel_sets(w, own.as_ref().unwrap_or(np), rep, disc);
             if let Ok(sets) = &r {
                 named.extend(sets.iter().filter(|s| s.len() == 1).map(|s| s[0].clone()));
             }
