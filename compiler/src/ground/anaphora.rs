@@ -12,6 +12,9 @@
 //!   black bowl" among those two);
 //! - **"one" in a relative** of a description stands for the description's own head ("the
 //!   upper block off the lower one": the lower block);
+//! - **its own part** ("close the desk drawer by its handle", "lift the mug by its
+//!   handle"): a relative whose noun phrase is only a possessive and a part word says how
+//!   the thing is handled, not where it is; it is left out, with `N0205`;
 //! - **a demonstrative** ("that compartment", "this plate") means what the words mean when
 //!   they ground as written; when they ground nothing, it is the last thing mentioned
 //!   that the words fit or that was named by a noun with the same head ("the bottom
@@ -28,6 +31,9 @@ use crate::instr::ast::{Description, NounPhrase, Quantifier, Word};
 
 /// Determiners that point back at one thing mentioned before.
 const DEMONSTRATIVES: [&str; 2] = ["that", "this"];
+
+/// Possessive determiners: "its handle" is a part of the thing just named.
+const POSSESSIVES: [&str; 2] = ["its", "their"];
 
 /// Head words that stand for the noun said before ("the left one", "the red ones").
 const ONE: [&str; 2] = ["one", "ones"];
@@ -60,6 +66,42 @@ impl<'a> Grounder<'a> {
             self.disc
                 .pronoun(word, false, want, exclude, &self.world, &mut self.rep),
         )
+    }
+
+    /// `d` without its relatives that name a part of the thing itself ("by its handle"),
+    /// with `N0205` for each; `None` when it has none.
+    pub(super) fn without_own_parts(&mut self, d: &Description) -> Option<Description> {
+        let words = self.world.words;
+        let own = |np: &Option<NounPhrase>| {
+            matches!(np, Some(NounPhrase::Description(x))
+                if x.relatives.is_empty()
+                    && x.determiner.as_ref().is_some_and(|w| POSSESSIVES.contains(&w.text.as_str()))
+                    && matches!(x.words.as_slice(), [w] if words.is_part(&w.text)))
+        };
+        if !d.relatives.iter().any(|c| own(&c.np)) {
+            return None;
+        }
+        let mut read = d.clone();
+        for c in d.relatives.iter().filter(|c| own(&c.np)) {
+            let Some(NounPhrase::Description(x)) = &c.np else {
+                continue;
+            };
+            let dg = self
+                .rep
+                .diag(
+                    Code::PartForWhole,
+                    format!(
+                        "`{}` is part of the thing itself: it says how to handle it, not which it is",
+                        phrase_of(x)
+                    ),
+                    &x.span,
+                    "a part of the thing itself",
+                )
+                .with_note("the step acts on the thing; the part is left out of its description");
+            self.rep.push(dg);
+        }
+        read.relatives.retain(|c| !own(&c.np));
+        Some(read)
     }
 
     /// "the left one of the two black bowls": the words before `one` with the group's

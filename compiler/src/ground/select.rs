@@ -38,6 +38,8 @@ impl<'a> Grounder<'a> {
         d: &Description,
         want: &[String],
     ) -> Result<Vec<Bound>, ()> {
+        let own = self.without_own_parts(d);
+        let d = own.as_ref().unwrap_or(d);
         let Matched {
             mut cands,
             set_aside,
