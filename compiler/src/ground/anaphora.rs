@@ -3,7 +3,8 @@
 //! - **"there"** (a description of that one word) is a locative pro-form: it refers back
 //!   like "it", for the slot's types ("drop it in there" after "the basket");
 //! - **"one"** as the head ("the left one", "the blu one") stands for the head noun of the
-//!   description grounded last ("stack the middle block on the left one": the left block).
+//!   description grounded last, or of the last context mention ("stack the middle block
+//!   on the left one": the left block).
 //!   The reading is kept only when it grounds to things the slot accepts ("put it on the
 //!   left one" after "the red mug" is still any left thing, the plate); the evidence says
 //!   which noun `one` stood for;
@@ -111,6 +112,7 @@ impl<'a> Grounder<'a> {
         &mut self,
         d: &Description,
         want: &[String],
+        exclude: &[String],
     ) -> Option<Result<Vec<Bound>, ()>> {
         let last = d.words.last()?;
         if !ONE.contains(&last.text.as_str()) {
@@ -134,6 +136,9 @@ impl<'a> Grounder<'a> {
         read.ordinal = read.ordinal.or(group.ordinal.clone());
         let (r, found) = self.on_scratch(|g| g.description(&read, want));
         let bs = r.ok()?;
+        if bs.iter().any(|b| exclude.contains(&b.name)) {
+            return None;
+        }
         self.rep.diags.extend(found.diags);
         Some(Ok(bs))
     }
@@ -144,6 +149,7 @@ impl<'a> Grounder<'a> {
         &mut self,
         d: &Description,
         want: &[String],
+        exclude: &[String],
     ) -> Option<Result<Vec<Bound>, ()>> {
         let head = self.last_head.clone()?;
         let last = d.words.last()?;
@@ -157,8 +163,10 @@ impl<'a> Grounder<'a> {
         let bs = r.ok()?;
         if bs
             .iter()
-            .any(|b| fit(&b.name, want, &self.world) == Fit::No)
+            .any(|b| fit(&b.name, want, &self.world) == Fit::No || exclude.contains(&b.name))
         {
+            // Nor a thing the step already names ("put it on the left one" when it is the
+            // left block): that reading is no reading.
             return None;
         }
         self.rep.diags.extend(found.diags);

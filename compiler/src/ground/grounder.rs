@@ -40,6 +40,9 @@ pub(super) struct Grounder<'a> {
     /// The parameter being bound must be held (a precondition `Holding(param)`): of
     /// several things that fit, the one in the hand is meant (`N0208`).
     pub(super) held_slot: bool,
+    /// What the step's earlier arguments are bound to while a later one is bound: the
+    /// one mentioned last is never one of them ("put it on the left one").
+    pub(super) bound_before: Vec<String>,
 }
 
 impl<'a> Grounder<'a> {
@@ -69,6 +72,7 @@ impl<'a> Grounder<'a> {
                 .find(|a| a.pred == HOLDING && a.args.len() == 1)
                 .map(|a| a.args[0].clone()),
             held_slot: false,
+            bound_before: Vec::new(),
         }
     }
 
@@ -79,6 +83,14 @@ impl<'a> Grounder<'a> {
     pub(super) fn remember_context(&mut self, mentions: &[NounPhrase]) {
         for said in mentions {
             self.remember_relatives(said);
+            // "one black bowl sits in the middle ... put the middle one on the plate": the
+            // head noun of a context mention is what a later head `one` stands for.
+            if let NounPhrase::Description(d) = said {
+                let head = d.words.last().map(|w| w.text.as_str());
+                if let Some(h) = head.filter(|h| self.world.words.is_category_head(h)) {
+                    self.last_head = Some(h.to_string());
+                }
+            }
             let bare = bare_head(said);
             let mut scratch = self.rep.scratch();
             let mut sets = rel_sets(&self.world, said, &mut scratch, &Discourse::default());
@@ -315,8 +327,10 @@ impl<'a> Grounder<'a> {
                     let l = &c.literal;
                     !l.negated && l.pred == HOLDING && l.args == [Term::Param(p.name.clone())]
                 });
+                self.bound_before = exclude.clone();
                 let bound = self.np(np, &p.types, &exclude);
                 self.held_slot = false;
+                self.bound_before.clear();
                 let bound = bound.and_then(|bs| match via {
                     Some(rel) if self.world.words.region_relations.contains(rel) => {
                         self.via_region(rel, bs, np)
@@ -528,10 +542,10 @@ impl<'a> Grounder<'a> {
                 if let Some(r) = self.there(d, want, exclude) {
                     return r;
                 }
-                if let Some(r) = self.partitive(d, want) {
+                if let Some(r) = self.partitive(d, want, exclude) {
                     return r;
                 }
-                if let Some(r) = self.one_anaphora(d, want) {
+                if let Some(r) = self.one_anaphora(d, want, exclude) {
                     return r;
                 }
                 if let Some(r) = self.demonstrative(d, want, exclude) {

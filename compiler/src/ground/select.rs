@@ -141,6 +141,7 @@ impl<'a> Grounder<'a> {
                     .mentions
                     .iter()
                     .rev()
+                    .filter(|m| !self.bound_before.contains(&m.name))
                     .find_map(|m| shown.iter().find(|c| self.world.refs[c.idx].name == m.name))
             })
             .flatten()
