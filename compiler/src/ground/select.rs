@@ -7,6 +7,7 @@
 //! ramekin"); too few is `E0204`. A preference that decided between candidates by colour
 //! is noted (`N0202`); a category stdlib does not know is noted once (`N0201`).
 
+use super::anaphora::one_as;
 use super::candidates::{split_of, Candidate, Matched};
 use super::discourse::rel_sets;
 use super::grounder::Grounder;
@@ -37,6 +38,8 @@ impl<'a> Grounder<'a> {
         d: &Description,
         want: &[String],
     ) -> Result<Vec<Bound>, ()> {
+        let own = self.without_own_parts(d);
+        let d = own.as_ref().unwrap_or(d);
         let Matched {
             mut cands,
             set_aside,
@@ -52,6 +55,12 @@ impl<'a> Grounder<'a> {
         }
         // Notes for decisions made by preferences, and for unknown categories.
         self.note_preference(d, &cands, &set_aside);
+        if let Some(c) = cands.first() {
+            let head = c.fit.noun_text.split(' ').next_back().unwrap_or_default();
+            if !head.is_empty() && !self.world.words.generic.contains(head) {
+                self.last_head = Some(head.to_string());
+            }
+        }
         Ok(self.bound(d, cands))
     }
 
@@ -61,8 +70,14 @@ impl<'a> Grounder<'a> {
     fn matched(&mut self, d: &Description) -> Result<Matched, ()> {
         let disc = &self.disc;
         let mut named: Vec<String> = Vec::new();
+        let head = d
+            .words
+            .last()
+            .filter(|h| !self.world.words.generic.contains(&h.text));
         let mut rel = |w: &World<'a>, np: &NounPhrase, rep: &mut Reporter| {
-            let r = rel_sets(w, np, rep, disc);
+            // "the upper block off the lower one": `one` is the lower block.
+            let own = head.and_then(|h| one_as(np, h));
+            let r = rel_sets(w, own.as_ref().unwrap_or(np), rep, disc);
             if let Ok(sets) = &r {
                 named.extend(sets.iter().filter(|s| s.len() == 1).map(|s| s[0].clone()));
             }
@@ -98,6 +113,26 @@ impl<'a> Grounder<'a> {
                 .collect());
         }
         let shown = if typed.len() > k { typed } else { cands };
+        // A thing the step needs held ("release the block into the drawer"): the one in
+        // the hand, when it is among them.
+        if let (1, true, Some(held)) = (k, self.held_slot, self.in_hand.clone()) {
+            if let Some(c) = shown.iter().find(|c| self.world.refs[c.idx].name == held) {
+                let mut c = c.clone();
+                c.evidence.push("the one in the hand".to_string());
+                let phrase = phrase_of(d);
+                let dg = self
+                    .rep
+                    .diag(
+                        Code::HeldOneMeant,
+                        format!("`{phrase}` is read as `{held}`, the one in the hand"),
+                        &d.span,
+                        format!("{} things fit; the step needs it held", shown.len()),
+                    )
+                    .with_help(format!("name it to say so: {}", self.world.label(&held)));
+                self.rep.push(dg);
+                return Ok(vec![c]);
+            }
+        }
         // A definite description of one thing prefers the one the instruction talked
         // about last ("open the bottom drawer ... then close the drawer").
         let salient = (k == 1)
@@ -106,6 +141,7 @@ impl<'a> Grounder<'a> {
                     .mentions
                     .iter()
                     .rev()
+                    .filter(|m| !self.bound_before.contains(&m.name))
                     .find_map(|m| shown.iter().find(|c| self.world.refs[c.idx].name == m.name))
             })
             .flatten()
