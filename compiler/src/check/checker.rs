@@ -8,7 +8,7 @@ use super::typing::argument_type;
 use crate::diag::{suggest::did_you_mean, Code, Diagnostic};
 use crate::ir::InsertReason;
 use crate::scene::{Atom, Scene};
-use crate::vocab::{print, Condition, Literal, Primitive, Term, Vocabulary};
+use crate::vocab::{print, Condition, Literal, Param, Primitive, Term, Vocabulary};
 use std::collections::BTreeMap;
 
 /// Bindings of a primitive's parameters.
@@ -193,6 +193,23 @@ impl<'a> Checker<'a> {
                 if let Some(d) = argument_type(self.vocab, &prim.name, p, value, &have, at) {
                     ok = false;
                     self.diags.push(d);
+                }
+            }
+            // One thing in two roles ("put the block on itself") is no action an arm can
+            // do, whatever the preconditions say: refused for every plan source.
+            let things: Vec<&Param> = prim.params.iter().filter(|p| p.keyword.is_none()).collect();
+            for (i, a) in things.iter().enumerate() {
+                for b in &things[i + 1..] {
+                    if env[&a.name] == env[&b.name] {
+                        ok = false;
+                        self.bad_args(
+                            step,
+                            format!(
+                                "`{}` binds `{}` to both `{}` and `{}`: a thing cannot be its own {}",
+                                prim.name, env[&a.name], a.name, b.name, b.name
+                            ),
+                        );
+                    }
                 }
             }
         }

@@ -451,3 +451,21 @@ fn argument_errors_are_all_reported() {
         .unwrap();
     assert_eq!(unknown.help.as_deref(), Some("did you mean `place_on`?"));
 }
+
+#[test]
+fn a_step_that_binds_one_thing_to_two_parameters_is_refused() {
+    let steps = [
+        step("pick", &[("object", "mug_1")]),
+        step("place_on", &[("object", "mug_1"), ("support", "mug_1")]),
+    ];
+    let (_, diags) = run(&steps, &scene(), SceneGoal::Ignore);
+    let d = diags
+        .iter()
+        .find(|d| d.code == Code::BadStepArguments)
+        .unwrap_or_else(|| panic!("{diags:?}"));
+    assert!(
+        d.message.contains("`mug_1` to both `object` and `support`"),
+        "{}",
+        d.message
+    );
+}
