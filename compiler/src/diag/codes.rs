@@ -130,6 +130,13 @@ codes! {
     /// A sentence after the request repeats a phrase of it word for word ("put it in the
     /// cabinet. not the drawer, the cabinet."): it asks for nothing more.
     Restated = ("N0106", Note, "a sentence repeats a phrase said before: nothing more to do");
+    /// A sentence without a verb that names an object and where it goes ("white mug on
+    /// the left plate, please") is read as a request, like "i need the white mug on the
+    /// left plate".
+    ImpliedRequest = ("N0107", Note, "a sentence without a verb was read as a request to put something somewhere");
+    /// A clause whose subject is the speaker ("open the drawer so i can put the bowl in
+    /// it") says what the speaker will do: it asks for no step.
+    SpeakerClause = ("N0108", Note, "a clause about what the speaker will do asks for no step");
 
     // ---- E02xx: grounding noun phrases in a scene -------------------------------------
     /// A noun phrase fits more than one thing in the scene.

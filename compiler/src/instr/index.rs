@@ -98,6 +98,12 @@ pub mod class {
     /// "there is a bowl next to the ramekin", "you're holding the red block": a sentence
     /// that says what there is; context, its noun phrase a mention.
     pub const EXISTENTIAL: &str = "existential";
+    /// "so i can put something in it": a subject that is the speaker; the clause says what
+    /// the speaker will do and asks for no step (tagged as a subject).
+    pub const SPEAKER: &str = "speaker";
+    /// "something", "anything": an object that names no particular thing ("i want to put
+    /// something away"); its clause is context.
+    pub const INDEFINITE: &str = "indefinite";
 }
 
 /// The form of a verb phrase.
@@ -147,6 +153,10 @@ pub struct Entry {
     /// Opens a sentence that says what there is ("there is", "you are holding"): context,
     /// its noun phrase a mention.
     pub existential: bool,
+    /// A subject that is the speaker ("i can"): see [`class::SPEAKER`].
+    pub speaker: bool,
+    /// An object that names no particular thing: see [`class::INDEFINITE`].
+    pub indefinite: bool,
     pub decomp: Option<Decomp>,
     /// The tag symbol of the grammar ([`tag`]).
     pub tag: u8,
@@ -342,6 +352,8 @@ impl Index {
                     class::SUBJECT => en.subject = true,
                     class::ENSURE => en.ensure = true,
                     class::EXISTENTIAL => en.existential = true,
+                    class::SPEAKER => en.speaker = true,
+                    class::INDEFINITE => en.indefinite = true,
                     _ => {} // other classes (position, ...) are for grounding
                 }
             }
@@ -609,7 +621,7 @@ fn tag_of(e: &Entry, classes: &TagClasses) -> u8 {
         tag::ORDINAL
     } else if e.numeral.is_some() {
         tag::NUMERAL
-    } else if e.subject {
+    } else if e.subject || e.speaker {
         tag::SUBJECT
     } else {
         tag::WORD

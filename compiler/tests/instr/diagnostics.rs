@@ -68,7 +68,8 @@ fn codes_per_problem() {
     let cases: &[(&str, &[&str])] = &[
         ("", &["E0103"]),
         ("please, thank you", &["E0103"]),
-        ("the mug on the plate", &["E0102"]),
+        ("the mug and the plate", &["E0102"]),
+        ("the mug on the plate", &["N0107"]),
         ("put the mug on", &["E0105"]),
         ("put the mug on the", &["E0106"]),
         ("put the mug on the plate the bowl", &["E0104"]),

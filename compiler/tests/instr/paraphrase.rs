@@ -17,6 +17,8 @@ const GROUPS: &[(&str, &[&str])] = &[
             "move the mug onto the plate",
             "kindly drop the mug on the plate",
             "Can you please put the mug on the plate?",
+            "The mug on the plate, please.",
+            "the mug onto the plate",
         ],
     ),
     (
@@ -108,6 +110,42 @@ const GROUPS: &[(&str, &[&str])] = &[
         ],
     ),
     (
+        "put the mug on the plate and put the bowl in the basket",
+        &[
+            "The mug on the plate, the bowl in the basket, please.",
+            "the mug on the plate, and the bowl in the basket",
+        ],
+    ),
+    (
+        "put the alphabet soup in the basket and put the cream cheese in the basket",
+        &[
+            "the alphabet soup goes in the basket, and so does the cream cheese",
+            "The alphabet soup goes in the basket and so does the cream cheese.",
+        ],
+    ),
+    (
+        "put the mug in the microwave and close the microwave",
+        &[
+            "the mug should be put in the microwave, and then the microwave closed",
+            "the mug should go in the microwave, and then the microwave shut",
+        ],
+    ),
+    (
+        "put the mug on the plate and put the pudding to the right of the plate",
+        &[
+            "the mug goes on the plate, and the pudding goes to the right of the plate",
+            "put the mug on the plate and the pudding to the right-hand side of the plate",
+        ],
+    ),
+    (
+        "switch the lamp on and switch the led off",
+        &["switch the lamp on and the led off"],
+    ),
+    (
+        "put the bowl in the drawer and pick the bowl out",
+        &["put the bowl in the drawer for a moment, then lift the bowl out again"],
+    ),
+    (
         "pick the bowl",
         &["pick up the bowl", "pick the bowl up", "lift the bowl up"],
     ),
@@ -128,6 +166,21 @@ fn paraphrases_lower_like_their_canonical_form() {
             assert_eq!(r.summary(), c.summary(), "`{v}` differs from `{canonical}`");
         }
     }
+}
+
+/// A request without a verb is reported as read like "i need ...", once per clause.
+#[test]
+fn a_request_without_a_verb_is_noted() {
+    let r = run("The mug on the plate, the bowl in the basket, please.");
+    assert_eq!(r.codes(), ["N0107", "N0107"]);
+}
+
+/// A sentence without a verb that is a topic for the clause after it stays a mention.
+#[test]
+fn a_topic_before_a_clause_is_not_a_request() {
+    let r = run("the bowl on the stove, put it on the plate");
+    assert_eq!(r.steps.len(), 1, "{}", r.rendered());
+    assert_eq!(r.codes(), ["N0101"], "{}", r.rendered());
 }
 
 /// The context sentence is reported, not silently dropped.

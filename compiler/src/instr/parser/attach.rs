@@ -23,13 +23,40 @@ impl<'a> TreeBuilder<'a> {
             self.mentions.extend(raw.object);
             return None;
         }
-        let verb = Verb {
-            class: self.class_of_verb(raw.verb),
-            text: self.text_of(raw.verb),
-            span: self.span(raw.verb),
+        let verb = if raw.implied {
+            let at = self.span(raw.start).start;
+            Verb {
+                class: class::WANT.to_string(),
+                text: String::new(),
+                span: at..at,
+            }
+        } else {
+            Verb {
+                class: self.class_of_verb(raw.verb),
+                text: self.text_of(raw.verb),
+                span: self.span(raw.verb),
+            }
         };
         if verb.class == class::LEAVE_ALONE {
             self.leave_alone(raw, &verb);
+            return None;
+        }
+        if raw.speaker {
+            let says = "says what the speaker will do: no step";
+            self.no_step(
+                &raw,
+                Code::SpeakerClause,
+                says,
+                "the speaker's action, not the robot's",
+            );
+            self.mention_described(raw.object, raw.comps);
+            return None;
+        }
+        if self.indefinite(&raw.object) {
+            let says = "names no particular object: read as context";
+            self.no_step(&raw, Code::ContextSentence, says, "context, not an action");
+            let places = raw.comps.into_iter().filter_map(|c| c.np);
+            self.mentions.extend(places);
             return None;
         }
         if verb.class == class::APPROACH {
@@ -59,6 +86,9 @@ impl<'a> TreeBuilder<'a> {
         // "i'd like some espresso": a wish no frame reads as a request (no place for the
         // thing) says what the speaker wants; context, and its object a mention.
         let reading = self.reading(&verb.class, &raw.object, &comps, &particles);
+        if raw.implied && !self.implied_request(raw.start..raw.end, reading.is_some()) {
+            return None;
+        }
         if verb.class == class::WANT && particles.is_empty() && reading.is_none() {
             let span = self.span_of(raw.start, raw.end);
             let said = &self.text[span.clone()];
@@ -88,6 +118,50 @@ impl<'a> TreeBuilder<'a> {
             shares_object: raw.shares_object,
             purpose: raw.purpose,
         })
+    }
+
+    /// A request without a verb ("white mug on the left plate, please"): read like "i need
+    /// the white mug on the left plate" when a frame of the wish class takes its
+    /// complements (`N0107`, true); else `E0102` as for any clause without a verb (false).
+    fn implied_request(&mut self, toks: std::ops::Range<usize>, readable: bool) -> bool {
+        let span = self.span_of(toks.start, toks.end);
+        let said = format!("`{}`", &self.text[span.clone()]);
+        if !readable {
+            self.no_verb(span);
+            return false;
+        }
+        self.diags.push(
+            Diagnostic::new(
+                Code::ImpliedRequest,
+                format!("{said} has no verb: read as a request to have it there"),
+            )
+            .at(self.source, span, "read like `i need ...`")
+            .with_note("the step is the one `i need` with these complements asks for"),
+        );
+        true
+    }
+
+    /// A note that the clause `raw` asks for no step: "`<clause>` <says>".
+    fn no_step(&mut self, raw: &PendingClause, code: Code, says: &str, label: &str) {
+        let span = self.span_of(raw.start, raw.end);
+        let said = &self.text[span.clone()];
+        let d = Diagnostic::new(code, format!("`{said}` {says}")).at(self.source, span, label);
+        self.diags.push(d);
+    }
+
+    /// Is `object` a word of the indefinite class ("something")?
+    fn indefinite(&self, object: &Option<NounPhrase>) -> bool {
+        let Some(NounPhrase::Description(d)) = object else {
+            return false;
+        };
+        let [w] = d.words.as_slice() else {
+            return false;
+        };
+        d.determiner.is_none()
+            && self
+                .ix
+                .longest(&[self.ix.word_id(&w.text.to_lowercase())])
+                .is_some_and(|(e, _)| self.ix.entries[e as usize].indefinite)
     }
 
     /// "leave the bowl on the stove", "leave the mug alone": a prohibition said as a

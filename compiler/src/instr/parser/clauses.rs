@@ -32,6 +32,11 @@ pub(super) struct PendingClause {
     /// Said with a trailing "first" ("open the drawer first"): done before the clauses
     /// said before it.
     pub(super) first: bool,
+    /// A request without a verb ("white mug on the left plate, please"): `verb` is the
+    /// clause's first token, and the clause is read with the frames of the wish class.
+    pub(super) implied: bool,
+    /// The subject is the speaker ("so i can put something in it"): no step.
+    pub(super) speaker: bool,
     pub(super) neg: Option<usize>,
     pub(super) object: Option<NounPhrase>,
     pub(super) comps: Vec<PendingComplement>,
@@ -49,6 +54,8 @@ impl PendingClause {
             shares_object: false,
             purpose: false,
             first: false,
+            implied: false,
+            speaker: false,
             neg: None,
             object: None,
             comps: Vec::new(),
@@ -106,7 +113,7 @@ impl<'a> TreeBuilder<'a> {
     pub(super) fn piece(&mut self, p: Pair<'_, Rule>) -> Option<Piece> {
         let s = p.as_span();
         match p.as_rule() {
-            Rule::pre_sub | Rule::main => Some(Piece::Unit(self.unit(p))),
+            Rule::pre_sub | Rule::main | Rule::request => Some(Piece::Unit(self.unit(p))),
             Rule::sep => Some(Piece::Sep(s.start())),
             Rule::junk => Some(Piece::Junk(s.start(), s.end())),
             _ => None,
@@ -265,9 +272,18 @@ impl<'a> TreeBuilder<'a> {
                     let c = self.clause(c);
                     mains.extend(split_coverb(c));
                 }
+                Rule::bare => {
+                    let mut pc = self.clause(c);
+                    pc.implied = true;
+                    mains.push(pc);
+                }
                 Rule::gapped => {
-                    if let Some(v) = mains.last().map(|m| m.verb) {
-                        let g = self.gapped(c, v);
+                    if let Some((v, implied)) = mains.last().map(|m| (m.verb, m.implied)) {
+                        let mut g = self.gapped(c, v);
+                        g.implied = implied;
+                        if g.comps.is_empty() {
+                            g.verb = self.copula_of(v);
+                        }
                         mains.push(g);
                     }
                 }
@@ -345,6 +361,7 @@ impl<'a> TreeBuilder<'a> {
     pub(super) fn clause(&mut self, p: Pair<'_, Rule>) -> PendingClause {
         let s = p.as_span();
         let mut rc = PendingClause::new(s.start()..s.end(), s.start());
+        rc.speaker = self.entry(s.start()).is_some_and(|e| e.speaker);
         for c in p.into_inner() {
             match c.as_rule() {
                 Rule::neg => rc.neg = Some(c.as_span().start()),
@@ -428,10 +445,24 @@ impl<'a> TreeBuilder<'a> {
                     rc.object = Some(self.np(c));
                 }
                 Rule::comp => self.comp(c, &mut rc),
+                Rule::ptcl => rc.particles.push(c.as_span().start()),
                 _ => {}
             }
         }
         rc
+    }
+
+    /// The verb a gapped clause with particles alone takes from the clause before, whose
+    /// verb is at `v`: the copula before a state word ("the mug should be *put* in the
+    /// microwave, and then the microwave closed" says "should be ... closed"), else `v`.
+    fn copula_of(&self, v: usize) -> usize {
+        if self.toks[v].tag != tag::STATE {
+            return v;
+        }
+        (v.saturating_sub(2)..v)
+            .rev()
+            .find(|&k| matches!(self.toks[k].tag, tag::COPULA | tag::MODAL))
+            .unwrap_or(v)
     }
 
     /// "..., then the cheese": a new object for the verb, complements and particles of
@@ -467,7 +498,7 @@ impl<'a> TreeBuilder<'a> {
         let rel = p.as_span().start();
         let np = p
             .into_inner()
-            .find(|c| c.as_rule() == Rule::cnp)
+            .find(|c| matches!(c.as_rule(), Rule::cnp | Rule::snp))
             .map(|c| self.np(c));
         PendingComplement { rel, np }
     }
@@ -487,6 +518,8 @@ fn split_coverb(mut c: PendingClause) -> Vec<PendingClause> {
         shares_object: true,
         purpose: false,
         first: false,
+        implied: false,
+        speaker: false,
         neg: c.neg,
         object: c.object.clone(),
         comps: Vec::new(),

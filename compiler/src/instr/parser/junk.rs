@@ -189,6 +189,12 @@ impl<'a> TreeBuilder<'a> {
             self.context_note(span);
             return;
         }
+        self.no_verb(span);
+    }
+
+    /// `E0102` for the words at `span`, which have no verb.
+    pub(super) fn no_verb(&mut self, span: Span) {
+        let quoted = format!("`{}`", &self.text[span.clone()]);
         self.diags.push(
             Diagnostic::new(Code::NoVerb, format!("{quoted} has no action verb"))
                 .at(self.source, span, "no verb")

@@ -26,7 +26,7 @@ impl<'a> TreeBuilder<'a> {
                 }
                 Rule::pronoun => items.push(self.pronoun(c.as_span().start())),
                 Rule::desc => items.push(self.desc(c)),
-                Rule::list | Rule::clist => {
+                Rule::list | Rule::clist | Rule::slist => {
                     for it in c.into_inner() {
                         match it.as_rule() {
                             Rule::pronoun => items.push(self.pronoun(it.as_span().start())),
