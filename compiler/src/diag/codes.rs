@@ -137,6 +137,10 @@ codes! {
     /// A clause whose subject is the speaker ("open the drawer so i can put the bowl in
     /// it") says what the speaker will do: it asks for no step.
     SpeakerClause = ("N0108", Note, "a clause about what the speaker will do asks for no step");
+    /// An ordered list after a clause ("the dairy goes in the basket: first the cream
+    /// cheese box, then the butter") names the clause's objects: the clause is done for
+    /// each, in order, in place of the object it said.
+    ListedObjects = ("N0109", Note, "an ordered list after a clause names its objects: one step each");
 
     // ---- E02xx: grounding noun phrases in a scene -------------------------------------
     /// A noun phrase fits more than one thing in the scene.

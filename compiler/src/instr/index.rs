@@ -61,6 +61,8 @@ pub mod class {
     pub const ALL: &str = "all";
     pub const NUMERAL: &str = "numeral";
     pub const ORDINAL: &str = "ordinal";
+    /// Phrases that say "first" ("start with"): the ordinal 1.
+    pub const FIRST: &str = "first";
     pub const AND: &str = "and";
     pub const OR: &str = "or";
     pub const SEQUENCE: &str = "sequence";
@@ -341,6 +343,7 @@ impl Index {
                     class::ALL => en.all = true,
                     class::NUMERAL => en.numeral = en.numeral.or(Some(n)),
                     class::ORDINAL => en.ordinal = en.ordinal.or(Some(n)),
+                    class::FIRST => en.ordinal = en.ordinal.or(Some(1)),
                     class::AND => en.and = true,
                     class::OR => en.or = true,
                     class::SEQUENCE => en.sequence = true,

@@ -66,6 +66,8 @@ impl PendingClause {
 
 pub(super) enum Piece {
     Unit(Vec<PendingClause>),
+    /// The objects of the clause before, in order, with their token ranges.
+    Listing(Vec<(std::ops::Range<usize>, NounPhrase)>),
     Sep(usize),
     Junk(usize, usize),
 }
@@ -115,6 +117,17 @@ impl<'a> TreeBuilder<'a> {
         match p.as_rule() {
             Rule::pre_sub | Rule::main | Rule::request => Some(Piece::Unit(self.unit(p))),
             Rule::sep => Some(Piece::Sep(s.start())),
+            Rule::listing => {
+                let nps = p
+                    .into_inner()
+                    .filter(|c| c.as_rule() == Rule::lnp)
+                    .map(|c| {
+                        let r = c.as_span().start()..c.as_span().end();
+                        (r, self.np(c))
+                    })
+                    .collect();
+                Some(Piece::Listing(nps))
+            }
             Rule::junk => Some(Piece::Junk(s.start(), s.end())),
             _ => None,
         }
@@ -169,8 +182,10 @@ impl<'a> TreeBuilder<'a> {
         }
         let mut pending: Vec<PendingClause> = Vec::new();
         for p in pieces {
-            if let Piece::Unit(cls) = p {
-                pending.extend(cls);
+            match p {
+                Piece::Unit(cls) => pending.extend(cls),
+                Piece::Listing(nps) => self.listing(&mut pending, nps),
+                _ => {}
             }
         }
         self.do_first(&mut pending);
@@ -204,6 +219,50 @@ impl<'a> TreeBuilder<'a> {
             );
         }
         out
+    }
+
+    /// "the dairy goes in the basket: first the cream cheese box, then the butter": the last
+    /// clause is done for each listed noun phrase in place of its object (`N0109`). A list
+    /// with no clause before it has no verb (`E0102`).
+    fn listing(
+        &mut self,
+        pending: &mut Vec<PendingClause>,
+        nps: Vec<(std::ops::Range<usize>, NounPhrase)>,
+    ) {
+        let (Some(first), Some(last)) = (nps.first(), nps.last()) else {
+            return;
+        };
+        let toks = first.0.start..last.0.end;
+        let Some(m) = pending.pop() else {
+            self.no_verb(self.span_of(toks.start, toks.end));
+            return;
+        };
+        let clause = self.span_of(m.start, m.end);
+        let mut d = Diagnostic::new(
+            Code::ListedObjects,
+            format!(
+                "the list names the objects of `{}`: one step each, in order",
+                &self.text[clause.clone()]
+            ),
+        )
+        .at(
+            self.source,
+            self.span_of(toks.start, toks.end),
+            "the objects",
+        )
+        .with_label(self.source, clause, "done for each");
+        if let Some(o) = &m.object {
+            let said = &self.text[o.span()];
+            d = d.with_note(format!("`{said}` is read as the listed objects"));
+        }
+        self.diags.push(d);
+        for (r, np) in nps {
+            let mut rc = repeat(&m, r);
+            rc.speaker = m.speaker;
+            rc.neg = m.neg;
+            rc.object = Some(np);
+            pending.push(rc);
+        }
     }
 
     /// Clauses said with a trailing "first" move, in the order said, before every clause
@@ -469,16 +528,7 @@ impl<'a> TreeBuilder<'a> {
     /// the clause before.
     fn gapped_object(&mut self, p: Pair<'_, Rule>, prev: &PendingClause) -> PendingClause {
         let s = p.as_span();
-        let mut rc = PendingClause::new(s.start()..s.end(), prev.verb);
-        rc.comps = prev
-            .comps
-            .iter()
-            .map(|c| PendingComplement {
-                rel: c.rel,
-                np: c.np.clone(),
-            })
-            .collect();
-        rc.particles = prev.particles.clone();
+        let mut rc = repeat(prev, s.start()..s.end());
         for c in p.into_inner() {
             if c.as_rule() == Rule::np {
                 rc.start = c.as_span().start();
@@ -502,6 +552,23 @@ impl<'a> TreeBuilder<'a> {
             .map(|c| self.np(c));
         PendingComplement { rel, np }
     }
+}
+
+/// A clause over the tokens `range` with the verb, complements and particles of `prev` (and
+/// no object yet): "..., then the cheese" and listed objects.
+fn repeat(prev: &PendingClause, range: std::ops::Range<usize>) -> PendingClause {
+    let mut rc = PendingClause::new(range, prev.verb);
+    rc.implied = prev.implied;
+    rc.comps = prev
+        .comps
+        .iter()
+        .map(|c| PendingComplement {
+            rel: c.rel,
+            np: c.np.clone(),
+        })
+        .collect();
+    rc.particles = prev.particles.clone();
+    rc
 }
 
 /// "grab and raise the cube": the first verb's clause with the object alone, then the
