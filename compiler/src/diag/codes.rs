@@ -111,6 +111,9 @@ codes! {
     FrameUnknownPrimitive = ("E0113", Error, "a lexicon frame names a primitive or parameter the vocabulary does not declare");
     IgnoredCharacter = ("W0101", Warning, "characters that carry no meaning were ignored");
     IgnoredParticle = ("W0102", Warning, "a particle the verb does not use was ignored");
+    /// "let's heat the bowl up. put it on the stove": a proposal before the request whose
+    /// verb the lexicon does not know says what the request is for; it asks for no step.
+    ProposalAsPurpose = ("W0104", Warning, "a \"let's\" sentence with an unknown verb was read as what the rest is for");
     /// A prohibition ("don't touch the plate") next to what to do instead: it asks for no
     /// step, so it is left out, and the plan does only what the rest asks.
     ProhibitionLeftOut = ("W0103", Warning, "a prohibition next to an action asks for no step and was left out");

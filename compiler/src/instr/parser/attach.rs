@@ -11,7 +11,7 @@ use crate::instr::ast::{Clause, Complement, Description, NounPhrase, Verb, Word}
 use crate::instr::index::{class, FrameShape, Index, Item};
 
 impl<'a> TreeBuilder<'a> {
-    pub(super) fn finish(&mut self, raw: PendingClause) -> Option<Clause> {
+    pub(super) fn finish(&mut self, mut raw: PendingClause) -> Option<Clause> {
         if let Some(n) = raw.neg {
             let w = self.text_of(n);
             self.diags.push(
@@ -23,7 +23,7 @@ impl<'a> TreeBuilder<'a> {
             self.mentions.extend(raw.object);
             return None;
         }
-        let verb = if raw.implied {
+        let mut verb = if raw.implied {
             let at = self.span(raw.start).start;
             Verb {
                 class: class::WANT.to_string(),
@@ -37,6 +37,11 @@ impl<'a> TreeBuilder<'a> {
                 span: self.span(raw.verb),
             }
         };
+        if verb.class == class::WANT && !raw.implied {
+            if let Some(done) = self.wanted_done(&mut raw.object) {
+                verb = done;
+            }
+        }
         if verb.class == class::LEAVE_ALONE {
             self.leave_alone(raw, &verb);
             return None;
@@ -147,6 +152,48 @@ impl<'a> TreeBuilder<'a> {
         let said = &self.text[span.clone()];
         let d = Diagnostic::new(code, format!("`{said}` {says}")).at(self.source, span, label);
         self.diags.push(d);
+    }
+
+    /// "i need the sliding door moved to the right", "i want the drawer opened": a wish
+    /// whose object ends in a past participle (`-ed`, `-en`) of a verb of the lexicon asks
+    /// for that verb's action. The participle leaves the object and is returned as the
+    /// clause's verb; `None` (the object untouched) otherwise.
+    fn wanted_done(&self, object: &mut Option<NounPhrase>) -> Option<Verb> {
+        let Some(NounPhrase::Description(d)) = object else {
+            return None;
+        };
+        if d.words.len() < 2 || !d.relatives.is_empty() {
+            return None;
+        }
+        let w = d.words.last()?;
+        let lower = w.text.to_lowercase();
+        if !(lower.ends_with("ed") || lower.ends_with("en")) {
+            return None;
+        }
+        let (e, _) = self.ix.longest(&[self.ix.word_id(&lower)])?;
+        let (c, _) = self.ix.entries[e as usize].verb?;
+        let name = self.ix.class_name(c);
+        if [
+            class::WANT,
+            class::BE,
+            class::END_UP,
+            class::LEAVE_ALONE,
+            class::APPROACH,
+        ]
+        .contains(&name)
+        {
+            return None;
+        }
+        let w = d.words.pop()?;
+        if let Some(last) = d.words.last() {
+            d.span.end = last.span.end;
+            d.plural = d.plural || plural_head(&last.text);
+        }
+        Some(Verb {
+            class: name.to_string(),
+            text: w.text,
+            span: w.span,
+        })
     }
 
     /// Is `object` a word of the indefinite class ("something")?

@@ -164,6 +164,20 @@ impl<'a> TreeBuilder<'a> {
         // A one-word sentence before the request ("too bright. flip the switch") is not an
         // unknown verb: nothing follows it.
         let one_word = tags.len() == 1 && at.leading && at.unit_after;
+        if first == tag::WORD && at.leading && at.unit_after && self.after_let_us(a) {
+            // "let's heat the bowl up. put it on the stove": a proposal the rest carries out.
+            let w = self.text_of(a);
+            self.diags.push(
+                Diagnostic::new(
+                    Code::ProposalAsPurpose,
+                    format!("{quoted}: `{w}` is not a verb the lexicon knows; read as what the rest is for"),
+                )
+                .at(self.source, span, "no step of its own")
+                .with_note("the plan does only what the sentences after it ask"),
+            );
+            self.context_mention(a + 1);
+            return;
+        }
         if first == tag::WORD && !one_word {
             let w = self.text_of(a);
             let suggestion = self.suggest(&w);
@@ -203,6 +217,13 @@ impl<'a> TreeBuilder<'a> {
                     self.verb_examples()
                 )),
         );
+    }
+
+    /// Do the words "let us" ("let's") come right before token `a`?
+    fn after_let_us(&self, a: usize) -> bool {
+        let f = self.toks[a].first as usize;
+        let word = |k: usize| self.lexed.text(&self.lexed.tokens[k]).to_lowercase();
+        f >= 2 && word(f - 2) == "let" && word(f - 1) == "us"
     }
 
     /// `N0101` for the context sentence at `span`.
