@@ -130,7 +130,7 @@ impl<'a> TreeBuilder<'a> {
     /// complements (`N0107`, true); else `E0102` as for any clause without a verb (false).
     fn implied_request(&mut self, toks: std::ops::Range<usize>, readable: bool) -> bool {
         let span = self.span_of(toks.start, toks.end);
-        let said = format!("`{}`", &self.text[span.clone()]);
+        let said = format!("`{}`", super::junk::one_line(&self.text[span.clone()]));
         if !readable {
             self.no_verb(span);
             return false;
@@ -149,7 +149,7 @@ impl<'a> TreeBuilder<'a> {
     /// A note that the clause `raw` asks for no step: "`<clause>` <says>".
     fn no_step(&mut self, raw: &PendingClause, code: Code, says: &str, label: &str) {
         let span = self.span_of(raw.start, raw.end);
-        let said = &self.text[span.clone()];
+        let said = super::junk::one_line(&self.text[span.clone()]);
         let d = Diagnostic::new(code, format!("`{said}` {says}")).at(self.source, span, label);
         self.diags.push(d);
     }

@@ -242,7 +242,7 @@ impl<'a> TreeBuilder<'a> {
             Code::ListedObjects,
             format!(
                 "the list names the objects of `{}`: one step each, in order",
-                &self.text[clause.clone()]
+                super::junk::one_line(&self.text[clause.clone()])
             ),
         )
         .at(
@@ -352,6 +352,10 @@ impl<'a> TreeBuilder<'a> {
                         mains.push(g);
                     }
                 }
+                Rule::appos => {
+                    let i = c.as_span().end() - 1;
+                    self.appositive(i, mains.last());
+                }
                 Rule::post_sub => {
                     for d in c.into_inner() {
                         match d.as_rule() {
@@ -378,6 +382,35 @@ impl<'a> TreeBuilder<'a> {
             }
         }
         out
+    }
+
+    /// "put the moka pots on the stove: both of them": a plural pronoun at token `i` after a
+    /// clause with a plural object restates it (`N0106`); any other pronoun there cannot be
+    /// placed (`E0104`).
+    fn appositive(&mut self, i: usize, clause: Option<&PendingClause>) {
+        let plural = |np: &NounPhrase| match np {
+            NounPhrase::Pronoun { plural, .. } => *plural,
+            NounPhrase::Description(d) => d.plural,
+            NounPhrase::Conjunction { .. } => true,
+        };
+        let restates =
+            plural(&self.pronoun(i)) && clause.and_then(|c| c.object.as_ref()).is_some_and(plural);
+        let w = self.text_of(i);
+        let d = if restates {
+            Diagnostic::new(
+                Code::Restated,
+                format!("`{w}` repeats the object said before"),
+            )
+            .at(self.source, self.span(i), "said again: nothing more to do")
+        } else {
+            Diagnostic::new(
+                Code::UnexpectedWords,
+                format!("cannot place `{w}` in the clause before it"),
+            )
+            .at(self.source, self.span(i), "not understood here")
+            .with_help("say what it stands for with a verb of its own, or leave it out")
+        };
+        self.diags.push(d);
     }
 
     /// "nudge the cube until it drops into the drawer": a stated result about the means'

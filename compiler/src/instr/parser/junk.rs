@@ -208,7 +208,7 @@ impl<'a> TreeBuilder<'a> {
 
     /// `E0102` for the words at `span`, which have no verb.
     pub(super) fn no_verb(&mut self, span: Span) {
-        let quoted = format!("`{}`", &self.text[span.clone()]);
+        let quoted = format!("`{}`", one_line(&self.text[span.clone()]));
         self.diags.push(
             Diagnostic::new(Code::NoVerb, format!("{quoted} has no action verb"))
                 .at(self.source, span, "no verb")
@@ -318,6 +318,12 @@ impl<'a> TreeBuilder<'a> {
         }
         best.map(|(_, c)| c.to_string())
     }
+}
+
+/// `text` with each run of whitespace (line breaks included) as one space: a quotation in a
+/// message stays on one line.
+pub(super) fn one_line(text: &str) -> String {
+    text.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
 pub(super) fn is_np_start(t: u8) -> bool {
