@@ -37,7 +37,7 @@ impl<'a> TreeBuilder<'a> {
                 span: self.span(raw.verb),
             }
         };
-        if verb.class == class::WANT && !raw.implied {
+        if verb.class == class::WANT && !raw.implied || raw.passive {
             if let Some(done) = self.wanted_done(&mut raw.object) {
                 verb = done;
             }
@@ -154,7 +154,8 @@ impl<'a> TreeBuilder<'a> {
         self.diags.push(d);
     }
 
-    /// "i need the sliding door moved to the right", "i want the drawer opened": a wish
+    /// "i need the sliding door moved to the right", "i want the drawer opened" (and a
+    /// clause gapped after a passive: "..., and then the led turned on"): a wish
     /// whose object ends in a past participle (`-ed`, `-en`) of a verb of the lexicon asks
     /// for that verb's action. The participle leaves the object and is returned as the
     /// clause's verb; `None` (the object untouched) otherwise.
@@ -167,10 +168,18 @@ impl<'a> TreeBuilder<'a> {
         }
         let w = d.words.last()?;
         let lower = w.text.to_lowercase();
-        if !(lower.ends_with("ed") || lower.ends_with("en")) {
+        let head = lower.split_whitespace().next()?;
+        if !(head.ends_with("ed") || head.ends_with("en")) {
             return None;
         }
-        let (e, _) = self.ix.longest(&[self.ix.word_id(&lower)])?;
+        let ids: Vec<u32> = lower
+            .split_whitespace()
+            .map(|x| self.ix.word_id(x))
+            .collect();
+        let (e, n) = self.ix.longest(&ids)?;
+        if n != ids.len() {
+            return None;
+        }
         let (c, _) = self.ix.entries[e as usize].verb?;
         let name = self.ix.class_name(c);
         if [

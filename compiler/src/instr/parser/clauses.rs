@@ -37,6 +37,9 @@ pub(super) struct PendingClause {
     pub(super) implied: bool,
     /// The subject is the speaker ("so i can put something in it"): no step.
     pub(super) speaker: bool,
+    /// Gapped after a stated goal with a state word ("the drawer should be opened, and then
+    /// the led turned on"): a participle closing the object is the clause's verb.
+    pub(super) passive: bool,
     pub(super) neg: Option<usize>,
     pub(super) object: Option<NounPhrase>,
     pub(super) comps: Vec<PendingComplement>,
@@ -56,6 +59,7 @@ impl PendingClause {
             first: false,
             implied: false,
             speaker: false,
+            passive: false,
             neg: None,
             object: None,
             comps: Vec::new(),
@@ -340,6 +344,7 @@ impl<'a> TreeBuilder<'a> {
                     if let Some((v, implied)) = mains.last().map(|m| (m.verb, m.implied)) {
                         let mut g = self.gapped(c, v);
                         g.implied = implied;
+                        g.passive = self.toks[v].tag == tag::STATE;
                         if g.comps.is_empty() {
                             g.verb = self.copula_of(v);
                         }
@@ -348,7 +353,8 @@ impl<'a> TreeBuilder<'a> {
                 }
                 Rule::gapped_obj => {
                     if let Some(prev) = mains.last() {
-                        let g = self.gapped_object(c, prev);
+                        let mut g = self.gapped_object(c, prev);
+                        g.passive = self.toks[prev.verb].tag == tag::STATE;
                         mains.push(g);
                     }
                 }
@@ -620,6 +626,7 @@ fn split_coverb(mut c: PendingClause) -> Vec<PendingClause> {
         first: false,
         implied: false,
         speaker: false,
+        passive: false,
         neg: c.neg,
         object: c.object.clone(),
         comps: Vec::new(),
