@@ -111,6 +111,9 @@ codes! {
     FrameUnknownPrimitive = ("E0113", Error, "a lexicon frame names a primitive or parameter the vocabulary does not declare");
     IgnoredCharacter = ("W0101", Warning, "characters that carry no meaning were ignored");
     IgnoredParticle = ("W0102", Warning, "a particle the verb does not use was ignored");
+    /// "let's heat the bowl up. put it on the stove": a proposal before the request whose
+    /// verb the lexicon does not know says what the request is for; it asks for no step.
+    ProposalAsPurpose = ("W0104", Warning, "a \"let's\" sentence with an unknown verb was read as what the rest is for");
     /// A prohibition ("don't touch the plate") next to what to do instead: it asks for no
     /// step, so it is left out, and the plan does only what the rest asks.
     ProhibitionLeftOut = ("W0103", Warning, "a prohibition next to an action asks for no step and was left out");
@@ -130,6 +133,17 @@ codes! {
     /// A sentence after the request repeats a phrase of it word for word ("put it in the
     /// cabinet. not the drawer, the cabinet."): it asks for nothing more.
     Restated = ("N0106", Note, "a sentence repeats a phrase said before: nothing more to do");
+    /// A sentence without a verb that names an object and where it goes ("white mug on
+    /// the left plate, please") is read as a request, like "i need the white mug on the
+    /// left plate".
+    ImpliedRequest = ("N0107", Note, "a sentence without a verb was read as a request to put something somewhere");
+    /// A clause whose subject is the speaker ("open the drawer so i can put the bowl in
+    /// it") says what the speaker will do: it asks for no step.
+    SpeakerClause = ("N0108", Note, "a clause about what the speaker will do asks for no step");
+    /// An ordered list after a clause ("the dairy goes in the basket: first the cream
+    /// cheese box, then the butter") names the clause's objects: the clause is done for
+    /// each, in order, in place of the object it said.
+    ListedObjects = ("N0109", Note, "an ordered list after a clause names its objects: one step each");
 
     // ---- E02xx: grounding noun phrases in a scene -------------------------------------
     /// A noun phrase fits more than one thing in the scene.

@@ -32,6 +32,14 @@ pub(super) struct PendingClause {
     /// Said with a trailing "first" ("open the drawer first"): done before the clauses
     /// said before it.
     pub(super) first: bool,
+    /// A request without a verb ("white mug on the left plate, please"): `verb` is the
+    /// clause's first token, and the clause is read with the frames of the wish class.
+    pub(super) implied: bool,
+    /// The subject is the speaker ("so i can put something in it"): no step.
+    pub(super) speaker: bool,
+    /// Gapped after a stated goal with a state word ("the drawer should be opened, and then
+    /// the led turned on"): a participle closing the object is the clause's verb.
+    pub(super) passive: bool,
     pub(super) neg: Option<usize>,
     pub(super) object: Option<NounPhrase>,
     pub(super) comps: Vec<PendingComplement>,
@@ -49,6 +57,9 @@ impl PendingClause {
             shares_object: false,
             purpose: false,
             first: false,
+            implied: false,
+            speaker: false,
+            passive: false,
             neg: None,
             object: None,
             comps: Vec::new(),
@@ -59,6 +70,8 @@ impl PendingClause {
 
 pub(super) enum Piece {
     Unit(Vec<PendingClause>),
+    /// The objects of the clause before, in order, with their token ranges.
+    Listing(Vec<(std::ops::Range<usize>, NounPhrase)>),
     Sep(usize),
     Junk(usize, usize),
 }
@@ -106,8 +119,19 @@ impl<'a> TreeBuilder<'a> {
     pub(super) fn piece(&mut self, p: Pair<'_, Rule>) -> Option<Piece> {
         let s = p.as_span();
         match p.as_rule() {
-            Rule::pre_sub | Rule::main => Some(Piece::Unit(self.unit(p))),
+            Rule::pre_sub | Rule::main | Rule::request => Some(Piece::Unit(self.unit(p))),
             Rule::sep => Some(Piece::Sep(s.start())),
+            Rule::listing => {
+                let nps = p
+                    .into_inner()
+                    .filter(|c| c.as_rule() == Rule::lnp)
+                    .map(|c| {
+                        let r = c.as_span().start()..c.as_span().end();
+                        (r, self.np(c))
+                    })
+                    .collect();
+                Some(Piece::Listing(nps))
+            }
             Rule::junk => Some(Piece::Junk(s.start(), s.end())),
             _ => None,
         }
@@ -162,8 +186,10 @@ impl<'a> TreeBuilder<'a> {
         }
         let mut pending: Vec<PendingClause> = Vec::new();
         for p in pieces {
-            if let Piece::Unit(cls) = p {
-                pending.extend(cls);
+            match p {
+                Piece::Unit(cls) => pending.extend(cls),
+                Piece::Listing(nps) => self.listing(&mut pending, nps),
+                _ => {}
             }
         }
         self.do_first(&mut pending);
@@ -197,6 +223,50 @@ impl<'a> TreeBuilder<'a> {
             );
         }
         out
+    }
+
+    /// "the dairy goes in the basket: first the cream cheese box, then the butter": the last
+    /// clause is done for each listed noun phrase in place of its object (`N0109`). A list
+    /// with no clause before it has no verb (`E0102`).
+    fn listing(
+        &mut self,
+        pending: &mut Vec<PendingClause>,
+        nps: Vec<(std::ops::Range<usize>, NounPhrase)>,
+    ) {
+        let (Some(first), Some(last)) = (nps.first(), nps.last()) else {
+            return;
+        };
+        let toks = first.0.start..last.0.end;
+        let Some(m) = pending.pop() else {
+            self.no_verb(self.span_of(toks.start, toks.end));
+            return;
+        };
+        let clause = self.span_of(m.start, m.end);
+        let mut d = Diagnostic::new(
+            Code::ListedObjects,
+            format!(
+                "the list names the objects of `{}`: one step each, in order",
+                super::junk::one_line(&self.text[clause.clone()])
+            ),
+        )
+        .at(
+            self.source,
+            self.span_of(toks.start, toks.end),
+            "the objects",
+        )
+        .with_label(self.source, clause, "done for each");
+        if let Some(o) = &m.object {
+            let said = &self.text[o.span()];
+            d = d.with_note(format!("`{said}` is read as the listed objects"));
+        }
+        self.diags.push(d);
+        for (r, np) in nps {
+            let mut rc = repeat(&m, r);
+            rc.speaker = m.speaker;
+            rc.neg = m.neg;
+            rc.object = Some(np);
+            pending.push(rc);
+        }
     }
 
     /// Clauses said with a trailing "first" move, in the order said, before every clause
@@ -265,17 +335,32 @@ impl<'a> TreeBuilder<'a> {
                     let c = self.clause(c);
                     mains.extend(split_coverb(c));
                 }
+                Rule::bare => {
+                    let mut pc = self.clause(c);
+                    pc.implied = true;
+                    mains.push(pc);
+                }
                 Rule::gapped => {
-                    if let Some(v) = mains.last().map(|m| m.verb) {
-                        let g = self.gapped(c, v);
+                    if let Some((v, implied)) = mains.last().map(|m| (m.verb, m.implied)) {
+                        let mut g = self.gapped(c, v);
+                        g.implied = implied;
+                        g.passive = self.toks[v].tag == tag::STATE;
+                        if g.comps.is_empty() {
+                            g.verb = self.copula_of(v);
+                        }
                         mains.push(g);
                     }
                 }
                 Rule::gapped_obj => {
                     if let Some(prev) = mains.last() {
-                        let g = self.gapped_object(c, prev);
+                        let mut g = self.gapped_object(c, prev);
+                        g.passive = self.toks[prev.verb].tag == tag::STATE;
                         mains.push(g);
                     }
+                }
+                Rule::appos => {
+                    let i = c.as_span().end() - 1;
+                    self.appositive(i, mains.last());
                 }
                 Rule::post_sub => {
                     for d in c.into_inner() {
@@ -303,6 +388,35 @@ impl<'a> TreeBuilder<'a> {
             }
         }
         out
+    }
+
+    /// "put the moka pots on the stove: both of them": a plural pronoun at token `i` after a
+    /// clause with a plural object restates it (`N0106`); any other pronoun there cannot be
+    /// placed (`E0104`).
+    fn appositive(&mut self, i: usize, clause: Option<&PendingClause>) {
+        let plural = |np: &NounPhrase| match np {
+            NounPhrase::Pronoun { plural, .. } => *plural,
+            NounPhrase::Description(d) => d.plural,
+            NounPhrase::Conjunction { .. } => true,
+        };
+        let restates =
+            plural(&self.pronoun(i)) && clause.and_then(|c| c.object.as_ref()).is_some_and(plural);
+        let w = self.text_of(i);
+        let d = if restates {
+            Diagnostic::new(
+                Code::Restated,
+                format!("`{w}` repeats the object said before"),
+            )
+            .at(self.source, self.span(i), "said again: nothing more to do")
+        } else {
+            Diagnostic::new(
+                Code::UnexpectedWords,
+                format!("cannot place `{w}` in the clause before it"),
+            )
+            .at(self.source, self.span(i), "not understood here")
+            .with_help("say what it stands for with a verb of its own, or leave it out")
+        };
+        self.diags.push(d);
     }
 
     /// "nudge the cube until it drops into the drawer": a stated result about the means'
@@ -345,6 +459,7 @@ impl<'a> TreeBuilder<'a> {
     pub(super) fn clause(&mut self, p: Pair<'_, Rule>) -> PendingClause {
         let s = p.as_span();
         let mut rc = PendingClause::new(s.start()..s.end(), s.start());
+        rc.speaker = self.entry(s.start()).is_some_and(|e| e.speaker);
         for c in p.into_inner() {
             match c.as_rule() {
                 Rule::neg => rc.neg = Some(c.as_span().start()),
@@ -428,26 +543,31 @@ impl<'a> TreeBuilder<'a> {
                     rc.object = Some(self.np(c));
                 }
                 Rule::comp => self.comp(c, &mut rc),
+                Rule::ptcl => rc.particles.push(c.as_span().start()),
                 _ => {}
             }
         }
         rc
     }
 
+    /// The verb a gapped clause with particles alone takes from the clause before, whose
+    /// verb is at `v`: the copula before a state word ("the mug should be *put* in the
+    /// microwave, and then the microwave closed" says "should be ... closed"), else `v`.
+    fn copula_of(&self, v: usize) -> usize {
+        if self.toks[v].tag != tag::STATE {
+            return v;
+        }
+        (v.saturating_sub(2)..v)
+            .rev()
+            .find(|&k| matches!(self.toks[k].tag, tag::COPULA | tag::MODAL))
+            .unwrap_or(v)
+    }
+
     /// "..., then the cheese": a new object for the verb, complements and particles of
     /// the clause before.
     fn gapped_object(&mut self, p: Pair<'_, Rule>, prev: &PendingClause) -> PendingClause {
         let s = p.as_span();
-        let mut rc = PendingClause::new(s.start()..s.end(), prev.verb);
-        rc.comps = prev
-            .comps
-            .iter()
-            .map(|c| PendingComplement {
-                rel: c.rel,
-                np: c.np.clone(),
-            })
-            .collect();
-        rc.particles = prev.particles.clone();
+        let mut rc = repeat(prev, s.start()..s.end());
         for c in p.into_inner() {
             if c.as_rule() == Rule::np {
                 rc.start = c.as_span().start();
@@ -467,10 +587,27 @@ impl<'a> TreeBuilder<'a> {
         let rel = p.as_span().start();
         let np = p
             .into_inner()
-            .find(|c| c.as_rule() == Rule::cnp)
+            .find(|c| matches!(c.as_rule(), Rule::cnp | Rule::snp))
             .map(|c| self.np(c));
         PendingComplement { rel, np }
     }
+}
+
+/// A clause over the tokens `range` with the verb, complements and particles of `prev` (and
+/// no object yet): "..., then the cheese" and listed objects.
+fn repeat(prev: &PendingClause, range: std::ops::Range<usize>) -> PendingClause {
+    let mut rc = PendingClause::new(range, prev.verb);
+    rc.implied = prev.implied;
+    rc.comps = prev
+        .comps
+        .iter()
+        .map(|c| PendingComplement {
+            rel: c.rel,
+            np: c.np.clone(),
+        })
+        .collect();
+    rc.particles = prev.particles.clone();
+    rc
 }
 
 /// "grab and raise the cube": the first verb's clause with the object alone, then the
@@ -487,6 +624,9 @@ fn split_coverb(mut c: PendingClause) -> Vec<PendingClause> {
         shares_object: true,
         purpose: false,
         first: false,
+        implied: false,
+        speaker: false,
+        passive: false,
         neg: c.neg,
         object: c.object.clone(),
         comps: Vec::new(),
