@@ -2,7 +2,7 @@
 //! validation. Every field has a default; unknown fields are refused.
 
 use super::augment::AugmentConfig;
-use super::corrective::{CorrectiveConfig, Displace};
+use super::corrective::{CorrectiveConfig, Displace, PointerCorrective};
 use crate::policy::controller::Execution;
 use crate::policy::features::{ArchConfig, ProprioMode};
 use crate::policy::EncoderConfig;
@@ -78,6 +78,9 @@ pub struct TrainConfig {
     /// Corrective rows off the demonstrated path (absent: none).
     #[serde(skip_serializing_if = "CorrectiveConfig::is_off")]
     pub corrective: CorrectiveConfig,
+    /// Displaced `stay` rows for the pointer classifier (absent: none).
+    #[serde(skip_serializing_if = "PointerCorrective::is_off")]
+    pub pointer_corrective: PointerCorrective,
     /// Which weights become `model.safetensors` (absent: the best held-out L2).
     #[serde(skip_serializing_if = "Keep::is_default")]
     pub keep: Keep,
@@ -106,6 +109,7 @@ impl Default for TrainConfig {
             execution: None,
             augment: AugmentConfig::default(),
             corrective: CorrectiveConfig::default(),
+            pointer_corrective: PointerCorrective::default(),
             keep: Keep::default(),
         }
     }
@@ -168,6 +172,16 @@ impl TrainConfig {
         }
         if !c.is_off() && a.variant == crate::policy::features::Variant::Flat {
             return bad("`corrective` needs the plan's steps to find each step's goal entity: not with `arch.variant = \"flat\"`");
+        }
+        let pc = &self.pointer_corrective;
+        if pc.copies > 64
+            || !(pc.min_shift >= 0.0 && pc.min_shift.is_finite())
+            || !(pc.max_shift >= pc.min_shift && pc.max_shift.is_finite())
+        {
+            return bad("`pointer_corrective.copies` must be at most 64 and `0 <= pointer_corrective.min_shift <= pointer_corrective.max_shift`, finite");
+        }
+        if !pc.is_off() && !a.variant.uses_pointer() {
+            return bad("`pointer_corrective` trains the pointer classifier: the variant has none");
         }
         if !(0.0..0.5).contains(&self.heldout_fraction) {
             return bad("`heldout_fraction` must be in [0, 0.5)");

@@ -35,6 +35,21 @@
 //! ones) and never enter the held-out set. Copy `c` (1..=copies) of control step `t` draws δ
 //! from a ChaCha8 stream seeded by the run's seed, the episode's block key, `t` and `c`: the
 //! same run gives the same rows.
+//!
+//! **The pointer classifier** (`pointer_corrective`, off by default; [`PointerCorrective`]):
+//! its recorded `advance` rows for a finished step `m` (a stale pointer at `m`, the
+//! demonstration already in the next segment) all show the step's goal entity where the
+//! step left it: for a `pick`, in the closed hand. A test-time hand that closes a few cm
+//! next to the object looks the same to a classifier that never saw the difference, and the
+//! pointer advances over a `pick` whose `Holding` never held. Each such row of a step whose
+//! primitive is in `ops` (default `pick`: its terminal condition is the object in the hand)
+//! is copied `copies` times with the goal entity displaced horizontally by a seeded δ,
+//! |δ| uniform in [`min_shift`, `max_shift`] and its direction uniform, and labelled
+//! **stay**: the object is not where the finished step would have it. A `place_*` is not
+//! in the default `ops`: its terminal condition (on / in the destination) can still hold
+//! after a few cm on a wide destination, so the label would be wrong there. The rows are
+//! classifier rows only, training rows only, seeded like the solver's (run seed, episode
+//! block key, `t`, `m`, copy).
 
 use super::augment::uniform_draws;
 use crate::obs::{Action, Observation};
@@ -86,6 +101,57 @@ impl CorrectiveConfig {
     /// Whether the settings add no row (the default adds none).
     pub fn is_off(&self) -> bool {
         self.copies == 0 || (self.shift == 0.0 && self.lift == 0.0)
+    }
+}
+
+/// The pointer classifier's corrective rows (`pointer_corrective` in the training config).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PointerCorrective {
+    /// Displaced `stay` copies per recorded `advance` row of a step in `ops` (0: none).
+    pub copies: usize,
+    /// Smallest horizontal displacement, metres (the object clearly out of the hand).
+    pub min_shift: f64,
+    /// Largest horizontal displacement, metres.
+    pub max_shift: f64,
+    /// The primitives whose finished-step rows are copied.
+    pub ops: Vec<String>,
+}
+
+impl Default for PointerCorrective {
+    fn default() -> Self {
+        PointerCorrective {
+            copies: 0,
+            min_shift: 0.03,
+            max_shift: 0.06,
+            ops: vec!["pick".to_string()],
+        }
+    }
+}
+
+impl PointerCorrective {
+    /// Whether the settings add no row (the default adds none).
+    pub fn is_off(&self) -> bool {
+        self.copies == 0 || self.max_shift <= 0.0 || self.ops.is_empty()
+    }
+
+    /// The displacement of `copy` (1-based) of the `advance` row of step `m` at control step
+    /// `t` of the episode with block key `key`: horizontal, |δ| in [`min_shift`, `max_shift`].
+    pub fn draw(&self, seed: u64, key: u64, t: usize, m: usize, copy: usize) -> Correction {
+        let mix = seed
+            ^ key.rotate_left(31)
+            ^ (t as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15)
+            ^ (m as u64).wrapping_mul(0xbf58_476d_1ce4_e5b9)
+            ^ (copy as u64).wrapping_mul(0xd6e8_feb8_6659_fd93)
+            ^ 0x901e_7e55;
+        let mut u = uniform_draws(mix);
+        let angle = u(std::f64::consts::PI);
+        let r = self.min_shift + (self.max_shift - self.min_shift) * (u(0.5) + 0.5);
+        Correction {
+            displace: Displace::Object,
+            delta: [r * angle.cos(), r * angle.sin(), 0.0],
+            steps: 1,
+        }
     }
 }
 
@@ -337,6 +403,27 @@ mod tests {
         assert_eq!(o.objects[1].pos, o0.objects[1].pos);
         let a = c.action(1, &[0.0; 7]);
         assert!((a[0] as f64 + 0.01 / MAX_DPOS).abs() < 1e-6);
+    }
+
+    #[test]
+    fn pointer_displacements_are_seeded_horizontal_and_within_their_ring() {
+        let cfg = PointerCorrective {
+            copies: 2,
+            ..Default::default()
+        };
+        assert!(PointerCorrective::default().is_off());
+        assert!(!cfg.is_off());
+        let a = cfg.draw(0, 7, 3, 0, 1);
+        assert_eq!(a, cfg.draw(0, 7, 3, 0, 1));
+        assert_ne!(a, cfg.draw(0, 7, 3, 0, 2));
+        assert_ne!(a, cfg.draw(0, 7, 3, 1, 1));
+        assert_ne!(a, cfg.draw(1, 7, 3, 0, 1));
+        for copy in 1..50 {
+            let d = cfg.draw(0, 7, 3, 0, copy).delta;
+            let r = d[0].hypot(d[1]);
+            assert!((0.03..=0.06).contains(&r), "{r}");
+            assert_eq!(d[2], 0.0);
+        }
     }
 
     #[test]

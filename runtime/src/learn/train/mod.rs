@@ -50,7 +50,7 @@ mod tests;
 
 pub use augment::{AugmentConfig, LayoutMotion};
 pub use config::{Keep, Negatives, TrainConfig};
-pub use corrective::{Correction, CorrectiveConfig, Displace};
+pub use corrective::{Correction, CorrectiveConfig, Displace, PointerCorrective};
 pub use demos::load_demos;
 pub use log::{LogLine, LOG_FILE};
 pub use metrics::pointer_rollout_accuracy;

@@ -6,7 +6,8 @@
 //! - **Classifier** (*segment-end window supervision*): with the pointer at step `m`, the
 //!   first `w·H` control steps after segment `m` ends are `advance`, the steps of segment
 //!   `m` are `stay` (all of them by default, or only its last `w·H` with
-//!   `negatives = "window"`). [`class_weights`] makes every (primitive, label) pair weigh
+//!   `negatives = "window"`). With `pointer_corrective`, displaced `stay` copies of the
+//!   `advance` rows of finished `pick` steps (see [`super::corrective`]). [`class_weights`] makes every (primitive, label) pair weigh
 //!   the same in the loss.
 //! - **Gripper** (with `arch.gripper_head`): per chunk step, whether the expert commands
 //!   the gripper closed (above [`CLOSE_THRESHOLD`]; its "close" is +1); the regressed
@@ -142,6 +143,7 @@ fn rows_of_episode(
         1
     };
     let correct = augment && !cfg.corrective.is_off() && variant != Variant::Flat;
+    let point = augment && !cfg.pointer_corrective.is_off() && variant.uses_pointer();
     let eligible = corrective::before_grip_change(
         &ep.steps.iter().map(|s| s.primitive).collect::<Vec<_>>(),
         &ep.steps
@@ -186,6 +188,9 @@ fn rows_of_episode(
         if correct && eligible[t] {
             rows.push_corrective(f, cfg, ep, t, key);
         }
+        if point && m_len >= 2 {
+            rows.push_pointer_corrective(f, cfg, ep, t, key, &starts);
+        }
     }
     rows
 }
@@ -226,6 +231,48 @@ impl Rows {
                 cfg.arch.gripper_head,
                 |j, a| c.action(j, &a),
             );
+        }
+    }
+}
+
+impl Rows {
+    /// The pointer classifier's corrective rows of recorded step `t`: for every finished
+    /// step `m` of a primitive in `pointer_corrective.ops` that the recorded step gives an
+    /// `advance` row (within `w·H` steps of its segment's end), displaced copies with the
+    /// label `stay` (see [`super::corrective`]).
+    fn push_pointer_corrective(
+        &mut self,
+        f: &Featurizer,
+        cfg: &TrainConfig,
+        ep: &Episode,
+        t: usize,
+        key: u64,
+        starts: &[usize],
+    ) {
+        let pc = &cfg.pointer_corrective;
+        let s = &ep.steps[t];
+        let win = cfg.window * cfg.arch.horizon;
+        let tokens = f.encoder.encode(&s.obs, &ep.plan.instruction);
+        let steps = f.plan_steps(&ep.plan, &tokens, &s.obs);
+        for m in (0..s.primitive.min(steps.len())).rev() {
+            if t >= starts[m + 1] + win {
+                break;
+            }
+            let op = steps[m].op;
+            if !f.vocab.ops.get(op).is_some_and(|o| pc.ops.contains(o)) {
+                continue;
+            }
+            let goal = corrective::goal_entity(&steps[m], &tokens);
+            for copy in 1..=pc.copies {
+                let c = pc.draw(cfg.seed, key, t, m, copy);
+                let Some(obs) = c.observation(&s.obs, goal, None) else {
+                    break;
+                };
+                let tokens = f.encoder.encode(&obs, &ep.plan.instruction);
+                let moved = f.plan_steps(&ep.plan, &tokens, &obs);
+                let row = f.classifier_row(&tokens, &obs, &moved[m], moved.get(m + 1));
+                self.push_classifier(row, false, op);
+            }
         }
     }
 }

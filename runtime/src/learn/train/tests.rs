@@ -532,3 +532,74 @@ fn keep_last_makes_the_last_epoch_the_model_and_records_it() {
     checkpoint::load(&dir).unwrap();
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn pointer_corrective_rows_copy_the_finished_picks_advance_rows_as_displaced_stays_only() {
+    let ep = ToyWorld::demo(3, 200);
+    let enc = crate::policy::encode::ObjectCentricEncoder::default();
+    let vocab = OpVocab::new(["pick", "place_on"]);
+    let mut cfg = tiny(Variant::NsVla, 1);
+    let plain = {
+        let f = toy_featurizer(&enc, &cfg, &vocab);
+        build_rows(&f, &cfg, &[&ep], StepSelection::All, 1, true)
+    };
+    cfg.pointer_corrective = PointerCorrective {
+        copies: 2,
+        ..Default::default()
+    };
+    cfg.validate().unwrap();
+    let f = toy_featurizer(&enc, &cfg, &vocab);
+    let rows = build_rows(&f, &cfg, &[&ep], StepSelection::All, 1, true);
+    assert_eq!(
+        rows.solver_x, plain.solver_x,
+        "the solver rows are unchanged"
+    );
+    assert_eq!(rows.solver_y, plain.solver_y);
+    let pick = vocab.ops.iter().position(|o| o == "pick").unwrap();
+    let count = |r: &Rows, label: u8, op: usize| {
+        r.cls_y
+            .iter()
+            .zip(&r.cls_op)
+            .filter(|(y, o)| **y == label && **o == op)
+            .count()
+    };
+    let advances = count(&plain, 1, pick);
+    assert!(advances > 0, "the toy demonstration finishes a pick");
+    assert_eq!(count(&rows, 1, pick), advances, "no advance row is added");
+    assert_eq!(count(&rows, 0, pick), count(&plain, 0, pick) + 2 * advances);
+    assert_eq!(rows.cls_y.len(), plain.cls_y.len() + 2 * advances);
+    // Every added row is a displaced copy: none equals a recorded row.
+    let w = f.classifier_width();
+    let recorded: Vec<&[f32]> = plain.cls_x.chunks_exact(w).collect();
+    let added = rows
+        .cls_x
+        .chunks_exact(w)
+        .filter(|r| !recorded.contains(r))
+        .count();
+    assert_eq!(added, 2 * advances);
+    let again = build_rows(&f, &cfg, &[&ep], StepSelection::All, 2, true);
+    assert_eq!(again.cls_x, rows.cls_x, "seeded: the same rows again");
+    assert_eq!(
+        episode_rows(&f, &cfg, &ep, StepSelection::All).cls_y.len(),
+        episode_rows(
+            &toy_featurizer(&enc, &tiny(Variant::NsVla, 1), &vocab),
+            &tiny(Variant::NsVla, 1),
+            &ep,
+            StepSelection::All
+        )
+        .cls_y
+        .len(),
+        "held-out rows stay as recorded"
+    );
+    // Only the listed primitives: none listed, none added.
+    cfg.pointer_corrective.ops = vec!["open".into()];
+    let f = toy_featurizer(&enc, &cfg, &vocab);
+    let none = build_rows(&f, &cfg, &[&ep], StepSelection::All, 1, true);
+    assert_eq!(none.cls_y, plain.cls_y);
+    // Off by default, and absent from the default config's record.
+    let json = serde_json::to_value(TrainConfig::default()).unwrap();
+    assert!(json.get("pointer_corrective").is_none());
+    cfg.arch.variant = Variant::Flat;
+    cfg.pointer_corrective.ops = vec!["pick".into()];
+    assert!(cfg.validate().is_err(), "the flat policy has no classifier");
+}
