@@ -40,6 +40,9 @@ pub(super) struct TreeBuilder<'a> {
     pub(super) diags: Vec<Diagnostic>,
     /// See [`crate::instr::ast::Instruction::mentions`].
     pub(super) mentions: Vec<NounPhrase>,
+    /// A noun phrase set off by a comma before a clause ("the bowl on the cabinet, put it
+    /// on the plate"), until the clause after it takes it for its pronoun.
+    pub(super) topic: Option<NounPhrase>,
 }
 
 impl<'a> TreeBuilder<'a> {

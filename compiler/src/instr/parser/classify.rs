@@ -112,6 +112,12 @@ impl<'a> TreeBuilder<'a> {
                     p.tag = tag::PURPOSE;
                 }
             }
+            // "right next to the plate", "directly behind the box": a degree word right
+            // before a relation (other than a bare `to`: "slide it right to the edge")
+            // sharpens the relation; it is no direction and no word of a description.
+            if tag == tag::RELATION && !is_to_entry(self.ix, entry) && self.intensifier_last() {
+                self.toks.pop();
+            }
             let last = toks[i + len - 1];
             if tag != tag::FILLER {
                 self.toks.push(TaggedToken {
@@ -148,11 +154,36 @@ impl<'a> TreeBuilder<'a> {
 
 /// Is `p` a relation of class `to`?
 fn is_to(ix: &Index, p: &TaggedToken) -> bool {
-    p.tag == tag::RELATION
-        && ix
-            .entries
-            .get(p.entry as usize)
-            .is_some_and(|e| e.relation.is_some_and(|r| ix.class_name(r) == class::TO))
+    p.tag == tag::RELATION && is_to_entry(ix, p.entry)
+}
+
+/// Is the lexicon entry `entry` a relation of class `to`?
+fn is_to_entry(ix: &Index, entry: u32) -> bool {
+    ix.entries
+        .get(entry as usize)
+        .is_some_and(|e| e.relation.is_some_and(|r| ix.class_name(r) == class::TO))
+}
+
+/// Words that, right before a relation, only say how exactly it holds.
+const INTENSIFIERS: [&str; 4] = ["right", "directly", "immediately", "exactly"];
+
+impl TreeBuilder<'_> {
+    /// Is the last token one word of [`INTENSIFIERS`] that no determiner or relation comes
+    /// right before ("the right", "to right" stay a position or a direction)?
+    fn intensifier_last(&self) -> bool {
+        let n = self.toks.len();
+        let Some(p) = self.toks.last() else {
+            return false;
+        };
+        let word = self
+            .lexed
+            .text(&self.lexed.tokens[p.first as usize])
+            .to_lowercase();
+        p.last - p.first == 1
+            && matches!(p.tag, tag::PARTICLE | tag::WORD)
+            && INTENSIFIERS.contains(&word.as_str())
+            && !(n >= 2 && matches!(self.toks[n - 2].tag, tag::DETERMINER | tag::RELATION))
+    }
 }
 
 /// The last token of `out` is a `to` phrase of several words ("up to") before a verb: when

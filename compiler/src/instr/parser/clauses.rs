@@ -159,6 +159,9 @@ impl<'a> TreeBuilder<'a> {
                 any_unit,
             };
             self.junk(a, b, at);
+            if let Some(topic) = self.topic.take() {
+                self.take_topic(&mut pieces[k + 1..], topic);
+            }
             if adjacent {
                 // The clause before the junk could not be read to its end: drop it.
                 if let Piece::Unit(cls) = &mut pieces[k - 1] {
@@ -530,6 +533,37 @@ impl<'a> TreeBuilder<'a> {
         let comp = self.complement(pending);
         if let Some(subject) = rc.object.as_mut() {
             super::phrases::attach_to(subject, comp);
+        }
+    }
+
+    /// A topic set off by a comma ("the bowl on top of the cabinet, put it on the plate")
+    /// is what a singular pronoun object of the next clause stands for: the clause takes
+    /// it as its object, and the context note says so. Otherwise it stays a context
+    /// mention.
+    fn take_topic(&mut self, after: &mut [Piece], topic: NounPhrase) {
+        let next = after.iter_mut().find_map(|p| match p {
+            Piece::Unit(cls) => cls.iter_mut().min_by_key(|c| c.start),
+            _ => None,
+        });
+        let Some(clause) =
+            next.filter(|c| matches!(c.object, Some(NounPhrase::Pronoun { plural: false, .. })))
+        else {
+            self.mentions.push(topic);
+            return;
+        };
+        let Some(NounPhrase::Pronoun { word, .. }) = clause.object.replace(topic) else {
+            return;
+        };
+        if let Some(d) = self
+            .diags
+            .iter_mut()
+            .rev()
+            .find(|d| d.code == Code::ContextSentence)
+        {
+            d.notes.push(format!(
+                "`{}` in the clause after it stands for it",
+                word.text
+            ));
         }
     }
 

@@ -198,6 +198,17 @@ impl<'a> TreeBuilder<'a> {
             );
             return;
         }
+        // "..., the bowl right next to the plate, put that on the plate": a noun phrase
+        // set off by a comma before a clause is its topic, wherever it stands.
+        if at.unit_after && self.dislocated(a, tags) {
+            let before = self.mentions.len();
+            self.context_mention(a);
+            if self.mentions.len() > before {
+                self.topic = self.mentions.pop();
+            }
+            self.context_note(span);
+            return;
+        }
         if at.leading && at.unit_after {
             self.context_mention(a);
             self.context_note(span);
@@ -224,6 +235,14 @@ impl<'a> TreeBuilder<'a> {
         let f = self.toks[a].first as usize;
         let word = |k: usize| self.lexed.text(&self.lexed.tokens[k]).to_lowercase();
         f >= 2 && word(f - 2) == "let" && word(f - 1) == "us"
+    }
+
+    /// Are the junk `tags` from token `a` a noun phrase that a comma ends ("the bowl on
+    /// the plate, put it ...")?
+    fn dislocated(&self, a: usize, tags: &[u8]) -> bool {
+        let comma = tags.last() == Some(&tag::COMMA)
+            || self.tags.as_bytes().get(a + tags.len()) == Some(&tag::COMMA);
+        comma && is_np_start(tags[0])
     }
 
     /// `N0101` for the context sentence at `span`.

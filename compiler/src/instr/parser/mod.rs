@@ -56,6 +56,7 @@ pub fn parse(ix: &Index, text: &str, source: SourceId) -> (Instruction, Vec<Diag
         ids: scratch.ids,
         diags: Vec::new(),
         mentions: Vec::new(),
+        topic: None,
     };
     let ignored = std::mem::take(&mut cx.lexed.ignored);
     cx.diags.extend(ignored_characters(text, &ignored, source));
