@@ -281,6 +281,15 @@ impl<'a> TreeBuilder<'a> {
                 continue;
             }
             if k > front {
+                // "the bowl belongs in the top drawer. open that drawer first": what the
+                // clauses it now comes before name was still said before it, so it is
+                // context that its pronouns and demonstratives may point back at.
+                for jumped in &pending[front..k] {
+                    let places = jumped.comps.iter().filter_map(|c| c.np.as_ref());
+                    let said: Vec<NounPhrase> =
+                        jumped.object.iter().chain(places).cloned().collect();
+                    self.mentions.extend(said);
+                }
                 let c = pending.remove(k);
                 let span = self.span_of(c.start, c.end);
                 let before = self.span_of(pending[front].start, pending[front].end);
@@ -294,7 +303,8 @@ impl<'a> TreeBuilder<'a> {
                         ),
                     )
                     .at(self.source, span, "done first")
-                    .with_label(self.source, before, "done after it"),
+                    .with_label(self.source, before, "done after it")
+                    .with_note("what the clauses said before it name is context for it"),
                 );
                 pending.insert(front, c);
             }
