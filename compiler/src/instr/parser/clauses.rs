@@ -159,6 +159,9 @@ impl<'a> TreeBuilder<'a> {
                 any_unit,
             };
             self.junk(a, b, at);
+            if let Some(topic) = self.topic.take() {
+                self.take_topic(&mut pieces[k + 1..], topic);
+            }
             if adjacent {
                 // The clause before the junk could not be read to its end: drop it.
                 if let Piece::Unit(cls) = &mut pieces[k - 1] {
@@ -278,6 +281,15 @@ impl<'a> TreeBuilder<'a> {
                 continue;
             }
             if k > front {
+                // "the bowl belongs in the top drawer. open that drawer first": what the
+                // clauses it now comes before name was still said before it, so it is
+                // context that its pronouns and demonstratives may point back at.
+                for jumped in &pending[front..k] {
+                    let places = jumped.comps.iter().filter_map(|c| c.np.as_ref());
+                    let said: Vec<NounPhrase> =
+                        jumped.object.iter().chain(places).cloned().collect();
+                    self.mentions.extend(said);
+                }
                 let c = pending.remove(k);
                 let span = self.span_of(c.start, c.end);
                 let before = self.span_of(pending[front].start, pending[front].end);
@@ -291,7 +303,8 @@ impl<'a> TreeBuilder<'a> {
                         ),
                     )
                     .at(self.source, span, "done first")
-                    .with_label(self.source, before, "done after it"),
+                    .with_label(self.source, before, "done after it")
+                    .with_note("what the clauses said before it name is context for it"),
                 );
                 pending.insert(front, c);
             }
@@ -530,6 +543,37 @@ impl<'a> TreeBuilder<'a> {
         let comp = self.complement(pending);
         if let Some(subject) = rc.object.as_mut() {
             super::phrases::attach_to(subject, comp);
+        }
+    }
+
+    /// A topic set off by a comma ("the bowl on top of the cabinet, put it on the plate")
+    /// is what a singular pronoun object of the next clause stands for: the clause takes
+    /// it as its object, and the context note says so. Otherwise it stays a context
+    /// mention.
+    fn take_topic(&mut self, after: &mut [Piece], topic: NounPhrase) {
+        let next = after.iter_mut().find_map(|p| match p {
+            Piece::Unit(cls) => cls.iter_mut().min_by_key(|c| c.start),
+            _ => None,
+        });
+        let Some(clause) =
+            next.filter(|c| matches!(c.object, Some(NounPhrase::Pronoun { plural: false, .. })))
+        else {
+            self.mentions.push(topic);
+            return;
+        };
+        let Some(NounPhrase::Pronoun { word, .. }) = clause.object.replace(topic) else {
+            return;
+        };
+        if let Some(d) = self
+            .diags
+            .iter_mut()
+            .rev()
+            .find(|d| d.code == Code::ContextSentence)
+        {
+            d.notes.push(format!(
+                "`{}` in the clause after it stands for it",
+                word.text
+            ));
         }
     }
 
