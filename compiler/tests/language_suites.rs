@@ -292,13 +292,13 @@ fn score(name: &str) -> Vec<f64> {
 
 /// The suites never score below the figures this branch reached (issue #12 items 1-2): a
 /// change that loses a sentence the compiler understood fails here. The floors are the
-/// exact percentages measured with the semantic route off (main after lang6 + lang7,
-/// 2026-12-25), rounded down, a point lower where the figure is whole; raise them when
+/// exact percentages measured with the semantic route off (main after lang6, lang7 and
+/// lang8, 2026-12-25), rounded down, a point lower where the figure is whole; raise them when
 /// the compiler improves.
 #[test]
 fn the_suites_score_at_least_their_recorded_floors() {
-    const PARAPHRASE: [f64; 6] = [99.0, 96.0, 94.0, 94.0, 83.0, 93.0];
-    const PLAYTABLE: [f64; 6] = [99.0, 99.0, 92.0, 92.0, 86.0, 94.0];
+    const PARAPHRASE: [f64; 6] = [99.0, 96.0, 94.0, 94.0, 88.0, 94.0];
+    const PLAYTABLE: [f64; 6] = [99.0, 99.0, 92.0, 92.0, 89.0, 94.0];
     for (name, floor) in [
         ("libero_paraphrase.jsonl", PARAPHRASE),
         ("playtable.jsonl", PLAYTABLE),
